@@ -1,0 +1,40 @@
+# magdrag: every entry point. Fragments in mk/ add their own targets and append
+# to TEST_TARGETS; `make test` runs them all after installing what is missing.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+.SUFFIXES:
+
+BUILD   := build
+VENV    := .venv
+PY      := $(VENV)/bin/python
+PYTEST  := $(PY) -m pytest
+VENV_STAMP := $(VENV)/.requirements.stamp
+
+# Each fragment appends its test targets here, in the order it is included.
+TEST_TARGETS :=
+
+.PHONY: help setup setup-apt venv test clean
+help:
+	@echo "make sil      run the paper scenario (12 h) in-process, results in out/paper/"
+	@echo "make test     install what is missing, build, run every C and Python test"
+	@echo "make cross    cross-compile the flight library and image for Cortex-M4F"
+	@echo "make timing   instruction counts, stack and memory on the target -> build/timing.json"
+	@echo "make sil-vcan the paper scenario over real vcan0 (in a qemu VM when the kernel lacks vcan)"
+
+setup-apt:
+	@scripts/setup.sh apt
+
+$(VENV_STAMP): requirements.txt
+	@scripts/setup.sh venv
+
+venv: $(VENV_STAMP)
+setup: setup-apt venv
+
+include $(sort $(wildcard mk/*.mk))
+
+test: setup
+	@set -e; for t in $(TEST_TARGETS); do echo "==> $$t"; $(MAKE) --no-print-directory $$t; done
+	@echo "make test: all test targets passed ($(TEST_TARGETS))"
+
+clean:
+	rm -rf $(BUILD) out

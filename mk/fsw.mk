@@ -1,0 +1,50 @@
+# Flight library (fsw/src) for the host, and its cmocka unit tests (tests/c).
+# Three host variants: float (default scalar), double, and float with
+# AddressSanitizer + UBSan. Every test_*.c in tests/c is one test program.
+FSW_WARN := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
+FSW_INC  := -Ifsw/include
+FSW_SRC  := $(sort $(wildcard fsw/src/*.c))
+FSW_TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
+# Tests may include helpers under tests/c/ (e.g. tests/c/fsw_test.h).
+FSW_TEST_CFLAGS := -std=c99 -Wall -Wextra -Werror -Wno-unused-parameter -Itests/c $(FSW_INC)
+
+define fsw_variant
+# $(1) = variant name, $(2) = extra CFLAGS
+$(1)_DIR := $(BUILD)/$(1)
+$(1)_OBJ := $$(patsubst fsw/src/%.c,$$($(1)_DIR)/obj/%.o,$(FSW_SRC))
+$(1)_LIB := $$($(1)_DIR)/libfsw.a
+$(1)_TESTS := $$(patsubst tests/c/%.c,$$($(1)_DIR)/tests/%,$(FSW_TEST_SRC))
+
+$$($(1)_DIR)/obj/%.o: fsw/src/%.c $$(wildcard fsw/include/*.h) | $$($(1)_DIR)/obj
+	$$(CC) $(FSW_WARN) $(FSW_INC) $(2) -MMD -c $$< -o $$@
+$$($(1)_LIB): $$($(1)_OBJ)
+	rm -f $$@ && $$(AR) rcs $$@ $$^
+$$($(1)_DIR)/tests/%: tests/c/%.c $$($(1)_LIB) $$(wildcard tests/c/*.h) | $$($(1)_DIR)/tests
+	$$(CC) $(FSW_TEST_CFLAGS) $(2) $$< $$($(1)_LIB) -lcmocka -lm -o $$@
+$$($(1)_DIR)/obj $$($(1)_DIR)/tests:
+	mkdir -p $$@
+endef
+
+CC ?= cc
+$(eval $(call fsw_variant,host,-O2 -g))
+$(eval $(call fsw_variant,host-double,-O2 -g -DFSW_REAL_DOUBLE))
+$(eval $(call fsw_variant,asan,-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer))
+
+-include $(wildcard $(BUILD)/*/obj/*.d)
+
+.PHONY: fsw test-c test-c-asan test-c-double
+fsw: $(host_LIB) $(host-double_LIB)
+
+# cmocka prints its summary on stderr; 2>&1 keeps it in logs.
+define run_c_tests
+	@set -e; for t in $(1); do echo "--- $$t"; CMOCKA_MESSAGE_OUTPUT=stdout $$t 2>&1; done
+endef
+
+test-c: $(host_TESTS)
+	$(call run_c_tests,$(host_TESTS))
+test-c-double: $(host-double_TESTS)
+	$(call run_c_tests,$(host-double_TESTS))
+test-c-asan: $(asan_TESTS)
+	$(call run_c_tests,$(asan_TESTS))
+
+TEST_TARGETS += test-c test-c-double test-c-asan
