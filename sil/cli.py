@@ -1,0 +1,148 @@
+"""Command line of the SIL harness.
+
+    python -m sil run SCENARIO --out DIR [--transport vcan|inproc|auto] [--hours H] [--seed S]
+    python -m sil plot DIR
+    python -m sil mc SCENARIO --runs N --out DIR [--jobs J] [--hours H]
+
+Exit status: 0 ok, 1 the run failed (message on stderr, partial results kept), 2 bad usage
+or bad scenario file, 130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def _positive_float(s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {s!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {s!r}")
+    return v
+
+
+def _seed(s: str) -> int:
+    try:
+        v = int(s, 0)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
+    if not 0 <= v < 2**63:
+        raise argparse.ArgumentTypeError(f"must be in [0, 2^63), got {s!r}")
+    return v
+
+
+def _positive_int(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {s!r}")
+    return v
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m sil", description="magdrag software-in-the-loop harness")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="one closed-loop run of a scenario")
+    r.add_argument("scenario", type=Path)
+    r.add_argument("--out", type=Path, required=True, help="results folder (created)")
+    r.add_argument("--transport", choices=("vcan", "inproc", "auto"), default="auto",
+                   help="auto = vcan if vcan0 exists, else inproc (default)")
+    r.add_argument("--hours", type=_positive_float, help="override [run] duration_h")
+    r.add_argument("--seed", type=_seed, help="override [run] seed")
+    r.add_argument("--attitude-source", choices=("truth", "ekf"), help="override [run] attitude_source")
+    r.add_argument("--no-control", action="store_true", help="apply zero dipole (uncontrolled reference run)")
+    r.add_argument("--timeout", type=_positive_float, metavar="S", help="fail the run after S s of wall time")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures (python -m sil plot DIR later)")
+    pl = sub.add_parser("plot", help="redraw the figures of a results folder from its files")
+    pl.add_argument("dir", type=Path)
+    m = sub.add_parser("mc", help="Monte Carlo over launch-error seeds (inproc, parallel processes)")
+    m.add_argument("scenario", type=Path)
+    m.add_argument("--runs", type=_positive_int, required=True)
+    m.add_argument("--out", type=Path, required=True)
+    m.add_argument("--jobs", type=_positive_int, help="parallel processes (default: CPU count)")
+    m.add_argument("--hours", type=_positive_float, help="override [run] duration_h")
+    m.add_argument("--seed", type=_seed, help="first seed (default: [run] seed)")
+    m.add_argument("--attitude-source", choices=("truth", "ekf"), help="override [run] attitude_source")
+    m.add_argument("--no-progress", action="store_true")
+    return p
+
+
+def _sigterm_to_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def _print_summary(s: dict[str, Any], out: Path) -> None:
+    c1 = s["C1_m"]
+    a = s["alpha_error_deg"]
+    def f(v: Any, fmt: str = ".2f") -> str:
+        return "n/a" if v is None else format(v, fmt)
+    print(f"transport {s['transport']}, attitude source {s['attitude_source']}, seed {s['seed']}, "
+          f"{s['sim_hours']:.2f} h simulated in {s['wall_s']:.1f} s wall (x{f(s['realtime_factor'], '.0f')})")
+    print(f"C1 {f(c1['initial'], '.3f')} m -> {f(c1['final'], '.3f')} m; converged (|C1| < {s['C1_tol_m']:g} m) "
+          f"at {f(s['converged_h'])} h")
+    print(f"alpha error p50/p95: sat1 {f(a['sat1']['p50'])}/{f(a['sat1']['p95'])} deg, "
+          f"sat2 {f(a['sat2']['p50'])}/{f(a['sat2']['p95'])} deg")
+    if "attitude_est_error_deg" in s:
+        e = s["attitude_est_error_deg"]
+        print(f"EKF attitude error p50/p95: sat1 {f(e['sat1']['p50'])}/{f(e['sat1']['p95'])} deg, "
+              f"sat2 {f(e['sat2']['p50'])}/{f(e['sat2']['p95'])} deg; converged at {f(s.get('ekf_converged_h'))} h")
+    fr = s["frames"]
+    print(f"frames tx {fr['tx']} rx {fr['rx']} bad {fr['bad']} missed ticks {fr['missed_ticks']}")
+    print(f"results: {out.resolve()}/ (summary.json, timeseries.csv, figures *.png)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from sil import scenario as S  # noqa: PLC0415
+    signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
+    try:
+        if args.cmd == "plot":
+            from sil import plots  # noqa: PLC0415
+            if not (args.dir / "timeseries.csv").exists():
+                print(f"error: {args.dir}: no timeseries.csv here (not a results folder of `python -m sil run`)",
+                      file=sys.stderr)
+                return 2
+            for p in plots.draw_all(args.dir):
+                print(p)
+            return 0
+        try:
+            scn = S.load(args.scenario).with_overrides(hours=args.hours, seed=args.seed,
+                                                      attitude_source=args.attitude_source)
+        except S.ScenarioError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        if args.cmd == "run":
+            from sil import runner  # noqa: PLC0415
+            if args.no_control:
+                scn = scn.with_overrides(control=False)
+            try:
+                res = runner.run(scn, args.out, args.transport, progress=not args.no_progress,
+                                 wall_timeout_s=args.timeout, figures=not args.no_figures)
+            except runner.RunFailed as e:
+                print(f"error: run failed: {e}", file=sys.stderr)
+                return 130 if "interrupted" in str(e) else 1
+            except ValueError as e:
+                print(f"error: {e}", file=sys.stderr)
+                return 2
+            _print_summary(res.summary, args.out)
+            return 0
+        if args.cmd == "mc":
+            from sil import mc  # noqa: PLC0415
+            agg = mc.run_mc(scn, args.runs, args.out, jobs=args.jobs, progress=not args.no_progress)
+            print((args.out / "mc_table.md").read_text(encoding="utf-8"))
+            print(f"results: {args.out.resolve()}/ (mc_summary.json, mc_runs.csv, mc_table.md, "
+                  f"mc_convergence_hist.png, runs/)")
+            return 0 if agg["failed"] == 0 else 1
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    return 2

@@ -1,0 +1,152 @@
+"""Figures of one run, drawn from the files of its results folder only.
+
+fig4_free_motion.png      free relative motion in Oxz (same launch, no control)    paper Fig. 4
+fig5_controlled_xz.png    controlled relative motion in Oxz                         paper Fig. 5
+fig6_c1.png               drift constant C1 over time                               paper Fig. 6
+fig7_alpha.png            required and actual angle to the airflow, both sats       paper Fig. 7
+fig8_dipole_sat2.png      dipole moment of satellite 2                              paper Fig. 8
+fig_att_est_error.png     per-axis attitude-estimation error with 3-sigma (EKF runs only)
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sil import results as R  # noqa: E402
+
+FIGURES = ("fig4_free_motion.png", "fig5_controlled_xz.png", "fig6_c1.png", "fig7_alpha.png",
+           "fig8_dipole_sat2.png")
+EKF_FIGURE = "fig_att_est_error.png"
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _title(summary: dict[str, Any], what: str) -> str:
+    return (f"{what}\n{summary.get('scenario', '?')} seed {summary.get('seed', '?')}, "
+            f"{summary.get('transport', '?')}, attitude {summary.get('attitude_source', '?')}")
+
+
+def _xz(ax: Any, t_h: np.ndarray, x: np.ndarray, z: np.ndarray) -> None:
+    ax.plot(x, z, lw=0.8)
+    ax.plot(x[:1], z[:1], "go", label="start")
+    ax.plot(x[-1:], z[-1:], "rs", label=f"end ({t_h[-1]:.1f} h)")
+    ax.set_xlabel("x (along-track) [m]")
+    ax.set_ylabel("z (radial) [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def draw_all(out_dir: Path) -> list[Path]:
+    """Draw every figure whose data is in out_dir; returns the paths written."""
+    out_dir = Path(out_dir)
+    ts = R.read_csv(out_dir / "timeseries.csv")
+    summary = R.read_json(out_dir / "summary.json") if (out_dir / "summary.json").exists() else {}
+    t_h = ts["t_s"] / 3600.0
+    written: list[Path] = []
+
+    free_path = out_dir / "free_motion.csv"
+    if free_path.exists():
+        fr = R.read_csv(free_path)
+        fig, ax = plt.subplots(figsize=(7, 5))
+        _xz(ax, fr["t_s"] / 3600.0, fr["x_m"], fr["z_m"])
+        ax.set_title(_title(summary, f"Free relative motion (no control), C1 = {fr['C1_m'][0]:.2f} m"), fontsize=9)
+        fig.tight_layout()
+        written.append(_save(fig, out_dir / FIGURES[0]))
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    _xz(ax, t_h, ts["x_m"], ts["z_m"])
+    ax.set_title(_title(summary, "Controlled relative motion"), fontsize=9)
+    fig.tight_layout()
+    written.append(_save(fig, out_dir / FIGURES[1]))
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(t_h, ts["C1_m"], lw=1.0, label="C1 (truth)")
+    for s in (1, 2):
+        if np.any(np.isfinite(ts[f"C1_fsw{s}_m"])):
+            ax.plot(t_h, ts[f"C1_fsw{s}_m"], lw=0.6, alpha=0.6, label=f"C1 onboard, sat {s}")
+    tol = summary.get("C1_tol_m")
+    if tol:
+        ax.axhspan(-tol, tol, color="g", alpha=0.1, label=f"|C1| < {tol:g} m")
+    conv = summary.get("converged_h")
+    if conv is not None:
+        ax.axvline(conv, color="g", ls="--", lw=0.8, label=f"converged {conv:.2f} h")
+    ax.set_xlabel("t [h]")
+    ax.set_ylabel("C1 [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(_title(summary, "Relative drift C1 = xdot/omega + 2z"), fontsize=9)
+    fig.tight_layout()
+    written.append(_save(fig, out_dir / FIGURES[2]))
+
+    fig, axs = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for s, ax in zip((1, 2), axs):
+        ax.plot(t_h, ts[f"alpha{s}_deg"], lw=0.6, label="actual (truth)")
+        ax.plot(t_h, ts[f"alpha{s}_req_deg"], lw=1.2, label="required")
+        ae = summary.get("alpha_error_deg", {}).get(f"sat{s}", {})
+        extra = f"  |error| p50 {ae['p50']:.1f}, p95 {ae['p95']:.1f} deg" if ae.get("p50") is not None else ""
+        ax.set_ylabel(f"alpha{s} [deg]")
+        ax.set_ylim(-5, 95)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+        ax.set_title(f"satellite {s}{extra}", fontsize=9)
+    axs[-1].set_xlabel("t [h]")
+    fig.suptitle(_title(summary, "Angle between airflow and long axis"), fontsize=9)
+    fig.tight_layout()
+    written.append(_save(fig, out_dir / FIGURES[3]))
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for c, name in zip("xyz", ("m2x_Am2", "m2y_Am2", "m2z_Am2")):
+        ax.plot(t_h, ts[name], lw=0.5, label=f"m{c}")
+    ax.set_xlabel("t [h]")
+    ax.set_ylabel("dipole [A m^2]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(_title(summary, "Magnetorquer dipole, satellite 2"), fontsize=9)
+    fig.tight_layout()
+    written.append(_save(fig, out_dir / FIGURES[4]))
+
+    if summary.get("attitude_source") == "ekf" or np.any(ts["ekf_status1"][np.isfinite(ts["ekf_status1"])] > 0):
+        fig, axs = plt.subplots(3, 2, figsize=(10, 7), sharex=True)
+        for col, s in enumerate((1, 2)):
+            three = 3.0 * ts[f"ekf_sigma{s}_deg"]
+            for r, c in enumerate("xyz"):
+                ax = axs[r, col]
+                ax.plot(t_h, ts[f"att_err{s}_{c}_deg"], lw=0.5, label=f"error {c}")
+                ax.plot(t_h, three, "r", lw=0.6, label="+/-3 sigma (max axis)")
+                ax.plot(t_h, -three, "r", lw=0.6)
+                ax.set_ylim(-30, 30)
+                ax.grid(True, alpha=0.3)
+                ax.set_ylabel(f"{c} [deg]")
+                if r == 0:
+                    st = summary.get("attitude_est_error_deg", {}).get(f"sat{s}", {})
+                    extra = f" |err| p50 {st['p50']:.2f}, p95 {st['p95']:.2f} deg" if st.get("p50") is not None else ""
+                    ax.set_title(f"satellite {s}{extra}", fontsize=9)
+                    ax.legend(fontsize=7, loc="upper right")
+            axs[-1, col].set_xlabel("t [h]")
+        fig.suptitle(_title(summary, "EKF attitude error (estimate vs truth, body axes)"), fontsize=9)
+        fig.tight_layout()
+        written.append(_save(fig, out_dir / EKF_FIGURE))
+    return written
+
+
+def mc_histogram(conv_h: np.ndarray, n_runs: int, path: Path, title: str) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ok = conv_h[np.isfinite(conv_h)]
+    if ok.size:
+        ax.hist(ok, bins=max(5, min(30, ok.size // 2)), color="C0", edgecolor="k")
+    ax.set_xlabel("convergence time [h]")
+    ax.set_ylabel("runs")
+    ax.set_title(f"{title}\n{ok.size}/{n_runs} runs converged", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)

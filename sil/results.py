@@ -1,0 +1,283 @@
+"""Results of one run: the time-series record, metrics, summary.json and timeseries.csv.
+
+The record is decimated (one row every `record_interval_s` of simulated time, plus the
+final state); every metric in summary.json is computed from that record, so anyone can
+recompute it from timeseries.csv (`python -m sil plot DIR --resummarise` does).
+Quaternions are (x, y, z, w), scalar last, composed as in fsw_math.c:
+A(p (x) q) = A(p) A(q), A(q) = A_body_orb.
+"""
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+# ------------------------------------------------------------------ columns
+_PER_SAT = (
+    "mode{i}", "faults{i}", "missed{i}",
+    "alpha{i}_est_deg", "C1_fsw{i}_m", "u_req{i}_m_s2",
+    "point_err{i}_deg",                       # true attitude vs the node's target attitude
+    "att_err{i}_deg", "att_err{i}_x_deg", "att_err{i}_y_deg", "att_err{i}_z_deg",  # estimate vs truth
+    "ekf_status{i}", "ekf_sigma{i}_deg",
+    "q{i}_x", "q{i}_y", "q{i}_z", "q{i}_w",   # truth A_body_orb
+    "q{i}_est_x", "q{i}_est_y", "q{i}_est_z", "q{i}_est_w",
+    "q{i}_tgt_x", "q{i}_tgt_y", "q{i}_tgt_z", "q{i}_tgt_w",
+    "w{i}_x_rad_s", "w{i}_y_rad_s", "w{i}_z_rad_s",   # truth Omega (relative to orbital frame)
+)
+COLUMNS: tuple[str, ...] = (
+    "t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "C1_m",
+    "alpha1_req_deg", "alpha1_deg", "alpha2_req_deg", "alpha2_deg",
+    "m2x_Am2", "m2y_Am2", "m2z_Am2", "m1x_Am2", "m1y_Am2", "m1z_Am2",
+) + tuple(c.format(i=i) for i in (1, 2) for c in _PER_SAT)
+COL: dict[str, int] = {c: j for j, c in enumerate(COLUMNS)}
+
+FREE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "C1_m")
+
+
+class Record:
+    """Preallocated table of rows; `next_row()` hands out the next row to fill in place."""
+
+    def __init__(self, n_rows: int, columns: Sequence[str] = COLUMNS) -> None:
+        self.columns = tuple(columns)
+        self.data = np.full((n_rows, len(self.columns)), np.nan)
+        self.n = 0
+
+    def next_row(self) -> np.ndarray:
+        if self.n >= self.data.shape[0]:   # never silently drop: grow (only if the caller miscounted)
+            self.data = np.vstack([self.data, np.full_like(self.data, np.nan)])
+        row = self.data[self.n]
+        self.n += 1
+        return row
+
+    def table(self) -> np.ndarray:
+        return self.data[: self.n]
+
+
+# ------------------------------------------------------------------ files
+def write_csv(path: Path, data: np.ndarray, columns: Sequence[str]) -> None:
+    if data.ndim != 2 or data.shape[1] != len(columns):
+        raise ValueError(f"{path}: {data.shape} data for {len(columns)} columns")
+    with open(path, "w", encoding="ascii", newline="\n") as f:
+        f.write(",".join(columns) + "\n")
+        np.savetxt(f, data, delimiter=",", fmt="%.10g")
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """Column name -> values. Raises ValueError naming the file on a malformed table."""
+    path = Path(path)
+    try:
+        with open(path, encoding="ascii") as f:
+            header = f.readline().strip().split(",")
+            if not header or header == [""]:
+                raise ValueError(f"{path}: empty file (no header line)")
+            data = np.loadtxt(f, delimiter=",", ndmin=2)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read: {e.strerror or e}") from None
+    except ValueError as e:
+        raise ValueError(f"{path}: malformed CSV: {e}") from None
+    if data.size == 0:
+        data = np.empty((0, len(header)))
+    if data.shape[1] != len(header):
+        raise ValueError(f"{path}: {data.shape[1]} values per row but {len(header)} header columns")
+    return {name: data[:, j] for j, name in enumerate(header)}
+
+
+def write_json(path: Path, obj: Mapping[str, Any]) -> None:
+    Path(path).write_text(json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read: {e.strerror or e}") from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON: {e}") from None
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, Mapping):
+        return {str(k): _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return [_jsonable(v) for v in o.tolist()]
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (float, np.floating)):
+        f = float(o)
+        return f if math.isfinite(f) else None   # JSON has no NaN: null = not available
+    if isinstance(o, Path):
+        return str(o)
+    return o
+
+
+# ------------------------------------------------------------------ quaternions
+def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """p (x) q for (..., 4) arrays, with A(p (x) q) = A(p) A(q) (fsw_quat_mul)."""
+    pv, pw = p[..., :3], p[..., 3:4]
+    qv, qw = q[..., :3], q[..., 3:4]
+    v = pw * qv + qw * pv - np.cross(pv, qv)
+    w = pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)
+    return np.concatenate([v, w], axis=-1)
+
+
+def quat_conj(q: np.ndarray) -> np.ndarray:
+    return np.concatenate([-q[..., :3], q[..., 3:4]], axis=-1)
+
+
+def quat_to_dcm(q: np.ndarray) -> np.ndarray:
+    """A(q) for (..., 4): (w^2 - |v|^2) I + 2 v v^T - 2 w [v x] (fsw_quat_to_dcm)."""
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    x, y, z, w = (q[..., k] for k in range(4))
+    a = np.empty(q.shape[:-1] + (3, 3))
+    a[..., 0, 0] = w * w + x * x - y * y - z * z
+    a[..., 0, 1] = 2 * (x * y + w * z)
+    a[..., 0, 2] = 2 * (x * z - w * y)
+    a[..., 1, 0] = 2 * (x * y - w * z)
+    a[..., 1, 1] = w * w - x * x + y * y - z * z
+    a[..., 1, 2] = 2 * (y * z + w * x)
+    a[..., 2, 0] = 2 * (x * z + w * y)
+    a[..., 2, 1] = 2 * (y * z - w * x)
+    a[..., 2, 2] = w * w - x * x - y * y + z * z
+    return a
+
+
+def attitude_error_rotvec(q_est: np.ndarray, q_true: np.ndarray) -> np.ndarray:
+    """Rotation vector (rad, body axes) of A(q_est) A(q_true)^T, i.e. of q_est (x) q_true^-1.
+
+    Small errors: A_est ~ (I - [e x]) A_true, e = this vector. Sign of q is irrelevant."""
+    q_est = q_est / np.linalg.norm(q_est, axis=-1, keepdims=True)
+    q_true = q_true / np.linalg.norm(q_true, axis=-1, keepdims=True)
+    dq = quat_mul(q_est, quat_conj(q_true))
+    dq = np.where(dq[..., 3:4] < 0, -dq, dq)          # shortest rotation
+    s = np.linalg.norm(dq[..., :3], axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, dq[..., 3:4])
+    scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
+    return dq[..., :3] * scale
+
+
+def quat_angle(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Angle (rad) of the rotation between two attitudes, in [0, pi]."""
+    return np.linalg.norm(attitude_error_rotvec(p, q), axis=-1)
+
+
+# ------------------------------------------------------------------ metrics
+def converged_time(t: np.ndarray, value: np.ndarray, tol: float) -> float | None:
+    """First time after which |value| < tol for the rest of the record; None if never.
+
+    A NaN counts as not converged. If the last sample is still outside, None."""
+    t = np.asarray(t, float)
+    bad = ~(np.abs(np.asarray(value, float)) < tol)
+    if t.size == 0 or bad[-1]:
+        return None
+    idx = np.flatnonzero(bad)
+    return float(t[0]) if idx.size == 0 else float(t[idx[-1] + 1])
+
+
+def pstats(x: np.ndarray) -> dict[str, float | None]:
+    """p50/p95 (and the sample count) of the finite values of x."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return {"p50": None, "p95": None, "n": 0}
+    p50, p95 = np.percentile(x, [50, 95])
+    return {"p50": float(p50), "p95": float(p95), "n": int(x.size)}
+
+
+def first_time(t: np.ndarray, cond: np.ndarray) -> float | None:
+    idx = np.flatnonzero(cond)
+    return float(t[idx[0]]) if idx.size else None
+
+
+def alpha_error(ts: Mapping[str, np.ndarray], sat: int, settle_s: float,
+                formation_mode: int) -> tuple[dict[str, Any], float | None]:
+    """|alpha - alpha_req| statistics for one satellite after settling.
+
+    Settling starts at max(settle_s, first time the node is in formation mode); before
+    the node computes a required angle there is nothing to compare with."""
+    t = ts["t_s"]
+    err = np.abs(ts[f"alpha{sat}_deg"] - ts[f"alpha{sat}_req_deg"])
+    t_form = first_time(t, ts[f"mode{sat}"] == formation_mode)
+    if t_form is None:
+        return {"p50": None, "p95": None, "n": 0, "from_h": None}, None
+    start = max(settle_s, t_form)
+    s = pstats(err[t >= start])
+    s["from_h"] = start / 3600.0
+    return s, t_form
+
+
+def att_est_error(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
+                  converged_status: int | None) -> dict[str, Any]:
+    """Attitude-estimation error statistics of one satellite after EKF convergence.
+
+    Two convergence times: the filter's own (first time after which ekf_status stays at
+    `converged_status`), used to start the statistics so truth does not choose the window;
+    and the truth-based one (error below tol_deg for the rest of the run), for reference."""
+    # Rows without a node answer (missed tick, the final state) carry no estimate: skip them.
+    ok = np.isfinite(ts[f"att_err{sat}_deg"]) & np.isfinite(ts[f"ekf_status{sat}"])
+    t = ts["t_s"][ok]
+    err = ts[f"att_err{sat}_deg"][ok]
+    t_truth = converged_time(t, err, tol_deg)
+    t_flag = None
+    if converged_status is not None:
+        t_flag = converged_time(t, np.where(ts[f"ekf_status{sat}"][ok] == converged_status, 0.0, 1.0), 0.5)
+    start = t_flag if t_flag is not None else t_truth
+    s = pstats(err[t >= start]) if start is not None else {"p50": None, "p95": None, "n": 0}
+    out: dict[str, Any] = dict(s)
+    out["from_h"] = None if start is None else start / 3600.0
+    out["converged_h_flag"] = None if t_flag is None else t_flag / 3600.0
+    out["converged_h_truth"] = None if t_truth is None else t_truth / 3600.0
+    out["max_deg"] = float(np.nanmax(err[t >= start])) if start is not None and np.any(t >= start) else None
+    return out
+
+
+def bounded_metrics(ts: Mapping[str, np.ndarray], orbit_s: float) -> dict[str, float | None]:
+    """Extent of the relative trajectory in the last orbit of the record (bounded = small and not growing)."""
+    t = ts["t_s"]
+    if t.size == 0:
+        return {"x_span_last_orbit_m": None, "z_span_last_orbit_m": None, "x_drift_last_orbit_m": None}
+    last = t >= t[-1] - orbit_s
+    x, z = ts["x_m"][last], ts["z_m"][last]
+    return {"x_span_last_orbit_m": float(np.ptp(x)), "z_span_last_orbit_m": float(np.ptp(z)),
+            "x_drift_last_orbit_m": float(x[-1] - x[0]),
+            "max_range_m": float(np.nanmax(np.sqrt(ts["x_m"] ** 2 + ts["y_m"] ** 2 + ts["z_m"] ** 2)))}
+
+
+def summarise(ts: Mapping[str, np.ndarray], meta: Mapping[str, Any], *, c1_tol_m: float,
+              alpha_settle_s: float, att_est_tol_deg: float, formation_mode: int,
+              ekf_converged_status: int | None, orbit_s: float) -> dict[str, Any]:
+    """summary.json content from a time-series record (dict of columns) and run metadata."""
+    t = ts["t_s"]
+    c1 = ts["C1_m"]
+    conv = converged_time(t, c1, c1_tol_m)
+    summary: dict[str, Any] = dict(meta)
+    summary["C1_m"] = {"initial": float(c1[0]) if t.size else None,
+                       "final": float(c1[-1]) if t.size else None,
+                       "max_abs": float(np.nanmax(np.abs(c1))) if t.size else None}
+    summary["C1_tol_m"] = c1_tol_m
+    summary["converged_h"] = None if conv is None else conv / 3600.0
+    alpha, form = {}, {}
+    for i in (1, 2):
+        alpha[f"sat{i}"], tf = alpha_error(ts, i, alpha_settle_s, formation_mode)
+        form[f"sat{i}"] = None if tf is None else tf / 3600.0
+    summary["alpha_error_deg"] = alpha
+    summary["formation_mode_from_h"] = form
+    point = {}
+    for i in (1, 2):
+        fh = alpha[f"sat{i}"]["from_h"]
+        point[f"sat{i}"] = pstats(ts[f"point_err{i}_deg"][t >= (math.inf if fh is None else fh * 3600.0)])
+    summary["pointing_error_deg"] = point
+    if meta.get("attitude_source") == "ekf":
+        summary["attitude_est_error_deg"] = {
+            f"sat{i}": att_est_error(ts, i, att_est_tol_deg, ekf_converged_status) for i in (1, 2)}
+        conv_ekf = [summary["attitude_est_error_deg"][f"sat{i}"]["converged_h_flag"] for i in (1, 2)]
+        summary["ekf_converged_h"] = None if None in conv_ekf else max(conv_ekf)
+    summary["trajectory"] = bounded_metrics(ts, orbit_s)
+    summary["metrics_from"] = (f"decimated record (timeseries.csv, every {meta.get('record_interval_s')} s "
+                               "of simulated time, plus the final state)")
+    return summary

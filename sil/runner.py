@@ -1,0 +1,376 @@
+"""Lockstep scheduler: one closed-loop run of a scenario.
+
+Per control cycle k (t = k dt):
+    s = plant.sensors()                          # torquers off: measure first
+    inputs[i] <- s (attitude frames only when attitude_source = truth)
+    outs = transport.exchange(k, t, inputs)      # every node runs exactly one cycle
+    dipole[i] = outs[i].dipole_Am2, or ZERO when node i missed the tick (counted; a node
+                silent `max_consecutive_misses` cycles in a row fails the run)
+    plant.step(dipole, dt)                       # dipoles held while the plant integrates
+
+A row of the record is written every `record_interval_s` (truth sampled before the step,
+with the outputs of that same cycle) and once more for the final state.
+
+The transport is a context manager that reaps its node processes; the loop runs inside
+it, so close() runs on normal exit, exceptions, Ctrl-C (KeyboardInterrupt), SIGTERM (the
+CLI turns it into an exception) and the wall-clock timeout.
+"""
+from __future__ import annotations
+
+import math
+import os
+import platform
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sil import results as R
+from sil.scenario import Scenario
+
+FSW_MODE_FORMATION = 3       # fsw_mode_t (fsw/include/fsw_cycle.h)
+RAD2DEG = 180.0 / math.pi
+PROGRESS_EVERY = 600         # cycles between progress-bar updates (10 simulated minutes at 1 s)
+
+
+class RunFailed(RuntimeError):
+    """The run could not complete; the message says why. Partial results are on disk."""
+
+
+@dataclass
+class RunOutcome:
+    summary: dict[str, Any]
+    out_dir: Path
+
+
+def vcan_available(ifname: str = "vcan0") -> bool:
+    return Path("/sys/class/net", ifname).exists()
+
+
+def resolve_transport(kind: str) -> str:
+    if kind == "auto":
+        return "vcan" if vcan_available() else "inproc"
+    if kind not in ("vcan", "inproc"):
+        raise ValueError(f"--transport must be vcan, inproc or auto, got {kind!r}")
+    return kind
+
+
+# ------------------------------------------------------------------ factories (replaced by fakes in tests)
+def default_plant_factory(scn: Scenario) -> tuple[Any, Any]:
+    """(PlantConfig, FormationPlant) for the scenario, seeded from scn.seed."""
+    from sim.plant import FormationPlant, PlantConfig  # noqa: PLC0415
+    try:
+        cfg = PlantConfig.from_dict(scn.plant_dict())
+    except (TypeError, ValueError, KeyError) as e:
+        raise RunFailed(f"{scn.path}: [plant] rejected by sim.plant.PlantConfig: {e}") from None
+    return cfg, FormationPlant(cfg, np.random.default_rng(scn.seed))
+
+
+def default_transport_factory(kind: str, node_configs: list[dict[str, float]], log_path: Path) -> Any:
+    from sil.transport import open_transport  # noqa: PLC0415
+    return open_transport(kind, node_configs, log_path)
+
+
+def derived_node_config(plant_cfg: Any) -> dict[str, float]:
+    """Node config values that must match the plant (the onboard models of the same spacecraft).
+
+    Each entry is taken from the PlantConfig attribute of that meaning when it exists."""
+    mapping = {
+        "m_max_Am2": ("m_max_Am2",),
+        "guid_rho_kg_m3": ("rho_kg_m3",),
+        "guid_Ca": ("Ca", "drag_coeff", "c_d"),
+        "guid_dS_m2": ("dS_m2", "delta_S_m2"),
+        "guid_mass_kg": ("mass_kg",),
+        "earth_rot_angle0_rad": ("earth_rot_angle0_rad",),
+    }
+    out: dict[str, float] = {}
+    for key, names in mapping.items():
+        for n in names:
+            v = getattr(plant_cfg, n, None)
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                out[key] = float(v)
+                break
+    return out
+
+
+def _node_inputs_cls() -> Any:
+    from sil.transport import NodeInputs  # noqa: PLC0415
+    return NodeInputs
+
+
+def _free_motion(plant_cfg: Any, scn: Scenario, n_rows: int) -> np.ndarray | None:
+    """Fig. 4: the same launch, no control (sim's free-motion option), sampled like the record."""
+    try:
+        from sim import plant as P  # noqa: PLC0415
+    except ImportError:
+        return None
+    t_grid = np.arange(n_rows) * scn.record_interval_s
+    t_grid = np.append(t_grid[t_grid < scn.duration_s], scn.duration_s)
+    fn = getattr(P, "free_relative_motion", None)
+    if fn is None:
+        return None
+    t, rp, rv = fn(plant_cfg, scn.seed, t_grid)
+    rp, rv = np.asarray(rp, float), np.asarray(rv, float)
+    r0 = np.linalg.norm(np.asarray(getattr(plant_cfg, "r0_m", np.nan), float))
+    omega = _omega_from_cfg(plant_cfg) if not math.isfinite(r0) else math.sqrt(3.986004418e14 / r0 ** 3)
+    c1 = rv[:, 0] / omega + 2.0 * rp[:, 2]
+    return np.column_stack([np.asarray(t, float), rp, rv, c1])
+
+
+def _omega_from_cfg(plant_cfg: Any) -> float:
+    from sim import hcw  # noqa: PLC0415
+    fn = getattr(hcw, "mean_motion", None)
+    if fn is not None:
+        return float(fn(plant_cfg))
+    alt = float(getattr(plant_cfg, "altitude_m"))
+    return math.sqrt(3.986004418e14 / (6378137.0 + alt) ** 3)
+
+
+# ------------------------------------------------------------------ the loop
+def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool = True,
+        wall_timeout_s: float | None = None, figures: bool = True,
+        plant_factory: Callable[[Scenario], tuple[Any, Any]] = default_plant_factory,
+        transport_factory: Callable[[str, list[dict[str, float]], Path], Any] = default_transport_factory,
+        node_inputs_cls: Callable[..., Any] | None = None,
+        ekf_converged_status: int | None = None) -> RunOutcome:
+    """Run the scenario closed loop and write the results folder. Raises RunFailed."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    kind = resolve_transport(transport)
+    plant_cfg, plant = plant_factory(scn)
+    derived = derived_node_config(plant_cfg)
+    node_cfgs = scn.node_configs(derived)
+    NodeInputs = node_inputs_cls or _node_inputs_cls()
+    if ekf_converged_status is None:
+        ekf_converged_status = _ekf_converged_code()
+
+    n = scn.n_cycles
+    dt = scn.control_period_s
+    rec_every = scn.record_every
+    n_rows = (n - 1) // rec_every + 2                 # every rec_every-th cycle + the final state
+    rec = R.Record(n_rows)
+    C = R.COL
+    misses = [0, 0]
+    consec = [0, 0]
+    max_consec = scn.max_consecutive_misses
+    truth_src = scn.attitude_source == "truth"
+    control = scn.control
+    dip = np.zeros((2, 3))
+    log_path = out_dir / "can.log"
+    error: str | None = None
+    t_wall0 = time.perf_counter()
+    k = 0
+    tr_name = kind
+    stats: dict[str, Any] = {}
+    bar = _progress_bar(scn, progress)
+    s0 = plant.sensors()
+    omega = float(np.linalg.norm(np.cross(s0.r_eci_m[0], s0.v_eci_m_s[0])) / np.dot(s0.r_eci_m[0], s0.r_eci_m[0]))
+    inputs = [NodeInputs(mag_body_T=s0.mag_body_T[i], mag_new=True, r_eci_m=s0.r_eci_m[i],
+                         v_eci_m_s=s0.v_eci_m_s[i], gnss_new=True, rel_pos_m=s0.rel_pos_m,
+                         rel_vel_m_s=s0.rel_vel_m_s, rel_new=True, q_body_orb=None,
+                         rate_body_orb_rad_s=None) for i in range(2)]
+    deadline = None if wall_timeout_s is None else time.monotonic() + wall_timeout_s
+    try:
+        with transport_factory(kind, node_cfgs, log_path) as tr:
+            tr_name = getattr(tr, "name", kind)
+            exchange = tr.exchange
+            sensors = plant.sensors
+            step = plant.step
+            mag_every, gnss_every, rel_every = scn.mag_every, scn.gnss_every, scn.rel_every
+            in1, in2 = inputs
+            s = s0
+            for k in range(n):
+                t = k * dt
+                if k:
+                    s = sensors()
+                mag_new = k % mag_every == 0
+                gnss_new = k % gnss_every == 0
+                rel_new = k % rel_every == 0
+                mv = s.mag_valid
+                for i, inp in ((0, in1), (1, in2)):
+                    inp.mag_body_T = s.mag_body_T[i]
+                    inp.mag_new = mag_new and bool(mv[i])
+                    inp.r_eci_m = s.r_eci_m[i]
+                    inp.v_eci_m_s = s.v_eci_m_s[i]
+                    inp.gnss_new = gnss_new
+                    inp.rel_pos_m = s.rel_pos_m
+                    inp.rel_vel_m_s = s.rel_vel_m_s
+                    inp.rel_new = rel_new
+                    if truth_src:
+                        inp.q_body_orb = s.q_body_orb[i]
+                        inp.rate_body_orb_rad_s = s.rate_body_orb_rad_s[i]
+                outs = exchange(k, t, inputs)
+                for i in (0, 1):
+                    o = outs[i]
+                    if o is None:
+                        dip[i] = 0.0
+                        misses[i] += 1
+                        consec[i] += 1
+                        if consec[i] >= max_consec:
+                            raise RunFailed(
+                                f"node {i + 1} silent: no answer to {consec[i]} consecutive ticks "
+                                f"(cycles {k - consec[i] + 1}..{k}, t = {t:.0f} s); "
+                                f"max_consecutive_misses = {max_consec}")
+                    else:
+                        consec[i] = 0
+                        if control:
+                            dip[i] = o.dipole_Am2
+                if k % rec_every == 0:
+                    _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses)
+                if k % PROGRESS_EVERY == 0 and k:
+                    if bar is not None:
+                        el = time.perf_counter() - t_wall0
+                        bar.update(t - bar.n)
+                        bar.set_postfix_str(f"RTF {t / el:6.0f}x  C1 {rec.data[rec.n - 1, C['C1_m']]:+8.3f} m",
+                                            refresh=False)
+                    if deadline is not None and time.monotonic() > deadline:
+                        raise RunFailed(f"wall-clock timeout: {wall_timeout_s:g} s elapsed at simulated "
+                                        f"t = {t:.0f} s of {scn.duration_s:.0f} s")
+                step(dip, dt)
+            k = n
+            _record_row(rec.next_row(), C, n * dt, plant.truth(), None, None, misses)
+            stats = dict(tr.stats())
+            if bar is not None:
+                bar.update(n * dt - bar.n)
+    except RunFailed as e:
+        error = str(e)
+    except KeyboardInterrupt:
+        error = f"interrupted (Ctrl-C or SIGTERM) at cycle {k}, t = {k * dt:.0f} s"
+    except Exception as e:  # noqa: BLE001  (node died, transport error, plant error: all end the run cleanly)
+        error = f"{type(e).__name__}: {e} (at cycle {k}, t = {k * dt:.0f} s)"
+    finally:
+        if bar is not None:
+            bar.close()
+    wall_s = time.perf_counter() - t_wall0
+    sim_s = k * dt
+
+    table = rec.table()
+    _derive_columns(table, C)
+    R.write_csv(out_dir / "timeseries.csv", table, R.COLUMNS)
+    free = None
+    if error is None:
+        free = _free_motion(plant_cfg, scn, n_rows)
+        if free is not None:
+            R.write_csv(out_dir / "free_motion.csv", free, R.FREE_COLUMNS)
+    ts = {c: table[:, j] for j, c in enumerate(R.COLUMNS)}
+    meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_path)
+    summary = R.summarise(ts, meta, c1_tol_m=scn.c1_tol_m, alpha_settle_s=scn.alpha_settle_s,
+                          att_est_tol_deg=scn.att_est_tol_deg, formation_mode=FSW_MODE_FORMATION,
+                          ekf_converged_status=ekf_converged_status, orbit_s=2 * math.pi / omega)
+    R.write_json(out_dir / "summary.json", summary)
+    _write_config(out_dir, scn, plant_cfg, node_cfgs)
+    if figures and table.shape[0] > 1:
+        from sil import plots  # noqa: PLC0415  (matplotlib import is slow; only when drawing)
+        plots.draw_all(out_dir)
+    if error is not None:
+        raise RunFailed(f"{error}; partial results in {out_dir}")
+    return RunOutcome(summary, out_dir)
+
+
+def _ekf_converged_code() -> int | None:
+    try:
+        from sil import can_defs  # noqa: PLC0415
+    except ImportError:
+        return None
+    v = getattr(can_defs, "EKF_STATUS_CONVERGED", None)
+    return int(v) if v is not None else None
+
+
+def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: Any, dip: Any,
+                misses: list[int]) -> None:
+    row[C["t_s"]] = t
+    row[C["x_m"]:C["x_m"] + 3] = tru.rel_pos_m
+    row[C["vx_m_s"]:C["vx_m_s"] + 3] = tru.rel_vel_m_s
+    row[C["C1_m"]] = tru.c1_m
+    a = tru.alpha_rad
+    row[C["alpha1_deg"]] = a[0] * RAD2DEG
+    row[C["alpha2_deg"]] = a[1] * RAD2DEG
+    if dip is not None:
+        row[C["m1x_Am2"]:C["m1x_Am2"] + 3] = dip[0]
+        row[C["m2x_Am2"]:C["m2x_Am2"] + 3] = dip[1]
+    q, w = tru.q_body_orb, tru.rate_body_orb_rad_s
+    for i in (0, 1):
+        s = i + 1
+        row[C[f"q{s}_x"]:C[f"q{s}_x"] + 4] = q[i]
+        row[C[f"w{s}_x_rad_s"]:C[f"w{s}_x_rad_s"] + 3] = w[i]
+        row[C[f"missed{s}"]] = misses[i]
+        o = outs[i] if outs is not None else None
+        if o is None:
+            continue
+        row[C[f"alpha{s}_req_deg"]] = o.alpha_req_rad * RAD2DEG
+        row[C[f"mode{s}"]] = o.mode
+        row[C[f"faults{s}"]] = o.faults
+        row[C[f"alpha{s}_est_deg"]] = o.alpha_est_rad * RAD2DEG
+        row[C[f"C1_fsw{s}_m"]] = o.c1_m
+        row[C[f"u_req{s}_m_s2"]] = o.u_req_m_s2
+        row[C[f"ekf_status{s}"]] = o.ekf_status
+        row[C[f"ekf_sigma{s}_deg"]] = o.ekf_sigma_att_rad * RAD2DEG
+        row[C[f"q{s}_est_x"]:C[f"q{s}_est_x"] + 4] = o.q_est_orb
+        row[C[f"q{s}_tgt_x"]:C[f"q{s}_tgt_x"] + 4] = o.q_target_orb
+
+
+def _derive_columns(table: np.ndarray, C: dict[str, int]) -> None:
+    """Columns computed once over the whole record (vectorised): attitude errors."""
+    if table.shape[0] == 0:
+        return
+    for s in (1, 2):
+        q = table[:, C[f"q{s}_x"]:C[f"q{s}_x"] + 4]
+        qe = table[:, C[f"q{s}_est_x"]:C[f"q{s}_est_x"] + 4]
+        qt = table[:, C[f"q{s}_tgt_x"]:C[f"q{s}_tgt_x"] + 4]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            e = R.attitude_error_rotvec(qe, q) * RAD2DEG
+            table[:, C[f"att_err{s}_x_deg"]:C[f"att_err{s}_x_deg"] + 3] = e
+            table[:, C[f"att_err{s}_deg"]] = np.linalg.norm(e, axis=1)
+            table[:, C[f"point_err{s}_deg"]] = R.quat_angle(q, qt) * RAD2DEG
+
+
+def _progress_bar(scn: Scenario, enabled: bool) -> Any:
+    if not enabled:
+        return None
+    from tqdm import tqdm  # noqa: PLC0415
+    return tqdm(total=scn.duration_s, unit="s", unit_scale=False, desc=f"{scn.name} sim",
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s sim [{elapsed}<{remaining}] {postfix}",
+                mininterval=0.5)
+
+
+def _meta(scn: Scenario, tr_name: str, wall_s: float, sim_s: float, stats: dict[str, Any],
+          misses: list[int], node_cfgs: list[dict[str, float]], error: str | None, log_path: Path) -> dict[str, Any]:
+    frames = {"tx": stats.get("tx"), "rx": stats.get("rx"), "bad": stats.get("bad"),
+              "missed_ticks": stats.get("missed_ticks", sum(misses))}
+    return {
+        "status": "ok" if error is None else "failed",
+        "error": error,
+        "scenario": scn.name,
+        "scenario_file": str(scn.path),
+        "seed": scn.seed,
+        "transport": tr_name,
+        "attitude_source": scn.attitude_source,
+        "control": scn.control,
+        "sim_hours": sim_s / 3600.0,
+        "requested_hours": scn.duration_s / 3600.0,
+        "control_period_s": scn.control_period_s,
+        "record_interval_s": scn.record_interval_s,
+        "wall_s": wall_s,
+        "realtime_factor": sim_s / wall_s if wall_s > 0 else None,
+        "frames": frames,
+        "missed_ticks_per_node": {"sat1": misses[0], "sat2": misses[1]},
+        "missed_tick_policy": "zero dipole for that cycle",
+        "can_log": log_path.name if log_path.exists() else None,
+        "host": {"python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count()},
+    }
+
+
+def _write_config(out_dir: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[dict[str, float]]) -> None:
+    """What ran: the scenario file verbatim, the resolved plant config and node configs."""
+    try:
+        shutil.copyfile(scn.path, out_dir / "scenario.toml")
+    except (OSError, shutil.SameFileError):
+        pass
+    import dataclasses  # noqa: PLC0415
+    plant = dataclasses.asdict(plant_cfg) if dataclasses.is_dataclass(plant_cfg) else dict(getattr(plant_cfg, "__dict__", {}))
+    R.write_json(out_dir / "config.json", {"plant": plant, "nodes": node_cfgs,
+                                           "seed": scn.seed, "duration_s": scn.duration_s})

@@ -1,0 +1,373 @@
+"""Scenario files (TOML): load, validate, and turn into plant and node configs.
+
+A scenario has five tables (see docs/sil.md for the full reference):
+
+    [run]      name, seed, duration_h, control_period_s, attitude_source, ...
+    [metrics]  C1_tol_m, alpha_settle_h, att_est_tol_deg
+    [sensors]  sample periods of the magnetometer, GNSS and inter-satellite link
+    [plant]    fields of sim.plant.PlantConfig (checked against its dataclass fields)
+    [fsw]      flight-node config keys for both nodes (fsw_cycle_config_set names);
+               [fsw.sat1] / [fsw.sat2] override them per node
+
+Every error names the file, the table and the key, and says what was expected.
+Unknown keys are rejected everywhere except [fsw], whose key set lives in the
+flight library (the transport rejects an unknown key when it configures a node).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+ATTITUDE_SOURCES = {"truth": 0, "ekf": 1}
+# Node keys the harness sets itself from [run]; a scenario must not set them in [fsw].
+HARNESS_NODE_KEYS = ("node_id", "dt_s", "att_source")
+
+
+class ScenarioError(ValueError):
+    """A scenario file is unreadable or holds a bad value; the message names file and key."""
+
+
+# ---------------------------------------------------------------- field specs
+@dataclass(frozen=True)
+class _Spec:
+    kind: type                       # float, int, bool or str
+    default: Any                     # None = required
+    check: Callable[[Any], str | None] | None = None   # returns an error text or None
+    doc: str = ""
+
+
+def _positive(v: float) -> str | None:
+    return None if v > 0 else "must be > 0"
+
+
+def _non_negative(v: float) -> str | None:
+    return None if v >= 0 else "must be >= 0"
+
+
+def _one_of(*choices: str) -> Callable[[Any], str | None]:
+    def check(v: str) -> str | None:
+        return None if v in choices else f"must be one of {', '.join(map(repr, choices))}"
+    return check
+
+
+def _int_range(lo: int, hi: int) -> Callable[[Any], str | None]:
+    def check(v: int) -> str | None:
+        return None if lo <= v <= hi else f"must be in [{lo}, {hi}]"
+    return check
+
+
+_RUN: dict[str, _Spec] = {
+    "name": _Spec(str, None, doc="scenario name, copied into summary.json"),
+    "description": _Spec(str, "", doc="free text"),
+    "seed": _Spec(int, None, _int_range(0, 2**63 - 1), "seed of the plant's numpy Generator (launch errors, noise)"),
+    "duration_h": _Spec(float, None, _positive, "simulated duration"),
+    "control_period_s": _Spec(float, None, _positive, "flight cycle period = plant step"),
+    "attitude_source": _Spec(str, None, _one_of(*ATTITUDE_SOURCES), "truth (star-tracker frames) or ekf"),
+    "record_interval_s": _Spec(float, 10.0, _positive, "time-series decimation (multiple of control_period_s)"),
+    "max_consecutive_misses": _Spec(int, 5, _int_range(1, 1_000_000),
+                                    "a node silent this many cycles in a row fails the run"),
+    "control": _Spec(bool, True, doc="false: node commands are recorded but zero dipole is applied"),
+}
+_METRICS: dict[str, _Spec] = {
+    "C1_tol_m": _Spec(float, 1.0, _positive, "converged_h: |C1| below this for the rest of the run"),
+    "alpha_settle_h": _Spec(float, 1.0, _non_negative,
+                            "alpha error statistics start at max(this, first formation-mode time)"),
+    "att_est_tol_deg": _Spec(float, 10.0, _positive,
+                             "EKF truth-based convergence: error below this for the rest of the run"),
+}
+_SENSORS: dict[str, _Spec] = {
+    "mag_period_s": _Spec(float, None, _positive, "magnetometer sample period (default: control period)"),
+    "gnss_period_s": _Spec(float, None, _positive, "GNSS orbit/time frame period (default: control period)"),
+    "rel_period_s": _Spec(float, None, _positive, "inter-satellite relative state period (default: control period)"),
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    path: Path
+    name: str
+    description: str
+    seed: int
+    duration_s: float
+    control_period_s: float
+    attitude_source: str
+    record_interval_s: float
+    max_consecutive_misses: int
+    control: bool
+    c1_tol_m: float
+    alpha_settle_s: float
+    att_est_tol_deg: float
+    mag_every: int           # sensor periods in control cycles
+    gnss_every: int
+    rel_every: int
+    plant: Mapping[str, Any] = field(default_factory=dict)    # raw [plant] table
+    fsw_common: Mapping[str, float] = field(default_factory=dict)
+    fsw_per_node: tuple[Mapping[str, float], Mapping[str, float]] = ({}, {})
+
+    @property
+    def n_cycles(self) -> int:
+        return int(round(self.duration_s / self.control_period_s))
+
+    @property
+    def record_every(self) -> int:
+        return int(round(self.record_interval_s / self.control_period_s))
+
+    def with_overrides(self, hours: float | None = None, seed: int | None = None,
+                       attitude_source: str | None = None, control: bool | None = None) -> Scenario:
+        """Copy with CLI overrides applied; values are validated like the file's."""
+        changes: dict[str, Any] = {}
+        where = f"{self.path}: command-line override"
+        if hours is not None:
+            if not (isinstance(hours, (int, float)) and math.isfinite(hours) and hours > 0):
+                raise ScenarioError(f"{where} --hours: must be a finite number > 0, got {hours!r}")
+            changes["duration_s"] = float(hours) * 3600.0
+            _check_multiple(changes["duration_s"], self.control_period_s, f"{where} --hours")
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+                raise ScenarioError(f"{where} --seed: must be an integer in [0, 2^63), got {seed!r}")
+            changes["seed"] = seed
+        if attitude_source is not None:
+            if attitude_source not in ATTITUDE_SOURCES:
+                raise ScenarioError(f"{where} attitude_source: must be truth or ekf, got {attitude_source!r}")
+            changes["attitude_source"] = attitude_source
+        if control is not None:
+            changes["control"] = bool(control)
+        return dataclasses.replace(self, **changes)
+
+    def plant_dict(self) -> dict[str, Any]:
+        return dict(self.plant)
+
+    def node_configs(self, derived: Mapping[str, float] | None = None) -> list[dict[str, float]]:
+        """Config key -> value for node 1 and node 2.
+
+        Order of precedence (last wins): `derived` (values the harness derives from the
+        plant so the onboard models match the truth: drag parameters, m_max, Earth
+        rotation angle), then [fsw], then [fsw.satN], then the harness keys
+        node_id, dt_s, att_source from [run]."""
+        out = []
+        for i in range(2):
+            cfg: dict[str, float] = dict(derived or {})
+            cfg.update(self.fsw_common)
+            cfg.update(self.fsw_per_node[i])
+            cfg["node_id"] = float(i + 1)
+            cfg["dt_s"] = float(self.control_period_s)
+            cfg["att_source"] = float(ATTITUDE_SOURCES[self.attitude_source])
+            out.append(cfg)
+        return out
+
+
+# ---------------------------------------------------------------- loading
+def _check_multiple(value: float, period: float, where: str) -> int:
+    n = value / period
+    k = int(round(n))
+    if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
+        raise ScenarioError(f"{where}: {value:g} s must be a whole multiple (>= 1) of control_period_s = {period:g} s")
+    return k
+
+
+def _coerce(value: Any, spec: _Spec, where: str) -> Any:
+    if spec.kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{where}: must be a number, got {type(value).__name__} {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ScenarioError(f"{where}: must be finite, got {value!r}")
+    elif spec.kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{where}: must be an integer, got {type(value).__name__} {value!r}")
+    elif spec.kind is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{where}: must be true or false, got {type(value).__name__} {value!r}")
+    elif spec.kind is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{where}: must be a string, got {type(value).__name__} {value!r}")
+    if spec.check is not None:
+        err = spec.check(value)
+        if err:
+            raise ScenarioError(f"{where}: {err}, got {value!r}")
+    return value
+
+
+def _table(doc: Mapping[str, Any], name: str, specs: dict[str, _Spec], path: Path,
+           required: bool = True) -> dict[str, Any]:
+    raw = doc.get(name)
+    if raw is None:
+        if required:
+            raise ScenarioError(f"{path}: missing table [{name}]")
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path}: [{name}] must be a table, got {type(raw).__name__}")
+    unknown = sorted(set(raw) - set(specs))
+    if unknown:
+        raise ScenarioError(f"{path}: [{name}] unknown key(s) {', '.join(unknown)}; "
+                            f"allowed: {', '.join(sorted(specs))}")
+    out: dict[str, Any] = {}
+    for key, spec in specs.items():
+        where = f"{path}: [{name}] {key}"
+        if key in raw:
+            out[key] = _coerce(raw[key], spec, where)
+        elif spec.default is None and required:
+            raise ScenarioError(f"{where}: required key missing ({spec.doc})")
+        else:
+            out[key] = spec.default
+    return out
+
+
+def _fsw_values(raw: Any, where: str) -> dict[str, float]:
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: must be a table of key = number, got {type(raw).__name__}")
+    out: dict[str, float] = {}
+    for key, value in raw.items():
+        w = f"{where} {key}"
+        if key in HARNESS_NODE_KEYS:
+            raise ScenarioError(f"{w}: set by the harness from [run] (control_period_s, attitude_source); "
+                                "remove it from the scenario")
+        if isinstance(value, bool):
+            value = 1.0 if value else 0.0
+        if not isinstance(value, (int, float)):
+            raise ScenarioError(f"{w}: must be a number, got {type(value).__name__} {value!r}")
+        if not math.isfinite(float(value)):
+            raise ScenarioError(f"{w}: must be finite, got {value!r}")
+        if len(key) > 63 or not key.replace("_", "").isalnum():
+            raise ScenarioError(f"{w}: not a valid config key name (letters, digits, _; <= 63 chars)")
+        out[key] = float(value)
+    return out
+
+
+def _plant_table(raw: Any, path: Path, plant_fields: Mapping[str, Any] | None) -> dict[str, Any]:
+    where = f"{path}: [plant]"
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where} must be a table, got {type(raw).__name__}")
+    if plant_fields is None:
+        return dict(raw)
+    unknown = sorted(set(raw) - set(plant_fields))
+    if unknown:
+        raise ScenarioError(f"{where} unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(plant_fields))}")
+    for key, value in raw.items():
+        _check_like(value, plant_fields[key], f"{where} {key}")
+    return dict(raw)
+
+
+def _check_like(value: Any, default: Any, where: str) -> None:
+    """The value must have the shape and type of the PlantConfig field's default."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{where}: must be true or false, got {value!r}")
+    elif isinstance(default, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{where}: must be a number, got {type(value).__name__} {value!r}")
+        if isinstance(default, int) and not isinstance(value, int):
+            raise ScenarioError(f"{where}: must be an integer, got {value!r}")
+        if not math.isfinite(float(value)):
+            raise ScenarioError(f"{where}: must be finite, got {value!r}")
+    elif isinstance(default, str):
+        if not isinstance(value, str):
+            raise ScenarioError(f"{where}: must be a string, got {value!r}")
+    elif isinstance(default, (tuple, list)):
+        if not isinstance(value, list):
+            raise ScenarioError(f"{where}: must be an array of {len(default)} values, got {value!r}")
+        if len(value) != len(default):
+            raise ScenarioError(f"{where}: must have {len(default)} elements, got {len(value)}")
+        for j, (v, d) in enumerate(zip(value, default)):
+            _check_like(v, d, f"{where}[{j}]")
+
+
+def plant_field_defaults() -> dict[str, Any] | None:
+    """Field name -> default of sim.plant.PlantConfig, or None if sim is not importable."""
+    try:
+        from sim.plant import PlantConfig  # noqa: PLC0415  (optional at validation time)
+    except ImportError:
+        return None
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(PlantConfig):
+        if f.default is not dataclasses.MISSING:
+            out[f.name] = f.default
+        elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+            out[f.name] = f.default_factory()  # type: ignore[misc]
+        else:
+            out[f.name] = None
+    return out
+
+
+def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True) -> Scenario:
+    """Read and validate a scenario file.
+
+    plant_fields: mapping field -> default used to check [plant] (True: take them from
+    sim.plant.PlantConfig; None/False: accept [plant] as is and let PlantConfig check it)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read scenario file: {e.strerror or e}") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    return from_dict(doc, path, plant_fields)
+
+
+def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
+              plant_fields: Mapping[str, Any] | None | bool = True) -> Scenario:
+    path = Path(path)
+    known = {"run", "metrics", "sensors", "plant", "fsw"}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise ScenarioError(f"{path}: unknown table(s)/key(s) {', '.join(unknown)}; allowed tables: "
+                            f"{', '.join(sorted(known))}")
+    run = _table(doc, "run", _RUN, path)
+    met = _table(doc, "metrics", _METRICS, path, required=False)
+    sen = _table(doc, "sensors", _SENSORS, path, required=False)
+
+    dt = run["control_period_s"]
+    duration_s = run["duration_h"] * 3600.0
+    _check_multiple(duration_s, dt, f"{path}: [run] duration_h")
+    _check_multiple(run["record_interval_s"], dt, f"{path}: [run] record_interval_s")
+    every = {}
+    for key in ("mag", "gnss", "rel"):
+        p = sen[f"{key}_period_s"]
+        every[key] = 1 if p is None else _check_multiple(p, dt, f"{path}: [sensors] {key}_period_s")
+
+    if plant_fields is True:
+        plant_fields = plant_field_defaults()
+    elif plant_fields is False:
+        plant_fields = None
+    plant = _plant_table(doc.get("plant"), path, plant_fields)
+
+    fsw_raw = doc.get("fsw", {})
+    if not isinstance(fsw_raw, dict):
+        raise ScenarioError(f"{path}: [fsw] must be a table, got {type(fsw_raw).__name__}")
+    common_raw = {k: v for k, v in fsw_raw.items() if not isinstance(v, dict)}
+    subs = {k: v for k, v in fsw_raw.items() if isinstance(v, dict)}
+    bad_subs = sorted(set(subs) - {"sat1", "sat2"})
+    if bad_subs:
+        raise ScenarioError(f"{path}: [fsw] unknown sub-table(s) {', '.join('fsw.' + b for b in bad_subs)}; "
+                            "allowed: [fsw.sat1], [fsw.sat2]")
+    common = _fsw_values(common_raw, f"{path}: [fsw]")
+    per = (_fsw_values(subs.get("sat1", {}), f"{path}: [fsw.sat1]"),
+           _fsw_values(subs.get("sat2", {}), f"{path}: [fsw.sat2]"))
+
+    return Scenario(
+        path=path, name=run["name"], description=run["description"], seed=run["seed"],
+        duration_s=duration_s, control_period_s=dt, attitude_source=run["attitude_source"],
+        record_interval_s=run["record_interval_s"], max_consecutive_misses=run["max_consecutive_misses"],
+        control=run["control"], c1_tol_m=met["C1_tol_m"], alpha_settle_s=met["alpha_settle_h"] * 3600.0,
+        att_est_tol_deg=met["att_est_tol_deg"], mag_every=every["mag"], gnss_every=every["gnss"],
+        rel_every=every["rel"], plant=plant, fsw_common=common, fsw_per_node=per)
+
+
+def reference() -> str:
+    """Markdown table of the [run], [metrics], [sensors] keys (for docs/sil.md)."""
+    lines = ["| table | key | type | default | meaning |", "| --- | --- | --- | --- | --- |"]
+    for tname, specs in (("run", _RUN), ("metrics", _METRICS), ("sensors", _SENSORS)):
+        for key, s in specs.items():
+            d = "required" if s.default is None and tname != "sensors" else (
+                "control period" if s.default is None else repr(s.default))
+            lines.append(f"| [{tname}] | `{key}` | {s.kind.__name__} | {d} | {s.doc} |")
+    return "\n".join(lines)
