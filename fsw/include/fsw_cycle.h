@@ -53,4 +53,87 @@ typedef struct {
     fsw_real_t ekf_sigma_att_rad; /* 1-sigma attitude uncertainty (max axis); 0 when not used */
 } fsw_cycle_out_t;
 
+/* ---- configuration and state (fsw-core) ---------------------------------
+ * Included after the enums and in/out structs above: the module headers do
+ * not include this one, so there is no include cycle. */
+#include "fsw_magfilter.h"
+#include "fsw_bdot.h"
+#include "fsw_pd.h"
+#include "fsw_guidance.h"
+#include "fsw_modes.h"
+
+typedef struct {
+    uint8_t node_id;              /* 1 or 2: satellite 1 or 2 of the pair */
+    uint8_t att_source;           /* fsw_att_source_t */
+    fsw_real_t dt_s;              /* control period (mode timers, attitude hold) */
+    fsw_real_t m_max_Am2;         /* torquer limit; copied into bdot and pd at init */
+    fsw_real_t earth_rot_angle0_rad; /* theta(0) for the onboard field model (EKF) */
+    /* Age limits, in cycles since the last accepted sample. */
+    uint32_t mag_age_max_cycles;
+    uint32_t att_age_max_cycles;
+    uint32_t gnss_age_max_cycles;
+    uint32_t rel_age_max_cycles;
+    /* Plausibility of the inputs. */
+    fsw_real_t att_rate_max_rad_s;   /* |Omega| of an attitude frame */
+    fsw_real_t att_qnorm_tol;        /* accepted | |q| - 1 | before normalising */
+    fsw_real_t gnss_r_min_m, gnss_r_max_m;
+    fsw_real_t gnss_v_min_m_s, gnss_v_max_m_s;
+    fsw_real_t rel_pos_max_m, rel_vel_max_m_s;
+    fsw_real_t alpha_acq_rad;        /* target alpha of ACQUIRE */
+    /* Modules. bdot.m_max_Am2, pd.m_max_Am2 and guid.sat_index are derived
+     * (from m_max_Am2 and node_id) by fsw_cycle_init. */
+    fsw_magfilter_config_t mag;
+    fsw_bdot_config_t bdot;
+    fsw_pd_config_t pd;
+    fsw_guid_config_t guid;
+    fsw_modes_config_t modes;
+    /* The lead adds the EKF config (fsw_ekf.h) here when integrating. */
+} fsw_cycle_config_t;
+
+typedef struct {
+    fsw_cycle_config_t cfg;
+    fsw_magfilter_state_t mag;
+    fsw_bdot_state_t bdot;
+    fsw_pd_state_t pd;
+    fsw_guid_state_t guid;
+    fsw_modes_state_t modes;
+    uint32_t counter;             /* cycles run */
+    bool have_t;
+    fsw_real_t t_s;               /* time of the last cycle */
+    /* Ages in cycles since the last accepted sample (saturating; "never" = max). */
+    uint32_t mag_age, att_age, gnss_age, rel_age;
+    /* true when the most recent sample of that input was rejected */
+    bool mag_rejected, att_rejected, gnss_rejected, rel_rejected;
+    fsw_magfilter_out_t mag_last; /* last accepted magnetometer result */
+    fsw_quat_t q_body_orb;        /* attitude in use (propagated between frames) */
+    fsw_vec3_t rate_body_orb_rad_s;
+    fsw_vec3_t r_eci_m, v_eci_m_s;
+    fsw_vec3_t rel_pos_m, rel_vel_m_s;
+    fsw_vec3_t dipole_prev_Am2;   /* last command (for the EKF's torque model) */
+    /* The lead adds the EKF state (fsw_ekf.h) here when integrating. */
+    uint32_t magic;
+} fsw_cycle_state_t;
+
+/* Defaults for satellite node_id (1 or 2; else FSW_ERR_CONFIG, cfg still
+ * filled with node_id 1). Every default is listed in docs/fsw-cycle.md. */
+fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id);
+/* Set one parameter by name. Unknown key, non-finite value, value outside
+ * the key's range, or a non-integer for an integer key -> FSW_ERR_CONFIG
+ * and cfg unchanged. Cross-parameter rules (e.g. mag_b_min_T < mag_b_max_T)
+ * are checked by fsw_cycle_init, so keys may be set in any order. */
+fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_real_t value);
+/* Read one parameter by name (FSW_ERR_CONFIG for an unknown key). */
+fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key, fsw_real_t *value);
+/* Name of the index-th key, NULL past the last (to list or dump the config). */
+const char *fsw_cycle_config_key(uint32_t index);
+/* Validates the whole config (every module's check) and starts in nominal
+ * DETUMBLE with no input history. FSW_ERR_CONFIG leaves s unusable (step
+ * then commands zero dipole). */
+fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg);
+/* One control cycle. Always writes a complete, finite *out (unless a pointer
+ * is NULL: FSW_ERR_NULL, nothing written); input problems are reported in
+ * out->faults with the fallback applied, and the return is FSW_OK.
+ * FSW_ERR_CONFIG: s not initialised (zero dipole, mode SAFE). */
+fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_cycle_out_t *out);
+
 #endif /* FSW_CYCLE_H */

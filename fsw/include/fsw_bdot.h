@@ -1,0 +1,43 @@
+/* B-dot detumbling: m = -k dB/dt, each axis saturated to m_max.
+ *
+ * In a field fixed in inertial space dB_body/dt = -w x B, so m = k w x B and
+ * the torque m x B = -k |B|^2 (w - (w.b) b) always removes kinetic energy
+ * (power w . (m x B) = -k |B|^2 |w_perp|^2 <= 0). Only the magnetometer is
+ * needed: this is the controller of last resort when no attitude is known. */
+#ifndef FSW_BDOT_H
+#define FSW_BDOT_H
+
+#include "fsw_types.h"
+
+typedef struct {
+    fsw_real_t gain_Am2_s_T;    /* k [A m^2 / (T/s)] */
+    fsw_real_t m_max_Am2;       /* per-axis limit of the torquers (Table 1: 0.3) */
+} fsw_bdot_config_t;
+
+typedef struct {
+    fsw_vec3_t dbdt_T_s;        /* from fsw_magfilter */
+    bool dbdt_valid;
+} fsw_bdot_in_t;
+
+typedef struct {
+    fsw_vec3_t dipole_Am2;
+    bool saturated;             /* at least one axis clipped */
+    uint32_t faults;            /* FSW_FAULT_MAG_INVALID (no usable dB/dt), FSW_FAULT_CTRL_SAT */
+} fsw_bdot_out_t;
+
+typedef struct {
+    fsw_bdot_config_t cfg;
+    uint32_t magic;
+} fsw_bdot_state_t;
+
+/* k = 5e4 A m^2 s/T, m_max = 0.3 A m^2 (docs/fsw-bdot.md derives k). */
+fsw_status_t fsw_bdot_config_default(fsw_bdot_config_t *cfg);
+/* k >= 0 and finite, m_max > 0 and finite. */
+fsw_status_t fsw_bdot_config_check(const fsw_bdot_config_t *cfg);
+fsw_status_t fsw_bdot_init(fsw_bdot_state_t *s, const fsw_bdot_config_t *cfg);
+/* FSW_OK, or FSW_ERR_INPUT when dB/dt is not valid or not finite (zero dipole
+ * and FSW_FAULT_MAG_INVALID), FSW_ERR_CONFIG when not initialised (zero
+ * dipole), FSW_ERR_NULL (nothing written). */
+fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdot_out_t *out);
+
+#endif /* FSW_BDOT_H */

@@ -1,0 +1,76 @@
+/* Magnetometer filter: calibration, validation, first-order low-pass and the
+ * time derivative of B for B-dot.
+ *
+ *   b_cal  = scale (b_raw - bias)                       [T, body axes]
+ *   reject  non-finite, |b_cal| outside [b_min_T, b_max_T], or a jump
+ *           |b_cal - b_prev| > spin_max_rad_s dt max(|b|) + 6 noise_T
+ *   b_filt <- b_filt + a (b_cal - b_filt),  a = dt / (tau_s + dt)
+ *   dB/dt   = (b_filt_k - b_filt_{k-1}) / dt, valid only for two consecutive
+ *             accepted samples no more than gap_max_s apart.
+ *
+ * dt is the time between accepted samples (from the caller's t_s), so the
+ * filter stays correct when samples arrive irregularly. */
+#ifndef FSW_MAGFILTER_H
+#define FSW_MAGFILTER_H
+
+#include "fsw_types.h"
+
+typedef struct {
+    fsw_vec3_t bias_T;          /* subtracted first (hard iron + sensor offset) */
+    fsw_mat3_t scale;           /* scale factor and misalignment (soft iron), applied after the bias */
+    fsw_real_t b_min_T;         /* plausible |B| range: LEO field is 20..60 uT */
+    fsw_real_t b_max_T;
+    fsw_real_t tau_s;           /* low-pass time constant; 0 = no filtering */
+    fsw_real_t gap_max_s;       /* longer gap between accepted samples resets dB/dt */
+    fsw_real_t spin_max_rad_s;  /* jump test: largest body rate we believe; 0 disables the jump test */
+    fsw_real_t noise_T;         /* 1-sigma sensor noise, widens the jump test */
+    uint32_t spike_max_rejects; /* after this many consecutive jump rejections, accept and restart */
+} fsw_magfilter_config_t;
+
+typedef struct {
+    fsw_real_t t_s;             /* sample time */
+    fsw_vec3_t b_raw_T;         /* raw reading, body axes */
+} fsw_magfilter_in_t;
+
+typedef struct {
+    fsw_vec3_t b_cal_T;         /* calibrated last accepted sample (unfiltered: for the EKF) */
+    fsw_vec3_t b_filt_T;        /* low-passed field (for the controllers) */
+    fsw_vec3_t dbdt_T_s;        /* derivative of b_filt; zero when not valid */
+    bool b_valid;               /* this sample was accepted */
+    bool dbdt_valid;
+    uint32_t faults;            /* FSW_FAULT_MAG_INVALID when this sample was rejected */
+} fsw_magfilter_out_t;
+
+typedef struct {
+    fsw_magfilter_config_t cfg;
+    bool have_ref;              /* last accepted sample is a usable reference (jump test, low-pass state) */
+    bool chain;                 /* the previous sample was accepted: the next accepted one yields dB/dt */
+    fsw_real_t t_ref_s;         /* time of the last accepted sample */
+    fsw_vec3_t b_cal_ref_T;     /* last accepted calibrated sample */
+    fsw_vec3_t b_filt_T;
+    fsw_vec3_t dbdt_T_s;
+    uint32_t spike_count;       /* consecutive jump rejections */
+    uint32_t magic;             /* set by init: step refuses an uninitialised state */
+} fsw_magfilter_state_t;
+
+/* Identity calibration, |B| in [5, 80] uT, tau 2 s, gap 5 s, spin 0.5 rad/s,
+ * noise 300 nT (Table 1), 3 consecutive spikes. */
+fsw_status_t fsw_magfilter_config_default(fsw_magfilter_config_t *cfg);
+/* FSW_OK or FSW_ERR_CONFIG (non-finite, b_min <= 0, b_max <= b_min, tau < 0,
+ * gap <= 0, spin < 0, noise < 0, singular or non-finite scale). */
+fsw_status_t fsw_magfilter_config_check(const fsw_magfilter_config_t *cfg);
+fsw_status_t fsw_magfilter_init(fsw_magfilter_state_t *s, const fsw_magfilter_config_t *cfg);
+/* Forget the history (next accepted sample re-seeds the low-pass). The
+ * cycle calls this when the magnetometer goes stale. */
+fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s);
+/* Process one new sample. Returns FSW_OK when accepted (dB/dt may still be
+ * not valid: see out->dbdt_valid). FSW_ERR_INPUT when rejected (non-finite,
+ * out of range, jump, or t_s not after the last accepted sample): b_valid and
+ * dbdt_valid false, dbdt zero, b_cal/b_filt hold the last accepted values
+ * (zero if none), and the next accepted sample cannot yield dB/dt (two
+ * consecutive accepted samples are needed). FSW_ERR_NULL: nothing written.
+ * FSW_ERR_CONFIG: state not initialised, out zeroed and not valid. */
+fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in_t *in,
+                                fsw_magfilter_out_t *out);
+
+#endif /* FSW_MAGFILTER_H */

@@ -1,0 +1,74 @@
+/* Mode manager: DETUMBLE -> ACQUIRE -> FORMATION, with hysteresis, dwell
+ * times and safe fallbacks (fsw_mode_t in fsw_cycle.h).
+ *
+ * Two layers:
+ *  - the nominal mode, which only advances on sustained good conditions:
+ *      DETUMBLE  -> ACQUIRE    |Omega| < rate_acq_enter for acq_dwell_s
+ *      ACQUIRE   -> FORMATION  attitude error < err_form_enter for form_dwell_s
+ *      FORMATION -> ACQUIRE    attitude error > err_form_exit for form_exit_dwell_s
+ *      ACQUIRE/FORMATION -> DETUMBLE  |Omega| > rate_detumble_enter for detumble_dwell_s
+ *    Timers only run while the attitude is valid; any dwell restarts when its
+ *    condition breaks.
+ *  - the effective mode, what actually runs this cycle:
+ *      no valid B                    -> SAFE (zero dipole; no torque possible)
+ *      no valid attitude, dB/dt valid -> DETUMBLE (B-dot needs no attitude)
+ *      no valid attitude, no dB/dt    -> SAFE
+ *      nominal DETUMBLE, no dB/dt      -> SAFE
+ *      otherwise                     -> the nominal mode
+ *    A fault (effective != nominal) lasting fault_reset_s sends the nominal
+ *    mode back to DETUMBLE: after a long outage the rates are unknown. */
+#ifndef FSW_MODES_H
+#define FSW_MODES_H
+
+#include "fsw_types.h"
+/* Modes are the fsw_mode_t values of fsw_cycle.h, carried as uint8_t here so
+ * that fsw_cycle.h can include this header for the config struct. */
+
+typedef struct {
+    fsw_real_t rate_acq_enter_rad_s;      /* 0.5 deg/s */
+    fsw_real_t rate_detumble_enter_rad_s; /* 1.5 deg/s */
+    fsw_real_t acq_dwell_s;               /* 60 */
+    fsw_real_t detumble_dwell_s;          /* 10 */
+    fsw_real_t err_form_enter_rad;        /* 15 deg */
+    fsw_real_t err_form_exit_rad;         /* 45 deg */
+    fsw_real_t form_dwell_s;              /* 120 */
+    fsw_real_t form_exit_dwell_s;         /* 3600 */
+    fsw_real_t fault_reset_s;             /* 300 */
+} fsw_modes_config_t;
+
+typedef struct {
+    fsw_real_t dt_s;           /* time since the previous step */
+    bool b_valid;
+    bool dbdt_valid;
+    bool att_valid;
+    fsw_real_t rate_norm_rad_s; /* |Omega| of the attitude in use */
+    fsw_real_t att_err_rad;     /* error to the target of the current nominal mode */
+} fsw_modes_in_t;
+
+typedef struct {
+    uint8_t mode;              /* effective fsw_mode_t */
+    uint8_t nominal;           /* nominal fsw_mode_t */
+    bool changed;              /* nominal mode changed this step */
+} fsw_modes_out_t;
+
+typedef struct {
+    fsw_modes_config_t cfg;
+    uint8_t nominal;
+    fsw_real_t t_cond_s;       /* time the current advance condition has held */
+    fsw_real_t t_rate_s;       /* time the rate has exceeded rate_detumble_enter */
+    fsw_real_t t_fault_s;      /* time in an input-fault fallback */
+    uint32_t magic;
+} fsw_modes_state_t;
+
+fsw_status_t fsw_modes_config_default(fsw_modes_config_t *cfg);
+/* Everything finite and >= 0; rate_acq_enter < rate_detumble_enter and
+ * err_form_enter < err_form_exit (the hysteresis), error thresholds <= pi. */
+fsw_status_t fsw_modes_config_check(const fsw_modes_config_t *cfg);
+/* Starts in nominal DETUMBLE (after separation rates are unknown). */
+fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg);
+/* FSW_OK; FSW_ERR_INPUT when dt, rate or error is not finite (treated as a
+ * condition not met, dt as 0): the mode never advances on bad numbers.
+ * FSW_ERR_CONFIG when not initialised (mode SAFE). */
+fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
+
+#endif /* FSW_MODES_H */

@@ -1,0 +1,585 @@
+/* One flight cycle: magnetometer filter -> attitude -> guidance -> modes ->
+ * B-dot / PD -> outputs (fsw_cycle.h). */
+#include <stddef.h>
+#include "fsw_cycle.h"
+#include "fsw_math.h"
+#include "fsw_libm.h"
+
+#define CYCLE_MAGIC 0x4359434cu /* "CYCL" */
+#define AGE_NEVER 0xffffffffu
+
+/* ---- parameter table: the one place parameter names live --------------- */
+
+typedef enum { KT_REAL, KT_U8, KT_U32 } key_type_t;
+
+typedef struct {
+    const char *key;
+    key_type_t type;
+    size_t offset;
+    fsw_real_t lo, hi;   /* accepted range, inclusive */
+} key_def_t;
+
+#define KR(name, field, lo, hi) { name, KT_REAL, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
+#define KU8(name, field, lo, hi) { name, KT_U8, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
+#define KU32(name, field, lo, hi) { name, KT_U32, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
+
+/* Ranges catch unit slips and nonsense; finer cross-checks live in each
+ * module's *_config_check, run by fsw_cycle_init. */
+static const key_def_t KEYS[] = {
+    KU8("node_id", node_id, 1.0, 2.0),
+    KR("dt_s", dt_s, 0.01, 60.0),
+    KU8("att_source", att_source, 0.0, 1.0),
+    KR("m_max_Am2", m_max_Am2, 1e-6, 100.0),
+    KR("earth_rot_angle0_rad", earth_rot_angle0_rad, -1000.0, 1000.0),
+    KU32("mag_age_max_cycles", mag_age_max_cycles, 1.0, 1e6),
+    KU32("att_age_max_cycles", att_age_max_cycles, 1.0, 1e6),
+    KU32("gnss_age_max_cycles", gnss_age_max_cycles, 1.0, 1e6),
+    KU32("rel_age_max_cycles", rel_age_max_cycles, 1.0, 1e6),
+    KR("att_rate_max_rad_s", att_rate_max_rad_s, 1e-3, 10.0),
+    KR("att_qnorm_tol", att_qnorm_tol, 1e-6, 0.5),
+    KR("gnss_r_min_m", gnss_r_min_m, 6.0e6, 5.0e7),
+    KR("gnss_r_max_m", gnss_r_max_m, 6.0e6, 5.0e7),
+    KR("gnss_v_min_m_s", gnss_v_min_m_s, 0.0, 2.0e4),
+    KR("gnss_v_max_m_s", gnss_v_max_m_s, 0.0, 2.0e4),
+    KR("rel_pos_max_m", rel_pos_max_m, 1.0, 1e7),
+    KR("rel_vel_max_m_s", rel_vel_max_m_s, 1e-3, 1e4),
+    KR("alpha_acq_rad", alpha_acq_rad, 0.0, 1.5707963267948966),
+    KR("mag_bias_x_T", mag.bias_T.v[0], -1e-3, 1e-3),
+    KR("mag_bias_y_T", mag.bias_T.v[1], -1e-3, 1e-3),
+    KR("mag_bias_z_T", mag.bias_T.v[2], -1e-3, 1e-3),
+    KR("mag_scale_xx", mag.scale.m[0][0], -10.0, 10.0),
+    KR("mag_scale_xy", mag.scale.m[0][1], -10.0, 10.0),
+    KR("mag_scale_xz", mag.scale.m[0][2], -10.0, 10.0),
+    KR("mag_scale_yx", mag.scale.m[1][0], -10.0, 10.0),
+    KR("mag_scale_yy", mag.scale.m[1][1], -10.0, 10.0),
+    KR("mag_scale_yz", mag.scale.m[1][2], -10.0, 10.0),
+    KR("mag_scale_zx", mag.scale.m[2][0], -10.0, 10.0),
+    KR("mag_scale_zy", mag.scale.m[2][1], -10.0, 10.0),
+    KR("mag_scale_zz", mag.scale.m[2][2], -10.0, 10.0),
+    KR("mag_b_min_T", mag.b_min_T, 1e-7, 1e-3),
+    KR("mag_b_max_T", mag.b_max_T, 1e-7, 1e-3),
+    KR("mag_tau_s", mag.tau_s, 0.0, 1000.0),
+    KR("mag_gap_max_s", mag.gap_max_s, 1e-3, 1e4),
+    KR("mag_spin_max_rad_s", mag.spin_max_rad_s, 0.0, 10.0),
+    KR("mag_noise_T", mag.noise_T, 0.0, 1e-4),
+    KU32("mag_spike_max_rejects", mag.spike_max_rejects, 1.0, 1000.0),
+    KR("bdot_gain", bdot.gain_Am2_s_T, 0.0, 1e9),
+    KR("pd_k_w", pd.k_w, 0.0, 1e10),
+    KR("pd_k_a", pd.k_a, 0.0, 1e9),
+    KR("guid_dT_s", guid.dT_s, 1.0, 1e6),
+    KR("guid_rho_kg_m3", guid.rho_kg_m3, 1e-16, 1e-6),
+    KR("guid_Ca", guid.Ca, 0.1, 10.0),
+    KR("guid_dS_m2", guid.dS_m2, 1e-4, 100.0),
+    KR("guid_mass_kg", guid.mass_kg, 0.1, 1e4),
+    KU8("guid_alloc", guid.alloc, 0.0, 2.0),
+    KR("guid_r_nominal_m", guid.r_nominal_m, 6.0e6, 5.0e7),
+    KR("mode_rate_acq_enter_rad_s", modes.rate_acq_enter_rad_s, 0.0, 1.0),
+    KR("mode_rate_detumble_enter_rad_s", modes.rate_detumble_enter_rad_s, 0.0, 1.0),
+    KR("mode_acq_dwell_s", modes.acq_dwell_s, 0.0, 1e6),
+    KR("mode_detumble_dwell_s", modes.detumble_dwell_s, 0.0, 1e6),
+    KR("mode_err_form_enter_rad", modes.err_form_enter_rad, 0.0, 3.141592653589793),
+    KR("mode_err_form_exit_rad", modes.err_form_exit_rad, 0.0, 3.141592653589793),
+    KR("mode_form_dwell_s", modes.form_dwell_s, 0.0, 1e6),
+    KR("mode_form_exit_dwell_s", modes.form_exit_dwell_s, 0.0, 1e6),
+    KR("mode_fault_reset_s", modes.fault_reset_s, 0.0, 1e6)
+};
+
+#define N_KEYS (sizeof(KEYS) / sizeof(KEYS[0]))
+
+static bool str_eq(const char *a, const char *b)
+{
+    while (*a != '\0' && *a == *b) {
+        ++a;
+        ++b;
+    }
+    return *a == *b;
+}
+
+static const key_def_t *find_key(const char *key)
+{
+    size_t i;
+    for (i = 0; i < N_KEYS; ++i) {
+        if (str_eq(KEYS[i].key, key)) {
+            return &KEYS[i];
+        }
+    }
+    return 0;
+}
+
+const char *fsw_cycle_config_key(uint32_t index)
+{
+    return (index < N_KEYS) ? KEYS[index].key : 0;
+}
+
+fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_real_t value)
+{
+    const key_def_t *k;
+    unsigned char *base;
+    if (cfg == 0 || key == 0) {
+        return FSW_ERR_NULL;
+    }
+    k = find_key(key);
+    if (k == 0 || !(value >= k->lo && value <= k->hi)) {
+        return FSW_ERR_CONFIG;
+    }
+    base = (unsigned char *)cfg + k->offset;
+    switch (k->type) {
+    case KT_REAL:
+        *(fsw_real_t *)(void *)base = value;
+        break;
+    case KT_U8: {
+        const uint8_t u = (uint8_t)value;
+        if ((fsw_real_t)u != value) {
+            return FSW_ERR_CONFIG;
+        }
+        *(uint8_t *)base = u;
+        break;
+    }
+    case KT_U32: {
+        const uint32_t u = (uint32_t)value;
+        if ((fsw_real_t)u != value) {
+            return FSW_ERR_CONFIG;
+        }
+        *(uint32_t *)(void *)base = u;
+        break;
+    }
+    default:
+        return FSW_ERR_CONFIG;
+    }
+    if (k->offset == offsetof(fsw_cycle_config_t, m_max_Am2)) {
+        cfg->bdot.m_max_Am2 = value;
+        cfg->pd.m_max_Am2 = value;
+    } else if (k->offset == offsetof(fsw_cycle_config_t, node_id)) {
+        cfg->guid.sat_index = cfg->node_id;
+    }
+    return FSW_OK;
+}
+
+fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key, fsw_real_t *value)
+{
+    const key_def_t *k;
+    const unsigned char *base;
+    if (cfg == 0 || key == 0 || value == 0) {
+        return FSW_ERR_NULL;
+    }
+    k = find_key(key);
+    if (k == 0) {
+        return FSW_ERR_CONFIG;
+    }
+    base = (const unsigned char *)cfg + k->offset;
+    switch (k->type) {
+    case KT_REAL:
+        *value = *(const fsw_real_t *)(const void *)base;
+        break;
+    case KT_U8:
+        *value = (fsw_real_t)*(const uint8_t *)base;
+        break;
+    case KT_U32:
+        *value = (fsw_real_t)*(const uint32_t *)(const void *)base;
+        break;
+    default:
+        return FSW_ERR_CONFIG;
+    }
+    return FSW_OK;
+}
+
+/* ---- defaults and init -------------------------------------------------- */
+
+fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
+{
+    fsw_status_t st = FSW_OK;
+    if (cfg == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (node_id != 1u && node_id != 2u) {
+        node_id = 1u;
+        st = FSW_ERR_CONFIG;
+    }
+    cfg->node_id = node_id;
+    cfg->att_source = (uint8_t)FSW_ATT_SOURCE_TRUTH;
+    cfg->dt_s = FSW_C(1.0);
+    cfg->m_max_Am2 = FSW_C(0.3);
+    cfg->earth_rot_angle0_rad = FSW_C(0.0);
+    /* A few missed samples are tolerated (the last value is held or, for the
+     * attitude, propagated); beyond that the input is not trusted. GNSS and
+     * the relative state change their guidance meaning slowly (C1 moves at
+     * most u_max/omega ~ 3 mm/s), so a minute of hold is harmless. */
+    cfg->mag_age_max_cycles = 5u;
+    cfg->att_age_max_cycles = 5u;
+    cfg->gnss_age_max_cycles = 60u;
+    cfg->rel_age_max_cycles = 60u;
+    cfg->att_rate_max_rad_s = FSW_C(0.5);
+    cfg->att_qnorm_tol = FSW_C(0.05);
+    cfg->gnss_r_min_m = FSW_C(6.471e6);  /* 100 km altitude */
+    cfg->gnss_r_max_m = FSW_C(8.371e6);  /* 2000 km: LEO */
+    cfg->gnss_v_min_m_s = FSW_C(6.0e3);
+    cfg->gnss_v_max_m_s = FSW_C(8.5e3);
+    cfg->rel_pos_max_m = FSW_C(1.0e5);   /* HCW is meaningless far beyond */
+    cfg->rel_vel_max_m_s = FSW_C(100.0);
+    cfg->alpha_acq_rad = FSW_C(0.5) * FSW_PI;
+    (void)fsw_magfilter_config_default(&cfg->mag);
+    (void)fsw_bdot_config_default(&cfg->bdot);
+    (void)fsw_pd_config_default(&cfg->pd);
+    (void)fsw_guid_config_default(&cfg->guid, node_id);
+    (void)fsw_modes_config_default(&cfg->modes);
+    cfg->bdot.m_max_Am2 = cfg->m_max_Am2;
+    cfg->pd.m_max_Am2 = cfg->m_max_Am2;
+    return st;
+}
+
+static bool real_in(fsw_real_t x, fsw_real_t lo, fsw_real_t hi)
+{
+    return x >= lo && x <= hi;
+}
+
+static fsw_status_t check_cycle_config(const fsw_cycle_config_t *c)
+{
+    size_t i;
+    fsw_real_t v;
+    /* Every key within its range (catches a struct filled by hand). */
+    for (i = 0; i < N_KEYS; ++i) {
+        if (fsw_cycle_config_get(c, KEYS[i].key, &v) != FSW_OK || !real_in(v, KEYS[i].lo, KEYS[i].hi)) {
+            return FSW_ERR_CONFIG;
+        }
+    }
+    if (!(c->gnss_r_min_m < c->gnss_r_max_m) || !(c->gnss_v_min_m_s < c->gnss_v_max_m_s)) {
+        return FSW_ERR_CONFIG;
+    }
+    return FSW_OK;
+}
+
+static fsw_vec3_t zero3(void)
+{
+    return fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+}
+
+fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
+{
+    fsw_cycle_config_t c;
+    if (s == 0 || cfg == 0) {
+        return FSW_ERR_NULL;
+    }
+    s->magic = 0u;
+    c = *cfg;
+    c.bdot.m_max_Am2 = c.m_max_Am2;
+    c.pd.m_max_Am2 = c.m_max_Am2;
+    c.guid.sat_index = c.node_id;
+    if (check_cycle_config(&c) != FSW_OK
+        || fsw_magfilter_init(&s->mag, &c.mag) != FSW_OK
+        || fsw_bdot_init(&s->bdot, &c.bdot) != FSW_OK
+        || fsw_pd_init(&s->pd, &c.pd) != FSW_OK
+        || fsw_guid_init(&s->guid, &c.guid) != FSW_OK
+        || fsw_modes_init(&s->modes, &c.modes) != FSW_OK) {
+        return FSW_ERR_CONFIG;
+    }
+    s->cfg = c;
+    s->counter = 0u;
+    s->have_t = false;
+    s->t_s = FSW_C(0.0);
+    s->mag_age = AGE_NEVER;
+    s->att_age = AGE_NEVER;
+    s->gnss_age = AGE_NEVER;
+    s->rel_age = AGE_NEVER;
+    s->mag_rejected = false;
+    s->att_rejected = false;
+    s->gnss_rejected = false;
+    s->rel_rejected = false;
+    s->mag_last.b_cal_T = zero3();
+    s->mag_last.b_filt_T = zero3();
+    s->mag_last.dbdt_T_s = zero3();
+    s->mag_last.b_valid = false;
+    s->mag_last.dbdt_valid = false;
+    s->mag_last.faults = 0u;
+    s->q_body_orb = fsw_quat_identity();
+    s->rate_body_orb_rad_s = zero3();
+    s->r_eci_m = zero3();
+    s->v_eci_m_s = zero3();
+    s->rel_pos_m = zero3();
+    s->rel_vel_m_s = zero3();
+    s->dipole_prev_Am2 = zero3();
+    s->magic = CYCLE_MAGIC;
+    return FSW_OK;
+}
+
+/* ---- the cycle ---------------------------------------------------------- */
+
+static uint32_t age_next(uint32_t age)
+{
+    return (age == AGE_NEVER) ? AGE_NEVER : age + 1u;
+}
+
+static bool fresh(uint32_t age, uint32_t limit)
+{
+    return age != AGE_NEVER && age <= limit;
+}
+
+static void safe_out(fsw_cycle_out_t *out, uint32_t faults)
+{
+    out->dipole_Am2 = zero3();
+    out->mode = (uint8_t)FSW_MODE_SAFE;
+    out->faults = faults;
+    out->q_target_orb = fsw_guid_target_quat(FSW_C(0.5) * FSW_PI);
+    out->q_est_orb = fsw_quat_identity();
+    out->rate_est_rad_s = zero3();
+    out->alpha_req_rad = FSW_C(0.5) * FSW_PI;
+    out->alpha_est_rad = FSW_C(0.0);
+    out->c1_m = FSW_C(0.0);
+    out->u_req_m_s2 = FSW_C(0.0);
+    out->ekf_status = 0u;
+    out->ekf_sigma_att_rad = FSW_C(0.0);
+}
+
+static void step_time(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+{
+    /* Mission time comes with the tick (as from GNSS time); a non-finite or
+     * backwards time is replaced by dead reckoning on the cycle period. */
+    if (fsw_isfinite(in->t_s) && (!s->have_t || in->t_s >= s->t_s)) {
+        s->t_s = in->t_s;
+    } else {
+        s->t_s = s->have_t ? s->t_s + s->cfg.dt_s : FSW_C(0.0);
+        *faults |= FSW_FAULT_GNSS_INVALID;
+    }
+    s->have_t = true;
+}
+
+static void step_mag(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+{
+    if (in->mag_new) {
+        fsw_magfilter_in_t mi;
+        fsw_magfilter_out_t mo;
+        mi.t_s = s->t_s;
+        mi.b_raw_T = in->mag_body_T;
+        if (fsw_magfilter_step(&s->mag, &mi, &mo) == FSW_OK) {
+            s->mag_last = mo;
+            s->mag_age = 0u;
+            s->mag_rejected = false;
+        } else {
+            s->mag_rejected = true;
+            s->mag_age = age_next(s->mag_age);
+            *faults |= FSW_FAULT_MAG_INVALID;
+        }
+    } else {
+        s->mag_age = age_next(s->mag_age);
+    }
+    if (!fresh(s->mag_age, s->cfg.mag_age_max_cycles)) {
+        *faults |= FSW_FAULT_MAG_STALE;
+        /* Next sample re-seeds: no derivative across an outage. */
+        (void)fsw_magfilter_reset(&s->mag);
+        s->mag_last.dbdt_valid = false;
+        s->mag_last.dbdt_T_s = zero3();
+    }
+}
+
+static bool quat_plausible(const fsw_quat_t *q, fsw_real_t tol)
+{
+    fsw_real_t n;
+    if (!fsw_quat_isfinite(q)) {
+        return false;
+    }
+    n = fsw_quat_norm(q);
+    return fsw_fabs(n - FSW_C(1.0)) <= tol;
+}
+
+static void step_att_truth(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+{
+    if (in->att_new) {
+        const fsw_real_t w = fsw_vec3_norm(&in->rate_body_orb_rad_s);
+        fsw_quat_t q;
+        if (quat_plausible(&in->q_body_orb, s->cfg.att_qnorm_tol)
+            && fsw_quat_normalize(&in->q_body_orb, &q) == FSW_OK
+            && fsw_vec3_isfinite(&in->rate_body_orb_rad_s) && w <= s->cfg.att_rate_max_rad_s) {
+            s->q_body_orb = q;
+            s->rate_body_orb_rad_s = in->rate_body_orb_rad_s;
+            s->att_age = 0u;
+            s->att_rejected = false;
+            return;
+        }
+        s->att_rejected = true;
+        *faults |= FSW_FAULT_ATT_INVALID;
+    }
+    s->att_age = age_next(s->att_age);
+    if (s->att_age != AGE_NEVER && !s->att_rejected) {
+        /* Hold by propagation: exact for a constant Omega, A(t+dt) = R(Omega dt) A(t). */
+        const fsw_real_t w = fsw_vec3_norm(&s->rate_body_orb_rad_s);
+        fsw_vec3_t axis;
+        if (fsw_vec3_normalize(&s->rate_body_orb_rad_s, &axis) == FSW_OK) {
+            const fsw_quat_t dq = fsw_quat_from_axis_angle(&axis, w * s->cfg.dt_s);
+            const fsw_quat_t q = fsw_quat_mul(&dq, &s->q_body_orb);
+            (void)fsw_quat_normalize(&q, &s->q_body_orb);
+        }
+    }
+}
+
+static bool step_att(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+{
+    if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
+        /* EKF integration hook: the magnetometer-only EKF (fsw_ekf.h, another
+         * engineer) runs here on s->mag_last.b_cal_T, s->r_eci_m, s->t_s,
+         * s->cfg.earth_rot_angle0_rad and s->dipole_prev_Am2, and sets
+         * s->q_body_orb / s->rate_body_orb_rad_s, out->ekf_status and
+         * out->ekf_sigma_att_rad. Until then there is no attitude. */
+        *faults |= FSW_FAULT_ATT_INVALID;
+        return false;
+    }
+    step_att_truth(s, in, faults);
+    if (!fresh(s->att_age, s->cfg.att_age_max_cycles)) {
+        *faults |= FSW_FAULT_ATT_STALE;
+        return false;
+    }
+    return !s->att_rejected;
+}
+
+static void step_gnss(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+{
+    if (in->gnss_new) {
+        const fsw_real_t r = fsw_vec3_norm(&in->r_eci_m);
+        const fsw_real_t v = fsw_vec3_norm(&in->v_eci_m_s);
+        if (fsw_vec3_isfinite(&in->r_eci_m) && fsw_vec3_isfinite(&in->v_eci_m_s)
+            && real_in(r, s->cfg.gnss_r_min_m, s->cfg.gnss_r_max_m)
+            && real_in(v, s->cfg.gnss_v_min_m_s, s->cfg.gnss_v_max_m_s)) {
+            s->r_eci_m = in->r_eci_m;
+            s->v_eci_m_s = in->v_eci_m_s;
+            s->gnss_age = 0u;
+            s->gnss_rejected = false;
+            return;
+        }
+        s->gnss_rejected = true;
+        *faults |= FSW_FAULT_GNSS_INVALID;
+    }
+    s->gnss_age = age_next(s->gnss_age);
+}
+
+static void step_rel(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+{
+    if (in->rel_new) {
+        if (fsw_vec3_isfinite(&in->rel_pos_m) && fsw_vec3_isfinite(&in->rel_vel_m_s)
+            && fsw_vec3_norm(&in->rel_pos_m) <= s->cfg.rel_pos_max_m
+            && fsw_vec3_norm(&in->rel_vel_m_s) <= s->cfg.rel_vel_max_m_s) {
+            s->rel_pos_m = in->rel_pos_m;
+            s->rel_vel_m_s = in->rel_vel_m_s;
+            s->rel_age = 0u;
+            s->rel_rejected = false;
+            return;
+        }
+        s->rel_rejected = true;
+        *faults |= FSW_FAULT_REL_INVALID;
+    }
+    s->rel_age = age_next(s->rel_age);
+}
+
+static fsw_real_t finite_or(fsw_real_t x, fsw_real_t fallback)
+{
+    return fsw_isfinite(x) ? x : fallback;
+}
+
+fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_cycle_out_t *out)
+{
+    uint32_t faults = 0u;
+    bool att_valid, b_valid, dbdt_valid, gnss_valid, rel_valid;
+    fsw_guid_in_t gi;
+    fsw_guid_out_t go;
+    fsw_modes_in_t mi;
+    fsw_modes_out_t mo;
+    fsw_real_t alpha_t;
+    fsw_quat_t q_target;
+
+    if (s == 0 || in == 0 || out == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (s->magic != CYCLE_MAGIC) {
+        safe_out(out, FSW_FAULT_CONFIG);
+        return FSW_ERR_CONFIG;
+    }
+    ++s->counter;
+
+    step_time(s, in, &faults);
+    step_mag(s, in, &faults);
+    b_valid = fresh(s->mag_age, s->cfg.mag_age_max_cycles) && !s->mag_rejected;
+    dbdt_valid = b_valid && s->mag_last.dbdt_valid;
+
+    step_gnss(s, in, &faults);
+    gnss_valid = fresh(s->gnss_age, s->cfg.gnss_age_max_cycles) && !s->gnss_rejected;
+    if (!fresh(s->gnss_age, s->cfg.gnss_age_max_cycles)) {
+        faults |= FSW_FAULT_GNSS_STALE;
+    }
+
+    att_valid = step_att(s, in, &faults);
+
+    step_rel(s, in, &faults);
+    rel_valid = fresh(s->rel_age, s->cfg.rel_age_max_cycles) && !s->rel_rejected;
+    if (!fresh(s->rel_age, s->cfg.rel_age_max_cycles)) {
+        faults |= FSW_FAULT_REL_STALE;
+    }
+
+    /* Guidance runs in every mode so that C1 is always in telemetry and the
+     * interval boundaries stay aligned. */
+    gi.t_s = s->t_s;
+    gi.rel_valid = rel_valid;
+    gi.rel_pos_m = s->rel_pos_m;
+    gi.rel_vel_m_s = s->rel_vel_m_s;
+    gi.r_valid = gnss_valid;
+    gi.r_norm_m = fsw_vec3_norm(&s->r_eci_m);
+    (void)fsw_guid_step(&s->guid, &gi, &go);
+
+    /* The mode decision uses the error to the target of the current nominal mode. */
+    alpha_t = (s->modes.nominal == (uint8_t)FSW_MODE_FORMATION) ? go.alpha_rad : s->cfg.alpha_acq_rad;
+    q_target = fsw_guid_target_quat(alpha_t);
+    mi.dt_s = s->cfg.dt_s;
+    mi.b_valid = b_valid;
+    mi.dbdt_valid = dbdt_valid;
+    mi.att_valid = att_valid;
+    mi.rate_norm_rad_s = fsw_vec3_norm(&s->rate_body_orb_rad_s);
+    mi.att_err_rad = fsw_quat_angle_between(&s->q_body_orb, &q_target);
+    (void)fsw_modes_step(&s->modes, &mi, &mo);
+    if (mo.changed) {
+        alpha_t = (mo.nominal == (uint8_t)FSW_MODE_FORMATION) ? go.alpha_rad : s->cfg.alpha_acq_rad;
+        q_target = fsw_guid_target_quat(alpha_t);
+    }
+
+    out->dipole_Am2 = zero3();
+    if (mo.mode == (uint8_t)FSW_MODE_DETUMBLE) {
+        fsw_bdot_in_t bi;
+        fsw_bdot_out_t bo;
+        bi.dbdt_T_s = s->mag_last.dbdt_T_s;
+        bi.dbdt_valid = dbdt_valid;
+        (void)fsw_bdot_step(&s->bdot, &bi, &bo);
+        out->dipole_Am2 = bo.dipole_Am2;
+        faults |= bo.faults;
+    } else if (mo.mode == (uint8_t)FSW_MODE_ACQUIRE || mo.mode == (uint8_t)FSW_MODE_FORMATION) {
+        fsw_pd_in_t pdi;
+        fsw_pd_out_t po;
+        pdi.b_body_T = s->mag_last.b_filt_T;
+        pdi.b_valid = b_valid;
+        pdi.q_body_orb = s->q_body_orb;
+        pdi.rate_body_orb_rad_s = s->rate_body_orb_rad_s;
+        pdi.att_valid = att_valid;
+        pdi.q_target_orb = q_target;
+        (void)fsw_pd_step(&s->pd, &pdi, &po);
+        out->dipole_Am2 = po.dipole_Am2;
+        faults |= po.faults;
+    }
+    faults |= go.faults;
+
+    /* Last line of defence: nothing non-finite or beyond the torquers leaves. */
+    if (!fsw_vec3_isfinite(&out->dipole_Am2)) {
+        out->dipole_Am2 = zero3();
+    }
+    (void)fsw_vec3_saturate_axis(&out->dipole_Am2, s->cfg.m_max_Am2, &out->dipole_Am2);
+    s->dipole_prev_Am2 = out->dipole_Am2;
+
+    out->mode = mo.mode;
+    out->faults = faults;
+    out->q_target_orb = q_target;
+    out->q_est_orb = s->q_body_orb;
+    out->rate_est_rad_s = s->rate_body_orb_rad_s;
+    out->alpha_req_rad = finite_or(alpha_t, FSW_C(0.5) * FSW_PI);
+    {
+        fsw_real_t a;
+        out->alpha_est_rad = fsw_guid_alpha_of_attitude(&s->q_body_orb, &a) ? a : FSW_C(0.0);
+    }
+    out->c1_m = finite_or(go.c1_m, FSW_C(0.0));
+    out->u_req_m_s2 = finite_or(go.u_req_m_s2, FSW_C(0.0));
+    out->ekf_status = 0u;
+    out->ekf_sigma_att_rad = FSW_C(0.0);
+    return FSW_OK;
+}
