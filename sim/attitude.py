@@ -1,0 +1,198 @@
+"""Attitude kinematics and dynamics (paper (6), (7), (10), (13)), numpy reference API.
+
+Conventions (interfaces.md, identical to fsw_math.c):
+- quaternion q = [x, y, z, w], scalar last; A(q) = (w^2 - |v|^2) I + 2 v v^T - 2 w [v x]
+  maps reference coordinates into body coordinates (A_body_ref);
+- Shuster/Markley product: A(p (x) q) = A(p) A(q);
+- kinematics (10) with the body rate relative to the reference frame in body axes.
+The plant integrates these equations in the compiled kernel (sim/_kernels.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from sim import constants as c
+
+Array = NDArray[np.float64]
+
+
+def quat_mul(p: ArrayLike, q: ArrayLike) -> Array:
+    """Shuster product: vec = p_w q_v + q_w p_v - p_v x q_v, w = p_w q_w - p_v . q_v."""
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    pv, pw = p[..., :3], p[..., 3:4]
+    qv, qw = q[..., :3], q[..., 3:4]
+    vec = pw * qv + qw * pv - np.cross(pv, qv)
+    w = pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)
+    return np.concatenate([vec, w], axis=-1)
+
+
+def quat_conj(q: ArrayLike) -> Array:
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([-q[..., :3], q[..., 3:4]], axis=-1)
+
+
+def quat_normalize(q: ArrayLike) -> Array:
+    """Unit norm with w >= 0 (the representation fsw_quat_normalize returns)."""
+    q = np.asarray(q, dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    s = np.where(q[..., 3:4] < 0.0, -1.0, 1.0)
+    return q * s / n
+
+
+def quat_to_dcm(q: ArrayLike) -> Array:
+    """A(q) = (w^2 - |v|^2) I + 2 v v^T - 2 w [v x], shape (..., 3, 3)."""
+    q = np.asarray(q, dtype=float)
+    v = q[..., :3]
+    w = q[..., 3]
+    eye = np.eye(3)
+    vvt = v[..., :, None] * v[..., None, :]
+    vx = skew(v)
+    return ((w * w - np.sum(v * v, axis=-1))[..., None, None] * eye + 2.0 * vvt
+            - 2.0 * w[..., None, None] * vx)
+
+
+def dcm_to_quat(a: ArrayLike) -> Array:
+    """Inverse of quat_to_dcm (Shepperd), w >= 0, shape (..., 4)."""
+    a = np.asarray(a, dtype=float)
+    shp = a.shape[:-2]
+    a = a.reshape(-1, 3, 3)
+    out = np.empty((a.shape[0], 4))
+    tr = np.trace(a, axis1=1, axis2=2)
+    diag = np.stack([a[:, 0, 0], a[:, 1, 1], a[:, 2, 2], tr], axis=1)
+    k = np.argmax(diag, axis=1)
+    for i in range(a.shape[0]):
+        m = a[i]
+        if k[i] == 3:
+            s = 2.0 * np.sqrt(1.0 + tr[i])
+            out[i] = [(m[1, 2] - m[2, 1]) / s, (m[2, 0] - m[0, 2]) / s, (m[0, 1] - m[1, 0]) / s, 0.25 * s]
+        elif k[i] == 0:
+            s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+            out[i] = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] - m[2, 1]) / s]
+        elif k[i] == 1:
+            s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+            out[i] = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[2, 0] - m[0, 2]) / s]
+        else:
+            s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+            out[i] = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[0, 1] - m[1, 0]) / s]
+    return quat_normalize(out).reshape(shp + (4,))
+
+
+def skew(v: ArrayLike) -> Array:
+    """[v x]: skew(v) @ u = v x u (note: the paper's W_v of (9) is -[v x])."""
+    v = np.asarray(v, dtype=float)
+    z = np.zeros(v.shape[:-1])
+    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1),
+                     np.stack([v[..., 2], z, -v[..., 0]], -1),
+                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
+
+
+def paper_w(v: ArrayLike) -> Array:
+    """The paper's skew matrix W_v of (9)."""
+    return -skew(v)
+
+
+def quat_from_axis_angle(axis: ArrayLike, angle_rad: ArrayLike) -> Array:
+    axis = np.asarray(axis, dtype=float)
+    ang = np.asarray(angle_rad, dtype=float)[..., None]
+    return np.concatenate([axis * np.sin(0.5 * ang), np.cos(0.5 * ang)], axis=-1)
+
+
+def quat_derivative(q: ArrayLike, omega_rad_s: ArrayLike) -> Array:
+    """(10): qdot = 1/2 (q0 Omega + W_Omega q), q0dot = -1/2 q . Omega."""
+    q = np.asarray(q, dtype=float)
+    w = np.asarray(omega_rad_s, dtype=float)
+    qv, q0 = q[..., :3], q[..., 3:4]
+    wq = np.einsum("...ij,...j->...i", paper_w(w), qv)
+    return np.concatenate([0.5 * (q0 * w + wq), -0.5 * np.sum(qv * w, axis=-1, keepdims=True)], axis=-1)
+
+
+def euler_rhs(omega_rad_s: ArrayLike, inertia_kg_m2: ArrayLike, torque_Nm: ArrayLike) -> Array:
+    """(7): J omega_dot + omega x J omega = M, solved for omega_dot."""
+    w = np.asarray(omega_rad_s, dtype=float)
+    J = inertia_matrix(inertia_kg_m2)
+    h = np.einsum("ij,...j->...i", J, w)
+    return np.einsum("ij,...j->...i", np.linalg.inv(J), np.asarray(torque_Nm, dtype=float) - np.cross(w, h))
+
+
+def inertia_matrix(inertia_kg_m2: ArrayLike) -> Array:
+    """(3,) principal moments or a full (3, 3) tensor -> (3, 3)."""
+    j = np.asarray(inertia_kg_m2, dtype=float)
+    return np.diag(j) if j.shape == (3,) else j
+
+
+def gravity_gradient_torque(q_body_orb: ArrayLike, inertia_kg_m2: ArrayLike, omega0_rad_s: float) -> Array:
+    """(13): M_gr = 3 w0^2 (A e3) x J (A e3), e3 = radial unit vector in the orbital frame."""
+    a = quat_to_dcm(q_body_orb)
+    e = a[..., :, 2]
+    J = inertia_matrix(inertia_kg_m2)
+    return 3.0 * omega0_rad_s ** 2 * np.cross(e, np.einsum("ij,...j->...i", J, e))
+
+
+def control_torque(dipole_Am2: ArrayLike, b_body_T: ArrayLike) -> Array:
+    """M_ctrl = m x B."""
+    return np.cross(np.asarray(dipole_Am2, dtype=float), np.asarray(b_body_T, dtype=float))
+
+
+def absolute_rate(rate_body_orb_rad_s: ArrayLike, q_body_orb: ArrayLike, omega0_rad_s: float) -> Array:
+    """(6): omega = Omega + A (0, w0, 0) for a circular orbit."""
+    a = quat_to_dcm(q_body_orb)
+    return np.asarray(rate_body_orb_rad_s, dtype=float) + omega0_rad_s * a[..., :, 1]
+
+
+def target_quaternion(alpha_rad: ArrayLike) -> Array:
+    """q_target_orb of interfaces.md: z_t = cos(a) x_orb + sin(a) z_orb, x_t = y_orb, y_t = z_t x x_t."""
+    a = np.asarray(alpha_rad, dtype=float)
+    ca, sa = np.cos(a), np.sin(a)
+    z = np.stack([ca, np.zeros_like(a), sa], -1)
+    x = np.broadcast_to(np.array([0.0, 1.0, 0.0]), z.shape)
+    y = np.cross(z, x)
+    # rows of A_target_orb are the target axes in orbital coordinates
+    return dcm_to_quat(np.stack([x, y, z], -2))
+
+
+def alpha_from_quat(q_body_orb: ArrayLike) -> Array:
+    """Angle between the airflow (from +x_orb) and the body long axis, in [0, pi/2]."""
+    a = quat_to_dcm(q_body_orb)
+    return np.arccos(np.clip(np.abs(a[..., 2, 0]), 0.0, 1.0))
+
+
+def random_quaternion(rng: np.random.Generator, size: int) -> Array:
+    """Uniformly distributed rotations (normalised 4-D Gaussian), w >= 0."""
+    return quat_normalize(rng.standard_normal((size, 4)))
+
+
+DISTURBANCE_CASES = ("none", "gaussian", "const_gaussian", "const")
+
+
+def disturbance_preset(case: str) -> tuple[float, float]:
+    """(sigma per axis, constant per axis) in N m for the paper's three cases."""
+    if case == "none":
+        return 0.0, 0.0
+    if case == "gaussian":
+        return c.DIST_GAUSSIAN_SIGMA_NM, 0.0
+    if case == "const_gaussian":
+        return c.DIST_GAUSSIAN_SIGMA_NM, c.DIST_CONST_SMALL_NM
+    if case == "const":
+        return 0.0, c.DIST_CONST_LARGE_NM
+    raise ValueError(f"disturbance: unknown case {case!r}; expected one of {DISTURBANCE_CASES}")
+
+
+class DisturbanceTorque:
+    """Unknown disturbance torque, body axes: constant vector + Gaussian white sequence.
+
+    The Gaussian part is drawn once per plant step and held over it (zero-order hold);
+    sigma is per axis.
+    """
+
+    def __init__(self, n: int, sigma_Nm: float, const_Nm: ArrayLike, rng: np.random.Generator) -> None:
+        self.n = n
+        self.sigma_Nm = float(sigma_Nm)
+        self.const_Nm = np.broadcast_to(np.asarray(const_Nm, dtype=float), (n, 3)).copy()
+        self._rng = rng
+
+    def sample(self) -> Array:
+        if self.sigma_Nm > 0.0:
+            return self.const_Nm + self.sigma_Nm * self._rng.standard_normal((self.n, 3))
+        return self.const_Nm.copy()

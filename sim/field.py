@@ -1,0 +1,182 @@
+"""Geomagnetic field models: direct dipole (14), inclined dipole, IGRF.
+
+Frames: ECI (z = Earth axis); ECEF turns with the Earth, ECEF -> ECI is a
+rotation by theta(t) = theta0 + 7.2921150e-5 t about z (interfaces.md).
+All fields in tesla.
+
+- direct dipole (14): dipole antiparallel to the rotation axis, analytic form in
+  the orbital frame; as a plant truth model it is the same vector formula as the
+  inclined dipole with g = (0, 0, -mu_e / a^3).
+- inclined dipole (default truth and the on-board model): IGRF-14 2025 degree-1
+  coefficients g10, g11, h11 of interfaces.md, B = (a^3/r^5)(3 (g.r) r - r^2 g),
+  g = (g11, h11, g10) in ECEF, a = 6371.2 km. (This is the paper's
+  B = mu_e/r^5 (k r^2 - 3 (k.r) r) with k = -g/|g|, mu_e = a^3 |g|.)
+- IGRF: Gauss coefficients of ppigrf's IGRF-14 file, linearly interpolated to the
+  scenario epoch and frozen over the run (secular variation < 0.3 nT/day), evaluated
+  by the compiled spherical-harmonic synthesis in sim/_kernels.py; ppigrf's own
+  evaluator (igrf_gc) is the reference it is tested against.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from sim import _kernels as k
+from sim import constants as c
+
+Array = NDArray[np.float64]
+
+DIPOLE_G_ECEF_T = np.array([c.DIPOLE_G11_T, c.DIPOLE_H11_T, c.DIPOLE_G10_T])
+
+
+def earth_rotation_angle(t_s: ArrayLike, theta0_rad: float = 0.0) -> Array:
+    return theta0_rad + c.OMEGA_EARTH_RAD_S * np.asarray(t_s, dtype=float)
+
+
+def rot_z(angle_rad: ArrayLike) -> Array:
+    """R such that v_eci = R v_ecef for the Earth rotated by angle about z."""
+    a = np.asarray(angle_rad, dtype=float)
+    ca, sa = np.cos(a), np.sin(a)
+    z, o = np.zeros_like(a), np.ones_like(a)
+    return np.stack([np.stack([ca, -sa, z], -1), np.stack([sa, ca, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def eci_to_ecef(v_eci: ArrayLike, t_s: ArrayLike, theta0_rad: float = 0.0) -> Array:
+    R = rot_z(earth_rotation_angle(t_s, theta0_rad))
+    return np.einsum("...ji,...j->...i", R, np.asarray(v_eci, dtype=float))
+
+
+def ecef_to_eci(v_ecef: ArrayLike, t_s: ArrayLike, theta0_rad: float = 0.0) -> Array:
+    R = rot_z(earth_rotation_angle(t_s, theta0_rad))
+    return np.einsum("...ij,...j->...i", R, np.asarray(v_ecef, dtype=float))
+
+
+def dipole(r_m: ArrayLike, g_T: ArrayLike, r_ref_m: float = c.IGRF_R_REF_M) -> Array:
+    """B = (a^3/r^5) (3 (g.r) r - r^2 g), r and g in the same frame."""
+    r = np.asarray(r_m, dtype=float)
+    g = np.asarray(g_T, dtype=float)
+    r2 = np.sum(r * r, axis=-1, keepdims=True)
+    gr = np.sum(g * r, axis=-1, keepdims=True)
+    return r_ref_m ** 3 * (3.0 * gr * r - r2 * g) / r2 ** 2.5
+
+
+def inclined_dipole_eci(r_eci_m: ArrayLike, t_s: ArrayLike, theta0_rad: float = 0.0,
+                        g_ecef_T: ArrayLike = DIPOLE_G_ECEF_T) -> Array:
+    """Inclined (tilted, centred) dipole with the Earth rotating, ECI."""
+    g_eci = ecef_to_eci(np.broadcast_to(np.asarray(g_ecef_T, dtype=float), np.shape(r_eci_m)), t_s, theta0_rad)
+    return dipole(r_eci_m, g_eci)
+
+
+def direct_dipole_eci(r_eci_m: ArrayLike, mu_e_T_m3: float = c.PAPER_MU_E_T_M3) -> Array:
+    """Direct (axial) dipole in ECI: g = (0, 0, -mu_e / a^3)."""
+    return dipole(r_eci_m, np.array([0.0, 0.0, -mu_e_T_m3 / c.IGRF_R_REF_M ** 3]))
+
+
+def direct_dipole_orb(arg_lat_rad: ArrayLike, inclination_rad: float, radius_m: ArrayLike,
+                      mu_e_T_m3: float = c.PAPER_MU_E_T_M3) -> Array:
+    """(14): B_orb = mu_e/r^3 (cos u sin i, cos i, -2 sin u sin i), orbital frame."""
+    u = np.asarray(arg_lat_rad, dtype=float)
+    b0 = mu_e_T_m3 / np.asarray(radius_m, dtype=float) ** 3
+    si, ci = np.sin(inclination_rad), np.cos(inclination_rad)
+    return np.stack([b0 * np.cos(u) * si, b0 * ci * np.ones_like(u), -2.0 * b0 * np.sin(u) * si], -1)
+
+
+# ---------------------------------------------------------------- IGRF ----
+def parse_epoch(epoch_utc: str) -> _dt.datetime:
+    """ISO 8601 UTC time ('2025-01-01T00:00:00', optional 'Z') -> naive UTC datetime."""
+    s = epoch_utc.strip()
+    if s.endswith("Z"):
+        s = s[:-1]
+    try:
+        d = _dt.datetime.fromisoformat(s)
+    except ValueError as e:
+        raise ValueError(f"epoch_utc: not an ISO 8601 time: {epoch_utc!r}") from e
+    if d.tzinfo is not None:
+        d = d.astimezone(_dt.timezone.utc).replace(tzinfo=None)
+    return d
+
+
+@dataclass(frozen=True)
+class IgrfCoefficients:
+    """Schmidt semi-normalised Gauss coefficients g[n, m], h[n, m] in T at one date."""
+    g_T: Array
+    h_T: Array
+    date: _dt.datetime
+
+    @property
+    def degree(self) -> int:
+        return self.g_T.shape[0] - 1
+
+    def kernel_arrays(self) -> tuple[Array, Array]:
+        """(G, H) with the Schmidt factors folded in, for _kernels.sh_field_ecef."""
+        S = schmidt_factors(self.degree)
+        return np.ascontiguousarray(self.g_T * S), np.ascontiguousarray(self.h_T * S)
+
+
+def schmidt_factors(nmax: int) -> Array:
+    S = np.zeros((nmax + 1, nmax + 1))
+    S[0, 0] = 1.0
+    for n in range(1, nmax + 1):
+        S[n, 0] = S[n - 1, 0] * (2.0 * n - 1.0) / n
+        for m in range(1, n + 1):
+            S[n, m] = S[n, m - 1] * np.sqrt((n - m + 1.0) * (2.0 if m == 1 else 1.0) / (n + m))
+    return S
+
+
+def igrf_coefficients(epoch_utc: str | _dt.datetime, degree: int = 13) -> IgrfCoefficients:
+    """IGRF-14 (ppigrf's coefficient file) linearly interpolated to the date, truncated to degree."""
+    import ppigrf  # local import: only the IGRF option and the tests need it
+
+    if not 1 <= degree <= 13:
+        raise ValueError(f"igrf_degree: must be 1..13, got {degree}")
+    date = parse_epoch(epoch_utc) if isinstance(epoch_utc, str) else epoch_utc
+    g_df, h_df = ppigrf.ppigrf.read_shc(ppigrf.ppigrf.shc_fn)
+    times = [t.to_pydatetime() if hasattr(t, "to_pydatetime") else t for t in g_df.index]
+    if not times[0] <= date <= times[-1]:
+        raise ValueError(f"epoch_utc: {date.isoformat()} outside the IGRF file ({times[0].date()} .. {times[-1].date()})")
+    j = max(i for i in range(len(times)) if times[i] <= date)
+    j = min(j, len(times) - 2)
+    f = (date - times[j]).total_seconds() / (times[j + 1] - times[j]).total_seconds()
+    g = np.zeros((degree + 1, degree + 1))
+    h = np.zeros((degree + 1, degree + 1))
+    for (n, m) in g_df.columns:
+        if n <= degree:
+            g[n, m] = (1 - f) * g_df[(n, m)].iloc[j] + f * g_df[(n, m)].iloc[j + 1]
+            h[n, m] = (1 - f) * h_df[(n, m)].iloc[j] + f * h_df[(n, m)].iloc[j + 1]
+    return IgrfCoefficients(g * 1e-9, h * 1e-9, date)
+
+
+def igrf_ecef(r_ecef_m: ArrayLike, coeffs: IgrfCoefficients) -> Array:
+    """IGRF field at ECEF positions (compiled synthesis), ECEF components."""
+    G, H = coeffs.kernel_arrays()
+    r = np.asarray(r_ecef_m, dtype=float).reshape(-1, 3)
+    out = np.empty_like(r)
+    for i in range(r.shape[0]):
+        out[i] = k.sh_field_ecef(r[i, 0], r[i, 1], r[i, 2], G, H, c.IGRF_R_REF_M)
+    return out.reshape(np.shape(r_ecef_m))
+
+
+def igrf_eci(r_eci_m: ArrayLike, t_s: ArrayLike, coeffs: IgrfCoefficients, theta0_rad: float = 0.0) -> Array:
+    r_ecef = eci_to_ecef(r_eci_m, t_s, theta0_rad)
+    return ecef_to_eci(igrf_ecef(r_ecef, coeffs), t_s, theta0_rad)
+
+
+def ppigrf_ecef(r_ecef_m: ArrayLike, date: _dt.datetime, max_degree: int = 13) -> Array:
+    """Reference: ppigrf.igrf_gc at ECEF positions (slow, ~ms per call), ECEF components, T."""
+    import ppigrf
+
+    r = np.asarray(r_ecef_m, dtype=float).reshape(-1, 3)
+    rn = np.linalg.norm(r, axis=1)
+    theta = np.degrees(np.arccos(r[:, 2] / rn))
+    phi = np.degrees(np.arctan2(r[:, 1], r[:, 0]))
+    br, bt, bp = ppigrf.igrf_gc(rn / 1e3, theta, phi, date, max_degree=max_degree)
+    br, bt, bp = br[0], bt[0], bp[0]
+    th, ph = np.radians(theta), np.radians(phi)
+    st, ct, sp, cp = np.sin(th), np.cos(th), np.sin(ph), np.cos(ph)
+    b = np.stack([br * st * cp + bt * ct * cp - bp * sp,
+                  br * st * sp + bt * ct * sp + bp * cp,
+                  br * ct - bt * st], -1) * 1e-9
+    return b.reshape(np.shape(r_ecef_m))

@@ -1,0 +1,468 @@
+"""The truth plant of the formation: two satellites' orbits, attitudes, field,
+drag, sensors and actuators, stepped by the SIL harness (interfaces.md).
+
+Duty cycle of one control period dt_s: sensors() samples the magnetometer NOW
+with the torquers off; step(dipole, dt_s) keeps the torquers off for
+(1 - actuation_fraction) dt_s, then holds the saturated dipole for the rest.
+Deterministic for a seed: the Generator passed in is split with spawn() into
+child streams, one per purpose (launch, initial attitude, magnetometer noise,
+magnetometer bias, disturbance torque), so e.g. enabling a disturbance does not
+change the launch.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from sim import _kernels as k
+from sim import attitude as att
+from sim import constants as c
+from sim import field as fld
+from sim import launch, orbit
+from sim.atmosphere import Msis
+from sim.sensors import Magnetometer
+
+Array = NDArray[np.float64]
+
+FIELD_MODELS = ("inclined_dipole", "direct_dipole", "igrf")
+ATMOSPHERES = ("constant", "exponential", "nrlmsis")
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Every model parameter of the plant, SI units (angles in rad). Defaults: the paper's Table 1."""
+    n_sats: int = 2
+    # orbit of the launcher (circular) and the orbit model
+    altitude_m: float = c.PAPER_ALTITUDE_M
+    inclination_rad: float = math.radians(51.6)
+    raan_rad: float = 0.0
+    arg_lat0_rad: float = 0.0
+    j2: bool = False
+    # launch (16)
+    launch_interval_s: float = c.PAPER_LAUNCH_INTERVAL_S
+    eject_speed_m_s: float = c.PAPER_EJECT_SPEED_M_S
+    eject_sigma_m_s: float = c.PAPER_EJECT_SIGMA_M_S
+    # spacecraft
+    mass_kg: float = c.PAPER_MASS_KG
+    inertia_kg_m2: tuple[float, ...] = c.PAPER_INERTIA_KG_M2   # 3 principal moments or 9 (row-major tensor)
+    area_min_m2: float = c.PAPER_AREA_MIN_M2
+    area_delta_m2: float = c.PAPER_AREA_DELTA_M2
+    drag_coeff: float = c.PAPER_DRAG_COEFF
+    m_max_Am2: float = c.PAPER_M_MAX_AM2
+    # drag and atmosphere
+    drag: bool = True
+    differential_drag: bool = True         # False: every satellite has area S0 whatever its attitude
+    corotating_atmosphere: bool = False    # True: airflow = v - omega_E x r (paper: False)
+    atmosphere: str = "constant"
+    density_kg_m3: float = c.PAPER_DENSITY_KG_M3       # constant value; exponential reference density
+    density_ref_alt_m: float = c.PAPER_ALTITUDE_M
+    scale_height_m: float = 53.3e3
+    msis_f107_sfu: float = 150.0
+    msis_f107a_sfu: float = 150.0
+    msis_ap: float = 15.0
+    msis_update_s: float = 10.0
+    # geomagnetic field and time
+    field_model: str = "inclined_dipole"
+    igrf_degree: int = 13
+    direct_dipole_mu_e_T_m3: float = c.PAPER_MU_E_T_M3
+    epoch_utc: str = "2025-01-01T00:00:00"
+    earth_rot_angle0_rad: float = 0.0
+    # attitude
+    gravity_gradient: bool = True
+    disturbance: str = "none"              # none | gaussian | const_gaussian | const
+    dist_sigma_Nm: float | None = None     # None: the case's value
+    dist_const_Nm: tuple[float, float, float] | None = None   # body axes; None: the case's value on each axis
+    initial_rate_rad_s: tuple[float, float, float] = (c.PAPER_RATE0_RAD_S,) * 3   # absolute rate, body axes
+    initial_q_body_orb: tuple[Any, ...] | None = None          # (4,) or (n, 4); None: uniformly random
+    # magnetometer (15)
+    mag_sigma_T: float = c.PAPER_MAG_SIGMA_T
+    mag_lsb_T: float = 14.6e-9
+    mag_full_scale_T: float = 400e-6
+    mag_bias0_sigma_T: float = 500e-9
+    mag_bias_rw_T_rt_s: float = 1e-9
+    mag_dropout_prob: float = 0.0
+    # stepping
+    actuation_fraction: float = 1.0
+    max_step_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "PlantConfig":
+        """Build from a scenario table (e.g. TOML [plant]); unknown keys and bad values raise ValueError."""
+        if not isinstance(d, Mapping):
+            raise ValueError(f"plant config: expected a table of key = value, got {type(d).__name__}")
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ValueError(f"plant config: unknown key(s) {', '.join(unknown)}")
+        kw = {key: _freeze(val) for key, val in d.items()}
+        return cls(**kw)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _freeze(v: Any) -> Any:
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return tuple(_freeze(x) for x in v)
+    return v
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def _validate(cfg: PlantConfig) -> None:
+    def real(name: str, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+             hi_open: bool = False) -> None:
+        v = getattr(cfg, name)
+        if not _is_real(v) or not math.isfinite(float(v)):
+            raise ValueError(f"{name}: expected a finite number, got {v!r}")
+        v = float(v)
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            raise ValueError(f"{name}: must be {'>' if lo_open else '>='} {lo}, got {v}")
+        if hi is not None and (v > hi or (hi_open and v == hi)):
+            raise ValueError(f"{name}: must be {'<' if hi_open else '<='} {hi}, got {v}")
+
+    def flag(name: str) -> None:
+        if not isinstance(getattr(cfg, name), (bool, np.bool_)):
+            raise ValueError(f"{name}: expected true/false, got {getattr(cfg, name)!r}")
+
+    def choice(name: str, options: tuple[str, ...]) -> None:
+        v = getattr(cfg, name)
+        if v not in options:
+            raise ValueError(f"{name}: expected one of {', '.join(options)}, got {v!r}")
+
+    def vec(name: str, sizes: tuple[int, ...]) -> NDArray[np.float64]:
+        v = getattr(cfg, name)
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name}: expected numbers, got {v!r}") from None
+        if a.size not in sizes or a.ndim > 2 or not np.all(np.isfinite(a)):
+            raise ValueError(f"{name}: expected {' or '.join(map(str, sizes))} finite numbers, got {v!r}")
+        return a
+
+    if not isinstance(cfg.n_sats, (int, np.integer)) or isinstance(cfg.n_sats, bool) or cfg.n_sats != 2:
+        raise ValueError(f"n_sats: the formation plant models a pair, must be 2, got {cfg.n_sats!r}")
+    real("altitude_m", 100e3, 2000e3)
+    real("inclination_rad", 0.0, math.pi)
+    real("raan_rad")
+    real("arg_lat0_rad")
+    real("launch_interval_s", 0.0)
+    real("eject_speed_m_s", 0.0, 10.0)
+    real("eject_sigma_m_s", 0.0, 1.0)
+    real("mass_kg", 0.0, lo_open=True)
+    real("area_min_m2", 0.0)
+    real("area_delta_m2", 0.0)
+    real("drag_coeff", 0.0)
+    real("m_max_Am2", 0.0)
+    real("density_kg_m3", 0.0)
+    real("density_ref_alt_m", 0.0)
+    real("scale_height_m", 0.0, lo_open=True)
+    real("msis_f107_sfu", 0.0, lo_open=True)
+    real("msis_f107a_sfu", 0.0, lo_open=True)
+    real("msis_ap", 0.0, 400.0)
+    real("msis_update_s", 0.0, lo_open=True)
+    real("direct_dipole_mu_e_T_m3", 0.0, lo_open=True)
+    real("earth_rot_angle0_rad")
+    real("mag_sigma_T", 0.0)
+    real("mag_lsb_T", 0.0)
+    real("mag_full_scale_T", 0.0, lo_open=True)
+    real("mag_bias0_sigma_T", 0.0)
+    real("mag_bias_rw_T_rt_s", 0.0)
+    real("mag_dropout_prob", 0.0, 1.0)
+    real("actuation_fraction", 0.0, 1.0, lo_open=True)
+    real("max_step_s", 0.0, 10.0, lo_open=True)
+    for name in ("j2", "drag", "differential_drag", "corotating_atmosphere", "gravity_gradient"):
+        flag(name)
+    choice("atmosphere", ATMOSPHERES)
+    choice("field_model", FIELD_MODELS)
+    choice("disturbance", att.DISTURBANCE_CASES)
+    if not isinstance(cfg.igrf_degree, (int, np.integer)) or isinstance(cfg.igrf_degree, bool) \
+            or not 1 <= cfg.igrf_degree <= 13:
+        raise ValueError(f"igrf_degree: must be an integer 1..13, got {cfg.igrf_degree!r}")
+    if not isinstance(cfg.epoch_utc, str):
+        raise ValueError(f"epoch_utc: expected an ISO 8601 string, got {cfg.epoch_utc!r}")
+    fld.parse_epoch(cfg.epoch_utc)
+    J = vec("inertia_kg_m2", (3, 9))
+    J = np.diag(J.ravel()) if J.size == 3 else J.reshape(3, 3)
+    if not np.allclose(J, J.T, rtol=0, atol=1e-12 * np.abs(J).max()) or np.any(np.linalg.eigvalsh(J) <= 0):
+        raise ValueError(f"inertia_kg_m2: must be symmetric positive definite, got {cfg.inertia_kg_m2!r}")
+    ev = np.linalg.eigvalsh(J)
+    if ev[0] + ev[1] < ev[2] * (1 - 1e-12):
+        raise ValueError(f"inertia_kg_m2: violates the triangle inequality of a rigid body: {cfg.inertia_kg_m2!r}")
+    vec("initial_rate_rad_s", (3,))
+    if cfg.dist_sigma_Nm is not None:
+        real("dist_sigma_Nm", 0.0)
+    if cfg.dist_const_Nm is not None:
+        vec("dist_const_Nm", (3,))
+    if cfg.initial_q_body_orb is not None:
+        q = vec("initial_q_body_orb", (4, 4 * cfg.n_sats)).reshape(-1, 4)
+        if np.any(np.abs(np.linalg.norm(q, axis=1) - 1.0) > 1e-6):
+            raise ValueError(f"initial_q_body_orb: quaternions must have unit norm, got {cfg.initial_q_body_orb!r}")
+
+
+@dataclass
+class SensorSample:
+    """What the satellites' sensors deliver at plant.t_s (arrays are fresh copies)."""
+    mag_body_T: Array            # (n, 3) magnetometer reading: noise, bias random walk, quantised
+    mag_valid: NDArray[np.bool_]  # (n,)
+    r_eci_m: Array               # (n, 3) (as from a GNSS receiver; exact)
+    v_eci_m_s: Array             # (n, 3)
+    rel_pos_m: Array             # (3,) sat 2 - sat 1 in sat 1's orbital frame
+    rel_vel_m_s: Array           # (3,) rate seen in sat 1's rotating orbital frame
+    q_body_orb: Array            # (n, 4) truth ("star tracker"), A(q) = A_body_orb
+    rate_body_orb_rad_s: Array   # (n, 3) truth Omega, body axes
+
+
+@dataclass
+class TruthSample:
+    t_s: float
+    q_body_orb: Array            # (n, 4)
+    rate_body_orb_rad_s: Array   # (n, 3)
+    b_body_T: Array              # (n, 3) true field, body axes
+    alpha_rad: Array             # (n,) angle between airflow and body z, [0, pi/2]
+    rel_pos_m: Array             # (3,)
+    rel_vel_m_s: Array           # (3,)
+    c1_m: float                  # x'/w + 2 z with w = sqrt(mu/|r1|^3)
+    dipole_applied_Am2: Array    # (n, 3) saturated dipole held over the last step
+    drag_accel_m_s2: Array       # (n,) drag acceleration along each satellite's own x_orb (negative)
+
+
+@dataclass
+class _Obs:
+    q: Array
+    rate: Array
+    b_body: Array
+    b_eci: Array
+    alpha: Array
+    drag_x: Array
+    rel_pos: Array
+    rel_vel: Array
+    c1: Array
+
+
+def kernel_params(cfg: PlantConfig) -> tuple[Array, Array, Array]:
+    """(P, G, H) arrays of the compiled kernel for this configuration."""
+    P = np.zeros(k.P_SIZE)
+    P[k.P_MU] = c.MU_EARTH_M3_S2
+    P[k.P_RE] = c.R_EARTH_M
+    P[k.P_J2] = c.J2_EARTH
+    P[k.P_USE_J2] = float(cfg.j2)
+    P[k.P_OMEGA_E] = c.OMEGA_EARTH_RAD_S
+    P[k.P_THETA0] = cfg.earth_rot_angle0_rad
+    P[k.P_RREF] = c.IGRF_R_REF_M
+    G = H = np.zeros((2, 2))
+    if cfg.field_model == "igrf":
+        P[k.P_FIELD] = k.FIELD_SH
+        G, H = fld.igrf_coefficients(cfg.epoch_utc, cfg.igrf_degree).kernel_arrays()
+    else:
+        P[k.P_FIELD] = k.FIELD_DIPOLE
+        g = (fld.DIPOLE_G_ECEF_T if cfg.field_model == "inclined_dipole"
+             else np.array([0.0, 0.0, -cfg.direct_dipole_mu_e_T_m3 / c.IGRF_R_REF_M ** 3]))
+        P[k.P_GX:k.P_GZ + 1] = g
+    P[k.P_DRAG_ON] = float(cfg.drag)
+    P[k.P_DIFF_DRAG] = float(cfg.differential_drag)
+    P[k.P_COROT] = float(cfg.corotating_atmosphere)
+    P[k.P_CA] = cfg.drag_coeff
+    P[k.P_S0] = cfg.area_min_m2
+    P[k.P_DS] = cfg.area_delta_m2
+    P[k.P_MASS] = cfg.mass_kg
+    P[k.P_ATM] = k.ATM_EXP if cfg.atmosphere == "exponential" else k.ATM_HELD
+    P[k.P_RHO_REF] = cfg.density_kg_m3
+    P[k.P_H_REF] = cfg.density_ref_alt_m
+    P[k.P_H_SCALE] = cfg.scale_height_m
+    P[k.P_GG_ON] = float(cfg.gravity_gradient)
+    P[k.P_M_MAX] = cfg.m_max_Am2
+    J = att.inertia_matrix(np.asarray(cfg.inertia_kg_m2, dtype=float).reshape(-1) if len(cfg.inertia_kg_m2) == 3
+                           else np.asarray(cfg.inertia_kg_m2, dtype=float).reshape(3, 3))
+    P[k.P_J:k.P_J + 9] = J.ravel()
+    P[k.P_JINV:k.P_JINV + 9] = np.linalg.inv(J).ravel()
+    return P, G, H
+
+
+class FormationPlant:
+    """Truth plant of the pair. See the module docstring for the duty cycle and seeding."""
+
+    n_sats: int
+    t_s: float
+
+    def __init__(self, cfg: PlantConfig, rng: np.random.Generator) -> None:
+        if not isinstance(cfg, PlantConfig):
+            raise TypeError(f"cfg: expected PlantConfig, got {type(cfg).__name__}")
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng: expected numpy.random.Generator, got {type(rng).__name__}")
+        self.cfg = cfg
+        self.n_sats = n = cfg.n_sats
+        self.t_s = 0.0
+        rng_launch, rng_att, rng_mag_noise, rng_mag_bias, rng_dist = rng.spawn(5)
+        self._P, self._G, self._H = kernel_params(cfg)
+        r0 = c.R_EARTH_M + cfg.altitude_m
+        self.omega0_rad_s = math.sqrt(c.MU_EARTH_M3_S2 / r0 ** 3)   # nominal mean motion of the launcher orbit
+
+        self.launch_dv_m_s = launch.sample_ejection(rng_launch, n, cfg.eject_speed_m_s, cfg.eject_sigma_m_s)
+        r, v = launch.initial_orbits(self.launch_dv_m_s, cfg.altitude_m, cfg.inclination_rad, cfg.raan_rad,
+                                     cfg.arg_lat0_rad, cfg.launch_interval_s, cfg.j2)
+        if cfg.initial_q_body_orb is None:
+            q_bo = att.random_quaternion(rng_att, n)
+        else:
+            q_bo = np.broadcast_to(np.asarray(cfg.initial_q_body_orb, dtype=float).reshape(-1, 4), (n, 4))
+        self._X = np.zeros((n, k.N_STATE))
+        self._rho = np.full(n, cfg.density_kg_m3)
+        self._msis: Msis | None = None
+        self._msis_next_s = 0.0
+        if cfg.atmosphere == "nrlmsis":
+            self._msis = Msis(cfg.epoch_utc, cfg.earth_rot_angle0_rad, cfg.msis_f107_sfu, cfg.msis_f107a_sfu,
+                              cfg.msis_ap)
+        self.set_state(r_eci_m=r, v_eci_m_s=v, q_body_orb=q_bo)
+        self._X[:, 10:13] = np.asarray(cfg.initial_rate_rad_s, dtype=float)
+
+        sigma, const = att.disturbance_preset(cfg.disturbance)
+        if cfg.dist_sigma_Nm is not None:
+            sigma = cfg.dist_sigma_Nm
+        const_v = np.full(3, const) if cfg.dist_const_Nm is None else np.asarray(cfg.dist_const_Nm, dtype=float)
+        self._dist = att.DisturbanceTorque(n, sigma, const_v, rng_dist)
+        self._mag = Magnetometer(n, cfg.mag_sigma_T, cfg.mag_lsb_T, cfg.mag_full_scale_T, cfg.mag_bias0_sigma_T,
+                                 cfg.mag_bias_rw_T_rt_s, cfg.mag_dropout_prob, rng_mag_noise, rng_mag_bias)
+        self._m_applied = np.zeros((n, 3))
+        self._dt_frac_off = 1.0 - cfg.actuation_fraction
+        self._max_step = cfg.max_step_s
+
+    # ------------------------------------------------------------------ API
+    def sensors(self) -> SensorSample:
+        """Sensor sample at t_s with the torquers off (draws new magnetometer noise each call)."""
+        o = self._observe()
+        meas, valid = self._mag.measure(o.b_body)
+        X = self._X
+        return SensorSample(meas, valid, X[:, 0:3].copy(), X[:, 3:6].copy(), o.rel_pos[0], o.rel_vel[0],
+                            o.q, o.rate)
+
+    def step(self, dipole_Am2: ArrayLike, dt_s: float) -> None:
+        """Advance by dt_s holding the commanded dipole (n, 3), saturated per axis to m_max."""
+        m = np.asarray(dipole_Am2, dtype=np.float64)
+        if m.shape != (self.n_sats, 3):
+            raise ValueError(f"dipole_Am2: expected shape ({self.n_sats}, 3), got {m.shape}")
+        dt = float(dt_s)
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt_s: must be a finite positive number of seconds, got {dt_s!r}")
+        if self._msis is not None and self.t_s >= self._msis_next_s:
+            self._rho[:] = self._msis.density(self._X[:, 0:3], self.t_s)
+            self._msis_next_s = self.t_s + self.cfg.msis_update_s
+        tau = self._dist.sample()
+        status = k.advance(self._X, self.t_s, dt * self._dt_frac_off, dt * (1.0 - self._dt_frac_off),
+                           self._max_step, m, self._m_applied, tau, self._rho, self._P, self._G, self._H)
+        if status == k.ERR_DIPOLE_NONFINITE:
+            raise ValueError(f"dipole_Am2: non-finite command {m.tolist()}")
+        if status != k.OK:
+            raise FloatingPointError(f"plant state became non-finite at t = {self.t_s:.3f} s; the plant is unusable")
+        self._mag.advance(dt)
+        self.t_s += dt
+
+    def truth(self) -> TruthSample:
+        o = self._observe()
+        return TruthSample(self.t_s, o.q, o.rate, o.b_body, o.alpha, o.rel_pos[0], o.rel_vel[0], float(o.c1[0]),
+                           self._m_applied.copy(), o.drag_x)
+
+    # ------------------------------------------------------------ extras
+    @property
+    def r_eci_m(self) -> Array:
+        return self._X[:, 0:3].copy()
+
+    @property
+    def v_eci_m_s(self) -> Array:
+        return self._X[:, 3:6].copy()
+
+    @property
+    def q_body_eci(self) -> Array:
+        return self._X[:, 6:10].copy()
+
+    @property
+    def omega_body_rad_s(self) -> Array:
+        """Absolute angular velocity, body axes."""
+        return self._X[:, 10:13].copy()
+
+    @property
+    def mag_bias_T(self) -> Array:
+        return self._mag.bias_T.copy()
+
+    @property
+    def b_eci_T(self) -> Array:
+        return self._observe().b_eci
+
+    def set_state(self, r_eci_m: ArrayLike | None = None, v_eci_m_s: ArrayLike | None = None,
+                  q_body_orb: ArrayLike | None = None, rate_body_orb_rad_s: ArrayLike | None = None,
+                  omega_body_rad_s: ArrayLike | None = None) -> None:
+        """Overwrite parts of the truth state (tests, scenario set-ups). Arrays are (n, 3)/(n, 4).
+
+        Applied in order: orbit, then q_body_orb (relative to the new orbital frame), then the
+        rate, given either relative to the orbital frame (Omega) or absolute (omega).
+        """
+        n = self.n_sats
+
+        def arr(name: str, v: ArrayLike, width: int) -> Array:
+            a = np.asarray(v, dtype=float)
+            if a.shape != (n, width) or not np.all(np.isfinite(a)):
+                raise ValueError(f"{name}: expected finite array of shape ({n}, {width}), got {a.shape}")
+            return a
+
+        if rate_body_orb_rad_s is not None and omega_body_rad_s is not None:
+            raise ValueError("set_state: give rate_body_orb_rad_s or omega_body_rad_s, not both")
+        if q_body_orb is None:
+            q_bo_keep = self._observe().q if np.all(np.linalg.norm(self._X[:, 6:10], axis=1) > 0.5) else None
+        if r_eci_m is not None:
+            self._X[:, 0:3] = arr("r_eci_m", r_eci_m, 3)
+        if v_eci_m_s is not None:
+            self._X[:, 3:6] = arr("v_eci_m_s", v_eci_m_s, 3)
+        if q_body_orb is None:
+            q_body_orb = q_bo_keep
+        if q_body_orb is not None:
+            q = arr("q_body_orb", q_body_orb, 4)
+            q = q / np.linalg.norm(q, axis=1, keepdims=True)
+            A_be = att.quat_to_dcm(q) @ orbit.orbital_frame_dcm(self._X[:, 0:3], self._X[:, 3:6])
+            self._X[:, 6:10] = att.dcm_to_quat(A_be)
+        if omega_body_rad_s is not None:
+            self._X[:, 10:13] = arr("omega_body_rad_s", omega_body_rad_s, 3)
+        if rate_body_orb_rad_s is not None:
+            rel = arr("rate_body_orb_rad_s", rate_body_orb_rad_s, 3)
+            self._X[:, 10:13] = 0.0
+            frame_rate_in_body = -self._observe().rate      # Omega at omega = 0 is -A omega_orb
+            self._X[:, 10:13] = rel + frame_rate_in_body
+
+    def _observe(self) -> _Obs:
+        n = self.n_sats
+        o = _Obs(np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n),
+                 np.empty((n - 1, 3)), np.empty((n - 1, 3)), np.empty(n - 1))
+        k.observe(self._X, self.t_s, self._rho, self._P, self._G, self._H, o.q, o.rate, o.b_body, o.b_eci,
+                  o.alpha, o.drag_x, o.rel_pos, o.rel_vel, o.c1)
+        return o
+
+
+def free_relative_motion(cfg: PlantConfig, rng_seed: int, t_grid: ArrayLike) -> tuple[Array, Array, Array]:
+    """Fig. 4: the same launch as FormationPlant(cfg, default_rng(rng_seed)) with no differential drag.
+
+    Returns (t, rel_pos (len, 3), rel_vel (len, 3)) sampled at t_grid (non-decreasing, >= 0 s).
+    """
+    t = np.asarray(t_grid, dtype=float)
+    if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or t[0] < 0.0 or np.any(np.diff(t) < 0.0):
+        raise ValueError("t_grid: expected a non-empty 1-D array of finite, non-decreasing times >= 0 s")
+    plant = FormationPlant(dataclasses.replace(cfg, differential_drag=False), np.random.default_rng(rng_seed))
+    zero = np.zeros((plant.n_sats, 3))
+    pos = np.empty((t.size, 3))
+    vel = np.empty((t.size, 3))
+    for i, ti in enumerate(t):
+        if ti > plant.t_s:
+            plant.step(zero, ti - plant.t_s)
+        tr = plant.truth()
+        pos[i], vel[i] = tr.rel_pos_m, tr.rel_vel_m_s
+    return t, pos, vel
+
+
+__all__ = ["PlantConfig", "FormationPlant", "SensorSample", "TruthSample", "free_relative_motion", "kernel_params"]
