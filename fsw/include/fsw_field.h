@@ -1,0 +1,43 @@
+/* Onboard geomagnetic field model: the inclined (tilted) dipole, i.e. the
+ * degree-1 terms of the IGRF expansion, with the Earth rotating under the ECI
+ * frame. This is the "inclined field used in the Kalman filter" of the
+ * paper's (15); its closed form is the paper's dipole formula
+ *   B = mu_e / r^5 (k r^2 - 3 (k.r) r)
+ * written with the Gauss coefficients m = (g11, h11, g10) (Earth-fixed):
+ *   B = (R/r)^3 [3 (m.u) u - m],  u = r/|r|,
+ * which is -grad of V = R (R/r)^2 (g10 cos(th) + (g11 cos(ph) + h11 sin(ph)) sin(th)).
+ * Earth rotation: theta(t) = earth_rot_angle0_rad + earth_rate_rad_s t about
+ * ECI z; an Earth-fixed vector e appears in ECI as Rz(theta) e. */
+#ifndef FSW_FIELD_H
+#define FSW_FIELD_H
+
+#include "fsw_types.h"
+#include "fsw_orbit.h"
+
+typedef struct {
+    fsw_real_t g10_nT;              /* IGRF-14, epoch 2025: -29350.0 */
+    fsw_real_t g11_nT;              /* -1410.3 */
+    fsw_real_t h11_nT;              /* 4545.5 */
+    fsw_real_t r_ref_m;             /* 6371.2e3 */
+    fsw_real_t earth_rot_angle0_rad;/* Earth rotation angle at t = 0 (config key earth_rot_angle0_rad) */
+    fsw_real_t earth_rate_rad_s;    /* 7.2921150e-5 */
+} fsw_field_config_t;
+
+/* Fills the interfaces.md values (theta0 = 0). */
+fsw_status_t fsw_field_config_default(fsw_field_config_t *cfg);
+/* FSW_OK when every member is finite, |m| in [1e3, 1e5] nT, r_ref in
+ * [6.0e6, 7.0e6] m and |earth_rate| <= 1e-3 rad/s; else FSW_ERR_CONFIG. */
+fsw_status_t fsw_field_config_check(const fsw_field_config_t *cfg);
+
+/* Field at r_eci_m at mission time t_s, ECI axes, tesla. |r| must lie in
+ * [FSW_ORBIT_R_MIN_M, FSW_ORBIT_R_MAX_M] and t_s be finite and within
+ * +-1e8 s; otherwise FSW_ERR_INPUT and *b_eci_T is set to (0, 0, 0). */
+fsw_status_t fsw_field_eci(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_real_t t_s,
+                           fsw_vec3_t *b_eci_T);
+
+/* Field in the orbital frame of `orbit` (built by fsw_orbit_frame from the same
+ * fix), at its position: b_orb = A_orb_eci b_eci. Errors as fsw_field_eci. */
+fsw_status_t fsw_field_orb(const fsw_field_config_t *cfg, const fsw_orbit_frame_t *orbit, fsw_real_t t_s,
+                           fsw_vec3_t *b_orb_T);
+
+#endif /* FSW_FIELD_H */

@@ -1,0 +1,106 @@
+/* Inclined-dipole field model; formulas and conventions in fsw_field.h. */
+#include "fsw_field.h"
+#include "fsw_math.h"
+#include "fsw_libm.h"
+
+#define FIELD_T_MAX_S FSW_C(1.0e8)
+#define FIELD_TWO_PI (FSW_C(2.0) * FSW_PI)
+
+fsw_status_t fsw_field_config_default(fsw_field_config_t *cfg)
+{
+    if (cfg == 0) {
+        return FSW_ERR_NULL;
+    }
+    cfg->g10_nT = FSW_C(-29350.0);
+    cfg->g11_nT = FSW_C(-1410.3);
+    cfg->h11_nT = FSW_C(4545.5);
+    cfg->r_ref_m = FSW_C(6371.2e3);
+    cfg->earth_rot_angle0_rad = FSW_C(0.0);
+    cfg->earth_rate_rad_s = FSW_C(7.2921150e-5);
+    return FSW_OK;
+}
+
+fsw_status_t fsw_field_config_check(const fsw_field_config_t *cfg)
+{
+    fsw_real_t m2;
+    if (cfg == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (!fsw_isfinite(cfg->g10_nT) || !fsw_isfinite(cfg->g11_nT) || !fsw_isfinite(cfg->h11_nT) ||
+        !fsw_isfinite(cfg->r_ref_m) || !fsw_isfinite(cfg->earth_rot_angle0_rad) ||
+        !fsw_isfinite(cfg->earth_rate_rad_s)) {
+        return FSW_ERR_CONFIG;
+    }
+    m2 = cfg->g10_nT * cfg->g10_nT + cfg->g11_nT * cfg->g11_nT + cfg->h11_nT * cfg->h11_nT;
+    if (!(m2 >= FSW_C(1.0e6) && m2 <= FSW_C(1.0e10))) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!(cfg->r_ref_m >= FSW_C(6.0e6) && cfg->r_ref_m <= FSW_C(7.0e6))) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!(fsw_fabs(cfg->earth_rate_rad_s) <= FSW_C(1.0e-3)) ||
+        !(fsw_fabs(cfg->earth_rot_angle0_rad) <= FSW_C(1.0e3))) {
+        return FSW_ERR_CONFIG;
+    }
+    return FSW_OK;
+}
+
+fsw_status_t fsw_field_eci(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_real_t t_s,
+                           fsw_vec3_t *b_eci_T)
+{
+    fsw_real_t rn, theta, c, s, rho, f, mu_dot;
+    fsw_vec3_t m, u;
+    int32_t k;
+    int i;
+    if (cfg == 0 || r_eci_m == 0 || b_eci_T == 0) {
+        return FSW_ERR_NULL;
+    }
+    *b_eci_T = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    if (fsw_field_config_check(cfg) != FSW_OK) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!fsw_vec3_isfinite(r_eci_m) || !(fsw_fabs(t_s) <= FIELD_T_MAX_S)) {
+        return FSW_ERR_INPUT;
+    }
+    rn = fsw_vec3_norm(r_eci_m);
+    if (!(rn >= FSW_ORBIT_R_MIN_M && rn <= FSW_ORBIT_R_MAX_M)) {
+        return FSW_ERR_INPUT;
+    }
+    /* Reduce the angle to [-pi, pi] before sin/cos: float sin/cos of a few
+     * thousand radians are accurate only to the argument's own rounding, and
+     * reducing first keeps both builds' libm on their well-tested range. */
+    theta = cfg->earth_rot_angle0_rad + cfg->earth_rate_rad_s * t_s;
+    k = (int32_t)(theta / FIELD_TWO_PI + ((theta >= FSW_C(0.0)) ? FSW_C(0.5) : -FSW_C(0.5)));
+    theta -= (fsw_real_t)k * FIELD_TWO_PI;
+    c = fsw_cos(theta);
+    s = fsw_sin(theta);
+    /* Earth-fixed dipole (g11, h11, g10) rotated into ECI by Rz(theta). */
+    m = fsw_vec3(c * cfg->g11_nT - s * cfg->h11_nT, s * cfg->g11_nT + c * cfg->h11_nT, cfg->g10_nT);
+    /* Distances in reference radii (rho ~ 1.05): r^5 in metres would be
+     * 1e34, close to the float limit, while (R/r)^3 is of order one. */
+    u = fsw_vec3_scale(r_eci_m, FSW_C(1.0) / rn);
+    rho = rn / cfg->r_ref_m;
+    f = FSW_C(1.0e-9) / (rho * rho * rho);
+    mu_dot = FSW_C(3.0) * fsw_vec3_dot(&m, &u);
+    for (i = 0; i < 3; ++i) {
+        b_eci_T->v[i] = f * (mu_dot * u.v[i] - m.v[i]);
+    }
+    return FSW_OK;
+}
+
+fsw_status_t fsw_field_orb(const fsw_field_config_t *cfg, const fsw_orbit_frame_t *orbit, fsw_real_t t_s,
+                           fsw_vec3_t *b_orb_T)
+{
+    fsw_vec3_t b_eci;
+    fsw_status_t st;
+    if (cfg == 0 || orbit == 0 || b_orb_T == 0) {
+        return FSW_ERR_NULL;
+    }
+    st = fsw_field_eci(cfg, &orbit->r_eci_m, t_s, &b_eci);
+    if (st != FSW_OK) {
+        *b_orb_T = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+        return st;
+    }
+    *b_orb_T = fsw_mat3_mul_vec(&orbit->A_orb_eci, &b_eci);
+    return FSW_OK;
+}
