@@ -1,0 +1,566 @@
+/* The benchmark table. One row = one (function, input set) pair; the timing
+ * table reports, per name, the worst case over its rows. To benchmark a new
+ * step function: write its setup_/run_ pair below (inputs from canned.h) and
+ * add one row per input set to bench_cases[]. Modules are compiled in only
+ * when their source exists (FSW_HAVE_<MODULE> from mk/cross.mk); the timing
+ * report marks a missing module "not yet built".
+ * Harness state lives in statics: this is the test fixture, not flight code. */
+#include <stddef.h>
+#include <math.h>
+#include "bench.h"
+#include "canned.h"
+#include "fsw_math.h"
+#include "fsw_libm.h"
+
+static canned_sample_t smp;
+static fsw_real_t nan_r;
+
+#define ROW(name, func, variant, setup, run) {name, func, variant, setup, run}
+
+static void setup_none(void) {}
+static void run_null(void) {}
+
+/* ---- fsw_math: the primitives the step functions are built from ---- */
+static fsw_quat_t m_q, m_p, m_qo;
+static fsw_mat3_t m_a;
+static fsw_vec3_t m_v, m_vo;
+static fsw_real_t m_r;
+static fsw_status_t m_st;
+
+static void setup_math_nominal(void)
+{
+    canned_sample(17u, &smp);
+    m_q = smp.q_body_orb;
+    m_p = smp.q_orb_eci;
+    m_a = fsw_quat_to_dcm(&m_q);
+    m_v = smp.b_body_T;
+}
+static void setup_math_nan(void)
+{
+    setup_math_nominal();
+    nan_r = (fsw_real_t)NAN;
+    m_q.y = nan_r;
+    m_v.v[1] = nan_r;
+    m_a.m[1][1] = nan_r;
+}
+/* Shepperd's other branches: a 170 deg rotation makes the trace negative. */
+static void setup_math_large_angle(void)
+{
+    fsw_vec3_t axis = fsw_vec3(FSW_C(0.0), FSW_C(0.6), FSW_C(0.8));
+    setup_math_nominal();
+    m_q = fsw_quat_from_axis_angle(&axis, FSW_C(2.967));
+    m_a = fsw_quat_to_dcm(&m_q);
+    m_v = fsw_vec3(FSW_C(1.0e3), FSW_C(-2.0e3), FSW_C(0.5));
+}
+static void run_quat_to_dcm(void) { m_a = fsw_quat_to_dcm(&m_q); }
+static void run_dcm_to_quat(void) { m_qo = fsw_dcm_to_quat(&m_a); }
+static void run_quat_mul(void) { m_qo = fsw_quat_mul(&m_p, &m_q); }
+static void run_quat_normalize(void) { m_st = fsw_quat_normalize(&m_q, &m_qo); }
+static void run_vec3_normalize(void) { m_st = fsw_vec3_normalize(&m_v, &m_vo); }
+static void run_quat_rotate(void) { m_vo = fsw_quat_rotate(&m_q, &m_v); }
+static void run_axis_angle(void) { m_qo = fsw_quat_from_axis_angle(&m_v, m_q.x); }
+static void run_angle_between(void) { m_r = fsw_quat_angle_between(&m_p, &m_q); }
+static void run_saturate_axis(void) { (void)fsw_vec3_saturate_axis(&m_v, CANNED_M_MAX_AM2, &m_vo); }
+
+
+
+/* ---- magnetometer filter ---- */
+#if FSW_HAVE_MAGFILTER
+#include "fsw_magfilter.h"
+static fsw_magfilter_config_t mf_cfg;
+static fsw_magfilter_state_t mf_st;
+static fsw_magfilter_in_t mf_in;
+static fsw_magfilter_out_t mf_out;
+
+static void mf_sample(uint32_t k)
+{
+    canned_sample(k, &smp);
+    mf_in.t_s = smp.t_s;
+    mf_in.b_raw_T = smp.b_body_T;
+}
+static void setup_mf_first(void)
+{
+    (void)fsw_magfilter_config_default(&mf_cfg);
+    (void)fsw_magfilter_init(&mf_st, &mf_cfg);
+    mf_sample(0u);
+}
+/* After a few accepted samples: low-pass and dB/dt both running. */
+static void setup_mf_nominal(void)
+{
+    uint32_t k;
+    setup_mf_first();
+    for (k = 0u; k < 4u; ++k) {
+        mf_sample(k);
+        (void)fsw_magfilter_step(&mf_st, &mf_in, &mf_out);
+    }
+    mf_sample(4u);
+}
+static void setup_mf_nan(void)
+{
+    setup_mf_nominal();
+    mf_in.b_raw_T.v[2] = (fsw_real_t)NAN;
+}
+/* Saturated sensor: far above the plausible |B| range. */
+static void setup_mf_range(void)
+{
+    setup_mf_nominal();
+    mf_in.b_raw_T = fsw_vec3(FSW_C(2.0e-3), FSW_C(-2.0e-3), FSW_C(2.0e-3));
+}
+/* A spike within the |B| range: the jump test rejects it. */
+static void setup_mf_spike(void)
+{
+    setup_mf_nominal();
+    mf_in.b_raw_T = fsw_vec3_scale(&mf_in.b_raw_T, FSW_C(-1.0));
+}
+static void run_mf(void) { (void)fsw_magfilter_step(&mf_st, &mf_in, &mf_out); }
+#define MAGFILTER_ROWS \
+    ROW("magfilter", "fsw_magfilter_step", "first", setup_mf_first, run_mf), \
+    ROW("magfilter", "fsw_magfilter_step", "nominal", setup_mf_nominal, run_mf), \
+    ROW("magfilter", "fsw_magfilter_step", "nan", setup_mf_nan, run_mf), \
+    ROW("magfilter", "fsw_magfilter_step", "saturated", setup_mf_range, run_mf), \
+    ROW("magfilter", "fsw_magfilter_step", "spike", setup_mf_spike, run_mf),
+#else
+#define MAGFILTER_ROWS
+#endif
+
+/* ---- B-dot ---- */
+#if FSW_HAVE_BDOT
+#include "fsw_bdot.h"
+static fsw_bdot_config_t bd_cfg;
+static fsw_bdot_state_t bd_st;
+static fsw_bdot_in_t bd_in;
+static fsw_bdot_out_t bd_out;
+static void setup_bd_nominal(void)
+{
+    (void)fsw_bdot_config_default(&bd_cfg);
+    (void)fsw_bdot_init(&bd_st, &bd_cfg);
+    /* dB/dt = -Omega x B at 1 deg/s per axis, ~0.5 uT/s. */
+    canned_sample(3u, &smp);
+    bd_in.dbdt_T_s = fsw_vec3_cross(&smp.b_body_T, &smp.rate_body_orb_rad_s);
+    bd_in.dbdt_valid = true;
+}
+static void setup_bd_invalid(void)
+{
+    setup_bd_nominal();
+    bd_in.dbdt_valid = false;
+}
+static void setup_bd_nan(void)
+{
+    setup_bd_nominal();
+    bd_in.dbdt_T_s.v[0] = (fsw_real_t)NAN;
+}
+/* Fast tumble: every axis clips at m_max. */
+static void setup_bd_saturated(void)
+{
+    setup_bd_nominal();
+    bd_in.dbdt_T_s = fsw_vec3(FSW_C(3.0e-5), FSW_C(-3.0e-5), FSW_C(3.0e-5));
+}
+static void run_bd(void) { (void)fsw_bdot_step(&bd_st, &bd_in, &bd_out); }
+#define BDOT_ROWS \
+    ROW("bdot", "fsw_bdot_step", "nominal", setup_bd_nominal, run_bd), \
+    ROW("bdot", "fsw_bdot_step", "invalid", setup_bd_invalid, run_bd), \
+    ROW("bdot", "fsw_bdot_step", "nan", setup_bd_nan, run_bd), \
+    ROW("bdot", "fsw_bdot_step", "saturated", setup_bd_saturated, run_bd),
+#else
+#define BDOT_ROWS
+#endif
+
+/* ---- PD controller (12) ---- */
+#if FSW_HAVE_PD
+#include "fsw_pd.h"
+static fsw_pd_config_t pd_cfg;
+static fsw_pd_state_t pd_st;
+static fsw_pd_in_t pd_in;
+static fsw_pd_out_t pd_out;
+static void setup_pd_nominal(void)
+{
+    fsw_vec3_t axis = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(1.0));
+    (void)fsw_pd_config_default(&pd_cfg);
+    (void)fsw_pd_init(&pd_st, &pd_cfg);
+    canned_sample(5u, &smp);
+    pd_in.b_body_T = smp.b_body_T;
+    pd_in.b_valid = true;
+    /* Near the target: 2 deg off, 0.05 deg/s. */
+    pd_in.q_target_orb = fsw_quat_from_axis_angle(&axis, FSW_C(0.5));
+    axis = fsw_vec3(FSW_C(0.6), FSW_C(0.0), FSW_C(0.8));
+    {
+        fsw_quat_t dq = fsw_quat_from_axis_angle(&axis, FSW_C(0.035));
+        pd_in.q_body_orb = fsw_quat_mul(&dq, &pd_in.q_target_orb);
+    }
+    pd_in.rate_body_orb_rad_s = fsw_vec3(FSW_C(8e-4), FSW_C(-5e-4), FSW_C(3e-4));
+    pd_in.att_valid = true;
+}
+/* Canned tumble far from the target: the command saturates. */
+static void setup_pd_saturated(void)
+{
+    setup_pd_nominal();
+    pd_in.q_body_orb = smp.q_body_orb;
+    pd_in.rate_body_orb_rad_s = smp.rate_body_orb_rad_s;
+}
+static void setup_pd_nan(void)
+{
+    setup_pd_nominal();
+    pd_in.q_body_orb.z = (fsw_real_t)NAN;
+}
+static void run_pd(void) { (void)fsw_pd_step(&pd_st, &pd_in, &pd_out); }
+#define PD_ROWS \
+    ROW("pd", "fsw_pd_step", "nominal", setup_pd_nominal, run_pd), \
+    ROW("pd", "fsw_pd_step", "saturated", setup_pd_saturated, run_pd), \
+    ROW("pd", "fsw_pd_step", "nan", setup_pd_nan, run_pd),
+#else
+#define PD_ROWS
+#endif
+
+/* ---- orbit frame and propagation ---- */
+#if FSW_HAVE_ORBIT
+#include "fsw_orbit.h"
+static fsw_orbit_frame_t ob_frame;
+static fsw_vec3_t ob_r, ob_v;
+static fsw_real_t ob_dt;
+static void setup_ob_nominal(void)
+{
+    canned_sample(7u, &smp);
+    ob_r = smp.r_eci_m;
+    ob_v = smp.v_eci_m_s;
+    ob_dt = CANNED_DT_S;
+}
+static void setup_ob_nan(void)
+{
+    setup_ob_nominal();
+    ob_v.v[1] = (fsw_real_t)NAN;
+}
+/* Ten missed fixes: the cycle carries the orbit over 10 s. */
+static void setup_ob_gap(void)
+{
+    setup_ob_nominal();
+    ob_dt = FSW_C(10.0);
+}
+static void run_ob_frame(void) { (void)fsw_orbit_frame(&ob_r, &ob_v, &ob_frame); }
+static void run_ob_prop(void) { (void)fsw_orbit_propagate(&ob_r, &ob_v, ob_dt); }
+#define ORBIT_ROWS \
+    ROW("orbit.frame", "fsw_orbit_frame", "nominal", setup_ob_nominal, run_ob_frame), \
+    ROW("orbit.frame", "fsw_orbit_frame", "nan", setup_ob_nan, run_ob_frame), \
+    ROW("orbit.propagate", "fsw_orbit_propagate", "dt-1s", setup_ob_nominal, run_ob_prop), \
+    ROW("orbit.propagate", "fsw_orbit_propagate", "dt-10s", setup_ob_gap, run_ob_prop),
+#else
+#define ORBIT_ROWS
+#endif
+
+/* ---- onboard field model (inclined dipole) ---- */
+#if FSW_HAVE_FIELD && FSW_HAVE_ORBIT
+#include "fsw_field.h"
+static fsw_field_config_t fd_cfg;
+static fsw_orbit_frame_t fd_frame;
+static fsw_vec3_t fd_b;
+static fsw_real_t fd_t;
+static void setup_fd_nominal(void)
+{
+    (void)fsw_field_config_default(&fd_cfg);
+    canned_sample(9u, &smp);
+    (void)fsw_orbit_frame(&smp.r_eci_m, &smp.v_eci_m_s, &fd_frame);
+    fd_t = smp.t_s;
+}
+static void setup_fd_bad(void)
+{
+    setup_fd_nominal();
+    fd_t = (fsw_real_t)NAN;
+}
+static void run_fd(void) { (void)fsw_field_orb(&fd_cfg, &fd_frame, fd_t, &fd_b); }
+#define FIELD_ROWS \
+    ROW("field", "fsw_field_orb", "nominal", setup_fd_nominal, run_fd), \
+    ROW("field", "fsw_field_orb", "nan", setup_fd_bad, run_fd),
+#else
+#define FIELD_ROWS
+#endif
+
+/* ---- drag-angle guidance (1)-(5) ---- */
+#if FSW_HAVE_GUIDANCE
+#include "fsw_guidance.h"
+static fsw_guid_config_t gd_cfg;
+static fsw_guid_state_t gd_st;
+static fsw_guid_in_t gd_in;
+static fsw_guid_out_t gd_out;
+static void gd_input(uint32_t k)
+{
+    canned_sample(k, &smp);
+    gd_in.t_s = smp.t_s;
+    gd_in.rel_valid = true;
+    gd_in.rel_pos_m = smp.rel_pos_m;
+    gd_in.rel_vel_m_s = smp.rel_vel_m_s;
+    gd_in.r_valid = true;
+    gd_in.r_norm_m = fsw_vec3_norm(&smp.r_eci_m);
+}
+/* The first valid relative state: an immediate update. */
+static void setup_gd_first(void)
+{
+    (void)fsw_guid_config_default(&gd_cfg, 1u);
+    (void)fsw_guid_init(&gd_st, &gd_cfg);
+    gd_input(1u);
+}
+/* Between boundaries: held values. */
+static void setup_gd_hold(void)
+{
+    setup_gd_first();
+    (void)fsw_guid_step(&gd_st, &gd_in, &gd_out);
+    gd_input(2u);
+}
+/* Crossing t = k dT: a recomputation. */
+static void setup_gd_boundary(void)
+{
+    setup_gd_hold();
+    (void)fsw_guid_step(&gd_st, &gd_in, &gd_out);
+    gd_in.t_s = gd_cfg.dT_s + FSW_C(0.5);
+}
+/* Large drift: |u| above u_max, the extreme attitudes. */
+static void setup_gd_saturated(void)
+{
+    setup_gd_first();
+    gd_in.rel_vel_m_s = fsw_vec3(FSW_C(0.5), FSW_C(0.01), FSW_C(0.01));
+}
+static void setup_gd_nan(void)
+{
+    setup_gd_first();
+    gd_in.rel_vel_m_s.v[0] = (fsw_real_t)NAN;
+    gd_in.r_norm_m = (fsw_real_t)NAN;
+}
+static void run_gd(void) { (void)fsw_guid_step(&gd_st, &gd_in, &gd_out); }
+#define GUIDANCE_ROWS \
+    ROW("guidance", "fsw_guid_step", "first", setup_gd_first, run_gd), \
+    ROW("guidance", "fsw_guid_step", "hold", setup_gd_hold, run_gd), \
+    ROW("guidance", "fsw_guid_step", "boundary", setup_gd_boundary, run_gd), \
+    ROW("guidance", "fsw_guid_step", "saturated", setup_gd_saturated, run_gd), \
+    ROW("guidance", "fsw_guid_step", "nan", setup_gd_nan, run_gd),
+#else
+#define GUIDANCE_ROWS
+#endif
+
+/* ---- mode manager ---- */
+#if FSW_HAVE_MODES
+#include "fsw_modes.h"
+static fsw_modes_config_t md_cfg;
+static fsw_modes_state_t md_st;
+static fsw_modes_in_t md_in;
+static fsw_modes_out_t md_out;
+static void setup_md_first(void)
+{
+    (void)fsw_modes_config_default(&md_cfg);
+    (void)fsw_modes_init(&md_st, &md_cfg);
+    md_in.dt_s = CANNED_DT_S;
+    md_in.b_valid = true;
+    md_in.dbdt_valid = true;
+    md_in.att_valid = true;
+    md_in.rate_norm_rad_s = FSW_C(0.002);
+    md_in.att_err_rad = FSW_C(0.1);
+}
+/* The step that ends the acquisition dwell: a mode transition. */
+static void setup_md_transition(void)
+{
+    int k;
+    setup_md_first();
+    for (k = 0; k < 200; ++k) {
+        (void)fsw_modes_step(&md_st, &md_in, &md_out);
+        if (md_out.changed) {
+            break;
+        }
+    }
+    /* Replay from a fresh state up to one step before the change. */
+    {
+        int n = k;
+        setup_md_first();
+        for (k = 0; k < n; ++k) {
+            (void)fsw_modes_step(&md_st, &md_in, &md_out);
+        }
+    }
+}
+static void setup_md_fault(void)
+{
+    setup_md_first();
+    md_in.b_valid = false;
+    md_in.att_valid = false;
+    md_in.rate_norm_rad_s = (fsw_real_t)NAN;
+}
+static void run_md(void) { (void)fsw_modes_step(&md_st, &md_in, &md_out); }
+#define MODES_ROWS \
+    ROW("modes", "fsw_modes_step", "first", setup_md_first, run_md), \
+    ROW("modes", "fsw_modes_step", "transition", setup_md_transition, run_md), \
+    ROW("modes", "fsw_modes_step", "fault", setup_md_fault, run_md),
+#else
+#define MODES_ROWS
+#endif
+
+/* ---- the full flight cycle ---- */
+#if FSW_HAVE_CYCLE
+/* Inputs that a perfectly tracking satellite would see: attitude = the last
+ * commanded target, rate 0.01 deg/s, field consistent with that attitude. */
+static void cycle_tracking_in(uint32_t k, const fsw_quat_t *q_body_orb, fsw_cycle_in_t *in)
+{
+    canned_cycle_in(k, in);
+    canned_sample(k, &smp);
+    in->q_body_orb = *q_body_orb;
+    in->rate_body_orb_rad_s = fsw_vec3(FSW_C(1.7e-4), FSW_C(-1.0e-4), FSW_C(0.8e-4));
+    in->mag_body_T = fsw_quat_rotate(q_body_orb, &smp.b_orb_T);
+}
+
+static fsw_cycle_config_t cy_cfg;
+static fsw_cycle_state_t cy_st;
+static fsw_cycle_in_t cy_in;
+static fsw_cycle_out_t cy_out;
+/* Snapshots taken once during the warm-up, copied by each setup. */
+static fsw_cycle_state_t cy_acq, cy_form;
+static fsw_cycle_out_t cy_acq_out, cy_form_out;
+static uint32_t cy_acq_k, cy_form_k;
+static bool cy_warm;
+
+/* Guidance interval shortened to 100 s (config key guid_dT_s) so that the
+ * warm-up reaches a guidance boundary within a few hundred cycles. */
+#define CY_DT_GUID_S FSW_C(100.0)
+
+static void cy_init(uint8_t att_source)
+{
+    (void)fsw_cycle_config_default(&cy_cfg, 1u);
+    (void)fsw_cycle_config_set(&cy_cfg, "att_source", (fsw_real_t)att_source);
+    (void)fsw_cycle_config_set(&cy_cfg, "guid_dT_s", CY_DT_GUID_S);
+    (void)fsw_cycle_init(&cy_st, &cy_cfg);
+}
+
+static void cy_warmup(void)
+{
+    uint32_t k;
+    fsw_quat_t q;
+    if (cy_warm) {
+        return;
+    }
+    cy_init((uint8_t)FSW_ATT_SOURCE_TRUTH);
+    canned_sample(0u, &smp);
+    q = smp.q_body_orb;
+    for (k = 0u; k < 400u; ++k) {
+        cycle_tracking_in(k, &q, &cy_in);
+        (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+        q = cy_out.q_target_orb;
+        if (cy_out.mode == (uint8_t)FSW_MODE_ACQUIRE && cy_acq_k == 0u) {
+            cy_acq = cy_st;
+            cy_acq_out = cy_out;
+            cy_acq_k = k + 1u;
+        }
+        if (cy_out.mode == (uint8_t)FSW_MODE_FORMATION) {
+            cy_form = cy_st;
+            cy_form_out = cy_out;
+            cy_form_k = k + 1u;
+            break;
+        }
+    }
+    cy_warm = true;
+}
+
+static void setup_cy_first(void)
+{
+    cy_init((uint8_t)FSW_ATT_SOURCE_TRUTH);
+    canned_cycle_in(0u, &cy_in);
+}
+/* Tumbling at the separation rate: B-dot. */
+static void setup_cy_detumble(void)
+{
+    uint32_t k;
+    setup_cy_first();
+    for (k = 0u; k < 5u; ++k) {
+        canned_cycle_in(k, &cy_in);
+        (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+    }
+    canned_cycle_in(5u, &cy_in);
+}
+/* ACQUIRE, 0.4 rad off the target: PD at its limit. */
+static void setup_cy_acquire(void)
+{
+    fsw_vec3_t axis = fsw_vec3(FSW_C(0.0), FSW_C(0.6), FSW_C(0.8));
+    fsw_quat_t dq = fsw_quat_from_axis_angle(&axis, FSW_C(0.4));
+    fsw_quat_t q;
+    cy_warmup();
+    cy_st = cy_acq;
+    q = fsw_quat_mul(&dq, &cy_acq_out.q_target_orb);
+    cycle_tracking_in(cy_acq_k, &q, &cy_in);
+}
+/* FORMATION, tracking, between guidance boundaries. */
+static void setup_cy_formation(void)
+{
+    cy_warmup();
+    cy_st = cy_form;
+    cycle_tracking_in(cy_form_k, &cy_form_out.q_target_orb, &cy_in);
+}
+/* FORMATION, the cycle that crosses a guidance boundary (recomputes u, alpha). */
+static void setup_cy_boundary(void)
+{
+    uint32_t k, k_b;
+    fsw_quat_t q;
+    cy_warmup();
+    cy_st = cy_form;
+    q = cy_form_out.q_target_orb;
+    k_b = ((cy_form_k / 100u) + 1u) * 100u;
+    for (k = cy_form_k; k < k_b; ++k) {
+        cycle_tracking_in(k, &q, &cy_in);
+        (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+        q = cy_out.q_target_orb;
+    }
+    cycle_tracking_in(k_b, &q, &cy_in);
+}
+/* FORMATION, then a NaN field and relative state: the fallback paths. */
+static void setup_cy_nan(void)
+{
+    setup_cy_formation();
+    cy_in.mag_body_T.v[1] = (fsw_real_t)NAN;
+    cy_in.rel_vel_m_s.v[0] = (fsw_real_t)NAN;
+    cy_in.q_body_orb.w = (fsw_real_t)NAN;
+}
+/* FORMATION, nothing new arrived this cycle (hold and propagate). */
+static void setup_cy_nothing_new(void)
+{
+    setup_cy_formation();
+    cy_in.mag_new = false;
+    cy_in.gnss_new = false;
+    cy_in.rel_new = false;
+    cy_in.att_new = false;
+}
+static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
+#define CYCLE_ROWS \
+    ROW("cycle", "fsw_cycle_step", "first", setup_cy_first, run_cy), \
+    ROW("cycle", "fsw_cycle_step", "detumble", setup_cy_detumble, run_cy), \
+    ROW("cycle", "fsw_cycle_step", "acquire-saturated", setup_cy_acquire, run_cy), \
+    ROW("cycle", "fsw_cycle_step", "formation", setup_cy_formation, run_cy), \
+    ROW("cycle", "fsw_cycle_step", "formation-boundary", setup_cy_boundary, run_cy), \
+    ROW("cycle", "fsw_cycle_step", "nan", setup_cy_nan, run_cy), \
+    ROW("cycle", "fsw_cycle_step", "nothing-new", setup_cy_nothing_new, run_cy),
+#else
+#define CYCLE_ROWS
+#endif
+
+const bench_case_t bench_cases[] = {
+    /* harness overhead: the markers and an empty run(), included in every row */
+    ROW("null", "", "harness", setup_none, run_null),
+
+    ROW("math.quat_to_dcm", "fsw_quat_to_dcm", "nominal", setup_math_nominal, run_quat_to_dcm),
+    ROW("math.quat_to_dcm", "fsw_quat_to_dcm", "nan", setup_math_nan, run_quat_to_dcm),
+    ROW("math.dcm_to_quat", "fsw_dcm_to_quat", "nominal", setup_math_nominal, run_dcm_to_quat),
+    ROW("math.dcm_to_quat", "fsw_dcm_to_quat", "large-angle", setup_math_large_angle, run_dcm_to_quat),
+    ROW("math.dcm_to_quat", "fsw_dcm_to_quat", "nan", setup_math_nan, run_dcm_to_quat),
+    ROW("math.quat_mul", "fsw_quat_mul", "nominal", setup_math_nominal, run_quat_mul),
+    ROW("math.quat_normalize", "fsw_quat_normalize", "nominal", setup_math_nominal, run_quat_normalize),
+    ROW("math.quat_normalize", "fsw_quat_normalize", "nan", setup_math_nan, run_quat_normalize),
+    ROW("math.vec3_normalize", "fsw_vec3_normalize", "nominal", setup_math_nominal, run_vec3_normalize),
+    ROW("math.vec3_normalize", "fsw_vec3_normalize", "nan", setup_math_nan, run_vec3_normalize),
+    ROW("math.quat_rotate", "fsw_quat_rotate", "nominal", setup_math_nominal, run_quat_rotate),
+    ROW("math.axis_angle", "fsw_quat_from_axis_angle", "nominal", setup_math_nominal, run_axis_angle),
+    ROW("math.axis_angle", "fsw_quat_from_axis_angle", "large-angle", setup_math_large_angle, run_axis_angle),
+    ROW("math.angle_between", "fsw_quat_angle_between", "nominal", setup_math_nominal, run_angle_between),
+    ROW("math.saturate_axis", "fsw_vec3_saturate_axis", "nominal", setup_math_nominal, run_saturate_axis),
+    ROW("math.saturate_axis", "fsw_vec3_saturate_axis", "saturated", setup_math_large_angle, run_saturate_axis),
+
+    MAGFILTER_ROWS
+    BDOT_ROWS
+    PD_ROWS
+    ORBIT_ROWS
+    FIELD_ROWS
+    GUIDANCE_ROWS
+    MODES_ROWS
+    CYCLE_ROWS
+};
+
+const uint32_t bench_n_cases = (uint32_t)(sizeof bench_cases / sizeof bench_cases[0]);

@@ -1,0 +1,130 @@
+# Cross build of the flight library for the on-board computer, the bare-metal
+# image, and the timing / stack / memory budgets (docs/timing.md).
+#
+#   make cross          build/cross/libfsw.a, magdrag.elf (one flight cycle on canned
+#                       inputs), bench.elf (step-function benchmarks) + symbol checks
+#   make cross-run      run magdrag.elf under qemu-system-arm -M mps2-an386 (semihosting)
+#   make cross-variants the library for Cortex-M0+ soft-float and in -DFSW_REAL_DOUBLE
+#   make timing         build/timing.json + the generated table in docs/timing.md
+#   make test-timing    hold build/timing.json to tests/timing_budgets.json
+#
+# Another toolchain or CPU is one variable away, e.g.
+#   make cross-lib CPU_FLAGS='-mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16' CROSS_DIR=build/cross/m7
+#   make cross-lib CROSS_COMPILE=riscv64-unknown-elf- CPU_FLAGS='-march=rv32imafc -mabi=ilp32f' \
+#        CROSS_FORBID=double CROSS_DIR=build/cross/rv32
+# (the image and the benchmarks need the Cortex-M startup in fsw/port/cortexm).
+CROSS_COMPILE ?= arm-none-eabi-
+CPU_FLAGS     ?= -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+CROSS_DIR     ?= $(BUILD)/cross
+CROSS_OPT     ?= -O2
+CROSS_DEFS    ?=
+# What the symbol check forbids: hard = double AND soft-float helpers (an FPU
+# target must do every float operation in hardware), double = double helpers
+# only (soft-float CPUs), none (the -DFSW_REAL_DOUBLE build).
+CROSS_FORBID  ?= hard
+# Largest single stack frame the compiler may emit (-Wstack-usage, an error
+# with -Werror); the whole-path budgets are in tests/timing_budgets.json.
+CROSS_FRAME_MAX ?= 2048
+# Reserved stack of the images (linker script STACK_BYTES).
+CROSS_STACK_BYTES ?= 8192
+QEMU_ARM ?= qemu-system-arm
+
+CROSS_CC      = $(CROSS_COMPILE)gcc
+CROSS_AR      = $(CROSS_COMPILE)ar
+CROSS_NM      = $(CROSS_COMPILE)nm
+CROSS_SIZE    = $(CROSS_COMPILE)size
+CROSS_OBJDUMP = $(CROSS_COMPILE)objdump
+
+# -fno-math-errno: sqrtf becomes the single VSQRT.F32 instruction instead of a
+# libm call that may set errno (checked below). -ffunction-sections +
+# --gc-sections keep unused library functions out of the image.
+# FSW_WARN (mk/fsw.mk) is the flight warning set; expanded when used.
+CROSS_CFLAGS = $(FSW_WARN) $(CPU_FLAGS) $(CROSS_OPT) -g $(CROSS_DEFS) \
+    -ffunction-sections -fdata-sections -fno-common -fno-math-errno \
+    -fstack-usage -Wstack-usage=$(CROSS_FRAME_MAX) -Ifsw/include
+CROSS_PORT   := fsw/port/cortexm
+CROSS_LDS    := $(CROSS_PORT)/mps2_an386.ld
+CROSS_LDFLAGS = $(CPU_FLAGS) -nostartfiles --specs=nano.specs -T $(CROSS_LDS) \
+    -Wl,--gc-sections -Wl,--defsym=STACK_BYTES=$(CROSS_STACK_BYTES)
+CROSS_LIBS   := -Wl,--start-group -lm -lc -lgcc -Wl,--end-group
+
+# CROSS_EXCLUDE drops modules (file names, e.g. fsw_ekf.c) from the cross build.
+CROSS_EXCLUDE ?=
+CROSS_SRC    := $(filter-out $(addprefix fsw/src/,$(CROSS_EXCLUDE)),$(sort $(wildcard fsw/src/*.c)))
+CROSS_OBJ    := $(patsubst fsw/src/%.c,$(CROSS_DIR)/obj/%.o,$(CROSS_SRC))
+CROSS_LIB    := $(CROSS_DIR)/libfsw.a
+# Modules present now (fsw/src/fsw_X.c with fsw/include/fsw_X.h) -> -DFSW_HAVE_X,
+# so the image and the benchmark table pick up each module as it lands.
+CROSS_MODULES := $(foreach f,$(CROSS_SRC),$(if $(wildcard fsw/include/$(basename $(notdir $(f))).h),$(basename $(notdir $(f)))))
+CROSS_HAVE   := $(foreach m,$(CROSS_MODULES),-D$(shell echo $(m) | tr a-z- A-Z_ | sed 's/^FSW_/FSW_HAVE_/')=1)
+CROSS_PORT_CFLAGS = $(CROSS_CFLAGS) $(CROSS_HAVE) -I$(CROSS_PORT)
+
+CROSS_IMAGE_OBJ := $(addprefix $(CROSS_DIR)/port/,startup.o port.o canned.o main.o)
+CROSS_BENCH_OBJ := $(addprefix $(CROSS_DIR)/port/,startup.o port.o canned.o bench_main.o bench_cases.o)
+CROSS_ELF    := $(CROSS_DIR)/magdrag.elf
+CROSS_BENCH  := $(CROSS_DIR)/bench.elf
+CROSS_CHECK  := scripts/timing/check_syms.sh
+
+.PHONY: cross cross-lib cross-run cross-variants cross-m0plus cross-double cross-toolchain timing test-timing test-cross
+
+cross: $(CROSS_LIB) $(CROSS_ELF) $(CROSS_BENCH) $(CROSS_DIR)/lib.checked $(CROSS_DIR)/magdrag.checked $(CROSS_DIR)/bench.checked
+	@$(CROSS_SIZE) $(CROSS_ELF) $(CROSS_BENCH)
+cross-lib: $(CROSS_LIB) $(CROSS_DIR)/lib.checked
+
+# Installs the Debian toolchain when the default one is missing; another
+# CROSS_COMPILE must already be on PATH.
+cross-toolchain:
+	@command -v $(CROSS_CC) >/dev/null 2>&1 || { \
+	  if [ "$(CROSS_COMPILE)" = arm-none-eabi- ]; then scripts/setup.sh apt; \
+	  else echo "cross: $(CROSS_CC) not found on PATH (CROSS_COMPILE=$(CROSS_COMPILE))" >&2; exit 1; fi; }
+
+$(CROSS_DIR)/obj/%.o: fsw/src/%.c $(wildcard fsw/include/*.h) | cross-toolchain $(CROSS_DIR)/obj
+	$(CROSS_CC) $(CROSS_CFLAGS) -MMD -c $< -o $@
+$(CROSS_DIR)/port/%.o: $(CROSS_PORT)/%.c $(wildcard fsw/include/*.h $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
+	$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@
+$(CROSS_LIB): $(CROSS_OBJ)
+	rm -f $@ && $(CROSS_AR) rcs $@ $^
+$(CROSS_ELF): $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LDS)
+	$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+$(CROSS_BENCH): $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LDS)
+	$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+$(CROSS_DIR)/obj $(CROSS_DIR)/port:
+	mkdir -p $@
+
+# Build-failing checks (scripts/timing/check_syms.sh says what and why).
+$(CROSS_DIR)/lib.checked: $(CROSS_LIB) $(CROSS_CHECK)
+	NM=$(CROSS_NM) OBJDUMP=$(CROSS_OBJDUMP) $(CROSS_CHECK) lib $(CROSS_FORBID) $< && touch $@
+$(CROSS_DIR)/%.checked: $(CROSS_DIR)/%.elf $(CROSS_CHECK)
+	NM=$(CROSS_NM) OBJDUMP=$(CROSS_OBJDUMP) $(CROSS_CHECK) image $(CROSS_FORBID) $< && touch $@
+
+-include $(wildcard $(CROSS_DIR)/obj/*.d $(CROSS_DIR)/port/*.d)
+
+# The image under QEMU with semihosting: exit status 0 only if the cycle
+# outputs passed the image's own checks (fsw/port/cortexm/main.c).
+cross-run: cross
+	scripts/timing/qemu_run.sh $(QEMU_ARM) $(CROSS_ELF)
+
+cross-m0plus:
+	$(MAKE) --no-print-directory cross-lib CROSS_DIR=$(BUILD)/cross/cortex-m0plus \
+	  CPU_FLAGS='-mcpu=cortex-m0plus -mthumb -mfloat-abi=soft' CROSS_FORBID=double
+cross-double:
+	$(MAKE) --no-print-directory cross-lib CROSS_DIR=$(BUILD)/cross/double \
+	  CROSS_DEFS=-DFSW_REAL_DOUBLE CROSS_FORBID=none
+cross-variants: cross-m0plus cross-double
+
+# Timing: instruction counts from the unicorn Cortex-M4 model, cross-checked
+# against QEMU's single-step trace on one kernel, stack from -fstack-usage over
+# the call graph, flash/RAM from size.
+TIMING_JSON   := $(BUILD)/timing.json
+TIMING_BUDGET := tests/timing_budgets.json
+TIMING_PY     := $(wildcard scripts/timing/*.py)
+$(TIMING_JSON): $(CROSS_ELF) $(CROSS_BENCH) $(CROSS_DIR)/lib.checked $(CROSS_DIR)/magdrag.checked \
+    $(CROSS_DIR)/bench.checked $(TIMING_PY) $(VENV_STAMP)
+	$(PY) scripts/timing/measure.py --cross-dir $(CROSS_DIR) --qemu $(QEMU_ARM) --out $@
+timing: $(TIMING_JSON)
+	$(PY) scripts/timing/report.py $(TIMING_JSON) --budgets $(TIMING_BUDGET) --doc docs/timing.md
+test-timing: $(TIMING_JSON)
+	$(PY) scripts/timing/report.py $(TIMING_JSON) --budgets $(TIMING_BUDGET) --check
+test-cross: cross-run cross-variants
+
+TEST_TARGETS += test-cross test-timing

@@ -1,0 +1,292 @@
+"""Instruction counting on a Cortex-M4 model: unicorn (primary) and QEMU (cross-check).
+
+Both run the same bench.elf from its reset vector and count, for every case i,
+the instructions executed after the first instruction of ``bench_begin`` and
+before the first instruction of ``bench_end`` (fsw/port/cortexm/bench_main.c).
+Instructions that fail their condition inside an IT block count as executed,
+as on the silicon (they take an issue slot) and as in QEMU's trace. unicorn
+does not call its code hook for them, so the unicorn counter adds them itself:
+when an IT instruction executes it counts the whole block (1 to 4 instructions
+after it) and then skips the hooks of those that do run.
+
+unicorn has no semihosting: the counter services ``port_semihost`` itself by
+intercepting the function's entry (SYS_WRITE0, SYS_EXIT, SYS_EXIT_EXTENDED).
+QEMU (``-M mps2-an386``) does semihosting natively; with ``-singlestep`` and
+``-d exec,nochain`` every executed instruction is one "Trace" line with its PC.
+"""
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import tempfile
+import threading
+from collections import Counter, deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from elf32 import Elf32
+
+FLASH_BASE, FLASH_SIZE = 0x00000000, 4 << 20
+RAM_BASE, RAM_SIZE = 0x20000000, 4 << 20
+PPB_BASE, PPB_SIZE = 0xE0000000, 1 << 20  # System Control Space (CPACR, CFSR)
+MAX_INSNS = 50_000_000  # bound on one run; a hung image fails instead of spinning
+
+SYS_WRITE0, SYS_EXIT, SYS_EXIT_EXTENDED = 0x04, 0x18, 0x20
+ADP_APPLICATION_EXIT = 0x20026
+
+
+class EmuError(RuntimeError):
+    pass
+
+
+@dataclass
+class BenchRun:
+    emulator: str
+    exit_code: int
+    output: str
+    counts: dict[int, int]  # case index -> executed instructions in the window
+    # case index -> executed instructions per address (only when profiling)
+    profile: dict[int, Counter] = field(default_factory=dict)
+    # case index -> name of the case's run() wrapper (read from the table in memory)
+    run_funcs: dict[int, str] = field(default_factory=dict)
+
+    def cases(self) -> list[dict]:
+        """The harness' own lines: index, name, func, variant, measured stack."""
+        rows = []
+        for m in re.finditer(r"^bench (\d+) (\S+) (\S+) (\S+) (stack|stack-overflow) (\d+)$",
+                             self.output, re.M):
+            idx = int(m.group(1))
+            rows.append({
+                "index": idx, "name": m.group(2), "func": "" if m.group(3) == "-" else m.group(3),
+                "variant": m.group(4), "stack_measured_B": int(m.group(6)),
+                "stack_overflow": m.group(5) != "stack",
+                "instructions": self.counts.get(idx),
+            })
+        return rows
+
+
+def _thumb_len(hw: int) -> int:
+    return 4 if (hw >> 11) in (0b11101, 0b11110, 0b11111) else 2
+
+
+def it_blocks(elf: Elf32) -> dict[int, tuple[int, ...]]:
+    """address of every halfword that would be an IT instruction -> addresses of the
+    instructions of its block. Literal-pool false positives are harmless: the map is
+    consulted only for addresses that actually execute."""
+    blocks: dict[int, tuple[int, ...]] = {}
+    for seg in elf.segments:
+        d = seg.data
+        for off in range(0, len(d) - 1, 2):
+            hw = d[off] | (d[off + 1] << 8)
+            if (hw & 0xFF00) != 0xBF00 or (hw & 0xF) == 0:
+                continue
+            mask = hw & 0xF
+            k = 4 - ((mask & -mask).bit_length() - 1)  # lowest set bit ends the block
+            addrs, o = [], off + 2
+            for _ in range(k):
+                if o + 1 >= len(d):
+                    break
+                addrs.append(seg.paddr + o)
+                o += _thumb_len(d[o] | (d[o + 1] << 8))
+            blocks[seg.paddr + off] = tuple(addrs)
+    return blocks
+
+
+def run_unicorn(elf_path: Path, profile: bool = False) -> BenchRun:
+    """Runs the image from reset on unicorn's Cortex-M4 model."""
+    from unicorn import Uc, UcError, UC_ARCH_ARM, UC_MODE_THUMB, UC_MODE_MCLASS, UC_HOOK_CODE
+    from unicorn import arm_const as A
+
+    elf = Elf32(elf_path)
+    uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
+    uc.ctl_set_cpu_model(A.UC_CPU_ARM_CORTEX_M4)
+    uc.mem_map(FLASH_BASE, FLASH_SIZE)
+    uc.mem_map(RAM_BASE, RAM_SIZE)
+    uc.mem_map(PPB_BASE, PPB_SIZE)
+    for seg in elf.segments:
+        uc.mem_write(seg.paddr, seg.data)
+    sp0, reset = (int.from_bytes(uc.mem_read(FLASH_BASE + 4 * i, 4), "little") for i in range(2))
+    uc.reg_write(A.UC_ARM_REG_SP, sp0)
+
+    a_semi = elf.addr("port_semihost")
+    # Images without the benchmark markers (magdrag.elf) just run to their exit.
+    a_begin = elf.addr("bench_begin") if "bench_begin" in elf.symbols else -1
+    a_end = elf.addr("bench_end") if "bench_end" in elf.symbols else -1
+    out: list[str] = []
+    counts: dict[int, int] = {}
+    profiles: dict[int, Counter] = {}
+    st = {"case": -1, "n": 0, "exit": None, "pcs": None, "it": 0}
+    its = it_blocks(elf)
+    pend: deque[int] = deque()
+
+    def read_cstr(addr: int) -> str:
+        buf = bytearray()
+        while len(buf) < 4096:
+            chunk = bytes(uc.mem_read(addr + len(buf), 64))
+            z = chunk.find(b"\0")
+            if z >= 0:
+                buf += chunk[:z]
+                break
+            buf += chunk
+        return buf.decode(errors="replace")
+
+    def semihost() -> None:
+        op, arg = uc.reg_read(A.UC_ARM_REG_R0), uc.reg_read(A.UC_ARM_REG_R1)
+        if op == SYS_WRITE0:
+            out.append(read_cstr(arg))
+        elif op == SYS_EXIT_EXTENDED:
+            reason, code = (int.from_bytes(uc.mem_read(arg + 4 * i, 4), "little") for i in range(2))
+            st["exit"] = code if reason == ADP_APPLICATION_EXIT else 1
+            uc.emu_stop()
+            return
+        elif op == SYS_EXIT:
+            st["exit"] = 0 if arg == ADP_APPLICATION_EXIT else 1
+            uc.emu_stop()
+            return
+        else:
+            raise EmuError(f"unicorn: unsupported semihosting op {op:#x}")
+        uc.reg_write(A.UC_ARM_REG_R0, 0)
+        uc.reg_write(A.UC_ARM_REG_PC, uc.reg_read(A.UC_ARM_REG_LR))
+
+    def hook(_uc, addr: int, _size: int, _user) -> None:
+        if st["case"] >= 0:
+            if addr == a_end:
+                counts[st["case"]] = st["n"]
+                if st["pcs"] is not None:
+                    profiles[st["case"]] = st["pcs"]
+                st["case"] = -1
+                pend.clear()
+            else:
+                if pend:
+                    while pend and pend[0] != addr:
+                        pend.popleft()  # failed its condition: counted at the IT
+                    if pend:
+                        pend.popleft()  # in the block and executed: counted at the IT
+                        if st["pcs"] is not None:  # profile: move it to its own address
+                            st["pcs"][addr] += 1
+                            st["pcs"][st["it"]] -= 1
+                        return
+                blk = its.get(addr)
+                k = 1 + (len(blk) if blk else 0)
+                if blk:
+                    pend.extend(blk)
+                    st["it"] = addr
+                st["n"] += k
+                if st["pcs"] is not None:
+                    st["pcs"][addr] += k
+                return
+        if addr == a_begin:
+            st["case"] = uc.reg_read(A.UC_ARM_REG_R0)
+            st["n"] = 0
+            st["pcs"] = Counter() if profile else None
+        elif addr == a_semi:
+            semihost()
+
+    uc.hook_add(UC_HOOK_CODE, hook)
+    try:
+        uc.emu_start(reset | 1, 0xFFFFFFFF, count=MAX_INSNS)
+    except UcError as e:
+        pc = uc.reg_read(A.UC_ARM_REG_PC)
+        raise EmuError(f"unicorn: {elf_path}: {e} at pc={pc:#x} ({elf.func_at(pc)})") from None
+    if st["exit"] is None:
+        raise EmuError(f"unicorn: {elf_path} did not exit within {MAX_INSNS} instructions")
+    run_funcs: dict[int, str] = {}
+    if "bench_cases" in elf.symbols:
+        n = int.from_bytes(uc.mem_read(elf.addr("bench_n_cases"), 4), "little")
+        base = elf.addr("bench_cases")
+        for i in range(n):
+            fn = int.from_bytes(uc.mem_read(base + 20 * i + 16, 4), "little") & ~1
+            run_funcs[i] = elf.func_at(fn) or f"{fn:#x}"
+    return BenchRun("unicorn", st["exit"], "".join(out), counts, profiles, run_funcs)
+
+
+def by_function(elf: Elf32, pcs: Counter) -> Counter:
+    """Executed instructions per function from a per-address profile."""
+    funcs = sorted((s.value & ~1, s.size, s.name) for s in elf.symbols.values() if s.kind == "func")
+    import bisect
+    starts = [f[0] for f in funcs]
+    out: Counter = Counter()
+    for pc, n in pcs.items():
+        i = bisect.bisect_right(starts, pc) - 1
+        name = funcs[i][2] if i >= 0 and pc < funcs[i][0] + max(funcs[i][1], 2) else f"?{pc:#x}"
+        out[name] += n
+    return out
+
+
+TRACE_RE = re.compile(rb"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/")
+
+
+QEMU_BASE = ["-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-monitor", "none", "-serial", "none",
+             "-semihosting-config", "enable=on,target=native"]
+
+
+def run_qemu_plain(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: float = 60.0) -> tuple[int, str]:
+    """(exit status, semihosting output) of one run of the image on QEMU."""
+    try:
+        # QEMU writes the semihosting console to stderr.
+        p = subprocess.run([qemu, *QEMU_BASE, "-kernel", str(elf_path)], stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, timeout=timeout_s, text=True)
+    except FileNotFoundError:
+        raise EmuError(f"qemu: {qemu} not found (scripts/setup.sh apt installs qemu-system-arm)") from None
+    except subprocess.TimeoutExpired:
+        raise EmuError(f"qemu: {elf_path} did not finish within {timeout_s} s") from None
+    return p.returncode, p.stdout
+
+
+def run_qemu(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: float = 120.0) -> BenchRun:
+    """Runs the image on QEMU mps2-an386, one instruction per translation block, and counts
+    the windows from the execution trace (streamed through a FIFO, never stored)."""
+    elf = Elf32(elf_path)
+    a_begin, a_end = elf.addr("bench_begin"), elf.addr("bench_end")
+    with tempfile.TemporaryDirectory() as tmp:
+        fifo = Path(tmp) / "trace"
+        os.mkfifo(fifo)
+        cmd = [qemu, *QEMU_BASE, "-singlestep", "-d", "exec,nochain", "-D", str(fifo), "-kernel", str(elf_path)]
+        try:
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        except FileNotFoundError:
+            raise EmuError(f"qemu: {qemu} not found (scripts/setup.sh apt installs qemu-system-arm)") from None
+        timed_out = threading.Event()
+
+        def watchdog() -> None:
+            # Bounds the run, and unblocks our open() of the FIFO if QEMU died before opening it.
+            try:
+                proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                timed_out.set()
+                proc.kill()
+                proc.wait()
+            try:
+                os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+            except OSError:
+                pass
+
+        guard = threading.Thread(target=watchdog, daemon=True)
+        guard.start()
+        counts: dict[int, int] = {}
+        case, n, seen_begin = -1, 0, 0
+        with open(fifo, "rb", buffering=1 << 20) as f:
+            for line in f:
+                m = TRACE_RE.match(line)
+                if m is None:
+                    continue
+                pc = int(m.group(1), 16)
+                if case >= 0:
+                    if pc == a_end:
+                        counts[case] = n
+                        case = -1
+                    else:
+                        n += 1
+                    continue
+                if pc == a_begin:
+                    case, n = seen_begin, 0  # cases run in index order
+                    seen_begin += 1
+        stdout, _ = proc.communicate()
+        guard.join()
+    if timed_out.is_set():
+        raise EmuError(f"qemu: {elf_path} did not finish within {timeout_s} s")
+    text = stdout.decode(errors="replace")
+    if proc.returncode != 0 and "bench" not in text:
+        raise EmuError(f"qemu failed ({proc.returncode}): {text.strip()}")
+    return BenchRun("qemu", proc.returncode, text, counts)
