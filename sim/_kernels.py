@@ -170,11 +170,11 @@ def drag_accel(rx, ry, rz, vx, vy, vz, zbx, zby, zbz, rho_row, P):
 
 
 @njit(cache=True)
-def dipole_field_eci(rx, ry, rz, t, P):
-    """B = (a^3 / r^5) (3 (g.r) r - r^2 g), g = (g11, h11, g10) rotated ECEF -> ECI by theta(t)."""
-    th = P[P_THETA0] + P[P_OMEGA_E] * t
-    c = math.cos(th)
-    s = math.sin(th)
+def dipole_field_eci(rx, ry, rz, c, s, P):
+    """B = (a^3 / r^5) (3 (g.r) r - r^2 g), g = (g11, h11, g10) rotated ECEF -> ECI by theta(t).
+
+    c, s = cos, sin of the Earth rotation angle theta(t) (computed once per stage time).
+    """
     gx = c * P[P_GX] - s * P[P_GY]
     gy = s * P[P_GX] + c * P[P_GY]
     gz = P[P_GZ]
@@ -250,19 +250,23 @@ def sh_field_ecef(x, y, z, G, H, a):
 
 
 @njit(cache=True)
-def field_eci(rx, ry, rz, t, P, G, H):
-    if P[P_FIELD] == FIELD_SH:
-        th = P[P_THETA0] + P[P_OMEGA_E] * t
-        c = math.cos(th)
-        s = math.sin(th)
-        bex, bey, bez = sh_field_ecef(c * rx + s * ry, -s * rx + c * ry, rz, G, H, P[P_RREF])
-        return c * bex - s * bey, s * bex + c * bey, bez
-    return dipole_field_eci(rx, ry, rz, t, P)
+def earth_angle(t, P):
+    th = P[P_THETA0] + P[P_OMEGA_E] * t
+    return math.cos(th), math.sin(th)
 
 
 @njit(cache=True)
-def deriv(t, x, m, tau, rho_row, P, G, H, d):
-    """d = dx/dt for one state row (see module docstring)."""
+def field_eci(rx, ry, rz, c, s, P, G, H):
+    """Field in ECI; c, s = cos, sin of the Earth rotation angle at this time."""
+    if P[P_FIELD] == FIELD_SH:
+        bex, bey, bez = sh_field_ecef(c * rx + s * ry, -s * rx + c * ry, rz, G, H, P[P_RREF])
+        return c * bex - s * bey, s * bex + c * bey, bez
+    return dipole_field_eci(rx, ry, rz, c, s, P)
+
+
+@njit(cache=True)
+def deriv(cth, sth, x, m, tau, rho_row, P, G, H, d):
+    """d = dx/dt for one state row (see module docstring); cth, sth = cos, sin theta(t)."""
     rx = x[0]
     ry = x[1]
     rz = x[2]
@@ -290,7 +294,7 @@ def deriv(t, x, m, tau, rho_row, P, G, H, d):
     d[4] = ay
     d[5] = az
     # torques, body axes
-    bex, bey, bez = field_eci(rx, ry, rz, t, P, G, H)
+    bex, bey, bez = field_eci(rx, ry, rz, cth, sth, P, G, H)
     bbx = a00 * bex + a01 * bey + a02 * bez
     bby = a10 * bex + a11 * bey + a12 * bez
     bbz = a20 * bex + a21 * bey + a22 * bez
@@ -329,17 +333,25 @@ def deriv(t, x, m, tau, rho_row, P, G, H, d):
 
 
 @njit(cache=True)
-def _rk4_row(t, h, x, m, tau, rho_row, P, G, H, k1, k2, k3, k4, xt):
-    deriv(t, x, m, tau, rho_row, P, G, H, k1)
+def _stage_angles(t, h, P, cs):
+    cs[0], cs[1] = earth_angle(t, P)
+    cs[2], cs[3] = earth_angle(t + 0.5 * h, P)
+    cs[4], cs[5] = earth_angle(t + h, P)
+
+
+@njit(cache=True)
+def _rk4_row(cs, h, x, m, tau, rho_row, P, G, H, k1, k2, k3, k4, xt):
+    """One RK4 step; cs = (cos, sin) of theta at t, t + h/2, t + h (shared by all rows)."""
+    deriv(cs[0], cs[1], x, m, tau, rho_row, P, G, H, k1)
     for j in range(N_STATE):
         xt[j] = x[j] + 0.5 * h * k1[j]
-    deriv(t + 0.5 * h, xt, m, tau, rho_row, P, G, H, k2)
+    deriv(cs[2], cs[3], xt, m, tau, rho_row, P, G, H, k2)
     for j in range(N_STATE):
         xt[j] = x[j] + 0.5 * h * k2[j]
-    deriv(t + 0.5 * h, xt, m, tau, rho_row, P, G, H, k3)
+    deriv(cs[2], cs[3], xt, m, tau, rho_row, P, G, H, k3)
     for j in range(N_STATE):
         xt[j] = x[j] + h * k3[j]
-    deriv(t + h, xt, m, tau, rho_row, P, G, H, k4)
+    deriv(cs[4], cs[5], xt, m, tau, rho_row, P, G, H, k4)
     for j in range(N_STATE):
         x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     qn = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
@@ -368,6 +380,7 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
     k4 = np.empty(N_STATE)
     xt = np.empty(N_STATE)
     zero = np.zeros(3)
+    cs = np.empty(6)
     tt = t
     for seg in range(2):
         dur = dt_off if seg == 0 else dt_on
@@ -378,10 +391,10 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
             nsub = 1
         h = dur / nsub
         for k in range(nsub):
-            ts = tt + k * h
+            _stage_angles(tt + k * h, h, P, cs)
             for i in range(n):
                 mi = zero if seg == 0 else M_applied[i]
-                _rk4_row(ts, h, X[i], mi, TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
+                _rk4_row(cs, h, X[i], mi, TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
         tt += dur
     for i in range(n):
         for j in range(N_STATE):
@@ -399,10 +412,11 @@ def propagate(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
     k3 = np.empty(N_STATE)
     k4 = np.empty(N_STATE)
     xt = np.empty(N_STATE)
+    cs = np.empty(6)
     for k in range(nsteps):
-        ts = t0 + k * h
+        _stage_angles(t0 + k * h, h, P, cs)
         for i in range(n):
-            _rk4_row(ts, h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
+            _rk4_row(cs, h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
 
 
 @njit(cache=True)
@@ -436,6 +450,7 @@ def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel
     rel_vel is the derivative seen in row 0's rotating orbital frame.
     """
     n = X.shape[0]
+    cth, sth = earth_angle(t, P)
     ox0 = np.empty(n)
     oz0 = np.empty(n)
     frames = np.empty((n, 9))
@@ -480,7 +495,7 @@ def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel
         rate_bo[i, 0] = x[10] - (b01 * w_y + b02 * w_z)
         rate_bo[i, 1] = x[11] - (b11 * w_y + b12 * w_z)
         rate_bo[i, 2] = x[12] - (b21 * w_y + b22 * w_z)
-        bex, bey, bez = field_eci(rx, ry, rz, t, P, G, H)
+        bex, bey, bez = field_eci(rx, ry, rz, cth, sth, P, G, H)
         b_eci[i, 0] = bex
         b_eci[i, 1] = bey
         b_eci[i, 2] = bez

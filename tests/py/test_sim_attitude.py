@@ -198,7 +198,7 @@ def test_gravity_gradient_torque_formula_13() -> None:
     plant.set_state(r_eci_m=r, v_eci_m_s=v, q_body_orb=q, omega_body_rad_s=np.zeros((2, 3)))
     X = np.concatenate([plant.r_eci_m, plant.v_eci_m_s, plant.q_body_eci, plant.omega_body_rad_s], axis=1)
     d = np.empty(13)
-    k.deriv(0.0, X[0], np.zeros(3), np.zeros(3), 0.0, plant._P, plant._G, plant._H, d)
+    k.deriv(*k.earth_angle(0.0, plant._P), X[0], np.zeros(3), np.zeros(3), 0.0, plant._P, plant._G, plant._H, d)
     w0 = orbit.mean_motion(np.linalg.norm(r[0]))
     expected = att.gravity_gradient_torque(q[0], J, w0) / J
     np.testing.assert_allclose(d[10:13], expected, rtol=1e-9, atol=1e-20)
@@ -211,7 +211,7 @@ def test_control_torque_is_m_cross_b() -> None:
     X = np.concatenate([plant.r_eci_m, plant.v_eci_m_s, plant.q_body_eci, plant.omega_body_rad_s], axis=1)
     m = np.array([0.1, -0.2, 0.3])
     d = np.empty(13)
-    k.deriv(0.0, X[0], m, np.zeros(3), 0.0, plant._P, plant._G, plant._H, d)
+    k.deriv(*k.earth_angle(0.0, plant._P), X[0], m, np.zeros(3), 0.0, plant._P, plant._G, plant._H, d)
     b = plant.truth().b_body_T[0]
     np.testing.assert_allclose(d[10:13], np.cross(m, b) / np.array([1.2e-2, 1.1e-2, 0.5e-2]), rtol=1e-12)
 

@@ -70,7 +70,7 @@ def test_non_dipole_power_matches_the_lowes_spectrum(igrf: field.IgrfCoefficient
 def test_inclined_dipole_vs_igrf_along_a_340_km_orbit(igrf: field.IgrfCoefficients) -> None:
     """12 h of a 51.6 deg, 340 km orbit with the Earth rotating, in ECI.
 
-    Measured (python -c in docs/sim.md): direction error rms 10.8 deg, max 36.2 deg;
+    Measured (python -m sim.bench.field_error): direction error rms 10.8 deg, max 36.2 deg;
     magnitude error rms 16 %, max 60 % (South Atlantic Anomaly). Bounds: rms direction
     < 12.5 deg, rms magnitude < 17.5 %, max direction < 40 deg. The same bounds reject a
     dipole turned the wrong way (rms 18.4 deg) or not turned at all (14.9 deg), and the

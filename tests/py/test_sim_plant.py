@@ -144,7 +144,7 @@ def test_kernel_derivative_matches_the_numpy_models() -> None:
     m = np.array([0.2, -0.1, 0.3])
     tau = np.array([1e-7, -2e-7, 3e-7])
     d = np.empty(13)
-    k.deriv(t, X[0], m, tau, 0.0, plant._P, plant._G, plant._H, d)
+    k.deriv(*k.earth_angle(t, plant._P), X[0], m, tau, 0.0, plant._P, plant._G, plant._H, d)
 
     r, v, q, w = X[0, 0:3], X[0, 3:6], X[0, 6:10], X[0, 10:13]
     J = np.diag(cfg.inertia_kg_m2)
