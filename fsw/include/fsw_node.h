@@ -1,0 +1,87 @@
+/* The flight node: CAN frames in, one flight cycle per tick, CAN frames out.
+ *
+ * The node core sits between a CAN port (fsw_can_port.h) and the flight cycle
+ * (fsw_cycle.h). It decodes harness frames into an fsw_cycle_in_t, runs
+ * exactly one fsw_cycle_step per new tick (lockstep) or per call of
+ * fsw_node_run_cycle (free-running, paced by the platform's clock), and
+ * answers with DIPOLE + five telemetry frames carrying the tick's counter.
+ * Every malformed or unexpected frame has a defined outcome and a counter
+ * (docs/icd.md, "Faults"); CAN faults also raise FSW_FAULT_CAN_* in the
+ * telemetry of the next cycle.
+ *
+ * No heap, no stdio, no global state: the caller owns fsw_node_t. */
+#ifndef FSW_NODE_H
+#define FSW_NODE_H
+
+#include "fsw_can_port.h"
+#include "fsw_cycle.h"
+
+typedef enum {
+    FSW_NODE_LOCKSTEP = 0,   /* one cycle per new TICK counter */
+    FSW_NODE_FREE_RUN = 1    /* one cycle per fsw_node_run_cycle call; TICK ignored */
+} fsw_node_pacing_t;
+
+/* Cumulative counters (wrap at 2^32). Order = fsw_node_counter_name(). */
+typedef struct {
+    uint32_t rx_frames;        /* frames handled */
+    uint32_t accepted;         /* ours, decoded, used */
+    uint32_t ignored;          /* another node's, 11-bit or other block, error frames, TICK in free-run */
+    uint32_t bad_length;       /* our id with dlc != 8, or a remote frame */
+    uint32_t unknown_id;       /* our block and node (or 0), type undefined or not a harness frame */
+    uint32_t bad_range;        /* a raw value outside its signal's range: frame dropped */
+    uint32_t counter_jump;     /* tick counter != last + 1 */
+    uint32_t duplicate_tick;   /* tick counter == last: dropped */
+    uint32_t stale_sensor;     /* MAG counter is not the tick's: sample dropped */
+    uint32_t missing_sensor;   /* no MAG at a cycle, or half of a pair */
+    uint32_t duplicate_sensor; /* a sensor frame repeated before the cycle: later one used */
+    uint32_t sensor_invalid;   /* MAG status INVALID: sample not used */
+    uint32_t cycles;           /* fsw_cycle_step calls */
+    uint32_t cycle_errors;     /* fsw_cycle_step returned an error (its fallback output is sent) */
+    uint32_t tx_frames;        /* frames the port accepted */
+    uint32_t tx_errors;        /* frames the port refused (dropped) */
+    uint32_t tx_clamped;       /* reply frames with a value clamped to its signal's range */
+} fsw_node_counters_t;
+
+#define FSW_NODE_N_COUNTERS 17u
+
+typedef struct {
+    uint8_t node_id;                 /* 1..15: our id on the bus */
+    uint8_t pacing;                  /* fsw_node_pacing_t */
+    fsw_can_port_t port;
+    fsw_cycle_state_t cycle;
+    fsw_cycle_in_t in;               /* sensor values collected since the last cycle */
+    uint16_t have;                   /* one bit per sensor frame collected */
+    uint8_t mag_counter;             /* counter and status of the collected MAG */
+    uint8_t mag_status;
+    bool have_tick;                  /* a tick has been run: last_counter is valid */
+    uint32_t last_counter;
+    uint32_t free_counter;           /* cycle number in free-run */
+    uint32_t pending_faults;         /* FSW_FAULT_CAN_* for the next cycle's telemetry */
+    fsw_node_counters_t counters;
+    fsw_cycle_out_t last_out;        /* outputs of the last cycle run */
+} fsw_node_t;
+
+/* node_id must be 1..15 and equal cfg->node_id; the cycle is initialised
+ * from cfg (its FSW_ERR_CONFIG is returned). port's send and recv must be set.
+ * On error n is left unusable: fsw_node_handle then only counts frames. */
+fsw_status_t fsw_node_init(fsw_node_t *n, uint8_t node_id, fsw_node_pacing_t pacing,
+                           const fsw_cycle_config_t *cfg, const fsw_can_port_t *port);
+
+/* Handles one received frame. In lockstep a new TICK runs the cycle and sends
+ * the reply before returning. FSW_OK: used or ignored by design;
+ * FSW_ERR_INPUT: a faulty frame (dropped, counted); FSW_ERR_NULL. */
+fsw_status_t fsw_node_handle(fsw_node_t *n, const fsw_can_frame_t *f);
+
+/* Takes up to max_frames frames from the port and handles each; returns how
+ * many were taken (fewer when the port ran dry or failed). */
+uint32_t fsw_node_poll(fsw_node_t *n, uint32_t max_frames);
+
+/* Free-running: one cycle now at mission time t_s with what was collected,
+ * reply numbered by the node's own cycle counter. FSW_ERR_INPUT in lockstep. */
+fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_real_t t_s);
+
+/* Name / value of the index-th counter (NULL / 0 past the last). */
+const char *fsw_node_counter_name(uint32_t index);
+uint32_t fsw_node_counter_value(const fsw_node_counters_t *c, uint32_t index);
+
+#endif /* FSW_NODE_H */

@@ -1,0 +1,90 @@
+# CAN interface, node program and harness transports (docs/icd.md, docs/can-tools.md).
+#
+#   make can-gen     regenerate fsw_codec.h/.c and docs/icd.md from fsw/can/magdrag.dbc
+#   make can         build/can/fsw_node, build/can/libfsw_inproc.so (+ _double), codec test libraries
+#   make test-can    generated files up to date, codec vs cantools, node fault handling (inproc),
+#                    transport API (pytest tests/py/test_can_*.py, the vcan ones skip without vcan0)
+#   make test-vcan   the vcan tests inside the qemu VM of scripts/vm (real SocketCAN vcan0): node
+#                    process fault handling, SIGTERM, inproc/vcan parity; skipped with the reason
+#                    where qemu cannot run
+#   make bench-can   per-cycle cost and frame round trip of each transport (inproc here, vcan in the VM)
+#
+# One object set, compiled once with -fPIC, goes into both the shared object and the node
+# program, so inproc and vcan run bit-identical flight code.
+# (mk/fsw.mk is included after this file: its variables are used only in recipes.)
+CAN_DIR      := $(BUILD)/can
+CAN_SRC      := $(sort $(wildcard fsw/src/*.c))
+CAN_HDR       = $(wildcard fsw/include/*.h)
+CAN_WARN      = $(FSW_WARN)
+CAN_PORT_WARN = -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Wconversion -Wshadow -Werror
+CAN_OPT      := -O2 -g -fPIC
+CAN_OBJ      := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj/%.o,$(CAN_SRC))
+CAN_OBJ_D    := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj-double/%.o,$(CAN_SRC))
+CAN_APP_SRC  := $(sort $(wildcard fsw/app/*.c))
+CAN_NODE     := $(CAN_DIR)/fsw_node
+CAN_INPROC   := $(CAN_DIR)/libfsw_inproc.so
+CAN_INPROC_D := $(CAN_DIR)/libfsw_inproc_double.so
+CAN_CODEC    := $(CAN_DIR)/libfsw_codec.so
+CAN_CODEC_D  := $(CAN_DIR)/libfsw_codec_double.so
+CAN_GEN      := fsw/can/gen.py
+CAN_GEN_OUT  := fsw/include/fsw_codec.h fsw/src/fsw_codec.c docs/icd.md
+CAN_VM_TIMEOUT ?= 900
+
+.PHONY: can can-gen test-can test-vcan bench-can
+can: $(CAN_NODE) $(CAN_INPROC) $(CAN_INPROC_D) $(CAN_CODEC) $(CAN_CODEC_D)
+
+can-gen: $(VENV_STAMP)
+	$(PY) $(CAN_GEN) --write
+
+$(CAN_DIR)/obj/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj
+	$(CC) $(CAN_WARN) -Ifsw/include $(CAN_OPT) -MMD -c $< -o $@
+$(CAN_DIR)/obj-double/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj-double
+	$(CC) $(CAN_WARN) -Ifsw/include $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
+$(CAN_DIR)/port/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port
+	$(CC) $(CAN_PORT_WARN) -Ifsw/include $(CAN_OPT) -MMD -c $< -o $@
+$(CAN_DIR)/port-double/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port-double
+	$(CC) $(CAN_PORT_WARN) -Ifsw/include $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
+$(CAN_DIR)/app/%.o: fsw/app/%.c $(CAN_HDR) $(wildcard fsw/app/*.h) | $(CAN_DIR)/app
+	$(CC) $(CAN_PORT_WARN) -Ifsw/include -Ifsw/app -Ifsw/port $(CAN_OPT) -MMD -c $< -o $@
+
+$(CAN_CODEC): $(CAN_DIR)/obj/fsw_codec.o
+	$(CC) -shared $^ -o $@
+$(CAN_CODEC_D): $(CAN_DIR)/obj-double/fsw_codec.o
+	$(CC) -shared $^ -o $@
+$(CAN_INPROC): $(CAN_OBJ) $(CAN_DIR)/port/inproc.o
+	$(CC) -shared $^ -lm -o $@
+$(CAN_INPROC_D): $(CAN_OBJ_D) $(CAN_DIR)/port-double/inproc.o
+	$(CC) -shared $^ -lm -o $@
+$(CAN_NODE): $(patsubst fsw/app/%.c,$(CAN_DIR)/app/%.o,$(CAN_APP_SRC)) $(CAN_DIR)/port/socketcan.o $(CAN_OBJ)
+	$(CC) $^ -lm -o $@
+
+$(CAN_DIR)/obj $(CAN_DIR)/obj-double $(CAN_DIR)/port $(CAN_DIR)/port-double $(CAN_DIR)/app:
+	mkdir -p $@
+
+-include $(wildcard $(CAN_DIR)/*/*.d)
+
+test-can: $(VENV_STAMP) can
+	$(PY) $(CAN_GEN) --check
+	$(PYTEST) -q tests/py/test_can_*.py
+
+# Inside the VM the repo is the working directory on a read-only view of this machine,
+# so everything is built here first; the VM only runs the tests.
+test-vcan: $(VENV_STAMP) can
+	@if [ -e /sys/class/net/vcan0 ]; then \
+	  echo "test-vcan: vcan0 present on this kernel; running here"; \
+	  $(PYTEST) -q -p no:cacheprovider tests/py/test_can_vcan.py; \
+	elif ! command -v qemu-system-x86_64 >/dev/null 2>&1 || [ ! -x scripts/vm/run.sh ]; then \
+	  echo "test-vcan: SKIPPED: no vcan0 on this kernel and no qemu VM (scripts/vm/run.sh, qemu-system-x86_64)"; \
+	else \
+	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PYTEST)) -q -p no:cacheprovider \
+	    tests/py/test_can_vcan.py; \
+	fi
+
+bench-can: $(VENV_STAMP) can
+	$(PY) tests/py/bench_can.py --transport inproc
+	@if [ -e /sys/class/net/vcan0 ]; then $(PY) tests/py/bench_can.py --transport vcan; \
+	elif command -v qemu-system-x86_64 >/dev/null 2>&1 && [ -x scripts/vm/run.sh ]; then \
+	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PY)) tests/py/bench_can.py --transport vcan; \
+	else echo "bench-can: no vcan0 and no VM: vcan not measured"; fi
+
+TEST_TARGETS += test-can

@@ -1,0 +1,1 @@
+"""magdrag software-in-the-loop harness (see docs/)."""
