@@ -99,6 +99,17 @@ def parse_epoch(epoch_utc: str) -> _dt.datetime:
     return d
 
 
+def gmst_rad(epoch_utc: str | _dt.datetime) -> float:
+    """Greenwich mean sidereal angle at a UTC time (IAU 1982 linear term, UT1 = UTC; ~0.1 s of time).
+
+    The plant takes earth_rot_angle0_rad as given; set it to gmst_rad(epoch_utc) when the day/night
+    side matters (NRLMSIS) so that ECEF longitudes and local solar time agree.
+    """
+    d = parse_epoch(epoch_utc) if isinstance(epoch_utc, str) else epoch_utc
+    days = (d - _dt.datetime(2000, 1, 1, 12, 0, 0)).total_seconds() / 86400.0
+    return float(np.radians((280.46061837 + 360.98564736629 * days) % 360.0))
+
+
 @dataclass(frozen=True)
 class IgrfCoefficients:
     """Schmidt semi-normalised Gauss coefficients g[n, m], h[n, m] in T at one date."""

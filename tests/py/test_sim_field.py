@@ -137,3 +137,12 @@ def test_plant_field_is_the_model_rotated_to_body(model: str, igrf: field.IgrfCo
     b_orb = np.einsum("nij,nj->ni", orbit.orbital_frame_dcm(r, plant.v_eci_m_s), b)
     np.testing.assert_allclose(tr.b_body_T, np.einsum("nij,nj->ni", att.quat_to_dcm(tr.q_body_orb), b_orb),
                                atol=1e-14)
+
+
+def test_gmst_helper() -> None:
+    assert field.gmst_rad("2000-01-01T12:00:00") == pytest.approx(math.radians(280.46061837))
+    # one sidereal day later the angle is back (to 1e-6 rad)
+    d0 = field.gmst_rad("2025-03-01T00:00:00")
+    assert field.gmst_rad("2025-03-01T23:56:04.0905") == pytest.approx(d0, abs=1e-6)
+    with pytest.raises(ValueError, match="epoch_utc"):
+        field.gmst_rad("noon")
