@@ -450,6 +450,8 @@ def free_relative_motion(cfg: PlantConfig, rng_seed: int, t_grid: ArrayLike) -> 
 
     Returns (t, rel_pos (len, 3), rel_vel (len, 3)) sampled at t_grid (non-decreasing, >= 0 s).
     """
+    if not isinstance(cfg, PlantConfig):
+        raise TypeError(f"cfg: expected sim.plant.PlantConfig, got {type(cfg).__name__}")
     t = np.asarray(t_grid, dtype=float)
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or t[0] < 0.0 or np.any(np.diff(t) < 0.0):
         raise ValueError("t_grid: expected a non-empty 1-D array of finite, non-decreasing times >= 0 s")

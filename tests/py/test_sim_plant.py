@@ -130,6 +130,8 @@ def test_free_relative_motion_is_the_same_launch_without_differential_drag() -> 
     assert pos[-1, 0] - pos[0, 0] == pytest.approx(-3 * tr.c1_m * w0 * T + periodic_x, rel=0.01)
     with pytest.raises(ValueError, match="t_grid"):
         free_relative_motion(cfg, 7, [10.0, 5.0])
+    with pytest.raises(TypeError, match="PlantConfig"):
+        free_relative_motion(cfg.to_dict(), 7, [0.0])  # type: ignore[arg-type]
 
 
 def test_kernel_derivative_matches_the_numpy_models() -> None:
