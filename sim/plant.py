@@ -324,6 +324,9 @@ class FormationPlant:
                               cfg.msis_ap)
         self.set_state(r_eci_m=r, v_eci_m_s=v, q_body_orb=q_bo)
         self._X[:, 10:13] = np.asarray(cfg.initial_rate_rad_s, dtype=float)
+        if self._msis is not None:
+            self._rho[:] = self._msis.density(self._X[:, 0:3], 0.0)
+            self._msis_next_s = cfg.msis_update_s
 
         sigma, const = att.disturbance_preset(cfg.disturbance)
         if cfg.dist_sigma_Nm is not None:

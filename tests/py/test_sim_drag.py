@@ -119,9 +119,9 @@ def test_plant_with_nrlmsis_holds_density_between_updates() -> None:
     plant = FormationPlant(cfg, np.random.default_rng(1))
     ref = atmosphere.Msis(cfg.epoch_utc, cfg.earth_rot_angle0_rad, 150.0, 150.0, 15.0)
     zero = np.zeros((2, 3))
-    plant.step(zero, 1.0)
+    np.testing.assert_allclose(plant._rho, ref.density(plant.r_eci_m, 0.0), rtol=1e-6)   # sampled at t = 0
     rho0 = plant._rho.copy()
-    for _ in range(9):
+    for _ in range(10):
         plant.step(zero, 1.0)
     np.testing.assert_array_equal(plant._rho, rho0)       # held for 10 s
     r10 = plant.r_eci_m
