@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # ---- parameter vector layout (float64 array P) -------------------------------
 P_MU = 0
@@ -417,6 +417,26 @@ def propagate(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
         _stage_angles(t0 + k * h, h, P, cs)
         for i in range(n):
             _rk4_row(cs, h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
+
+
+@njit(cache=True, parallel=True)
+def propagate_batch(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
+    """Same as propagate, rows in parallel threads, each row through all steps (Monte Carlo batches).
+
+    Bit-identical to propagate: the rows do not interact and each row's arithmetic is the same.
+    """
+    n = X.shape[0]
+    cs = np.empty((nsteps, 6))
+    for k in range(nsteps):
+        _stage_angles(t0 + k * h, h, P, cs[k])
+    for i in prange(n):
+        k1 = np.empty(N_STATE)
+        k2 = np.empty(N_STATE)
+        k3 = np.empty(N_STATE)
+        k4 = np.empty(N_STATE)
+        xt = np.empty(N_STATE)
+        for k in range(nsteps):
+            _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
 
 
 @njit(cache=True)

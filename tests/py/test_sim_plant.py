@@ -161,3 +161,18 @@ def test_kernel_derivative_matches_the_numpy_models() -> None:
     np.testing.assert_allclose(d[3:6], a, rtol=1e-12)
     np.testing.assert_allclose(d[6:10], att.quat_derivative(q, w), atol=1e-17)
     np.testing.assert_allclose(d[10:13], att.euler_rhs(w, J, torque), rtol=1e-9)
+
+
+def test_parallel_batch_kernel_is_bit_identical_to_serial() -> None:
+    from sim.bench.attitude_bench import initial_states
+    from sim.plant import kernel_params
+
+    P, G, H = kernel_params(PlantConfig(j2=True))
+    X1 = initial_states(5, np.random.default_rng(0))
+    X2 = X1.copy()
+    m = np.random.default_rng(1).uniform(-0.3, 0.3, (5, 3))
+    z = np.zeros((5, 3))
+    rho = np.full(5, 1e-11)
+    k.propagate(X1, 10.0, 0.5, 40, m, z, rho, P, G, H)
+    k.propagate_batch(X2, 10.0, 0.5, 40, m, z, rho, P, G, H)
+    np.testing.assert_array_equal(X1, X2)
