@@ -100,16 +100,26 @@ $(CROSS_DIR)/%.checked: $(CROSS_DIR)/%.elf $(CROSS_CHECK)
 -include $(wildcard $(CROSS_DIR)/obj/*.d $(CROSS_DIR)/port/*.d)
 
 # The image under QEMU with semihosting: exit status 0 only if the cycle
-# outputs passed the image's own checks (fsw/port/cortexm/main.c).
-cross-run: cross
+# outputs passed the image's own checks (fsw/port/cortexm/main.c). Negative
+# control: the same image without the CPACR write must die of a UsageFault
+# (status 93, startup.c), which shows that the passing run depends on the FPU
+# enable and not on an emulator that ignores it.
+CROSS_NOFPU := $(CROSS_DIR)/magdrag-nofpu.elf
+$(CROSS_DIR)/port/startup-nofpu.o: $(CROSS_PORT)/startup.c $(wildcard $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
+	$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DPORT_NO_FPU_ENABLE -c $< -o $@
+$(CROSS_NOFPU): $(CROSS_DIR)/port/startup-nofpu.o $(filter-out %/startup.o,$(CROSS_IMAGE_OBJ)) $(CROSS_LIB) $(CROSS_LDS)
+	$(CROSS_CC) $(CROSS_LDFLAGS) $(filter %.o,$^) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+cross-run: cross $(CROSS_NOFPU)
 	scripts/timing/qemu_run.sh $(QEMU_ARM) $(CROSS_ELF)
+	scripts/timing/qemu_run.sh --expect 93 $(QEMU_ARM) $(CROSS_NOFPU)
 
 cross-m0plus:
 	$(MAKE) --no-print-directory cross-lib CROSS_DIR=$(BUILD)/cross/cortex-m0plus \
 	  CPU_FLAGS='-mcpu=cortex-m0plus -mthumb -mfloat-abi=soft' CROSS_FORBID=double
+# Doubles take twice the bytes, so the per-frame limit is doubled too.
 cross-double:
 	$(MAKE) --no-print-directory cross-lib CROSS_DIR=$(BUILD)/cross/double \
-	  CROSS_DEFS=-DFSW_REAL_DOUBLE CROSS_FORBID=none
+	  CROSS_DEFS=-DFSW_REAL_DOUBLE CROSS_FORBID=none CROSS_FRAME_MAX=$$(( 2 * $(CROSS_FRAME_MAX) ))
 cross-variants: cross-m0plus cross-double
 
 # Timing: instruction counts from the unicorn Cortex-M4 model, cross-checked

@@ -63,6 +63,10 @@ class BenchRun:
                 "stack_overflow": m.group(5) != "stack",
                 "instructions": self.counts.get(idx),
             })
+        notes = {int(m.group(1)): m.group(2) for m in re.finditer(r"^note (\d+) (.*)$", self.output, re.M)}
+        for r in rows:
+            if r["index"] in notes:
+                r["note"] = notes[r["index"]]
         return rows
 
 
@@ -195,8 +199,9 @@ def run_unicorn(elf_path: Path, profile: bool = False) -> BenchRun:
     if "bench_cases" in elf.symbols:
         n = int.from_bytes(uc.mem_read(elf.addr("bench_n_cases"), 4), "little")
         base = elf.addr("bench_cases")
+        stride = elf.symbols["bench_cases"].size // max(n, 1)  # bench_case_t; run is its 5th pointer
         for i in range(n):
-            fn = int.from_bytes(uc.mem_read(base + 20 * i + 16, 4), "little") & ~1
+            fn = int.from_bytes(uc.mem_read(base + stride * i + 16, 4), "little") & ~1
             run_funcs[i] = elf.func_at(fn) or f"{fn:#x}"
     return BenchRun("unicorn", st["exit"], "".join(out), counts, profiles, run_funcs)
 

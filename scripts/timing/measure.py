@@ -29,6 +29,13 @@ import stack  # noqa: E402
 from elf32 import Elf32  # noqa: E402
 
 
+# Indirect calls the static stack analysis is told about (object whose functions
+# call through a pointer -> every function reachable that way in the benchmark image). The node
+# core reaches the CAN port through fsw_can_port_t's function pointers; in both images
+# that port is canned.c's sink. On an OBC add the real driver's send/recv depth.
+INDIRECT_TARGETS = {"fsw_node": ["canned_sink_send", "canned_sink_recv"]}
+
+
 def tool_version(cmd: list[str]) -> str:
     try:
         return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.splitlines()[0].strip()
@@ -80,6 +87,18 @@ def per_object(map_path: Path) -> dict[str, dict[str, int]]:
     return dict(out)
 
 
+def archive_objects(lib: Path, size_tool: str) -> dict[str, dict[str, int]]:
+    """Bytes of every object of the archive as compiled (before --gc-sections), Berkeley format:
+    text includes rodata."""
+    out = subprocess.run([size_tool, str(lib)], capture_output=True, text=True, check=True).stdout
+    objs: dict[str, dict[str, int]] = {}
+    for line in out.splitlines()[1:]:
+        p = line.split()
+        if len(p) >= 6 and p[0].isdigit():
+            objs[p[5].split("(")[-1].rstrip(")")] = {"text_B": int(p[0]), "data_B": int(p[1]), "bss_B": int(p[2])}
+    return objs
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cross-dir", type=Path, default=Path("build/cross"))
@@ -127,6 +146,7 @@ def main() -> int:
     # 3. Stack: static bound per function, checked against the measured high-water mark.
     su = sorted((d / "obj").glob("*.su")) + sorted((d / "port").glob("*.su"))
     g = stack.analyse(bench, Path(str(bench) + ".map"), su, objdump)
+    resolved = {p: g.resolve_indirect(p, t) for p, t in INDIRECT_TARGETS.items() if all(x in g.funcs for x in t)}
     est = g.estimator_check()
     costs = cycles.cost_table(bench, objdump)
     belf = Elf32(bench)
@@ -165,6 +185,8 @@ def main() -> int:
                                          "stack_path": c.get("stack_path", []), "stack_measured_B": 0,
                                          "cycles_model": 0})
         f["variants"][c["variant"]] = c["instructions"]
+        if c.get("stack_static_B", 0) > f["stack_static_B"]:  # rows may cover several functions
+            f["stack_static_B"], f["stack_path"], f["func"] = c["stack_static_B"], c["stack_path"], c["func"]
         if c["instructions"] > f["instructions"]:
             f["instructions"], f["worst_variant"] = c["instructions"], c["variant"]
             f["cycles_model"] = c["cycles_model"]
@@ -172,8 +194,10 @@ def main() -> int:
         f["stack_measured_B"] = max(f["stack_measured_B"], c["stack_measured_call_B"])
 
     # 4. The flight image: memory, static stack from reset, and a run on QEMU.
-    gi = stack.analyse(image, Path(str(image) + ".map"), sorted((d / "obj").glob("*.su")) +
-                       sorted((d / "port").glob("*.su")), objdump)
+    gi = stack.analyse(image, Path(str(image) + ".map"), su, objdump)
+    for p, tg in INDIRECT_TARGETS.items():
+        if all(x in gi.funcs for x in tg):
+            gi.resolve_indirect(p, tg)
     img_stack, img_path = gi.worst("Reset_Handler")
     mem = memory(image, args.cross_compile + "size")
     # An exception on top of the deepest path stacks 26 words (basic frame + FP context, 8-byte aligned).
@@ -201,10 +225,12 @@ def main() -> int:
             "graph": "direct calls and tail calls from the disassembly of the linked image; worst path = "
                      "frame + deepest callee; recursion or indirect calls fail the analysis",
             "estimator_vs_su": est,
+            "indirect_calls_resolved": {p: {"callers": c, "targets": INDIRECT_TARGETS[p]} for p, c in resolved.items()},
         },
         "image": {"file": str(image), **mem, "stack_worst_B": img_stack, "stack_worst_path": img_path,
                   "exception_frame_B": exc_frame, "qemu_exit": rc, "qemu_output": out,
                   "objects": per_object(Path(str(image) + ".map"))},
+        "library": {"file": str(d / "libfsw.a"), "objects": archive_objects(d / "libfsw.a", args.cross_compile + "size")},
         "problems": problems,
         "elapsed_s": {"unicorn": round(t_uc, 2), "qemu": round(t_q, 2), "total": round(time.monotonic() - t0, 2)},
     }
@@ -236,4 +262,8 @@ def _cpu_flags(d: Path) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except (stack.StackError, emu.EmuError) as e:
+        print(f"measure: {e}", file=sys.stderr)
+        sys.exit(1)

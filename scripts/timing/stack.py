@@ -55,9 +55,12 @@ def _reg_count(operands: str) -> tuple[int, int]:
     for part in m.group(1).split(","):
         part = part.strip()
         rng = re.match(r"([sd])(\d+)-[sd](\d+)", part)
+        crng = re.match(r"r(\d+)-r(\d+)$", part)
         if rng:
             n = int(rng.group(3)) - int(rng.group(2)) + 1
             fp_bytes += n * (4 if rng.group(1) == "s" else 8)
+        elif crng:
+            core += int(crng.group(2)) - int(crng.group(1)) + 1
         elif re.match(r"s\d+$", part):
             fp_bytes += 4
         elif re.match(r"d\d+$", part):
@@ -178,6 +181,21 @@ class StackGraph:
     def __init__(self, funcs: dict[str, Func]) -> None:
         self.funcs = funcs
         self._memo: dict[str, tuple[int, list[str]]] = {}
+
+    def resolve_indirect(self, obj: str, targets: list[str]) -> list[str]:
+        """Declares the possible targets of the indirect calls in the functions of object
+        `obj` (file stem, e.g. fsw_node); returns the functions so resolved."""
+        done = []
+        for f in self.funcs.values():
+            if f.indirect and f.obj == obj:
+                missing = [t for t in targets if t not in self.funcs]
+                if missing:
+                    raise StackError(f"indirect-call targets {missing} of {f.name} are not in the image")
+                f.calls.update(targets)
+                f.indirect = False
+                done.append(f.name)
+        self._memo.clear()
+        return done
 
     def worst(self, name: str) -> tuple[int, list[str]]:
         """(bytes, deepest call path) from name's entry; raises on recursion or indirect calls."""

@@ -15,6 +15,7 @@ typedef struct {
     const char *variant;  /* input set: nominal, fault, saturated, first, ... */
     void (*setup)(void);  /* not counted */
     void (*run)(void);    /* counted: one call of func */
+    void (*note)(void);   /* optional, after the run: prints what state the case reached */
 } bench_case_t;
 
 extern const bench_case_t bench_cases[];

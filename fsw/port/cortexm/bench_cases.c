@@ -11,11 +11,14 @@
 #include "canned.h"
 #include "fsw_math.h"
 #include "fsw_libm.h"
+#include "port.h"
 
 static canned_sample_t smp;
 static fsw_real_t nan_r;
 
-#define ROW(name, func, variant, setup, run) {name, func, variant, setup, run}
+#define ROW(name, func, variant, setup, run) {name, func, variant, setup, run, 0}
+/* A row whose note() reports the state reached (mode, faults). */
+#define ROWN(name, func, variant, setup, run, note) {name, func, variant, setup, run, note}
 
 static void setup_none(void) {}
 static void run_null(void) {}
@@ -317,6 +320,13 @@ static void setup_gd_saturated(void)
     setup_gd_first();
     gd_in.rel_vel_m_s = fsw_vec3(FSW_C(0.5), FSW_C(0.01), FSW_C(0.01));
 }
+/* Nearly zero drift (C1 ~ 1 mm): |u| below u_max, the interior allocation. */
+static void setup_gd_unsaturated(void)
+{
+    setup_gd_first();
+    gd_in.rel_pos_m = fsw_vec3(FSW_C(-5.1), FSW_C(0.15), FSW_C(0.0));
+    gd_in.rel_vel_m_s = fsw_vec3(FSW_C(1.0e-6), FSW_C(-0.015), FSW_C(0.0));
+}
 static void setup_gd_nan(void)
 {
     setup_gd_first();
@@ -329,6 +339,7 @@ static void run_gd(void) { (void)fsw_guid_step(&gd_st, &gd_in, &gd_out); }
     ROW("guidance", "fsw_guid_step", "hold", setup_gd_hold, run_gd), \
     ROW("guidance", "fsw_guid_step", "boundary", setup_gd_boundary, run_gd), \
     ROW("guidance", "fsw_guid_step", "saturated", setup_gd_saturated, run_gd), \
+    ROW("guidance", "fsw_guid_step", "unsaturated", setup_gd_unsaturated, run_gd), \
     ROW("guidance", "fsw_guid_step", "nan", setup_gd_nan, run_gd),
 #else
 #define GUIDANCE_ROWS
@@ -388,6 +399,162 @@ static void run_md(void) { (void)fsw_modes_step(&md_st, &md_in, &md_out); }
 #define MODES_ROWS
 #endif
 
+/* ---- magnetometer-only EKF (update and predict, as the cycle calls them) ---- */
+#if FSW_HAVE_EKF && FSW_HAVE_FIELD && FSW_HAVE_ORBIT
+#include "fsw_ekf.h"
+#include "fsw_field.h"
+static fsw_ekf_config_t ek_cfg;
+static fsw_ekf_state_t ek_st, ek_warm_st;
+static fsw_field_config_t ek_fcfg;
+static fsw_orbit_frame_t ek_frame;
+static fsw_vec3_t ek_meas, ek_model, ek_dipole;
+static fsw_real_t ek_dt;
+static uint32_t ek_faults;
+static bool ek_warm;
+/* Seeded and running for EK_WARM cycles (uncounted), like the cycle recipe:
+ * update with the torquers off, then predict over the period. */
+#define EK_WARM 30u
+
+/* Sensor and model at step k: the truth attitude applied to the onboard
+ * model field, so the innovations are those of a healthy filter. */
+static void ek_inputs(uint32_t k)
+{
+    canned_sample(k, &smp);
+    (void)fsw_orbit_frame(&smp.r_eci_m, &smp.v_eci_m_s, &ek_frame);
+    (void)fsw_field_orb(&ek_fcfg, &ek_frame, smp.t_s, &ek_model);
+    ek_meas = fsw_quat_rotate(&smp.q_body_orb, &ek_model);
+    ek_dipole = fsw_vec3(FSW_C(0.05), FSW_C(-0.1), FSW_C(0.02));
+    ek_dt = CANNED_DT_S;
+}
+static void setup_ek_seed(void)
+{
+    (void)fsw_ekf_config_default(&ek_cfg);
+    (void)fsw_field_config_default(&ek_fcfg);
+    (void)fsw_ekf_init(&ek_st, &ek_cfg);
+    ek_inputs(0u);
+}
+static void ek_warmup(void)
+{
+    uint32_t k;
+    if (ek_warm) {
+        return;
+    }
+    setup_ek_seed();
+    for (k = 0u; k < EK_WARM; ++k) {
+        ek_inputs(k);
+        (void)fsw_ekf_update(&ek_st, &ek_meas, &ek_model, &ek_faults);
+        (void)fsw_ekf_predict(&ek_st, &ek_dipole, &ek_frame, ek_dt, &ek_faults);
+    }
+    ek_warm_st = ek_st;
+    ek_warm = true;
+}
+static void setup_ek_update(void)
+{
+    ek_warmup();
+    ek_st = ek_warm_st;
+    ek_inputs(EK_WARM);
+}
+/* A sample 20 uT off: the chi-square gate rejects it. */
+static void setup_ek_outlier(void)
+{
+    setup_ek_update();
+    ek_meas.v[0] += FSW_C(2.0e-5);
+}
+static void setup_ek_nan(void)
+{
+    setup_ek_update();
+    ek_meas.v[2] = (fsw_real_t)NAN;
+}
+/* Predict after the first update of a fresh filter (seeded, covariance large). */
+static void setup_ek_predict_first(void)
+{
+    setup_ek_seed();
+    (void)fsw_ekf_update(&ek_st, &ek_meas, &ek_model, &ek_faults);
+}
+static void setup_ek_predict(void)
+{
+    setup_ek_update();
+    (void)fsw_ekf_update(&ek_st, &ek_meas, &ek_model, &ek_faults);
+}
+/* The torquers saturated and a NaN dipole component (counts as 0). */
+static void setup_ek_predict_sat(void)
+{
+    setup_ek_predict();
+    ek_dipole = fsw_vec3(FSW_C(5.0), (fsw_real_t)NAN, FSW_C(-5.0));
+}
+static void run_ek_update(void) { (void)fsw_ekf_update(&ek_st, &ek_meas, &ek_model, &ek_faults); }
+static void run_ek_predict(void) { (void)fsw_ekf_predict(&ek_st, &ek_dipole, &ek_frame, ek_dt, &ek_faults); }
+#define EKF_ROWS \
+    ROW("ekf.update", "fsw_ekf_update", "first-seed", setup_ek_seed, run_ek_update), \
+    ROW("ekf.update", "fsw_ekf_update", "nominal", setup_ek_update, run_ek_update), \
+    ROW("ekf.update", "fsw_ekf_update", "outlier", setup_ek_outlier, run_ek_update), \
+    ROW("ekf.update", "fsw_ekf_update", "nan", setup_ek_nan, run_ek_update), \
+    ROW("ekf.predict", "fsw_ekf_predict", "after-seed", setup_ek_predict_first, run_ek_predict), \
+    ROW("ekf.predict", "fsw_ekf_predict", "nominal", setup_ek_predict, run_ek_predict), \
+    ROW("ekf.predict", "fsw_ekf_predict", "saturated", setup_ek_predict_sat, run_ek_predict),
+#else
+#define EKF_ROWS
+#endif
+
+/* ---- CAN codec: the frames of one cycle ---- */
+#if FSW_HAVE_CODEC
+#include "fsw_codec.h"
+static fsw_can_frame_t cd_frame;
+static fsw_can_dipole_t cd_dipole;
+static fsw_can_mag_t cd_mag;
+static fsw_can_tlm_status_t cd_status;
+static void setup_cd_dipole(void)
+{
+    cd_dipole.m_x_Am2 = FSW_C(0.1234);
+    cd_dipole.m_y_Am2 = FSW_C(-0.2999);
+    cd_dipole.m_z_Am2 = FSW_C(0.0421);
+    cd_dipole.counter = 4711u;
+}
+/* Beyond the signal range and NaN: clamped, FSW_ERR_RANGE. */
+static void setup_cd_dipole_range(void)
+{
+    setup_cd_dipole();
+    cd_dipole.m_x_Am2 = FSW_C(3.0);
+    cd_dipole.m_y_Am2 = (fsw_real_t)NAN;
+}
+static void setup_cd_mag(void)
+{
+    canned_sample(3u, &smp);
+    cd_mag.b_x_T = smp.b_body_T.v[0];
+    cd_mag.b_y_T = smp.b_body_T.v[1];
+    cd_mag.b_z_T = smp.b_body_T.v[2];
+    cd_mag.status = 1u;
+    cd_mag.counter = 17u;
+    (void)fsw_codec_pack_mag(&cd_mag, 1u, &cd_frame);
+}
+/* A frame of the wrong length: rejected. */
+static void setup_cd_mag_bad(void)
+{
+    setup_cd_mag();
+    cd_frame.dlc = 6u;
+}
+static void setup_cd_status(void)
+{
+    cd_status.counter = 9u;
+    cd_status.mode = 3u;
+    cd_status.ekf_status = 3u;
+    cd_status.faults = 0x0800u;
+    cd_status.alpha_req_rad = FSW_C(1.2);
+    cd_status.alpha_est_rad = FSW_C(1.18);
+}
+static void run_cd_pack_dipole(void) { (void)fsw_codec_pack_dipole(&cd_dipole, 1u, &cd_frame); }
+static void run_cd_unpack_mag(void) { (void)fsw_codec_unpack_mag(&cd_frame, &cd_mag); }
+static void run_cd_pack_status(void) { (void)fsw_codec_pack_tlm_status(&cd_status, 1u, &cd_frame); }
+#define CODEC_ROWS \
+    ROW("codec.pack", "fsw_codec_pack_dipole", "dipole", setup_cd_dipole, run_cd_pack_dipole), \
+    ROW("codec.pack", "fsw_codec_pack_dipole", "dipole-range", setup_cd_dipole_range, run_cd_pack_dipole), \
+    ROW("codec.pack", "fsw_codec_pack_tlm_status", "tlm-status", setup_cd_status, run_cd_pack_status), \
+    ROW("codec.unpack", "fsw_codec_unpack_mag", "mag", setup_cd_mag, run_cd_unpack_mag), \
+    ROW("codec.unpack", "fsw_codec_unpack_mag", "mag-bad-dlc", setup_cd_mag_bad, run_cd_unpack_mag),
+#else
+#define CODEC_ROWS
+#endif
+
 /* ---- the full flight cycle ---- */
 #if FSW_HAVE_CYCLE
 /* Inputs that a perfectly tracking satellite would see: attitude = the last
@@ -401,13 +568,41 @@ static void cycle_tracking_in(uint32_t k, const fsw_quat_t *q_body_orb, fsw_cycl
     in->mag_body_T = fsw_quat_rotate(q_body_orb, &smp.b_orb_T);
 }
 
+/* The tracking attitude follows the commanded target at up to 2 deg per
+ * cycle: a jump (the target changes when FORMATION starts) would otherwise be
+ * rejected by the magnetometer filter's jump test. */
+static fsw_quat_t cy_slew(const fsw_quat_t *q, const fsw_quat_t *target)
+{
+    const fsw_real_t step = FSW_C(0.035);
+    fsw_real_t ang = fsw_quat_angle_between(q, target);
+    fsw_quat_t t = *target, m, out;
+    fsw_real_t f;
+    if (ang <= step) {
+        return *target;
+    }
+    if (q->x * t.x + q->y * t.y + q->z * t.z + q->w * t.w < FSW_C(0.0)) {
+        t.x = -t.x;
+        t.y = -t.y;
+        t.z = -t.z;
+        t.w = -t.w;
+    }
+    f = step / ang;
+    m.x = q->x + f * (t.x - q->x);
+    m.y = q->y + f * (t.y - q->y);
+    m.z = q->z + f * (t.z - q->z);
+    m.w = q->w + f * (t.w - q->w);
+    (void)fsw_quat_normalize(&m, &out);
+    return out;
+}
+
 static fsw_cycle_config_t cy_cfg;
 static fsw_cycle_state_t cy_st;
 static fsw_cycle_in_t cy_in;
 static fsw_cycle_out_t cy_out;
 /* Snapshots taken once during the warm-up, copied by each setup. */
 static fsw_cycle_state_t cy_acq, cy_form;
-static fsw_cycle_out_t cy_acq_out, cy_form_out;
+static fsw_cycle_out_t cy_acq_out;
+static fsw_quat_t cy_form_q;
 static uint32_t cy_acq_k, cy_form_k;
 static bool cy_warm;
 
@@ -436,7 +631,7 @@ static void cy_warmup(void)
     for (k = 0u; k < 400u; ++k) {
         cycle_tracking_in(k, &q, &cy_in);
         (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
-        q = cy_out.q_target_orb;
+        q = cy_slew(&q, &cy_out.q_target_orb);
         if (cy_out.mode == (uint8_t)FSW_MODE_ACQUIRE && cy_acq_k == 0u) {
             cy_acq = cy_st;
             cy_acq_out = cy_out;
@@ -444,7 +639,7 @@ static void cy_warmup(void)
         }
         if (cy_out.mode == (uint8_t)FSW_MODE_FORMATION) {
             cy_form = cy_st;
-            cy_form_out = cy_out;
+            cy_form_q = q;
             cy_form_k = k + 1u;
             break;
         }
@@ -484,7 +679,7 @@ static void setup_cy_formation(void)
 {
     cy_warmup();
     cy_st = cy_form;
-    cycle_tracking_in(cy_form_k, &cy_form_out.q_target_orb, &cy_in);
+    cycle_tracking_in(cy_form_k, &cy_form_q, &cy_in);
 }
 /* FORMATION, the cycle that crosses a guidance boundary (recomputes u, alpha). */
 static void setup_cy_boundary(void)
@@ -493,12 +688,12 @@ static void setup_cy_boundary(void)
     fsw_quat_t q;
     cy_warmup();
     cy_st = cy_form;
-    q = cy_form_out.q_target_orb;
+    q = cy_form_q;
     k_b = ((cy_form_k / 100u) + 1u) * 100u;
     for (k = cy_form_k; k < k_b; ++k) {
         cycle_tracking_in(k, &q, &cy_in);
         (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
-        q = cy_out.q_target_orb;
+        q = cy_slew(&q, &cy_out.q_target_orb);
     }
     cycle_tracking_in(k_b, &q, &cy_in);
 }
@@ -519,17 +714,157 @@ static void setup_cy_nothing_new(void)
     cy_in.rel_new = false;
     cy_in.att_new = false;
 }
+/* Attitude source EKF (config att_source = 1): the first cycle (the EKF seeds
+ * on it), a steady cycle after CY_EKF_WARM tumbling cycles, and a NaN field. */
+#define CY_EKF_WARM 30u
+static fsw_cycle_state_t cy_ekf_warm_st;
+static bool cy_ekf_warm;
+static void setup_cy_ekf_first(void)
+{
+    cy_init((uint8_t)FSW_ATT_SOURCE_EKF);
+    canned_cycle_in(0u, &cy_in);
+    cy_in.att_new = false;
+}
+static void setup_cy_ekf(void)
+{
+    uint32_t k;
+    if (!cy_ekf_warm) {
+        cy_init((uint8_t)FSW_ATT_SOURCE_EKF);
+        for (k = 0u; k < CY_EKF_WARM; ++k) {
+            canned_cycle_in(k, &cy_in);
+            cy_in.att_new = false;
+            (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+        }
+        cy_ekf_warm_st = cy_st;
+        cy_ekf_warm = true;
+    }
+    cy_st = cy_ekf_warm_st;
+    canned_cycle_in(CY_EKF_WARM, &cy_in);
+    cy_in.att_new = false;
+}
+static void setup_cy_ekf_nan(void)
+{
+    setup_cy_ekf();
+    cy_in.mag_body_T.v[1] = (fsw_real_t)NAN;
+}
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
+static void note_cy(void)
+{
+    port_puts(" mode ");
+    port_put_int((int32_t)cy_out.mode);
+    port_puts(" faults ");
+    port_put_int((int32_t)cy_out.faults);
+    port_puts(" ekf_status ");
+    port_put_int((int32_t)cy_out.ekf_status);
+    port_puts("\n");
+}
 #define CYCLE_ROWS \
-    ROW("cycle", "fsw_cycle_step", "first", setup_cy_first, run_cy), \
-    ROW("cycle", "fsw_cycle_step", "detumble", setup_cy_detumble, run_cy), \
-    ROW("cycle", "fsw_cycle_step", "acquire-saturated", setup_cy_acquire, run_cy), \
-    ROW("cycle", "fsw_cycle_step", "formation", setup_cy_formation, run_cy), \
-    ROW("cycle", "fsw_cycle_step", "formation-boundary", setup_cy_boundary, run_cy), \
-    ROW("cycle", "fsw_cycle_step", "nan", setup_cy_nan, run_cy), \
-    ROW("cycle", "fsw_cycle_step", "nothing-new", setup_cy_nothing_new, run_cy),
+    ROWN("cycle", "fsw_cycle_step", "first", setup_cy_first, run_cy, note_cy), \
+    ROWN("cycle", "fsw_cycle_step", "detumble", setup_cy_detumble, run_cy, note_cy), \
+    ROWN("cycle", "fsw_cycle_step", "acquire-saturated", setup_cy_acquire, run_cy, note_cy), \
+    ROWN("cycle", "fsw_cycle_step", "formation", setup_cy_formation, run_cy, note_cy), \
+    ROWN("cycle", "fsw_cycle_step", "formation-boundary", setup_cy_boundary, run_cy, note_cy), \
+    ROWN("cycle", "fsw_cycle_step", "nan", setup_cy_nan, run_cy, note_cy), \
+    ROWN("cycle", "fsw_cycle_step", "nothing-new", setup_cy_nothing_new, run_cy, note_cy), \
+    ROWN("cycle.ekf", "fsw_cycle_step", "first", setup_cy_ekf_first, run_cy, note_cy), \
+    ROWN("cycle.ekf", "fsw_cycle_step", "nominal", setup_cy_ekf, run_cy, note_cy), \
+    ROWN("cycle.ekf", "fsw_cycle_step", "nan", setup_cy_ekf_nan, run_cy, note_cy),
 #else
 #define CYCLE_ROWS
+#endif
+
+/* ---- the node: CAN frames in, one cycle per tick, reply frames out ---- */
+#if FSW_HAVE_NODE && FSW_HAVE_CODEC && FSW_HAVE_CYCLE
+#include "fsw_node.h"
+static canned_sink_t nd_sink;
+static fsw_node_t nd;
+static fsw_cycle_config_t nd_cfg;
+static fsw_can_frame_t nd_frames[8], nd_frame;
+static uint32_t nd_n_frames;
+
+static void nd_frames_for(uint32_t k)
+{
+    nd_n_frames = canned_frames(k, 1u, nd_frames);
+}
+static void nd_init(void)
+{
+    fsw_can_port_t port;
+    canned_sink_port(&nd_sink, &port);
+    (void)fsw_cycle_config_default(&nd_cfg, 1u);
+    (void)fsw_cycle_config_set(&nd_cfg, "att_source", FSW_C(0.0));
+    (void)fsw_node_init(&nd, 1u, FSW_NODE_LOCKSTEP, &nd_cfg, &port);
+}
+/* Node running for 5 ticks; the sensor frames of tick 5 handled except the last. */
+static void nd_warm(uint32_t n_sensor)
+{
+    uint32_t k, i;
+    nd_init();
+    for (k = 1u; k <= 5u; ++k) {
+        nd_frames_for(k);
+        for (i = 0u; i < nd_n_frames; ++i) {
+            (void)fsw_node_handle(&nd, &nd_frames[i]);
+        }
+    }
+    nd_frames_for(6u);
+    for (i = 0u; i < n_sensor; ++i) {
+        (void)fsw_node_handle(&nd, &nd_frames[i]);
+    }
+}
+static void setup_nd_sensor(void)
+{
+    nd_warm(6u);
+    nd_frame = nd_frames[6];
+}
+static void setup_nd_mag(void)
+{
+    nd_warm(0u);
+    nd_frame = nd_frames[0];
+}
+/* Our identifier with dlc 5: dropped and counted. */
+static void setup_nd_bad_length(void)
+{
+    setup_nd_mag();
+    nd_frame.dlc = 5u;
+}
+/* A MAG value outside its signal's range (raw 0x8000 on b_x): dropped. */
+static void setup_nd_bad_range(void)
+{
+    setup_nd_mag();
+    nd_frame.data[0] = 0x00u;
+    nd_frame.data[1] = 0x80u;
+}
+static void setup_nd_foreign(void)
+{
+    setup_nd_mag();
+    nd_frame.id = 0x123u;
+    nd_frame.flags = 0u;
+}
+static void setup_nd_tick(void)
+{
+    nd_warm(7u);
+    nd_frame = nd_frames[7];
+}
+/* A tick whose sensor frames never came: missing-sensor path, cycle on held values. */
+static void setup_nd_tick_missing(void)
+{
+    nd_warm(0u);
+    nd_frame = nd_frames[7];
+}
+static void run_nd(void)
+{
+    nd_sink.n = 0u;
+    (void)fsw_node_handle(&nd, &nd_frame);
+}
+#define NODE_ROWS \
+    ROW("node.frame", "fsw_node_handle", "att-rate", setup_nd_sensor, run_nd), \
+    ROW("node.frame", "fsw_node_handle", "mag", setup_nd_mag, run_nd), \
+    ROW("node.frame", "fsw_node_handle", "bad-length", setup_nd_bad_length, run_nd), \
+    ROW("node.frame", "fsw_node_handle", "bad-range", setup_nd_bad_range, run_nd), \
+    ROW("node.frame", "fsw_node_handle", "foreign", setup_nd_foreign, run_nd), \
+    ROW("node.tick", "fsw_node_handle", "tick", setup_nd_tick, run_nd), \
+    ROW("node.tick", "fsw_node_handle", "tick-no-sensors", setup_nd_tick_missing, run_nd),
+#else
+#define NODE_ROWS
 #endif
 
 const bench_case_t bench_cases[] = {
@@ -560,7 +895,10 @@ const bench_case_t bench_cases[] = {
     FIELD_ROWS
     GUIDANCE_ROWS
     MODES_ROWS
+    EKF_ROWS
+    CODEC_ROWS
     CYCLE_ROWS
+    NODE_ROWS
 };
 
 const uint32_t bench_n_cases = (uint32_t)(sizeof bench_cases / sizeof bench_cases[0]);

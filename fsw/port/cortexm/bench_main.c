@@ -1,6 +1,7 @@
 /* Runs every benchmark case once, in table order, between the markers the
  * instruction counters look for, and prints one line per case:
  *   bench <index> <name> <func> <variant> stack <bytes>
+ * and, for cases with a note function, "note <index> <text>" after it.
  * The stack figure is the high-water mark below the caller's SP during
  * run(), from painting the free stack with a pattern first. */
 #include <stdint.h>
@@ -84,6 +85,11 @@ int main(void)
         put_word(c->variant);
         put_word(overflow ? "stack-overflow" : "stack");
         port_put_kv(" ", (int32_t)used);
+        if (c->note != 0) {
+            port_puts("note ");
+            port_put_int((int32_t)i);
+            c->note();
+        }
     }
     port_puts("bench done\n");
     return any_overflow ? 1 : 0;

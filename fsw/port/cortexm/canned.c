@@ -73,3 +73,82 @@ void canned_cycle_in(uint32_t k, fsw_cycle_in_t *in)
     in->q_body_orb = s.q_body_orb;
     in->rate_body_orb_rad_s = s.rate_body_orb_rad_s;
 }
+
+#if FSW_HAVE_CODEC
+uint32_t canned_frames(uint32_t k, uint8_t node_id, fsw_can_frame_t frames[CANNED_N_FRAMES])
+{
+    fsw_cycle_in_t in;
+    fsw_can_mag_t mag;
+    fsw_can_gnss_pos_t gp;
+    fsw_can_gnss_vel_t gv;
+    fsw_can_rel_pos_t rp;
+    fsw_can_rel_vel_t rv;
+    fsw_can_att_q_t aq;
+    fsw_can_att_rate_t ar;
+    fsw_can_tick_t tk;
+    canned_cycle_in(k, &in);
+    mag.b_x_T = in.mag_body_T.v[0];
+    mag.b_y_T = in.mag_body_T.v[1];
+    mag.b_z_T = in.mag_body_T.v[2];
+    mag.status = 1u;
+    mag.counter = (uint8_t)(k & 0xFFu);
+    gp.r_x_m = in.r_eci_m.v[0];
+    gp.r_y_m = in.r_eci_m.v[1];
+    gp.r_z_m = in.r_eci_m.v[2];
+    gv.v_x_m_s = in.v_eci_m_s.v[0];
+    gv.v_y_m_s = in.v_eci_m_s.v[1];
+    gv.v_z_m_s = in.v_eci_m_s.v[2];
+    rp.rel_x_m = in.rel_pos_m.v[0];
+    rp.rel_y_m = in.rel_pos_m.v[1];
+    rp.rel_z_m = in.rel_pos_m.v[2];
+    rv.rel_vx_m_s = in.rel_vel_m_s.v[0];
+    rv.rel_vy_m_s = in.rel_vel_m_s.v[1];
+    rv.rel_vz_m_s = in.rel_vel_m_s.v[2];
+    aq.q_x = in.q_body_orb.x;
+    aq.q_y = in.q_body_orb.y;
+    aq.q_z = in.q_body_orb.z;
+    aq.q_w = in.q_body_orb.w;
+    ar.w_x_rad_s = in.rate_body_orb_rad_s.v[0];
+    ar.w_y_rad_s = in.rate_body_orb_rad_s.v[1];
+    ar.w_z_rad_s = in.rate_body_orb_rad_s.v[2];
+    tk.counter = k;
+    tk.t_s = in.t_s;
+    (void)fsw_codec_pack_mag(&mag, node_id, &frames[0]);
+    (void)fsw_codec_pack_gnss_pos(&gp, node_id, &frames[1]);
+    (void)fsw_codec_pack_gnss_vel(&gv, node_id, &frames[2]);
+    (void)fsw_codec_pack_rel_pos(&rp, node_id, &frames[3]);
+    (void)fsw_codec_pack_rel_vel(&rv, node_id, &frames[4]);
+    (void)fsw_codec_pack_att_q(&aq, node_id, &frames[5]);
+    (void)fsw_codec_pack_att_rate(&ar, node_id, &frames[6]);
+    (void)fsw_codec_pack_tick(&tk, FSW_CAN_NODE_BROADCAST, &frames[7]);
+    return CANNED_N_FRAMES;
+}
+
+fsw_status_t canned_sink_send(void *ctx, const fsw_can_frame_t *frame)
+{
+    canned_sink_t *k = (canned_sink_t *)ctx;
+    if (k == 0 || frame == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (k->n >= sizeof k->frames / sizeof k->frames[0]) {
+        return FSW_ERR_NOT_READY;
+    }
+    k->frames[k->n++] = *frame;
+    return FSW_OK;
+}
+
+fsw_status_t canned_sink_recv(void *ctx, fsw_can_frame_t *frame)
+{
+    (void)ctx;
+    (void)frame;
+    return FSW_ERR_NOT_READY;
+}
+
+void canned_sink_port(canned_sink_t *sink, fsw_can_port_t *port)
+{
+    sink->n = 0u;
+    port->ctx = sink;
+    port->send = canned_sink_send;
+    port->recv = canned_sink_recv;
+}
+#endif

@@ -28,4 +28,27 @@ void canned_sample(uint32_t k, canned_sample_t *s);
 /* Nominal cycle input at step k: every sensor new, truth attitude included. */
 void canned_cycle_in(uint32_t k, fsw_cycle_in_t *in);
 
+#if FSW_HAVE_CODEC
+#include "fsw_codec.h"
+#define CANNED_N_FRAMES 8u
+/* The frames the harness sends node_id for tick k (canned_cycle_in(k)): MAG
+ * (counter k mod 256), GNSS position and velocity, relative position and
+ * velocity, attitude quaternion and rate, then the broadcast TICK. Returns
+ * the number written (CANNED_N_FRAMES). */
+uint32_t canned_frames(uint32_t k, uint8_t node_id, fsw_can_frame_t frames[CANNED_N_FRAMES]);
+
+#include "fsw_can_port.h"
+/* A CAN port (fsw_can_port.h) that keeps what is sent (up to 16 frames, then
+ * FSW_ERR_NOT_READY, like a full transmit queue) and never receives. The
+ * static stack analysis knows these two as the node's indirect-call targets. */
+typedef struct {
+    fsw_can_frame_t frames[16];
+    uint32_t n;
+} canned_sink_t;
+fsw_status_t canned_sink_send(void *ctx, const fsw_can_frame_t *frame);
+fsw_status_t canned_sink_recv(void *ctx, fsw_can_frame_t *frame);
+/* port.ctx = sink, emptied. */
+void canned_sink_port(canned_sink_t *sink, fsw_can_port_t *port);
+#endif
+
 #endif /* CANNED_H */

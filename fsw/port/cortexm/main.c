@@ -2,7 +2,10 @@
  * (canned.h) and checks that every output is finite and plausible; the exit
  * status (semihosting) is 0 only if all checks pass, so `make cross-run`
  * under QEMU proves the startup code, the FPU enable and the library on the
- * target. Until the cycle module exists it exercises fsw_math only. */
+ * target. With the node and codec built it then runs the same through the
+ * node core: canned CAN frames in, one cycle per tick, reply frames out, as
+ * the OBC application does (the CAN driver replaced by a sink). Until the
+ * cycle module exists it exercises fsw_math only. */
 #include "canned.h"
 #include "fsw_math.h"
 #include "fsw_libm.h"
@@ -120,11 +123,51 @@ static void cycle_run(void)
 }
 #endif
 
+#if FSW_HAVE_CYCLE && FSW_HAVE_NODE && FSW_HAVE_CODEC
+#include "fsw_node.h"
+
+static fsw_node_t node;
+static canned_sink_t sink;
+
+/* Three lockstep ticks: each must answer with DIPOLE + 5 telemetry frames,
+ * the DIPOLE carrying the tick's counter and a finite command within m_max. */
+static void node_run(void)
+{
+    fsw_can_port_t port;
+    fsw_can_frame_t frames[CANNED_N_FRAMES];
+    uint32_t k, i, n;
+    canned_sink_port(&sink, &port);
+    expect(fsw_cycle_config_default(&cfg, 1u) == FSW_OK, "node: config default");
+    expect(fsw_cycle_config_set(&cfg, "att_source", FSW_C(0.0)) == FSW_OK, "node: att_source = truth");
+    expect(fsw_node_init(&node, 1u, FSW_NODE_LOCKSTEP, &cfg, &port) == FSW_OK, "fsw_node_init");
+    for (k = 1u; k <= 3u; ++k) {
+        fsw_can_dipole_t d;
+        sink.n = 0u;
+        n = canned_frames(k, 1u, frames);
+        for (i = 0u; i < n; ++i) {
+            expect(fsw_node_handle(&node, &frames[i]) == FSW_OK, "fsw_node_handle accepts canned frames");
+        }
+        expect(sink.n == 6u, "node: DIPOLE + 5 telemetry frames per tick");
+        expect(sink.n > 0u && fsw_codec_unpack_dipole(&sink.frames[0], &d) == FSW_OK, "node: first reply is DIPOLE");
+        expect(d.counter == (uint16_t)k, "node: DIPOLE carries the tick counter");
+        expect(fsw_isfinite(d.m_x_Am2) && fsw_fabs(d.m_x_Am2) <= CANNED_M_MAX_AM2 * FSW_C(1.0001) &&
+                   fsw_fabs(d.m_y_Am2) <= CANNED_M_MAX_AM2 * FSW_C(1.0001) &&
+                   fsw_fabs(d.m_z_Am2) <= CANNED_M_MAX_AM2 * FSW_C(1.0001), "node: DIPOLE within m_max");
+    }
+    expect(node.counters.cycles == 3u, "node: one cycle per tick");
+    port_put_kv("node: cycles ", (int32_t)node.counters.cycles);
+    port_put_kv("node: frames sent ", (int32_t)node.counters.tx_frames);
+}
+#endif
+
 int main(void)
 {
     math_smoke();
 #if FSW_HAVE_CYCLE
     cycle_run();
+#if FSW_HAVE_NODE && FSW_HAVE_CODEC
+    node_run();
+#endif
 #else
     port_puts("magdrag.elf: fsw_cycle not built yet, math only\n");
 #endif

@@ -1,0 +1,151 @@
+"""The timing tools can fail: the symbol checks, the budget gate and the parsers
+behind the stack and instruction counts (scripts/timing/, docs/timing.md)."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts" / "timing"))
+
+import emu  # noqa: E402
+import report  # noqa: E402
+import stack  # noqa: E402
+
+M4F = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-O2", "-fno-math-errno"]
+needs_arm = pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None,
+                               reason="arm-none-eabi-gcc missing: scripts/setup.sh apt installs it")
+
+
+def _lib(tmp: Path, src: str, flags: list[str]) -> Path:
+    c = tmp / "t.c"
+    c.write_text(src)
+    subprocess.run(["arm-none-eabi-gcc", *flags, "-c", str(c), "-o", str(tmp / "t.o")], check=True)
+    subprocess.run(["arm-none-eabi-ar", "rcs", str(tmp / "t.a"), str(tmp / "t.o")], check=True)
+    return tmp / "t.a"
+
+
+def _check(kind: str, forbid: str, path: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([str(ROOT / "scripts/timing/check_syms.sh"), kind, forbid, str(path)],
+                          capture_output=True, text=True)
+
+
+@needs_arm
+def test_check_syms_rejects_double_promotion_heap_and_sqrtf_call(tmp_path: Path) -> None:
+    bad = ("#include <math.h>\n#include <stdlib.h>\n"
+           "float f(float x) { return (float)((double)x * 1.1); }\n"
+           "void *h(void) { return malloc(4); }\n")
+    r = _check("lib", "hard", _lib(tmp_path, bad, M4F))
+    assert r.returncode == 1
+    for sym in ("__aeabi_dmul", "__aeabi_f2d", "malloc"):
+        assert sym in r.stderr
+
+
+@needs_arm
+def test_check_syms_sqrtf_is_an_instruction_only_with_no_math_errno(tmp_path: Path) -> None:
+    src = "#include <math.h>\nfloat g(float x) { return sqrtf(x); }\n"
+    with_errno = [f for f in M4F if f != "-fno-math-errno"]
+    assert "sqrtf" in _check("lib", "hard", _lib(tmp_path, src, with_errno)).stderr
+    assert _check("lib", "hard", _lib(tmp_path, src, M4F)).returncode == 0
+
+
+@needs_arm
+def test_check_syms_soft_float_helpers_allowed_only_without_fpu(tmp_path: Path) -> None:
+    src = "float f(float a, float b) { return a * b; }\n"
+    soft = _lib(tmp_path, src, ["-mcpu=cortex-m0plus", "-mthumb", "-O2"])
+    assert _check("lib", "double", soft).returncode == 0
+    r = _check("lib", "hard", soft)
+    assert r.returncode == 1 and "__aeabi_fmul" in r.stderr
+
+
+def _timing(**over: object) -> dict:
+    f = {"func": "fsw_x_step", "variants": {"nominal": 100}, "instructions": 100, "worst_variant": "nominal",
+         "stack_static_B": 64, "stack_path": ["fsw_x_step"], "stack_measured_B": 60, "cycles_model": 150}
+    f.update(over)
+    return {"functions": {"x": f}, "crosscheck": {"status": "agree"}, "problems": [],
+            "image": {"flash_B": 1000, "ram_B": 500, "stack_worst_B": 100}}
+
+
+BUDGET = {"clock_hz": 48e6, "cpi_margin": 2.0, "period_s": 1.0, "headroom": 0.25,
+          "functions": {"x": {"instructions": 120, "stack_B": 80}},
+          "image": {"flash_B": 2000, "ram_B": 1000, "stack_worst_B": 200}}
+
+
+def test_budget_gate_passes_within_budget() -> None:
+    assert report.check(_timing(), BUDGET) == []
+
+
+@pytest.mark.parametrize("over, needle", [
+    ({"instructions": 121}, "instructions"),
+    ({"stack_static_B": 81}, "static stack"),
+    ({"cycles_model": 201}, "CPI"),
+])
+def test_budget_gate_fails_when_a_number_is_over(over: dict, needle: str) -> None:
+    errs = report.check(_timing(**over), BUDGET)
+    assert len(errs) == 1 and needle in errs[0]
+
+
+def test_budget_gate_fails_on_unbudgeted_missing_or_disagreeing_rows() -> None:
+    t = _timing()
+    t["functions"]["y"] = dict(t["functions"]["x"])
+    assert any("no budget" in e for e in report.check(t, BUDGET))
+    b = {**BUDGET, "functions": {**BUDGET["functions"], "z": {"instructions": 1, "stack_B": 1}}}
+    assert any("not measured" in e for e in report.check(_timing(), b))
+    t = _timing()
+    t["crosscheck"]["status"] = "DISAGREE"
+    assert any("cross-check" in e for e in report.check(t, BUDGET))
+
+
+def test_budget_proposal_rounds_up_with_headroom() -> None:
+    assert report.round_up_2sig(2749 * 1.25) == 3500
+    assert report.round_up_2sig(84.0) == 84
+    assert report.round_up_2sig(0.0) == 0
+
+
+def test_stack_decrements_of_prologues() -> None:
+    assert stack._sp_decrement("push", "{r4, r5, r6, lr}") == 16
+    assert stack._sp_decrement("push", "{r4-r7, lr}") == 20
+    assert stack._sp_decrement("vpush", "{d8-d10}") == 24
+    assert stack._sp_decrement("vpush", "{s16}") == 4
+    assert stack._sp_decrement("stmdb", "sp!, {r4, r5, r6, r7, r8, lr}") == 24
+    assert stack._sp_decrement("sub", "sp, #364") == 364
+    assert stack._sp_decrement("sub.w", "sp, sp, #1024") == 1024
+    assert stack._sp_decrement("sub", "r3, #4") == 0
+    assert stack._is_indirect("blx", "r3")
+    assert not stack._is_indirect("ldr.w", "pc, [sp], #4")
+    assert not stack._is_indirect("bx", "lr")
+
+
+def test_stack_graph_worst_path_and_recursion() -> None:
+    f = {n: stack.Func(n, i * 4) for i, n in enumerate("abcd")}
+    f["a"].frame_asm, f["b"].frame_asm, f["c"].frame_asm, f["d"].frame_asm = 8, 100, 40, 16
+    f["a"].calls, f["c"].calls = {"b", "c"}, {"d"}
+    g = stack.StackGraph(f)
+    assert g.worst("a") == (108, ["a", "b"])
+    f["d"].calls = {"a"}
+    with pytest.raises(stack.StackError, match="recursion"):
+        stack.StackGraph(f).worst("a")
+
+
+class _Seg:
+    def __init__(self, paddr: int, data: bytes) -> None:
+        self.paddr, self.data, self.memsz = paddr, data, len(data)
+
+
+class _Elf:
+    def __init__(self, data: bytes) -> None:
+        self.segments = [_Seg(0x100, data)]
+
+
+def test_it_block_decoding() -> None:
+    # ite mi (0xbf4c: 2 instructions), a 32-bit vmov, a 16-bit movs, then itttt eq (4).
+    code = bytes([0x4c, 0xbf, 0xff, 0xee, 0x00, 0x4a, 0x00, 0x20,
+                  0x01, 0xbf, 0x00, 0x20, 0x00, 0x20, 0x00, 0x20, 0x00, 0x20])
+    blocks = emu.it_blocks(_Elf(code))
+    assert blocks[0x100] == (0x102, 0x106)
+    assert blocks[0x108] == (0x10a, 0x10c, 0x10e, 0x110)
+    assert 0x106 not in blocks  # movs r0, #0 is not an IT
