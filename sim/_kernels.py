@@ -403,40 +403,49 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
     return OK
 
 
+_BLOCK = 4096   # steps per block of precomputed Earth-rotation angles (196 kB)
+
+
 @njit(cache=True)
 def propagate(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
-    """nsteps fixed RK4 steps of every row with M and TAU held (benchmarks, analysis)."""
+    """nsteps fixed RK4 steps of every row with M and TAU held (benchmarks, analysis, batches).
+
+    Rows are independent, so each row runs through a block of steps at a time (its state stays
+    in registers/L1), with the Earth-rotation angles of the block computed once for all rows.
+    """
     n = X.shape[0]
     k1 = np.empty(N_STATE)
     k2 = np.empty(N_STATE)
     k3 = np.empty(N_STATE)
     k4 = np.empty(N_STATE)
     xt = np.empty(N_STATE)
-    cs = np.empty(6)
-    for k in range(nsteps):
-        _stage_angles(t0 + k * h, h, P, cs)
+    cs = np.empty((min(nsteps, _BLOCK), 6))
+    for b0 in range(0, nsteps, _BLOCK):
+        nb = min(_BLOCK, nsteps - b0)
+        for k in range(nb):
+            _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
         for i in range(n):
-            _rk4_row(cs, h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
+            for k in range(nb):
+                _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
 
 
 @njit(cache=True, parallel=True)
 def propagate_batch(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
-    """Same as propagate, rows in parallel threads, each row through all steps (Monte Carlo batches).
-
-    Bit-identical to propagate: the rows do not interact and each row's arithmetic is the same.
-    """
+    """propagate with the rows spread over threads (Monte Carlo batches); bit-identical results."""
     n = X.shape[0]
-    cs = np.empty((nsteps, 6))
-    for k in range(nsteps):
-        _stage_angles(t0 + k * h, h, P, cs[k])
-    for i in prange(n):
-        k1 = np.empty(N_STATE)
-        k2 = np.empty(N_STATE)
-        k3 = np.empty(N_STATE)
-        k4 = np.empty(N_STATE)
-        xt = np.empty(N_STATE)
-        for k in range(nsteps):
-            _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
+    cs = np.empty((min(nsteps, _BLOCK), 6))
+    for b0 in range(0, nsteps, _BLOCK):
+        nb = min(_BLOCK, nsteps - b0)
+        for k in range(nb):
+            _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
+        for i in prange(n):
+            k1 = np.empty(N_STATE)
+            k2 = np.empty(N_STATE)
+            k3 = np.empty(N_STATE)
+            k4 = np.empty(N_STATE)
+            xt = np.empty(N_STATE)
+            for k in range(nb):
+                _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
 
 
 @njit(cache=True)
