@@ -29,6 +29,9 @@ CROSS_FRAME_MAX ?= 2048
 CROSS_STACK_BYTES ?= 8192
 QEMU_ARM ?= qemu-system-arm
 
+# Short build lines ("  CC  build/cross/obj/x.o"); make V=1 prints the full commands.
+cross_say = $(if $(filter 1,$(V)),,@echo "  $(1)	$@";)
+
 CROSS_CC      = $(CROSS_COMPILE)gcc
 CROSS_AR      = $(CROSS_COMPILE)ar
 CROSS_NM      = $(CROSS_COMPILE)nm
@@ -71,31 +74,32 @@ cross: $(CROSS_LIB) $(CROSS_ELF) $(CROSS_BENCH) $(CROSS_DIR)/lib.checked $(CROSS
 	@$(CROSS_SIZE) $(CROSS_ELF) $(CROSS_BENCH)
 cross-lib: $(CROSS_LIB) $(CROSS_DIR)/lib.checked
 
-# Installs the Debian toolchain when the default one is missing; another
-# CROSS_COMPILE must already be on PATH.
+# With the default toolchain, installs whatever of gcc-arm-none-eabi,
+# libnewlib-arm-none-eabi and qemu-system-arm is missing (scripts/setup.sh apt
+# is quiet and quick when all is there); another CROSS_COMPILE must be on PATH.
 cross-toolchain:
-	@command -v $(CROSS_CC) >/dev/null 2>&1 || { \
-	  if [ "$(CROSS_COMPILE)" = arm-none-eabi- ]; then scripts/setup.sh apt; \
-	  else echo "cross: $(CROSS_CC) not found on PATH (CROSS_COMPILE=$(CROSS_COMPILE))" >&2; exit 1; fi; }
+	@if [ "$(CROSS_COMPILE)" = arm-none-eabi- ]; then scripts/setup.sh apt; \
+	elif ! command -v $(CROSS_CC) >/dev/null 2>&1; then \
+	  echo "cross: $(CROSS_CC) not found on PATH (CROSS_COMPILE=$(CROSS_COMPILE))" >&2; exit 1; fi
 
 $(CROSS_DIR)/obj/%.o: fsw/src/%.c $(wildcard fsw/include/*.h) | cross-toolchain $(CROSS_DIR)/obj
-	$(CROSS_CC) $(CROSS_CFLAGS) -MMD -c $< -o $@
+	$(call cross_say,CC)$(CROSS_CC) $(CROSS_CFLAGS) -MMD -c $< -o $@
 $(CROSS_DIR)/port/%.o: $(CROSS_PORT)/%.c $(wildcard fsw/include/*.h $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
-	$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@
+	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@
 $(CROSS_LIB): $(CROSS_OBJ)
-	rm -f $@ && $(CROSS_AR) rcs $@ $^
+	$(call cross_say,AR)rm -f $@ && $(CROSS_AR) rcs $@ $^
 $(CROSS_ELF): $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LDS)
-	$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+	$(call cross_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
 $(CROSS_BENCH): $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LDS)
-	$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+	$(call cross_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
 $(CROSS_DIR)/obj $(CROSS_DIR)/port:
 	mkdir -p $@
 
 # Build-failing checks (scripts/timing/check_syms.sh says what and why).
 $(CROSS_DIR)/lib.checked: $(CROSS_LIB) $(CROSS_CHECK)
-	NM=$(CROSS_NM) OBJDUMP=$(CROSS_OBJDUMP) $(CROSS_CHECK) lib $(CROSS_FORBID) $< && touch $@
+	@NM=$(CROSS_NM) $(CROSS_CHECK) lib $(CROSS_FORBID) $< && touch $@
 $(CROSS_DIR)/%.checked: $(CROSS_DIR)/%.elf $(CROSS_CHECK)
-	NM=$(CROSS_NM) OBJDUMP=$(CROSS_OBJDUMP) $(CROSS_CHECK) image $(CROSS_FORBID) $< && touch $@
+	@NM=$(CROSS_NM) $(CROSS_CHECK) image $(CROSS_FORBID) $< && touch $@
 
 -include $(wildcard $(CROSS_DIR)/obj/*.d $(CROSS_DIR)/port/*.d)
 
@@ -106,9 +110,9 @@ $(CROSS_DIR)/%.checked: $(CROSS_DIR)/%.elf $(CROSS_CHECK)
 # enable and not on an emulator that ignores it.
 CROSS_NOFPU := $(CROSS_DIR)/magdrag-nofpu.elf
 $(CROSS_DIR)/port/startup-nofpu.o: $(CROSS_PORT)/startup.c $(wildcard $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
-	$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DPORT_NO_FPU_ENABLE -c $< -o $@
+	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DPORT_NO_FPU_ENABLE -c $< -o $@
 $(CROSS_NOFPU): $(CROSS_DIR)/port/startup-nofpu.o $(filter-out %/startup.o,$(CROSS_IMAGE_OBJ)) $(CROSS_LIB) $(CROSS_LDS)
-	$(CROSS_CC) $(CROSS_LDFLAGS) $(filter %.o,$^) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+	$(call cross_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) $(filter %.o,$^) $(CROSS_LIB) $(CROSS_LIBS) -o $@
 cross-run: cross $(CROSS_NOFPU)
 	scripts/timing/qemu_run.sh $(QEMU_ARM) $(CROSS_ELF)
 	scripts/timing/qemu_run.sh --expect 93 $(QEMU_ARM) $(CROSS_NOFPU)
@@ -129,8 +133,8 @@ TIMING_JSON   := $(BUILD)/timing.json
 TIMING_BUDGET := tests/timing_budgets.json
 TIMING_PY     := $(wildcard scripts/timing/*.py)
 $(TIMING_JSON): $(CROSS_ELF) $(CROSS_BENCH) $(CROSS_DIR)/lib.checked $(CROSS_DIR)/magdrag.checked \
-    $(CROSS_DIR)/bench.checked $(TIMING_PY) $(VENV_STAMP)
-	$(PY) scripts/timing/measure.py --cross-dir $(CROSS_DIR) --qemu $(QEMU_ARM) --out $@
+    $(CROSS_DIR)/bench.checked $(TIMING_PY) $(VENV_STAMP) | cross-toolchain
+	$(PY) scripts/timing/measure.py --cross-dir $(CROSS_DIR) --qemu $(QEMU_ARM) --cross-compile $(CROSS_COMPILE) --out $@
 timing: $(TIMING_JSON)
 	$(PY) scripts/timing/report.py $(TIMING_JSON) --budgets $(TIMING_BUDGET) --doc docs/timing.md
 test-timing: $(TIMING_JSON)

@@ -97,8 +97,9 @@ def it_blocks(elf: Elf32) -> dict[int, tuple[int, ...]]:
     return blocks
 
 
-def run_unicorn(elf_path: Path, profile: bool = False) -> BenchRun:
-    """Runs the image from reset on unicorn's Cortex-M4 model."""
+def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = True) -> BenchRun:
+    """Runs the image from reset on unicorn's Cortex-M4 model. it_correction=False gives
+    unicorn's raw hook count (condition-failed IT-block instructions missing)."""
     from unicorn import Uc, UcError, UC_ARCH_ARM, UC_MODE_THUMB, UC_MODE_MCLASS, UC_HOOK_CODE
     from unicorn import arm_const as A
 
@@ -121,7 +122,7 @@ def run_unicorn(elf_path: Path, profile: bool = False) -> BenchRun:
     counts: dict[int, int] = {}
     profiles: dict[int, Counter] = {}
     st = {"case": -1, "n": 0, "exit": None, "pcs": None, "it": 0}
-    its = it_blocks(elf)
+    its = it_blocks(elf) if it_correction else {}
     pend: deque[int] = deque()
 
     def read_cstr(addr: int) -> str:
@@ -295,3 +296,26 @@ def run_qemu(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: float = 1
     if proc.returncode != 0 and "bench" not in text:
         raise EmuError(f"qemu failed ({proc.returncode}): {text.strip()}")
     return BenchRun("qemu", proc.returncode, text, counts)
+
+
+def main() -> int:
+    import argparse
+    ap = argparse.ArgumentParser(description="Instruction counts of every case of a bench image.")
+    ap.add_argument("elf", type=Path)
+    ap.add_argument("--no-it-correction", action="store_true",
+                    help="unicorn's raw count (misses condition-failed IT-block instructions)")
+    ap.add_argument("--qemu", metavar="QEMU", help="also count on QEMU (e.g. qemu-system-arm) and compare")
+    a = ap.parse_args()
+    r = run_unicorn(a.elf, it_correction=not a.no_it_correction)
+    q = run_qemu(a.elf, a.qemu) if a.qemu else None
+    for c in r.cases():
+        line = f"{c['index']:3d} {c['name']:<20} {c['variant']:<20} unicorn {c['instructions']}"
+        if q is not None:
+            qi = q.counts.get(c["index"])
+            line += f"  qemu {qi}" + ("" if qi == c["instructions"] else "  DIFFERENT")
+        print(line)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -210,12 +210,15 @@ def main() -> int:
         problems.append(f"magdrag.elf exits with {rc} on QEMU:\n{out}")
 
     modules_built = sorted(p.stem for p in (d / "obj").glob("*.o"))
+    lib_dis = subprocess.run([objdump, "-d", str(d / "libfsw.a")], capture_output=True, text=True, check=True).stdout
+    vsqrt = len(re.findall(r"\tvsqrt\.f32\t", lib_dis))
     result = {
         "generated_by": "make timing (scripts/timing/measure.py --cross-dir " + str(d) + ")",
         "toolchain": tool_version([args.cross_compile + "gcc", "--version"]),
-        "cpu_flags": _cpu_flags(d),
+        "cpu_flags": _cpu_flags(d, args.cross_compile),
         "modules_built": modules_built,
         "harness_overhead_instructions": null_count,
+        "vsqrt_in_library": vsqrt,
         "functions": funcs,
         "cases": cases,
         "crosscheck": crosscheck,
@@ -250,10 +253,10 @@ def _unicorn_version() -> str:
     return unicorn.__version__
 
 
-def _cpu_flags(d: Path) -> str:
-    """The -mcpu... flags of the build, from a .d-adjacent command is not kept: read them from the ELF attributes."""
+def _cpu_flags(d: Path, cross_compile: str) -> str:
+    """What the image was built for, from its ELF build attributes."""
     try:
-        out = subprocess.run(["arm-none-eabi-readelf", "-A", str(d / "magdrag.elf")], capture_output=True,
+        out = subprocess.run([cross_compile + "readelf", "-A", str(d / "magdrag.elf")], capture_output=True,
                              text=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return "unknown"

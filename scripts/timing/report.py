@@ -207,6 +207,8 @@ def table(t: dict, b: dict) -> str:
     L.append(f"Stack estimator check: the disassembly estimate equals GCC's -fstack-usage on "
              f"{est['functions_compared'] - len(est['mismatches'])} of {est['functions_compared']} functions"
              + (f" (differs: {'; '.join(est['mismatches'])})" if est["mismatches"] else "") + ".")
+    L.append(f"`sqrtf` in the library: {t.get('vsqrt_in_library', '?')} `VSQRT.F32` instructions, no calls "
+             f"(`arm-none-eabi-objdump -d build/cross/libfsw.a | grep -c vsqrt`).")
     L.append(f"Modules in this build: {', '.join(t['modules_built'])}.")
     return "\n".join(L)
 
