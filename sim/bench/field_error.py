@@ -9,6 +9,7 @@ whole 340 km sphere (40,000 uniform points, ECEF).
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -40,6 +41,22 @@ def main() -> None:
     bs = field.igrf_ecef(rs, co)
     print("whole 340 km sphere:")
     print("  inclined dipole        ", stats(field.dipole(rs, field.DIPOLE_G_ECEF_T), bs))
+    co2 = field.igrf_coefficients("2025-01-02T00:00:00")
+    sv = np.linalg.norm(field.igrf_ecef(rs[:2000], co2) - bs[:2000], axis=1).max()
+    print(f"IGRF-14 secular variation over one day at 340 km: max {sv * 1e9:.2f} nT")
+    t0 = time.perf_counter()
+    for _ in range(20):
+        field.ppigrf_ecef(rs[:2], co.date)
+    t_pp = (time.perf_counter() - t0) / 20
+    G, H = co.kernel_arrays()
+    from sim import _kernels as k
+    k.sh_field_ecef(rs[0, 0], rs[0, 1], rs[0, 2], G, H, c.IGRF_R_REF_M)
+    t0 = time.perf_counter()
+    for i in range(20000):
+        k.sh_field_ecef(rs[i, 0], rs[i, 1], rs[i, 2], G, H, c.IGRF_R_REF_M)
+    t_k = (time.perf_counter() - t0) / 20000
+    print(f"cost: ppigrf.igrf_gc {t_pp * 1e3:.1f} ms per call (2 points); compiled degree-13 synthesis "
+          f"{t_k * 1e6:.2f} us per point (called from Python; less inside the kernel)")
 
 
 if __name__ == "__main__":
