@@ -71,18 +71,20 @@ def _timing(**over: object) -> dict:
 
 
 BUDGET = {"clock_hz": 48e6, "cpi_margin": 2.0, "period_s": 1.0, "headroom": 0.25,
-          "functions": {"x": {"instructions": 120, "stack_B": 80}},
+          "functions": {"x": {"instructions": 1200, "stack_B": 80}},
           "image": {"flash_B": 2000, "ram_B": 1000, "stack_worst_B": 200}}
 
 
 def test_budget_gate_passes_within_budget() -> None:
     assert report.check(_timing(), BUDGET) == []
+    # a small row may exceed the CPI margin (a few microseconds either way)
+    assert report.check(_timing(cycles_model=300), BUDGET) == []
 
 
 @pytest.mark.parametrize("over, needle", [
-    ({"instructions": 121}, "instructions"),
+    ({"instructions": 1201}, "instructions"),
     ({"stack_static_B": 81}, "static stack"),
-    ({"cycles_model": 201}, "CPI"),
+    ({"instructions": 1000, "cycles_model": 2001}, "CPI"),
 ])
 def test_budget_gate_fails_when_a_number_is_over(over: dict, needle: str) -> None:
     errs = report.check(_timing(**over), BUDGET)

@@ -839,6 +839,17 @@ static void setup_nd_foreign(void)
     nd_frame.id = 0x123u;
     nd_frame.flags = 0u;
 }
+/* The first tick after init (every sensor frame of it handled). */
+static void setup_nd_tick_first(void)
+{
+    uint32_t i;
+    nd_init();
+    nd_frames_for(1u);
+    for (i = 0u; i + 1u < nd_n_frames; ++i) {
+        (void)fsw_node_handle(&nd, &nd_frames[i]);
+    }
+    nd_frame = nd_frames[nd_n_frames - 1u];
+}
 static void setup_nd_tick(void)
 {
     nd_warm(7u);
@@ -861,6 +872,7 @@ static void run_nd(void)
     ROW("node.frame", "fsw_node_handle", "bad-length", setup_nd_bad_length, run_nd), \
     ROW("node.frame", "fsw_node_handle", "bad-range", setup_nd_bad_range, run_nd), \
     ROW("node.frame", "fsw_node_handle", "foreign", setup_nd_foreign, run_nd), \
+    ROW("node.tick", "fsw_node_handle", "first", setup_nd_tick_first, run_nd), \
     ROW("node.tick", "fsw_node_handle", "tick", setup_nd_tick, run_nd), \
     ROW("node.tick", "fsw_node_handle", "tick-no-sensors", setup_nd_tick_missing, run_nd),
 #else
