@@ -1,0 +1,1 @@
+"""Benchmarks and accuracy figures of sim/ (each quoted in docs/sim.md with its command)."""
