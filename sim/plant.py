@@ -192,8 +192,8 @@ def _validate(cfg: PlantConfig) -> None:
     if not isinstance(cfg.epoch_utc, str):
         raise ValueError(f"epoch_utc: expected an ISO 8601 string, got {cfg.epoch_utc!r}")
     fld.parse_epoch(cfg.epoch_utc)
-    J = vec("inertia_kg_m2", (3, 9))
-    J = np.diag(J.ravel()) if J.size == 3 else J.reshape(3, 3)
+    vec("inertia_kg_m2", (3, 9))
+    J = inertia_tensor(cfg)
     if not np.allclose(J, J.T, rtol=0, atol=1e-12 * np.abs(J).max()) or np.any(np.linalg.eigvalsh(J) <= 0):
         raise ValueError(f"inertia_kg_m2: must be symmetric positive definite, got {cfg.inertia_kg_m2!r}")
     ev = np.linalg.eigvalsh(J)
@@ -250,6 +250,12 @@ class _Obs:
     c1: Array
 
 
+def inertia_tensor(cfg: PlantConfig) -> Array:
+    """(3, 3) inertia tensor from the 3 principal moments, 9 row-major values or a nested 3 x 3."""
+    j = np.asarray(cfg.inertia_kg_m2, dtype=float)
+    return np.diag(j.ravel()) if j.size == 3 else j.reshape(3, 3)
+
+
 def kernel_params(cfg: PlantConfig) -> tuple[Array, Array, Array]:
     """(P, G, H) arrays of the compiled kernel for this configuration."""
     P = np.zeros(k.P_SIZE)
@@ -282,8 +288,7 @@ def kernel_params(cfg: PlantConfig) -> tuple[Array, Array, Array]:
     P[k.P_H_SCALE] = cfg.scale_height_m
     P[k.P_GG_ON] = float(cfg.gravity_gradient)
     P[k.P_M_MAX] = cfg.m_max_Am2
-    J = att.inertia_matrix(np.asarray(cfg.inertia_kg_m2, dtype=float).reshape(-1) if len(cfg.inertia_kg_m2) == 3
-                           else np.asarray(cfg.inertia_kg_m2, dtype=float).reshape(3, 3))
+    J = inertia_tensor(cfg)
     P[k.P_J:k.P_J + 9] = J.ravel()
     P[k.P_JINV:k.P_JINV + 9] = np.linalg.inv(J).ravel()
     return P, G, H

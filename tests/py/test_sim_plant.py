@@ -114,6 +114,11 @@ def test_full_inertia_tensor_is_accepted() -> None:
         plant.step(np.zeros((2, 3)), 1.0)
     w = plant.omega_body_rad_s
     np.testing.assert_allclose(0.5 * np.einsum("ni,ij,nj->n", w, J, w), t0, rtol=1e-10)
+    nested = PlantConfig.from_dict({"inertia_kg_m2": J.tolist()})      # TOML array of arrays
+    from sim.plant import kernel_params
+    np.testing.assert_array_equal(kernel_params(nested)[0][k.P_J:k.P_J + 9], J.ravel())
+    np.testing.assert_array_equal(kernel_params(PlantConfig())[0][k.P_J:k.P_J + 9],
+                                  np.diag([1.2e-2, 1.1e-2, 0.5e-2]).ravel())
 
 
 def test_free_relative_motion_is_the_same_launch_without_differential_drag() -> None:
