@@ -30,7 +30,7 @@ CAN_GEN      := fsw/can/gen.py
 CAN_GEN_OUT  := fsw/include/fsw_codec.h fsw/src/fsw_codec.c docs/icd.md
 CAN_VM_TIMEOUT ?= 900
 
-.PHONY: can can-gen test-can test-vcan bench-can
+.PHONY: can can-gen test-can test-vcan bench-can can-baremetal-check
 can: $(CAN_NODE) $(CAN_INPROC) $(CAN_INPROC_D) $(CAN_CODEC) $(CAN_CODEC_D)
 
 can-gen: $(VENV_STAMP)
@@ -63,7 +63,18 @@ $(CAN_DIR)/obj $(CAN_DIR)/obj-double $(CAN_DIR)/port $(CAN_DIR)/port-double $(CA
 
 -include $(wildcard $(CAN_DIR)/*/*.d)
 
-test-can: $(VENV_STAMP) can
+# The bare-metal seam is flight code: the flight warning set, host float/double and, when the
+# cross compiler is installed, Cortex-M4F (mk/cross.mk's CPU flags).
+can-baremetal-check: fsw/port/can_baremetal.c fsw/port/can_baremetal.h $(CAN_HDR) | $(CAN_DIR)/port
+	$(CC) $(FSW_WARN) -Ifsw/include -Ifsw/port -O2 -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal.o
+	$(CC) $(FSW_WARN) -Ifsw/include -Ifsw/port -O2 -DFSW_REAL_DOUBLE -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal_d.o
+	@if command -v arm-none-eabi-gcc >/dev/null 2>&1; then \
+	  echo "arm-none-eabi-gcc $(FSW_WARN) -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 ... can_baremetal.c"; \
+	  arm-none-eabi-gcc $(FSW_WARN) -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2 \
+	    -Ifsw/include -Ifsw/port -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal_m4.o; \
+	else echo "can-baremetal-check: arm-none-eabi-gcc not installed: Cortex-M4F compile skipped"; fi
+
+test-can: $(VENV_STAMP) can can-baremetal-check
 	$(PY) $(CAN_GEN) --check
 	$(PYTEST) -q tests/py/test_can_*.py
 
@@ -76,15 +87,16 @@ test-vcan: $(VENV_STAMP) can
 	elif ! command -v qemu-system-x86_64 >/dev/null 2>&1 || [ ! -x scripts/vm/run.sh ]; then \
 	  echo "test-vcan: SKIPPED: no vcan0 on this kernel and no qemu VM (scripts/vm/run.sh, qemu-system-x86_64)"; \
 	else \
-	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PYTEST)) -q -p no:cacheprovider \
+	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PY)) -m pytest -q -p no:cacheprovider \
 	    tests/py/test_can_vcan.py; \
 	fi
 
 bench-can: $(VENV_STAMP) can
-	$(PY) tests/py/bench_can.py --transport inproc
-	@if [ -e /sys/class/net/vcan0 ]; then $(PY) tests/py/bench_can.py --transport vcan; \
+	$(PY) -m sil.transport bench --transport inproc
+	$(PY) -m sil.transport bench --transport inproc --no-attitude
+	@if [ -e /sys/class/net/vcan0 ]; then $(PY) -m sil.transport bench --transport vcan; \
 	elif command -v qemu-system-x86_64 >/dev/null 2>&1 && [ -x scripts/vm/run.sh ]; then \
-	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PY)) tests/py/bench_can.py --transport vcan; \
+	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PY)) -m sil.transport bench --transport vcan; \
 	else echo "bench-can: no vcan0 and no VM: vcan not measured"; fi
 
-TEST_TARGETS += test-can
+TEST_TARGETS += test-can test-vcan

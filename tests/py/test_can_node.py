@@ -1,0 +1,321 @@
+"""Node core (fsw_node.c) fault handling, through the in-process port (libfsw_inproc.so).
+
+Every malformed or unexpected frame of docs/icd.md's fault table is sent to a node and the
+defined behaviour is checked: what the node answers, which counter moved, which FSW_FAULT_CAN_*
+bit the next telemetry carries.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sil.can_defs import ID_BLOCK, load_defs
+from sil.transport import FRAME_EXT, FRAME_RTR, INPROC_LIB, INPROC_LIB_DOUBLE, FswLib, InprocNode, TransportError
+
+DEFS = load_defs()
+M = DEFS.messages
+FAULT_CAN_BAD_FRAME, FAULT_CAN_COUNTER, FAULT_CAN_MISSING = 1 << 12, 1 << 13, 1 << 14
+REPLY = ["DIPOLE", "TLM_STATUS", "TLM_GUID", "TLM_Q_TARGET", "TLM_Q_EST", "TLM_RATE"]
+
+R = [6711e3, 0.0, 0.0]
+V = [0.0, 7706.0 * math.cos(0.9), 7706.0 * math.sin(0.9)]
+
+
+@pytest.fixture(scope="module", params=["float", "double"])
+def lib(request: pytest.FixtureRequest) -> FswLib:
+    return FswLib(INPROC_LIB if request.param == "float" else INPROC_LIB_DOUBLE)
+
+
+def frame(name: str, values: list, node: int = 1, dlc: int = 8, flags: int = FRAME_EXT) -> tuple:
+    data, clamped = M[name].encode(values)
+    assert clamped == ()
+    return (M[name].frame_id(node), dlc, flags, data)
+
+
+def mag(counter: int, node: int = 1, b: tuple = (20e-6, -5e-6, 30e-6), status: int = 0) -> tuple:
+    return frame("MAG", [*b, status, counter & 0xFF], node)
+
+
+def tick(counter: int, t_s: float | None = None) -> tuple:
+    return frame("TICK", [counter, float(counter) if t_s is None else t_s], 0)
+
+
+def sensors(counter: int, node: int = 1, att: bool = True) -> list[tuple]:
+    out = [mag(counter, node), frame("GNSS_POS", R, node), frame("GNSS_VEL", V, node),
+           frame("REL_POS", [120.0, 1.0, -2.0], node), frame("REL_VEL", [0.05, 0.0, 0.01], node)]
+    if att:
+        out += [frame("ATT_Q", [0.0, 0.0, 0.0, 1.0], node), frame("ATT_RATE", [0.001, 0.0, 0.0], node)]
+    return out
+
+
+def decode_reply(frames: list[tuple[int, bytes]], node: int = 1) -> dict[str, dict]:
+    """Reply frames by message name, checking ids, order and that each appears once."""
+    names = []
+    out: dict[str, dict] = {}
+    for aid, data in frames:
+        msg, n = DEFS.lookup(aid)
+        assert msg is not None and n == node, hex(aid)
+        names.append(msg.name)
+        vals, bad = msg.decode_dict(data)
+        assert bad == ()
+        out[msg.name] = vals
+    assert names == REPLY
+    return out
+
+
+def new_node(lib: FswLib, node_id: int = 1, free_run: bool = False, **cfg: float) -> InprocNode:
+    return InprocNode(lib, node_id, cfg, free_run=free_run)
+
+
+def cycle(n: InprocNode, frames: list[tuple]) -> list[tuple[int, bytes]]:
+    assert n.push(frames) == len(frames)
+    n.run()
+    return n.pop()
+
+
+def changed(before: dict, after: dict) -> dict:
+    return {k: after[k] - before[k] for k in after if after[k] != before[k]}
+
+
+# ------------------------------------------------------------------ nominal
+def test_one_cycle_per_tick_with_the_ticks_counter(lib: FswLib) -> None:
+    n = new_node(lib)
+    rep = decode_reply(cycle(n, sensors(41) + [tick(41)]))
+    assert rep["DIPOLE"]["counter"] == 41
+    assert all(rep[k]["counter"] == 41 for k in REPLY[1:])
+    assert rep["TLM_STATUS"]["faults"] & (FAULT_CAN_BAD_FRAME | FAULT_CAN_COUNTER | FAULT_CAN_MISSING) == 0
+    c = n.counters()
+    assert (c["cycles"], c["accepted"], c["tx_frames"], c["rx_frames"]) == (1, 8, 6, 8)
+    # sensor frames alone never run a cycle
+    assert cycle(n, sensors(42)) == []
+    assert n.counters()["cycles"] == 1
+    rep = decode_reply(cycle(n, [tick(42)]))
+    assert rep["DIPOLE"]["counter"] == 42
+    # counters wider than a frame's field: the reply carries the low bits
+    rep = decode_reply(cycle(n, sensors(0x12345) + [tick(0x12345)]))
+    assert rep["DIPOLE"]["counter"] == 0x2345 and rep["TLM_RATE"]["counter"] == 0x45
+
+
+def test_reply_carries_what_the_cycle_computed(lib: FswLib) -> None:
+    """Truth attitude frames go through the cycle unchanged: the attitude and rate in use come back."""
+    n = new_node(lib, att_source=0.0)
+    q = [0.1, -0.2, 0.3, math.sqrt(1 - 0.14)]
+    w = [0.002, -0.001, 0.0005]
+    f = sensors(1, att=False) + [frame("ATT_Q", q), frame("ATT_RATE", w), tick(1)]
+    rep = decode_reply(cycle(n, f))
+    qe = [rep["TLM_Q_EST"][k] for k in ("qe_x", "qe_y", "qe_z", "qe_w")]
+    we = [rep["TLM_RATE"][k] for k in ("we_x_rad_s", "we_y_rad_s", "we_z_rad_s")]
+    assert np.allclose(qe, q, atol=2 / 8191) or np.allclose(qe, -np.array(q), atol=2 / 8191)
+    assert np.allclose(we, w, atol=2 * 2**-16)
+    assert rep["TLM_STATUS"]["mode"] in (0, 1, 2, 3)
+
+
+def test_same_frames_same_bytes(lib: FswLib) -> None:
+    seq = [sensors(k) + [tick(k)] for k in range(30)]
+    a, b = new_node(lib), new_node(lib)
+    assert [cycle(a, f) for f in seq] == [cycle(b, f) for f in seq]
+
+
+# ------------------------------------------------------------------ malformed frames
+def test_wrong_length_is_dropped_counted_and_flagged(lib: FswLib) -> None:
+    n = new_node(lib)
+    cycle(n, sensors(1) + [tick(1)])
+    before = n.counters()
+    short = mag(2)[:1] + (7,) + mag(2)[2:]
+    rep = decode_reply(cycle(n, [short] + sensors(2)[1:] + [tick(2)]))
+    d = changed(before, n.counters())
+    assert d["bad_length"] == 1
+    assert d["missing_sensor"] == 1          # the only MAG of the cycle was the bad one
+    assert rep["TLM_STATUS"]["faults"] & FAULT_CAN_BAD_FRAME
+    assert rep["TLM_STATUS"]["faults"] & FAULT_CAN_MISSING
+    # the flags belong to that cycle only
+    rep = decode_reply(cycle(n, sensors(3) + [tick(3)]))
+    assert rep["TLM_STATUS"]["faults"] & (FAULT_CAN_BAD_FRAME | FAULT_CAN_MISSING) == 0
+
+
+def test_remote_frame_and_empty_frame_are_wrong_length(lib: FswLib) -> None:
+    n = new_node(lib)
+    rtr = (M["MAG"].frame_id(1), 8, FRAME_EXT | FRAME_RTR, bytes(8))
+    empty = (M["GNSS_POS"].frame_id(1), 0, FRAME_EXT, bytes(8))
+    long_tick = tick(1)[:1] + (9,) + tick(1)[2:]
+    assert cycle(n, [rtr, empty, long_tick]) == []      # a malformed tick runs nothing
+    c = n.counters()
+    assert c["bad_length"] == 3 and c["cycles"] == 0
+
+
+def test_unknown_and_unexpected_ids(lib: FswLib) -> None:
+    n = new_node(lib)
+    before = n.counters()
+    odd = [(ID_BLOCK | 0x7F0 | 1, 8, FRAME_EXT, bytes(8)),           # undefined type, for us
+           (ID_BLOCK | 0x7F0 | 0, 8, FRAME_EXT, bytes(8)),           # undefined type, broadcast
+           frame("DIPOLE", [0.0, 0.0, 0.0, 5], node=1),              # a node frame with our id: duplicate node id
+           frame("MAG", [1e-6, 0.0, 0.0, 0, 1], node=0)]             # a sensor frame broadcast
+    rep = decode_reply(cycle(n, odd + sensors(1) + [tick(1)]))
+    assert changed(before, n.counters())["unknown_id"] == 4
+    assert rep["TLM_STATUS"]["faults"] & FAULT_CAN_BAD_FRAME
+
+
+def test_foreign_frames_are_ignored_without_a_fault(lib: FswLib) -> None:
+    n = new_node(lib)
+    cycle(n, sensors(1) + [tick(1)])
+    before = n.counters()
+    foreign = [(0x123, 8, 0, bytes(8)),                               # 11-bit id
+               (M["MAG"].frame_id(1), 8, 0, bytes(8)),               # our id value, but 11-bit flag
+               (0x18FEF100, 8, FRAME_EXT, bytes(8)),                 # another 29-bit block
+               mag(2, node=2), frame("DIPOLE", [0.1, 0.0, 0.0, 1], node=2)]   # the other satellite's traffic
+    rep = decode_reply(cycle(n, foreign + sensors(2) + [tick(2)]))
+    d = changed(before, n.counters())
+    assert d["ignored"] == 5
+    assert rep["TLM_STATUS"]["faults"] & (FAULT_CAN_BAD_FRAME | FAULT_CAN_COUNTER | FAULT_CAN_MISSING) == 0
+    assert set(d) == {"ignored", "rx_frames", "accepted", "cycles", "tx_frames"}
+
+
+def test_out_of_range_raw_value_drops_the_whole_frame(lib: FswLib) -> None:
+    n = new_node(lib)
+    good = M["ATT_Q"].encode([0.0, 0.0, 0.0, 1.0])[0]
+    bad_q = bytes([0x00, 0x80]) + good[2:]          # q_x raw = -32768: outside [-1, 1]
+    bad_status = bytearray(mag(1)[3])
+    bad_status[6] = 7                               # MAG status 7: only 0 and 1 exist
+    f = [(M["MAG"].frame_id(1), 8, FRAME_EXT, bytes(bad_status))] + sensors(1)[1:5] + [
+        (M["ATT_Q"].frame_id(1), 8, FRAME_EXT, bad_q), frame("ATT_RATE", [0.0, 0.0, 0.0]), tick(1)]
+    rep = decode_reply(cycle(n, f))
+    c = n.counters()
+    assert c["bad_range"] == 2
+    assert c["missing_sensor"] == 2       # MAG gone; ATT_RATE without its ATT_Q
+    assert rep["TLM_STATUS"]["faults"] & FAULT_CAN_BAD_FRAME and rep["TLM_STATUS"]["faults"] & FAULT_CAN_MISSING
+
+
+# ------------------------------------------------------------------ counters and ticks
+def test_counter_jump_runs_and_resynchronises(lib: FswLib) -> None:
+    n = new_node(lib)
+    cycle(n, sensors(5) + [tick(5)])
+    rep = decode_reply(cycle(n, sensors(9) + [tick(9)]))
+    assert rep["DIPOLE"]["counter"] == 9 and rep["TLM_STATUS"]["faults"] & FAULT_CAN_COUNTER
+    rep = decode_reply(cycle(n, sensors(10) + [tick(10)]))
+    assert rep["TLM_STATUS"]["faults"] & FAULT_CAN_COUNTER == 0
+    decode_reply(cycle(n, sensors(3) + [tick(3)]))        # backwards (a harness restart) is a jump too
+    c = n.counters()
+    assert (c["counter_jump"], c["cycles"]) == (2, 4)
+    # the very first tick may carry any counter
+    m = new_node(lib)
+    decode_reply(cycle(m, sensors(123456) + [tick(123456)]))
+    assert m.counters()["counter_jump"] == 0
+
+
+def test_duplicate_tick_runs_nothing_and_drops_its_sensor_frames(lib: FswLib) -> None:
+    n = new_node(lib)
+    cycle(n, sensors(7) + [tick(7)])
+    assert cycle(n, sensors(7) + [tick(7)]) == []           # a replayed cycle: no second step, no answer
+    c = n.counters()
+    assert (c["duplicate_tick"], c["cycles"]) == (1, 1)
+    rep = decode_reply(cycle(n, [tick(8)]))                 # the replay's MAG did not survive into tick 8
+    c = n.counters()
+    assert c["missing_sensor"] == 1 and c["counter_jump"] == 0
+    assert rep["TLM_STATUS"]["faults"] & FAULT_CAN_COUNTER and rep["TLM_STATUS"]["faults"] & FAULT_CAN_MISSING
+
+
+def test_stale_magnetometer_sample_is_dropped(lib: FswLib) -> None:
+    n = new_node(lib)
+    cycle(n, sensors(1) + [tick(1)])
+    rep = decode_reply(cycle(n, [mag(1)] + sensors(2)[1:] + [tick(2)]))   # MAG of the previous cycle
+    c = n.counters()
+    assert c["stale_sensor"] == 1 and c["missing_sensor"] == 0
+    assert rep["TLM_STATUS"]["faults"] & FAULT_CAN_COUNTER
+
+
+def test_missing_sensor_frames(lib: FswLib) -> None:
+    n = new_node(lib)
+    rep = decode_reply(cycle(n, [tick(1)]))                  # nothing at all: only MAG is expected
+    assert n.counters()["missing_sensor"] == 1 and rep["TLM_STATUS"]["faults"] & FAULT_CAN_MISSING
+    half_pairs = [mag(2), frame("GNSS_POS", R), frame("REL_VEL", [0.0, 0.0, 0.0]),
+                  frame("ATT_Q", [0.0, 0.0, 0.0, 1.0]), tick(2)]
+    decode_reply(cycle(n, half_pairs))
+    assert n.counters()["missing_sensor"] == 1 + 3
+    # whole pairs absent are not a fault (a lower-rate GNSS, no star tracker in EKF mode)
+    rep = decode_reply(cycle(n, [mag(3), tick(3)]))
+    assert n.counters()["missing_sensor"] == 4 and rep["TLM_STATUS"]["faults"] & FAULT_CAN_MISSING == 0
+
+
+def test_repeated_sensor_frame_later_one_wins(lib: FswLib) -> None:
+    """Node A gets every MAG twice (first a wrong value), node B once with the right one: same answers."""
+    a, b = new_node(lib), new_node(lib)
+    rng = np.random.default_rng(5)
+    for k in range(1, 25):
+        bk = tuple(rng.uniform(-40e-6, 40e-6, 3))
+        rest = sensors(k)[1:] + [tick(k)]
+        ra = cycle(a, [mag(k, b=(50e-6, 50e-6, 50e-6)), mag(k, b=bk)] + rest)
+        rb = cycle(b, [mag(k, b=bk)] + rest)
+        assert ra == rb
+    assert a.counters()["duplicate_sensor"] == 24 and b.counters()["duplicate_sensor"] == 0
+
+
+def test_invalid_magnetometer_sample_is_not_used(lib: FswLib) -> None:
+    """status INVALID = no sample: the same answers as sending no MAG, minus the missing-frame fault."""
+    a, b = new_node(lib), new_node(lib)
+    for k in range(1, 10):
+        rest = sensors(k)[1:] + [tick(k)]
+        if k % 3 == 0:
+            ra = decode_reply(cycle(a, [mag(k, b=(1e-5, 1e-5, 1e-5), status=1)] + rest))
+            rb = decode_reply(cycle(b, rest))
+            rb["TLM_STATUS"]["faults"] &= ~FAULT_CAN_MISSING
+            assert ra == rb
+        else:
+            assert cycle(a, sensors(k) + [tick(k)]) == cycle(b, sensors(k) + [tick(k)])
+    assert a.counters()["sensor_invalid"] == 3 and a.counters()["missing_sensor"] == 0
+
+
+def test_node_keeps_answering_after_garbage(lib: FswLib) -> None:
+    rng = np.random.default_rng(11)
+    n = new_node(lib)
+    ids = [m.frame_id(1) for m in M.values()] + [ID_BLOCK | 0x7F1, 0x7FF, 0x1FFFFFFF]
+    for k in range(1, 60):
+        junk = [(int(rng.choice(ids)), int(rng.integers(0, 9)), int(rng.choice([0, FRAME_EXT, FRAME_EXT | FRAME_RTR])),
+                 rng.integers(0, 256, 8, dtype=np.uint8).tobytes()) for _ in range(5)]
+        junk = [j for j in junk if j[0] != M["TICK"].frame_id(0)]
+        rep = decode_reply(cycle(n, junk + sensors(k) + [tick(k)]))
+        assert rep["DIPOLE"]["counter"] == k
+    c = n.counters()
+    assert c["cycles"] == 59
+    assert sum(c[k] for k in ("bad_length", "unknown_id", "bad_range", "ignored", "duplicate_sensor")) > 0
+
+
+def test_receive_queue_overflow_is_counted(lib: FswLib) -> None:
+    n = new_node(lib)
+    f = [mag(1)] * 300
+    assert n.push(f) == 256
+    c = n.counters()
+    assert c["rx_overflow"] == 44
+
+
+# ------------------------------------------------------------------ free-running
+def test_free_run_numbers_its_own_cycles_and_ignores_ticks(lib: FswLib) -> None:
+    n = new_node(lib, free_run=True)
+    assert cycle(n, sensors(99) + [tick(99)]) == []          # a TICK runs nothing
+    assert n.counters()["ignored"] == 1
+    for k in range(3):
+        if k:
+            n.push(sensors(77))                              # MAG counters are not checked in free-run
+            n.run()
+        assert n.run_cycle(float(k)) == 0
+        rep = decode_reply(n.pop())
+        assert rep["DIPOLE"]["counter"] == k
+    c = n.counters()
+    assert c["cycles"] == 3 and c["stale_sensor"] == 0
+    assert new_node(lib).run_cycle(0.0) == -3                # FSW_ERR_INPUT: not free-running
+
+
+# ------------------------------------------------------------------ configuration
+def test_config_errors_name_the_key(lib: FswLib) -> None:
+    with pytest.raises(TransportError, match="no_such_key"):
+        new_node(lib, no_such_key=1.0)
+    with pytest.raises(TransportError, match="dt_s"):
+        new_node(lib, dt_s=-1.0)
+    with pytest.raises(TransportError, match="contradicts node id 1"):
+        InprocNode(lib, 1, {"node_id": 2.0})
+    with pytest.raises(TransportError, match="only 1 or 2"):
+        new_node(lib, 3)
+    n = InprocNode(lib, 2, {"node_id": 2.0, "dt_s": 0.5})
+    rep = decode_reply(cycle(n, sensors(1, node=2) + [tick(1)]), node=2)
+    assert rep["DIPOLE"]["counter"] == 1
