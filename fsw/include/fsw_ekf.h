@@ -1,0 +1,174 @@
+/* Magnetometer-only attitude determination: a multiplicative extended Kalman
+ * filter (docs/fsw-ekf.md has the design, constants and the cycle recipe).
+ *
+ * Reference state (full):  q = q_body_orb (A(q) = A_body_orb), omega = absolute
+ * body rate (body axes, rad/s), b = magnetometer bias (T), tau = slowly varying
+ * disturbance torque (body axes, N m: aerodynamic / solar pressure / residual
+ * dipole, the paper's "constant 1e-7 .. 5e-7 N m" cases).
+ * Error state (12): dtheta (3, body axes, q_true = dq(dtheta) (x) q, so
+ * A_true = (I - [dtheta x]) A), d omega (3), d b (3), d tau (3).
+ * Dynamics: Euler (7) with gravity gradient (13), the known control torque
+ * m x B (duty-cycled) and tau; kinematics (10) with Omega = omega - A (0, w0, 0) (6).
+ * Measurement (15): b_meas = A(q) b_orb_model + b + noise.
+ *
+ * Each cycle: fsw_ekf_update (torquers off) -> controller -> fsw_ekf_predict
+ * over the period with the dipole just commanded. No heap, no recursion, no
+ * global state; the state struct is caller-owned (about 800 bytes in float). */
+#ifndef FSW_EKF_H
+#define FSW_EKF_H
+
+#include "fsw_types.h"
+#include "fsw_orbit.h"
+
+#define FSW_EKF_N 12
+enum { FSW_EKF_IX_ATT = 0, FSW_EKF_IX_RATE = 3, FSW_EKF_IX_BIAS = 6, FSW_EKF_IX_TORQUE = 9 };
+
+/* Telemetry status (fsw_cycle_out_t.ekf_status carries this value). */
+typedef enum {
+    FSW_EKF_OFF = 0,          /* not initialised (fsw_ekf_init not called or failed) */
+    FSW_EKF_INITIALISING = 1, /* waiting for a first fix, or trying an attitude hypothesis */
+    FSW_EKF_CONVERGING = 2,   /* hypothesis survived its trial, covariance still large */
+    FSW_EKF_CONVERGED = 3,    /* attitude sigma below threshold and innovations consistent */
+    FSW_EKF_DIVERGED = 4      /* reset this cycle (FSW_FAULT_EKF_DIVERGED); re-initialises on the next fix */
+} fsw_ekf_status_t;
+
+typedef struct {
+    /* Plant model */
+    fsw_vec3_t inertia_kg_m2;       /* principal moments J = diag(...) */
+    fsw_real_t ctrl_duty;           /* fraction of the period the torquers are on, (0, 1] */
+    /* Measurement */
+    fsw_real_t mag_sigma_T;         /* per-axis white noise + model error, 1 sigma */
+    fsw_real_t mag_min_T;           /* plausible |B| range for the measured and the model field */
+    fsw_real_t mag_max_T;
+    /* Process noise (power spectral densities) */
+    fsw_real_t q_att_rad2_s;        /* attitude random walk (integration / kinematic model error) */
+    fsw_real_t q_torque_Nm2_s;      /* white disturbance torque -> rate random walk */
+    fsw_real_t q_bias_T2_s;         /* magnetometer bias random walk (15) */
+    fsw_real_t q_tau_Nm2_s;         /* random walk of the disturbance-torque state */
+    /* Initialisation */
+    uint8_t n_hyp;                  /* hypotheses for the rotation about the first measured field, 1..8 */
+    fsw_real_t sigma0_att_perp_rad; /* initial 1 sigma across the measured field direction */
+    fsw_real_t sigma0_att_about_rad;/* initial 1 sigma about it (~ hypothesis spacing / 2) */
+    fsw_real_t sigma0_rate_rad_s;
+    fsw_real_t sigma0_bias_T;
+    fsw_real_t sigma0_tau_Nm;
+    /* Gating and health */
+    fsw_real_t gate_nis;            /* chi-square(3) gate on the NIS */
+    fsw_real_t nis_window;          /* updates in the NIS moving average (time constant) */
+    uint16_t trial_updates;         /* length of a hypothesis trial */
+    fsw_real_t trial_nis_max;       /* average NIS that fails a trial */
+    fsw_real_t conv_sigma_rad;      /* max 1-sigma attitude for CONVERGED */
+    fsw_real_t conv_nis_max;        /* average NIS for CONVERGED */
+    uint16_t conv_updates;          /* consecutive good updates for CONVERGED */
+    fsw_real_t div_nis;             /* average NIS that declares divergence (after the trial) */
+    fsw_real_t div_sigma_rad;       /* 1-sigma attitude that declares divergence (after the trial) */
+    uint16_t max_rejects;           /* consecutive gated samples that declare divergence */
+    fsw_real_t underweight;         /* Lear underweighting factor while sigma_att > underweight_sigma_rad */
+    fsw_real_t underweight_sigma_rad;
+    /* Input / state limits */
+    fsw_real_t dt_max_s;            /* longest accepted prediction step */
+    fsw_real_t rate_max_rad_s;      /* |omega| beyond this = divergence */
+    fsw_real_t bias_max_T;          /* |b| beyond this = divergence */
+    fsw_real_t tau_max_Nm;          /* |tau| beyond this = divergence */
+    fsw_real_t dipole_max_Am2;      /* per-axis plausibility of the commanded dipole */
+} fsw_ekf_config_t;
+
+typedef struct {
+    fsw_ekf_config_t cfg;
+    /* Reference state */
+    fsw_quat_t q_body_orb;
+    fsw_vec3_t omega_rad_s;         /* absolute rate, body axes */
+    /* Bias and torque are kept in uT and uN m, and P in those units, so that
+     * every covariance entry stays within a few decades of 1 in float. */
+    fsw_vec3_t bias_uT;
+    fsw_vec3_t tau_uNm;
+    fsw_real_t P[FSW_EKF_N][FSW_EKF_N];
+    /* Inputs carried from update to predict */
+    fsw_vec3_t b_ctrl_orb_uT;       /* field for m x B, orbital axes (rotated to body during predict) */
+    fsw_real_t b_ctrl_age_s;
+    bool b_ctrl_valid;
+    fsw_real_t omega0_rad_s;        /* last valid orbital rate */
+    fsw_real_t n2_rad2_s2;          /* last valid mu / r^3 */
+    bool orbit_valid;
+    /* Health */
+    uint8_t status;                 /* fsw_ekf_status_t */
+    bool seeded;                    /* false: next valid sample seeds the state */
+    uint8_t hyp;                    /* hypothesis in use */
+    fsw_real_t nis_last;
+    fsw_real_t nis_avg;
+    fsw_real_t sigma_att_max_rad;   /* sqrt(max eigenvalue of P_att), refreshed by update and predict */
+    uint16_t phase_updates;         /* updates since the last seed */
+    uint16_t good_updates;          /* consecutive updates meeting the CONVERGED test */
+    uint16_t consecutive_rejects;
+    bool converged_once;            /* CONVERGED reached since the last seed */
+    /* Counters (wrap at 2^32) */
+    uint32_t n_updates;             /* accepted measurements */
+    uint32_t n_outliers;            /* gated by the chi-square test */
+    uint32_t n_input_rejects;       /* NaN / inf / out of range inputs */
+    uint32_t n_resets;              /* divergence resets */
+    uint32_t n_hyp_switches;        /* failed hypothesis trials */
+} fsw_ekf_state_t;
+
+typedef struct {
+    fsw_quat_t q_body_orb;          /* A(q) = A_body_orb */
+    fsw_vec3_t rate_body_orb_rad_s; /* Omega = omega - A (0, w0, 0), body axes */
+    fsw_vec3_t omega_rad_s;         /* absolute body rate */
+    fsw_vec3_t bias_T;
+    fsw_vec3_t tau_Nm;
+    fsw_vec3_t sigma_att_rad;       /* per-axis 1 sigma of dtheta (body axes) */
+    fsw_vec3_t sigma_rate_rad_s;
+    fsw_real_t sigma_att_max_rad;   /* sqrt of the largest eigenvalue of P_att: telemetry ekf_sigma_att_rad */
+    uint8_t status;                 /* fsw_ekf_status_t: telemetry ekf_status */
+    bool usable;                    /* CONVERGED at least once since the last (re)seed: the estimate may
+                                       drive the controller (a later CONVERGING only means a phase of weak
+                                       observability, with sigma_att_max_rad saying how weak) */
+    fsw_real_t nis_avg;
+} fsw_ekf_out_t;
+
+/* Defaults for the paper's 3U CubeSat (Table 1) at 1 s period. */
+fsw_status_t fsw_ekf_config_default(fsw_ekf_config_t *cfg);
+/* FSW_ERR_CONFIG if any member is non-finite or outside its range. */
+fsw_status_t fsw_ekf_config_check(const fsw_ekf_config_t *cfg);
+
+/* Copies cfg, status INITIALISING, unseeded (the next valid update seeds the
+ * attitude from the measured field). Bad config -> FSW_ERR_CONFIG, status OFF. */
+fsw_status_t fsw_ekf_init(fsw_ekf_state_t *s, const fsw_ekf_config_t *cfg);
+
+/* Warm start from a known estimate (e.g. a stored estimate after a reboot,
+ * or a star-tracker attitude): q_body_orb, absolute body rate omega_rad_s,
+ * isotropic 1-sigma attitude and rate; bias and torque restart at 0 with
+ * their sigma0. Status INITIALISING: the estimate still has to pass the
+ * trial and the convergence test. Bad values -> FSW_ERR_INPUT, state kept. */
+fsw_status_t fsw_ekf_seed(fsw_ekf_state_t *s, const fsw_quat_t *q_body_orb, const fsw_vec3_t *omega_rad_s,
+                          fsw_real_t sigma_att_rad, fsw_real_t sigma_rate_rad_s);
+
+/* Measurement update with the magnetometer sample taken with the torquers off
+ * (raw, calibrated but not low-passed: a lag would be read as attitude) and
+ * the model field at the same instant in the orbital frame (fsw_field_orb).
+ * faults (may be NULL) gets FSW_FAULT_MAG_INVALID (sample NaN/inf/|B| out of
+ * range), FSW_FAULT_EKF_OUTLIER (gated), FSW_FAULT_EKF_DIVERGED (reset) OR-ed in.
+ * Returns FSW_OK (accepted or gated: the NIS test is normal operation),
+ * FSW_ERR_INPUT (rejected: state untouched), FSW_ERR_NOT_READY (status OFF),
+ * FSW_ERR_NUMERIC (divergence reset). */
+fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T, const fsw_vec3_t *b_model_orb_T,
+                            uint32_t *faults);
+
+/* Propagates over dt_s (0 < dt_s <= dt_max_s, sub-steps of <= 1 s) with the
+ * dipole commanded for this period (before saturation is fine: it is clipped
+ * to dipole_max_Am2; NaN components count as 0) and the orbit frame of this
+ * cycle (NULL or invalid -> the last valid w0, n^2). Before the first seed it
+ * only ages its inputs and returns FSW_ERR_NOT_READY. Bad dt -> FSW_ERR_INPUT,
+ * nothing propagated. A non-finite result resets the filter (FSW_ERR_NUMERIC,
+ * FSW_FAULT_EKF_DIVERGED). */
+fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, const fsw_orbit_frame_t *orbit,
+                             fsw_real_t dt_s, uint32_t *faults);
+
+/* Estimate and covariance summary. FSW_ERR_NOT_READY (and a zeroed *out with
+ * identity q and the status) while unseeded. */
+fsw_status_t fsw_ekf_get(const fsw_ekf_state_t *s, fsw_ekf_out_t *out);
+
+/* Cholesky test of P (true = symmetric positive definite); for tests and
+ * for a ground command, not needed each cycle. */
+bool fsw_ekf_covariance_spd(const fsw_ekf_state_t *s);
+
+#endif /* FSW_EKF_H */
