@@ -30,7 +30,7 @@ typedef struct {
     uint32_t magic;
 } fsw_bdot_state_t;
 
-/* k = 5e4 A m^2 s/T, m_max = 0.3 A m^2 (docs/fsw-bdot.md derives k). */
+/* k = 3e4 A m^2 s/T, m_max = 0.3 A m^2 (docs/fsw-bdot.md derives k). */
 fsw_status_t fsw_bdot_config_default(fsw_bdot_config_t *cfg);
 /* k >= 0 and finite, m_max > 0 and finite. */
 fsw_status_t fsw_bdot_config_check(const fsw_bdot_config_t *cfg);

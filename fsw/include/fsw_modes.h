@@ -30,9 +30,9 @@ typedef struct {
     fsw_real_t acq_dwell_s;               /* 60 */
     fsw_real_t detumble_dwell_s;          /* 10 */
     fsw_real_t err_form_enter_rad;        /* 15 deg */
-    fsw_real_t err_form_exit_rad;         /* 45 deg */
+    fsw_real_t err_form_exit_rad;         /* 120 deg */
     fsw_real_t form_dwell_s;              /* 120 */
-    fsw_real_t form_exit_dwell_s;         /* 3600 */
+    fsw_real_t form_exit_dwell_s;         /* 10800 (two orbits) */
     fsw_real_t fault_reset_s;             /* 300 */
 } fsw_modes_config_t;
 

@@ -43,8 +43,11 @@ typedef struct {
     uint32_t magic;
 } fsw_pd_state_t;
 
-/* k_w = 3.0e5, k_a = 4.0e3, m_max = 0.3 (docs/fsw-pd.md: omega_n ~ 21 w0,
- * damping 0.7..1.1 over the three axes at |B| = 30 uT, averaged over B direction). */
+/* k_w = 6.2e4, k_a = 24, m_max = 0.3. In orbit units (B0 = mu_e/r^3 =
+ * 25.8 uT, w0 = 1.148e-3 rad/s, J_x = 1.2e-2) k_a B0^2/(J_x w0^2) = 1.0 and
+ * k_w B0^2/(J_x w0) = 3.0: the averaged loop has omega_n ~ 1.8 w0 and is
+ * overdamped. Larger gains break the averaging that makes (12) work and
+ * fail in closed loop (docs/fsw-pd.md has the sweep and the command). */
 fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg);
 fsw_status_t fsw_pd_config_check(const fsw_pd_config_t *cfg);
 fsw_status_t fsw_pd_init(fsw_pd_state_t *s, const fsw_pd_config_t *cfg);

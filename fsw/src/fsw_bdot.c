@@ -10,7 +10,7 @@ fsw_status_t fsw_bdot_config_default(fsw_bdot_config_t *cfg)
     if (cfg == 0) {
         return FSW_ERR_NULL;
     }
-    cfg->gain_Am2_s_T = FSW_C(5e4);
+    cfg->gain_Am2_s_T = FSW_C(3e4);
     cfg->m_max_Am2 = FSW_C(0.3);
     return FSW_OK;
 }

@@ -21,7 +21,7 @@ fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index)
     }
     cfg->sat_index = sat_index;
     cfg->alloc = (uint8_t)FSW_GUID_ALLOC_MAX_DRAG;
-    cfg->dT_s = FSW_C(600.0);
+    cfg->dT_s = FSW_C(3600.0);
     cfg->rho_kg_m3 = FSW_C(1e-11);
     cfg->Ca = FSW_C(2.0);
     cfg->dS_m2 = FSW_C(0.02);

@@ -18,9 +18,9 @@ fsw_status_t fsw_modes_config_default(fsw_modes_config_t *cfg)
     cfg->acq_dwell_s = FSW_C(60.0);
     cfg->detumble_dwell_s = FSW_C(10.0);
     cfg->err_form_enter_rad = FSW_C(15.0) * DEG;
-    cfg->err_form_exit_rad = FSW_C(45.0) * DEG;
+    cfg->err_form_exit_rad = FSW_C(120.0) * DEG;
     cfg->form_dwell_s = FSW_C(120.0);
-    cfg->form_exit_dwell_s = FSW_C(3600.0);
+    cfg->form_exit_dwell_s = FSW_C(10800.0);
     cfg->fault_reset_s = FSW_C(300.0);
     return FSW_OK;
 }

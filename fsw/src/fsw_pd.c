@@ -10,8 +10,8 @@ fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg)
     if (cfg == 0) {
         return FSW_ERR_NULL;
     }
-    cfg->k_w = FSW_C(3.0e5);
-    cfg->k_a = FSW_C(4.0e3);
+    cfg->k_w = FSW_C(6.2e4);
+    cfg->k_a = FSW_C(24.0);
     cfg->m_max_Am2 = FSW_C(0.3);
     return FSW_OK;
 }

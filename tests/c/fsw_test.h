@@ -13,6 +13,7 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 #include <math.h>
 #include <float.h>
 #include <cmocka.h>
@@ -180,5 +181,260 @@ static inline int test_quat_finite(const fsw_quat_t *q)
 /* Non-finite values every input check must survive. */
 static inline double test_nan(void) { return (double)NAN; }
 static inline double test_inf(void) { return (double)INFINITY; }
+
+
+/* ---- rigid-body attitude plant in a circular orbit (double precision) ----
+ * An independent reference for the closed-loop tests: Euler's equations (7)
+ * for the absolute rate, A_body_orb kinematics dA/dt = -[Omega x] A with
+ * Omega = w - A (0, w0, 0) (paper (6)), gravity-gradient torque (13) and the
+ * direct-dipole field (14) in the orbital frame: B_orb = B0 (cos u sin i,
+ * cos i, -2 sin u sin i), u = w0 t. RK4 with the dipole held (zero-order
+ * hold) over each control period, as on the satellite. */
+typedef struct {
+    double J[3];          /* principal inertia [kg m^2] */
+    double w0;            /* orbit rate [rad/s] of the reference frame; 0 = inertial reference, no gravity gradient */
+    double wu;            /* rate of the argument of latitude in the field model (normally w0) */
+    double incl;          /* inclination [rad] */
+    double b0_T;          /* dipole field scale mu_e / r^3; 0 = use b_fixed_T */
+    double b_fixed_T[3];  /* field fixed in the reference frame when b0_T == 0 */
+    double A[3][3];       /* A_body_orb */
+    double w[3];          /* absolute body rate, body axes */
+    double t;
+    double gg_scale;      /* 1 = gravity gradient (13) on; 0 = off (isolates the controller) */
+} test_plant_t;
+
+#define TEST_MU_E_T_M3 7.812e15   /* paper: 7.812e6 km^3 kg s^-2 A^-1 */
+#define TEST_MU_M3_S2 3.986004418e14
+
+static inline void tp_cross(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static inline void tp_matvec(const double A[3][3], const double v[3], double r[3])
+{
+    int i;
+    for (i = 0; i < 3; ++i) {
+        r[i] = A[i][0] * v[0] + A[i][1] * v[1] + A[i][2] * v[2];
+    }
+}
+
+/* Field in the reference (orbital) frame at time t. */
+static inline void tp_field_ref(const test_plant_t *p, double t, double b[3])
+{
+    if (p->b0_T == 0.0) {
+        b[0] = p->b_fixed_T[0];
+        b[1] = p->b_fixed_T[1];
+        b[2] = p->b_fixed_T[2];
+    } else {
+        const double u = p->wu * t;
+        b[0] = p->b0_T * cos(u) * sin(p->incl);
+        b[1] = p->b0_T * cos(p->incl);
+        b[2] = -2.0 * p->b0_T * sin(u) * sin(p->incl);
+    }
+}
+
+static inline void tp_field_body(const test_plant_t *p, double b[3])
+{
+    double br[3];
+    tp_field_ref(p, p->t, br);
+    tp_matvec(p->A, br, b);
+}
+
+/* Omega = w - A (0, w0, 0): rate relative to the orbital frame. */
+static inline void tp_rel_rate(const test_plant_t *p, const double A[3][3], const double w[3], double om[3])
+{
+    int i;
+    for (i = 0; i < 3; ++i) {
+        om[i] = w[i] - A[i][1] * p->w0;
+    }
+}
+
+static inline void tp_deriv(const test_plant_t *p, double t, const double A[3][3], const double w[3],
+                            const double m[3], const double dist[3], double dA[3][3], double dw[3])
+{
+    double br[3], bb[3], M[3], om[3], e3[3], Je3[3], gg[3], Jw[3], wJw[3];
+    int i, j;
+    tp_field_ref(p, t, br);
+    tp_matvec(A, br, bb);
+    tp_cross(m, bb, M);
+    if (p->w0 != 0.0) {
+        for (i = 0; i < 3; ++i) {
+            e3[i] = A[i][2];
+            Je3[i] = p->J[i] * e3[i];
+        }
+        tp_cross(e3, Je3, gg);
+        for (i = 0; i < 3; ++i) {
+            M[i] += p->gg_scale * 3.0 * p->w0 * p->w0 * gg[i];
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        M[i] += dist[i];
+        Jw[i] = p->J[i] * w[i];
+    }
+    tp_cross(w, Jw, wJw);
+    for (i = 0; i < 3; ++i) {
+        dw[i] = (M[i] - wJw[i]) / p->J[i];
+    }
+    tp_rel_rate(p, A, w, om);
+    /* dA/dt = -[om x] A: column j is -(om x A[:, j]) */
+    for (j = 0; j < 3; ++j) {
+        double col[3], r[3];
+        for (i = 0; i < 3; ++i) {
+            col[i] = A[i][j];
+        }
+        tp_cross(om, col, r);
+        for (i = 0; i < 3; ++i) {
+            dA[i][j] = -r[i];
+        }
+    }
+}
+
+/* Gram-Schmidt on the rows keeps A a rotation despite integration error. */
+static inline void tp_orthonormalise(double A[3][3])
+{
+    int i, k;
+    for (i = 0; i < 3; ++i) {
+        double n;
+        for (k = 0; k < i; ++k) {
+            const double d = A[i][0] * A[k][0] + A[i][1] * A[k][1] + A[i][2] * A[k][2];
+            A[i][0] -= d * A[k][0];
+            A[i][1] -= d * A[k][1];
+            A[i][2] -= d * A[k][2];
+        }
+        n = sqrt(A[i][0] * A[i][0] + A[i][1] * A[i][1] + A[i][2] * A[i][2]);
+        A[i][0] /= n;
+        A[i][1] /= n;
+        A[i][2] /= n;
+    }
+}
+
+/* Advance by dt with dipole m held and a constant disturbance torque, RK4 substeps of h. */
+static inline void tp_advance(test_plant_t *p, const double m[3], const double dist[3], double dt, double h)
+{
+    int n = (int)ceil(dt / h - 1e-9), s, i, j;
+    h = dt / n;
+    for (s = 0; s < n; ++s) {
+        double kA[4][3][3], kw[4][3], At[3][3], wt[3];
+        int st;
+        for (st = 0; st < 4; ++st) {
+            const double c = (st == 0) ? 0.0 : (st == 3 ? 1.0 : 0.5);
+            for (i = 0; i < 3; ++i) {
+                wt[i] = p->w[i] + (st ? c * h * kw[st - 1][i] : 0.0);
+                for (j = 0; j < 3; ++j) {
+                    At[i][j] = p->A[i][j] + (st ? c * h * kA[st - 1][i][j] : 0.0);
+                }
+            }
+            tp_deriv(p, p->t + c * h, (const double(*)[3])At, wt, m, dist, kA[st], kw[st]);
+        }
+        for (i = 0; i < 3; ++i) {
+            p->w[i] += h / 6.0 * (kw[0][i] + 2.0 * kw[1][i] + 2.0 * kw[2][i] + kw[3][i]);
+            for (j = 0; j < 3; ++j) {
+                p->A[i][j] += h / 6.0 * (kA[0][i][j] + 2.0 * kA[1][i][j] + 2.0 * kA[2][i][j] + kA[3][i][j]);
+            }
+        }
+        p->t += h;
+        tp_orthonormalise(p->A);
+    }
+}
+
+/* Rotation matrix of the frame rotation by angle about unit axis n
+ * (Shuster: cos I + (1 - cos) n n^T - sin [n x]), written independently of fsw_math. */
+static inline void tp_rot(const double n[3], double ang, double R[3][3])
+{
+    const double c = cos(ang), s = sin(ang);
+    R[0][0] = c + (1 - c) * n[0] * n[0];        R[0][1] = (1 - c) * n[0] * n[1] + s * n[2]; R[0][2] = (1 - c) * n[0] * n[2] - s * n[1];
+    R[1][0] = (1 - c) * n[1] * n[0] - s * n[2]; R[1][1] = c + (1 - c) * n[1] * n[1];        R[1][2] = (1 - c) * n[1] * n[2] + s * n[0];
+    R[2][0] = (1 - c) * n[2] * n[0] + s * n[1]; R[2][1] = (1 - c) * n[2] * n[1] - s * n[0]; R[2][2] = c + (1 - c) * n[2] * n[2];
+}
+
+static inline void tp_matmul(const double A[3][3], const double B[3][3], double C[3][3])
+{
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            C[i][j] = A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j];
+        }
+    }
+}
+
+/* Angle [rad] of the rotation A B^T. */
+static inline double tp_angle_between(const double A[3][3], const double B[3][3])
+{
+    double tr = 0.0, c;
+    int i, k;
+    for (i = 0; i < 3; ++i) {
+        for (k = 0; k < 3; ++k) {
+            tr += A[i][k] * B[i][k];
+        }
+    }
+    c = 0.5 * (tr - 1.0);
+    c = c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c);
+    return acos(c);
+}
+
+/* Quaternion (scalar last, w >= 0) of a rotation matrix, for feeding fsw
+ * functions; Shepperd's method, written here independently of fsw_math. */
+static inline fsw_quat_t tp_quat_of(const double A[3][3])
+{
+    const double tr = A[0][0] + A[1][1] + A[2][2];
+    double x, y, z, w, n;
+    fsw_quat_t q;
+    if (tr > A[0][0] && tr > A[1][1] && tr > A[2][2]) {
+        w = 0.5 * sqrt(1.0 + tr);
+        x = (A[1][2] - A[2][1]) / (4.0 * w);
+        y = (A[2][0] - A[0][2]) / (4.0 * w);
+        z = (A[0][1] - A[1][0]) / (4.0 * w);
+    } else if (A[0][0] > A[1][1] && A[0][0] > A[2][2]) {
+        x = 0.5 * sqrt(1.0 + A[0][0] - A[1][1] - A[2][2]);
+        w = (A[1][2] - A[2][1]) / (4.0 * x);
+        y = (A[0][1] + A[1][0]) / (4.0 * x);
+        z = (A[0][2] + A[2][0]) / (4.0 * x);
+    } else if (A[1][1] > A[2][2]) {
+        y = 0.5 * sqrt(1.0 + A[1][1] - A[0][0] - A[2][2]);
+        w = (A[2][0] - A[0][2]) / (4.0 * y);
+        x = (A[0][1] + A[1][0]) / (4.0 * y);
+        z = (A[1][2] + A[2][1]) / (4.0 * y);
+    } else {
+        z = 0.5 * sqrt(1.0 + A[2][2] - A[0][0] - A[1][1]);
+        w = (A[0][1] - A[1][0]) / (4.0 * z);
+        x = (A[0][2] + A[2][0]) / (4.0 * z);
+        y = (A[1][2] + A[2][1]) / (4.0 * z);
+    }
+    n = sqrt(x * x + y * y + z * z + w * w);
+    if (w < 0.0) {
+        n = -n;
+    }
+    q.x = (fsw_real_t)(x / n);
+    q.y = (fsw_real_t)(y / n);
+    q.z = (fsw_real_t)(z / n);
+    q.w = (fsw_real_t)(w / n);
+    return q;
+}
+
+/* The satellites of Table 1 at 340 km. */
+static inline void tp_init_paper(test_plant_t *p)
+{
+    const double r = 6.711e6;
+    int i, j;
+    p->J[0] = 1.2e-2;
+    p->J[1] = 1.1e-2;
+    p->J[2] = 0.5e-2;
+    p->w0 = sqrt(TEST_MU_M3_S2 / (r * r * r));
+    p->wu = p->w0;
+    p->incl = 51.6 * TEST_DEG;
+    p->b0_T = TEST_MU_E_T_M3 / (r * r * r);
+    for (i = 0; i < 3; ++i) {
+        p->b_fixed_T[i] = 0.0;
+        p->w[i] = 0.0;
+        for (j = 0; j < 3; ++j) {
+            p->A[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    p->t = 0.0;
+    p->gg_scale = 1.0;
+}
 
 #endif /* FSW_TEST_H */
