@@ -60,9 +60,14 @@ CROSS_LIB    := $(CROSS_DIR)/libfsw.a
 # so the image and the benchmark table pick up each module as it lands.
 CROSS_MODULES := $(foreach f,$(CROSS_SRC),$(if $(wildcard fsw/include/$(basename $(notdir $(f))).h),$(basename $(notdir $(f)))))
 CROSS_HAVE   := $(foreach m,$(CROSS_MODULES),-D$(shell echo $(m) | tr a-z- A-Z_ | sed 's/^FSW_/FSW_HAVE_/')=1)
-CROSS_PORT_CFLAGS = $(CROSS_CFLAGS) $(CROSS_HAVE) -I$(CROSS_PORT)
+CROSS_PORT_CFLAGS = $(CROSS_CFLAGS) $(CROSS_HAVE) -I$(CROSS_PORT) -Ifsw/port
 
-CROSS_IMAGE_OBJ := $(addprefix $(CROSS_DIR)/port/,startup.o port.o canned.o main.o)
+# The image uses the bare-metal CAN port (fsw/port/can_baremetal.c) when it is
+# in the tree, with can_capture.c as its driver.
+CROSS_BM     := $(wildcard fsw/port/can_baremetal.c)
+CROSS_HAVE   += $(if $(CROSS_BM),-DPORT_HAVE_CAN_BAREMETAL=1)
+CROSS_IMAGE_OBJ := $(addprefix $(CROSS_DIR)/port/,startup.o port.o canned.o main.o \
+    $(if $(CROSS_BM),can_capture.o can_baremetal.o))
 CROSS_BENCH_OBJ := $(addprefix $(CROSS_DIR)/port/,startup.o port.o canned.o bench_main.o bench_cases.o)
 CROSS_ELF    := $(CROSS_DIR)/magdrag.elf
 CROSS_BENCH  := $(CROSS_DIR)/bench.elf
@@ -86,6 +91,8 @@ $(CROSS_DIR)/obj/%.o: fsw/src/%.c $(wildcard fsw/include/*.h) | cross-toolchain 
 	$(call cross_say,CC)$(CROSS_CC) $(CROSS_CFLAGS) -MMD -c $< -o $@
 $(CROSS_DIR)/port/%.o: $(CROSS_PORT)/%.c $(wildcard fsw/include/*.h $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
 	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@
+$(CROSS_DIR)/port/can_baremetal.o: fsw/port/can_baremetal.c $(wildcard fsw/port/*.h fsw/include/*.h) | cross-toolchain $(CROSS_DIR)/port
+	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DFSW_BM_CAN_HAVE_DRIVER -MMD -c $< -o $@
 $(CROSS_LIB): $(CROSS_OBJ)
 	$(call cross_say,AR)rm -f $@ && $(CROSS_AR) rcs $@ $^
 $(CROSS_ELF): $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LDS)

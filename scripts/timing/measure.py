@@ -29,11 +29,22 @@ import stack  # noqa: E402
 from elf32 import Elf32  # noqa: E402
 
 
-# Indirect calls the static stack analysis is told about (object whose functions
-# call through a pointer -> every function reachable that way in the benchmark image). The node
-# core reaches the CAN port through fsw_can_port_t's function pointers; in both images
-# that port is canned.c's sink. On an OBC add the real driver's send/recv depth.
-INDIRECT_TARGETS = {"fsw_node": ["canned_sink_send", "canned_sink_recv"]}
+# Indirect calls the static stack analysis is told about: object whose functions call
+# through a pointer -> candidate target sets; the first set present in the image is used.
+# The node core reaches the CAN port through fsw_can_port_t's function pointers: in
+# magdrag.elf that is the bare-metal port (bm_send/bm_recv, whose driver is can_capture.c),
+# in bench.elf canned.c's sink. On an OBC the real driver's obc_can_hw_transmit depth counts.
+INDIRECT_TARGETS = {"fsw_node": [["bm_send", "bm_recv"], ["canned_sink_send", "canned_sink_recv"]]}
+
+
+def resolve_indirect(g: "stack.StackGraph") -> dict:
+    done = {}
+    for obj, sets in INDIRECT_TARGETS.items():
+        for targets in sets:
+            if all(t in g.funcs for t in targets):
+                done[obj] = {"callers": g.resolve_indirect(obj, targets), "targets": targets}
+                break
+    return done
 
 
 def tool_version(cmd: list[str]) -> str:
@@ -146,7 +157,7 @@ def main() -> int:
     # 3. Stack: static bound per function, checked against the measured high-water mark.
     su = sorted((d / "obj").glob("*.su")) + sorted((d / "port").glob("*.su"))
     g = stack.analyse(bench, Path(str(bench) + ".map"), su, objdump)
-    resolved = {p: g.resolve_indirect(p, t) for p, t in INDIRECT_TARGETS.items() if all(x in g.funcs for x in t)}
+    resolved = resolve_indirect(g)
     est = g.estimator_check()
     costs = cycles.cost_table(bench, objdump)
     belf = Elf32(bench)
@@ -195,9 +206,7 @@ def main() -> int:
 
     # 4. The flight image: memory, static stack from reset, and a run on QEMU.
     gi = stack.analyse(image, Path(str(image) + ".map"), su, objdump)
-    for p, tg in INDIRECT_TARGETS.items():
-        if all(x in gi.funcs for x in tg):
-            gi.resolve_indirect(p, tg)
+    resolved_img = resolve_indirect(gi)
     img_stack, img_path = gi.worst("Reset_Handler")
     mem = memory(image, args.cross_compile + "size")
     # An exception on top of the deepest path stacks 26 words (basic frame + FP context, 8-byte aligned).
@@ -228,7 +237,7 @@ def main() -> int:
             "graph": "direct calls and tail calls from the disassembly of the linked image; worst path = "
                      "frame + deepest callee; recursion or indirect calls fail the analysis",
             "estimator_vs_su": est,
-            "indirect_calls_resolved": {p: {"callers": c, "targets": INDIRECT_TARGETS[p]} for p, c in resolved.items()},
+            "indirect_calls_resolved": {"bench.elf": resolved, "magdrag.elf": resolved_img},
         },
         "image": {"file": str(image), **mem, "stack_worst_B": img_stack, "stack_worst_path": img_path,
                   "exception_frame_B": exc_frame, "qemu_exit": rc, "qemu_output": out,

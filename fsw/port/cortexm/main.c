@@ -3,8 +3,10 @@
  * status (semihosting) is 0 only if all checks pass, so `make cross-run`
  * under QEMU proves the startup code, the FPU enable and the library on the
  * target. With the node and codec built it then runs the same through the
- * node core: canned CAN frames in, one cycle per tick, reply frames out, as
- * the OBC application does (the CAN driver replaced by a sink). Until the
+ * node core as the OBC application does: canned CAN frames queued by the
+ * bare-metal port's receive-ISR entry, fsw_node_poll in the main loop, one
+ * cycle per tick, reply frames to the controller (can_capture.c stands in
+ * for the CAN driver, which QEMU's AN386 lacks). Until the
  * cycle module exists it exercises fsw_math only. */
 #include "canned.h"
 #include "fsw_math.h"
@@ -127,7 +129,55 @@ static void cycle_run(void)
 #include "fsw_node.h"
 
 static fsw_node_t node;
+
+#if PORT_HAVE_CAN_BAREMETAL
+/* The OBC application's structure (fsw/port/can_baremetal.h): the receive ISR
+ * queues frames, the main loop polls the node, replies go to the controller. */
+#include "can_baremetal.h"
+#include "can_capture.h"
+static fsw_bm_can_t can;
+
+static void port_open(fsw_can_port_t *port)
+{
+    expect(fsw_bm_can_init(&can, 1u) == FSW_OK, "fsw_bm_can_init");
+    *port = fsw_bm_can_port(&can);
+}
+static void port_deliver(const fsw_can_frame_t *frames, uint32_t n)
+{
+    uint32_t i;
+    can_capture_clear();
+    for (i = 0u; i < n; ++i) {
+        fsw_bm_can_rx_isr(&can, &frames[i]); /* what the receive interrupt does */
+    }
+    expect(fsw_node_poll(&node, FSW_BM_CAN_RXQ) == n, "fsw_node_poll takes every queued frame");
+}
+static uint32_t port_sent(const fsw_can_frame_t **frames)
+{
+    *frames = can_capture()->frames;
+    return can_capture()->n;
+}
+#else
+/* No bare-metal port in the tree: a sink port, frames handed over directly. */
 static canned_sink_t sink;
+
+static void port_open(fsw_can_port_t *port)
+{
+    canned_sink_port(&sink, port);
+}
+static void port_deliver(const fsw_can_frame_t *frames, uint32_t n)
+{
+    uint32_t i;
+    sink.n = 0u;
+    for (i = 0u; i < n; ++i) {
+        expect(fsw_node_handle(&node, &frames[i]) == FSW_OK, "fsw_node_handle accepts canned frames");
+    }
+}
+static uint32_t port_sent(const fsw_can_frame_t **frames)
+{
+    *frames = sink.frames;
+    return sink.n;
+}
+#endif
 
 /* Three lockstep ticks: each must answer with DIPOLE + 5 telemetry frames,
  * the DIPOLE carrying the tick's counter and a finite command within m_max. */
@@ -135,26 +185,26 @@ static void node_run(void)
 {
     fsw_can_port_t port;
     fsw_can_frame_t frames[CANNED_N_FRAMES];
-    uint32_t k, i, n;
-    canned_sink_port(&sink, &port);
+    const fsw_can_frame_t *sent;
+    uint32_t k, n;
+    port_open(&port);
     expect(fsw_cycle_config_default(&cfg, 1u) == FSW_OK, "node: config default");
     expect(fsw_cycle_config_set(&cfg, "att_source", FSW_C(0.0)) == FSW_OK, "node: att_source = truth");
     expect(fsw_node_init(&node, 1u, FSW_NODE_LOCKSTEP, &cfg, &port) == FSW_OK, "fsw_node_init");
     for (k = 1u; k <= 3u; ++k) {
         fsw_can_dipole_t d;
-        sink.n = 0u;
         n = canned_frames(k, 1u, frames);
-        for (i = 0u; i < n; ++i) {
-            expect(fsw_node_handle(&node, &frames[i]) == FSW_OK, "fsw_node_handle accepts canned frames");
-        }
-        expect(sink.n == 6u, "node: DIPOLE + 5 telemetry frames per tick");
-        expect(sink.n > 0u && fsw_codec_unpack_dipole(&sink.frames[0], &d) == FSW_OK, "node: first reply is DIPOLE");
+        port_deliver(frames, n);
+        n = port_sent(&sent);
+        expect(n == 6u, "node: DIPOLE + 5 telemetry frames per tick");
+        expect(n > 0u && fsw_codec_unpack_dipole(&sent[0], &d) == FSW_OK, "node: first reply is DIPOLE");
         expect(d.counter == (uint16_t)k, "node: DIPOLE carries the tick counter");
         expect(fsw_isfinite(d.m_x_Am2) && fsw_fabs(d.m_x_Am2) <= CANNED_M_MAX_AM2 * FSW_C(1.0001) &&
                    fsw_fabs(d.m_y_Am2) <= CANNED_M_MAX_AM2 * FSW_C(1.0001) &&
                    fsw_fabs(d.m_z_Am2) <= CANNED_M_MAX_AM2 * FSW_C(1.0001), "node: DIPOLE within m_max");
     }
     expect(node.counters.cycles == 3u, "node: one cycle per tick");
+    expect(node.counters.tx_errors == 0u, "node: no reply frame refused");
     port_put_kv("node: cycles ", (int32_t)node.counters.cycles);
     port_put_kv("node: frames sent ", (int32_t)node.counters.tx_frames);
 }
