@@ -153,6 +153,16 @@ def table(t: dict, b: dict) -> str:
                  f"({f['cycles_model'] / max(f['instructions'], 1):.2f}) | {us(f['instructions'], cpi, hz)} | "
                  f"{f['stack_static_B']} ({bstack}) | {f['stack_measured_B']} | {variants} |")
     L.append("")
+    for name in names:
+        why = b["functions"].get(name, {}).get("_why")
+        if why:
+            L.append(f"Note on `{name}`: {why}.")
+            L.append("")
+    reached = [f"{c['name']} {c['variant']}: {c['note']}" for c in t.get("cases", []) if c.get("note")]
+    if reached:
+        L.append("State each cycle input set reached (after the counted call; mode 0 SAFE, 1 DETUMBLE, "
+                 "2 ACQUIRE, 3 FORMATION; faults = FSW_FAULT_* bits): " + "; ".join(reached) + ".")
+        L.append("")
     cyc = funcs.get("cycle")
     if cyc:
         load_pct = cyc["instructions"] * cpi / hz / period * 100
