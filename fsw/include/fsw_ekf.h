@@ -13,7 +13,7 @@
  *
  * Each cycle: fsw_ekf_update (torquers off) -> controller -> fsw_ekf_predict
  * over the period with the dipole just commanded. No heap, no recursion, no
- * global state; the state struct is caller-owned (about 800 bytes in float). */
+ * global state; the state struct is caller-owned (836 bytes in float, 1648 in double). */
 #ifndef FSW_EKF_H
 #define FSW_EKF_H
 
@@ -153,13 +153,15 @@ fsw_status_t fsw_ekf_seed(fsw_ekf_state_t *s, const fsw_quat_t *q_body_orb, cons
 fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T, const fsw_vec3_t *b_model_orb_T,
                             uint32_t *faults);
 
-/* Propagates over dt_s (0 < dt_s <= dt_max_s, sub-steps of <= 1 s) with the
- * dipole commanded for this period (before saturation is fine: it is clipped
- * to dipole_max_Am2; NaN components count as 0) and the orbit frame of this
- * cycle (NULL or invalid -> the last valid w0, n^2). Before the first seed it
- * only ages its inputs and returns FSW_ERR_NOT_READY. Bad dt -> FSW_ERR_INPUT,
- * nothing propagated. A non-finite result resets the filter (FSW_ERR_NUMERIC,
- * FSW_FAULT_EKF_DIVERGED). */
+/* Propagates over dt_s (1e-6 <= dt_s <= dt_max_s, sub-steps of <= 1 s) with
+ * the dipole commanded for this period (the saturated command the torquers
+ * get; NaN components count as 0, beyond dipole_max_Am2 is clipped) and the
+ * orbit frame of this cycle (NULL or invalid -> the last valid w0, n^2,
+ * FSW_ERR_INPUT but propagated). Before the first seed it only stores the
+ * orbit rates and returns FSW_ERR_NOT_READY. Bad dt -> FSW_ERR_INPUT, nothing
+ * propagated. A non-finite or out-of-envelope state, or (after the trial) an
+ * attitude covariance trace above 3 div_sigma^2, resets the filter
+ * (FSW_ERR_NUMERIC, FSW_FAULT_EKF_DIVERGED). */
 fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, const fsw_orbit_frame_t *orbit,
                              fsw_real_t dt_s, uint32_t *faults);
 

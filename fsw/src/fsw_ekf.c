@@ -404,7 +404,7 @@ fsw_status_t fsw_ekf_seed(fsw_ekf_state_t *s, const fsw_quat_t *q_body_orb, cons
 {
     const fsw_ekf_config_t *c;
     fsw_quat_t qn;
-    int i, j;
+    int i;
     if (s == 0 || q_body_orb == 0 || omega_rad_s == 0) {
         return FSW_ERR_NULL;
     }
@@ -421,10 +421,7 @@ fsw_status_t fsw_ekf_seed(fsw_ekf_state_t *s, const fsw_quat_t *q_body_orb, cons
     ekf_unseed(s, (uint8_t)FSW_EKF_INITIALISING);
     s->q_body_orb = qn;
     s->omega_rad_s = *omega_rad_s;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < N; ++j) {
-            s->P[i][j] = FSW_C(0.0);
-        }
+    for (i = 0; i < 3; ++i) { /* P was zeroed by ekf_unseed */
         s->P[IA + i][IA + i] = sigma_att_rad * sigma_att_rad;
         s->P[IW + i][IW + i] = sigma_rate_rad_s * sigma_rate_rad_s;
         s->P[IB + i][IB + i] = (c->sigma0_bias_T * UT_PER_T) * (c->sigma0_bias_T * UT_PER_T);
@@ -1104,7 +1101,13 @@ fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, c
         ekf_cov_step(s, &md, h);
         ekf_state_step(s, &md, h);
     }
-    if (state_blown(s)) {
+    /* Covariance blow-up (e.g. a long magnetometer outage after the trial):
+     * the attitude trace beyond 3 div_sigma^2 means the estimate no longer
+     * says anything; restart rather than keep reporting it. */
+    if (state_blown(s) ||
+        (s->status >= (uint8_t)FSW_EKF_CONVERGING &&
+         s->P[IA][IA] + s->P[IA + 1][IA + 1] + s->P[IA + 2][IA + 2] >
+             FSW_C(3.0) * c->div_sigma_rad * c->div_sigma_rad)) {
         ekf_divergence(s, faults);
         return FSW_ERR_NUMERIC;
     }

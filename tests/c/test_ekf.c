@@ -366,6 +366,10 @@ typedef struct {
     double err_max_after_conv_deg; /* worst error from the first CONVERGED on */
     double err_max_converged_deg;  /* worst error while the status says CONVERGED */
     double conv_fraction;     /* fraction of the cycles after the first CONVERGED spent CONVERGED */
+    double late_err_p50_deg;  /* median error over the second half of the run, whatever the status */
+    double late_sig_p50_deg;  /* median sigma_att_max over the same cycles */
+    double late_in3;          /* per-axis 3-sigma fraction over the same cycles */
+    int late_false_conv;      /* cycles CONVERGED with an error beyond 9 deg (second half) */
     double bias_err_nT;       /* at the end */
     uint32_t resets, switches, outliers;
     int final_status;
@@ -460,6 +464,8 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
     fsw_field_config_t fc;
     double *errs = malloc(sizeof(double) * (size_t)cycles);
     double *rerrs = malloc(sizeof(double) * (size_t)cycles);
+    double *lerr = malloc(sizeof(double) * (size_t)cycles), *lsig = malloc(sizeof(double) * (size_t)cycles);
+    size_t nl = 0, nl_in = 0;
     size_t ne = 0, n_in = 0, n_ax = 0, n_conv = 0;
     double nees = 0.0;
     int k;
@@ -483,6 +489,18 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
             rs->conv_cycle = k;
             rs->err_at_conv_deg = att_error_angle(tr->q, &out.q_body_orb) / DEG;
             rs->err_max_after_conv_deg = 0.0;
+        }
+        if (k >= cycles / 2 && s->seeded) {
+            double e3[3];
+            int i;
+            lerr[nl] = att_error_angle(tr->q, &out.q_body_orb) / DEG;
+            lsig[nl] = (double)out.sigma_att_max_rad / DEG;
+            att_error(tr->q, &out.q_body_orb, e3);
+            for (i = 0; i < 3; ++i) {
+                nl_in += fabs(e3[i]) <= 3.0 * (double)out.sigma_att_rad.v[i];
+            }
+            rs->late_false_conv += (out.status == FSW_EKF_CONVERGED && lerr[nl] > 9.0) ? 1 : 0;
+            nl++;
         }
         if (rs->conv_cycle >= 0 && s->seeded) {
             const double e = att_error_angle(tr->q, &out.q_body_orb) / DEG;
@@ -540,6 +558,11 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
         rs->final_status = out.status;
     }
     rs->conv_fraction = (rs->conv_cycle >= 0) ? (double)n_conv / (double)(cycles - rs->conv_cycle) : 0.0;
+    rs->late_err_p50_deg = nl > 0 ? percentile(lerr, nl, 0.5) : 1e9;
+    rs->late_sig_p50_deg = nl > 0 ? percentile(lsig, nl, 0.5) : 1e9;
+    rs->late_in3 = nl > 0 ? (double)nl_in / (3.0 * (double)nl) : 0.0;
+    free(lerr);
+    free(lsig);
     rs->resets = s->n_resets;
     rs->switches = s->n_hyp_switches;
     rs->outliers = s->n_outliers;
@@ -1095,6 +1118,73 @@ static void test_convergence_from_unknown_attitude(void **st)
     assert_int_equal(failures, 0);
 }
 
+/* White disturbance torque on top of the constant 1e-7 N m: the paper's
+ * "Gaussian 5e-7 N m" drawn anew every 1 s period (the simulator's
+ * const_gaussian case) is a white torque of PSD sigma^2 dt = 2.5e-13
+ * N^2 m^2 s: 1e-4 rad/s^2 of angular-acceleration noise per axis on the z
+ * axis, which wipes out the dynamics that reveal the rotation about the
+ * field. Three levels, with q_torque set to match: at 2.5e-15 every seed
+ * converges; at 2.5e-15 and 2.5e-14 the median error of the second half is
+ * below 2 deg with at least 90 % of the per-axis errors inside 3 sigma
+ * (whether or not the 30-minute CONVERGED test is passed: sigma hovers near
+ * its 3 deg threshold at 2.5e-14); at 2.5e-13 the filter cannot converge and
+ * must stay honest: never CONVERGED with an error beyond the 9 deg the status
+ * promises. The printed figures are the ones quoted in docs/fsw-ekf.md. */
+static void test_white_disturbance_levels(void **st)
+{
+    static const double psd[] = {2.5e-15, 2.5e-14, 2.5e-13};
+    const int nseeds = seeds_from_env(3);
+    size_t l;
+    (void)st;
+    for (l = 0; l < sizeof psd / sizeof psd[0]; ++l) {
+        fsw_ekf_config_t c;
+        double *p50 = malloc(sizeof(double) * (size_t)nseeds), *lerr = malloc(sizeof(double) * (size_t)nseeds);
+        double *lsig = malloc(sizeof(double) * (size_t)nseeds), *lin3 = malloc(sizeof(double) * (size_t)nseeds);
+        int seed, nconv = 0, false_conv = 0;
+        assert_non_null(p50);
+        assert_non_null(lerr);
+        assert_non_null(lsig);
+        assert_non_null(lin3);
+        cfg_default(&c);
+        c.q_torque_Nm2_s = (fsw_real_t)psd[l];
+        for (seed = 1; seed <= nseeds; ++seed) {
+            truth_t tr;
+            ctrl_t ctrl;
+            run_stats_t rs;
+            static const scenario_t sc = {"", CTRL_BDOT_THEN_PD, 1.0, 1e-7, 10800, 0.0, 0.0, 0.0, 0.0};
+            scenario_truth(&sc, 200u + (uint64_t)seed, &tr);
+            tr.tau_sigma = sqrt(psd[l] / 1.0); /* held over each 1 s period */
+            ctrl_init(&ctrl, sc.ctrl);
+            run_ekf(&tr, &c, sc.cycles, 600, &ctrl, &rs);
+            nconv += rs.conv_cycle >= 0 && rs.conv_cycle <= 9000;
+            false_conv += rs.late_false_conv + (rs.conv_cycle >= 0 && rs.err_at_conv_deg > 9.0);
+            p50[seed - 1] = rs.conv_cycle >= 0 ? rs.err_p50_deg : 1e9;
+            lerr[seed - 1] = rs.late_err_p50_deg;
+            lsig[seed - 1] = rs.late_sig_p50_deg;
+            lin3[seed - 1] = rs.late_in3;
+        }
+        print_message("white torque PSD %.1e N^2 m^2 s (+1e-7 N m constant), %d seeds: %d CONVERGED by 9000 s; "
+                      "median p50 after convergence %.2f deg; second half: median error %.1f deg, median "
+                      "sigma_max %.1f deg, median 3-sigma fraction %.3f; false CONVERGED %d\n",
+                      psd[l], nseeds, nconv, percentile(p50, (size_t)nseeds, 0.5),
+                      percentile(lerr, (size_t)nseeds, 0.5), percentile(lsig, (size_t)nseeds, 0.5),
+                      percentile(lin3, (size_t)nseeds, 0.5), false_conv);
+        assert_int_equal(false_conv, 0);
+        if (psd[l] < 1e-14) {
+            assert_int_equal(nconv, nseeds);
+        }
+        if (psd[l] < 1e-13) {
+            /* converged or not, the estimate is good and honest */
+            assert_true(percentile(lerr, (size_t)nseeds, 0.5) < 2.0);
+            assert_true(percentile(lin3, (size_t)nseeds, 0.5) >= 0.9);
+        }
+        free(p50);
+        free(lerr);
+        free(lsig);
+        free(lin3);
+    }
+}
+
 /* ------------------------------------------------- covariance health */
 
 static void snapshot_est(const fsw_ekf_state_t *s, fsw_ekf_state_t *snap)
@@ -1422,6 +1512,40 @@ static void test_divergence_detected_reset_and_recovery(void **st)
     free(s);
 }
 
+/* Magnetometer outage after convergence: predict alone grows P; once the
+ * attitude trace passes 3 div_sigma^2 the filter resets (covariance blow-up)
+ * instead of reporting a meaningless estimate. */
+static void test_covariance_blowup_resets(void **st)
+{
+    truth_t tr;
+    fsw_field_config_t fc;
+    fsw_ekf_state_t *s = malloc(sizeof *s);
+    fsw_vec3_t bo, zero = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    fsw_orbit_frame_t fr;
+    int k, reset_at = -1;
+    (void)st;
+    assert_non_null(s);
+    converge_slow_tumble(&tr, s, &fc, 15u);
+    flight_inputs(&tr, &fc, &fr, &bo);
+    for (k = 0; k < 20000 && reset_at < 0; ++k) {
+        uint32_t faults = 0;
+        const fsw_status_t r = fsw_ekf_predict(s, &zero, &fr, FSW_C(1.0), &faults);
+        if ((faults & FSW_FAULT_EKF_DIVERGED) != 0u) {
+            assert_int_equal(r, FSW_ERR_NUMERIC);
+            reset_at = k;
+        } else {
+            assert_true(fsw_ekf_covariance_spd(s));
+        }
+    }
+    print_message("no magnetometer: covariance blow-up reset after %d s\n", reset_at + 1);
+    /* q_torque alone grows sigma_att as 2e-5 rad/s^1/2 t^3/2 / sqrt(3): ~1500 s
+     * to reach 0.7 rad; certainly not within the first minutes */
+    assert_true(reset_at > 300);
+    assert_int_equal(s->status, FSW_EKF_DIVERGED);
+    assert_int_equal(s->n_resets, 1u);
+    free(s);
+}
+
 static void test_seed_api(void **st)
 {
     fsw_ekf_config_t c;
@@ -1462,8 +1586,10 @@ int main(void)
         cmocka_unit_test(test_bad_measurements_rejected_state_untouched),
         cmocka_unit_test(test_outlier_gated_and_counted),
         cmocka_unit_test(test_divergence_detected_reset_and_recovery),
+        cmocka_unit_test(test_covariance_blowup_resets),
         cmocka_unit_test(test_covariance_spd_over_long_random_runs),
         cmocka_unit_test(test_convergence_from_unknown_attitude),
+        cmocka_unit_test(test_white_disturbance_levels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
