@@ -756,17 +756,48 @@ def _bench(argv: list[str] | None = None) -> int:
             wall, cpu = time.perf_counter() - w0, time.process_time() - c0
             st = tr.stats()
         rtt_first, rtt_last = _round_trips(log)
+    lib_us = _bench_library(seq, cfg, n) if a.transport == "inproc" else None
     frames = (st["tx"] + st["rx"]) / (n + 20)
     print(f"transport {a.transport}: {n} cycles, 2 nodes, {frames:.1f} frames/cycle "
           f"({'with' if not a.no_attitude else 'without'} attitude frames)")
     print(f"  per cycle: wall {1e6 * wall / n:.0f} us, harness CPU {1e6 * cpu / n:.0f} us "
           f"(12 h at 1 Hz = 43,200 cycles: {43200 * wall / n:.1f} s wall)")
+    if lib_us is not None:
+        print(f"  of which the flight code behind ctypes (fsw_inproc_exchange, both nodes, frames pre-packed): "
+              f"{lib_us:.0f} us; the rest is Python: encoding, python-can virtual bus, decoding, candump log")
     if rtt_first.size:
         print(f"  round trip TICK -> first reply frame: median {1e6 * np.median(rtt_first):.0f} us, "
               f"p95 {1e6 * np.percentile(rtt_first, 95):.0f} us; -> last reply frame: median "
               f"{1e6 * np.median(rtt_last):.0f} us, p95 {1e6 * np.percentile(rtt_last, 95):.0f} us")
     print(f"  missed ticks {st['missed_ticks']}, bad {st['bad']}, late {st['late']}")
     return 0
+
+
+def _bench_library(seq: list[tuple[int, float, list[NodeInputs]]], cfg: list[dict[str, float]], n: int) -> float:
+    """CPU microseconds per cycle of the two nodes' fsw_inproc_exchange calls alone."""
+    lib = FswLib(INPROC_LIB)
+    nodes = [InprocNode(lib, i + 1, c) for i, c in enumerate(cfg)]
+    fr = _Frames(load_defs())
+    packed = []
+    for k, t, ins in seq:
+        per = []
+        for j, inp in enumerate(ins):
+            out: list[tuple[int, bytes]] = []
+            fr.inputs(j + 1, k, inp, out)
+            fr.tick_frame(k, t, out)
+            buf = bytearray(FRAME_SIZE * len(out))
+            for i, (aid, data) in enumerate(out):
+                FRAME_STRUCT.pack_into(buf, i * FRAME_SIZE, aid, 8, FRAME_EXT, data)
+            per.append((bytes(buf), len(out)))
+        packed.append(per)
+    c0 = time.process_time()
+    for k in range(n):
+        for node, (buf, cnt) in zip(nodes, packed[k % len(packed)]):
+            node.exchange(buf, cnt)
+    us = 1e6 * (time.process_time() - c0) / n
+    for node in nodes:
+        node.close()
+    return us
 
 
 def _round_trips(log: Path) -> tuple[np.ndarray, np.ndarray]:
