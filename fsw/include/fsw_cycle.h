@@ -99,7 +99,9 @@ typedef struct {
     fsw_modes_state_t modes;
     uint32_t counter;             /* cycles run */
     bool have_t;
-    fsw_real_t t_s;               /* time of the last cycle */
+    fsw_real_t t_s;               /* time of the last cycle (validated or dead-reckoned) */
+    fsw_real_t t_bad_s;           /* last refused input time */
+    uint32_t t_mismatch;          /* consecutive consistent refused times (resync after 10) */
     /* Ages in cycles since the last accepted sample (saturating; "never" = max). */
     uint32_t mag_age, att_age, gnss_age, rel_age;
     /* true when the most recent sample of that input was rejected */

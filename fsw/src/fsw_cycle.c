@@ -276,6 +276,8 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     s->counter = 0u;
     s->have_t = false;
     s->t_s = FSW_C(0.0);
+    s->t_bad_s = FSW_C(0.0);
+    s->t_mismatch = 0u;
     s->mag_age = AGE_NEVER;
     s->att_age = AGE_NEVER;
     s->gnss_age = AGE_NEVER;
@@ -329,17 +331,53 @@ static void safe_out(fsw_cycle_out_t *out, uint32_t faults)
     out->ekf_sigma_att_rad = FSW_C(0.0);
 }
 
+/* Time plausibility: a tick may skip some cycles, but not jump further
+ * ahead than this; larger jumps or backwards steps are dead-reckoned until
+ * the source has been consistent for TIME_RESYNC_CYCLES (a restarted
+ * harness), then adopted. Beyond T_MAX_S float time has no resolution left. */
+#define TIME_JUMP_MAX_CYCLES FSW_C(100.0)
+#define TIME_RESYNC_CYCLES 10u
+#define T_MAX_S FSW_C(1e8)
+
 static void step_time(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
 {
-    /* Mission time comes with the tick (as from GNSS time); a non-finite or
-     * backwards time is replaced by dead reckoning on the cycle period. */
-    if (fsw_isfinite(in->t_s) && (!s->have_t || in->t_s >= s->t_s)) {
-        s->t_s = in->t_s;
-    } else {
-        s->t_s = s->have_t ? s->t_s + s->cfg.dt_s : FSW_C(0.0);
-        *faults |= FSW_FAULT_GNSS_INVALID;
+    /* Mission time comes with the tick (as from GNSS time). */
+    const fsw_real_t t = in->t_s;
+    const fsw_real_t jump_max = TIME_JUMP_MAX_CYCLES * s->cfg.dt_s;
+    const bool ok = fsw_isfinite(t) && fsw_fabs(t) <= T_MAX_S;
+    if (!s->have_t) {
+        s->t_s = ok ? t : FSW_C(0.0);
+        if (!ok) {
+            *faults |= FSW_FAULT_GNSS_INVALID;
+        }
+        s->have_t = true;
+        s->t_mismatch = 0u;
+        return;
     }
-    s->have_t = true;
+    if (ok && t >= s->t_s && t <= s->t_s + jump_max) {
+        s->t_s = t;
+        s->t_mismatch = 0u;
+        return;
+    }
+    *faults |= FSW_FAULT_GNSS_INVALID;
+    if (ok) {
+        const bool consistent = s->t_mismatch > 0u && t >= s->t_bad_s && t <= s->t_bad_s + jump_max;
+        s->t_mismatch = consistent ? s->t_mismatch + 1u : 1u;
+        s->t_bad_s = t;
+        if (s->t_mismatch >= TIME_RESYNC_CYCLES) {
+            /* The source moved for good: adopt it, and restart what keeps
+             * time stamps (the filter would refuse "older" samples). */
+            s->t_s = t;
+            s->t_mismatch = 0u;
+            (void)fsw_magfilter_reset(&s->mag);
+            s->mag_last.dbdt_valid = false;
+            s->mag_last.dbdt_T_s = zero3();
+            return;
+        }
+    } else {
+        s->t_mismatch = 0u;
+    }
+    s->t_s = s->t_s + s->cfg.dt_s;
 }
 
 static void step_mag(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)

@@ -119,7 +119,10 @@ fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_
     } else {
         s->t_fault_s = FSW_C(0.0);
         if (!rate_ok || !err_ok) {
+            /* A bad number blocks every advance, not only its own test. */
             st = FSW_ERR_INPUT;
+            rate_ok = false;
+            err_ok = false;
         }
         if (s->nominal != (uint8_t)FSW_MODE_DETUMBLE) {
             /* Losing control shows first as a rate: back to B-dot. */

@@ -1,7 +1,7 @@
-/* fsw_cycle: configuration by name, composition of the modules, input ages,
- * fallbacks, and "no input produces a non-finite output". */
+/* fsw_cycle: configuration by name, composition of the modules, input ages
+ * and staleness, fallbacks, the EKF hook, and "no input produces a
+ * non-finite output" (random garbage for many cycles). */
 #include "fsw_test.h"
-#include <string.h>
 #include "fsw_cycle.h"
 #include "fsw_guidance.h"
 #include "fsw_libm.h"
@@ -15,9 +15,8 @@ static fsw_cycle_in_t quiet_in(double t_s)
     return in;
 }
 
-/* A nominal sample set: field 30 uT, LEO orbit, a relative state. */
-static fsw_cycle_in_t nominal_in(double t_s, const fsw_vec3_t *b_body_T, const fsw_quat_t *q,
-                                 const fsw_vec3_t *rate)
+/* A nominal sample set: field ~30 uT, LEO orbit, a relative state. */
+static fsw_cycle_in_t nominal_in(double t_s, const fsw_vec3_t *b_body_T, const fsw_quat_t *q, const fsw_vec3_t *rate)
 {
     fsw_cycle_in_t in = quiet_in(t_s);
     in.mag_new = true;
@@ -26,8 +25,8 @@ static fsw_cycle_in_t nominal_in(double t_s, const fsw_vec3_t *b_body_T, const f
     in.r_eci_m = test_vec(6.711e6, 0.0, 0.0);
     in.v_eci_m_s = test_vec(0.0, 7707.0, 0.0);
     in.rel_new = true;
-    in.rel_pos_m = test_vec(100.0, 0.0, 5.0);
-    in.rel_vel_m_s = test_vec(0.01, 0.0, 0.0);
+    in.rel_pos_m = test_vec(100.0, 0.0, 1.0);
+    in.rel_vel_m_s = test_vec(0.001, 0.0, 0.0);
     in.att_new = true;
     in.q_body_orb = *q;
     in.rate_body_orb_rad_s = *rate;
@@ -39,17 +38,26 @@ static void assert_out_sane(const fsw_cycle_out_t *o, double m_max)
     int i;
     assert_true(test_vec_finite(&o->dipole_Am2));
     for (i = 0; i < 3; ++i) {
-        assert_true(fabs((double)o->dipole_Am2.v[i]) <= m_max);
+        assert_true(fabs((double)o->dipole_Am2.v[i]) <= m_max * (1.0 + 2 * FSW_TEST_EPS));
     }
     assert_true(o->mode <= (uint8_t)FSW_MODE_FORMATION);
     assert_true(test_quat_finite(&o->q_target_orb));
     assert_true(test_quat_finite(&o->q_est_orb));
     assert_true(test_vec_finite(&o->rate_est_rad_s));
-    assert_true(isfinite((double)o->alpha_req_rad));
+    assert_true(isfinite((double)o->alpha_req_rad) && o->alpha_req_rad >= 0.0 && o->alpha_req_rad <= 1.5708);
     assert_true(isfinite((double)o->alpha_est_rad));
     assert_true(isfinite((double)o->c1_m));
     assert_true(isfinite((double)o->u_req_m_s2));
     assert_true(isfinite((double)o->ekf_sigma_att_rad));
+}
+
+static fsw_cycle_state_t make(uint8_t node)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    assert_int_equal(fsw_cycle_config_default(&cfg, node), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    return s;
 }
 
 static void test_defaults_init(void **st)
@@ -66,30 +74,483 @@ static void test_defaults_init(void **st)
     assert_int_equal(fsw_cycle_config_default(NULL, 1u), FSW_ERR_NULL);
 }
 
-static void test_detumble_opposes_dbdt(void **st)
+static void test_config_keys(void **st)
+{
+    /* the keys interfaces.md promises */
+    static const char *const required[] = {
+        "node_id", "dt_s", "att_source", "m_max_Am2", "bdot_gain", "pd_k_w", "pd_k_a", "guid_dT_s",
+        "guid_rho_kg_m3", "guid_Ca", "guid_dS_m2", "guid_mass_kg", "guid_alloc", "earth_rot_angle0_rad",
+        "mag_tau_s", "mag_b_min_T", "mag_b_max_T", "mag_age_max_cycles", "att_age_max_cycles",
+        "mode_rate_acq_enter_rad_s", "mode_err_form_enter_rad",
+    };
+    fsw_cycle_config_t cfg, before;
+    fsw_real_t v;
+    uint32_t i, j, n = 0;
+    size_t r;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    for (r = 0; r < sizeof required / sizeof required[0]; ++r) {
+        assert_int_equal(fsw_cycle_config_get(&cfg, required[r], &v), FSW_OK);
+    }
+    /* every key: unique, readable, its default writable back, and every
+     * bad value refused with cfg unchanged */
+    while (fsw_cycle_config_key(n) != NULL) {
+        ++n;
+    }
+    assert_true(n >= 50);
+    for (i = 0; i < n; ++i) {
+        const char *k = fsw_cycle_config_key(i);
+        for (j = i + 1; j < n; ++j) {
+            assert_true(strcmp(k, fsw_cycle_config_key(j)) != 0);
+        }
+        assert_int_equal(fsw_cycle_config_get(&cfg, k, &v), FSW_OK);
+        before = cfg;
+        assert_int_equal(fsw_cycle_config_set(&cfg, k, v), FSW_OK);
+        assert_memory_equal(&before, &cfg, sizeof cfg);
+        assert_int_equal(fsw_cycle_config_set(&cfg, k, (fsw_real_t)test_nan()), FSW_ERR_CONFIG);
+        assert_int_equal(fsw_cycle_config_set(&cfg, k, (fsw_real_t)test_inf()), FSW_ERR_CONFIG);
+        assert_int_equal(fsw_cycle_config_set(&cfg, k, -(fsw_real_t)test_inf()), FSW_ERR_CONFIG);
+        assert_int_equal(fsw_cycle_config_set(&cfg, k, FSW_C(1e30)), FSW_ERR_CONFIG);
+        assert_memory_equal(&before, &cfg, sizeof cfg);
+    }
+    assert_null(fsw_cycle_config_key(n));
+    /* unknown keys and NULLs */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "no_such_key", FSW_C(1.0)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "", FSW_C(1.0)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt", FSW_C(1.0)), FSW_ERR_CONFIG);   /* prefix of dt_s */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt_s_", FSW_C(1.0)), FSW_ERR_CONFIG); /* longer */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "DT_S", FSW_C(1.0)), FSW_ERR_CONFIG);  /* case matters */
+    assert_int_equal(fsw_cycle_config_get(&cfg, "no_such_key", &v), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(NULL, "dt_s", FSW_C(1.0)), FSW_ERR_NULL);
+    assert_int_equal(fsw_cycle_config_set(&cfg, NULL, FSW_C(1.0)), FSW_ERR_NULL);
+    assert_int_equal(fsw_cycle_config_get(&cfg, "dt_s", NULL), FSW_ERR_NULL);
+    /* integer keys refuse fractions and out-of-range values */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "node_id", FSW_C(1.5)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "node_id", FSW_C(3.0)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "guid_alloc", FSW_C(3.0)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "mag_age_max_cycles", FSW_C(0.0)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "guid_alloc", FSW_C(2.0)), FSW_OK);
+    assert_int_equal(cfg.guid.alloc, 2);
+    /* derived values follow their key */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "node_id", FSW_C(2.0)), FSW_OK);
+    assert_int_equal(cfg.guid.sat_index, 2);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "m_max_Am2", FSW_C(0.2)), FSW_OK);
+    assert_true(cfg.bdot.m_max_Am2 == FSW_C(0.2) && cfg.pd.m_max_Am2 == FSW_C(0.2));
+    assert_int_equal(fsw_cycle_config_set(&cfg, "mag_scale_xy", FSW_C(0.01)), FSW_OK);
+    assert_true(cfg.mag.scale.m[0][1] == FSW_C(0.01));
+    assert_int_equal(fsw_cycle_config_set(&cfg, "mag_bias_z_T", FSW_C(2e-6)), FSW_OK);
+    assert_true(cfg.mag.bias_T.v[2] == FSW_C(2e-6));
+}
+
+static void test_init_checks_cross_rules(void **st)
 {
     fsw_cycle_config_t cfg;
     fsw_cycle_state_t s;
-    fsw_cycle_out_t o;
-    fsw_quat_t q = fsw_quat_identity();
-    fsw_vec3_t rate = test_vec(0.05, 0.0, 0.0); /* tumbling: stays in DETUMBLE */
-    int k;
     (void)fsw_cycle_config_default(&cfg, 1u);
-    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    /* each key is in range but together they are inconsistent: init refuses */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "mag_b_min_T", FSW_C(90e-6)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "mode_rate_acq_enter_rad_s", FSW_C(0.1)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "gnss_r_min_m", FSW_C(9e6)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* a struct filled by hand with an out-of-range value */
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    cfg.dt_s = (fsw_real_t)test_nan();
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* ... and a refused init leaves a state that only commands zero */
+    {
+        fsw_cycle_out_t o;
+        const fsw_cycle_in_t in = quiet_in(0.0);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_ERR_CONFIG);
+        assert_int_equal(o.mode, FSW_MODE_SAFE);
+        assert_vec_close(o.dipole_Am2, test_vec(0, 0, 0), 0.0);
+    }
+}
+
+static void test_detumble_opposes_dbdt(void **st)
+{
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0.05, 0.0, 0.0); /* tumbling: stays in DETUMBLE */
+    int k;
     for (k = 0; k < 20; ++k) {
-        /* B turning about body x at 0.05 rad/s */
-        const double a = 0.05 * k;
-        fsw_vec3_t b = test_vec(10e-6, 30e-6 * cos(a), 30e-6 * sin(a));
-        fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
+        const double a = -0.05 * k; /* the field seen by a body turning at +0.05 rad/s about x */
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6 * cos(a), 30e-6 * sin(a));
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
         assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
         assert_out_sane(&o, 0.3);
-        if (k >= 2) {
-            /* dB/dt ~ (0, -sin a, cos a) * 1.5e-6: dipole must oppose it */
-            const fsw_vec3_t dbdt = test_vec(0.0, -sin(a), cos(a));
+        if (k == 0) {
+            /* one sample: no dB/dt yet, nothing safe to command */
+            assert_int_equal(o.mode, FSW_MODE_SAFE);
+            assert_vec_close(o.dipole_Am2, test_vec(0, 0, 0), 0.0);
+        } else {
+            /* dB/dt = -w x B = 1.5e-6 (0, sin a, -cos a) ... opposed by the dipole */
+            const fsw_vec3_t dbdt = test_vec(0.0, sin(a), -cos(a));
             assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
             assert_true(test_vdot(&o.dipole_Am2, &dbdt) < 0.0);
         }
     }
+}
+
+static void test_staleness_and_ages(void **st)
+{
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
+    fsw_cycle_in_t in;
+    int k;
+    /* nothing ever arrived: every input stale, SAFE */
+    in = quiet_in(0.0);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_int_equal(o.mode, FSW_MODE_SAFE);
+    assert_true(o.faults & FSW_FAULT_MAG_STALE);
+    assert_true(o.faults & FSW_FAULT_ATT_STALE);
+    assert_true(o.faults & FSW_FAULT_GNSS_STALE);
+    assert_true(o.faults & FSW_FAULT_REL_STALE);
+    assert_out_sane(&o, 0.3);
+    /* everything valid */
+    for (k = 1; k < 5; ++k) {
+        in = nominal_in((double)k, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    }
+    assert_int_equal(o.faults & (FSW_FAULT_MAG_STALE | FSW_FAULT_ATT_STALE | FSW_FAULT_GNSS_STALE | FSW_FAULT_REL_STALE), 0);
+    assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+    /* the magnetometer stops: held for mag_age_max_cycles (5), then stale -> SAFE */
+    for (k = 5; k < 10; ++k) {
+        in = nominal_in((double)k, &b, &q, &rate);
+        in.mag_new = false;
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & FSW_FAULT_MAG_STALE);
+    }
+    in = nominal_in(10.0, &b, &q, &rate);
+    in.mag_new = false;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_MAG_STALE);
+    assert_int_equal(o.mode, FSW_MODE_SAFE);
+    assert_vec_close(o.dipole_Am2, test_vec(0, 0, 0), 0.0);
+    /* back: first sample re-seeds (no dB/dt), second gives B-dot again */
+    in = nominal_in(11.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_int_equal(o.mode, FSW_MODE_SAFE);
+    in = nominal_in(12.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+    /* a rejected magnetometer sample: that cycle is SAFE with MAG_INVALID */
+    in = nominal_in(13.0, &b, &q, &rate);
+    in.mag_body_T.v[1] = (fsw_real_t)test_nan();
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_MAG_INVALID);
+    assert_int_equal(o.mode, FSW_MODE_SAFE);
+    /* invalid GNSS / relative state are flagged and do not reset the age of the last good one */
+    in = nominal_in(14.0, &b, &q, &rate);
+    in.r_eci_m = test_vec(1.0, 0, 0);
+    in.rel_pos_m = test_vec(1e9, 0, 0);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
+    assert_true(o.faults & FSW_FAULT_REL_INVALID);
+    assert_false(o.faults & FSW_FAULT_GNSS_STALE);
+    assert_out_sane(&o, 0.3);
+}
+
+static void test_attitude_hold_propagates(void **st)
+{
+    /* Between attitude frames the attitude in use is propagated with the
+     * last rate: after n missing frames it equals dq(Omega n dt) (x) q. */
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    const fsw_quat_t q0 = fsw_guid_target_quat(FSW_C(1.2));
+    const fsw_vec3_t rate = test_vec(0.0, 0.002, 0.001);
+    const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
+    fsw_cycle_in_t in = nominal_in(0.0, &b, &q0, &rate);
+    int k;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    for (k = 1; k <= 3; ++k) {
+        in = nominal_in((double)k, &b, &q0, &rate);
+        in.att_new = false;
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & (FSW_FAULT_ATT_STALE | FSW_FAULT_ATT_INVALID));
+    }
+    {
+        fsw_vec3_t n;
+        fsw_quat_t dq, expect;
+        (void)fsw_vec3_normalize(&rate, &n);
+        dq = fsw_quat_from_axis_angle(&n, (fsw_real_t)(3.0 * test_vnorm(&rate)));
+        expect = fsw_quat_mul(&dq, &q0);
+        assert_quat_same_rotation(o.q_est_orb, expect, 32 * FSW_TEST_EPS);
+        assert_vec_close(o.rate_est_rad_s, rate, 0.0);
+    }
+    /* an implausible frame is refused: non-unit quaternion, huge rate */
+    in = nominal_in(4.0, &b, &q0, &rate);
+    in.q_body_orb.w *= FSW_C(1.5);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_ATT_INVALID);
+    in = nominal_in(5.0, &b, &q0, &rate);
+    in.rate_body_orb_rad_s = test_vec(2.0, 0, 0);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_ATT_INVALID);
+    assert_int_equal(o.mode, FSW_MODE_DETUMBLE); /* B-dot while the attitude is refused */
+    /* frames stop: stale after att_age_max_cycles (5) */
+    for (k = 6; k < 12; ++k) {
+        in = nominal_in((double)k, &b, &q0, &rate);
+        in.att_new = false;
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    }
+    assert_true(o.faults & FSW_FAULT_ATT_STALE);
+}
+
+static void test_mode_progression_truth_attitude(void **st)
+{
+    /* Body at the ACQUIRE target with low rate: DETUMBLE for the 60 s dwell,
+     * then ACQUIRE (PD, target alpha 90), then FORMATION after 120 s within
+     * 15 deg. The PD dipole is perpendicular to B. */
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_vec3_t rate = test_vec(1e-4, 0, 0);
+    const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
+    int k, t_acq = -1, t_form = -1;
+    for (k = 0; k < 400; ++k) {
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_out_sane(&o, 0.3);
+        if (o.mode == FSW_MODE_ACQUIRE && t_acq < 0) {
+            t_acq = k;
+        }
+        if (o.mode == FSW_MODE_FORMATION && t_form < 0) {
+            t_form = k;
+        }
+        if (o.mode == FSW_MODE_ACQUIRE || o.mode == FSW_MODE_FORMATION) {
+            assert_close(test_vdot(&o.dipole_Am2, &b), 0.0, 1e-3 * test_vnorm(&o.dipole_Am2) * test_vnorm(&b) + 1e-30);
+        }
+    }
+    print_message("ACQUIRE at cycle %d, FORMATION at cycle %d\n", t_acq, t_form);
+    /* first cycle has no dB/dt (SAFE), the dwell counts from cycle 0 with 1 s steps */
+    assert_true(t_acq >= 59 && t_acq <= 61);
+    assert_true(t_form >= t_acq + 119 && t_form <= t_acq + 121);
+    /* in FORMATION the target is the guidance angle: C1 = 2 m -> u < 0 ->
+     * satellite 1 drags less under max-drag (alpha below 90) */
+    assert_true(o.c1_m > 0.0);
+    assert_true(o.u_req_m_s2 < 0.0);
+    assert_true(o.alpha_req_rad < 1.5707);
+    {
+        fsw_real_t a_est;
+        assert_true(fsw_guid_alpha_of_attitude(&o.q_est_orb, &a_est));
+        assert_close(o.alpha_est_rad, a_est, 0.0);
+    }
+}
+
+static void test_pair_of_nodes_agrees(void **st)
+{
+    /* Same inputs to node 1 and 2 in FORMATION: their alphas realise u through (1). */
+    fsw_cycle_state_t s1 = make(1u), s2 = make(2u);
+    fsw_cycle_out_t o1, o2;
+    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
+    fsw_guid_config_t gc;
+    fsw_real_t w, v;
+    int k;
+    for (k = 0; k < 200; ++k) {
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
+        (void)fsw_cycle_step(&s1, &in, &o1);
+        (void)fsw_cycle_step(&s2, &in, &o2);
+    }
+    assert_int_equal(o1.mode, FSW_MODE_FORMATION);
+    assert_int_equal(o2.mode, FSW_MODE_FORMATION);
+    assert_close(o1.u_req_m_s2, o2.u_req_m_s2, 0.0);
+    (void)fsw_guid_config_default(&gc, 1u);
+    (void)fsw_guid_orbit_rates(FSW_C(6.711e6), &w, &v);
+    {
+        const double umax = fsw_guid_u_max(&gc, v);
+        const double realised = -umax * (sin((double)o2.alpha_req_rad) - sin((double)o1.alpha_req_rad));
+        assert_close(realised, o1.u_req_m_s2, 16 * FSW_TEST_EPS * umax);
+    }
+}
+
+static void test_ekf_hook_reports_no_attitude(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    int k;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    for (k = 0; k < 400; ++k) {
+        const double a = 0.01 * k;
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6 * cos(a), 30e-6 * sin(a));
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate); /* truth frames are ignored */
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_true(o.faults & FSW_FAULT_ATT_INVALID);
+        assert_true(o.mode == FSW_MODE_DETUMBLE || o.mode == FSW_MODE_SAFE);
+        assert_out_sane(&o, 0.3);
+    }
+}
+
+static void test_bad_time_dead_reckons(void **st)
+{
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
+    fsw_cycle_in_t in = nominal_in(10.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    in = nominal_in(test_nan(), &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
+    assert_close(s.t_s, 11.0, 0.0);
+    in = nominal_in(5.0, &b, &q, &rate); /* backwards */
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
+    assert_close(s.t_s, 12.0, 0.0);
+    /* the magnetometer kept its chain through the dead-reckoned times */
+    assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+    /* a single absurd jump ahead is refused ... */
+    in = nominal_in(1e7, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
+    assert_close(s.t_s, 13.0, 0.0);
+    in = nominal_in(14.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_false(o.faults & FSW_FAULT_GNSS_INVALID);
+    assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+    /* ... but a source that restarted at an earlier epoch is adopted after
+     * 10 consistent ticks, and the magnetometer restarts with it */
+    {
+        int k;
+        for (k = 0; k < 10; ++k) {
+            in = nominal_in(2.0 + k, &b, &q, &rate);
+            assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+            assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
+        }
+        assert_close(s.t_s, 11.0, 0.0);
+        for (k = 0; k < 3; ++k) {
+            in = nominal_in(12.0 + k, &b, &q, &rate);
+            assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+            assert_false(o.faults & (FSW_FAULT_GNSS_INVALID | FSW_FAULT_MAG_INVALID));
+        }
+        assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+    }
+}
+
+static double garbage(test_rng_t *r)
+{
+    switch (test_rng_u64(r) % 8u) {
+    case 0: return test_nan();
+    case 1: return test_inf();
+    case 2: return -test_inf();
+    case 3: return test_rng_range(r, -1e30, 1e30);
+    case 4: return 0.0;
+    case 5: return test_rng_range(r, -1e-4, 1e-4);
+    case 6: return test_rng_range(r, -1.0, 1.0);
+    default: return test_rng_range(r, -1e7, 1e7);
+    }
+}
+
+static void test_no_input_gives_nonfinite_output(void **st)
+{
+    /* 20000 cycles of random flags and values (NaN, inf, huge, tiny, zero,
+     * plausible), interleaved with stretches of valid data so that every
+     * mode is reached; times jitter and sometimes jump backwards. */
+    test_rng_t r = test_rng(61);
+    int node;
+    for (node = 1; node <= 2; ++node) {
+        fsw_cycle_state_t s = make((uint8_t)node);
+        fsw_cycle_out_t o;
+        int k, modes_seen = 0;
+        for (k = 0; k < 20000; ++k) {
+            fsw_cycle_in_t in;
+            const bool valid_phase = ((k / 500) % 2) == 1;
+            if (valid_phase) {
+                const double a = 0.002 * k;
+                const fsw_vec3_t b = test_vec(20e-6 * cos(a), 20e-6 * sin(a), 15e-6);
+                const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+                const fsw_vec3_t rate = test_vec(1e-4, 0, 0);
+                in = nominal_in((double)k, &b, &q, &rate);
+                if (test_rng_uniform(&r) < 0.002) {
+                    in.mag_body_T.v[test_rng_u64(&r) % 3u] = (fsw_real_t)garbage(&r);
+                }
+            } else {
+                int i;
+                in = quiet_in(test_rng_uniform(&r) < 0.9 ? (double)k : garbage(&r));
+                in.mag_new = test_rng_uniform(&r) < 0.7;
+                in.gnss_new = test_rng_uniform(&r) < 0.7;
+                in.rel_new = test_rng_uniform(&r) < 0.7;
+                in.att_new = test_rng_uniform(&r) < 0.7;
+                for (i = 0; i < 3; ++i) {
+                    in.mag_body_T.v[i] = (fsw_real_t)(test_rng_uniform(&r) < 0.5 ? garbage(&r) : test_rng_range(&r, -4e-5, 4e-5));
+                    in.r_eci_m.v[i] = (fsw_real_t)(test_rng_uniform(&r) < 0.5 ? garbage(&r) : test_rng_range(&r, -7e6, 7e6));
+                    in.v_eci_m_s.v[i] = (fsw_real_t)(test_rng_uniform(&r) < 0.5 ? garbage(&r) : test_rng_range(&r, -8e3, 8e3));
+                    in.rel_pos_m.v[i] = (fsw_real_t)garbage(&r);
+                    in.rel_vel_m_s.v[i] = (fsw_real_t)garbage(&r);
+                    in.rate_body_orb_rad_s.v[i] = (fsw_real_t)(test_rng_uniform(&r) < 0.5 ? garbage(&r) : test_rng_range(&r, -0.01, 0.01));
+                }
+                if (test_rng_uniform(&r) < 0.5) {
+                    in.q_body_orb.x = (fsw_real_t)garbage(&r);
+                    in.q_body_orb.y = (fsw_real_t)garbage(&r);
+                    in.q_body_orb.z = (fsw_real_t)garbage(&r);
+                    in.q_body_orb.w = (fsw_real_t)garbage(&r);
+                } else {
+                    in.q_body_orb = test_rng_quat(&r);
+                }
+            }
+            assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+            assert_out_sane(&o, 0.3);
+            modes_seen |= 1 << o.mode;
+        }
+        print_message("node %d: modes seen mask 0x%x\n", node, modes_seen);
+        assert_int_equal(modes_seen, 0xf); /* SAFE, DETUMBLE, ACQUIRE, FORMATION all reached */
+    }
+}
+
+static void test_closed_loop_detumble_to_acquire(void **st)
+{
+    /* The cycle on the test plant (Table 1 tumble [1, 1, 1] deg/s, truth
+     * attitude frames, 300 nT noise): B-dot, then ACQUIRE within one orbit. */
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    test_plant_t p;
+    test_rng_t r = test_rng(62);
+    int k, i, t_acq = -1;
+    tp_init_paper(&p);
+    for (i = 0; i < 3; ++i) {
+        p.w[i] = 1.0 * TEST_DEG;
+    }
+    for (k = 0; k < 5400 && t_acq < 0; ++k) {
+        double b[3], om[3], m[3];
+        const double dist[3] = {0, 0, 0};
+        fsw_cycle_in_t in = quiet_in(p.t);
+        tp_field_body(&p, b);
+        tp_rel_rate(&p, (const double(*)[3])p.A, p.w, om);
+        in.mag_new = true;
+        in.mag_body_T = test_vec(b[0] + 300e-9 * test_rng_normal(&r), b[1] + 300e-9 * test_rng_normal(&r),
+                                 b[2] + 300e-9 * test_rng_normal(&r));
+        in.gnss_new = true;
+        in.r_eci_m = test_vec(6.711e6, 0, 0);
+        in.v_eci_m_s = test_vec(0, 7707.0, 0);
+        in.att_new = true;
+        in.q_body_orb = tp_quat_of((const double(*)[3])p.A);
+        in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_out_sane(&o, 0.3);
+        for (i = 0; i < 3; ++i) {
+            m[i] = o.dipole_Am2.v[i];
+        }
+        tp_advance(&p, m, dist, 1.0, 0.5);
+        if (o.mode == FSW_MODE_ACQUIRE) {
+            t_acq = k;
+        }
+    }
+    print_message("closed loop: ACQUIRE after %d s of B-dot\n", t_acq);
+    assert_true(t_acq > 60 && t_acq < 5400);
 }
 
 static void test_null_and_uninit(void **st)
@@ -115,8 +576,18 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_init),
+        cmocka_unit_test(test_config_keys),
+        cmocka_unit_test(test_init_checks_cross_rules),
         cmocka_unit_test(test_detumble_opposes_dbdt),
+        cmocka_unit_test(test_staleness_and_ages),
+        cmocka_unit_test(test_attitude_hold_propagates),
+        cmocka_unit_test(test_mode_progression_truth_attitude),
+        cmocka_unit_test(test_pair_of_nodes_agrees),
+        cmocka_unit_test(test_ekf_hook_reports_no_attitude),
+        cmocka_unit_test(test_bad_time_dead_reckons),
+        cmocka_unit_test(test_no_input_gives_nonfinite_output),
+        cmocka_unit_test(test_closed_loop_detumble_to_acquire),
         cmocka_unit_test(test_null_and_uninit),
     };
-    return cmocka_run_group_tests_name("cycle (" FSW_TEST_VARIANT ")", tests, NULL, NULL);
+    return cmocka_run_group_tests(tests, NULL, NULL);
 }
