@@ -755,13 +755,23 @@ def _bench(argv: list[str] | None = None) -> int:
                 tr.exchange(k, float(k), seq[k % len(seq)][2])
             wall, cpu = time.perf_counter() - w0, time.process_time() - c0
             st = tr.stats()
+            # the protocol's minimum: a TICK alone out, every node's six replies back
+            bare = [NodeInputs(mag_body_T=i.mag_body_T, mag_new=False, r_eci_m=i.r_eci_m, v_eci_m_s=i.v_eci_m_s,
+                               gnss_new=False, rel_pos_m=i.rel_pos_m, rel_vel_m_s=i.rel_vel_m_s, rel_new=False)
+                    for i in seq[0][2]]
+            m = min(n, 2000)
+            w1 = time.perf_counter()
+            for k in range(20 + n, 20 + n + m):
+                tr.exchange(k, float(k), bare)
+            tick_only = (time.perf_counter() - w1) / m
         rtt_first, rtt_last = _round_trips(log)
     lib_us = _bench_library(seq, cfg, n) if a.transport == "inproc" else None
-    frames = (st["tx"] + st["rx"]) / (n + 20)
+    frames = (st["tx"] + st["rx"]) / (n + 20)   # stats taken before the TICK-only cycles
     print(f"transport {a.transport}: {n} cycles, 2 nodes, {frames:.1f} frames/cycle "
           f"({'with' if not a.no_attitude else 'without'} attitude frames)")
     print(f"  per cycle: wall {1e6 * wall / n:.0f} us, harness CPU {1e6 * cpu / n:.0f} us "
           f"(12 h at 1 Hz = 43,200 cycles: {43200 * wall / n:.1f} s wall)")
+    print(f"  TICK-only exchange (1 frame out, {6 * len(cfg)} back): wall {1e6 * tick_only:.0f} us per cycle")
     if lib_us is not None:
         print(f"  of which the flight code behind ctypes (fsw_inproc_exchange, both nodes, frames pre-packed): "
               f"{lib_us:.0f} us; the rest is Python: encoding, python-can virtual bus, decoding, candump log")
