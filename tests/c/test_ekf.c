@@ -371,6 +371,7 @@ typedef struct {
     double late_in3;          /* per-axis 3-sigma fraction over the same cycles */
     int late_false_conv;      /* cycles CONVERGED with an error beyond 9 deg (second half) */
     double bias_err_nT;       /* at the end */
+    double tau_err_rel;       /* |tau_est - tau| / |tau| at the end (0 if tau = 0) */
     uint32_t resets, switches, outliers;
     int final_status;
 } run_stats_t;
@@ -555,6 +556,11 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
             d += ((double)out.bias_T.v[i] - tr->bias[i]) * ((double)out.bias_T.v[i] - tr->bias[i]);
         }
         rs->bias_err_nT = sqrt(d) * 1e9;
+        d = 0.0;
+        for (i = 0; i < 3; ++i) {
+            d += ((double)out.tau_Nm.v[i] - tr->tau_const[i]) * ((double)out.tau_Nm.v[i] - tr->tau_const[i]);
+        }
+        rs->tau_err_rel = norm3(tr->tau_const) > 0.0 ? sqrt(d) / norm3(tr->tau_const) : 0.0;
         rs->final_status = out.status;
     }
     rs->conv_fraction = (rs->conv_cycle >= 0) ? (double)n_conv / (double)(cycles - rs->conv_cycle) : 0.0;
@@ -1070,15 +1076,31 @@ static void test_convergence_from_unknown_attitude(void **st)
     int failures = 0;
     (void)st;
     cfg_default(&c);
+    /* Ablations for docs/fsw-ekf.md (the pass criteria are those of the defaults) */
+    if (getenv("EKF_TEST_CONV_UPDATES") != NULL) {
+        c.conv_updates = (uint16_t)atoi(getenv("EKF_TEST_CONV_UPDATES"));
+    }
+    if (getenv("EKF_TEST_UNDERWEIGHT") != NULL) {
+        c.underweight = (fsw_real_t)atof(getenv("EKF_TEST_UNDERWEIGHT"));
+    }
+    if (getenv("EKF_TEST_UNDERWEIGHT_SIGMA") != NULL) {
+        c.underweight_sigma_rad = (fsw_real_t)atof(getenv("EKF_TEST_UNDERWEIGHT_SIGMA"));
+    }
+    assert_int_equal(fsw_ekf_config_check(&c), FSW_OK);
     for (k = 0; k < sizeof scs / sizeof scs[0]; ++k) {
         const scenario_t *sc = &scs[k];
         double *conv = malloc(sizeof(double) * (size_t)nseeds), *p50 = malloc(sizeof(double) * (size_t)nseeds);
         double *p95 = malloc(sizeof(double) * (size_t)nseeds);
-        double worst_max = 0.0, worst_at_conv = 0.0, min_in3 = 1.0;
+        double *rp95 = malloc(sizeof(double) * (size_t)nseeds), *berr = malloc(sizeof(double) * (size_t)nseeds);
+        double *terr = malloc(sizeof(double) * (size_t)nseeds);
+        double worst_max = 0.0, worst_at_conv = 0.0, min_in3 = 1.0, max_nees = 0.0;
         int seed;
         assert_non_null(conv);
         assert_non_null(p50);
         assert_non_null(p95);
+        assert_non_null(rp95);
+        assert_non_null(berr);
+        assert_non_null(terr);
         for (seed = 1; seed <= nseeds; ++seed) {
             truth_t tr;
             ctrl_t ctrl;
@@ -1104,13 +1126,23 @@ static void test_convergence_from_unknown_attitude(void **st)
             worst_max = rs.err_max_converged_deg > worst_max ? rs.err_max_converged_deg : worst_max;
             worst_at_conv = rs.err_at_conv_deg > worst_at_conv ? rs.err_at_conv_deg : worst_at_conv;
             min_in3 = rs.frac_in_3sigma < min_in3 ? rs.frac_in_3sigma : min_in3;
+            max_nees = rs.nees_axis > max_nees ? rs.nees_axis : max_nees;
+            rp95[seed - 1] = rs.rate_err_p95_deg_s;
+            berr[seed - 1] = rs.bias_err_nT;
+            terr[seed - 1] = rs.tau_err_rel;
         }
         print_message("%s: %d seeds, CONVERGED at median %.0f s / latest %.0f s; after convergence median p50 "
                       "%.2f deg, median p95 %.2f deg, worst p95 %.2f deg, worst error while CONVERGED %.2f deg (%.2f deg "
-                      "when declared), min 3-sigma fraction %.3f\n",
+                      "when declared), min 3-sigma fraction %.3f, worst NEES/axis %.2f; median rate error p95 %.4f "
+                      "deg/s, median final bias error %.0f nT, median final torque error %.1f %%\n",
                       sc->name, nseeds, percentile(conv, (size_t)nseeds, 0.5), percentile(conv, (size_t)nseeds, 1.0),
                       percentile(p50, (size_t)nseeds, 0.5), percentile(p95, (size_t)nseeds, 0.5),
-                      percentile(p95, (size_t)nseeds, 1.0), worst_max, worst_at_conv, min_in3);
+                      percentile(p95, (size_t)nseeds, 1.0), worst_max, worst_at_conv, min_in3, max_nees,
+                      percentile(rp95, (size_t)nseeds, 0.5), percentile(berr, (size_t)nseeds, 0.5),
+                      100.0 * percentile(terr, (size_t)nseeds, 0.5));
+        free(rp95);
+        free(berr);
+        free(terr);
         free(conv);
         free(p50);
         free(p95);
@@ -1396,6 +1428,7 @@ static void test_outlier_gated_and_counted(void **st)
     assert_int_equal(s->n_updates, snap->n_updates);
     assert_true(est_equal(s, snap));
     assert_true(s->nis_last > s->cfg.gate_nis);
+    print_message("5 uT spike across the field: NIS %.0f (gate %.2f)\n", (double)s->nis_last, (double)s->cfg.gate_nis);
     /* the next good sample goes through */
     faults = 0;
     assert_int_equal(fsw_ekf_update(s, &good, &bo, &faults), FSW_OK);
