@@ -81,12 +81,15 @@ test-can: $(VENV_STAMP) can can-baremetal-check
 # Inside the VM the repo is the working directory on a read-only view of this machine,
 # so everything is built here first; the VM only runs the tests.
 test-vcan: $(VENV_STAMP) can
-	@if [ -e /sys/class/net/vcan0 ]; then \
-	  echo "test-vcan: vcan0 present on this kernel; running here"; \
+	@if scripts/vm/have-vcan.sh --create 2>/dev/null; then \
+	  echo "test-vcan: this kernel has vcan0; running here"; \
 	  $(PYTEST) -q -p no:cacheprovider tests/py/test_can_vcan.py; \
-	elif ! command -v qemu-system-x86_64 >/dev/null 2>&1 || [ ! -x scripts/vm/run.sh ]; then \
-	  echo "test-vcan: SKIPPED: no vcan0 on this kernel and no qemu VM (scripts/vm/run.sh, qemu-system-x86_64)"; \
+	elif ! command -v qemu-system-x86_64 >/dev/null 2>&1; then \
+	  echo "test-vcan: SKIPPED: no vcan0 on this kernel and qemu-system-x86_64 is not installed (scripts/setup.sh apt)"; \
+	elif ! qemu-system-x86_64 --version >/dev/null 2>&1; then \
+	  echo "test-vcan: SKIPPED: no vcan0 on this kernel and qemu-system-x86_64 does not start: $$(qemu-system-x86_64 --version 2>&1 | head -n1)"; \
 	else \
+	  echo "test-vcan: no vcan0 on this kernel; running the vcan tests in the qemu VM (scripts/vm/run.sh)"; \
 	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PY)) -m pytest -q -p no:cacheprovider \
 	    tests/py/test_can_vcan.py; \
 	fi

@@ -18,6 +18,10 @@ waits for every node's DIPOLE + five TLM frames carrying that counter.
 
 Every run writes the frames the harness sent (T) and received (R) to log_path in
 candump -L format with python-can's CanutilsLogWriter.
+
+stats() = {"tx", "rx", "bad", "missed_ticks", "late", "clamped", "nodes", "transport"} (+ "exit_codes"
+for vcan); "nodes" holds each node's fsw_node counters: live for inproc, after close() for vcan (the
+process prints them at exit). One vcan transport per interface at a time: node ids would collide.
 """
 from __future__ import annotations
 
