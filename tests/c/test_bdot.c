@@ -226,7 +226,8 @@ static void test_detumbles_table1_rate_in_orbit(void **st)
     /* Table 1: initial rate [1, 1, 1] deg/s, 3U inertia, 340 km, 51.6 deg,
      * direct-dipole field (14), gravity gradient (13), 300 nT magnetometer
      * noise, 1 Hz cycle. Mode logic enters ACQUIRE at |Omega| < 0.5 deg/s:
-     * B-dot must get there well within one orbit (measured: ~1000 s). */
+     * B-dot must get there well within one orbit (measured: ~1000 s) and
+     * stay there for the rest of 3 orbits. */
     int sd, k;
     for (sd = 0; sd < 3; ++sd) {
         test_rng_t r = test_rng(33 + (uint64_t)sd);
@@ -247,7 +248,8 @@ static void test_detumbles_table1_rate_in_orbit(void **st)
             }
             p.w[i] = 1.0 * TEST_DEG;
         }
-        for (k = 0; k < 5400 && t_reach < 0.0; ++k) {
+        double w_max_after = 0.0;
+        for (k = 0; k < 3 * 5400; ++k) {
             double b[3], m[3];
             const double dist[3] = {0, 0, 0};
             fsw_magfilter_in_t mi;
@@ -269,12 +271,19 @@ static void test_detumbles_table1_rate_in_orbit(void **st)
             tp_advance(&p, m, dist, 1.0, 0.5);
             tp_rel_rate(&p, (const double(*)[3])p.A, p.w, om);
             wn = sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2]);
-            if (wn < 0.5 * TEST_DEG) {
+            if (t_reach < 0.0 && wn < 0.5 * TEST_DEG) {
                 t_reach = p.t;
             }
+            if (t_reach >= 0.0) {
+                w_max_after = fmax(w_max_after, wn);
+            }
         }
-        print_message("Table 1 tumble, seed %d: |Omega| < 0.5 deg/s after %.0f s\n", sd, t_reach);
+        /* B-dot makes the body follow the field (which turns at ~2 w0): the
+         * rate relative to the orbital frame has a floor of order 0.1 deg/s */
+        print_message("Table 1 tumble, seed %d: |Omega| < 0.5 deg/s after %.0f s; after 3 orbits %.3f deg/s "
+                      "(max after reaching 0.5: %.3f)\n", sd, t_reach, wn / TEST_DEG, w_max_after / TEST_DEG);
         assert_true(t_reach > 0.0 && t_reach < 3000.0);
+        assert_true(w_max_after < 0.5 * TEST_DEG * 1.5);
     }
 }
 

@@ -2,6 +2,7 @@
  * and staleness, fallbacks, the EKF hook, and "no input produces a
  * non-finite output" (random garbage for many cycles). */
 #include "fsw_test.h"
+#include <stdlib.h>
 #include "fsw_cycle.h"
 #include "fsw_guidance.h"
 #include "fsw_libm.h"
@@ -113,6 +114,13 @@ static void test_config_keys(void **st)
         assert_memory_equal(&before, &cfg, sizeof cfg);
     }
     assert_null(fsw_cycle_config_key(n));
+    if (getenv("FSW_CYCLE_PRINT_DEFAULTS") != NULL) {
+        /* the defaults table of docs/fsw-cycle.md, as a --config file */
+        for (i = 0; i < n; ++i) {
+            (void)fsw_cycle_config_get(&cfg, fsw_cycle_config_key(i), &v);
+            print_message("%s = %.9g\n", fsw_cycle_config_key(i), (double)v);
+        }
+    }
     /* unknown keys and NULLs */
     assert_int_equal(fsw_cycle_config_set(&cfg, "no_such_key", FSW_C(1.0)), FSW_ERR_CONFIG);
     assert_int_equal(fsw_cycle_config_set(&cfg, "", FSW_C(1.0)), FSW_ERR_CONFIG);

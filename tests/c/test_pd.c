@@ -398,6 +398,49 @@ static void test_bad_inputs(void **st)
 
 /* ---- closed loop in the paper's orbit ---------------------------------- */
 
+static double jacobi_integral(const test_plant_t *p)
+{
+    /* torque-free motion in a circular orbit conserves
+     * 1/2 Omega.J Omega + 3/2 w0^2 e3.J e3 - 1/2 w0^2 e2.J e2 (e2, e3: orbit
+     * normal and radial in body axes) */
+    double om[3], h = 0.0;
+    int i;
+    tp_rel_rate(p, (const double(*)[3])p->A, p->w, om);
+    for (i = 0; i < 3; ++i) {
+        h += 0.5 * p->J[i] * om[i] * om[i] + 1.5 * p->w0 * p->w0 * p->J[i] * p->A[i][2] * p->A[i][2]
+           - 0.5 * p->w0 * p->w0 * p->J[i] * p->A[i][1] * p->A[i][1];
+    }
+    return h;
+}
+
+static void test_plant_conserves_jacobi_integral(void **st)
+{
+    /* The reference plant itself: kinematics, Euler (7) and gravity
+     * gradient (13) are mutually consistent (a sign slip in any of them
+     * breaks the integral at the 1e-3 level within an orbit). */
+    test_plant_t p;
+    double R[3][3], h0;
+    const double n[3] = {0.3 / 0.9983, 0.5 / 0.9983, 0.81 / 0.9983}, m[3] = {0, 0, 0}, d[3] = {0, 0, 0};
+    int i, j, k;
+    tp_init_paper(&p);
+    tp_rot(n, 0.7, R);
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            p.A[i][j] = R[i][j];
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        p.w[i] = p.A[i][1] * p.w0 + 0.002 * (i - 1);
+    }
+    tp_orthonormalise(p.A);
+    h0 = jacobi_integral(&p);
+    for (k = 0; k < 20000; ++k) {
+        tp_advance(&p, m, d, 1.0, 1.0);
+    }
+    print_message("plant: Jacobi integral relative change over 20000 s: %.1e\n", (jacobi_integral(&p) - h0) / fabs(h0));
+    assert_close((jacobi_integral(&p) - h0) / fabs(h0), 0.0, 1e-10);
+}
+
 typedef struct {
     double err_last_mean_deg, err_last_max_deg, t_settle_s;
 } closed_loop_t;
@@ -506,7 +549,7 @@ static void test_acquires_gravity_gradient_target(void **st)
 static void test_sweep_for_docs(void **st)
 {
     /* Not a check: the measurement behind the gain choice in docs/fsw-pd.md. */
-    static const double ea[] = {0.3, 1.0, 3.0, 10.0, 30.0}, ew[] = {1.0, 3.0, 10.0, 30.0};
+    static const double ea[] = {0.3, 1.0, 3.0, 10.0, 30.0, 170.0}, ew[] = {1.0, 3.0, 10.0, 30.0, 100.0};
     static const double alphas_deg[] = {90.0, 60.0, 30.0, 0.0};
     test_plant_t p;
     const double dist0[3] = {0, 0, 0};
@@ -533,6 +576,35 @@ static void test_sweep_for_docs(void **st)
             }
             print_message("  ea %5.1f ew %5.1f: %2d/20 below 5 deg, mean error over orbit 6 %6.1f deg\n", ea[i], ew[j], ok,
                           mean);
+        }
+    }
+    print_message("other targets and disturbances, over a gain grid: 4 starts 20 deg away, 0.05 deg/s, 6 orbits, "
+                  "mean error over orbit 6 [deg]\n");
+    {
+        static const double ea2[] = {0.5, 1.0, 3.0, 10.0, 100.0}, ew2[] = {1.0, 3.0, 10.0, 30.0};
+        static const struct { double alpha_deg, dist_Nm; } cases[] = {{0.0, 0.0}, {45.0, 0.0}, {90.0, 2e-8}, {90.0, 1e-7}};
+        size_t c;
+        for (c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+            const double d = cases[c].dist_Nm / sqrt(3.0);
+            const double dist[3] = {d, d, d};
+            print_message("  alpha %.0f deg, constant disturbance %.0e N m:\n", cases[c].alpha_deg, cases[c].dist_Nm);
+            for (i = 0; i < sizeof ea2 / sizeof ea2[0]; ++i) {
+                char line[256];
+                int len = snprintf(line, sizeof line, "    ea %5.1f:", ea2[i]);
+                for (j = 0; j < sizeof ew2 / sizeof ew2[0]; ++j) {
+                    fsw_pd_state_t sg = make(ew2[j] * p.J[0] * p.w0 / (p.b0_T * p.b0_T),
+                                             ea2[i] * p.J[0] * p.w0 * p.w0 / (p.b0_T * p.b0_T), 0.3);
+                    test_rng_t r = test_rng(47);
+                    double mean = 0.0;
+                    int n;
+                    for (n = 0; n < 4; ++n) {
+                        const closed_loop_t cl = run_closed_loop(&sg, &r, cases[c].alpha_deg * TEST_DEG, 20.0, 0.05, 6.0, dist);
+                        mean += cl.err_last_mean_deg / 4.0;
+                    }
+                    len += snprintf(line + len, sizeof line - (size_t)len, "  ew %4.0f -> %6.1f", ew2[j], mean);
+                }
+                print_message("%s\n", line);
+            }
         }
     }
     print_message("default gains, other targets: 6 starts 20 deg away, 0.05 deg/s, 6 orbits\n");
@@ -566,6 +638,7 @@ int main(void)
         cmocka_unit_test(test_saturation_keeps_direction),
         cmocka_unit_test(test_one_axis_energy_decreases),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_plant_conserves_jacobi_integral),
         cmocka_unit_test(test_acquires_gravity_gradient_target),
         cmocka_unit_test(test_sweep_for_docs),
     };
