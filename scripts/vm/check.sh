@@ -6,14 +6,15 @@
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 
-if ! command -v qemu-system-x86_64 >/dev/null; then
+QEMU=${MAGDRAG_VM_QEMU:-qemu-system-x86_64}
+if ! command -v "$QEMU" >/dev/null; then
   scripts/setup.sh apt >&2 || true
 fi
 why=
-if ! command -v qemu-system-x86_64 >/dev/null; then
-  why="qemu-system-x86_64 is not installed and scripts/setup.sh apt could not install it (apt-get install qemu-system-x86)"
-elif ! qemu-system-x86_64 --version >/dev/null 2>&1; then
-  why="qemu-system-x86_64 is installed but does not start: $(qemu-system-x86_64 --version 2>&1 | head -n1)"
+if ! command -v "$QEMU" >/dev/null; then
+  why="$QEMU is not installed and scripts/setup.sh apt could not install it (apt-get install qemu-system-x86)"
+elif ! "$QEMU" --version >/dev/null 2>&1; then
+  why="$QEMU is installed but does not start: $("$QEMU" --version 2>&1 | head -n1)"
 fi
 if [[ -n $why ]]; then
   echo "SKIP vm-check: $why"

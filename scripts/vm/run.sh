@@ -19,7 +19,7 @@
 # Codes of the wrapper itself: 124 timeout, 125 the VM failed before CMD ended
 # (console tail printed), 3 qemu-system-x86_64 not installed, 2 usage.
 # Environment: MAGDRAG_VM_ACCEL (default tcg; KVM hangs with this kernel on the
-# machine this was written on), MAGDRAG_VM_SMP (default 1: on a busy 2-core
+# machine this was written on), MAGDRAG_VM_QEMU (qemu-system-x86_64), MAGDRAG_VM_SMP (default 1: on a busy 2-core
 # host one vCPU measured 1.8-5x faster than two, docs/vm-vcan.md), MAGDRAG_VM_MEM (1G).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd -P)
@@ -47,8 +47,8 @@ while [[ $# -gt 0 ]]; do
 done
 [[ $# -gt 0 ]] || { say "no command given"; usage; }
 
-QEMU=$(command -v qemu-system-x86_64 || true)
-[[ -n $QEMU ]] || { say "qemu-system-x86_64 not found. Run:  scripts/setup.sh apt   (Debian package qemu-system-x86)"; exit 3; }
+QEMU=$(command -v "${MAGDRAG_VM_QEMU:-qemu-system-x86_64}" || true)
+[[ -n $QEMU ]] || { say "${MAGDRAG_VM_QEMU:-qemu-system-x86_64} not found. Run:  scripts/setup.sh apt   (Debian package qemu-system-x86)"; exit 3; }
 
 "$HERE/build.sh" || { say "building the VM image failed (see above)"; exit 125; }
 
