@@ -61,6 +61,9 @@ typedef struct {
 #include "fsw_pd.h"
 #include "fsw_guidance.h"
 #include "fsw_modes.h"
+#include "fsw_orbit.h"
+#include "fsw_field.h"
+#include "fsw_ekf.h"
 
 typedef struct {
     uint8_t node_id;              /* 1 or 2: satellite 1 or 2 of the pair */
@@ -87,7 +90,10 @@ typedef struct {
     fsw_pd_config_t pd;
     fsw_guid_config_t guid;
     fsw_modes_config_t modes;
-    /* The lead adds the EKF config (fsw_ekf.h) here when integrating. */
+    /* Magnetometer-only attitude (att_source = EKF). field.earth_rot_angle0_rad is
+     * derived from earth_rot_angle0_rad by fsw_cycle_init. */
+    fsw_field_config_t field;
+    fsw_ekf_config_t ekf;
 } fsw_cycle_config_t;
 
 typedef struct {
@@ -112,7 +118,13 @@ typedef struct {
     fsw_vec3_t r_eci_m, v_eci_m_s;
     fsw_vec3_t rel_pos_m, rel_vel_m_s;
     fsw_vec3_t dipole_prev_Am2;   /* last command (for the EKF's torque model) */
-    /* The lead adds the EKF state (fsw_ekf.h) here when integrating. */
+    /* EKF path: the orbit is carried between GNSS fixes so the field model
+     * and the orbital frame exist every cycle. */
+    fsw_ekf_state_t ekf;
+    fsw_orbit_frame_t orb;
+    bool orb_ok;
+    fsw_vec3_t r_prop_m, v_prop_m_s;
+    fsw_ekf_out_t ekf_out;        /* estimate of this cycle (telemetry) */
     uint32_t magic;
 } fsw_cycle_state_t;
 

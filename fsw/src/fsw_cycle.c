@@ -10,7 +10,7 @@
 
 /* ---- parameter table: the one place parameter names live --------------- */
 
-typedef enum { KT_REAL, KT_U8, KT_U32 } key_type_t;
+typedef enum { KT_REAL, KT_U8, KT_U16, KT_U32 } key_type_t;
 
 typedef struct {
     const char *key;
@@ -21,6 +21,7 @@ typedef struct {
 
 #define KR(name, field, lo, hi) { name, KT_REAL, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 #define KU8(name, field, lo, hi) { name, KT_U8, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
+#define KU16(name, field, lo, hi) { name, KT_U16, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 #define KU32(name, field, lo, hi) { name, KT_U32, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 
 /* Ranges catch unit slips and nonsense; finer cross-checks live in each
@@ -81,7 +82,19 @@ static const key_def_t KEYS[] = {
     KR("mode_err_form_exit_rad", modes.err_form_exit_rad, 0.0, 3.141592653589793),
     KR("mode_form_dwell_s", modes.form_dwell_s, 0.0, 1e6),
     KR("mode_form_exit_dwell_s", modes.form_exit_dwell_s, 0.0, 1e6),
-    KR("mode_fault_reset_s", modes.fault_reset_s, 0.0, 1e6)
+    KR("mode_fault_reset_s", modes.fault_reset_s, 0.0, 1e6),
+    KR("inertia_x_kg_m2", ekf.inertia_kg_m2.v[0], 1e-5, 10.0),
+    KR("inertia_y_kg_m2", ekf.inertia_kg_m2.v[1], 1e-5, 10.0),
+    KR("inertia_z_kg_m2", ekf.inertia_kg_m2.v[2], 1e-5, 10.0),
+    KR("ekf_ctrl_duty", ekf.ctrl_duty, 1e-3, 1.0),
+    KR("ekf_mag_sigma_T", ekf.mag_sigma_T, 1e-9, 1e-5),
+    KR("ekf_q_torque_Nm2_s", ekf.q_torque_Nm2_s, 0.0, 1e-8),
+    KR("ekf_q_tau_Nm2_s", ekf.q_tau_Nm2_s, 0.0, 1e-8),
+    KR("ekf_q_bias_T2_s", ekf.q_bias_T2_s, 0.0, 1e-10),
+    KR("ekf_conv_sigma_rad", ekf.conv_sigma_rad, 1e-4, 1.0),
+    KU16("ekf_conv_updates", ekf.conv_updates, 1.0, 60000.0),
+    KR("ekf_gate_nis", ekf.gate_nis, 1.0, 1e4),
+    KU8("ekf_n_hyp", ekf.n_hyp, 1.0, 8.0)
 };
 
 #define N_KEYS (sizeof(KEYS) / sizeof(KEYS[0]))
@@ -135,6 +148,14 @@ fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_
         *(uint8_t *)base = u;
         break;
     }
+    case KT_U16: {
+        const uint16_t u = (uint16_t)value;
+        if ((fsw_real_t)u != value) {
+            return FSW_ERR_CONFIG;
+        }
+        *(uint16_t *)(void *)base = u;
+        break;
+    }
     case KT_U32: {
         const uint32_t u = (uint32_t)value;
         if ((fsw_real_t)u != value) {
@@ -173,6 +194,9 @@ fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key
         break;
     case KT_U8:
         *value = (fsw_real_t)*(const uint8_t *)base;
+        break;
+    case KT_U16:
+        *value = (fsw_real_t)*(const uint16_t *)(const void *)base;
         break;
     case KT_U32:
         *value = (fsw_real_t)*(const uint32_t *)(const void *)base;
@@ -222,6 +246,8 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     (void)fsw_pd_config_default(&cfg->pd);
     (void)fsw_guid_config_default(&cfg->guid, node_id);
     (void)fsw_modes_config_default(&cfg->modes);
+    (void)fsw_field_config_default(&cfg->field);
+    (void)fsw_ekf_config_default(&cfg->ekf);
     cfg->bdot.m_max_Am2 = cfg->m_max_Am2;
     cfg->pd.m_max_Am2 = cfg->m_max_Am2;
     return st;
@@ -264,12 +290,15 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     c.bdot.m_max_Am2 = c.m_max_Am2;
     c.pd.m_max_Am2 = c.m_max_Am2;
     c.guid.sat_index = c.node_id;
+    c.field.earth_rot_angle0_rad = c.earth_rot_angle0_rad;
     if (check_cycle_config(&c) != FSW_OK
         || fsw_magfilter_init(&s->mag, &c.mag) != FSW_OK
         || fsw_bdot_init(&s->bdot, &c.bdot) != FSW_OK
         || fsw_pd_init(&s->pd, &c.pd) != FSW_OK
         || fsw_guid_init(&s->guid, &c.guid) != FSW_OK
-        || fsw_modes_init(&s->modes, &c.modes) != FSW_OK) {
+        || fsw_modes_init(&s->modes, &c.modes) != FSW_OK
+        || fsw_field_config_check(&c.field) != FSW_OK
+        || fsw_ekf_init(&s->ekf, &c.ekf) != FSW_OK) {
         return FSW_ERR_CONFIG;
     }
     s->cfg = c;
@@ -299,6 +328,10 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     s->rel_pos_m = zero3();
     s->rel_vel_m_s = zero3();
     s->dipole_prev_Am2 = zero3();
+    s->orb_ok = false;
+    s->r_prop_m = zero3();
+    s->v_prop_m_s = zero3();
+    (void)fsw_ekf_get(&s->ekf, &s->ekf_out);
     s->magic = CYCLE_MAGIC;
     return FSW_OK;
 }
@@ -448,16 +481,41 @@ static void step_att_truth(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint3
     }
 }
 
+/* Magnetometer-only attitude (docs/fsw-ekf.md): measurement with the torquers
+ * off -> update -> (control) -> predict with the dipole just commanded. The
+ * orbit is carried between GNSS fixes so the field model always has a frame. */
+static bool step_att_ekf(fsw_cycle_state_t *s, uint32_t *faults)
+{
+    const bool gnss_new_ok = s->gnss_age == 0u && !s->gnss_rejected;
+    const bool gnss_fresh = fresh(s->gnss_age, s->cfg.gnss_age_max_cycles) && !s->gnss_rejected;
+    fsw_vec3_t b_orb_T;
+    bool model_ok = false;
+    if (gnss_new_ok) {
+        s->r_prop_m = s->r_eci_m;
+        s->v_prop_m_s = s->v_eci_m_s;
+    } else if (gnss_fresh && s->orb_ok) {
+        (void)fsw_orbit_propagate(&s->r_prop_m, &s->v_prop_m_s, s->cfg.dt_s);
+    }
+    s->orb_ok = gnss_fresh && fsw_orbit_frame(&s->r_prop_m, &s->v_prop_m_s, &s->orb) == FSW_OK;
+    model_ok = s->orb_ok && fsw_field_orb(&s->cfg.field, &s->orb, s->t_s, &b_orb_T) == FSW_OK;
+    /* Calibrated, not low-passed: a filter lag would read as attitude error. */
+    if (model_ok && s->mag_age == 0u && !s->mag_rejected) {
+        (void)fsw_ekf_update(&s->ekf, &s->mag_last.b_cal_T, &b_orb_T, faults);
+    }
+    (void)fsw_ekf_get(&s->ekf, &s->ekf_out);
+    s->q_body_orb = s->ekf_out.q_body_orb;
+    s->rate_body_orb_rad_s = s->ekf_out.rate_body_orb_rad_s;
+    if (!s->ekf_out.usable) {
+        *faults |= FSW_FAULT_ATT_INVALID;
+        return false;
+    }
+    return true;
+}
+
 static bool step_att(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
 {
     if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
-        /* EKF integration hook: the magnetometer-only EKF (fsw_ekf.h, another
-         * engineer) runs here on s->mag_last.b_cal_T, s->r_eci_m, s->t_s,
-         * s->cfg.earth_rot_angle0_rad and s->dipole_prev_Am2, and sets
-         * s->q_body_orb / s->rate_body_orb_rad_s, out->ekf_status and
-         * out->ekf_sigma_att_rad. Until then there is no attitude. */
-        *faults |= FSW_FAULT_ATT_INVALID;
-        return false;
+        return step_att_ekf(s, faults);
     }
     step_att_truth(s, in, faults);
     if (!fresh(s->att_age, s->cfg.att_age_max_cycles)) {
@@ -604,6 +662,10 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     }
     (void)fsw_vec3_saturate_axis(&out->dipole_Am2, s->cfg.m_max_Am2, &out->dipole_Am2);
     s->dipole_prev_Am2 = out->dipole_Am2;
+    if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
+        /* Prior of the next cycle: the dipole held over exactly this period. */
+        (void)fsw_ekf_predict(&s->ekf, &out->dipole_Am2, s->orb_ok ? &s->orb : NULL, s->cfg.dt_s, &faults);
+    }
 
     out->mode = mo.mode;
     out->faults = faults;
@@ -617,7 +679,12 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     }
     out->c1_m = finite_or(go.c1_m, FSW_C(0.0));
     out->u_req_m_s2 = finite_or(go.u_req_m_s2, FSW_C(0.0));
-    out->ekf_status = 0u;
-    out->ekf_sigma_att_rad = FSW_C(0.0);
+    if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
+        out->ekf_status = s->ekf_out.status;
+        out->ekf_sigma_att_rad = finite_or(s->ekf_out.sigma_att_max_rad, FSW_C(0.0));
+    } else {
+        out->ekf_status = 0u;
+        out->ekf_sigma_att_rad = FSW_C(0.0);
+    }
     return FSW_OK;
 }

@@ -380,7 +380,7 @@ static void test_pair_of_nodes_agrees(void **st)
     }
 }
 
-static void test_ekf_hook_reports_no_attitude(void **st)
+static void test_ekf_needs_convergence_before_attitude(void **st)
 {
     fsw_cycle_config_t cfg;
     fsw_cycle_state_t s;
@@ -400,6 +400,78 @@ static void test_ekf_hook_reports_no_attitude(void **st)
         assert_true(o.mode == FSW_MODE_DETUMBLE || o.mode == FSW_MODE_SAFE);
         assert_out_sane(&o, 0.3);
     }
+}
+
+/* The EKF path end to end through the cycle: a slowly tumbling satellite
+ * (the independent test plant: Euler (7), gravity gradient (13)) on an
+ * inclined circular orbit, the magnetometer reading the onboard model field
+ * rotated into the true body axes. The torquers are silenced (zero gains),
+ * so the cycle must hand the EKF the right frame, field, time and dipole for
+ * it to converge, and must claim no attitude before the filter has converged. */
+static void test_ekf_path_converges_through_cycle(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    fsw_cycle_out_t o;
+    test_plant_t p;
+    const double r = 6.711e6, n = sqrt(3.986004418e14 / (r * r * r)), inc = 0.9006;
+    const double zero[3] = {0.0, 0.0, 0.0};
+    const double d2r = 0.017453292519943295;
+    int i, k, first_usable = -1;
+    double err_deg = 180.0;
+    (void)st;
+    memset(&p, 0, sizeof p);
+    p.J[0] = 1.2e-2; p.J[1] = 1.1e-2; p.J[2] = 0.5e-2;
+    p.w0 = n; p.wu = n; p.incl = inc; p.b0_T = 1.0; p.gg_scale = 1.0;
+    for (i = 0; i < 3; ++i) { p.A[i][i] = 1.0; }
+    p.w[0] = 0.4 * d2r; p.w[1] = -0.3 * d2r + n; p.w[2] = 0.5 * d2r;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "bdot_gain", FSW_C(0.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "pd_k_w", FSW_C(0.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "pd_k_a", FSW_C(0.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    for (k = 0; k < 7200; ++k) {
+        const double t = (double)k, c = cos(n * t), sn = sin(n * t);
+        fsw_cycle_in_t in = quiet_in(t);
+        fsw_orbit_frame_t orb;
+        fsw_vec3_t b_orb;
+        double bo[3], bb[3];
+        fsw_quat_t q_true;
+        in.gnss_new = true;
+        in.r_eci_m = test_vec(r * c, r * sn * cos(inc), r * sn * sin(inc));
+        in.v_eci_m_s = test_vec(-r * n * sn, r * n * c * cos(inc), r * n * c * sin(inc));
+        assert_int_equal(fsw_orbit_frame(&in.r_eci_m, &in.v_eci_m_s, &orb), FSW_OK);
+        assert_int_equal(fsw_field_orb(&cfg.field, &orb, (fsw_real_t)t, &b_orb), FSW_OK);
+        for (i = 0; i < 3; ++i) { bo[i] = (double)b_orb.v[i]; }
+        tp_matvec(p.A, bo, bb);
+        in.mag_new = true;
+        in.mag_body_T = test_vec(bb[0], bb[1], bb[2]);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_out_sane(&o, 0.3);
+        q_true = tp_quat_of(p.A);
+        err_deg = (double)fsw_quat_angle_between(&o.q_est_orb, &q_true) / d2r;
+        if (getenv("EKF_CYCLE_TRACE") && k % 300 == 0) {
+            print_message("t %d status %d sigma %.2f deg err %.2f deg\n", k, o.ekf_status,
+                          (double)o.ekf_sigma_att_rad / d2r, err_deg);
+        }
+        if (!(o.faults & FSW_FAULT_ATT_INVALID) && first_usable < 0) {
+            first_usable = k;
+            assert_int_equal(o.ekf_status, FSW_EKF_CONVERGED);
+        }
+        if (first_usable < 0) {
+            assert_true(o.mode == FSW_MODE_DETUMBLE || o.mode == FSW_MODE_SAFE);
+        }
+        tp_advance(&p, zero, zero, 1.0, 0.25);
+    }
+    print_message("EKF through the cycle: usable after %d s, final error %.3f deg, sigma %.3f deg\n",
+                  first_usable, err_deg, (double)o.ekf_sigma_att_rad / d2r);
+    assert_true(first_usable > 0);
+    /* Noise-free field from the onboard model itself: nothing but float
+     * rounding and the filter's transients separate estimate and truth (the
+     * trace shows 0.00 deg from 900 s on), so 0.5 deg is a wide margin that
+     * still fails on any wiring error (wrong frame, time, field or sign). */
+    assert_true(err_deg < 0.5);
 }
 
 static void test_bad_time_dead_reckons(void **st)
@@ -591,7 +663,8 @@ int main(void)
         cmocka_unit_test(test_attitude_hold_propagates),
         cmocka_unit_test(test_mode_progression_truth_attitude),
         cmocka_unit_test(test_pair_of_nodes_agrees),
-        cmocka_unit_test(test_ekf_hook_reports_no_attitude),
+        cmocka_unit_test(test_ekf_needs_convergence_before_attitude),
+        cmocka_unit_test(test_ekf_path_converges_through_cycle),
         cmocka_unit_test(test_bad_time_dead_reckons),
         cmocka_unit_test(test_no_input_gives_nonfinite_output),
         cmocka_unit_test(test_closed_loop_detumble_to_acquire),
