@@ -17,6 +17,7 @@ CLI turns it into an exception) and the wall-clock timeout.
 """
 from __future__ import annotations
 
+import gzip
 import math
 import os
 import platform
@@ -32,7 +33,8 @@ import numpy as np
 from sil import results as R
 from sil.scenario import Scenario
 
-FSW_MODE_FORMATION = 3       # fsw_mode_t (fsw/include/fsw_cycle.h)
+FSW_MODE_FORMATION = 3       # FSW_MODE_FORMATION of fsw_mode_t (fsw/include/fsw_cycle.h; a test checks)
+FSW_EKF_CONVERGED = 3        # FSW_EKF_CONVERGED of fsw_ekf_status_t (fsw/include/fsw_ekf.h; a test checks)
 RAD2DEG = 180.0 / math.pi
 PROGRESS_EVERY = 600         # cycles between progress-bar updates (10 simulated minutes at 1 s)
 
@@ -81,9 +83,9 @@ def derived_node_config(plant_cfg: Any) -> dict[str, float]:
     Each entry is taken from the PlantConfig attribute of that meaning when it exists."""
     mapping = {
         "m_max_Am2": ("m_max_Am2",),
-        "guid_rho_kg_m3": ("rho_kg_m3",),
-        "guid_Ca": ("Ca", "drag_coeff", "c_d"),
-        "guid_dS_m2": ("dS_m2", "delta_S_m2"),
+        "guid_rho_kg_m3": ("density_kg_m3",),
+        "guid_Ca": ("drag_coeff",),
+        "guid_dS_m2": ("area_delta_m2",),
         "guid_mass_kg": ("mass_kg",),
         "earth_rot_angle0_rad": ("earth_rot_angle0_rad",),
     }
@@ -94,6 +96,10 @@ def derived_node_config(plant_cfg: Any) -> dict[str, float]:
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 out[key] = float(v)
                 break
+    alt = getattr(plant_cfg, "altitude_m", None)
+    if isinstance(alt, (int, float)) and not isinstance(alt, bool):
+        from sim import constants  # noqa: PLC0415
+        out["guid_r_nominal_m"] = constants.R_EARTH_M + float(alt)   # |r| until the first GNSS fix
     return out
 
 
@@ -102,32 +108,17 @@ def _node_inputs_cls() -> Any:
     return NodeInputs
 
 
-def _free_motion(plant_cfg: Any, scn: Scenario, n_rows: int) -> np.ndarray | None:
-    """Fig. 4: the same launch, no control (sim's free-motion option), sampled like the record."""
-    try:
-        from sim import plant as P  # noqa: PLC0415
-    except ImportError:
-        return None
+def default_free_motion(plant_cfg: Any, scn: Scenario, n_rows: int) -> np.ndarray:
+    """Fig. 4: the same launch with no differential drag (sim.plant.free_relative_motion),
+    sampled on the record's time grid. C1 uses the nominal mean motion of the launch orbit."""
+    from sim import constants  # noqa: PLC0415
+    from sim.plant import free_relative_motion  # noqa: PLC0415
     t_grid = np.arange(n_rows) * scn.record_interval_s
     t_grid = np.append(t_grid[t_grid < scn.duration_s], scn.duration_s)
-    fn = getattr(P, "free_relative_motion", None)
-    if fn is None:
-        return None
-    t, rp, rv = fn(plant_cfg, scn.seed, t_grid)
-    rp, rv = np.asarray(rp, float), np.asarray(rv, float)
-    r0 = np.linalg.norm(np.asarray(getattr(plant_cfg, "r0_m", np.nan), float))
-    omega = _omega_from_cfg(plant_cfg) if not math.isfinite(r0) else math.sqrt(3.986004418e14 / r0 ** 3)
+    t, rp, rv = free_relative_motion(plant_cfg, scn.seed, t_grid)
+    omega = math.sqrt(constants.MU_EARTH_M3_S2 / (constants.R_EARTH_M + plant_cfg.altitude_m) ** 3)
     c1 = rv[:, 0] / omega + 2.0 * rp[:, 2]
     return np.column_stack([np.asarray(t, float), rp, rv, c1])
-
-
-def _omega_from_cfg(plant_cfg: Any) -> float:
-    from sim import hcw  # noqa: PLC0415
-    fn = getattr(hcw, "mean_motion", None)
-    if fn is not None:
-        return float(fn(plant_cfg))
-    alt = float(getattr(plant_cfg, "altitude_m"))
-    return math.sqrt(3.986004418e14 / (6378137.0 + alt) ** 3)
 
 
 # ------------------------------------------------------------------ the loop
@@ -136,7 +127,8 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
         plant_factory: Callable[[Scenario], tuple[Any, Any]] = default_plant_factory,
         transport_factory: Callable[[str, list[dict[str, float]], Path], Any] = default_transport_factory,
         node_inputs_cls: Callable[..., Any] | None = None,
-        ekf_converged_status: int | None = None) -> RunOutcome:
+        free_motion: Callable[[Any, Scenario, int], np.ndarray] | None = default_free_motion,
+        ekf_converged_status: int | None = None, compress_log: bool = True) -> RunOutcome:
     """Run the scenario closed loop and write the results folder. Raises RunFailed."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -146,7 +138,7 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
     node_cfgs = scn.node_configs(derived)
     NodeInputs = node_inputs_cls or _node_inputs_cls()
     if ekf_converged_status is None:
-        ekf_converged_status = _ekf_converged_code()
+        ekf_converged_status = FSW_EKF_CONVERGED
 
     n = scn.n_cycles
     dt = scn.control_period_s
@@ -174,6 +166,7 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
                          rel_vel_m_s=s0.rel_vel_m_s, rel_new=True, q_body_orb=None,
                          rate_body_orb_rad_s=None) for i in range(2)]
     deadline = None if wall_timeout_s is None else time.monotonic() + wall_timeout_s
+    tr = None
     try:
         with transport_factory(kind, node_cfgs, log_path) as tr:
             tr_name = getattr(tr, "name", kind)
@@ -246,18 +239,21 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
         if bar is not None:
             bar.close()
     wall_s = time.perf_counter() - t_wall0
+    if not stats and tr is not None:
+        try:
+            stats = dict(tr.stats())           # frames counted up to the failure
+        except Exception:  # noqa: BLE001
+            stats = {}
     sim_s = k * dt
 
     table = rec.table()
     _derive_columns(table, C)
     R.write_csv(out_dir / "timeseries.csv", table, R.COLUMNS)
-    free = None
-    if error is None:
-        free = _free_motion(plant_cfg, scn, n_rows)
-        if free is not None:
-            R.write_csv(out_dir / "free_motion.csv", free, R.FREE_COLUMNS)
+    if error is None and free_motion is not None:
+        R.write_csv(out_dir / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
+    log_info = _finish_log(log_path, stats, compress_log)
     ts = {c: table[:, j] for j, c in enumerate(R.COLUMNS)}
-    meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_path)
+    meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_info)
     summary = R.summarise(ts, meta, c1_tol_m=scn.c1_tol_m, alpha_settle_s=scn.alpha_settle_s,
                           att_est_tol_deg=scn.att_est_tol_deg, formation_mode=FSW_MODE_FORMATION,
                           ekf_converged_status=ekf_converged_status, orbit_s=2 * math.pi / omega)
@@ -269,15 +265,6 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
     if error is not None:
         raise RunFailed(f"{error}; partial results in {out_dir}")
     return RunOutcome(summary, out_dir)
-
-
-def _ekf_converged_code() -> int | None:
-    try:
-        from sil import can_defs  # noqa: PLC0415
-    except ImportError:
-        return None
-    v = getattr(can_defs, "EKF_STATUS_CONVERGED", None)
-    return int(v) if v is not None else None
 
 
 def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: Any, dip: Any,
@@ -337,8 +324,27 @@ def _progress_bar(scn: Scenario, enabled: bool) -> Any:
                 mininterval=0.5)
 
 
+def _finish_log(log_path: Path, stats: dict[str, Any], compress: bool) -> dict[str, Any] | None:
+    """Keep the whole CAN log, gzip-compressed (level 1: ~0.6 s and 59 -> 14 MB for a 12 h run).
+
+    python-can's LogReader and `zcat | canplayer` read it as it is. Nothing is dropped: the
+    summary states the frame count, which is the line count of the log."""
+    if not log_path.exists():
+        return None
+    path = log_path
+    if compress:
+        path = log_path.with_name(log_path.name + ".gz")
+        with open(log_path, "rb") as src, gzip.open(path, "wb", compresslevel=1) as dst:
+            shutil.copyfileobj(src, dst, 1 << 20)
+        log_path.unlink()
+    frames = None if stats.get("tx") is None else int(stats["tx"]) + int(stats.get("rx") or 0)
+    return {"file": path.name, "format": "candump -L (python-can CanutilsLogWriter)"
+            + (", gzip" if compress else ""), "frames": frames, "complete": True}
+
+
 def _meta(scn: Scenario, tr_name: str, wall_s: float, sim_s: float, stats: dict[str, Any],
-          misses: list[int], node_cfgs: list[dict[str, float]], error: str | None, log_path: Path) -> dict[str, Any]:
+          misses: list[int], node_cfgs: list[dict[str, float]], error: str | None,
+          log_info: dict[str, Any] | None) -> dict[str, Any]:
     frames = {"tx": stats.get("tx"), "rx": stats.get("rx"), "bad": stats.get("bad"),
               "missed_ticks": stats.get("missed_ticks", sum(misses))}
     return {
@@ -359,7 +365,7 @@ def _meta(scn: Scenario, tr_name: str, wall_s: float, sim_s: float, stats: dict[
         "frames": frames,
         "missed_ticks_per_node": {"sat1": misses[0], "sat2": misses[1]},
         "missed_tick_policy": "zero dipole for that cycle",
-        "can_log": log_path.name if log_path.exists() else None,
+        "can_log": log_info,
         "host": {"python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count()},
     }
 

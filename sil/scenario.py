@@ -271,12 +271,28 @@ def _check_like(value: Any, default: Any, where: str) -> None:
         if not isinstance(value, str):
             raise ScenarioError(f"{where}: must be a string, got {value!r}")
     elif isinstance(default, (tuple, list)):
+        # Element types here; the allowed lengths (e.g. 3 or 9 inertia values) are PlantConfig's to check.
         if not isinstance(value, list):
-            raise ScenarioError(f"{where}: must be an array of {len(default)} values, got {value!r}")
-        if len(value) != len(default):
-            raise ScenarioError(f"{where}: must have {len(default)} elements, got {len(value)}")
-        for j, (v, d) in enumerate(zip(value, default)):
-            _check_like(v, d, f"{where}[{j}]")
+            raise ScenarioError(f"{where}: must be an array of numbers, got {value!r}")
+        proto = default[0] if len(default) else 0.0
+        for j, v in enumerate(value):
+            if isinstance(v, list):                    # nested arrays, e.g. one quaternion per satellite
+                for jj, x in enumerate(v):
+                    _check_like(x, 0.0, f"{where}[{j}][{jj}]")
+            else:
+                _check_like(v, proto, f"{where}[{j}]")
+
+
+def _check_with_plant_config(plant: Mapping[str, Any], path: Path) -> None:
+    """Let sim.plant.PlantConfig check ranges and shapes now, so a bad [plant] fails at load time."""
+    try:
+        from sim.plant import PlantConfig  # noqa: PLC0415
+    except ImportError:
+        return
+    try:
+        PlantConfig.from_dict(plant)
+    except (TypeError, ValueError) as e:
+        raise ScenarioError(f"{path}: [plant] {e}") from None
 
 
 def plant_field_defaults() -> dict[str, Any] | None:
@@ -334,11 +350,14 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         p = sen[f"{key}_period_s"]
         every[key] = 1 if p is None else _check_multiple(p, dt, f"{path}: [sensors] {key}_period_s")
 
+    check_plant = plant_fields is True
     if plant_fields is True:
         plant_fields = plant_field_defaults()
     elif plant_fields is False:
         plant_fields = None
     plant = _plant_table(doc.get("plant"), path, plant_fields)
+    if check_plant:
+        _check_with_plant_config(plant, path)
 
     fsw_raw = doc.get("fsw", {})
     if not isinstance(fsw_raw, dict):

@@ -117,7 +117,7 @@ def _run(tmp_path, scn, **tkw):
         res = runner.run(scn, out, "inproc", progress=False, figures=False,
                          plant_factory=lambda s: (SimpleNamespace(), plant),
                          transport_factory=lambda k, c, p: tr, node_inputs_cls=FakeInputs,
-                         ekf_converged_status=2)
+                         free_motion=None, ekf_converged_status=2)
     except runner.RunFailed as e:
         err = e
     return res, err, plant, tr, log, out
@@ -206,7 +206,7 @@ def _run_timeout(tmp_path, scn):
     try:
         runner.run(scn, tmp_path / "o", "inproc", progress=False, figures=False, wall_timeout_s=1e-9,
                    plant_factory=lambda s: (SimpleNamespace(), plant), transport_factory=lambda k, c, p: tr,
-                   node_inputs_cls=FakeInputs)
+                   node_inputs_cls=FakeInputs, free_motion=None)
     except runner.RunFailed as e:
         assert tr.closed == 1
         return None, e, tmp_path / "o"
@@ -242,3 +242,13 @@ def test_cli_usage_errors(tmp_path, capsys):
         cli.main(["run", "x.toml", "--out", "o", "--transport", "tcp"])
     assert cli.main(["plot", str(tmp_path)]) == 2
     assert "no timeseries.csv" in capsys.readouterr().err
+
+
+def test_flight_enum_values_match_headers():
+    import re
+    root = Path(__file__).resolve().parents[2]
+    cyc = (root / "fsw/include/fsw_cycle.h").read_text()
+    assert int(re.search(r"FSW_MODE_FORMATION\s*=\s*(\d+)", cyc).group(1)) == runner.FSW_MODE_FORMATION
+    ekf = root / "fsw/include/fsw_ekf.h"
+    if ekf.exists():
+        assert int(re.search(r"FSW_EKF_CONVERGED\s*=\s*(\d+)", ekf.read_text()).group(1)) == runner.FSW_EKF_CONVERGED

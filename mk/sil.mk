@@ -1,0 +1,57 @@
+# Closed-loop SIL (docs/sil.md): the paper's scenario end to end.
+#
+#   make sil        setup + build + paper.toml for 12 simulated hours, in-process -> out/paper/
+#   make sil-vcan   the same over real SocketCAN vcan0 (inside the qemu VM of scripts/vm when
+#                   this kernel has no vcan), SIL_VCAN_HOURS simulated hours -> out/paper-vcan/
+#   make sil-mc     Monte Carlo over launch-error seeds (SIL_MC_RUNS runs) -> out/paper-mc/
+#   make test-sil   pytest tests/py/test_sil_*.py (includes short closed-loop runs on both transports)
+SIL_SCENARIO   ?= sil/scenarios/paper.toml
+SIL_OUT        ?= out/paper
+SIL_ARGS       ?=
+SIL_VCAN_OUT   ?= out/paper-vcan
+SIL_VCAN_HOURS ?= 12
+SIL_VCAN_TIMEOUT ?= 7200
+SIL_MC_RUNS    ?= 20
+SIL_MC_OUT     ?= out/paper-mc
+SIL_MC_HOURS   ?= 12
+
+# vcan runs need a kernel with vcan0: scripts/vm/with-vcan.sh runs it here if this kernel
+# has one, else inside the qemu VM (the repo is read-only there; the numba cache of the
+# plant goes to build/sil-vm so that later VM runs do not recompile under emulation).
+SIL_VM_SHARE   := build/sil-vm
+SIL_VM_ENV      = --env MPLCONFIGDIR=/tmp/mpl --env NUMBA_CACHE_DIR=$(abspath $(SIL_VM_SHARE))/numba-cache
+SIL_VM_TIMEOUT ?= 1800
+
+# What a run needs built: the flight code as a shared object (inproc) and the node
+# program (vcan); their rules and names live in mk/can.mk.
+SIL_DEPS := $(CAN_INPROC) $(CAN_NODE)
+
+.PHONY: sil sil-vcan sil-mc test-sil
+sil: setup $(SIL_DEPS)
+	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_OUT) --transport inproc $(SIL_ARGS)
+	@echo "figures: $(abspath $(SIL_OUT))/fig*.png   summary: $(abspath $(SIL_OUT))/summary.json"
+
+sil-vcan: setup $(SIL_DEPS)
+	@mkdir -p $(SIL_VM_SHARE)
+	@if [ ! -e /sys/class/net/vcan0 ]; then echo "sil-vcan: no vcan0 on this kernel: running in the qemu VM (emulated, so slow)"; fi
+	scripts/vm/with-vcan.sh --timeout $(SIL_VCAN_TIMEOUT) --share $(SIL_VM_SHARE) $(SIL_VM_ENV) -- \
+	  $(abspath $(PY)) -m sil run $(SIL_SCENARIO) --out $(abspath $(SIL_VM_SHARE))/paper-vcan --transport vcan \
+	  --hours $(SIL_VCAN_HOURS) --no-progress $(SIL_ARGS)
+	@rm -rf $(SIL_VCAN_OUT) && mkdir -p $(dir $(SIL_VCAN_OUT)) && cp -r $(SIL_VM_SHARE)/paper-vcan $(SIL_VCAN_OUT)
+	@echo "figures: $(abspath $(SIL_VCAN_OUT))/fig*.png   summary: $(abspath $(SIL_VCAN_OUT))/summary.json"
+
+sil-mc: setup $(SIL_DEPS)
+	$(PY) -m sil mc $(SIL_SCENARIO) --runs $(SIL_MC_RUNS) --hours $(SIL_MC_HOURS) --out $(SIL_MC_OUT)
+
+test-sil: $(VENV_STAMP) $(SIL_DEPS)
+	$(PYTEST) -q -rs tests/py/test_sil_*.py
+	@if [ -e /sys/class/net/vcan0 ]; then :; \
+	elif ! command -v qemu-system-x86_64 >/dev/null 2>&1 || [ ! -x scripts/vm/with-vcan.sh ]; then \
+	  echo "test-sil: vcan part SKIPPED: no vcan0 on this kernel and no qemu VM (scripts/vm, qemu-system-x86_64)"; \
+	else \
+	  echo "test-sil: vcan part (tests/py/test_sil_vcan.py) inside the qemu VM"; mkdir -p $(SIL_VM_SHARE); \
+	  scripts/vm/with-vcan.sh --timeout $(SIL_VM_TIMEOUT) --share $(SIL_VM_SHARE) $(SIL_VM_ENV) -- \
+	    $(abspath $(PYTEST)) -q -rs -p no:cacheprovider tests/py/test_sil_vcan.py; \
+	fi
+
+TEST_TARGETS += test-sil
