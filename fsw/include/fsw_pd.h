@@ -19,6 +19,27 @@ typedef struct {
     fsw_real_t k_w;            /* rate gain  [A m^2 / (T rad/s)] */
     fsw_real_t k_a;            /* attitude gain [A m^2 / T] (S is dimensionless) */
     fsw_real_t m_max_Am2;      /* per-axis torquer limit */
+    /* Extensions of (12) (docs/fsw-pd.md, "Extensions"); each one off = the paper's law. */
+    uint8_t norm;              /* 1: gains scaled by b_ref^2/|B|^2 (loop gain independent of |B|) */
+    fsw_real_t b_ref_T;        /* field at which the normalised gains equal k_w, k_a, k_i */
+    uint8_t gg_ff;             /* 1: feed-forward of the torque that holds the target in the orbital frame */
+    fsw_vec3_t inertia_kg_m2;  /* principal inertia (feed-forward model) */
+    fsw_real_t k_i;            /* integral gain on S [A m^2 / (T s)]; 0 = no integrator */
+    fsw_real_t i_max_Nm;       /* anti-windup: |integral torque| per axis at b_ref */
+    fsw_real_t i_err_max_rad;  /* integrate only while the error to the target is below this */
+    fsw_real_t dt_s;           /* step period (integrator) */
+    uint8_t reduced;           /* 1: the caller flies fsw_pd_nearest_target (alpha only) */
+    /* law 1 (alpha priority): only the angle of the long axis to the flow is
+     * servoed, through the one torque direction across B that turns it; the
+     * remaining direction across B damps the free rates (docs/fsw-pd.md). */
+    uint8_t law;               /* 0: (12) with the extensions above; 1: alpha priority */
+    fsw_real_t alpha_wn_rad_s; /* law 1: natural frequency of the alpha channel */
+    fsw_real_t alpha_zeta;     /* law 1: damping ratio */
+    fsw_real_t alpha_eps;      /* law 1: regularisation of 1/|P g|^2 near b || g */
+    fsw_real_t alpha_ti_s;     /* law 1: integral time of the alpha error (0: none) */
+    fsw_real_t alpha_q_roll;   /* law 1: cost of roll torque relative to the other axes */
+    fsw_real_t alpha_k_w;      /* law 1: rate damping across B on every axis [A m^2/(T rad/s)] at b_ref */
+    fsw_real_t alpha_k_roll;   /* law 1: extra damping of the roll rate (about the long axis), same units */
 } fsw_pd_config_t;
 
 typedef struct {
@@ -28,18 +49,23 @@ typedef struct {
     fsw_vec3_t rate_body_orb_rad_s; /* Omega */
     bool att_valid;
     fsw_quat_t q_target_orb;   /* A(q) = A_target_orb */
+    fsw_real_t omega0_rad_s;   /* orbit rate (feed-forward); not finite or <= 0: no feed-forward */
 } fsw_pd_in_t;
 
 typedef struct {
     fsw_vec3_t dipole_Am2;
     fsw_vec3_t s_vec;          /* S of (12), for telemetry and tests */
     fsw_real_t att_err_rad;    /* rotation angle between body and target, [0, pi] */
+    fsw_vec3_t ff_torque_Nm;   /* hold torque fed forward (its part across B is applied) */
+    fsw_vec3_t i_torque_Nm;    /* integral torque at b_ref (telemetry) */
     bool saturated;
     uint32_t faults;           /* FSW_FAULT_MAG_INVALID, FSW_FAULT_ATT_INVALID, FSW_FAULT_CTRL_SAT */
 } fsw_pd_out_t;
 
 typedef struct {
     fsw_pd_config_t cfg;
+    fsw_vec3_t s_int_s;        /* integral of S [s], clamped (anti-windup) */
+    fsw_real_t e_int_rad_s;    /* law 1: integral of the alpha error, clamped */
     uint32_t magic;
 } fsw_pd_state_t;
 
@@ -60,5 +86,23 @@ fsw_mat3_t fsw_pd_body_target_dcm(const fsw_quat_t *q_body_orb, const fsw_quat_t
  * initialised; FSW_ERR_NULL (nothing written). Quaternions are normalised
  * here, so a slightly non-unit input is harmless. */
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out);
+/* Control torque (body axes of the attitude q_att_orb) that keeps a body with
+ * principal inertia J fixed in the orbital frame against gravity gradient (13)
+ * and the gyroscopic torque of the frame's rotation:
+ *   M = w0^2 (e2 x J e2 - 3 e3 x J e3),  e2, e3 = y_orb, z_orb in body axes.
+ * Zero at the Lagrange attitudes (principal axes on the orbital axes). */
+fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad_s,
+                              const fsw_vec3_t *inertia_kg_m2);
+/* Reduced-attitude target: drag depends only on alpha (angle of body z to
+ * x_orb), so the rotation about the long axis and the azimuth of the long axis
+ * about x_orb are free. *q_target_orb is the attitude closest to q_body_orb
+ * whose long axis makes alpha (clamped to [0, pi/2]) with the flow line: the
+ * body turned about zb x z_t by the smallest angle, z_t = +-cos(a) x_orb +
+ * sin(a) p (p the unit part of zb across x_orb, same sign of the x component
+ * as zb; z_orb when zb is along x_orb). The error angle is then |alpha_body -
+ * alpha|. FSW_ERR_INPUT (and the guidance target of alpha) for a non-finite
+ * or zero quaternion or a NaN alpha; FSW_ERR_NULL. */
+fsw_status_t fsw_pd_nearest_target(fsw_real_t alpha_rad, const fsw_quat_t *q_body_orb,
+                                   fsw_quat_t *q_target_orb);
 
 #endif /* FSW_PD_H */

@@ -67,6 +67,20 @@ static const key_def_t KEYS[] = {
     KR("bdot_gain", bdot.gain_Am2_s_T, 0.0, 1e9),
     KR("pd_k_w", pd.k_w, 0.0, 1e10),
     KR("pd_k_a", pd.k_a, 0.0, 1e9),
+    KU8("pd_norm", pd.norm, 0.0, 1.0),
+    KR("pd_b_ref_T", pd.b_ref_T, 1e-6, 1e-4),
+    KU8("pd_gg_ff", pd.gg_ff, 0.0, 1.0),
+    KR("pd_k_i", pd.k_i, 0.0, 1e9),
+    KR("pd_i_max_Nm", pd.i_max_Nm, 0.0, 1e-3),
+    KR("pd_i_err_max_rad", pd.i_err_max_rad, 0.0, 3.141592653589793),
+    KU8("pd_reduced", pd.reduced, 0.0, 1.0),
+    KU8("pd_law", pd.law, 0.0, 1.0),
+    KR("pd_alpha_wn_rad_s", pd.alpha_wn_rad_s, 1e-5, 1.0),
+    KR("pd_alpha_zeta", pd.alpha_zeta, 0.0, 10.0),
+    KR("pd_alpha_eps", pd.alpha_eps, 1e-4, 10.0),
+    KR("pd_alpha_ti_s", pd.alpha_ti_s, 0.0, 1e6),
+    KR("pd_alpha_q_roll", pd.alpha_q_roll, 0.01, 1e4),
+    KR("pd_alpha_k_w", pd.alpha_k_w, 0.0, 1e10),
     KR("guid_dT_s", guid.dT_s, 1.0, 1e6),
     KR("guid_rho_kg_m3", guid.rho_kg_m3, 1e-16, 1e-6),
     KR("guid_Ca", guid.Ca, 0.1, 10.0),
@@ -250,6 +264,8 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     (void)fsw_ekf_config_default(&cfg->ekf);
     cfg->bdot.m_max_Am2 = cfg->m_max_Am2;
     cfg->pd.m_max_Am2 = cfg->m_max_Am2;
+    cfg->pd.inertia_kg_m2 = cfg->ekf.inertia_kg_m2;
+    cfg->pd.dt_s = cfg->dt_s;
     return st;
 }
 
@@ -289,6 +305,8 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     c = *cfg;
     c.bdot.m_max_Am2 = c.m_max_Am2;
     c.pd.m_max_Am2 = c.m_max_Am2;
+    c.pd.inertia_kg_m2 = c.ekf.inertia_kg_m2;   /* one J for the EKF and the PD feed-forward */
+    c.pd.dt_s = c.dt_s;
     c.guid.sat_index = c.node_id;
     c.field.earth_rot_angle0_rad = c.earth_rot_angle0_rad;
     if (check_cycle_config(&c) != FSW_OK
@@ -568,6 +586,18 @@ static fsw_real_t finite_or(fsw_real_t x, fsw_real_t fallback)
     return fsw_isfinite(x) ? x : fallback;
 }
 
+/* Target attitude for alpha: the guidance's (x_t = y_orb), or with pd_reduced
+ * (implied by pd_law 1, which servoes alpha only) the member of the alpha
+ * family nearest the attitude in use (docs/fsw-pd.md). */
+static fsw_quat_t cycle_target(const fsw_cycle_state_t *s, fsw_real_t alpha_rad)
+{
+    fsw_quat_t q = fsw_guid_target_quat(alpha_rad);
+    if (s->cfg.pd.reduced != 0u || s->cfg.pd.law == 1u) {
+        (void)fsw_pd_nearest_target(alpha_rad, &s->q_body_orb, &q);
+    }
+    return q;
+}
+
 fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_cycle_out_t *out)
 {
     uint32_t faults = 0u;
@@ -619,7 +649,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
 
     /* The mode decision uses the error to the target of the current nominal mode. */
     alpha_t = (s->modes.nominal == (uint8_t)FSW_MODE_FORMATION) ? go.alpha_rad : s->cfg.alpha_acq_rad;
-    q_target = fsw_guid_target_quat(alpha_t);
+    q_target = cycle_target(s, alpha_t);
     mi.dt_s = s->cfg.dt_s;
     mi.b_valid = b_valid;
     mi.dbdt_valid = dbdt_valid;
@@ -629,7 +659,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     (void)fsw_modes_step(&s->modes, &mi, &mo);
     if (mo.changed) {
         alpha_t = (mo.nominal == (uint8_t)FSW_MODE_FORMATION) ? go.alpha_rad : s->cfg.alpha_acq_rad;
-        q_target = fsw_guid_target_quat(alpha_t);
+        q_target = cycle_target(s, alpha_t);
     }
 
     out->dipole_Am2 = zero3();
@@ -650,6 +680,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
         pdi.rate_body_orb_rad_s = s->rate_body_orb_rad_s;
         pdi.att_valid = att_valid;
         pdi.q_target_orb = q_target;
+        pdi.omega0_rad_s = go.omega_rad_s;
         (void)fsw_pd_step(&s->pd, &pdi, &po);
         out->dipole_Am2 = po.dipole_Am2;
         faults |= po.faults;

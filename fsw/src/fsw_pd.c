@@ -2,8 +2,12 @@
 #include "fsw_pd.h"
 #include "fsw_math.h"
 #include "fsw_libm.h"
+#include "fsw_guidance.h"
 
 #define PD_MAGIC 0x50445f43u /* "PD_C" */
+/* |B|^2 below this (B < 0.1 nT) leaves nothing to push against: the terms
+ * that divide by |B|^2 are skipped (zero dipole, as (12) gives for B = 0). */
+#define PD_BB_MIN_T2 FSW_C(1e-20)
 
 fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg)
 {
@@ -13,11 +17,29 @@ fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg)
     cfg->k_w = FSW_C(6.2e4);
     cfg->k_a = FSW_C(24.0);
     cfg->m_max_Am2 = FSW_C(0.3);
+    cfg->norm = 0u;
+    cfg->b_ref_T = FSW_C(2.58e-5);
+    cfg->gg_ff = 0u;
+    cfg->inertia_kg_m2 = fsw_vec3(FSW_C(1.2e-2), FSW_C(1.1e-2), FSW_C(0.5e-2));
+    cfg->k_i = FSW_C(0.0);
+    cfg->i_max_Nm = FSW_C(1e-6);
+    cfg->i_err_max_rad = FSW_C(0.5236);
+    cfg->dt_s = FSW_C(1.0);
+    cfg->reduced = 1u;
+    cfg->law = 1u;
+    cfg->alpha_wn_rad_s = FSW_C(0.02);
+    cfg->alpha_zeta = FSW_C(0.8);
+    cfg->alpha_eps = FSW_C(0.1);
+    cfg->alpha_ti_s = FSW_C(0.0);
+    cfg->alpha_q_roll = FSW_C(1.0);
+    cfg->alpha_k_w = FSW_C(2.48e5);
+    cfg->alpha_k_roll = FSW_C(0.0);
     return FSW_OK;
 }
 
 fsw_status_t fsw_pd_config_check(const fsw_pd_config_t *cfg)
 {
+    int i;
     if (cfg == 0) {
         return FSW_ERR_NULL;
     }
@@ -28,6 +50,32 @@ fsw_status_t fsw_pd_config_check(const fsw_pd_config_t *cfg)
         return FSW_ERR_CONFIG;
     }
     if (!(cfg->m_max_Am2 > FSW_C(0.0) && fsw_isfinite(cfg->m_max_Am2))) {
+        return FSW_ERR_CONFIG;
+    }
+    if (cfg->norm > 1u || cfg->gg_ff > 1u || cfg->reduced > 1u || cfg->law > 1u) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!(cfg->b_ref_T > FSW_C(1e-7) && cfg->b_ref_T < FSW_C(1e-3))) {
+        return FSW_ERR_CONFIG;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (!(cfg->inertia_kg_m2.v[i] > FSW_C(0.0) && fsw_isfinite(cfg->inertia_kg_m2.v[i]))) {
+            return FSW_ERR_CONFIG;
+        }
+    }
+    if (!(cfg->k_i >= FSW_C(0.0) && fsw_isfinite(cfg->k_i))
+        || !(cfg->i_max_Nm >= FSW_C(0.0) && fsw_isfinite(cfg->i_max_Nm))
+        || !(cfg->i_err_max_rad >= FSW_C(0.0) && cfg->i_err_max_rad <= FSW_PI)
+        || !(cfg->dt_s > FSW_C(0.0) && fsw_isfinite(cfg->dt_s))) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!(cfg->alpha_wn_rad_s > FSW_C(0.0) && cfg->alpha_wn_rad_s <= FSW_C(1.0))
+        || !(cfg->alpha_zeta >= FSW_C(0.0) && cfg->alpha_zeta <= FSW_C(10.0))
+        || !(cfg->alpha_eps > FSW_C(0.0) && cfg->alpha_eps <= FSW_C(10.0))
+        || !(cfg->alpha_ti_s >= FSW_C(0.0) && cfg->alpha_ti_s <= FSW_C(1e6))
+        || !(cfg->alpha_q_roll >= FSW_C(0.01) && cfg->alpha_q_roll <= FSW_C(1e4))
+        || !(cfg->alpha_k_w >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_w))
+        || !(cfg->alpha_k_roll >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_roll))) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;
@@ -45,6 +93,8 @@ fsw_status_t fsw_pd_init(fsw_pd_state_t *s, const fsw_pd_config_t *cfg)
         return st;
     }
     s->cfg = *cfg;
+    s->s_int_s = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    s->e_int_rad_s = FSW_C(0.0);
     s->magic = PD_MAGIC;
     return FSW_OK;
 }
@@ -63,17 +113,231 @@ fsw_mat3_t fsw_pd_body_target_dcm(const fsw_quat_t *q_body_orb, const fsw_quat_t
     return fsw_mat3_mul(&a_bo, &a_ot);
 }
 
+fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad_s,
+                              const fsw_vec3_t *inertia_kg_m2)
+{
+    const fsw_mat3_t a = fsw_quat_to_dcm(q_att_orb);
+    const fsw_real_t w2 = omega0_rad_s * omega0_rad_s;
+    fsw_vec3_t e2, e3, je2, je3, g2, g3;
+    int i;
+    for (i = 0; i < 3; ++i) {
+        e2.v[i] = a.m[i][1];
+        e3.v[i] = a.m[i][2];
+        je2.v[i] = inertia_kg_m2->v[i] * e2.v[i];
+        je3.v[i] = inertia_kg_m2->v[i] * e3.v[i];
+    }
+    /* Held fixed in the orbital frame the body turns inertially at w0 e2,
+     * so Euler's equation needs w0^2 e2 x J e2 = M_gg + M_ctrl. */
+    g2 = fsw_vec3_cross(&e2, &je2);
+    g3 = fsw_vec3_cross(&e3, &je3);
+    g2 = fsw_vec3_scale(&g2, w2);
+    g3 = fsw_vec3_scale(&g3, FSW_C(3.0) * w2);
+    return fsw_vec3_sub(&g2, &g3);
+}
+
+fsw_status_t fsw_pd_nearest_target(fsw_real_t alpha_rad, const fsw_quat_t *q_body_orb,
+                                   fsw_quat_t *q_target_orb)
+{
+    fsw_quat_t qb;
+    fsw_mat3_t a, q, at;
+    fsw_vec3_t zb, p, zt, k;
+    fsw_real_t a_t, c, pn, ca, sa, cz;
+    int i, j;
+    if (q_body_orb == 0 || q_target_orb == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (!fsw_isfinite(alpha_rad) || fsw_quat_normalize(q_body_orb, &qb) != FSW_OK) {
+        *q_target_orb = fsw_guid_target_quat(alpha_rad);
+        return FSW_ERR_INPUT;
+    }
+    a_t = fsw_clamp(alpha_rad, FSW_C(0.0), FSW_C(0.5) * FSW_PI);
+    a = fsw_quat_to_dcm(&qb);
+    /* Row 2 of A_body_orb: the long axis in orbital coordinates. */
+    zb = fsw_vec3(a.m[2][0], a.m[2][1], a.m[2][2]);
+    c = zb.v[0];
+    p = fsw_vec3(FSW_C(0.0), zb.v[1], zb.v[2]);
+    pn = fsw_vec3_norm(&p);
+    if (pn > FSW_C(1e-6)) {
+        p = fsw_vec3_scale(&p, FSW_C(1.0) / pn);
+    } else {
+        /* Long axis on the flow line: no azimuth, take the guidance's (radial). */
+        p = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(1.0));
+    }
+    ca = fsw_cos(a_t);
+    sa = fsw_sin(a_t);
+    zt = fsw_vec3(c < FSW_C(0.0) ? -ca : ca, sa * p.v[1], sa * p.v[2]);
+    /* Smallest rotation Q (orbital axes) with Q zb = zt: Rodrigues in the
+     * form I + K + K^2 / (1 + cos), well conditioned since the angle between
+     * zb and zt is at most 90 deg. */
+    k = fsw_vec3_cross(&zb, &zt);
+    cz = fsw_vec3_dot(&zb, &zt);
+    q = fsw_skew(&k);
+    {
+        const fsw_mat3_t k2 = fsw_mat3_mul(&q, &q);
+        const fsw_real_t f = FSW_C(1.0) / (FSW_C(1.0) + cz);
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                q.m[i][j] += k2.m[i][j] * f + ((i == j) ? FSW_C(1.0) : FSW_C(0.0));
+            }
+        }
+    }
+    /* Every body axis turned by Q: rows of A_target_orb = Q rows of A_body_orb. */
+    {
+        const fsw_mat3_t qt = fsw_mat3_transpose(&q);
+        at = fsw_mat3_mul(&a, &qt);
+    }
+    qb = fsw_dcm_to_quat(&at);
+    if (fsw_quat_normalize(&qb, q_target_orb) != FSW_OK) {
+        *q_target_orb = fsw_guid_target_quat(a_t);
+        return FSW_ERR_NUMERIC;
+    }
+    return FSW_OK;
+}
+
+/* Law 1 (alpha priority, docs/fsw-pd.md). Drag depends only on alpha, so one
+ * angular acceleration matters: about n, the axis that turns the long axis
+ * away from the flow line (alpha' = n.Omega). A torque tau across B gives it
+ * the acceleration n.J^-1 tau = g.tau, g = J^-1 n; the smallest such tau is
+ * along P g (P = I - b b^T), and exists whenever B is not along g, instead
+ * of only on average over the field's sweep as for (12). The other direction
+ * across B, h = b x g, does not touch alpha and damps the free rates. */
+static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_quat_t *qb,
+                      const fsw_quat_t *qt, fsw_real_t bb, fsw_real_t *e_int_new, fsw_vec3_t *tau_Nm,
+                      fsw_vec3_t *ff_Nm, fsw_vec3_t *i_Nm)
+{
+    const fsw_pd_config_t *c = &s->cfg;
+    const fsw_mat3_t a = fsw_quat_to_dcm(qb);
+    const fsw_vec3_t *om = &in->rate_body_orb_rad_s;
+    fsw_vec3_t zb, n_orb, n_b, g, f, bhat, tmp, td, qb_, qg;
+    fsw_real_t cx, sx, sgn, alpha, alpha_t, e, a_n, wn2, j_min, a_i, kin;
+    int i;
+
+    zb = fsw_vec3(a.m[2][0], a.m[2][1], a.m[2][2]);
+    cx = zb.v[0];
+    sgn = (cx < FSW_C(0.0)) ? -FSW_C(1.0) : FSW_C(1.0);
+    sx = fsw_sqrt(zb.v[1] * zb.v[1] + zb.v[2] * zb.v[2]);
+    alpha = fsw_atan2(sx, fsw_fabs(cx));
+    if (!fsw_guid_alpha_of_attitude(qt, &alpha_t)) {
+        alpha_t = FSW_C(0.5) * FSW_PI;
+    }
+    /* x_orb x zb / |.|, signed for the folded end: turning about it raises alpha. */
+    if (sx > FSW_C(1e-3)) {
+        n_orb = fsw_vec3(FSW_C(0.0), -sgn * zb.v[2] / sx, sgn * zb.v[1] / sx);
+    } else {
+        n_orb = fsw_vec3(FSW_C(0.0), -sgn, FSW_C(0.0));
+    }
+    n_b = fsw_mat3_mul_vec(&a, &n_orb);
+    e = alpha - alpha_t;
+    /* alpha'' = n_b.Omega' + (A n_orb').Omega: the second (centripetal) term
+     * couples the free rates into alpha away from 0 and 90 deg. */
+    kin = FSW_C(0.0);
+    if (sx > FSW_C(1e-3)) {
+        const fsw_vec3_t w_orb = fsw_mat3_tmul_vec(&a, om);
+        const fsw_vec3_t zd = fsw_vec3_cross(&w_orb, &zb);
+        const fsw_real_t sd = (zb.v[1] * zd.v[1] + zb.v[2] * zd.v[2]) / sx;
+        fsw_vec3_t nd = fsw_vec3(FSW_C(0.0), -sgn * zd.v[2] / sx - n_orb.v[1] * sd / sx,
+                                 sgn * zd.v[1] / sx - n_orb.v[2] * sd / sx);
+        kin = fsw_vec3_dot(&nd, &w_orb);
+    }
+
+    /* Known part of Omega' (Euler in the orbital frame): gravity gradient,
+     * gyroscopic and transport terms, so that the servo sees only the unknown. */
+    f = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    *ff_Nm = f;
+    if (fsw_isfinite(in->omega0_rad_s) && in->omega0_rad_s > FSW_C(0.0) && in->omega0_rad_s < FSW_C(0.1)) {
+        const fsw_real_t w0 = in->omega0_rad_s;
+        fsw_vec3_t e2, e3, je3, w, jw, t1, t2;
+        for (i = 0; i < 3; ++i) {
+            e2.v[i] = a.m[i][1];
+            e3.v[i] = a.m[i][2];
+            je3.v[i] = c->inertia_kg_m2.v[i] * e3.v[i];
+        }
+        w = fsw_vec3_scale(&e2, w0);
+        w = fsw_vec3_add(om, &w);
+        for (i = 0; i < 3; ++i) {
+            jw.v[i] = c->inertia_kg_m2.v[i] * w.v[i];
+        }
+        t1 = fsw_vec3_cross(&e3, &je3);
+        f = fsw_vec3_scale(&t1, FSW_C(3.0) * w0 * w0);
+        t1 = fsw_vec3_cross(&w, &jw);
+        f = fsw_vec3_sub(&f, &t1);
+        t2 = fsw_vec3_cross(&e2, om);
+        for (i = 0; i < 3; ++i) {
+            f.v[i] = f.v[i] / c->inertia_kg_m2.v[i] - w0 * t2.v[i];
+        }
+        for (i = 0; i < 3; ++i) {
+            ff_Nm->v[i] = -c->inertia_kg_m2.v[i] * f.v[i];
+        }
+    }
+
+    wn2 = c->alpha_wn_rad_s * c->alpha_wn_rad_s;
+    a_i = FSW_C(0.0);
+    *e_int_new = s->e_int_rad_s;
+    if (c->alpha_ti_s > FSW_C(0.0)) {
+        j_min = c->inertia_kg_m2.v[0];
+        for (i = 1; i < 3; ++i) {
+            j_min = (c->inertia_kg_m2.v[i] < j_min) ? c->inertia_kg_m2.v[i] : j_min;
+        }
+        if (fsw_fabs(e) < c->i_err_max_rad) {
+            /* Anti-windup: the integral acceleration stays within i_max / J_min. */
+            const fsw_real_t lim = c->i_max_Nm * c->alpha_ti_s / (j_min * wn2);
+            *e_int_new = fsw_clamp(*e_int_new + e * c->dt_s, -lim, lim);
+        }
+        a_i = wn2 * *e_int_new / c->alpha_ti_s;
+    }
+    a_n = -wn2 * e - FSW_C(2.0) * c->alpha_zeta * c->alpha_wn_rad_s * fsw_vec3_dot(&n_b, om)
+        - fsw_vec3_dot(&n_b, &f) - kin - a_i;
+    for (i = 0; i < 3; ++i) {
+        g.v[i] = n_b.v[i] / c->inertia_kg_m2.v[i];
+        i_Nm->v[i] = -a_i * c->inertia_kg_m2.v[i] * n_b.v[i];
+    }
+    /* tau = tau_d + Q^-1 (mu b + nu g): the torque closest to tau_d (rate
+     * damping on every axis) in the metric Q = diag(1, 1, q_roll) with
+     * b.tau = 0 and g.tau = a_n (softened by eps near b || g). q_roll > 1
+     * keeps the alpha channel's corrections off the roll axis, which only
+     * the weak damping would otherwise hold. */
+    bhat = fsw_vec3_scale(&in->b_body_T, FSW_C(1.0) / fsw_sqrt(bb));
+    td = fsw_vec3_scale(om, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
+    td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * om->v[2];
+    qb_ = bhat;
+    qg = g;
+    qb_.v[2] /= c->alpha_q_roll;
+    qg.v[2] /= c->alpha_q_roll;
+    {
+        const fsw_real_t m11 = fsw_vec3_dot(&bhat, &qb_);
+        const fsw_real_t m12 = fsw_vec3_dot(&bhat, &qg);
+        const fsw_real_t m22 = fsw_vec3_dot(&g, &qg) * (FSW_C(1.0) + c->alpha_eps);
+        const fsw_real_t r1 = -fsw_vec3_dot(&bhat, &td);
+        const fsw_real_t r2 = a_n - fsw_vec3_dot(&g, &td);
+        const fsw_real_t det = m11 * m22 - m12 * m12;
+        fsw_real_t mu = FSW_C(0.0), nu = FSW_C(0.0);
+        if (det > FSW_C(0.0)) {
+            mu = (r1 * m22 - m12 * r2) / det;
+            nu = (m11 * r2 - m12 * r1) / det;
+        }
+        tmp = fsw_vec3_scale(&qb_, mu);
+        *tau_Nm = fsw_vec3_add(&td, &tmp);
+        tmp = fsw_vec3_scale(&qg, nu);
+        *tau_Nm = fsw_vec3_add(tau_Nm, &tmp);
+    }
+}
+
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out)
 {
     fsw_quat_t qb, qt;
     fsw_mat3_t a;
-    fsw_vec3_t m_rate, m_att, m;
+    fsw_vec3_t t_des, z_new, m, tmp;
+    fsw_real_t bb, scale, e_new;
+    bool integrate;
+    int i;
 
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
     }
     out->dipole_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
     out->s_vec = out->dipole_Am2;
+    out->ff_torque_Nm = out->dipole_Am2;
+    out->i_torque_Nm = out->dipole_Am2;
     out->att_err_rad = FSW_C(0.0);
     out->saturated = false;
     out->faults = 0u;
@@ -96,16 +360,60 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     a = fsw_pd_body_target_dcm(&qb, &qt);
     out->s_vec = fsw_pd_s_vector(&a);
     out->att_err_rad = fsw_quat_angle_between(&qb, &qt);
+    bb = fsw_vec3_dot(&in->b_body_T, &in->b_body_T);
+    if (bb < PD_BB_MIN_T2) {
+        return FSW_OK;
+    }
+    if (!fsw_isfinite(bb)) {
+        /* An absurd (finite) field: |B|^2 overflowed, no direction to trust. */
+        out->faults = FSW_FAULT_ATT_INVALID;
+        return FSW_ERR_INPUT;
+    }
 
-    m_rate = fsw_vec3_cross(&in->b_body_T, &in->rate_body_orb_rad_s);
-    m_rate = fsw_vec3_scale(&m_rate, -s->cfg.k_w);
-    m_att = fsw_vec3_cross(&in->b_body_T, &out->s_vec);
-    m_att = fsw_vec3_scale(&m_att, -s->cfg.k_a);
-    m = fsw_vec3_add(&m_rate, &m_att);
+    e_new = s->e_int_rad_s;
+    if (s->cfg.law == 1u) {
+        fsw_vec3_t tau;
+        alpha_law(s, in, &qb, &qt, bb, &e_new, &tau, &out->ff_torque_Nm, &out->i_torque_Nm);
+        m = fsw_vec3_cross(&in->b_body_T, &tau);
+        m = fsw_vec3_scale(&m, FSW_C(1.0) / bb);
+        integrate = s->cfg.alpha_ti_s > FSW_C(0.0);
+        z_new = s->s_int_s;
+    } else {
+        /* Integral of S, only near the target (a guidance step would otherwise
+         * wind it up) and clamped so that its torque at b_ref stays within i_max. */
+        z_new = s->s_int_s;
+        integrate = s->cfg.k_i > FSW_C(0.0) && out->att_err_rad < s->cfg.i_err_max_rad;
+        if (integrate) {
+            const fsw_real_t lim = s->cfg.i_max_Nm / (s->cfg.k_i * s->cfg.b_ref_T * s->cfg.b_ref_T);
+            for (i = 0; i < 3; ++i) {
+                z_new.v[i] = fsw_clamp(z_new.v[i] + out->s_vec.v[i] * s->cfg.dt_s, -lim, lim);
+            }
+        }
+
+        /* (12): m = -B x (k_w Omega + k_a S [+ k_i int S]) [x b_ref^2/|B|^2]. */
+        t_des = fsw_vec3_scale(&in->rate_body_orb_rad_s, s->cfg.k_w);
+        tmp = fsw_vec3_scale(&out->s_vec, s->cfg.k_a);
+        t_des = fsw_vec3_add(&t_des, &tmp);
+        tmp = fsw_vec3_scale(&z_new, s->cfg.k_i);
+        t_des = fsw_vec3_add(&t_des, &tmp);
+        scale = (s->cfg.norm != 0u) ? -(s->cfg.b_ref_T * s->cfg.b_ref_T) / bb : -FSW_C(1.0);
+        m = fsw_vec3_cross(&in->b_body_T, &t_des);
+        m = fsw_vec3_scale(&m, scale);
+        if (s->cfg.gg_ff != 0u && fsw_isfinite(in->omega0_rad_s) && in->omega0_rad_s > FSW_C(0.0)
+            && in->omega0_rad_s < FSW_C(0.1)) {
+            /* m x B = M - (M.b) b for m = B x M / |B|^2: the part of the hold
+             * torque across B is applied exactly; the part along B cannot be. */
+            out->ff_torque_Nm = fsw_pd_hold_torque(&qt, in->omega0_rad_s, &s->cfg.inertia_kg_m2);
+            tmp = fsw_vec3_cross(&in->b_body_T, &out->ff_torque_Nm);
+            tmp = fsw_vec3_scale(&tmp, FSW_C(1.0) / bb);
+            m = fsw_vec3_add(&m, &tmp);
+        }
+    }
     if (!fsw_vec3_isfinite(&m)) {
         /* Only an absurd (finite) rate or field gets here: the product
          * overflowed, and no direction can be trusted. */
         out->faults = FSW_FAULT_ATT_INVALID;
+        out->ff_torque_Nm = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
         return FSW_ERR_INPUT;
     }
     /* Direction-keeping: scaling all axes together preserves m's direction,
@@ -114,6 +422,13 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     out->saturated = fsw_vec3_saturate_dir(&m, s->cfg.m_max_Am2, &out->dipole_Am2);
     if (out->saturated) {
         out->faults |= FSW_FAULT_CTRL_SAT;
+    } else if (integrate) {
+        /* Anti-windup: no integration while the torquers are at their limit. */
+        s->s_int_s = z_new;
+        s->e_int_rad_s = e_new;
+    }
+    if (s->cfg.law == 0u) {
+        out->i_torque_Nm = fsw_vec3_scale(&s->s_int_s, s->cfg.k_i * s->cfg.b_ref_T * s->cfg.b_ref_T);
     }
     return FSW_OK;
 }

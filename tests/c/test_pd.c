@@ -10,13 +10,34 @@
 #include "fsw_pd.h"
 #include "fsw_guidance.h"
 
-static fsw_pd_state_t make(double k_w, double k_a, double m_max)
+/* The paper's law (12) with no extension (law 0). */
+static fsw_pd_config_t paper_config(void)
 {
     fsw_pd_config_t c;
+    assert_int_equal(fsw_pd_config_default(&c), FSW_OK);
+    c.law = 0u;
+    c.reduced = 0u;
+    c.norm = 0u;
+    c.gg_ff = 0u;
+    c.k_i = FSW_C(0.0);
+    return c;
+}
+
+static fsw_pd_state_t make(double k_w, double k_a, double m_max)
+{
+    fsw_pd_config_t c = paper_config();
     fsw_pd_state_t s;
     c.k_w = (fsw_real_t)k_w;
     c.k_a = (fsw_real_t)k_a;
     c.m_max_Am2 = (fsw_real_t)m_max;
+    assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
+    return s;
+}
+
+static fsw_pd_state_t make_paper(void)
+{
+    fsw_pd_config_t c = paper_config();
+    fsw_pd_state_t s;
     assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
     return s;
 }
@@ -152,6 +173,7 @@ static void test_torque_law(void **st)
         in.q_target_orb = test_rng_quat(&r);
         in.rate_body_orb_rad_s = test_rng_vec(&r, 0.01);
         in.att_valid = true;
+        in.omega0_rad_s = FSW_C(1.148e-3);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
         assert_false(o.saturated);
         bn = test_vnorm(&in.b_body_T);
@@ -195,6 +217,7 @@ static void test_saturation_keeps_direction(void **st)
         in.q_target_orb = test_rng_quat(&r);
         in.rate_body_orb_rad_s = test_rng_vec(&r, 0.5); /* up to ~30 deg/s: saturates */
         in.att_valid = true;
+        in.omega0_rad_s = FSW_C(0.0);
         assert_int_equal(fsw_pd_step(&unsat, &in, &ou), FSW_OK);
         assert_int_equal(fsw_pd_step(&sat, &in, &os), FSW_OK);
         for (i = 0; i < 3; ++i) {
@@ -238,7 +261,7 @@ static one_axis_t run_one_axis(int ax, double th0, double thd0, double b_T, doub
     int k, i;
     /* linear closed form of the same loop (continuous time) */
     double r1 = 0, r2 = 0, c1 = 0, c2 = 0;
-    (void)fsw_pd_config_default(&c);
+    c = paper_config();
     assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
     tp_init_paper(&p);
     p.w0 = 0.0;
@@ -277,6 +300,7 @@ static one_axis_t run_one_axis(int ax, double th0, double thd0, double b_T, doub
         in.att_valid = true;
         in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
         in.q_target_orb = qt;
+        in.omega0_rad_s = FSW_C(0.0);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
         for (i = 0; i < 3; ++i) {
             m[i] = sign * o.dipole_Am2.v[i];
@@ -342,6 +366,7 @@ static void test_bad_inputs(void **st)
     good.q_target_orb = fsw_guid_target_quat(FSW_C(0.3));
     good.rate_body_orb_rad_s = test_vec(1e-3, 0, 0);
     good.att_valid = true;
+    good.omega0_rad_s = FSW_C(1.148e-3);
     assert_int_equal(fsw_pd_step(&s, &good, &o), FSW_OK);
 
 #define EXPECT_ZERO(mod, fault)                                                        \
@@ -492,6 +517,7 @@ static closed_loop_t run_closed_loop(fsw_pd_state_t *s, test_rng_t *r, double al
         in.att_valid = true;
         in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
         in.q_target_orb = qt;
+        in.omega0_rad_s = (fsw_real_t)p.w0;
         (void)fsw_pd_step(s, &in, &o);
         for (i = 0; i < 3; ++i) {
             m[i] = o.dipole_Am2.v[i];
@@ -519,7 +545,7 @@ static void test_acquires_gravity_gradient_target(void **st)
      * so this takes hours (the paper: "several hours"); measured with the
      * default gains, 18 of 20 random starts are below 5 deg over the 6th
      * orbit. The assertion is the statistic, not a picked seed. */
-    fsw_pd_state_t s = make_default();
+    fsw_pd_state_t s = make_paper();
     test_rng_t r = test_rng(45);
     const double dist[3] = {0, 0, 0};
     int k, ok = 0;
@@ -612,7 +638,7 @@ static void test_sweep_for_docs(void **st)
         for (k = 0; k < 2; ++k) {
             const double d = k ? 1e-7 : 0.0;
             const double dist[3] = {d / sqrt(3.0), d / sqrt(3.0), d / sqrt(3.0)};
-            fsw_pd_state_t s = make_default();
+            fsw_pd_state_t s = make_paper();
             test_rng_t r = test_rng(46);
             double mean = 0.0, mx = 0.0;
             int n;
@@ -623,6 +649,466 @@ static void test_sweep_for_docs(void **st)
             }
             print_message("  alpha %4.0f deg, constant disturbance %.0e N m: mean error over orbit 6 %6.1f deg, max %6.1f deg\n",
                           alphas_deg[a], d, mean, mx);
+        }
+    }
+}
+
+/* ---- extensions (docs/fsw-pd.md, "Extensions") ------------------------- */
+
+static void hold_torque_ref(const fsw_quat_t *q, double w0, const double J[3], double M[3])
+{
+    /* w0^2 (e2 x J e2 - 3 e3 x J e3) in double from the DCM */
+    const fsw_mat3_t a = fsw_quat_to_dcm(q);
+    double e2[3], e3[3], je2[3], je3[3], g2[3], g3[3];
+    int i;
+    for (i = 0; i < 3; ++i) {
+        e2[i] = a.m[i][1];
+        e3[i] = a.m[i][2];
+        je2[i] = J[i] * e2[i];
+        je3[i] = J[i] * e3[i];
+    }
+    tp_cross(e2, je2, g2);
+    tp_cross(e3, je3, g3);
+    for (i = 0; i < 3; ++i) {
+        M[i] = w0 * w0 * (g2[i] - 3.0 * g3[i]);
+    }
+}
+
+static void test_hold_torque_keeps_body_fixed_in_orbit_frame(void **st)
+{
+    /* The hold torque is what Euler's equation needs for Omega' = 0 with
+     * Omega = 0: the test plant's own dynamics (gravity gradient (13) and
+     * omega x J omega), driven by it as a "disturbance", gives zero rate
+     * change. It vanishes at the Lagrange attitude (alpha 90 target). */
+    test_plant_t p;
+    test_rng_t r = test_rng(61);
+    int k, i, j;
+    tp_init_paper(&p);
+    for (k = 0; k < 200; ++k) {
+        const fsw_quat_t q = test_rng_quat(&r);
+        const fsw_mat3_t a = fsw_quat_to_dcm(&q);
+        const fsw_vec3_t j3 = test_vec(p.J[0], p.J[1], p.J[2]);
+        const fsw_vec3_t m = fsw_pd_hold_torque(&q, (fsw_real_t)p.w0, &j3);
+        double A[3][3], w[3], dA[3][3], dw[3], mz[3] = {0, 0, 0}, M[3], om_dot[3], ref[3], scale;
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                A[i][j] = a.m[i][j];
+            }
+            w[i] = A[i][1] * p.w0;
+            M[i] = m.v[i];
+        }
+        hold_torque_ref(&q, p.w0, p.J, ref);
+        scale = p.w0 * p.w0 * 3.0 * p.J[0];
+        assert_vec_close(m, test_vec(ref[0], ref[1], ref[2]), 64 * FSW_TEST_EPS * scale);
+        tp_deriv(&p, 0.0, (const double(*)[3])A, w, mz, M, dA, dw);
+        /* Omega' = w' - d(A e_y)/dt w0 = w' - dA[:,1] w0 */
+        for (i = 0; i < 3; ++i) {
+            om_dot[i] = dw[i] - dA[i][1] * p.w0;
+            assert_close(om_dot[i], 0.0, 64 * FSW_TEST_EPS * scale / p.J[2] + 1e-300);
+        }
+    }
+    {
+        const fsw_quat_t q90 = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+        const fsw_vec3_t j3 = test_vec(p.J[0], p.J[1], p.J[2]);
+        const fsw_vec3_t m = fsw_pd_hold_torque(&q90, (fsw_real_t)p.w0, &j3);
+        assert_true(test_vnorm(&m) <= 16 * FSW_TEST_EPS * p.w0 * p.w0 * p.J[0]);
+    }
+}
+
+static void test_gg_feedforward_cancels_across_b(void **st)
+{
+    /* With k_w = k_a = 0 only the feed-forward acts: m x B is exactly the
+     * hold torque at the target minus its component along B (m x B =
+     * M - (M.b) b for m = B x M / |B|^2), and m stays perpendicular to B. */
+    fsw_pd_config_t c = paper_config();
+    fsw_pd_state_t s;
+    test_rng_t r = test_rng(62);
+    const double J[3] = {1.2e-2, 1.1e-2, 0.5e-2}, w0 = 1.148e-3;
+    int k;
+    c.k_w = FSW_C(0.0);
+    c.k_a = FSW_C(0.0);
+    c.gg_ff = 1u;
+    assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
+    for (k = 0; k < 1000; ++k) {
+        fsw_pd_in_t in;
+        fsw_pd_out_t o;
+        fsw_vec3_t torque;
+        double M[3], bn, mb, expect[3];
+        int i;
+        in.b_body_T = test_rng_vec(&r, 5e-5);
+        in.b_valid = true;
+        in.q_body_orb = test_rng_quat(&r);
+        in.q_target_orb = fsw_guid_target_quat((fsw_real_t)test_rng_range(&r, 0.0, 0.5 * TEST_PI));
+        in.rate_body_orb_rad_s = test_rng_vec(&r, 0.01);
+        in.att_valid = true;
+        in.omega0_rad_s = (fsw_real_t)w0;
+        assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
+        hold_torque_ref(&in.q_target_orb, w0, J, M);
+        bn = test_vnorm(&in.b_body_T);
+        mb = (M[0] * in.b_body_T.v[0] + M[1] * in.b_body_T.v[1] + M[2] * in.b_body_T.v[2]) / (bn * bn);
+        for (i = 0; i < 3; ++i) {
+            expect[i] = M[i] - mb * in.b_body_T.v[i];
+        }
+        torque = fsw_vec3_cross(&o.dipole_Am2, &in.b_body_T);
+        assert_vec_close(torque, test_vec(expect[0], expect[1], expect[2]), 64 * FSW_TEST_EPS * 3.0 * w0 * w0 * J[0]);
+        assert_close(test_vdot(&o.dipole_Am2, &in.b_body_T), 0.0, 32 * FSW_TEST_EPS * test_vnorm(&o.dipole_Am2) * bn + 1e-300);
+    }
+    /* no orbit rate: no feed-forward, zero dipole */
+    {
+        fsw_pd_in_t in;
+        fsw_pd_out_t o;
+        in.b_body_T = test_vec(2e-5, -1e-5, 3e-5);
+        in.b_valid = true;
+        in.q_body_orb = fsw_quat_identity();
+        in.q_target_orb = fsw_guid_target_quat(FSW_C(0.5));
+        in.rate_body_orb_rad_s = test_vec(0, 0, 0);
+        in.att_valid = true;
+        in.omega0_rad_s = (fsw_real_t)test_nan();
+        assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
+        assert_vec_close(o.dipole_Am2, test_vec(0, 0, 0), 0.0);
+    }
+}
+
+static void test_normalised_gains_invariant_to_field_scale(void **st)
+{
+    /* norm = 1: the torque m x B does not change when |B| is scaled (and
+     * equals the un-normalised law's torque at |B| = b_ref); norm = 0: it
+     * scales with |B|^2. */
+    fsw_pd_config_t c = paper_config();
+    fsw_pd_state_t sn, s0;
+    test_rng_t r = test_rng(63);
+    int k;
+    c.norm = 1u;
+    assert_int_equal(fsw_pd_init(&sn, &c), FSW_OK);
+    c.norm = 0u;
+    assert_int_equal(fsw_pd_init(&s0, &c), FSW_OK);
+    for (k = 0; k < 500; ++k) {
+        fsw_pd_in_t in, in2;
+        fsw_pd_out_t o1, o2, oref;
+        fsw_vec3_t t1, t2, tref;
+        const double f = test_rng_range(&r, 0.2, 5.0);
+        in.b_body_T = test_rng_unit(&r);
+        in.b_body_T = fsw_vec3_scale(&in.b_body_T, c.b_ref_T);
+        in.b_valid = true;
+        in.q_body_orb = test_rng_quat(&r);
+        in.q_target_orb = test_rng_quat(&r);
+        in.rate_body_orb_rad_s = test_rng_vec(&r, 0.002);
+        in.att_valid = true;
+        in.omega0_rad_s = FSW_C(1.148e-3);
+        in2 = in;
+        in2.b_body_T = fsw_vec3_scale(&in.b_body_T, (fsw_real_t)f);
+        assert_int_equal(fsw_pd_step(&sn, &in, &o1), FSW_OK);
+        assert_int_equal(fsw_pd_step(&sn, &in2, &o2), FSW_OK);
+        assert_int_equal(fsw_pd_step(&s0, &in, &oref), FSW_OK);
+        assert_false(o1.saturated || o2.saturated);
+        t1 = fsw_vec3_cross(&o1.dipole_Am2, &in.b_body_T);
+        t2 = fsw_vec3_cross(&o2.dipole_Am2, &in2.b_body_T);
+        tref = fsw_vec3_cross(&oref.dipole_Am2, &in.b_body_T);
+        assert_vec_close(t2, t1, 64 * FSW_TEST_EPS * test_vnorm(&t1) + 1e-300);
+        assert_vec_close(t1, tref, 64 * FSW_TEST_EPS * test_vnorm(&t1) + 1e-300);
+        assert_int_equal(fsw_pd_step(&s0, &in2, &o2), FSW_OK);
+        t2 = fsw_vec3_cross(&o2.dipole_Am2, &in2.b_body_T);
+        t1 = fsw_vec3_scale(&tref, (fsw_real_t)(f * f));
+        assert_vec_close(t2, t1, 64 * FSW_TEST_EPS * test_vnorm(&t1) + 1e-300);
+    }
+}
+
+static double alpha_of_dcm(const fsw_mat3_t *a)
+{
+    return atan2(sqrt((double)a->m[2][1] * a->m[2][1] + (double)a->m[2][2] * a->m[2][2]), fabs((double)a->m[2][0]));
+}
+
+static void test_nearest_target_keeps_alpha_and_is_nearest(void **st)
+{
+    /* For random attitudes and angles: the target's alpha is the one asked
+     * for; the rotation from the body to it equals |alpha_body - alpha|,
+     * which is a lower bound for any member of the family (a rotation by
+     * phi moves the long axis by at most phi, and alpha by at most that),
+     * so it is the nearest; the long axis keeps its end and its azimuth
+     * about x_orb. Tolerance: acos-type losses near equal angles. */
+    test_rng_t r = test_rng(64);
+    const double tol = 2e3 * FSW_TEST_EPS + 1e-6 * (FSW_TEST_EPS > 1e-10);
+    int k;
+    for (k = 0; k < 2000; ++k) {
+        const fsw_quat_t qb = test_rng_quat(&r);
+        const double alpha = test_rng_range(&r, 0.0, 0.5 * TEST_PI);
+        fsw_quat_t qt;
+        fsw_mat3_t ab, at;
+        double ab_alpha, at_alpha, ang, pb, pt, cross_az;
+        assert_int_equal(fsw_pd_nearest_target((fsw_real_t)alpha, &qb, &qt), FSW_OK);
+        assert_close(fsw_quat_norm(&qt), 1.0, 8 * FSW_TEST_EPS);
+        ab = fsw_quat_to_dcm(&qb);
+        at = fsw_quat_to_dcm(&qt);
+        ab_alpha = alpha_of_dcm(&ab);
+        at_alpha = alpha_of_dcm(&at);
+        assert_close(at_alpha, alpha, sqrt(tol));
+        ang = fsw_quat_angle_between(&qb, &qt);
+        assert_close(ang, fabs(ab_alpha - alpha), sqrt(tol));
+        /* same end of the long axis and same azimuth about x_orb */
+        assert_true((double)ab.m[2][0] * at.m[2][0] >= -tol);
+        pb = sqrt((double)ab.m[2][1] * ab.m[2][1] + (double)ab.m[2][2] * ab.m[2][2]);
+        pt = sqrt((double)at.m[2][1] * at.m[2][1] + (double)at.m[2][2] * at.m[2][2]);
+        if (pb > 1e-2 && pt > 1e-2) {
+            cross_az = ((double)ab.m[2][1] * at.m[2][2] - (double)ab.m[2][2] * at.m[2][1]) / (pb * pt);
+            assert_close(cross_az, 0.0, sqrt(tol));
+            assert_true((double)ab.m[2][1] * at.m[2][1] + (double)ab.m[2][2] * at.m[2][2] > 0.0);
+        }
+    }
+    /* on the flow line the azimuth is the guidance's (radial): the guidance target */
+    {
+        fsw_quat_t qt;
+        const fsw_quat_t q0 = fsw_guid_target_quat(FSW_C(0.0)), g = fsw_guid_target_quat(FSW_C(0.7));
+        fsw_mat3_t at, ag;
+        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.7), &q0, &qt), FSW_OK);
+        at = fsw_quat_to_dcm(&qt);
+        ag = fsw_quat_to_dcm(&g);
+        assert_close(at.m[2][0], ag.m[2][0], 64 * FSW_TEST_EPS);
+        assert_close(at.m[2][2], ag.m[2][2], 64 * FSW_TEST_EPS);
+    }
+    /* bad inputs */
+    {
+        fsw_quat_t qt, bad = fsw_quat_identity();
+        const fsw_quat_t q = fsw_quat_identity();
+        assert_int_equal(fsw_pd_nearest_target((fsw_real_t)test_nan(), &q, &qt), FSW_ERR_INPUT);
+        assert_true(test_quat_finite(&qt));
+        bad.x = (fsw_real_t)test_inf();
+        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.3), &bad, &qt), FSW_ERR_INPUT);
+        assert_true(test_quat_finite(&qt));
+        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.3), NULL, &qt), FSW_ERR_NULL);
+        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.3), &q, NULL), FSW_ERR_NULL);
+    }
+}
+
+static void test_integral_anti_windup(void **st)
+{
+    /* law 0 with k_i: a constant small error integrates until the integral
+     * torque reaches i_max per axis, then stays there; an error beyond
+     * i_err_max does not integrate; a saturated command does not integrate. */
+    fsw_pd_config_t c = paper_config();
+    fsw_pd_state_t s;
+    fsw_pd_in_t in;
+    fsw_pd_out_t o;
+    const fsw_vec3_t ax = test_vec(0.6, 0.0, 0.8);
+    const double imax = 2e-7;
+    int k, i;
+    c.k_i = FSW_C(0.05);
+    c.i_max_Nm = (fsw_real_t)imax;
+    c.i_err_max_rad = FSW_C(0.2);
+    assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
+    in.b_body_T = test_vec(2e-5, -1e-5, 3e-5);
+    in.b_valid = true;
+    in.q_target_orb = fsw_quat_identity();
+    in.q_body_orb = fsw_quat_from_axis_angle(&ax, FSW_C(0.1));
+    in.rate_body_orb_rad_s = test_vec(0, 0, 0);
+    in.att_valid = true;
+    in.omega0_rad_s = FSW_C(1.148e-3);
+    {
+        /* first step: i_torque = k_i b_ref^2 S dt */
+        assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
+        for (i = 0; i < 3; ++i) {
+            assert_close(o.i_torque_Nm.v[i], c.k_i * c.b_ref_T * c.b_ref_T * o.s_vec.v[i] * c.dt_s,
+                         64 * FSW_TEST_EPS * imax);
+        }
+    }
+    for (k = 0; k < 200000; ++k) {
+        assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
+        for (i = 0; i < 3; ++i) {
+            assert_true(fabs((double)o.i_torque_Nm.v[i]) <= imax * (1.0 + 64 * FSW_TEST_EPS));
+        }
+    }
+    /* S = 2 sin(0.1) ax: x and z components at the limit, y zero */
+    assert_close(fabs((double)o.i_torque_Nm.v[0]), imax, 64 * FSW_TEST_EPS * imax);
+    assert_close(fabs((double)o.i_torque_Nm.v[2]), imax, 64 * FSW_TEST_EPS * imax);
+    assert_close(o.i_torque_Nm.v[1], 0.0, 64 * FSW_TEST_EPS * imax);
+    /* beyond i_err_max: no change */
+    assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
+    in.q_body_orb = fsw_quat_from_axis_angle(&ax, FSW_C(0.3));
+    for (k = 0; k < 100; ++k) {
+        assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
+    }
+    assert_vec_close(o.i_torque_Nm, test_vec(0, 0, 0), 0.0);
+    /* saturated: no change */
+    c.m_max_Am2 = FSW_C(1e-9);
+    assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
+    in.q_body_orb = fsw_quat_from_axis_angle(&ax, FSW_C(0.1));
+    for (k = 0; k < 100; ++k) {
+        assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
+        assert_true(o.saturated);
+    }
+    assert_vec_close(o.i_torque_Nm, test_vec(0, 0, 0), 0.0);
+}
+
+static void test_alpha_law_torque(void **st)
+{
+    /* law 1 at rest (Omega = 0, no orbit rate: no damping, no feed-forward):
+     * m is perpendicular to B and the torque gives the alpha axis n exactly
+     * the acceleration -wn^2 (alpha - alpha_t) (to the softening eps, here
+     * its minimum 1e-4) wherever B is not near g = J^-1 n; n, alpha and g are
+     * computed here independently from the DCM. Roll weight 1. */
+    fsw_pd_config_t c;
+    fsw_pd_state_t s;
+    test_rng_t r = test_rng(65);
+    const double J[3] = {1.2e-2, 1.1e-2, 0.5e-2};
+    int k, n_checked = 0;
+    (void)fsw_pd_config_default(&c);
+    c.alpha_eps = FSW_C(1e-4);
+    c.m_max_Am2 = FSW_C(1e9);
+    assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
+    for (k = 0; k < 2000; ++k) {
+        fsw_pd_in_t in;
+        fsw_pd_out_t o;
+        fsw_mat3_t a;
+        fsw_vec3_t torque;
+        double alpha_t, alpha, zb[3], sx, sg, n_o[3], n_b[3], g[3], bh[3], bn, bxg[3], gn, acc;
+        int i, j;
+        in.b_body_T = test_rng_vec(&r, 5e-5);
+        in.b_valid = true;
+        in.q_body_orb = test_rng_quat(&r);
+        alpha_t = test_rng_range(&r, 0.0, 0.5 * TEST_PI);
+        in.q_target_orb = fsw_guid_target_quat((fsw_real_t)alpha_t);
+        in.rate_body_orb_rad_s = test_vec(0, 0, 0);
+        in.att_valid = true;
+        in.omega0_rad_s = FSW_C(0.0);
+        assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
+        bn = test_vnorm(&in.b_body_T);
+        assert_close(test_vdot(&o.dipole_Am2, &in.b_body_T), 0.0, 64 * FSW_TEST_EPS * test_vnorm(&o.dipole_Am2) * bn + 1e-300);
+        a = fsw_quat_to_dcm(&in.q_body_orb);
+        for (i = 0; i < 3; ++i) {
+            zb[i] = a.m[2][i];
+        }
+        sx = sqrt(zb[1] * zb[1] + zb[2] * zb[2]);
+        if (sx < 1e-2) {
+            continue;
+        }
+        alpha = atan2(sx, fabs(zb[0]));
+        sg = zb[0] < 0 ? -1.0 : 1.0;
+        n_o[0] = 0.0;
+        n_o[1] = -sg * zb[2] / sx;
+        n_o[2] = sg * zb[1] / sx;
+        for (i = 0; i < 3; ++i) {
+            n_b[i] = 0.0;
+            for (j = 0; j < 3; ++j) {
+                n_b[i] += a.m[i][j] * n_o[j];
+            }
+            g[i] = n_b[i] / J[i];
+            bh[i] = in.b_body_T.v[i] / bn;
+        }
+        tp_cross(bh, g, bxg);
+        gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+        if (sqrt(bxg[0] * bxg[0] + bxg[1] * bxg[1] + bxg[2] * bxg[2]) < 0.3 * gn) {
+            continue;
+        }
+        torque = fsw_vec3_cross(&o.dipole_Am2, &in.b_body_T);
+        acc = g[0] * torque.v[0] + g[1] * torque.v[1] + g[2] * torque.v[2];
+        {
+            const double want = -(double)c.alpha_wn_rad_s * c.alpha_wn_rad_s * (alpha - alpha_t);
+            assert_close(acc, want, 2e-3 * fabs(want) + 1e3 * FSW_TEST_EPS * (double)c.alpha_wn_rad_s * c.alpha_wn_rad_s);
+        }
+        ++n_checked;
+    }
+    assert_true(n_checked > 1000);
+}
+
+/* law 1 on the test plant: alpha error (not the full attitude error, which
+ * this law leaves free) over the last orbit. */
+static closed_loop_t run_alpha_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
+                                    double rate0_deg_s, double orbits, const double dist_Nm[3])
+{
+    test_plant_t p;
+    const fsw_quat_t qt = fsw_guid_target_quat((fsw_real_t)alpha_rad);
+    const fsw_mat3_t at = fsw_quat_to_dcm(&qt);
+    double AT[3][3], R[3][3], n[3], om[3];
+    closed_loop_t out;
+    int i, j, k, steps, last, n_last = 0;
+    tp_init_paper(&p);
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            AT[i][j] = at.m[i][j];
+        }
+    }
+    {
+        const fsw_vec3_t u = test_rng_unit(r), w = test_rng_unit(r);
+        for (i = 0; i < 3; ++i) {
+            n[i] = u.v[i];
+            om[i] = w.v[i] * rate0_deg_s * TEST_DEG;
+        }
+    }
+    tp_rot(n, err0_deg * TEST_DEG, R);
+    tp_matmul((const double(*)[3])R, (const double(*)[3])AT, p.A);
+    for (i = 0; i < 3; ++i) {
+        p.w[i] = om[i] + p.A[i][1] * p.w0;
+    }
+    steps = (int)(orbits * 2 * TEST_PI / p.w0);
+    last = steps - (int)(2 * TEST_PI / p.w0);
+    out.err_last_mean_deg = 0.0;
+    out.err_last_max_deg = 0.0;
+    out.t_settle_s = 0.0;
+    for (k = 0; k < steps; ++k) {
+        double b[3], m[3], e;
+        fsw_pd_in_t in;
+        fsw_pd_out_t o;
+        tp_field_body(&p, b);
+        tp_rel_rate(&p, (const double(*)[3])p.A, p.w, om);
+        in.b_body_T = test_vec(b[0], b[1], b[2]);
+        in.b_valid = true;
+        in.q_body_orb = tp_quat_of((const double(*)[3])p.A);
+        in.att_valid = true;
+        in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
+        (void)fsw_pd_nearest_target((fsw_real_t)alpha_rad, &in.q_body_orb, &in.q_target_orb);
+        in.omega0_rad_s = (fsw_real_t)p.w0;
+        (void)fsw_pd_step(s, &in, &o);
+        for (i = 0; i < 3; ++i) {
+            m[i] = o.dipole_Am2.v[i];
+        }
+        tp_advance(&p, m, dist_Nm, 1.0, 1.0);
+        e = fabs(atan2(sqrt(p.A[2][1] * p.A[2][1] + p.A[2][2] * p.A[2][2]), fabs(p.A[2][0])) - alpha_rad) / TEST_DEG;
+        if (e > 5.0) {
+            out.t_settle_s = p.t;
+        }
+        if (k >= last) {
+            out.err_last_mean_deg += e;
+            out.err_last_max_deg = fmax(out.err_last_max_deg, e);
+            ++n_last;
+        }
+    }
+    out.err_last_mean_deg /= n_last;
+    return out;
+}
+
+static void test_alpha_law_closed_loop(void **st)
+{
+    /* The default (law 1) on the test plant (gravity gradient, direct dipole
+     * field): 4 starts 20 deg away at 0.05 deg/s per angle, 3 orbits, with
+     * and without the paper's constant 1e-7 N m per body axis; mean alpha
+     * error over the 3rd orbit. Asserted where the law holds (alpha 0, 75,
+     * 90 deg; with the constant torque 75 and 90 deg): the worst start below
+     * 2 deg (no disturbance) and 10 deg (constant torque); (12) gives 40..88
+     * deg for tilted targets (docs table). The other angles are printed, not
+     * asserted: between about 10 and 60 deg the free rotation about the long
+     * axis / the flow line can spin up and carry alpha away (the measured
+     * limit in docs/fsw-pd.md). */
+    static const struct { double alpha_deg; int held_free, held_dist; } cases[] = {
+        {0.0, 1, 0}, {10.0, 0, 0}, {30.0, 0, 0}, {45.0, 0, 0}, {60.0, 0, 0}, {75.0, 1, 1}, {90.0, 1, 1}};
+    size_t a;
+    int k, d;
+    for (d = 0; d < 2; ++d) {
+        const double dv = d ? 1e-7 : 0.0;
+        const double dist[3] = {dv, dv, dv};
+        for (a = 0; a < sizeof cases / sizeof cases[0]; ++a) {
+            test_rng_t r = test_rng(66);
+            double worst = 0.0, mean = 0.0;
+            for (k = 0; k < 4; ++k) {
+                fsw_pd_state_t s = make_default();
+                const closed_loop_t c = run_alpha_loop(&s, &r, cases[a].alpha_deg * TEST_DEG, 20.0, 0.05, 3.0, dist);
+                worst = fmax(worst, c.err_last_mean_deg);
+                mean += c.err_last_mean_deg / 4.0;
+            }
+            print_message("law 1: alpha %4.0f deg, constant %.0e N m per axis: mean alpha error over orbit 3 %6.2f deg "
+                          "(worst start %6.2f)%s\n", cases[a].alpha_deg, dv, mean, worst,
+                          (d ? cases[a].held_dist : cases[a].held_free) ? "" : "  [limit, not asserted]");
+            if (d ? cases[a].held_dist : cases[a].held_free) {
+                assert_true(worst < (d ? 10.0 : 2.0));
+            }
         }
     }
 }
@@ -641,6 +1127,13 @@ int main(void)
         cmocka_unit_test(test_plant_conserves_jacobi_integral),
         cmocka_unit_test(test_acquires_gravity_gradient_target),
         cmocka_unit_test(test_sweep_for_docs),
+        cmocka_unit_test(test_hold_torque_keeps_body_fixed_in_orbit_frame),
+        cmocka_unit_test(test_gg_feedforward_cancels_across_b),
+        cmocka_unit_test(test_normalised_gains_invariant_to_field_scale),
+        cmocka_unit_test(test_nearest_target_keeps_alpha_and_is_nearest),
+        cmocka_unit_test(test_integral_anti_windup),
+        cmocka_unit_test(test_alpha_law_torque),
+        cmocka_unit_test(test_alpha_law_closed_loop),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
