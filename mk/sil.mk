@@ -51,7 +51,7 @@ test-sil: $(VENV_STAMP) $(SIL_DEPS)
 	else \
 	  echo "test-sil: vcan part (tests/py/test_sil_vcan.py) inside the qemu VM"; mkdir -p $(SIL_VM_SHARE); \
 	  scripts/vm/with-vcan.sh --timeout $(SIL_VM_TIMEOUT) --share $(SIL_VM_SHARE) $(SIL_VM_ENV) -- \
-	    $(abspath $(PYTEST)) -q -rs -p no:cacheprovider tests/py/test_sil_vcan.py; \
+	    $(abspath $(PY)) -m pytest -q -rs -p no:cacheprovider tests/py/test_sil_vcan.py; \
 	fi
 
 TEST_TARGETS += test-sil
