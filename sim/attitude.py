@@ -9,6 +9,8 @@ The plant integrates these equations in the compiled kernel (sim/_kernels.py).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -180,19 +182,39 @@ def disturbance_preset(case: str) -> tuple[float, float]:
 
 
 class DisturbanceTorque:
-    """Unknown disturbance torque, body axes: constant vector + Gaussian white sequence.
+    """Unknown disturbance torque, body axes: constant vector + Gaussian sequence.
 
-    The Gaussian part is drawn once per plant step and held over it (zero-order hold);
-    sigma is per axis.
+    The Gaussian part is piecewise constant: a new N(0, sigma^2) draw per axis every
+    ``hold_s`` seconds (its correlation time). ``hold_s`` None means one draw per plant
+    step. A hold shorter than the step is represented by one draw per step whose
+    standard deviation is sigma sqrt(hold_s / dt): the sum of dt/hold_s independent
+    draws each held hold_s gives the same angular impulse variance sigma^2 hold_s dt,
+    so the rate random walk (what the attitude feels) is that of the finer sequence
+    without integrating at hold_s. A hold longer than the step keeps the draw across
+    steps until hold_s has elapsed.
     """
 
-    def __init__(self, n: int, sigma_Nm: float, const_Nm: ArrayLike, rng: np.random.Generator) -> None:
+    def __init__(self, n: int, sigma_Nm: float, const_Nm: ArrayLike, rng: np.random.Generator,
+                 hold_s: float | None = None) -> None:
         self.n = n
         self.sigma_Nm = float(sigma_Nm)
         self.const_Nm = np.broadcast_to(np.asarray(const_Nm, dtype=float), (n, 3)).copy()
+        self.hold_s = None if hold_s is None else float(hold_s)
         self._rng = rng
+        self._held = np.zeros((n, 3))
+        self._held_left_s = 0.0
 
-    def sample(self) -> Array:
-        if self.sigma_Nm > 0.0:
+    def sample(self, dt_s: float | None = None) -> Array:
+        """Torque to hold over the coming step of dt_s (needed when hold_s is set)."""
+        if self.sigma_Nm <= 0.0:
+            return self.const_Nm.copy()
+        if self.hold_s is None or dt_s is None:
             return self.const_Nm + self.sigma_Nm * self._rng.standard_normal((self.n, 3))
-        return self.const_Nm.copy()
+        if self.hold_s < dt_s:
+            scale = self.sigma_Nm * math.sqrt(self.hold_s / dt_s)
+            return self.const_Nm + scale * self._rng.standard_normal((self.n, 3))
+        if self._held_left_s <= 1e-9 * self.hold_s:
+            self._held = self.sigma_Nm * self._rng.standard_normal((self.n, 3))
+            self._held_left_s = self.hold_s
+        self._held_left_s -= dt_s
+        return self.const_Nm + self._held

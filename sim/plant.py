@@ -77,6 +77,7 @@ class PlantConfig:
     disturbance: str = "none"              # none | gaussian | const_gaussian | const
     dist_sigma_Nm: float | None = None     # None: the case's value
     dist_const_Nm: tuple[float, float, float] | None = None   # body axes; None: the case's value on each axis
+    dist_hold_s: float | None = None       # redraw interval (correlation time) of the Gaussian part; None: each step
     initial_rate_rad_s: tuple[float, float, float] = (c.PAPER_RATE0_RAD_S,) * 3   # absolute rate, body axes
     initial_q_body_orb: tuple[Any, ...] | None = None          # (4,) or (n, 4); None: uniformly random
     # magnetometer (15)
@@ -204,6 +205,8 @@ def _validate(cfg: PlantConfig) -> None:
         real("dist_sigma_Nm", 0.0)
     if cfg.dist_const_Nm is not None:
         vec("dist_const_Nm", (3,))
+    if cfg.dist_hold_s is not None:
+        real("dist_hold_s", 0.0, lo_open=True)
     if cfg.initial_q_body_orb is not None:
         q = vec("initial_q_body_orb", (4, 4 * cfg.n_sats)).reshape(-1, 4)
         if np.any(np.abs(np.linalg.norm(q, axis=1) - 1.0) > 1e-6):
@@ -337,7 +340,7 @@ class FormationPlant:
         if cfg.dist_sigma_Nm is not None:
             sigma = cfg.dist_sigma_Nm
         const_v = np.full(3, const) if cfg.dist_const_Nm is None else np.asarray(cfg.dist_const_Nm, dtype=float)
-        self._dist = att.DisturbanceTorque(n, sigma, const_v, rng_dist)
+        self._dist = att.DisturbanceTorque(n, sigma, const_v, rng_dist, cfg.dist_hold_s)
         self._mag = Magnetometer(n, cfg.mag_sigma_T, cfg.mag_lsb_T, cfg.mag_full_scale_T, cfg.mag_bias0_sigma_T,
                                  cfg.mag_bias_rw_T_rt_s, cfg.mag_dropout_prob, rng_mag_noise, rng_mag_bias)
         self._m_applied = np.zeros((n, 3))
@@ -364,7 +367,7 @@ class FormationPlant:
         if self._msis is not None and self.t_s >= self._msis_next_s:
             self._rho[:] = self._msis.density(self._X[:, 0:3], self.t_s)
             self._msis_next_s = self.t_s + self.cfg.msis_update_s
-        tau = self._dist.sample()
+        tau = self._dist.sample(dt)
         status = k.advance(self._X, self.t_s, dt * self._dt_frac_off, dt * (1.0 - self._dt_frac_off),
                            self._max_step, m, self._m_applied, tau, self._rho, self._P, self._G, self._H)
         if status == k.ERR_DIPOLE_NONFINITE:

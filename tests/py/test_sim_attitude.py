@@ -227,3 +227,29 @@ def test_disturbance_cases(case: str, sigma: float, const: float) -> None:
     np.testing.assert_allclose(x.std(axis=0), sigma, rtol=0.03, atol=1e-12 * (const + sigma) + 1e-30)
     with pytest.raises(ValueError, match="disturbance"):
         att.disturbance_preset("solar")
+
+
+def test_disturbance_hold_shorter_than_step_keeps_the_impulse_variance() -> None:
+    """A 0.1 s redraw represented at a 1 s step: the angular impulse per step must have the
+    variance of ten independent 0.1 s draws, sigma^2 h dt (checked against those draws)."""
+    sigma, h, dt, n = 5e-7, 0.1, 1.0, 200000
+    coarse = att.DisturbanceTorque(n, sigma, 0.0, np.random.default_rng(3), hold_s=h).sample(dt) * dt
+    fine = (sigma * np.random.default_rng(4).standard_normal((round(dt / h), n, 3)) * h).sum(axis=0)
+    expected = sigma**2 * h * dt
+    # 600,000 samples: the variance estimate has a relative standard error of sqrt(2/6e5) = 0.18 %.
+    assert np.var(coarse) == pytest.approx(expected, rel=0.01)
+    assert np.var(fine) == pytest.approx(expected, rel=0.01)
+
+
+def test_disturbance_hold_longer_than_step_is_held_then_redrawn() -> None:
+    d = att.DisturbanceTorque(2, 5e-7, 1e-7, np.random.default_rng(5), hold_s=3.0)
+    s = [d.sample(1.0) for _ in range(7)]
+    assert np.array_equal(s[0], s[1]) and np.array_equal(s[1], s[2])
+    assert not np.array_equal(s[2], s[3])
+    assert np.array_equal(s[3], s[5]) and not np.array_equal(s[5], s[6])
+
+
+def test_disturbance_hold_must_be_positive() -> None:
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="dist_hold_s"):
+            PlantConfig(dist_hold_s=bad)
