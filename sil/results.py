@@ -27,6 +27,7 @@ _PER_SAT = (
     "q{i}_est_x", "q{i}_est_y", "q{i}_est_z", "q{i}_est_w",
     "q{i}_tgt_x", "q{i}_tgt_y", "q{i}_tgt_z", "q{i}_tgt_w",
     "w{i}_x_rad_s", "w{i}_y_rad_s", "w{i}_z_rad_s",   # truth Omega (relative to orbital frame)
+    "w{i}_est_x_rad_s", "w{i}_est_y_rad_s", "w{i}_est_z_rad_s",   # Omega in use on board
 )
 COLUMNS: tuple[str, ...] = (
     "t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "C1_m",

@@ -298,6 +298,7 @@ def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: An
         row[C[f"ekf_sigma{s}_deg"]] = o.ekf_sigma_att_rad * RAD2DEG
         row[C[f"q{s}_est_x"]:C[f"q{s}_est_x"] + 4] = o.q_est_orb
         row[C[f"q{s}_tgt_x"]:C[f"q{s}_tgt_x"] + 4] = o.q_target_orb
+        row[C[f"w{s}_est_x_rad_s"]:C[f"w{s}_est_x_rad_s"] + 3] = o.rate_est_rad_s
 
 
 def _derive_columns(table: np.ndarray, C: dict[str, int]) -> None:
