@@ -65,6 +65,7 @@ typedef struct {
     uint16_t max_rejects;           /* consecutive gated samples that declare divergence */
     fsw_real_t underweight;         /* Lear underweighting factor while sigma_att > underweight_sigma_rad */
     fsw_real_t underweight_sigma_rad;
+    fsw_real_t use_sigma_rad;       /* usable only while sigma_att_max is below this (weak observability) */
     /* Input / state limits */
     fsw_real_t dt_max_s;            /* longest accepted prediction step */
     fsw_real_t rate_max_rad_s;      /* |omega| beyond this = divergence */

@@ -108,7 +108,9 @@ static const key_def_t KEYS[] = {
     KR("ekf_conv_sigma_rad", ekf.conv_sigma_rad, 1e-4, 1.0),
     KU16("ekf_conv_updates", ekf.conv_updates, 1.0, 60000.0),
     KR("ekf_gate_nis", ekf.gate_nis, 1.0, 1e4),
-    KU8("ekf_n_hyp", ekf.n_hyp, 1.0, 8.0)
+    KU8("ekf_n_hyp", ekf.n_hyp, 1.0, 8.0),
+    KR("ekf_sigma0_tau_Nm", ekf.sigma0_tau_Nm, 1e-11, 1e-4),
+    KR("ekf_use_sigma_rad", ekf.use_sigma_rad, 1e-4, 4.0)
 };
 
 #define N_KEYS (sizeof(KEYS) / sizeof(KEYS[0]))

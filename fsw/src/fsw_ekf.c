@@ -70,6 +70,7 @@ fsw_status_t fsw_ekf_config_default(fsw_ekf_config_t *c)
     c->max_rejects = 60;
     c->underweight = FSW_C(1.0);
     c->underweight_sigma_rad = FSW_C(0.02);
+    c->use_sigma_rad = FSW_C(4.0);
     c->dt_max_s = FSW_C(10.0);
     c->rate_max_rad_s = FSW_C(0.35);
     c->bias_max_T = FSW_C(2e-5);
@@ -119,6 +120,7 @@ fsw_status_t fsw_ekf_config_check(const fsw_ekf_config_t *c)
     ok = ok && c->max_rejects >= 1;
     ok = ok && in_range(c->underweight, FSW_C(0.0), FSW_C(10.0));
     ok = ok && in_range(c->underweight_sigma_rad, FSW_C(0.0), FSW_C(4.0));
+    ok = ok && in_range(c->use_sigma_rad, FSW_C(1e-4), FSW_C(4.0));
     ok = ok && in_range(c->dt_max_s, FSW_C(1e-3), FSW_C(10.0));
     ok = ok && in_range(c->rate_max_rad_s, FSW_C(1e-3), FSW_C(1.0));
     ok = ok && in_range(c->bias_max_T, FSW_C(1e-8), FSW_C(1e-3));
@@ -1130,7 +1132,7 @@ fsw_status_t fsw_ekf_get(const fsw_ekf_state_t *s, fsw_ekf_out_t *out)
     out->bias_T = fsw_vec3_scale(&s->bias_uT, T_PER_UT);
     out->tau_Nm = fsw_vec3_scale(&s->tau_uNm, T_PER_UT);
     out->sigma_att_max_rad = s->sigma_att_max_rad;
-    out->usable = s->seeded && s->converged_once;
+    out->usable = s->seeded && s->converged_once && s->sigma_att_max_rad < s->cfg.use_sigma_rad;
     if (!s->seeded) {
         out->q_body_orb = fsw_quat_identity();
         out->rate_body_orb_rad_s = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));

@@ -659,6 +659,9 @@ static void test_config_default_and_check(void **st)
     bad = c;
     bad.dt_max_s = (fsw_real_t)INFINITY;
     assert_int_equal(fsw_ekf_config_check(&bad), FSW_ERR_CONFIG);
+    bad = c;
+    bad.use_sigma_rad = FSW_C(0.0);
+    assert_int_equal(fsw_ekf_config_check(&bad), FSW_ERR_CONFIG);
     /* a bad config leaves the filter OFF and every call refuses to run */
     assert_int_equal(fsw_ekf_init(&s, &bad), FSW_ERR_CONFIG);
     assert_int_equal(s.status, FSW_EKF_OFF);
@@ -1603,10 +1606,38 @@ static void test_seed_api(void **st)
     assert_true(fsw_ekf_covariance_spd(&s));
 }
 
+/* use_sigma_rad: a filter that was CONVERGED once stops being usable while its
+ * attitude sigma is above the limit (weak observability), and is usable again
+ * below it; the estimate itself is not touched. */
+static void test_usable_needs_sigma_below_limit(void **st)
+{
+    fsw_ekf_config_t c;
+    fsw_ekf_state_t s;
+    fsw_quat_t q = fsw_quat_identity();
+    fsw_vec3_t w = fsw_vec3(FSW_C(0.0), FSW_C(0.001), FSW_C(0.0));
+    fsw_ekf_out_t out;
+    (void)st;
+    cfg_default(&c);
+    c.use_sigma_rad = FSW_C(0.05);
+    assert_int_equal(fsw_ekf_init(&s, &c), FSW_OK);
+    assert_int_equal(fsw_ekf_seed(&s, &q, &w, FSW_C(0.1), FSW_C(1e-3)), FSW_OK);
+    s.converged_once = true; /* as after a CONVERGED phase */
+    assert_int_equal(fsw_ekf_get(&s, &out), FSW_OK);
+    assert_true(out.sigma_att_max_rad > c.use_sigma_rad && !out.usable);
+    s.sigma_att_max_rad = FSW_C(0.04);
+    assert_int_equal(fsw_ekf_get(&s, &out), FSW_OK);
+    assert_true(out.usable);
+    s.cfg.use_sigma_rad = FSW_C(4.0); /* default: no limit */
+    s.sigma_att_max_rad = FSW_C(0.5);
+    assert_int_equal(fsw_ekf_get(&s, &out), FSW_OK);
+    assert_true(out.usable);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_config_default_and_check),
+        cmocka_unit_test(test_usable_needs_sigma_below_limit),
         cmocka_unit_test(test_unseeded_outputs),
         cmocka_unit_test(test_seed_api),
         cmocka_unit_test(test_predict_single_axis_spin_closed_form),
