@@ -473,8 +473,8 @@ typedef struct {
 /* PD (fsw) on the test plant: direct dipole (14), gravity gradient (13),
  * 340 km, 51.6 deg; start err0 away from the alpha target about a random
  * axis with a random relative rate; 1 Hz, dipole held. */
-static closed_loop_t run_closed_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
-                                     double rate0_deg_s, double orbits, const double dist_Nm[3])
+static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
+                              double rate0_deg_s, double orbits, const double dist_Nm[3], int alpha_only)
 {
     test_plant_t p;
     const fsw_quat_t qt = fsw_guid_target_quat((fsw_real_t)alpha_rad);
@@ -516,14 +516,20 @@ static closed_loop_t run_closed_loop(fsw_pd_state_t *s, test_rng_t *r, double al
         in.q_body_orb = tp_quat_of((const double(*)[3])p.A);
         in.att_valid = true;
         in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
-        in.q_target_orb = qt;
+        if (alpha_only) {
+            (void)fsw_pd_nearest_target((fsw_real_t)alpha_rad, &in.q_body_orb, &in.q_target_orb);
+        } else {
+            in.q_target_orb = qt;
+        }
         in.omega0_rad_s = (fsw_real_t)p.w0;
         (void)fsw_pd_step(s, &in, &o);
         for (i = 0; i < 3; ++i) {
             m[i] = o.dipole_Am2.v[i];
         }
         tp_advance(&p, m, dist_Nm, 1.0, 1.0);
-        e = tp_angle_between((const double(*)[3])p.A, (const double(*)[3])AT) / TEST_DEG;
+        e = alpha_only
+            ? fabs(atan2(sqrt(p.A[2][1] * p.A[2][1] + p.A[2][2] * p.A[2][2]), fabs(p.A[2][0])) - alpha_rad) / TEST_DEG
+            : tp_angle_between((const double(*)[3])p.A, (const double(*)[3])AT) / TEST_DEG;
         if (e > 5.0) {
             out.t_settle_s = p.t;
         }
@@ -535,6 +541,12 @@ static closed_loop_t run_closed_loop(fsw_pd_state_t *s, test_rng_t *r, double al
     }
     out.err_last_mean_deg /= n_last;
     return out;
+}
+
+static closed_loop_t run_closed_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
+                                     double rate0_deg_s, double orbits, const double dist_Nm[3])
+{
+    return run_loop(s, r, alpha_rad, err0_deg, rate0_deg_s, orbits, dist_Nm, 0);
 }
 
 static void test_acquires_gravity_gradient_target(void **st)
@@ -1014,65 +1026,7 @@ static void test_alpha_law_torque(void **st)
 static closed_loop_t run_alpha_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
                                     double rate0_deg_s, double orbits, const double dist_Nm[3])
 {
-    test_plant_t p;
-    const fsw_quat_t qt = fsw_guid_target_quat((fsw_real_t)alpha_rad);
-    const fsw_mat3_t at = fsw_quat_to_dcm(&qt);
-    double AT[3][3], R[3][3], n[3], om[3];
-    closed_loop_t out;
-    int i, j, k, steps, last, n_last = 0;
-    tp_init_paper(&p);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            AT[i][j] = at.m[i][j];
-        }
-    }
-    {
-        const fsw_vec3_t u = test_rng_unit(r), w = test_rng_unit(r);
-        for (i = 0; i < 3; ++i) {
-            n[i] = u.v[i];
-            om[i] = w.v[i] * rate0_deg_s * TEST_DEG;
-        }
-    }
-    tp_rot(n, err0_deg * TEST_DEG, R);
-    tp_matmul((const double(*)[3])R, (const double(*)[3])AT, p.A);
-    for (i = 0; i < 3; ++i) {
-        p.w[i] = om[i] + p.A[i][1] * p.w0;
-    }
-    steps = (int)(orbits * 2 * TEST_PI / p.w0);
-    last = steps - (int)(2 * TEST_PI / p.w0);
-    out.err_last_mean_deg = 0.0;
-    out.err_last_max_deg = 0.0;
-    out.t_settle_s = 0.0;
-    for (k = 0; k < steps; ++k) {
-        double b[3], m[3], e;
-        fsw_pd_in_t in;
-        fsw_pd_out_t o;
-        tp_field_body(&p, b);
-        tp_rel_rate(&p, (const double(*)[3])p.A, p.w, om);
-        in.b_body_T = test_vec(b[0], b[1], b[2]);
-        in.b_valid = true;
-        in.q_body_orb = tp_quat_of((const double(*)[3])p.A);
-        in.att_valid = true;
-        in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
-        (void)fsw_pd_nearest_target((fsw_real_t)alpha_rad, &in.q_body_orb, &in.q_target_orb);
-        in.omega0_rad_s = (fsw_real_t)p.w0;
-        (void)fsw_pd_step(s, &in, &o);
-        for (i = 0; i < 3; ++i) {
-            m[i] = o.dipole_Am2.v[i];
-        }
-        tp_advance(&p, m, dist_Nm, 1.0, 1.0);
-        e = fabs(atan2(sqrt(p.A[2][1] * p.A[2][1] + p.A[2][2] * p.A[2][2]), fabs(p.A[2][0])) - alpha_rad) / TEST_DEG;
-        if (e > 5.0) {
-            out.t_settle_s = p.t;
-        }
-        if (k >= last) {
-            out.err_last_mean_deg += e;
-            out.err_last_max_deg = fmax(out.err_last_max_deg, e);
-            ++n_last;
-        }
-    }
-    out.err_last_mean_deg /= n_last;
-    return out;
+    return run_loop(s, r, alpha_rad, err0_deg, rate0_deg_s, orbits, dist_Nm, 1);
 }
 
 static void test_alpha_law_closed_loop(void **st)
