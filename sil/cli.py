@@ -62,6 +62,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--timeout", type=_positive_float, metavar="S", help="fail the run after S s of wall time")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures (python -m sil plot DIR later)")
+    r.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   help="override one scenario value (TOML syntax), e.g. --set plant.dist_hold_s=1.0 "
+                        "--set fsw.pd_law=0; repeatable; recorded in summary.json")
     pl = sub.add_parser("plot", help="redraw the figures of a results folder from its files")
     pl.add_argument("dir", type=Path)
     m = sub.add_parser("mc", help="Monte Carlo over launch-error seeds (inproc, parallel processes)")
@@ -72,6 +75,8 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--hours", type=_positive_float, help="override [run] duration_h")
     m.add_argument("--seed", type=_seed, help="first seed (default: [run] seed)")
     m.add_argument("--attitude-source", choices=("truth", "ekf"), help="override [run] attitude_source")
+    m.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                   help="override one scenario value (TOML syntax); repeatable")
     m.add_argument("--no-progress", action="store_true")
     return p
 
@@ -115,8 +120,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(p)
             return 0
         try:
-            scn = S.load(args.scenario).with_overrides(hours=args.hours, seed=args.seed,
-                                                      attitude_source=args.attitude_source)
+            scn = S.load(args.scenario, sets=args.set).with_overrides(
+                hours=args.hours, seed=args.seed, attitude_source=args.attitude_source)
         except S.ScenarioError as e:
             print(f"error: {e}", file=sys.stderr)
             return 2

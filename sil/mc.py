@@ -24,6 +24,7 @@ from sil.scenario import Scenario
 
 RUN_FIELDS = ("seed", "status", "C1_initial_m", "C1_final_m", "converged_h",
               "alpha1_err_p50_deg", "alpha1_err_p95_deg", "alpha2_err_p50_deg", "alpha2_err_p95_deg",
+              "att1_est_p50_deg", "att1_est_p95_deg", "att2_est_p50_deg", "att2_est_p95_deg",
               "wall_s", "error")
 
 
@@ -57,6 +58,10 @@ def run_row(summary: dict[str, Any]) -> dict[str, Any]:
             "alpha1_err_p95_deg": get("alpha_error_deg", "sat1", "p95"),
             "alpha2_err_p50_deg": get("alpha_error_deg", "sat2", "p50"),
             "alpha2_err_p95_deg": get("alpha_error_deg", "sat2", "p95"),
+            "att1_est_p50_deg": get("attitude_est_error_deg", "sat1", "p50"),
+            "att1_est_p95_deg": get("attitude_est_error_deg", "sat1", "p95"),
+            "att2_est_p50_deg": get("attitude_est_error_deg", "sat2", "p50"),
+            "att2_est_p95_deg": get("attitude_est_error_deg", "sat2", "p95"),
             "wall_s": summary.get("wall_s"), "error": summary.get("error")}
 
 
@@ -92,7 +97,8 @@ def _fmt(v: Any) -> str:
 
 
 def table_markdown(rows: Sequence[dict[str, Any]], agg: dict[str, Any]) -> str:
-    cols = [c for c in RUN_FIELDS if c != "error"]
+    cols = [c for c in RUN_FIELDS if c != "error"
+            and not (c.startswith("att") and all(r[c] is None for r in rows))]   # EKF columns: EKF runs only
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in sorted(rows, key=lambda r: r["seed"] if r["seed"] is not None else -1):
         lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")
@@ -143,7 +149,8 @@ def run_mc(scn: Scenario, runs: int, out_dir: Path, jobs: int | None = None,
             bar.close()
     rows.sort(key=lambda r: r["seed"])
     agg = aggregate(rows, scn.duration_s / 3600.0)
-    agg.update({"scenario": scn.name, "scenario_file": str(scn.path), "seeds": seeds, "jobs": jobs,
+    agg.update({"scenario": scn.name, "scenario_file": str(scn.path), "overrides": list(scn.overrides),
+                "seeds": seeds, "jobs": jobs,
                 "transport": "inproc", "attitude_source": scn.attitude_source,
                 "wall_s": time.perf_counter() - t0})
     R.write_json(out_dir / "mc_summary.json", {"aggregate": agg, "runs": rows})

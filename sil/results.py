@@ -233,7 +233,11 @@ def att_est_error(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
     out["from_h"] = None if start is None else start / 3600.0
     out["converged_h_flag"] = None if t_flag is None else t_flag / 3600.0
     out["converged_h_truth"] = None if t_truth is None else t_truth / 3600.0
-    out["max_deg"] = float(np.nanmax(err[t >= start])) if start is not None and np.any(t >= start) else None
+    after = (t >= start) if start is not None else np.zeros(t.size, bool)
+    out["max_deg"] = float(np.nanmax(err[after])) if np.any(after) else None
+    # filter consistency: share of samples whose error exceeds the filter's own 3-sigma (max axis)
+    sig = ts[f"ekf_sigma{sat}_deg"][ok]
+    out["frac_beyond_3sigma"] = float(np.mean(err[after] > 3.0 * sig[after])) if np.any(after) else None
     return out
 
 

@@ -353,6 +353,7 @@ def _meta(scn: Scenario, tr_name: str, wall_s: float, sim_s: float, stats: dict[
         "error": error,
         "scenario": scn.name,
         "scenario_file": str(scn.path),
+        "overrides": list(scn.overrides),
         "seed": scn.seed,
         "transport": tr_name,
         "attitude_source": scn.attitude_source,

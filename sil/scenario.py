@@ -108,6 +108,7 @@ class Scenario:
     plant: Mapping[str, Any] = field(default_factory=dict)    # raw [plant] table
     fsw_common: Mapping[str, float] = field(default_factory=dict)
     fsw_per_node: tuple[Mapping[str, float], Mapping[str, float]] = ({}, {})
+    overrides: tuple[str, ...] = ()          # --set TABLE.KEY=VALUE items applied to the file
 
     @property
     def n_cycles(self) -> int:
@@ -312,8 +313,39 @@ def plant_field_defaults() -> dict[str, Any] | None:
     return out
 
 
-def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True) -> Scenario:
-    """Read and validate a scenario file.
+def apply_sets(doc: dict[str, Any], sets: list[str] | tuple[str, ...], where: str) -> dict[str, Any]:
+    """Apply `TABLE.KEY=VALUE` overrides (VALUE in TOML syntax: 1e-11, true, "ekf", [1, 2, 3]).
+
+    TABLE is run, metrics, sensors, plant, fsw, fsw.sat1 or fsw.sat2; the result is validated
+    like the file itself, so a bad key or value is reported with the same messages."""
+    import copy  # noqa: PLC0415
+    doc = copy.deepcopy(doc)
+    for item in sets:
+        lhs, eq, rhs = item.partition("=")
+        if not eq or "." not in lhs:
+            raise ScenarioError(f"{where} --set {item!r}: expected TABLE.KEY=VALUE, e.g. plant.density_kg_m3=2e-11")
+        *tables, key = lhs.strip().split(".")
+        table = ".".join(tables)
+        if table not in ("run", "metrics", "sensors", "plant", "fsw", "fsw.sat1", "fsw.sat2"):
+            raise ScenarioError(f"{where} --set {item!r}: unknown table [{table}]; allowed: run, metrics, "
+                                "sensors, plant, fsw, fsw.sat1, fsw.sat2")
+        try:
+            value = tomllib.loads(f"v = {rhs.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            raise ScenarioError(f"{where} --set {item!r}: {rhs.strip()!r} is not a TOML value "
+                                '(strings need quotes: run.attitude_source="ekf")') from None
+        node = doc
+        for t in tables:
+            node = node.setdefault(t, {})
+            if not isinstance(node, dict):
+                raise ScenarioError(f"{where} --set {item!r}: [{table}] is not a table in the file")
+        node[key] = value
+    return doc
+
+
+def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True,
+         sets: list[str] | tuple[str, ...] = ()) -> Scenario:
+    """Read and validate a scenario file, with optional `TABLE.KEY=VALUE` overrides.
 
     plant_fields: mapping field -> default used to check [plant] (True: take them from
     sim.plant.PlantConfig; None/False: accept [plant] as is and let PlantConfig check it)."""
@@ -326,7 +358,10 @@ def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True)
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: not valid TOML: {e}") from None
-    return from_dict(doc, path, plant_fields)
+    if sets:
+        doc = apply_sets(doc, sets, str(path))
+    scn = from_dict(doc, path, plant_fields)
+    return dataclasses.replace(scn, overrides=tuple(sets))
 
 
 def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",

@@ -124,3 +124,16 @@ def test_issue5_columns_present():
             "alpha2_deg, m2x_Am2, m2y_Am2, m2z_Am2").split(", ")
     assert list(R.COLUMNS[: len(need)]) == need
     assert len(set(R.COLUMNS)) == len(R.COLUMNS)
+
+
+def test_att_est_error_skips_rows_without_answer_and_checks_consistency():
+    ts = _synthetic()
+    ts["ekf_sigma1_deg"] = np.full(ts["t_s"].size, 1.0)          # 3 sigma = 3 deg
+    ts["att_err1_deg"][-1] = np.nan                               # final state: no node answer
+    ts["ekf_status1"][-1] = np.nan
+    e = R.att_est_error(ts, 1, 10.0, 2)
+    assert e["converged_h_flag"] == pytest.approx(3000 / 3600)   # the NaN row does not reset it
+    assert e["n"] == ts["t_s"].size - 1 - 300
+    assert e["frac_beyond_3sigma"] == 0.0                          # 2 deg < 3 deg
+    ts["ekf_sigma1_deg"][:] = 0.5
+    assert R.att_est_error(ts, 1, 10.0, 2)["frac_beyond_3sigma"] == 1.0

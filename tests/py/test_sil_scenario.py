@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import re
 from pathlib import Path
 
 import pytest
@@ -153,3 +154,18 @@ def test_shipped_scenarios_validate_against_the_real_plant(name):
     from sim.plant import PlantConfig
     PlantConfig.from_dict(scn.plant_dict())
     assert scn.n_cycles >= 1
+
+
+def test_set_overrides_are_validated_like_the_file(tmp_path):
+    _, p = load(GOOD, tmp_path)
+    scn = S.load(p, plant_fields=FIELDS, sets=["plant.altitude_m=300e3", "fsw.sat1.pd_k_w=5.0",
+                                               'run.attitude_source="ekf"', "metrics.C1_tol_m=0.25"])
+    assert scn.plant["altitude_m"] == 300e3 and scn.attitude_source == "ekf" and scn.c1_tol_m == 0.25
+    assert scn.node_configs()[0]["pd_k_w"] == 5.0 and scn.node_configs()[1]["pd_k_w"] == 2.0
+    assert scn.overrides == ("plant.altitude_m=300e3", "fsw.sat1.pd_k_w=5.0", 'run.attitude_source="ekf"',
+                             "metrics.C1_tol_m=0.25")
+    for bad, needle in (("plant.altitud_m=1.0", "unknown key(s) altitud_m"), ("run.seed=-1", "[run] seed"),
+                        ("altitude_m=1", "TABLE.KEY=VALUE"), ("orbit.x=1", "unknown table [orbit]"),
+                        ("run.attitude_source=ekf", "not a TOML value"), ("fsw.dt_s=2.0", "set by the harness")):
+        with pytest.raises(S.ScenarioError, match=re.escape(needle)):
+            S.load(p, plant_fields=FIELDS, sets=[bad])
