@@ -74,7 +74,7 @@ _RUN: dict[str, _Spec] = {
     "control": _Spec(bool, True, doc="false: node commands are recorded but zero dipole is applied"),
 }
 _METRICS: dict[str, _Spec] = {
-    "C1_tol_m": _Spec(float, 1.0, _positive, "converged_h: |C1| below this for the rest of the run"),
+    "C1_tol_m": _Spec(float, 1.0, _positive, "converged_h: abs(C1) below this for the rest of the run"),
     "alpha_settle_h": _Spec(float, 1.0, _non_negative,
                             "alpha error statistics start at max(this, first formation-mode time)"),
     "att_est_tol_deg": _Spec(float, 10.0, _positive,
