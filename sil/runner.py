@@ -321,7 +321,7 @@ def _progress_bar(scn: Scenario, enabled: bool) -> Any:
         return None
     from tqdm import tqdm  # noqa: PLC0415
     return tqdm(total=scn.duration_s, unit="s", unit_scale=False, desc=f"{scn.name} sim",
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s sim [{elapsed}<{remaining}] {postfix}",
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s sim [{elapsed}<{remaining}]{postfix}",
                 mininterval=0.5)
 
 
