@@ -234,7 +234,10 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
     except KeyboardInterrupt:
         error = f"interrupted (Ctrl-C or SIGTERM) at cycle {k}, t = {k * dt:.0f} s"
     except Exception as e:  # noqa: BLE001  (node died, transport error, plant error: all end the run cleanly)
-        error = f"{type(e).__name__}: {e} (at cycle {k}, t = {k * dt:.0f} s)"
+        if tr is None:
+            error = f"could not start the {kind} transport: {type(e).__name__}: {e}"
+        else:
+            error = f"{type(e).__name__}: {e} (at cycle {k}, t = {k * dt:.0f} s)"
     finally:
         if bar is not None:
             bar.close()

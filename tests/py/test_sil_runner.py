@@ -252,3 +252,13 @@ def test_flight_enum_values_match_headers():
     ekf = root / "fsw/include/fsw_ekf.h"
     if ekf.exists():
         assert int(re.search(r"FSW_EKF_CONVERGED\s*=\s*(\d+)", ekf.read_text()).group(1)) == runner.FSW_EKF_CONVERGED
+
+
+def test_transport_that_cannot_start_fails_clearly(tmp_path):
+    def factory(kind, cfgs, path):
+        raise RuntimeError("node 1: config key 'pd_lawx' = 1 rejected")
+    with pytest.raises(runner.RunFailed, match=r"could not start the inproc transport: .*pd_lawx"):
+        runner.run(_scn(), tmp_path / "o", "inproc", progress=False, figures=False,
+                   plant_factory=lambda s: (SimpleNamespace(), FakePlant([])), transport_factory=factory,
+                   node_inputs_cls=FakeInputs, free_motion=None)
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "failed"
