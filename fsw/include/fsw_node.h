@@ -25,7 +25,7 @@ typedef enum {
 typedef struct {
     uint32_t rx_frames;        /* frames handled */
     uint32_t accepted;         /* ours, decoded, used */
-    uint32_t ignored;          /* another node's, 11-bit or other block, error frames, TICK in free-run */
+    uint32_t ignored;          /* another node's, 11-bit or other block, error frames, TICK when self-paced */
     uint32_t bad_length;       /* our id with dlc != 8, or a remote frame */
     uint32_t unknown_id;       /* our block and node (or 0), type undefined or not a harness frame */
     uint32_t bad_range;        /* a raw value outside its signal's range: frame dropped */
@@ -55,7 +55,7 @@ typedef struct {
     uint8_t mag_status;
     bool have_tick;                  /* a tick has been run: last_counter is valid */
     uint32_t last_counter;
-    uint32_t free_counter;           /* cycle number in free-run */
+    uint32_t free_counter;           /* cycle number when self-paced (no TICK) */
     uint32_t pending_faults;         /* FSW_FAULT_CAN_* for the next cycle's telemetry */
     fsw_node_counters_t counters;
     fsw_cycle_out_t last_out;        /* outputs of the last cycle run */
