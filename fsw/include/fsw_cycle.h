@@ -117,7 +117,6 @@ typedef struct {
     fsw_vec3_t rate_body_orb_rad_s;
     fsw_vec3_t r_eci_m, v_eci_m_s;
     fsw_vec3_t rel_pos_m, rel_vel_m_s;
-    fsw_vec3_t dipole_prev_Am2;   /* last command (for the EKF's torque model) */
     /* EKF path: the orbit is carried between GNSS fixes so the field model
      * and the orbital frame exist every cycle. */
     fsw_ekf_state_t ekf;

@@ -347,7 +347,6 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     s->v_eci_m_s = zero3();
     s->rel_pos_m = zero3();
     s->rel_vel_m_s = zero3();
-    s->dipole_prev_Am2 = zero3();
     s->orb_ok = false;
     s->r_prop_m = zero3();
     s->v_prop_m_s = zero3();
@@ -694,7 +693,6 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
         out->dipole_Am2 = zero3();
     }
     (void)fsw_vec3_saturate_axis(&out->dipole_Am2, s->cfg.m_max_Am2, &out->dipole_Am2);
-    s->dipole_prev_Am2 = out->dipole_Am2;
     if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
         /* Prior of the next cycle: the dipole held over exactly this period. */
         (void)fsw_ekf_predict(&s->ekf, &out->dipole_Am2, s->orb_ok ? &s->orb : NULL, s->cfg.dt_s, &faults);

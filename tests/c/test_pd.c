@@ -250,6 +250,20 @@ typedef struct {
  * J th'' = -k_w B^2 th' - k_a B^2 2 sin(th). Energy
  * E = J th'^2 / 2 + 2 k_a B^2 (1 - cos th) has dE/dt = -k_w B^2 th'^2 <= 0.
  * sign = -1 flips the command (the check that the test can fail). */
+/* What the flight code would measure on the test plant: field, attitude and
+ * relative rate, all valid. */
+static void pd_in_from_plant(const test_plant_t *p, fsw_pd_in_t *in)
+{
+    double b[3], om[3];
+    tp_field_body(p, b);
+    tp_rel_rate(p, (const double(*)[3])p->A, p->w, om);
+    in->b_body_T = test_vec(b[0], b[1], b[2]);
+    in->b_valid = true;
+    in->q_body_orb = tp_quat_of((const double(*)[3])p->A);
+    in->att_valid = true;
+    in->rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
+}
+
 static one_axis_t run_one_axis(int ax, double th0, double thd0, double b_T, double sign, int n_steps, int compare_linear)
 {
     fsw_pd_config_t c;
@@ -287,18 +301,12 @@ static one_axis_t run_one_axis(int ax, double th0, double thd0, double b_T, doub
     out.theta_err_max = 0.0;
     out.strictly_decreasing = 1;
     for (k = 0; k < n_steps; ++k) {
-        double b[3], m[3], om[3];
+        double m[3];
         const double dist[3] = {0, 0, 0};
         fsw_pd_in_t in;
         fsw_pd_out_t o;
         double e;
-        tp_field_body(&p, b);
-        tp_rel_rate(&p, (const double(*)[3])p.A, p.w, om);
-        in.b_body_T = test_vec(b[0], b[1], b[2]);
-        in.b_valid = true;
-        in.q_body_orb = tp_quat_of((const double(*)[3])p.A);
-        in.att_valid = true;
-        in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
+        pd_in_from_plant(&p, &in);
         in.q_target_orb = qt;
         in.omega0_rad_s = FSW_C(0.0);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
@@ -506,16 +514,10 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
     out.err_last_max_deg = 0.0;
     out.t_settle_s = 0.0;
     for (k = 0; k < steps; ++k) {
-        double b[3], m[3], e;
+        double m[3], e;
         fsw_pd_in_t in;
         fsw_pd_out_t o;
-        tp_field_body(&p, b);
-        tp_rel_rate(&p, (const double(*)[3])p.A, p.w, om);
-        in.b_body_T = test_vec(b[0], b[1], b[2]);
-        in.b_valid = true;
-        in.q_body_orb = tp_quat_of((const double(*)[3])p.A);
-        in.att_valid = true;
-        in.rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
+        pd_in_from_plant(&p, &in);
         if (alpha_only) {
             (void)fsw_pd_nearest_target((fsw_real_t)alpha_rad, &in.q_body_orb, &in.q_target_orb);
         } else {
