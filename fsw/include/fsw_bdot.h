@@ -12,11 +12,23 @@
 typedef struct {
     fsw_real_t gain_Am2_s_T;    /* k [A m^2 / (T/s)] */
     fsw_real_t m_max_Am2;       /* per-axis limit of the torquers (Table 1: 0.3) */
+    fsw_real_t spin_max_rad_s;  /* largest accepted |spin_ref| (input range check) */
 } fsw_bdot_config_t;
 
 typedef struct {
     fsw_vec3_t dbdt_T_s;        /* from fsw_magfilter */
     bool dbdt_valid;
+    /* Optional spin reference (body axes, rad/s; zero = classical B-dot).
+     * With it the law damps w - spin_ref instead of w:
+     *   m = -k (dB/dt + spin_ref x B),  torque = k |B|^2 (spin_ref - w)_perp
+     * so the body settles into a spin about spin_ref rather than to rest. A
+     * magnetometer-only attitude filter needs that motion: a body at rest
+     * shows the rotation about B only through the field's slow turn
+     * (docs/fsw-bdot.md, "Spin reference"). b_T is the field the derivative
+     * was taken of (fsw_magfilter b_filt_T); it is read only when spin_ref
+     * is not zero. */
+    fsw_vec3_t spin_ref_rad_s;
+    fsw_vec3_t b_T;
 } fsw_bdot_in_t;
 
 typedef struct {
@@ -30,13 +42,16 @@ typedef struct {
     uint32_t magic;
 } fsw_bdot_state_t;
 
-/* k = 3e4 A m^2 s/T, m_max = 0.3 A m^2 (docs/fsw-bdot.md derives k). */
+/* k = 3e4 A m^2 s/T, m_max = 0.3 A m^2 (docs/fsw-bdot.md derives k),
+ * spin_max 0.1 rad/s. */
 fsw_status_t fsw_bdot_config_default(fsw_bdot_config_t *cfg);
-/* k >= 0 and finite, m_max > 0 and finite. */
+/* k >= 0 and finite, m_max > 0 and finite, spin_max >= 0 and finite. */
 fsw_status_t fsw_bdot_config_check(const fsw_bdot_config_t *cfg);
 fsw_status_t fsw_bdot_init(fsw_bdot_state_t *s, const fsw_bdot_config_t *cfg);
 /* FSW_OK, or FSW_ERR_INPUT when dB/dt is not valid or not finite (zero dipole
- * and FSW_FAULT_MAG_INVALID), FSW_ERR_CONFIG when not initialised (zero
+ * and FSW_FAULT_MAG_INVALID) or, with a spin reference, when b_T is not
+ * finite (same fallback) or |spin_ref| is not finite or above spin_max
+ * (classical B-dot and FSW_FAULT_CONFIG), FSW_ERR_CONFIG when not initialised (zero
  * dipole), FSW_ERR_NULL (nothing written). */
 fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdot_out_t *out);
 

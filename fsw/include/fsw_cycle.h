@@ -83,6 +83,11 @@ typedef struct {
     fsw_real_t gnss_v_min_m_s, gnss_v_max_m_s;
     fsw_real_t rel_pos_max_m, rel_vel_max_m_s;
     fsw_real_t alpha_acq_rad;        /* target alpha of ACQUIRE */
+    /* With att_source = EKF: roll rate about the long axis (body z, relative to
+     * the orbital frame) held in every mode (B-dot spin reference, law-1 roll
+     * reference, mode rates measured from it). Drag depends only on alpha; a
+     * magnetometer-only filter needs the motion (docs/fsw-ekf.md, "Roll"). */
+    fsw_real_t ekf_roll_rate_rad_s;
     /* Modules. bdot.m_max_Am2, pd.m_max_Am2 and guid.sat_index are derived
      * (from m_max_Am2 and node_id) by fsw_cycle_init. */
     fsw_magfilter_config_t mag;

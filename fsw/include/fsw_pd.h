@@ -40,6 +40,9 @@ typedef struct {
     fsw_real_t alpha_q_roll;   /* law 1: cost of roll torque relative to the other axes */
     fsw_real_t alpha_k_w;      /* law 1: rate damping across B on every axis [A m^2/(T rad/s)] at b_ref */
     fsw_real_t alpha_k_roll;   /* law 1: extra damping of the roll rate (about the long axis), same units */
+    fsw_real_t alpha_roll_rate_rad_s; /* law 1: roll rate (about the long axis, relative to the orbital
+                                       * frame) the damping holds instead of zero; drag does not depend
+                                       * on it, a magnetometer-only attitude filter needs it */
 } fsw_pd_config_t;
 
 typedef struct {

@@ -12,6 +12,7 @@ fsw_status_t fsw_bdot_config_default(fsw_bdot_config_t *cfg)
     }
     cfg->gain_Am2_s_T = FSW_C(3e4);
     cfg->m_max_Am2 = FSW_C(0.3);
+    cfg->spin_max_rad_s = FSW_C(0.1);
     return FSW_OK;
 }
 
@@ -24,6 +25,9 @@ fsw_status_t fsw_bdot_config_check(const fsw_bdot_config_t *cfg)
         return FSW_ERR_CONFIG;
     }
     if (!(cfg->m_max_Am2 > FSW_C(0.0) && fsw_isfinite(cfg->m_max_Am2))) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!(cfg->spin_max_rad_s >= FSW_C(0.0) && fsw_isfinite(cfg->spin_max_rad_s))) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;
@@ -47,7 +51,10 @@ fsw_status_t fsw_bdot_init(fsw_bdot_state_t *s, const fsw_bdot_config_t *cfg)
 
 fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdot_out_t *out)
 {
-    fsw_vec3_t m;
+    fsw_vec3_t m, e;
+    fsw_status_t st = FSW_OK;
+    uint32_t faults = 0u;
+    fsw_real_t spin;
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
     }
@@ -61,12 +68,27 @@ fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdo
         out->faults = FSW_FAULT_MAG_INVALID;
         return FSW_ERR_INPUT;
     }
-    m = fsw_vec3_scale(&in->dbdt_T_s, -s->cfg.gain_Am2_s_T);
+    e = in->dbdt_T_s;
+    spin = fsw_vec3_isfinite(&in->spin_ref_rad_s) ? fsw_vec3_norm(&in->spin_ref_rad_s) : FSW_C(-1.0);
+    if (!(spin >= FSW_C(0.0) && spin <= s->cfg.spin_max_rad_s)) {
+        /* A bad reference must not stop detumbling: fall back to plain B-dot. */
+        faults |= (uint32_t)FSW_FAULT_CONFIG;
+        st = FSW_ERR_INPUT;
+    } else if (spin > FSW_C(0.0)) {
+        fsw_vec3_t wxb;
+        if (!fsw_vec3_isfinite(&in->b_T)) {
+            out->faults = FSW_FAULT_MAG_INVALID;
+            return FSW_ERR_INPUT;
+        }
+        wxb = fsw_vec3_cross(&in->spin_ref_rad_s, &in->b_T);
+        e = fsw_vec3_add(&e, &wxb);
+    }
+    m = fsw_vec3_scale(&e, -s->cfg.gain_Am2_s_T);
     /* Per axis, not direction-keeping: B-dot only needs each axis to oppose
      * its own dB/dt component, and clipping per axis keeps more authority. A
      * huge finite dB/dt times k can overflow to inf; the clamp maps it to
      * +-m_max with the right sign. */
     out->saturated = fsw_vec3_saturate_axis(&m, s->cfg.m_max_Am2, &out->dipole_Am2);
-    out->faults = out->saturated ? (uint32_t)FSW_FAULT_CTRL_SAT : 0u;
-    return FSW_OK;
+    out->faults = faults | (out->saturated ? (uint32_t)FSW_FAULT_CTRL_SAT : 0u);
+    return st;
 }

@@ -45,6 +45,7 @@ static const key_def_t KEYS[] = {
     KR("rel_pos_max_m", rel_pos_max_m, 1.0, 1e7),
     KR("rel_vel_max_m_s", rel_vel_max_m_s, 1e-3, 1e4),
     KR("alpha_acq_rad", alpha_acq_rad, 0.0, 1.5707963267948966),
+    KR("ekf_roll_rate_rad_s", ekf_roll_rate_rad_s, -0.05, 0.05),
     KR("mag_bias_x_T", mag.bias_T.v[0], -1e-3, 1e-3),
     KR("mag_bias_y_T", mag.bias_T.v[1], -1e-3, 1e-3),
     KR("mag_bias_z_T", mag.bias_T.v[2], -1e-3, 1e-3),
@@ -80,6 +81,7 @@ static const key_def_t KEYS[] = {
     KR("pd_alpha_eps", pd.alpha_eps, 1e-4, 10.0),
     KR("pd_alpha_ti_s", pd.alpha_ti_s, 0.0, 1e6),
     KR("pd_alpha_q_roll", pd.alpha_q_roll, 0.01, 1e4),
+    KR("pd_alpha_k_roll", pd.alpha_k_roll, 0.0, 1e10),
     KR("pd_alpha_k_w", pd.alpha_k_w, 0.0, 1e10),
     KR("guid_dT_s", guid.dT_s, 1.0, 1e6),
     KR("guid_rho_kg_m3", guid.rho_kg_m3, 1e-16, 1e-6),
@@ -257,6 +259,7 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     cfg->rel_pos_max_m = FSW_C(1.0e5);   /* HCW is meaningless far beyond */
     cfg->rel_vel_max_m_s = FSW_C(100.0);
     cfg->alpha_acq_rad = FSW_C(0.5) * FSW_PI;
+    cfg->ekf_roll_rate_rad_s = FSW_C(1.5) * FSW_PI / FSW_C(180.0);   /* paper scenario, docs/fsw-ekf.md */
     (void)fsw_magfilter_config_default(&cfg->mag);
     (void)fsw_bdot_config_default(&cfg->bdot);
     (void)fsw_pd_config_default(&cfg->pd);
@@ -309,6 +312,7 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     c.pd.m_max_Am2 = c.m_max_Am2;
     c.pd.inertia_kg_m2 = c.ekf.inertia_kg_m2;   /* one J for the EKF and the PD feed-forward */
     c.pd.dt_s = c.dt_s;
+    c.pd.alpha_roll_rate_rad_s = (c.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) ? c.ekf_roll_rate_rad_s : FSW_C(0.0);
     c.guid.sat_index = c.node_id;
     c.field.earth_rot_angle0_rad = c.earth_rot_angle0_rad;
     if (check_cycle_config(&c) != FSW_OK
@@ -609,6 +613,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     fsw_modes_out_t mo;
     fsw_real_t alpha_t;
     fsw_quat_t q_target;
+    fsw_vec3_t rate_ref;
 
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
@@ -631,6 +636,10 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     }
 
     att_valid = step_att(s, in, &faults);
+    /* The motion every controller holds: the EKF source's roll (B-dot follows
+     * it as a spin reference, law 1 as its roll reference), else rest. */
+    rate_ref = zero3();
+    rate_ref.v[2] = s->cfg.pd.alpha_roll_rate_rad_s;
 
     step_rel(s, in, &faults);
     rel_valid = fresh(s->rel_age, s->cfg.rel_age_max_cycles) && !s->rel_rejected;
@@ -655,7 +664,10 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     mi.b_valid = b_valid;
     mi.dbdt_valid = dbdt_valid;
     mi.att_valid = att_valid;
-    mi.rate_norm_rad_s = fsw_vec3_norm(&s->rate_body_orb_rad_s);
+    {
+        const fsw_vec3_t dw = fsw_vec3_sub(&s->rate_body_orb_rad_s, &rate_ref);
+        mi.rate_norm_rad_s = fsw_vec3_norm(&dw);
+    }
     mi.att_err_rad = fsw_quat_angle_between(&s->q_body_orb, &q_target);
     (void)fsw_modes_step(&s->modes, &mi, &mo);
     if (mo.changed) {
@@ -669,6 +681,8 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
         fsw_bdot_out_t bo;
         bi.dbdt_T_s = s->mag_last.dbdt_T_s;
         bi.dbdt_valid = dbdt_valid;
+        bi.b_T = s->mag_last.b_filt_T;
+        bi.spin_ref_rad_s = rate_ref;
         (void)fsw_bdot_step(&s->bdot, &bi, &bo);
         out->dipole_Am2 = bo.dipole_Am2;
         faults |= bo.faults;

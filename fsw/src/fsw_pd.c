@@ -34,6 +34,7 @@ fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg)
     cfg->alpha_q_roll = FSW_C(1.0);
     cfg->alpha_k_w = FSW_C(2.48e5);
     cfg->alpha_k_roll = FSW_C(0.0);
+    cfg->alpha_roll_rate_rad_s = FSW_C(0.0);
     return FSW_OK;
 }
 
@@ -75,7 +76,8 @@ fsw_status_t fsw_pd_config_check(const fsw_pd_config_t *cfg)
         || !(cfg->alpha_ti_s >= FSW_C(0.0) && cfg->alpha_ti_s <= FSW_C(1e6))
         || !(cfg->alpha_q_roll >= FSW_C(0.01) && cfg->alpha_q_roll <= FSW_C(1e4))
         || !(cfg->alpha_k_w >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_w))
-        || !(cfg->alpha_k_roll >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_roll))) {
+        || !(cfg->alpha_k_roll >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_roll))
+        || !(cfg->alpha_roll_rate_rad_s >= FSW_C(-0.1) && cfg->alpha_roll_rate_rad_s <= FSW_C(0.1))) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;
@@ -297,8 +299,10 @@ static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_
      * keeps the alpha channel's corrections off the roll axis, which only
      * the weak damping would otherwise hold. */
     bhat = fsw_vec3_scale(&in->b_body_T, FSW_C(1.0) / fsw_sqrt(bb));
-    td = fsw_vec3_scale(om, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
-    td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * om->v[2];
+    tmp = *om;
+    tmp.v[2] -= c->alpha_roll_rate_rad_s;
+    td = fsw_vec3_scale(&tmp, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
+    td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * tmp.v[2];
     qb_ = bhat;
     qg = g;
     qb_.v[2] /= c->alpha_q_roll;

@@ -177,6 +177,29 @@ static void test_init_checks_cross_rules(void **st)
     }
 }
 
+/* The roll about the long axis is for the magnetometer-only filter: the cycle
+ * hands it to the PD (and B-dot, modes) only with the EKF source. */
+static void test_roll_only_with_the_ekf_source(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    fsw_real_t v;
+    (void)st;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_get(&cfg, "ekf_roll_rate_rad_s", &v), FSW_OK);
+    assert_close(v, 1.5 * 3.14159265358979323846 / 180.0, 1e-6);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_true(cfg.att_source == (uint8_t)FSW_ATT_SOURCE_TRUTH);
+    assert_true(s.cfg.pd.alpha_roll_rate_rad_s == FSW_C(0.0));
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(-0.02)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_true(s.cfg.pd.alpha_roll_rate_rad_s == FSW_C(-0.02));
+    /* beyond the key's range (0.05 rad/s): refused, config unchanged */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(0.06)), FSW_ERR_CONFIG);
+    assert_true(cfg.ekf_roll_rate_rad_s == FSW_C(-0.02));
+}
+
 static void test_detumble_opposes_dbdt(void **st)
 {
     fsw_cycle_state_t s = make(1u);
@@ -658,6 +681,7 @@ int main(void)
         cmocka_unit_test(test_defaults_init),
         cmocka_unit_test(test_config_keys),
         cmocka_unit_test(test_init_checks_cross_rules),
+        cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_detumble_opposes_dbdt),
         cmocka_unit_test(test_staleness_and_ages),
         cmocka_unit_test(test_attitude_hold_propagates),
