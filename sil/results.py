@@ -216,9 +216,11 @@ def att_est_error(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
                   converged_status: int | None) -> dict[str, Any]:
     """Attitude-estimation error statistics of one satellite after EKF convergence.
 
-    Two convergence times: the filter's own (first time after which ekf_status stays at
-    `converged_status`), used to start the statistics so truth does not choose the window;
-    and the truth-based one (error below tol_deg for the rest of the run), for reference."""
+    Two convergence times: the filter's own (first time ekf_status reports `converged_status`:
+    from then on the estimate is `usable` and flies the controller, even when the status later
+    drops back to CONVERGING), which starts the statistics so that truth does not choose the
+    window and every estimate the controller used is counted; and the truth-based one (error
+    below tol_deg for the rest of the run), for reference."""
     # Rows without a node answer (missed tick, the final state) carry no estimate: skip them.
     ok = np.isfinite(ts[f"att_err{sat}_deg"]) & np.isfinite(ts[f"ekf_status{sat}"])
     t = ts["t_s"][ok]
@@ -226,7 +228,8 @@ def att_est_error(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
     t_truth = converged_time(t, err, tol_deg)
     t_flag = None
     if converged_status is not None:
-        t_flag = converged_time(t, np.where(ts[f"ekf_status{sat}"][ok] == converged_status, 0.0, 1.0), 0.5)
+        hit = np.flatnonzero(ts[f"ekf_status{sat}"][ok] == converged_status)
+        t_flag = float(t[hit[0]]) if hit.size else None
     start = t_flag if t_flag is not None else t_truth
     s = pstats(err[t >= start]) if start is not None else {"p50": None, "p95": None, "n": 0}
     out: dict[str, Any] = dict(s)

@@ -33,6 +33,7 @@ import numpy as np
 from sil import results as R
 from sil.scenario import Scenario
 
+FSW_MODE_DETUMBLE = 1        # FSW_MODE_DETUMBLE of fsw_mode_t (fsw/include/fsw_cycle.h; a test checks)
 FSW_MODE_FORMATION = 3       # FSW_MODE_FORMATION of fsw_mode_t (fsw/include/fsw_cycle.h; a test checks)
 FSW_EKF_CONVERGED = 3        # FSW_EKF_CONVERGED of fsw_ekf_status_t (fsw/include/fsw_ekf.h; a test checks)
 RAD2DEG = 180.0 / math.pi
