@@ -476,6 +476,12 @@ static void test_plant_conserves_jacobi_integral(void **st)
 
 typedef struct {
     double err_last_mean_deg, err_last_max_deg, t_settle_s;
+    /* Omega_z (roll rate about the long axis, relative to the orbital frame)
+     * over the last orbit [rad/s] */
+    double roll_last_mean, roll_last_min, roll_last_max;
+    /* share of the last orbit with Omega_z within 0.15 deg/s of the law-1
+     * roll reference (cfg.alpha_roll_rate_rad_s) */
+    double roll_last_frac_near_ref;
 } closed_loop_t;
 
 /* PD (fsw) on the test plant: direct dipole (14), gravity gradient (13),
@@ -513,6 +519,10 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
     out.err_last_mean_deg = 0.0;
     out.err_last_max_deg = 0.0;
     out.t_settle_s = 0.0;
+    out.roll_last_mean = 0.0;
+    out.roll_last_min = HUGE_VAL;
+    out.roll_last_max = -HUGE_VAL;
+    out.roll_last_frac_near_ref = 0.0;
     for (k = 0; k < steps; ++k) {
         double m[3], e;
         fsw_pd_in_t in;
@@ -536,12 +546,19 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
             out.t_settle_s = p.t;
         }
         if (k >= last) {
+            tp_rel_rate(&p, (const double(*)[3])p.A, p.w, om);
             out.err_last_mean_deg += e;
             out.err_last_max_deg = fmax(out.err_last_max_deg, e);
+            out.roll_last_mean += om[2];
+            out.roll_last_min = fmin(out.roll_last_min, om[2]);
+            out.roll_last_max = fmax(out.roll_last_max, om[2]);
+            out.roll_last_frac_near_ref += (fabs(om[2] - (double)s->cfg.alpha_roll_rate_rad_s) < 0.15 * TEST_DEG);
             ++n_last;
         }
     }
     out.err_last_mean_deg /= n_last;
+    out.roll_last_mean /= n_last;
+    out.roll_last_frac_near_ref /= n_last;
     return out;
 }
 
@@ -1069,6 +1086,157 @@ static void test_alpha_law_closed_loop(void **st)
     }
 }
 
+static void test_alpha_law_roll_rate_reference(void **st)
+{
+    /* law 1 with alpha_roll_rate_rad_s = +-1.5 deg/s: the rate damping holds
+     * Omega_z (roll about the long axis, relative to the orbital frame) at
+     * the reference instead of 0 while the alpha channel holds alpha; drag
+     * sees only alpha, so the roll is free. Same runs as
+     * test_alpha_law_closed_loop (4 starts 20 deg away, 0.05 deg/s, 3
+     * orbits, no disturbance), measured over orbit 3, at the targets that
+     * test asserts as held (90 and 75 deg); 60, 45 and 0 deg are printed only.
+     * Measured (printed): the roll sits at the reference (within 0.15 deg/s)
+     * 55..65% of the orbit; twice per orbit, when B comes near the plane of
+     * the long axis and the alpha axis, a roll torque across B would also
+     * turn alpha, the alpha channel wins and the roll dips (to ~0.1 deg/s),
+     * so the orbit mean is 0.2..0.25 deg/s short of the reference. The alpha
+     * error grows from 0.04..0.4 to ~1.6 deg: the spin's angular momentum has
+     * to be turned with the orbital frame, a gyroscopic torque w0 J_z w_roll
+     * = 1.5e-7 N m, as large as the paper's constant disturbance (1e-7 N m
+     * per axis gives 3..6.5 deg at these targets, bound 10 deg there), plus
+     * the dips. Bounds: worst-start alpha error over orbit 3 < 3 deg (2x the
+     * measured 1.6, between the test_alpha_law_closed_loop bounds without
+     * (2 deg) and with (10 deg) a disturbance); for every start the mean
+     * Omega_z within 0.4 deg/s of the reference and Omega_z at it (+-0.15
+     * deg/s) over at least 40% of the orbit; |Omega_z| < 3 deg/s throughout
+     * (no run-away; measured 2.3). With the default reference 0 the same runs
+     * keep |Omega_z| < 0.3 deg/s (measured 0.22) and the alpha error within
+     * the 2 deg of the existing test: the spin is the reference's doing, and
+     * its sign follows the reference's. At alpha 0 the reference makes the
+     * loop run away (measured: alpha error ~45 deg, roll up to ~20 deg/s;
+     * printed, not asserted: a limit of the flight law, not of this test). */
+    static const struct { double alpha_deg; int asserted; const char *note; } cases[] = {
+        {90.0, 1, ""}, {75.0, 1, ""}, {60.0, 0, "  [limit, not asserted]"}, {45.0, 0, "  [limit, not asserted]"},
+        {0.0, 0, "  [not held with a roll reference, not asserted]"}};
+    static const double refs_deg[] = {0.0, 1.5, -1.5};
+    const double dist[3] = {0, 0, 0};
+    size_t a, j;
+    int k;
+    for (a = 0; a < sizeof cases / sizeof cases[0]; ++a) {
+        for (j = 0; j < sizeof refs_deg / sizeof refs_deg[0]; ++j) {
+            const double ref = refs_deg[j] * TEST_DEG;
+            test_rng_t r = test_rng(66);
+            double worst = 0.0, rmean = 0.0, rmin = HUGE_VAL, rmax = -HUGE_VAL, fmin_near = 1.0;
+            if (!cases[a].asserted && refs_deg[j] < 0.0) {
+                continue;
+            }
+            for (k = 0; k < 4; ++k) {
+                fsw_pd_config_t c;
+                fsw_pd_state_t s;
+                closed_loop_t cl;
+                assert_int_equal(fsw_pd_config_default(&c), FSW_OK);
+                assert_true(c.law == 1u);
+                assert_close(c.alpha_roll_rate_rad_s, 0.0, 0.0);
+                c.alpha_roll_rate_rad_s = (fsw_real_t)ref;
+                assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
+                cl = run_alpha_loop(&s, &r, cases[a].alpha_deg * TEST_DEG, 20.0, 0.05, 3.0, dist);
+                worst = fmax(worst, cl.err_last_mean_deg);
+                rmean += cl.roll_last_mean / 4.0;
+                rmin = fmin(rmin, cl.roll_last_min);
+                rmax = fmax(rmax, cl.roll_last_max);
+                fmin_near = fmin(fmin_near, cl.roll_last_frac_near_ref);
+                if (cases[a].asserted && ref != 0.0) {
+                    assert_close(cl.roll_last_mean, ref, 0.4 * TEST_DEG);
+                    assert_true(cl.roll_last_frac_near_ref >= 0.4);
+                }
+            }
+            print_message("law 1, roll reference %+.1f deg/s, alpha %3.0f deg, orbit 3: alpha error (worst start) "
+                          "%6.2f deg; Omega_z mean %+.3f in [%+.3f, %+.3f] deg/s, within 0.15 deg/s of the reference "
+                          "%3.0f%% of the time (worst start)%s\n", refs_deg[j], cases[a].alpha_deg, worst,
+                          rmean / TEST_DEG, rmin / TEST_DEG, rmax / TEST_DEG, 100.0 * fmin_near,
+                          cases[a].note);
+            if (cases[a].asserted) {
+                if (ref == 0.0) {
+                    assert_true(worst < 2.0);
+                    assert_true(fmax(fabs(rmin), fabs(rmax)) < 0.3 * TEST_DEG);
+                } else {
+                    assert_true(worst < 3.0);
+                    assert_true(fmax(fabs(rmin), fabs(rmax)) < 3.0 * TEST_DEG);
+                }
+            }
+        }
+    }
+}
+
+static void test_alpha_roll_rate_config(void **st)
+{
+    /* range [-0.1, 0.1] rad/s, NaN rejected; law 0 does not use it (bit
+     * identical output) */
+    fsw_pd_config_t c, d;
+    fsw_pd_state_t s0, s1;
+    assert_int_equal(fsw_pd_config_default(&c), FSW_OK);
+    assert_close(c.alpha_roll_rate_rad_s, 0.0, 0.0);
+    d = c; d.alpha_roll_rate_rad_s = FSW_C(0.2);
+    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_pd_init(&s0, &d), FSW_ERR_CONFIG);
+    d = c; d.alpha_roll_rate_rad_s = -FSW_C(0.2);
+    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
+    d = c; d.alpha_roll_rate_rad_s = (fsw_real_t)test_nan();
+    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
+    d = c; d.alpha_roll_rate_rad_s = (fsw_real_t)test_inf();
+    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
+    d = c; d.alpha_roll_rate_rad_s = FSW_C(0.1);
+    assert_int_equal(fsw_pd_config_check(&d), FSW_OK);
+    d = c; d.alpha_roll_rate_rad_s = -FSW_C(0.1);
+    assert_int_equal(fsw_pd_config_check(&d), FSW_OK);
+    {
+        fsw_pd_config_t p0 = paper_config(), p1 = paper_config();
+        test_rng_t r = test_rng(67);
+        int k;
+        p1.alpha_roll_rate_rad_s = (fsw_real_t)(1.5 * TEST_DEG);
+        assert_int_equal(fsw_pd_init(&s0, &p0), FSW_OK);
+        assert_int_equal(fsw_pd_init(&s1, &p1), FSW_OK);
+        for (k = 0; k < 100; ++k) {
+            fsw_pd_in_t in;
+            fsw_pd_out_t o0, o1;
+            in.b_body_T = test_rng_vec(&r, 5e-5);
+            in.b_valid = true;
+            in.q_body_orb = test_rng_quat(&r);
+            in.q_target_orb = test_rng_quat(&r);
+            in.rate_body_orb_rad_s = test_rng_vec(&r, 0.01);
+            in.att_valid = true;
+            in.omega0_rad_s = FSW_C(1.148e-3);
+            assert_int_equal(fsw_pd_step(&s0, &in, &o0), FSW_OK);
+            assert_int_equal(fsw_pd_step(&s1, &in, &o1), FSW_OK);
+            assert_true(memcmp(&o0.dipole_Am2, &o1.dipole_Am2, sizeof o0.dipole_Am2) == 0);
+        }
+    }
+    /* law 1: the reference changes the command (it is used) */
+    {
+        fsw_pd_config_t l1 = c;
+        fsw_pd_in_t in;
+        fsw_pd_out_t o0, o1;
+        l1.alpha_roll_rate_rad_s = (fsw_real_t)(1.5 * TEST_DEG);
+        assert_int_equal(fsw_pd_init(&s0, &c), FSW_OK);
+        assert_int_equal(fsw_pd_init(&s1, &l1), FSW_OK);
+        in.b_body_T = test_vec(2e-5, -1e-5, 1e-5);
+        in.b_valid = true;
+        in.q_target_orb = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+        in.q_body_orb = in.q_target_orb;
+        in.rate_body_orb_rad_s = test_vec(0, 0, 0);
+        in.att_valid = true;
+        in.omega0_rad_s = FSW_C(1.148e-3);
+        assert_int_equal(fsw_pd_step(&s0, &in, &o0), FSW_OK);
+        assert_int_equal(fsw_pd_step(&s1, &in, &o1), FSW_OK);
+        {
+            /* the extra torque spins the body up about +z */
+            const fsw_vec3_t t0 = fsw_vec3_cross(&o0.dipole_Am2, &in.b_body_T);
+            const fsw_vec3_t t1 = fsw_vec3_cross(&o1.dipole_Am2, &in.b_body_T);
+            assert_true((double)t1.v[2] - (double)t0.v[2] > 0.0);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1090,6 +1258,8 @@ int main(void)
         cmocka_unit_test(test_integral_anti_windup),
         cmocka_unit_test(test_alpha_law_torque),
         cmocka_unit_test(test_alpha_law_closed_loop),
+        cmocka_unit_test(test_alpha_law_roll_rate_reference),
+        cmocka_unit_test(test_alpha_roll_rate_config),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
