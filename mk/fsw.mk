@@ -28,7 +28,9 @@ endef
 CC ?= cc
 $(eval $(call fsw_variant,host,-O2 -g))
 $(eval $(call fsw_variant,host-double,-O2 -g -DFSW_REAL_DOUBLE))
-$(eval $(call fsw_variant,asan,-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer))
+# The sanitizer list goes through a variable: a comma inside $(call ...) would split the argument.
+FSW_ASAN_FLAGS := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+$(eval $(call fsw_variant,asan,$(FSW_ASAN_FLAGS)))
 
 -include $(wildcard $(BUILD)/*/obj/*.d)
 
