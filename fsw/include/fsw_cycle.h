@@ -86,7 +86,7 @@ typedef struct {
     /* With att_source = EKF: roll rate about the long axis (body z, relative to
      * the orbital frame) held in every mode (B-dot spin reference, law-1 roll
      * reference, mode rates measured from it). Drag depends only on alpha; a
-     * magnetometer-only filter needs the motion (docs/fsw-ekf.md, "Roll"). */
+     * magnetometer-only filter needs the motion (docs/fsw-ekf.md, "Closed loop"). */
     fsw_real_t ekf_roll_rate_rad_s;
     /* Modules. bdot.m_max_Am2, pd.m_max_Am2 and guid.sat_index are derived
      * (from m_max_Am2 and node_id) by fsw_cycle_init. */

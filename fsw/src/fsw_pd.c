@@ -210,7 +210,7 @@ static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_
     const fsw_pd_config_t *c = &s->cfg;
     const fsw_mat3_t a = fsw_quat_to_dcm(qb);
     const fsw_vec3_t *om = &in->rate_body_orb_rad_s;
-    fsw_vec3_t zb, n_orb, n_b, g, f, bhat, tmp, td, qb_, qg;
+    fsw_vec3_t zb, n_orb, n_b, g, f, bhat, tmp, td, qb_, qg, w_err;
     fsw_real_t cx, sx, sgn, alpha, alpha_t, e, a_n, wn2, j_min, a_i, kin;
     int i;
 
@@ -299,10 +299,10 @@ static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_
      * keeps the alpha channel's corrections off the roll axis, which only
      * the weak damping would otherwise hold. */
     bhat = fsw_vec3_scale(&in->b_body_T, FSW_C(1.0) / fsw_sqrt(bb));
-    tmp = *om;
-    tmp.v[2] -= c->alpha_roll_rate_rad_s;
-    td = fsw_vec3_scale(&tmp, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
-    td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * tmp.v[2];
+    w_err = *om;
+    w_err.v[2] -= c->alpha_roll_rate_rad_s;
+    td = fsw_vec3_scale(&w_err, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
+    td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * w_err.v[2];
     qb_ = bhat;
     qg = g;
     qb_.v[2] /= c->alpha_q_roll;
