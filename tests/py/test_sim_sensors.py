@@ -135,3 +135,126 @@ def test_changing_one_random_purpose_leaves_the_others() -> None:
     np.testing.assert_array_equal(a.r_eci_m, b.r_eci_m)
     np.testing.assert_array_equal(a.v_eci_m_s, b.v_eci_m_s)
     np.testing.assert_array_equal(a.mag_bias_T, b.mag_bias_T)
+
+
+# ---- calibration errors: M = (I + diag(scale_error)) R(misalignment), fixed bias ----------------------------------
+
+def _mag_cal(n: int, seed: int, **kw: object) -> Magnetometer:
+    """_mag with array-valued keywords (the calibration errors) allowed."""
+    p: dict[str, object] = dict(sigma_T=300e-9, lsb_T=14.6e-9, full_scale_T=400e-6, bias0_sigma_T=0.0,
+                                bias_rw_T_rt_s=0.0, dropout_prob=0.0)
+    p.update(kw)
+    g = np.random.default_rng(seed).spawn(2)
+    return Magnetometer(n, rng_noise=g[0], rng_bias=g[1], **p)  # type: ignore[arg-type]
+
+
+def _rodrigues_passive(phi: np.ndarray) -> np.ndarray:
+    """Hand-built A_sensor_body: cos t I + (1 - cos t) e e^T - sin t [e x] (frame turned by phi)."""
+    t = float(np.linalg.norm(phi))
+    e = phi / t
+    ex = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
+    return math.cos(t) * np.eye(3) + (1.0 - math.cos(t)) * np.outer(e, e) - math.sin(t) * ex
+
+
+def _field(n: int, seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(-50e-6, 50e-6, (n, 3))
+
+
+def test_magnetometer_reading_is_calibration_matrix_times_field_plus_bias() -> None:
+    """Noise off (sigma 0, lsb 0): reading = M A B + (random initial bias + fixed bias), per satellite."""
+    scale = np.array([[0.01, -0.02, 0.005], [-0.003, 0.0, 0.04]])
+    phi = np.array([[0.01, -0.02, 0.03], [0.0, 0.05, 0.0]])
+    fixed = np.array([1e-6, -1e-6, 0.5e-6])
+    kw = dict(sigma_T=0.0, lsb_T=0.0, bias0_sigma_T=300e-9)
+    plain = _mag_cal(2, 30, **kw)
+    m = _mag_cal(2, 30, **kw, bias_fixed_T=fixed, scale_error=scale, misalignment_rad=phi)
+    np.testing.assert_array_equal(m.bias_T, plain.bias_T + fixed)          # same random draw + fixed
+    b = _field(2, 31)
+    meas, valid = m.measure(b)
+    assert valid.all()
+    for i in range(2):
+        M = np.diag(1.0 + scale[i]) @ _rodrigues_passive(phi[i])
+        np.testing.assert_allclose(meas[i], M @ b[i] + plain.bias_T[i] + fixed, rtol=0, atol=1e-18)
+        # small angles: R ~ I - [phi x] to O(phi^2) = 2.5e-3 rad^2 -> <= 2.5e-3 * 87 uT
+        ex = np.array([[0, -phi[i, 2], phi[i, 1]], [phi[i, 2], 0, -phi[i, 0]], [-phi[i, 1], phi[i, 0], 0]])
+        approx = np.diag(1.0 + scale[i]) @ (np.eye(3) - ex) @ b[i] + m.bias_T[i]
+        assert np.abs(meas[i] - approx).max() < np.sum(phi[i] ** 2) * np.linalg.norm(b[i])
+    # a (3,) value applies to every satellite
+    m3 = _mag_cal(2, 30, **kw, scale_error=scale[0], misalignment_rad=phi[0])
+    M0 = np.diag(1.0 + scale[0]) @ _rodrigues_passive(phi[0])
+    np.testing.assert_allclose(m3.measure(b)[0], b @ M0.T + plain.bias_T, rtol=0, atol=1e-18)
+
+
+def test_magnetometer_misalignment_90_deg_permutes_axes() -> None:
+    """Sensor frame turned +90 deg about body z reads (B_y, -B_x, B_z); about x: (B_x, B_z, -B_y)."""
+    b = np.array([[10e-6, 20e-6, 30e-6]])
+    for phi, expect in (([0, 0, math.pi / 2], [20e-6, -10e-6, 30e-6]),
+                        ([math.pi / 2, 0, 0], [10e-6, 30e-6, -20e-6]),
+                        ([0, math.pi / 2, 0], [-30e-6, 20e-6, 10e-6])):
+        m = _mag_cal(1, 32, sigma_T=0.0, lsb_T=0.0, misalignment_rad=phi)
+        np.testing.assert_allclose(m.measure(b)[0][0], expect, rtol=0, atol=1e-20)
+    # with a scale error the permuted component picks up the sensor axis' factor
+    m = _mag_cal(1, 32, sigma_T=0.0, lsb_T=0.0, misalignment_rad=[0, 0, math.pi / 2],
+             scale_error=[0.1, 0, 0])
+    np.testing.assert_allclose(m.measure(b)[0][0], [22e-6, -10e-6, 30e-6], rtol=0, atol=1e-20)
+
+
+def test_magnetometer_without_calibration_errors_is_bit_identical_to_the_old_path() -> None:
+    """Zero errors: same bytes as the pre-calibration code path (same draws, kernel on the raw field)."""
+    from sim import _kernels as kern
+    n, steps = 3, 50
+    kw = dict(sigma_T=300e-9, lsb_T=14.6e-9, full_scale_T=40e-6, bias0_sigma_T=500e-9, bias_rw_T_rt_s=1e-9,
+              dropout_prob=0.2)
+    b = _field(n, 33)
+    b[0, 1] = -0.0
+    # the old path, written out: bias0 N(n, 3) from rng_bias; noise N(n, 3) then dropout U(n) from rng_noise
+    g_noise, g_bias = np.random.default_rng(34).spawn(2)
+    bias = 500e-9 * g_bias.standard_normal((n, 3))
+    ref = []
+    for _ in range(steps):
+        noise = g_noise.standard_normal((n, 3))
+        drop = g_noise.random(n) < 0.2
+        meas, valid = np.empty((n, 3)), np.empty(n, dtype=np.bool_)
+        kern.mag_measure(b, bias, noise, 300e-9, 14.6e-9, 40e-6, drop, meas, valid)
+        ref.append(meas.tobytes() + valid.tobytes())
+        bias += (1e-9 * math.sqrt(1.0)) * g_bias.standard_normal((n, 3))
+    for extra in ({}, dict(bias_fixed_T=[0.0, -0.0, 0.0], scale_error=np.zeros((n, 3)), misalignment_rad=[0, 0, 0])):
+        m = _mag_cal(n, 34, **kw, **extra)
+        assert m.cal_matrix is None
+        got = []
+        for _ in range(steps):
+            meas, valid = m.measure(b)
+            got.append(meas.tobytes() + valid.tobytes())
+            m.advance(1.0)
+        assert got == ref
+        assert not all(v.endswith(b"\x01" * n) for v in ref)   # the case covers invalid samples too
+
+
+def test_magnetometer_calibration_errors_do_not_change_the_random_draws() -> None:
+    g_plain = np.random.default_rng(35).spawn(2)
+    g_cal = np.random.default_rng(35).spawn(2)
+    kw = dict(sigma_T=300e-9, lsb_T=14.6e-9, full_scale_T=400e-6, bias0_sigma_T=500e-9, bias_rw_T_rt_s=1e-9,
+              dropout_prob=0.1)
+    a = Magnetometer(2, rng_noise=g_plain[0], rng_bias=g_plain[1], **kw)  # type: ignore[arg-type]
+    c = Magnetometer(2, rng_noise=g_cal[0], rng_bias=g_cal[1], **kw,  # type: ignore[arg-type]
+                     bias_fixed_T=[1e-6, 1e-6, 1e-6], scale_error=[0.01, 0.02, -0.01],
+                     misalignment_rad=[0.01, 0.0, -0.02])
+    b = _field(2, 36)
+    for _ in range(20):
+        _, va = a.measure(b)
+        _, vc = c.measure(b)
+        np.testing.assert_array_equal(va, vc)              # same dropouts
+        a.advance(1.0)
+        c.advance(1.0)
+    for ga, gc in zip(g_plain, g_cal):
+        assert ga.bit_generator.state == gc.bit_generator.state
+    np.testing.assert_allclose(c.bias_T - a.bias_T, 1e-6, rtol=1e-9)   # the walk started from bias0 + fixed
+
+
+def test_magnetometer_rejects_bad_calibration_arguments() -> None:
+    with pytest.raises(ValueError, match="scale_error"):
+        _mag_cal(2, 37, scale_error=[-1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="misalignment_rad"):
+        _mag_cal(2, 37, misalignment_rad=[0.0, 0.0])
+    with pytest.raises(ValueError, match="bias_fixed_T"):
+        _mag_cal(2, 37, bias_fixed_T=[float("nan"), 0.0, 0.0])
