@@ -49,14 +49,29 @@ P_GG_ON = 22
 P_M_MAX = 23
 P_J = 24              # 9 entries, row-major
 P_JINV = 33           # 9 entries, row-major
-P_SIZE = 42
+P_DRAG_MODEL = 42     # DRAG_PAPER or DRAG_FACET
+P_CDA = 43            # 6 entries: Cd x area of the faces +x, -x, +y, -y, +z, -z (facet model), m^2
+P_HALF = 49           # 3 entries: half edge lengths of the box, body x, y, z, m
+P_COM = 52            # 3 entries: centre of mass minus geometric centre, body axes, m
+P_AERO_TQ = 55        # 1: aerodynamic torque about the centre of mass in the attitude dynamics
+P_RES_DIP = 56        # 3 entries: residual (permanent) magnetic dipole of the body, A m^2
+P_SIZE = 59
 
 FIELD_DIPOLE = 0.0
 FIELD_SH = 1.0
+DRAG_PAPER = 0.0
+DRAG_FACET = 1.0
 ATM_HELD = 0.0
 ATM_EXP = 1.0
 
 N_STATE = 13
+
+# columns of observe()'s env output
+ENV_RHO = 0
+ENV_AIRSPEED = 1
+ENV_CDA = 2
+ENV_TQ = 3            # 3 entries
+ENV_SIZE = 6
 
 # status codes returned by the kernels
 OK = 0
@@ -149,24 +164,65 @@ def airflow(rx, ry, rz, vx, vy, vz, P):
 
 
 @njit(cache=True)
-def drag_accel(rx, ry, rz, vx, vy, vz, zbx, zby, zbz, rho_row, P):
-    """Paper (1) for one satellite: a = -1/2 Ca rho |v_rel| v_rel (S0 + dS sin(alpha)) / m.
+def aero(rx, ry, rz, vx, vy, vz, a00, a01, a02, a10, a11, a12, a20, a21, a22, rho_row, P):
+    """Aerodynamic acceleration (ECI) and torque about the centre of mass (body axes) of one satellite.
 
-    Returns (ax, ay, az, sin_alpha, cos_alpha_abs). z_b = body z axis in ECI.
+    a00..a22 = A_body_eci. The force is along the airflow u (velocity relative to the
+    atmosphere): a = -1/2 rho |u| u CdA / m, with the drag area CdA of the model:
+    - DRAG_PAPER, (1): Ca (S0 + dS sin alpha), applied at the geometric centre;
+    - DRAG_FACET: a convex box of six flat plates (no shadowing), each lit plate i
+      (outward normal n_i . u > 0) adds Cd_i A_i cos(incidence) and pushes at its centroid
+      c_i (as Basilisk's facet drag does). Torque = sum (c_i - com) x F_i.
+    Returns (ax, ay, az, tx, ty, tz, sin alpha, cos alpha, CdA), alpha = angle between u and body z.
     """
     ux, uy, uz = airflow(rx, ry, rz, vx, vy, vz, P)
     spd = math.sqrt(ux * ux + uy * uy + uz * uz)
-    ca = abs(zbx * ux + zby * uy + zbz * uz) / spd
-    if ca > 1.0:
-        ca = 1.0
-    sa = math.sqrt(1.0 - ca * ca)
-    area = P[P_S0]
-    if P[P_DIFF_DRAG] != 0.0:
-        area += P[P_DS] * sa
     r = math.sqrt(rx * rx + ry * ry + rz * rz)
     rho = density(r, rho_row, P)
-    k = -0.5 * P[P_CA] * rho * area * spd / P[P_MASS]
-    return k * ux, k * uy, k * uz, sa, ca
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    if P[P_DRAG_MODEL] == DRAG_FACET:
+        bx = (a00 * ux + a01 * uy + a02 * uz) / spd
+        by = (a10 * ux + a11 * uy + a12 * uz) / spd
+        bz = (a20 * ux + a21 * uy + a22 * uz) / spd
+        cx = P[P_CDA] if bx > 0.0 else P[P_CDA + 1]
+        cy = P[P_CDA + 2] if by > 0.0 else P[P_CDA + 3]
+        cz = P[P_CDA + 4] if bz > 0.0 else P[P_CDA + 5]
+        cda = cx * abs(bx) + cy * abs(by) + cz * abs(bz)
+        ca = min(abs(bz), 1.0)
+        sa = math.sqrt(1.0 - ca * ca)
+        if P[P_AERO_TQ] != 0.0:
+            # sum_i w_i c_i with w_i = Cd_i A_i |b_i| and c_i = sign(b_i) half_i e_i
+            wx = cx * bx * P[P_HALF] - cda * P[P_COM]
+            wy = cy * by * P[P_HALF + 1] - cda * P[P_COM + 1]
+            wz = cz * bz * P[P_HALF + 2] - cda * P[P_COM + 2]
+            q = -0.5 * rho * spd * spd
+            tx = q * (wy * bz - wz * by)
+            ty = q * (wz * bx - wx * bz)
+            tz = q * (wx * by - wy * bx)
+    else:
+        ca = abs(a20 * ux + a21 * uy + a22 * uz) / spd
+        if ca > 1.0:
+            ca = 1.0
+        sa = math.sqrt(1.0 - ca * ca)
+        area = P[P_S0]
+        if P[P_DIFF_DRAG] != 0.0:
+            area += P[P_DS] * sa
+        cda = P[P_CA] * area
+        if P[P_AERO_TQ] != 0.0:
+            # force at the geometric centre: torque = (0 - com) x F = q CdA com x b
+            bx = (a00 * ux + a01 * uy + a02 * uz) / spd
+            by = (a10 * ux + a11 * uy + a12 * uz) / spd
+            bz = (a20 * ux + a21 * uy + a22 * uz) / spd
+            q = 0.5 * rho * spd * spd * cda
+            tx = q * (P[P_COM + 1] * bz - P[P_COM + 2] * by)
+            ty = q * (P[P_COM + 2] * bx - P[P_COM] * bz)
+            tz = q * (P[P_COM] * by - P[P_COM + 1] * bx)
+        k = -0.5 * P[P_CA] * rho * area * spd / P[P_MASS]
+        return k * ux, k * uy, k * uz, tx, ty, tz, sa, ca, cda
+    k = -0.5 * rho * cda * spd / P[P_MASS]
+    return k * ux, k * uy, k * uz, tx, ty, tz, sa, ca, cda
 
 
 @njit(cache=True)
@@ -282,8 +338,12 @@ def deriv(cth, sth, x, m, tau, rho_row, P, G, H, d):
     wz = x[12]
     a00, a01, a02, a10, a11, a12, a20, a21, a22 = quat_dcm(qx, qy, qz, qw)
     ax, ay, az = gravity_accel(rx, ry, rz, P)
+    atx = 0.0
+    aty = 0.0
+    atz = 0.0
     if P[P_DRAG_ON] != 0.0:
-        dax, day, daz, _, _ = drag_accel(rx, ry, rz, vx, vy, vz, a20, a21, a22, rho_row, P)
+        dax, day, daz, atx, aty, atz, _, _, _ = aero(rx, ry, rz, vx, vy, vz, a00, a01, a02, a10, a11, a12,
+                                                    a20, a21, a22, rho_row, P)
         ax += dax
         ay += day
         az += daz
@@ -301,6 +361,10 @@ def deriv(cth, sth, x, m, tau, rho_row, P, G, H, d):
     tx = m[1] * bbz - m[2] * bby + tau[0]
     ty = m[2] * bbx - m[0] * bbz + tau[1]
     tz = m[0] * bby - m[1] * bbx + tau[2]
+    if P[P_AERO_TQ] != 0.0:
+        tx += atx
+        ty += aty
+        tz += atz
     J = P[P_J:P_J + 9]
     if P[P_GG_ON] != 0.0:
         r2 = rx * rx + ry * ry + rz * rz
@@ -363,8 +427,9 @@ def _rk4_row(cs, h, x, m, tau, rho_row, P, G, H, k1, k2, k3, k4, xt):
 def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
     """Advance every row of X in place by dt_off (torquers off) then dt_on (M held).
 
-    M_cmd is saturated per axis to +-P[P_M_MAX] into M_applied. Each segment is
-    split into equal RK4 steps no longer than max_step. Returns a status code.
+    M_cmd is saturated per axis to +-P[P_M_MAX] into M_applied. The body's residual
+    dipole P[P_RES_DIP] acts in both segments (it is permanent, not a torquer). Each
+    segment is split into equal RK4 steps no longer than max_step. Returns a status code.
     """
     n = X.shape[0]
     mmax = P[P_M_MAX]
@@ -379,7 +444,11 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
     k3 = np.empty(N_STATE)
     k4 = np.empty(N_STATE)
     xt = np.empty(N_STATE)
-    zero = np.zeros(3)
+    res = P[P_RES_DIP:P_RES_DIP + 3]
+    m_off = np.empty(3)
+    m_on = np.empty(3)
+    for j in range(3):
+        m_off[j] = 0.0 + res[j]
     cs = np.empty(6)
     tt = t
     for seg in range(2):
@@ -393,7 +462,12 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
         for k in range(nsub):
             _stage_angles(tt + k * h, h, P, cs)
             for i in range(n):
-                mi = zero if seg == 0 else M_applied[i]
+                if seg == 0:
+                    mi = m_off
+                else:
+                    for j in range(3):
+                        m_on[j] = M_applied[i, j] + res[j]
+                    mi = m_on
                 _rk4_row(cs, h, X[i], mi, TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
         tt += dur
     for i in range(n):
@@ -469,8 +543,11 @@ def orbital_frame(rx, ry, rz, vx, vy, vz):
 
 
 @njit(cache=True)
-def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel_pos, rel_vel, c1):
+def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel_pos, rel_vel, c1, env):
     """Truth quantities of every row; relative state of rows 1.. with respect to row 0.
+
+    env (n, ENV_SIZE): density, airspeed |u|, drag area CdA and the aerodynamic torque
+    (body axes) of each row (zero when P_AERO_TQ is off).
 
     q_bo: q_body_orb (A_body_orb = A_body_eci A_orb_eci^T); rate_bo: Omega = omega -
     A_body_orb omega_orb, with the orbital frame's own rate omega_orb = (0, h/r^2,
@@ -491,7 +568,15 @@ def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel
         for j, v in enumerate((xx, xy, xz, yx, yy, yz, zx, zy, zz)):
             frames[i, j] = v
         ax, ay, az = gravity_accel(rx, ry, rz, P)
-        dax, day, daz, sa, ca = drag_accel(rx, ry, rz, vx, vy, vz, a20, a21, a22, RHO[i], P)
+        dax, day, daz, atx, aty, atz, sa, ca, cda = aero(rx, ry, rz, vx, vy, vz, a00, a01, a02, a10, a11, a12,
+                                                         a20, a21, a22, RHO[i], P)
+        ux, uy, uz = airflow(rx, ry, rz, vx, vy, vz, P)
+        env[i, ENV_RHO] = density(r, RHO[i], P)
+        env[i, ENV_AIRSPEED] = math.sqrt(ux * ux + uy * uy + uz * uz)
+        env[i, ENV_CDA] = cda
+        env[i, ENV_TQ] = atx
+        env[i, ENV_TQ + 1] = aty
+        env[i, ENV_TQ + 2] = atz
         if P[P_DRAG_ON] == 0.0:
             dax = 0.0
             day = 0.0

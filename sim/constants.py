@@ -33,6 +33,10 @@ PAPER_MAG_SIGMA_T: float = 300e-9
 PAPER_RATE0_RAD_S: float = math.radians(1.0)
 PAPER_DENSITY_KG_M3: float = 1e-11
 
+# A 3U CubeSat as a box (CubeSat Design Specification: 100 x 100 x 340.5 mm), body z = long axis.
+# Its end face is the paper's S0; its side face (0.034 m^2) is larger than the paper's S_max = 0.03 m^2.
+CUBESAT_3U_BOX_M: tuple[float, float, float] = (0.10, 0.10, 0.34)
+
 # Disturbance torque cases of the paper (section "Angular Motion Equations").
 DIST_GAUSSIAN_SIGMA_NM: float = 5e-7
 DIST_CONST_SMALL_NM: float = 1e-7

@@ -12,14 +12,17 @@ All fields in tesla.
   g = (g11, h11, g10) in ECEF, a = 6371.2 km. (This is the paper's
   B = mu_e/r^5 (k r^2 - 3 (k.r) r) with k = -g/|g|, mu_e = a^3 |g|.)
 - IGRF: Gauss coefficients of ppigrf's IGRF-14 file, linearly interpolated to the
-  scenario epoch and frozen over the run (secular variation < 0.3 nT/day), evaluated
-  by the compiled spherical-harmonic synthesis in sim/_kernels.py; ppigrf's own
-  evaluator (igrf_gc) is the reference it is tested against.
+  scenario epoch and advanced with their secular variation during the run (the plant
+  refreshes them every minute; the field changes by < 0.5 nT per day at 340 km),
+  evaluated by the compiled spherical-harmonic synthesis in sim/_kernels.py; ppigrf's
+  own evaluator (igrf_gc) is the reference it is tested against.
 """
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -110,6 +113,21 @@ def gmst_rad(epoch_utc: str | _dt.datetime) -> float:
     return float(np.radians((280.46061837 + 360.98564736629 * days) % 360.0))
 
 
+def sun_direction_eci(epoch_utc: str | _dt.datetime, t_s: ArrayLike = 0.0) -> Array:
+    """Unit vector to the Sun in ECI (mean equator and equinox of date), low-precision solar
+    coordinates of the Astronomical Almanac (~0.01 deg over 1950-2050); t_s seconds after epoch.
+
+    Used to check that the atmosphere's day/night side lines up with the inertial frame
+    (NRLMSIS places its bulge by local solar time from the date and the ECEF longitude)."""
+    d = parse_epoch(epoch_utc) if isinstance(epoch_utc, str) else epoch_utc
+    n = (d - _dt.datetime(2000, 1, 1, 12, 0, 0)).total_seconds() / 86400.0 + np.asarray(t_s, float) / 86400.0
+    L = np.radians(280.460 + 0.9856474 * n)
+    g = np.radians(357.528 + 0.9856003 * n)
+    lam = L + np.radians(1.915) * np.sin(g) + np.radians(0.020) * np.sin(2.0 * g)
+    eps = np.radians(23.439 - 4.0e-7 * n)
+    return np.stack([np.cos(lam), np.cos(eps) * np.sin(lam), np.sin(eps) * np.sin(lam)], axis=-1)
+
+
 @dataclass(frozen=True)
 class IgrfCoefficients:
     """Schmidt semi-normalised Gauss coefficients g[n, m], h[n, m] in T at one date."""
@@ -137,27 +155,65 @@ def schmidt_factors(nmax: int) -> Array:
     return S
 
 
-def igrf_coefficients(epoch_utc: str | _dt.datetime, degree: int = 13) -> IgrfCoefficients:
-    """IGRF-14 (ppigrf's coefficient file) linearly interpolated to the date, truncated to degree."""
+@functools.lru_cache(maxsize=1)
+def _igrf_table() -> tuple[list[_dt.datetime], Any, Any]:
+    """ppigrf's IGRF-14 coefficient file, read once per process (pandas takes ~8 ms); read-only."""
     import ppigrf  # local import: only the IGRF option and the tests need it
 
-    if not 1 <= degree <= 13:
-        raise ValueError(f"igrf_degree: must be 1..13, got {degree}")
-    date = parse_epoch(epoch_utc) if isinstance(epoch_utc, str) else epoch_utc
     g_df, h_df = ppigrf.ppigrf.read_shc(ppigrf.ppigrf.shc_fn)
     times = [t.to_pydatetime() if hasattr(t, "to_pydatetime") else t for t in g_df.index]
+    return times, g_df, h_df
+
+
+def _igrf_bracket(date: _dt.datetime, times: list[_dt.datetime]) -> tuple[int, float]:
+    """Index j of the 5-year interval [times[j], times[j+1]] holding date and the fraction into it."""
     if not times[0] <= date <= times[-1]:
         raise ValueError(f"epoch_utc: {date.isoformat()} outside the IGRF file ({times[0].date()} .. {times[-1].date()})")
     j = max(i for i in range(len(times)) if times[i] <= date)
     j = min(j, len(times) - 2)
-    f = (date - times[j]).total_seconds() / (times[j + 1] - times[j]).total_seconds()
+    return j, (date - times[j]).total_seconds() / (times[j + 1] - times[j]).total_seconds()
+
+
+def _igrf_arrays(g_df: Any, h_df: Any, degree: int, weights: dict[int, float]) -> tuple[Array, Array]:
     g = np.zeros((degree + 1, degree + 1))
     h = np.zeros((degree + 1, degree + 1))
     for (n, m) in g_df.columns:
         if n <= degree:
-            g[n, m] = (1 - f) * g_df[(n, m)].iloc[j] + f * g_df[(n, m)].iloc[j + 1]
-            h[n, m] = (1 - f) * h_df[(n, m)].iloc[j] + f * h_df[(n, m)].iloc[j + 1]
-    return IgrfCoefficients(g * 1e-9, h * 1e-9, date)
+            g[n, m] = sum(w * g_df[(n, m)].iloc[row] for row, w in weights.items())
+            h[n, m] = sum(w * h_df[(n, m)].iloc[row] for row, w in weights.items())
+    return g * 1e-9, h * 1e-9
+
+
+def igrf_epoch_check(date: _dt.datetime) -> None:
+    """ValueError naming epoch_utc when the IGRF-14 file does not cover the date."""
+    _igrf_bracket(date, _igrf_table()[0])
+
+
+def igrf_coefficients(epoch_utc: str | _dt.datetime, degree: int = 13) -> IgrfCoefficients:
+    """IGRF-14 (ppigrf's coefficient file) linearly interpolated to the date, truncated to degree."""
+    if not 1 <= degree <= 13:
+        raise ValueError(f"igrf_degree: must be 1..13, got {degree}")
+    date = parse_epoch(epoch_utc) if isinstance(epoch_utc, str) else epoch_utc
+    times, g_df, h_df = _igrf_table()
+    j, f = _igrf_bracket(date, times)
+    g, h = _igrf_arrays(g_df, h_df, degree, {j: 1.0 - f, j + 1: f})
+    return IgrfCoefficients(g, h, date)
+
+
+def igrf_secular_variation(epoch_utc: str | _dt.datetime, degree: int = 13) -> IgrfCoefficients:
+    """dg/dt, dh/dt (T/s) at the date: the slope of the IGRF-14 5-year interval that holds it.
+
+    IGRF is linear in time within each 5-year interval (the last one, 2025-2030, is the
+    predicted secular variation), so coefficients(epoch) + SV * t equals coefficients(epoch + t)
+    exactly while epoch + t stays in the same interval."""
+    if not 1 <= degree <= 13:
+        raise ValueError(f"igrf_degree: must be 1..13, got {degree}")
+    date = parse_epoch(epoch_utc) if isinstance(epoch_utc, str) else epoch_utc
+    times, g_df, h_df = _igrf_table()
+    j, _ = _igrf_bracket(date, times)
+    span = (times[j + 1] - times[j]).total_seconds()
+    g, h = _igrf_arrays(g_df, h_df, degree, {j: -1.0 / span, j + 1: 1.0 / span})
+    return IgrfCoefficients(g, h, date)
 
 
 def igrf_ecef(r_ecef_m: ArrayLike, coeffs: IgrfCoefficients) -> Array:

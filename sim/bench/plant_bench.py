@@ -17,8 +17,16 @@ CASES = {
     "paper disturbance const_gaussian": {"disturbance": "const_gaussian"},
     "J2 + exponential atmosphere": {"j2": True, "atmosphere": "exponential"},
     "IGRF degree 13": {"field_model": "igrf"},
-    "NRLMSIS (10 s update)": {"atmosphere": "nrlmsis"},
+    "NRLMSIS (10 s interpolation)": {"atmosphere": "nrlmsis"},
     "actuation_fraction 0.8 (two segments)": {"actuation_fraction": 0.8},
+    "facet box + aerodynamic torque": {"drag_model": "facet", "com_offset_m": (0.0, 0.0, 0.01)},
+    "GNSS + relative-navigation errors": {"gnss_sigma_m": 5.0, "gnss_sigma_m_s": 0.05, "gnss_corr_s": 300.0,
+                                          "rel_sigma_m": 0.1, "rel_sigma_m_s": 1e-3},
+    "real.toml plant (all of the above but GNSS)": {
+        "drag_model": "facet", "com_offset_m": (0.0, 0.0, 0.01), "residual_dipole_Am2": (0.0, 0.0, 5e-3),
+        "field_model": "igrf", "atmosphere": "nrlmsis", "msis_f107_sfu": 120.0, "msis_f107a_sfu": 120.0,
+        "corotating_atmosphere": True, "j2": True, "epoch_utc": "2027-06-01T00:00:00",
+        "mag_bias_T": (1e-6, 1e-6, 1e-6)},
 }
 
 

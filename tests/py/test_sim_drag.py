@@ -114,21 +114,25 @@ def test_nrlmsis_density_offline_with_explicit_indices() -> None:
     assert np.all(high / low > 3.0)
 
 
-def test_plant_with_nrlmsis_holds_density_between_updates() -> None:
+def test_plant_with_nrlmsis_interpolates_between_evaluations() -> None:
+    """Every msis_update_s the model is evaluated at the satellites and at their predicted positions
+    at the interval's end; each step holds the straight line's value at its mid-point, and the drag
+    uses it."""
     cfg = PlantConfig(atmosphere="nrlmsis", msis_update_s=10.0, gravity_gradient=False)
     plant = FormationPlant(cfg, np.random.default_rng(1))
-    ref = atmosphere.Msis(cfg.epoch_utc, cfg.earth_rot_angle0_rad, 150.0, 150.0, 15.0)
+    ref = atmosphere.Msis(cfg.epoch_utc, cfg.theta0_rad, 150.0, 150.0, 15.0)
     zero = np.zeros((2, 3))
-    np.testing.assert_allclose(plant._rho, ref.density(plant.r_eci_m, 0.0), rtol=1e-6)   # sampled at t = 0
-    rho0 = plant._rho.copy()
-    for _ in range(10):
+    np.testing.assert_allclose(plant.truth().density_kg_m3, ref.density(plant.r_eci_m, 0.0), rtol=1e-12)
+    r0, v0 = plant.r_eci_m, plant.v_eci_m_s
+    rho_end = ref.density(atmosphere.predict_position(r0, v0, 10.0), 10.0)
+    rho_start = ref.density(r0, 0.0)
+    for k in range(10):
         plant.step(zero, 1.0)
-    np.testing.assert_array_equal(plant._rho, rho0)       # held for 10 s
-    r10 = plant.r_eci_m
-    plant.step(zero, 1.0)
-    np.testing.assert_allclose(plant._rho, ref.density(r10, 10.0), rtol=1e-6)
+        np.testing.assert_allclose(plant._rho, rho_start + (k + 0.5) / 10.0 * (rho_end - rho_start), rtol=1e-12)
+    plant.step(zero, 1.0)                                  # a new interval from the true position at 10 s
     tr = plant.truth()
+    assert np.all(np.abs(tr.density_kg_m3 / ref.density(plant.r_eci_m, plant.t_s) - 1.0) < 1e-3)
     V = np.linalg.norm(plant.v_eci_m_s, axis=1)
-    np.testing.assert_allclose(tr.drag_accel_m_s2, drag.drag_force(tr.alpha_rad, plant._rho, V) / 3.0,
+    np.testing.assert_allclose(tr.drag_accel_m_s2, drag.drag_force(tr.alpha_rad, tr.density_kg_m3, V) / 3.0,
                                rtol=1e-5)
     assert field.parse_epoch(cfg.epoch_utc).year == 2025
