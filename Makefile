@@ -17,6 +17,7 @@ TEST_TARGETS :=
 help:
 	@echo "make sil      run the paper scenario (12 h, magnetometer-only EKF) in-process, results in out/paper/"
 	@echo "make sil-truth the same with the true attitude, results in out/paper-truth/"
+	@echo "make sil-real the same pair in the real environment (real.toml, 24 h), results in out/real/"
 	@echo "make test     install what is missing, build, run every C and Python test"
 	@echo "make cross    cross-compile the flight library and image for Cortex-M4F"
 	@echo "make timing   instruction counts, stack and memory on the target -> build/timing.json"

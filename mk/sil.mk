@@ -3,6 +3,7 @@
 #   make sil        setup + build + paper.toml for 12 simulated hours, in-process -> out/paper/
 #                   (attitude from the onboard magnetometer-only EKF, as in the paper)
 #   make sil-truth  the same with the true attitude (star-tracker frames), for comparison -> out/paper-truth/
+#   make sil-real   the same pair in the real environment (sil/scenarios/real.toml, 24 h) -> out/real/
 #   make sil-vcan   the same over real SocketCAN vcan0 (inside the qemu VM of scripts/vm when
 #                   this kernel has no vcan), SIL_VCAN_HOURS simulated hours -> out/paper-vcan/
 #   make sil-mc     Monte Carlo over launch-error seeds (SIL_MC_RUNS runs) -> out/paper-mc/
@@ -10,6 +11,8 @@
 SIL_SCENARIO   ?= sil/scenarios/paper.toml
 SIL_OUT        ?= out/paper
 SIL_TRUTH_OUT  ?= out/paper-truth
+SIL_REAL_SCENARIO ?= sil/scenarios/real.toml
+SIL_REAL_OUT   ?= out/real
 SIL_ARGS       ?=
 SIL_VCAN_OUT   ?= out/paper-vcan
 SIL_VCAN_HOURS ?= 12
@@ -29,7 +32,7 @@ SIL_VM_TIMEOUT ?= 1800
 # program (vcan); their rules and names live in mk/can.mk.
 SIL_DEPS := $(CAN_INPROC) $(CAN_NODE)
 
-.PHONY: sil sil-truth sil-vcan sil-mc test-sil
+.PHONY: sil sil-truth sil-real sil-vcan sil-mc test-sil
 sil: setup $(SIL_DEPS)
 	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_OUT) --transport inproc $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_OUT))/fig*.png   summary: $(abspath $(SIL_OUT))/summary.json"
@@ -37,6 +40,10 @@ sil: setup $(SIL_DEPS)
 sil-truth: setup $(SIL_DEPS)
 	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_TRUTH_OUT) --transport inproc --attitude-source truth $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_TRUTH_OUT))/fig*.png   summary: $(abspath $(SIL_TRUTH_OUT))/summary.json"
+
+sil-real: setup $(SIL_DEPS)
+	$(PY) -m sil run $(SIL_REAL_SCENARIO) --out $(SIL_REAL_OUT) --transport inproc $(SIL_ARGS)
+	@echo "figures: $(abspath $(SIL_REAL_OUT))/fig*.png   summary: $(abspath $(SIL_REAL_OUT))/summary.json"
 
 sil-vcan: setup $(SIL_DEPS)
 	@mkdir -p $(SIL_VM_SHARE)

@@ -2,10 +2,11 @@
 
 fig4_free_motion.png      free relative motion in Oxz (same launch, no control)    paper Fig. 4
 fig5_controlled_xz.png    controlled relative motion in Oxz                         paper Fig. 5
-fig6_c1.png               drift constant C1 over time                               paper Fig. 6
+fig6_c1.png               drift constant C1 over time (linear, curvilinear, true)   paper Fig. 6
 fig7_alpha.png            required and actual angle to the airflow, both sats       paper Fig. 7
 fig8_dipole_sat2.png      dipole moment of satellite 2                              paper Fig. 8
 fig_att_est_error.png     per-axis attitude-estimation error with 3-sigma (EKF runs only)
+fig_environment.png       true density at each satellite and the differential acceleration available
 """
 from __future__ import annotations
 
@@ -23,6 +24,11 @@ from sil import results as R  # noqa: E402
 FIGURES = ("fig4_free_motion.png", "fig5_controlled_xz.png", "fig6_c1.png", "fig7_alpha.png",
            "fig8_dipole_sat2.png")
 EKF_FIGURE = "fig_att_est_error.png"
+ENV_FIGURE = "fig_environment.png"
+
+
+def _has(ts: dict[str, np.ndarray], name: str) -> bool:
+    return name in ts and bool(np.any(np.isfinite(ts[name])))
 
 
 def _save(fig: Any, path: Path) -> Path:
@@ -70,7 +76,10 @@ def draw_all(out_dir: Path) -> list[Path]:
     written.append(_save(fig, out_dir / FIGURES[1]))
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t_h, ts["C1_m"], lw=1.0, label="C1 (truth)")
+    ax.plot(t_h, ts["C1_m"], lw=1.0, label="C1 linear (truth, the paper's)")
+    if _has(ts, "C1_true_m"):
+        ax.plot(t_h, ts["C1_true_m"], lw=1.0, label="C1 true: -drift/(6 pi), mean elements")
+        ax.plot(t_h, ts["C1_curv_m"], lw=0.6, ls=":", label="C1 curvilinear")
     for s in (1, 2):
         if np.any(np.isfinite(ts[f"C1_fsw{s}_m"])):
             ax.plot(t_h, ts[f"C1_fsw{s}_m"], lw=0.6, alpha=0.6, label=f"C1 onboard, sat {s}")
@@ -80,6 +89,9 @@ def draw_all(out_dir: Path) -> list[Path]:
     conv = summary.get("converged_h")
     if conv is not None:
         ax.axvline(conv, color="g", ls="--", lw=0.8, label=f"converged {conv:.2f} h")
+    bound = summary.get("bound_h")
+    if bound is not None:
+        ax.axvline(bound, color="k", ls=":", lw=0.8, label=f"physical bound {bound:.2f} h")
     ax.set_xlabel("t [h]")
     ax.set_ylabel("C1 [m]")
     ax.grid(True, alpha=0.3)
@@ -114,6 +126,22 @@ def draw_all(out_dir: Path) -> list[Path]:
     ax.set_title(_title(summary, "Magnetorquer dipole, satellite 2"), fontsize=9)
     fig.tight_layout()
     written.append(_save(fig, out_dir / FIGURES[4]))
+
+    if _has(ts, "rho1_kg_m3"):
+        fig, axs = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+        for s in (1, 2):
+            axs[0].plot(t_h, ts[f"rho{s}_kg_m3"], lw=0.6, label=f"satellite {s}")
+        axs[0].set_ylabel("density [kg/m^3]")
+        axs[0].legend(fontsize=8)
+        axs[0].set_title(str(summary.get("environment", {}).get("density", "")), fontsize=8)
+        axs[1].plot(t_h, ts["u_avail_m_s2"] * 1e6, lw=0.6)
+        axs[1].set_ylabel("u available [um/s^2]")
+        axs[1].set_xlabel("t [h]")
+        for ax in axs:
+            ax.grid(True, alpha=0.3)
+        fig.suptitle(_title(summary, "True density and differential acceleration available"), fontsize=9)
+        fig.tight_layout()
+        written.append(_save(fig, out_dir / ENV_FIGURE))
 
     if summary.get("attitude_source") == "ekf" or np.any(ts["ekf_status1"][np.isfinite(ts["ekf_status1"])] > 0):
         fig, axs = plt.subplots(3, 2, figsize=(10, 7), sharex=True)

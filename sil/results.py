@@ -29,12 +29,38 @@ _PER_SAT = (
     "w{i}_x_rad_s", "w{i}_y_rad_s", "w{i}_z_rad_s",   # truth Omega (relative to orbital frame)
     "w{i}_est_x_rad_s", "w{i}_est_y_rad_s", "w{i}_est_z_rad_s",   # Omega in use on board
 )
+# Truth of the environment and the true drift (appended after the columns above, so a reader of
+# the older columns is unaffected): ECI states, density, the differential acceleration available,
+# the curvilinear relative state's along-track arc and C1, and the J2-consistent mean-element drift.
+_TRUTH = (
+    "r1_eci_x_m", "r1_eci_y_m", "r1_eci_z_m", "v1_eci_x_m_s", "v1_eci_y_m_s", "v1_eci_z_m_s",
+    "r2_eci_x_m", "r2_eci_y_m", "r2_eci_z_m", "v2_eci_x_m_s", "v2_eci_y_m_s", "v2_eci_z_m_s",
+    "rho1_kg_m3", "rho2_kg_m3", "u_avail_m_s2",
+    "x_curv_m", "C1_curv_m", "drift_m_orbit", "C1_true_m",
+)
 COLUMNS: tuple[str, ...] = (
     "t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "C1_m",
     "alpha1_req_deg", "alpha1_deg", "alpha2_req_deg", "alpha2_deg",
     "m2x_Am2", "m2y_Am2", "m2z_Am2", "m1x_Am2", "m1y_Am2", "m1z_Am2",
-) + tuple(c.format(i=i) for i in (1, 2) for c in _PER_SAT)
+) + tuple(c.format(i=i) for i in (1, 2) for c in _PER_SAT) + _TRUTH
 COL: dict[str, int] = {c: j for j, c in enumerate(COLUMNS)}
+
+DRIFT_WINDOW_ORBITS = 3       # drift.final_m_per_orbit: measured over the last 3 orbits of the record
+METRICS_DEFINITION = {
+    "converged_h": "first time after which |C1_true| < C1_tol_m for the rest of the record, C1_true = -drift / "
+                   "(6 pi) with drift the secular along-track drift per orbit of sat 2 relative to sat 1 from "
+                   "mean orbital elements (first-order J2 short-period terms removed when J2 is on; "
+                   "sim/drift.py): |C1_true| < 1 m is a drift below 6 pi = 18.85 m per orbit",
+    "converged_h_C1_linear": "the same on the paper's linear C1 = x'/w + 2 z in straight-line coordinates "
+                             "(C1_m column; blind to the orbit's curvature, ~x^2/r, and inconsistent under J2)",
+    "drift.final_m_per_orbit": "secular along-track drift measured from the curvilinear along-track position "
+                               "over the last 3 orbits (least-squares drift + orbital harmonics, "
+                               "sim.drift.measured_secular_drift)",
+    "bound_h": "physical minimum time to bring |C1_true| from its initial value to C1_tol_m with the full "
+               "differential authority u_avail (both satellites at their extreme drag areas, true density and "
+               "airspeed along the run): first t with integral_0^t u_avail dt / w >= |C1_true(0)| - C1_tol_m "
+               "(dC1/dt = u / w); null if the run is too short",
+}
 
 FREE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "C1_m")
 
@@ -256,10 +282,84 @@ def bounded_metrics(ts: Mapping[str, np.ndarray], orbit_s: float) -> dict[str, f
             "max_range_m": float(np.nanmax(np.sqrt(ts["x_m"] ** 2 + ts["y_m"] ** 2 + ts["z_m"] ** 2)))}
 
 
+def bound_time(t: np.ndarray, u_avail: np.ndarray, c1_0_m: float, c1_tol_m: float,
+               omega_rad_s: float) -> float | None:
+    """Earliest time at which full differential authority could have brought |C1| from |c1_0| to c1_tol.
+
+    dC1/dt = u / w (HCW), so with u = u_avail(t) the change available by t is the integral of
+    u_avail / w (trapezoid over the record). 0 if already within tolerance, None if never in the record."""
+    need = abs(c1_0_m) - c1_tol_m
+    if not math.isfinite(need):
+        return None
+    if need <= 0.0:
+        return 0.0
+    t = np.asarray(t, float)
+    u = np.asarray(u_avail, float)
+    ok = np.isfinite(t) & np.isfinite(u)
+    t, u = t[ok], u[ok]
+    if t.size < 2:
+        return None
+    gain = np.concatenate([[0.0], np.cumsum(0.5 * (u[1:] + u[:-1]) * np.diff(t))]) / omega_rad_s
+    hit = np.flatnonzero(gain >= need)
+    if hit.size == 0:
+        return None
+    j = int(hit[0])
+    # linear interpolation inside the interval that crosses the need
+    f = (need - gain[j - 1]) / (gain[j] - gain[j - 1])
+    return float(t[j - 1] + f * (t[j] - t[j - 1]))
+
+
+def _finite_first(x: np.ndarray) -> float | None:
+    idx = np.flatnonzero(np.isfinite(x))
+    return float(x[idx[0]]) if idx.size else None
+
+
+def _finite_last(x: np.ndarray) -> float | None:
+    idx = np.flatnonzero(np.isfinite(x))
+    return float(x[idx[-1]]) if idx.size else None
+
+
+def drift_metrics(ts: Mapping[str, np.ndarray], orbit_s: float, c1_tol_m: float) -> dict[str, Any]:
+    """drift block, bound_h, converged_h (on the true drift) from the truth columns; empty without them."""
+    from sim import drift as D  # noqa: PLC0415
+    t = ts["t_s"]
+    if "C1_true_m" not in ts or not np.any(np.isfinite(ts["C1_true_m"])):
+        return {}
+    c1t = ts["C1_true_m"]
+    conv = converged_time(t, c1t, c1_tol_m)
+    out: dict[str, Any] = {"converged_h": None if conv is None else conv / 3600.0}
+    final = D.measured_secular_drift(t, ts["x_curv_m"], orbit_s, DRIFT_WINDOW_ORBITS)
+    out["drift"] = {
+        "initial_m_per_orbit": _finite_first(ts["drift_m_orbit"]),
+        "final_m_per_orbit": final if math.isfinite(final) else None,
+        "final_mean_element_m_per_orbit": _finite_last(ts["drift_m_orbit"]),
+        "tol_m_per_orbit": 6.0 * math.pi * c1_tol_m,
+        "window_orbits": DRIFT_WINDOW_ORBITS,
+    }
+    out["C1_true_m"] = {"initial": _finite_first(c1t), "final": _finite_last(c1t),
+                        "max_abs": float(np.nanmax(np.abs(c1t)))}
+    b = None
+    c0 = _finite_first(c1t)
+    if c0 is not None and "u_avail_m_s2" in ts:
+        b = bound_time(t, ts["u_avail_m_s2"], c0, c1_tol_m, 2.0 * math.pi / orbit_s)
+    out["bound_h"] = None if b is None else b / 3600.0
+    rho = np.concatenate([ts.get("rho1_kg_m3", np.array([])), ts.get("rho2_kg_m3", np.array([]))])
+    rho = rho[np.isfinite(rho)]
+    out["density_kg_m3"] = ({"min": float(rho.min()), "mean": float(rho.mean()), "max": float(rho.max())}
+                            if rho.size else None)
+    u = ts.get("u_avail_m_s2", np.array([]))
+    u = u[np.isfinite(u)]
+    out["u_avail_m_s2"] = {"min": float(u.min()), "mean": float(u.mean()), "max": float(u.max())} if u.size else None
+    return out
+
+
 def summarise(ts: Mapping[str, np.ndarray], meta: Mapping[str, Any], *, c1_tol_m: float,
               alpha_settle_s: float, att_est_tol_deg: float, formation_mode: int,
               ekf_converged_status: int | None, orbit_s: float) -> dict[str, Any]:
-    """summary.json content from a time-series record (dict of columns) and run metadata."""
+    """summary.json content from a time-series record (dict of columns) and run metadata.
+
+    converged_h is defined on the true drift when the record has it (METRICS_DEFINITION), else on
+    the linear C1 (records without truth states: the harness tests' stand-in plants)."""
     t = ts["t_s"]
     c1 = ts["C1_m"]
     conv = converged_time(t, c1, c1_tol_m)
@@ -268,7 +368,12 @@ def summarise(ts: Mapping[str, np.ndarray], meta: Mapping[str, Any], *, c1_tol_m
                        "final": float(c1[-1]) if t.size else None,
                        "max_abs": float(np.nanmax(np.abs(c1))) if t.size else None}
     summary["C1_tol_m"] = c1_tol_m
-    summary["converged_h"] = None if conv is None else conv / 3600.0
+    summary["converged_h_C1_linear"] = None if conv is None else conv / 3600.0
+    summary["converged_h"] = summary["converged_h_C1_linear"]
+    dm = drift_metrics(ts, orbit_s, c1_tol_m) if t.size else {}
+    summary.update(dm)
+    summary["metrics_definition"] = dict(METRICS_DEFINITION) if dm else {
+        "converged_h": "first time after which |C1_m| < C1_tol_m for the rest of the record (no truth states)"}
     alpha, form = {}, {}
     for i in (1, 2):
         alpha[f"sat{i}"], tf = alpha_error(ts, i, alpha_settle_s, formation_mode)

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from sil import results as R
+from sil import spacecraft
 from sil.scenario import Scenario
 
 FSW_MODE_DETUMBLE = 1        # FSW_MODE_DETUMBLE of fsw_mode_t (fsw/include/fsw_cycle.h; a test checks)
@@ -78,32 +79,6 @@ def default_transport_factory(kind: str, node_configs: list[dict[str, float]], l
     return open_transport(kind, node_configs, log_path)
 
 
-def derived_node_config(plant_cfg: Any) -> dict[str, float]:
-    """Node config values that must match the plant (the onboard models of the same spacecraft).
-
-    Each entry is taken from the PlantConfig attribute of that meaning when it exists."""
-    mapping = {
-        "m_max_Am2": ("m_max_Am2",),
-        "guid_rho_kg_m3": ("density_kg_m3",),
-        "guid_Ca": ("drag_coeff",),
-        "guid_dS_m2": ("area_delta_m2",),
-        "guid_mass_kg": ("mass_kg",),
-        "earth_rot_angle0_rad": ("earth_rot_angle0_rad",),
-    }
-    out: dict[str, float] = {}
-    for key, names in mapping.items():
-        for n in names:
-            v = getattr(plant_cfg, n, None)
-            if isinstance(v, (int, float)) and not isinstance(v, bool):
-                out[key] = float(v)
-                break
-    alt = getattr(plant_cfg, "altitude_m", None)
-    if isinstance(alt, (int, float)) and not isinstance(alt, bool):
-        from sim import constants  # noqa: PLC0415
-        out["guid_r_nominal_m"] = constants.R_EARTH_M + float(alt)   # |r| until the first GNSS fix
-    return out
-
-
 def _node_inputs_cls() -> Any:
     from sil.transport import NodeInputs  # noqa: PLC0415
     return NodeInputs
@@ -135,7 +110,7 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
     out_dir.mkdir(parents=True, exist_ok=True)
     kind = resolve_transport(transport)
     plant_cfg, plant = plant_factory(scn)
-    derived = derived_node_config(plant_cfg)
+    derived = spacecraft.onboard_config(plant_cfg, scn.model_error)
     node_cfgs = scn.node_configs(derived)
     NodeInputs = node_inputs_cls or _node_inputs_cls()
     if ekf_converged_status is None:
@@ -185,15 +160,17 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
                 gnss_new = k % gnss_every == 0
                 rel_new = k % rel_every == 0
                 mv = s.mag_valid
+                gv = getattr(s, "gnss_valid", None)          # None: the plant has no GNSS outages
+                rel_ok = rel_new and getattr(s, "rel_valid", True)
                 for i, inp in ((0, in1), (1, in2)):
                     inp.mag_body_T = s.mag_body_T[i]
                     inp.mag_new = mag_new and bool(mv[i])
                     inp.r_eci_m = s.r_eci_m[i]
                     inp.v_eci_m_s = s.v_eci_m_s[i]
-                    inp.gnss_new = gnss_new
+                    inp.gnss_new = gnss_new and (gv is None or bool(gv[i]))
                     inp.rel_pos_m = s.rel_pos_m
                     inp.rel_vel_m_s = s.rel_vel_m_s
-                    inp.rel_new = rel_new
+                    inp.rel_new = rel_ok
                     if truth_src:
                         inp.q_body_orb = s.q_body_orb[i]
                         inp.rate_body_orb_rad_s = s.rate_body_orb_rad_s[i]
@@ -251,13 +228,19 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
     sim_s = k * dt
 
     table = rec.table()
-    _derive_columns(table, C)
+    # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
+    _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
     R.write_csv(out_dir / "timeseries.csv", table, R.COLUMNS)
     if error is None and free_motion is not None:
         R.write_csv(out_dir / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
     log_info = _finish_log(log_path, stats, compress_log)
     ts = {c: table[:, j] for j, c in enumerate(R.COLUMNS)}
     meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_info)
+    rho = table[:, [C["rho1_kg_m3"], C["rho2_kg_m3"]]]
+    rho = rho[np.isfinite(rho)]
+    meta["environment"] = spacecraft.environment_record(plant_cfg)
+    meta["model_error"] = spacecraft.model_error_record(
+        plant_cfg, scn.model_error, (float(rho.min()), float(rho.max())) if rho.size else None)
     summary = R.summarise(ts, meta, c1_tol_m=scn.c1_tol_m, alpha_settle_s=scn.alpha_settle_s,
                           att_est_tol_deg=scn.att_est_tol_deg, formation_mode=FSW_MODE_FORMATION,
                           ekf_converged_status=ekf_converged_status, orbit_s=2 * math.pi / omega)
@@ -283,6 +266,16 @@ def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: An
     if dip is not None:
         row[C["m1x_Am2"]:C["m1x_Am2"] + 3] = dip[0]
         row[C["m2x_Am2"]:C["m2x_Am2"] + 3] = dip[1]
+    r = getattr(tru, "r_eci_m", None)            # absent: a stand-in plant of the harness tests
+    if r is not None:
+        v = tru.v_eci_m_s
+        row[C["r1_eci_x_m"]:C["r1_eci_x_m"] + 3] = r[0]
+        row[C["v1_eci_x_m_s"]:C["v1_eci_x_m_s"] + 3] = v[0]
+        row[C["r2_eci_x_m"]:C["r2_eci_x_m"] + 3] = r[1]
+        row[C["v2_eci_x_m_s"]:C["v2_eci_x_m_s"] + 3] = v[1]
+        row[C["rho1_kg_m3"]] = tru.density_kg_m3[0]
+        row[C["rho2_kg_m3"]] = tru.density_kg_m3[1]
+        row[C["u_avail_m_s2"]] = tru.u_avail_m_s2
     q, w = tru.q_body_orb, tru.rate_body_orb_rad_s
     for i in (0, 1):
         s = i + 1
@@ -305,10 +298,19 @@ def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: An
         row[C[f"w{s}_est_x_rad_s"]:C[f"w{s}_est_x_rad_s"] + 3] = o.rate_est_rad_s
 
 
-def _derive_columns(table: np.ndarray, C: dict[str, int]) -> None:
-    """Columns computed once over the whole record (vectorised): attitude errors."""
+def _derive_columns(table: np.ndarray, C: dict[str, int], j2: bool = False, orbit_s: float | None = None) -> None:
+    """Columns computed once over the whole record (vectorised): the true drift, attitude errors."""
     if table.shape[0] == 0:
         return
+    st = [table[:, C[c]:C[c] + 3] for c in ("r1_eci_x_m", "v1_eci_x_m_s", "r2_eci_x_m", "v2_eci_x_m_s")]
+    ok = np.all(np.isfinite(np.hstack(st)), axis=1)
+    if np.any(ok):
+        from sim import drift  # noqa: PLC0415
+        d = drift.drift_series(*(x[ok] for x in st), j2=j2, orbit_s=orbit_s)
+        table[ok, C["x_curv_m"]] = d.along_track_m
+        table[ok, C["C1_curv_m"]] = d.c1_curvilinear_m
+        table[ok, C["drift_m_orbit"]] = d.drift_m_per_orbit
+        table[ok, C["C1_true_m"]] = d.c1_equivalent_m
     for s in (1, 2):
         q = table[:, C[f"q{s}_x"]:C[f"q{s}_x"] + 4]
         qe = table[:, C[f"q{s}_est_x"]:C[f"q{s}_est_x"] + 4]

@@ -5,9 +5,12 @@ A scenario has five tables (see docs/sil.md for the full reference):
     [run]      name, seed, duration_h, control_period_s, attitude_source, ...
     [metrics]  C1_tol_m, alpha_settle_h, att_est_tol_deg
     [sensors]  sample periods of the magnetometer, GNSS and inter-satellite link
-    [plant]    fields of sim.plant.PlantConfig (checked against its dataclass fields)
-    [fsw]      flight-node config keys for both nodes (fsw_cycle_config_set names);
-               [fsw.sat1] / [fsw.sat2] override them per node
+    [plant]    fields of sim.plant.PlantConfig (checked against its dataclass fields): the truth,
+               declared once; the flight nodes' physical parameters are derived from it
+               (sil/spacecraft.py)
+    [model_error]  where the flight code's beliefs differ from that truth (sil/spacecraft.py)
+    [fsw]      flight-node tunings for both nodes (fsw_cycle_config_set names; not the keys
+               the spacecraft model owns); [fsw.sat1] / [fsw.sat2] override them per node
 
 Every error names the file, the table and the key, and says what was expected.
 Unknown keys are rejected everywhere except [fsw], whose key set lives in the
@@ -22,6 +25,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from sil.spacecraft import MODEL_ERROR_SPECS, MODEL_KEYS, ModelErrorError, parse_model_error
 
 ATTITUDE_SOURCES = {"truth": 0, "ekf": 1}
 # Node keys the harness sets itself from [run]; a scenario must not set them in [fsw].
@@ -106,6 +111,7 @@ class Scenario:
     gnss_every: int
     rel_every: int
     plant: Mapping[str, Any] = field(default_factory=dict)    # raw [plant] table
+    model_error: Mapping[str, Any] = field(default_factory=dict)   # [model_error], every key (spacecraft.py)
     fsw_common: Mapping[str, float] = field(default_factory=dict)
     fsw_per_node: tuple[Mapping[str, float], Mapping[str, float]] = ({}, {})
     overrides: tuple[str, ...] = ()          # --set TABLE.KEY=VALUE items applied to the file
@@ -146,10 +152,10 @@ class Scenario:
     def node_configs(self, derived: Mapping[str, float] | None = None) -> list[dict[str, float]]:
         """Config key -> value for node 1 and node 2.
 
-        Order of precedence (last wins): `derived` (values the harness derives from the
-        plant so the onboard models match the truth: drag parameters, m_max, Earth
-        rotation angle), then [fsw], then [fsw.satN], then the harness keys
-        node_id, dt_s, att_source from [run]."""
+        Order of precedence (last wins): `derived` (the spacecraft model's values,
+        sil.spacecraft.onboard_config: the truth of [plant] with [model_error] applied), then
+        [fsw], then [fsw.satN] (which cannot hold the spacecraft model's keys), then the
+        harness keys node_id, dt_s, att_source from [run]."""
         out = []
         for i in range(2):
             cfg: dict[str, float] = dict(derived or {})
@@ -228,6 +234,10 @@ def _fsw_values(raw: Any, where: str) -> dict[str, float]:
         if key in HARNESS_NODE_KEYS:
             raise ScenarioError(f"{w}: set by the harness from [run] (control_period_s, attitude_source); "
                                 "remove it from the scenario")
+        if key in MODEL_KEYS:
+            raise ScenarioError(f"{w}: a spacecraft-model value, derived from [plant] (the truth); to give the "
+                                "flight code a different belief, state it in [model_error] "
+                                f"({', '.join(sorted(MODEL_ERROR_SPECS))})")
         if isinstance(value, bool):
             value = 1.0 if value else 0.0
         if not isinstance(value, (int, float)):
@@ -326,9 +336,9 @@ def apply_sets(doc: dict[str, Any], sets: list[str] | tuple[str, ...], where: st
             raise ScenarioError(f"{where} --set {item!r}: expected TABLE.KEY=VALUE, e.g. plant.density_kg_m3=2e-11")
         *tables, key = lhs.strip().split(".")
         table = ".".join(tables)
-        if table not in ("run", "metrics", "sensors", "plant", "fsw", "fsw.sat1", "fsw.sat2"):
+        if table not in ("run", "metrics", "sensors", "plant", "model_error", "fsw", "fsw.sat1", "fsw.sat2"):
             raise ScenarioError(f"{where} --set {item!r}: unknown table [{table}]; allowed: run, metrics, "
-                                "sensors, plant, fsw, fsw.sat1, fsw.sat2")
+                                "sensors, plant, model_error, fsw, fsw.sat1, fsw.sat2")
         try:
             value = tomllib.loads(f"v = {rhs.strip()}")["v"]
         except tomllib.TOMLDecodeError:
@@ -367,7 +377,7 @@ def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True,
 def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
               plant_fields: Mapping[str, Any] | None | bool = True) -> Scenario:
     path = Path(path)
-    known = {"run", "metrics", "sensors", "plant", "fsw"}
+    known = {"run", "metrics", "sensors", "plant", "model_error", "fsw"}
     unknown = sorted(set(doc) - known)
     if unknown:
         raise ScenarioError(f"{path}: unknown table(s)/key(s) {', '.join(unknown)}; allowed tables: "
@@ -393,6 +403,10 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
     plant = _plant_table(doc.get("plant"), path, plant_fields)
     if check_plant:
         _check_with_plant_config(plant, path)
+    try:
+        model_error = parse_model_error(doc.get("model_error"), f"{path}: [model_error]")
+    except ModelErrorError as e:
+        raise ScenarioError(str(e)) from None
 
     fsw_raw = doc.get("fsw", {})
     if not isinstance(fsw_raw, dict):
@@ -413,7 +427,7 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         record_interval_s=run["record_interval_s"], max_consecutive_misses=run["max_consecutive_misses"],
         control=run["control"], c1_tol_m=met["C1_tol_m"], alpha_settle_s=met["alpha_settle_h"] * 3600.0,
         att_est_tol_deg=met["att_est_tol_deg"], mag_every=every["mag"], gnss_every=every["gnss"],
-        rel_every=every["rel"], plant=plant, fsw_common=common, fsw_per_node=per)
+        rel_every=every["rel"], plant=plant, model_error=model_error, fsw_common=common, fsw_per_node=per)
 
 
 def reference() -> str:
