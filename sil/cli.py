@@ -164,8 +164,16 @@ def _print_summary(s: dict[str, Any], out: Path) -> None:
         return "n/a" if v is None else format(v, fmt)
     print(f"transport {s['transport']}, attitude source {s['attitude_source']}, seed {s['seed']}, "
           f"{s['sim_hours']:.2f} h simulated in {s['wall_s']:.1f} s wall (x{f(s['realtime_factor'], '.0f')})")
-    print(f"C1 {f(c1['initial'], '.3f')} m -> {f(c1['final'], '.3f')} m; converged (|C1| < {s['C1_tol_m']:g} m) "
-          f"at {f(s['converged_h'])} h")
+    if "C1_true_m" in s:
+        ct, d = s["C1_true_m"], s.get("drift") or {}
+        print(f"true drift: C1_true {f(ct['initial'], '.3f')} m -> {f(ct['final'], '.3f')} m; converged "
+              f"(|C1_true| < {s['C1_tol_m']:g} m) at {f(s['converged_h'])} h, physical bound {f(s.get('bound_h'))} h; "
+              f"final drift {f(d.get('final_m_per_orbit'), '+.2f')} m/orbit")
+        print(f"linear C1 (the paper's): {f(c1['initial'], '.3f')} m -> {f(c1['final'], '.3f')} m; "
+              f"|C1| < {s['C1_tol_m']:g} m from {f(s.get('converged_h_C1_linear'))} h")
+    else:
+        print(f"C1 {f(c1['initial'], '.3f')} m -> {f(c1['final'], '.3f')} m; converged (|C1| < {s['C1_tol_m']:g} m) "
+              f"at {f(s['converged_h'])} h")
     print(f"alpha error p50/p95: sat1 {f(a['sat1']['p50'])}/{f(a['sat1']['p95'])} deg, "
           f"sat2 {f(a['sat2']['p50'])}/{f(a['sat2']['p95'])} deg")
     if "attitude_est_error_deg" in s:

@@ -22,7 +22,8 @@ import numpy as np
 from sil import results as R
 from sil.scenario import Scenario
 
-RUN_FIELDS = ("seed", "status", "C1_initial_m", "C1_final_m", "converged_h",
+RUN_FIELDS = ("seed", "status", "C1_initial_m", "C1_final_m", "converged_h", "bound_h", "C1_true_initial_m",
+              "drift_final_m_per_orbit",
               "alpha1_err_p50_deg", "alpha1_err_p95_deg", "alpha2_err_p50_deg", "alpha2_err_p95_deg",
               "att1_est_p50_deg", "att1_est_p95_deg", "att2_est_p50_deg", "att2_est_p95_deg",
               "wall_s", "error")
@@ -53,7 +54,9 @@ def run_row(summary: dict[str, Any]) -> dict[str, Any]:
         return d
     return {"seed": summary.get("seed"), "status": summary.get("status", "failed"),
             "C1_initial_m": get("C1_m", "initial"), "C1_final_m": get("C1_m", "final"),
-            "converged_h": summary.get("converged_h"),
+            "converged_h": summary.get("converged_h"), "bound_h": summary.get("bound_h"),
+            "C1_true_initial_m": get("C1_true_m", "initial"),
+            "drift_final_m_per_orbit": get("drift", "final_m_per_orbit"),
             "alpha1_err_p50_deg": get("alpha_error_deg", "sat1", "p50"),
             "alpha1_err_p95_deg": get("alpha_error_deg", "sat1", "p95"),
             "alpha2_err_p50_deg": get("alpha_error_deg", "sat2", "p50"),
@@ -99,6 +102,7 @@ def _fmt(v: Any) -> str:
 def table_markdown(rows: Sequence[dict[str, Any]], agg: dict[str, Any]) -> str:
     cols = [c for c in RUN_FIELDS if c != "error"
             and not (c.startswith("att") and all(r[c] is None for r in rows))]   # EKF columns: EKF runs only
+    cols = [c for c in cols if not all(r.get(c) is None for r in rows) or c in ("converged_h", "seed", "status")]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in sorted(rows, key=lambda r: r["seed"] if r["seed"] is not None else -1):
         lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")

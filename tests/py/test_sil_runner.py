@@ -263,3 +263,33 @@ def test_transport_that_cannot_start_fails_clearly(tmp_path):
                    plant_factory=lambda s: (SimpleNamespace(), FakePlant([])), transport_factory=factory,
                    node_inputs_cls=FakeInputs, free_motion=None)
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "failed"
+
+
+def test_gnss_outage_and_noise_reach_the_nodes_as_a_real_receiver_would(tmp_path):
+    """With the real plant: during a GNSS outage of satellite 2 its node gets no GNSS frames and
+    neither node gets the relative state (it needs both receivers); GNSS errors reach the frames."""
+    from sim.plant import FormationPlant, PlantConfig
+    cfg = PlantConfig(gnss_outages_s=((2, 30.0, 50.0),), gnss_sigma_m=5.0, gnss_corr_s=60.0)
+    plant = FormationPlant(cfg, np.random.default_rng(1))
+    seen: list = []
+
+    class Recorder(FakeTransport):
+        def exchange(self, counter, t_s, inputs):
+            seen.append([(i.gnss_new, i.rel_new, np.array(i.r_eci_m)) for i in inputs])
+            return super().exchange(counter, t_s, inputs)
+
+    tr = Recorder([])
+    runner.run(_scn(), tmp_path / "o", "inproc", progress=False, figures=False,
+               plant_factory=lambda s: (cfg, plant), transport_factory=lambda k, c, p: tr,
+               node_inputs_cls=FakeInputs, free_motion=None)
+    for k, ((g1, r1, _), (g2, r2, _)) in enumerate(seen):
+        out = 30 <= k < 50
+        assert g1 and g2 == (not out) and r1 == r2 == (not out), k
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["environment"]["drag_model"].startswith("paper")
+    assert "GNSS errors and outages" in s["model_error"]["not_modelled_on_board"]
+    # the frames carry the receiver's error, not the truth (5 m sigma, correlated over a minute)
+    ts = R.read_csv(tmp_path / "o" / "timeseries.csv")
+    err = [np.linalg.norm(seen[k][0][2] - np.array([ts[f"r1_eci_{c}_m"][k // 10] for c in "xyz"]))
+           for k in range(0, 100, 10)]
+    assert 0.5 < np.median(err) < 30.0

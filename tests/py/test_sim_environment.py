@@ -335,3 +335,25 @@ def test_nrlmsis_interpolation_error_is_small() -> None:
 def test_bad_environment_values_name_the_key(kw: dict[str, object], key: str) -> None:
     with pytest.raises(ValueError, match=key):
         PlantConfig(**kw)  # type: ignore[arg-type]
+
+
+# ------------------------------------------------------------------ navigation errors in the plant
+def test_plant_navigation_errors_are_wired_and_absent_by_default() -> None:
+    exact = FormationPlant(PlantConfig(), np.random.default_rng(2))
+    s = exact.sensors()
+    assert np.array_equal(s.r_eci_m, exact.r_eci_m) and np.array_equal(s.v_eci_m_s, exact.v_eci_m_s)
+    assert s.gnss_valid is not None and s.gnss_valid.all() and s.rel_valid
+    cfg = PlantConfig(gnss_sigma_m=5.0, gnss_sigma_m_s=0.05, rel_sigma_m=0.1, rel_sigma_m_s=1e-3,
+                      gnss_outages_s=((1, 0.0, 2.0),))
+    noisy = FormationPlant(cfg, np.random.default_rng(2))
+    s = noisy.sensors()
+    tr = noisy.truth()
+    assert 0.0 < np.linalg.norm(s.r_eci_m - noisy.r_eci_m) < 100.0
+    assert 0.0 < np.linalg.norm(s.rel_pos_m - tr.rel_pos_m) < 2.0
+    assert list(s.gnss_valid) == [False, True] and not s.rel_valid       # sat 1 out: no relative solution
+    noisy.step(np.zeros((2, 3)), 2.0)
+    s = noisy.sensors()
+    assert s.gnss_valid.all() and s.rel_valid
+    # the launch and the attitude are those of the same seed without navigation errors
+    np.testing.assert_array_equal(FormationPlant(PlantConfig(), np.random.default_rng(2)).r_eci_m,
+                                  FormationPlant(cfg, np.random.default_rng(2)).r_eci_m)
