@@ -34,22 +34,22 @@ SIL_DEPS := $(CAN_INPROC) $(CAN_NODE)
 
 .PHONY: sil sil-truth sil-real sil-vcan sil-mc test-sil
 sil: setup $(SIL_DEPS)
-	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_OUT) --transport inproc $(SIL_ARGS)
+	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_OUT) --force --transport inproc $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_OUT))/fig*.png   summary: $(abspath $(SIL_OUT))/summary.json"
 
 sil-truth: setup $(SIL_DEPS)
-	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_TRUTH_OUT) --transport inproc --attitude-source truth $(SIL_ARGS)
+	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_TRUTH_OUT) --force --transport inproc --attitude-source truth $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_TRUTH_OUT))/fig*.png   summary: $(abspath $(SIL_TRUTH_OUT))/summary.json"
 
 sil-real: setup $(SIL_DEPS)
-	$(PY) -m sil run $(SIL_REAL_SCENARIO) --out $(SIL_REAL_OUT) --transport inproc $(SIL_ARGS)
+	$(PY) -m sil run $(SIL_REAL_SCENARIO) --out $(SIL_REAL_OUT) --force --transport inproc $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_REAL_OUT))/fig*.png   summary: $(abspath $(SIL_REAL_OUT))/summary.json"
 
 sil-vcan: setup $(SIL_DEPS)
 	@mkdir -p $(SIL_VM_SHARE)
 	@if [ ! -e /sys/class/net/vcan0 ]; then echo "sil-vcan: no vcan0 on this kernel: running in the qemu VM (emulated, so slow)"; fi
 	scripts/vm/with-vcan.sh --timeout $(SIL_VCAN_TIMEOUT) --share $(SIL_VM_SHARE) $(SIL_VM_ENV) -- \
-	  $(abspath $(PY)) -m sil run $(SIL_SCENARIO) --out $(abspath $(SIL_VM_SHARE))/paper-vcan --transport vcan \
+	  $(abspath $(PY)) -m sil run $(SIL_SCENARIO) --out $(abspath $(SIL_VM_SHARE))/paper-vcan --force --transport vcan \
 	  --hours $(SIL_VCAN_HOURS) --no-progress $(SIL_ARGS)
 	@rm -rf $(SIL_VCAN_OUT) && mkdir -p $(dir $(SIL_VCAN_OUT)) && cp -r $(SIL_VM_SHARE)/paper-vcan $(SIL_VCAN_OUT)
 	@echo "figures: $(abspath $(SIL_VCAN_OUT))/fig*.png   summary: $(abspath $(SIL_VCAN_OUT))/summary.json"

@@ -53,7 +53,8 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="one closed-loop run of a scenario")
     r.add_argument("scenario", type=Path)
-    r.add_argument("--out", type=Path, required=True, help="results folder (created)")
+    r.add_argument("--out", type=Path, required=True, help="results folder (created; must be empty or absent)")
+    r.add_argument("--force", action="store_true", help="clear a non-empty results folder first")
     r.add_argument("--transport", choices=("vcan", "inproc", "auto"), default="auto",
                    help="auto = vcan if vcan0 exists, else inproc (default)")
     r.add_argument("--hours", type=_positive_float, help="override [run] duration_h")
@@ -136,7 +137,7 @@ def _bench(args: argparse.Namespace) -> int:
         def stats(self) -> dict[str, Any]:
             return {}
 
-    r = runner.run(scn, args.out / "null", "inproc", progress=False, figures=False,
+    r = runner.run(scn, args.out / "null", "inproc", progress=False, figures=False, force=True,
                    plant_factory=lambda s: (SimpleNamespace(), NullPlant()),
                    transport_factory=lambda k, c, p: NullTransport(), node_inputs_cls=NodeInputs, free_motion=None)
     n = scn.n_cycles
@@ -144,13 +145,19 @@ def _bench(args: argparse.Namespace) -> int:
           f"{r.summary['wall_s'] / n * 1e6:.1f} us/cycle")
     for i in range(args.repeat):
         t0 = time.perf_counter()
-        res = runner.run(scn, args.out / "run", args.transport, progress=False)
+        res = runner.run(scn, args.out / "run", args.transport, progress=False, force=True)
         total = time.perf_counter() - t0
         s = res.summary
         print(f"run {i + 1}: {s['sim_hours']:.1f} h {s['transport']}: closed loop {s['wall_s']:.2f} s "
               f"(x{s['realtime_factor']:.0f}, {s['wall_s'] / n * 1e6:.0f} us/cycle), with results and figures "
               f"{total:.2f} s")
     return 0
+
+
+def _ignore_further_interrupts() -> None:
+    """Once a run's folder is complete, a late Ctrl-C / SIGTERM must not turn exit 130 into a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def _sigterm_to_interrupt(signum: int, frame: Any) -> None:
@@ -188,6 +195,7 @@ def _print_summary(s: dict[str, Any], out: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     from sil import scenario as S  # noqa: PLC0415
+    from sil.outdir import OutDirError  # noqa: PLC0415
     signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
     try:
         if args.cmd == "bench":
@@ -212,8 +220,14 @@ def main(argv: list[str] | None = None) -> int:
             if args.no_control:
                 scn = scn.with_overrides(control=False)
             try:
-                res = runner.run(scn, args.out, args.transport, progress=not args.no_progress,
-                                 wall_timeout_s=args.timeout, figures=not args.no_figures)
+                try:
+                    res = runner.run(scn, args.out, args.transport, progress=not args.no_progress,
+                                     wall_timeout_s=args.timeout, figures=not args.no_figures, force=args.force)
+                finally:
+                    _ignore_further_interrupts()   # the results are in place: only printing is left
+            except OutDirError as e:
+                print(f"error: {e}", file=sys.stderr)
+                return 2
             except runner.RunFailed as e:
                 print(f"error: run failed: {e}", file=sys.stderr)
                 return 130 if "interrupted" in str(e) else 1

@@ -34,7 +34,8 @@ def _one(scn: Scenario, seed: int, out_dir: Path) -> dict[str, Any]:
     from sil import runner  # noqa: PLC0415
     s = scn.with_overrides(seed=seed)
     try:
-        return runner.run(s, out_dir, "inproc", progress=False, figures=False).summary
+        # the campaign owns its run folders: a rerun replaces them
+        return runner.run(s, out_dir, "inproc", progress=False, figures=False, force=True).summary
     except runner.RunFailed as e:
         summ = R.read_json(out_dir / "summary.json") if (out_dir / "summary.json").exists() else {}
         summ.update({"seed": seed, "status": "failed", "error": str(e)})

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from sil import outdir
 from sil import results as R
 from sil import spacecraft
 from sil.scenario import Scenario
@@ -104,11 +105,29 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
         transport_factory: Callable[[str, list[dict[str, float]], Path], Any] = default_transport_factory,
         node_inputs_cls: Callable[..., Any] | None = None,
         free_motion: Callable[[Any, Scenario, int], np.ndarray] | None = default_free_motion,
-        ekf_converged_status: int | None = None, compress_log: bool = True) -> RunOutcome:
-    """Run the scenario closed loop and write the results folder. Raises RunFailed."""
+        ekf_converged_status: int | None = None, compress_log: bool = True, force: bool = False) -> RunOutcome:
+    """Run the scenario closed loop and write the results folder.
+
+    Raises OutDirError before anything runs when out_dir cannot be used (a file, not writable, not
+    empty without force), RunFailed when the run could not complete (its partial results, marked
+    partial, are in out_dir). Results are written to a work folder and moved into place at the end."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     kind = resolve_transport(transport)
+    work = outdir.prepare(out_dir, force)
+    try:
+        return _run_in(work, scn, out_dir, kind, progress, wall_timeout_s, figures, plant_factory,
+                       transport_factory, node_inputs_cls, free_motion, ekf_converged_status, compress_log)
+    finally:
+        if work.exists():                      # not committed: setup failed before the loop
+            shutil.rmtree(work, ignore_errors=True)
+
+
+def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool, wall_timeout_s: float | None,
+            figures: bool, plant_factory: Callable[[Scenario], tuple[Any, Any]],
+            transport_factory: Callable[[str, list[dict[str, float]], Path], Any],
+            node_inputs_cls: Callable[..., Any] | None,
+            free_motion: Callable[[Any, Scenario, int], np.ndarray] | None,
+            ekf_converged_status: int | None, compress_log: bool) -> RunOutcome:
     plant_cfg, plant = plant_factory(scn)
     derived = spacecraft.onboard_config(plant_cfg, scn.model_error)
     node_cfgs = scn.node_configs(derived)
@@ -128,7 +147,7 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
     truth_src = scn.attitude_source == "truth"
     control = scn.control
     dip = np.zeros((2, 3))
-    log_path = out_dir / "can.log"
+    log_path = work / "can.log"
     error: str | None = None
     t_wall0 = time.perf_counter()
     k = 0
@@ -192,15 +211,14 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
                             dip[i] = o.dipole_Am2
                 if k % rec_every == 0:
                     _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses)
-                if k % PROGRESS_EVERY == 0 and k:
-                    if bar is not None:
-                        el = time.perf_counter() - t_wall0
-                        bar.update(t - bar.n)
-                        bar.set_postfix_str(f"RTF {t / el:6.0f}x  C1 {rec.data[rec.n - 1, C['C1_m']]:+8.3f} m",
-                                            refresh=False)
-                    if deadline is not None and time.monotonic() > deadline:
-                        raise RunFailed(f"wall-clock timeout: {wall_timeout_s:g} s elapsed at simulated "
-                                        f"t = {t:.0f} s of {scn.duration_s:.0f} s")
+                if bar is not None and k % PROGRESS_EVERY == 0 and k:
+                    el = time.perf_counter() - t_wall0
+                    bar.update(t - bar.n)
+                    bar.set_postfix_str(f"RTF {t / el:6.0f}x  C1 {rec.data[rec.n - 1, C['C1_m']]:+8.3f} m",
+                                        refresh=False)
+                if deadline is not None and time.monotonic() > deadline:   # every exchange
+                    raise RunFailed(f"wall-clock timeout: {wall_timeout_s:g} s elapsed at simulated "
+                                    f"t = {t:.0f} s of {scn.duration_s:.0f} s")
                 step(dip, dt)
             k = n
             _record_row(rec.next_row(), C, n * dt, plant.truth(), None, None, misses)
@@ -227,12 +245,35 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
             stats = {}
     sim_s = k * dt
 
+    # Everything below goes to the work folder, with interrupts deferred until it is complete and in place.
+    with outdir.deferred_interrupts():
+        summary = _write_results(work, scn, plant_cfg, node_cfgs, rec, C, omega, error, free_motion, n_rows,
+                                 log_path, stats, compress_log, tr_name, wall_s, k * dt, misses,
+                                 ekf_converged_status, figures)
+        outdir.commit(work, out_dir)
+    if error is not None:
+        raise RunFailed(f"{error}; partial results in {out_dir}")
+    return RunOutcome(summary, out_dir)
+
+
+# Metrics whose meaning is "over the whole run" or "at its end": a run that stopped early has them
+# only for the part it simulated.
+PARTIAL_METRICS = ("converged_h", "converged_h_C1_linear", "C1_m.final", "C1_true_m.final", "drift.final_m_per_orbit",
+                   "drift.final_mean_element_m_per_orbit", "bound_h", "trajectory", "alpha_error_deg",
+                   "pointing_error_deg", "attitude_est_error_deg", "ekf_converged_h", "formation_mode_from_h")
+
+
+def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[dict[str, float]], rec: R.Record,
+                   C: dict[str, int], omega: float, error: str | None,
+                   free_motion: Callable[[Any, Scenario, int], np.ndarray] | None, n_rows: int, log_path: Path,
+                   stats: dict[str, Any], compress_log: bool, tr_name: str, wall_s: float, sim_s: float,
+                   misses: list[int], ekf_converged_status: int, figures: bool) -> dict[str, Any]:
     table = rec.table()
     # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
     _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
-    R.write_csv(out_dir / "timeseries.csv", table, R.COLUMNS)
+    R.write_csv(work / "timeseries.csv", table, R.COLUMNS)
     if error is None and free_motion is not None:
-        R.write_csv(out_dir / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
+        R.write_csv(work / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
     log_info = _finish_log(log_path, stats, compress_log)
     ts = {c: table[:, j] for j, c in enumerate(R.COLUMNS)}
     meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_info)
@@ -244,14 +285,14 @@ def run(scn: Scenario, out_dir: Path, transport: str = "auto", *, progress: bool
     summary = R.summarise(ts, meta, c1_tol_m=scn.c1_tol_m, alpha_settle_s=scn.alpha_settle_s,
                           att_est_tol_deg=scn.att_est_tol_deg, formation_mode=FSW_MODE_FORMATION,
                           ekf_converged_status=ekf_converged_status, orbit_s=2 * math.pi / omega)
-    R.write_json(out_dir / "summary.json", summary)
-    _write_config(out_dir, scn, plant_cfg, node_cfgs)
+    summary["partial"] = error is not None
+    summary["incomplete_metrics"] = list(PARTIAL_METRICS) if error is not None else []
+    R.write_json(work / "summary.json", summary)
+    _write_config(work, scn, plant_cfg, node_cfgs)
     if figures and table.shape[0] > 1:
         from sil import plots  # noqa: PLC0415  (matplotlib import is slow; only when drawing)
-        plots.draw_all(out_dir)
-    if error is not None:
-        raise RunFailed(f"{error}; partial results in {out_dir}")
-    return RunOutcome(summary, out_dir)
+        plots.draw_all(work)
+    return summary
 
 
 def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: Any, dip: Any,

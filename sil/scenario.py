@@ -37,6 +37,23 @@ class ScenarioError(ValueError):
     """A scenario file is unreadable or holds a bad value; the message names file and key."""
 
 
+# A run longer than this is refused: the record and every test of mission time cover 10 years.
+MAX_DURATION_H = 10 * 8766.0
+# The time-series record is kept in memory (one row of ~100 float64 per record_interval_s).
+MAX_RECORD_ROWS = 2_000_000
+
+
+def _check_duration(duration_s: float, record_interval_s: float, where: str) -> None:
+    if duration_s > MAX_DURATION_H * 3600.0:
+        raise ScenarioError(f"{where}: {duration_s / 3600.0:g} h is beyond the {MAX_DURATION_H:g} h (10 years) "
+                            "a run may last")
+    rows = duration_s / record_interval_s
+    if rows > MAX_RECORD_ROWS:
+        raise ScenarioError(f"{where}: {duration_s / 3600.0:g} h at record_interval_s = {record_interval_s:g} s is "
+                            f"{rows:.3g} record rows (~{rows * 800 / 2**30:.1f} GiB in memory), more than "
+                            f"{MAX_RECORD_ROWS:,}; raise [run] record_interval_s")
+
+
 # ---------------------------------------------------------------- field specs
 @dataclass(frozen=True)
 class _Spec:
@@ -133,6 +150,7 @@ class Scenario:
             if not (isinstance(hours, (int, float)) and math.isfinite(hours) and hours > 0):
                 raise ScenarioError(f"{where} --hours: must be a finite number > 0, got {hours!r}")
             changes["duration_s"] = float(hours) * 3600.0
+            _check_duration(changes["duration_s"], self.record_interval_s, f"{where} --hours")
             _check_multiple(changes["duration_s"], self.control_period_s, f"{where} --hours")
         if seed is not None:
             if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
@@ -388,6 +406,7 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
 
     dt = run["control_period_s"]
     duration_s = run["duration_h"] * 3600.0
+    _check_duration(duration_s, run["record_interval_s"], f"{path}: [run] duration_h")
     _check_multiple(duration_s, dt, f"{path}: [run] duration_h")
     _check_multiple(run["record_interval_s"], dt, f"{path}: [run] record_interval_s")
     every = {}

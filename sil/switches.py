@@ -54,7 +54,7 @@ def _run(name: str, source: str, out: Path) -> dict[str, Any]:
     scn = S.load(path, sets=list(sets)).with_overrides(attitude_source=source)
     d = out / f"{name}-{source}"
     try:
-        return runner.run(scn, d, "inproc", progress=False, figures=False).summary
+        return runner.run(scn, d, "inproc", progress=False, figures=False, force=True).summary
     except runner.RunFailed as e:
         return {"status": "failed", "error": str(e)}
 

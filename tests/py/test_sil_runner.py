@@ -293,3 +293,109 @@ def test_gnss_outage_and_noise_reach_the_nodes_as_a_real_receiver_would(tmp_path
     err = [np.linalg.norm(seen[k][0][2] - np.array([ts[f"r1_eci_{c}_m"][k // 10] for c in "xyz"]))
            for k in range(0, 100, 10)]
     assert 0.5 < np.median(err) < 30.0
+
+
+# ------------------------------------------------------------------ result integrity
+def _fake_run(scn, out, tr=None, **kw):
+    plant = FakePlant([])
+    tr = tr or FakeTransport([])
+    return runner.run(scn, out, "inproc", progress=False, figures=False,
+                      plant_factory=lambda s: (SimpleNamespace(), plant), transport_factory=lambda k, c, p: tr,
+                      node_inputs_cls=FakeInputs, free_motion=None, **kw)
+
+
+def test_output_folder_refused_unless_empty_or_forced(tmp_path):
+    from sil.outdir import OutDirError
+    out = tmp_path / "o"
+    _fake_run(_scn(), out)
+    (out / "stale.txt").write_text("from an older run")
+    with pytest.raises(OutDirError, match=r"o: folder is not empty.*--force"):
+        _fake_run(_scn(), out)
+    assert (out / "stale.txt").exists()                          # refused: nothing touched
+    _fake_run(_scn(), out, force=True)
+    assert not (out / "stale.txt").exists() and (out / "summary.json").exists()
+    f = tmp_path / "afile"
+    f.write_text("x")
+    with pytest.raises(OutDirError, match="exists and is not a folder"):
+        _fake_run(_scn(), f)
+    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())    # no work folder left behind
+
+
+def test_interrupted_run_is_complete_and_marked_partial(tmp_path):
+    out = tmp_path / "o"
+    with pytest.raises(runner.RunFailed, match="interrupted"):
+        _fake_run(_scn(), out, tr=FakeTransport([], fail_at=42, exc=KeyboardInterrupt()))
+    s = json.loads((out / "summary.json").read_text())
+    assert s["partial"] is True and s["status"] == "failed" and "converged_h" in s["incomplete_metrics"]
+    assert (out / "timeseries.csv").exists() and (out / "config.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
+    ok = _fake_run(_scn(), tmp_path / "p").summary
+    assert ok["partial"] is False and ok["incomplete_metrics"] == []
+
+
+def test_second_interrupt_while_writing_lets_the_results_finish(tmp_path, monkeypatch):
+    """A Ctrl-C (SIGINT) arriving while the results are written is held until they are complete and in
+    place, then raised: the folder has every file and its summary, nothing half-written beside it."""
+    import os
+    import signal as sig
+    real = R.write_json
+    sent = []
+
+    def write_json_and_interrupt(path, obj):
+        if not sent:
+            sent.append(1)
+            os.kill(os.getpid(), sig.SIGINT)        # delivered now; the harness must not stop here
+        real(path, obj)
+    monkeypatch.setattr(R, "write_json", write_json_and_interrupt)
+    out = tmp_path / "o"
+    with pytest.raises(KeyboardInterrupt, match="completed first"):
+        _fake_run(_scn(), out)
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+    assert (out / "config.json").exists() and (out / "timeseries.csv").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
+
+
+def test_timeout_is_checked_at_every_exchange(tmp_path):
+    import time as _t
+
+    class Slow(FakeTransport):
+        def exchange(self, counter, t_s, inputs):
+            _t.sleep(0.02)
+            return super().exchange(counter, t_s, inputs)
+    scn = S.from_dict({"run": {"name": "fake", "seed": 1, "duration_h": 1.0, "control_period_s": 1.0,
+                               "attitude_source": "truth"}}, "fake.toml", plant_fields=False)
+    t0 = _t.monotonic()
+    with pytest.raises(runner.RunFailed, match="wall-clock timeout: 0.1 s"):
+        _fake_run(scn, tmp_path / "o", tr=Slow([]), wall_timeout_s=0.1)
+    assert _t.monotonic() - t0 < 3.0                 # a few cycles, not the 600 of the progress bar
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["partial"] is True
+
+
+@pytest.mark.parametrize("signals", [("SIGINT", "SIGINT"), ("SIGTERM",)])
+def test_cli_run_interrupted_by_signals_leaves_a_partial_folder(tmp_path, signals):
+    """A real `python -m sil run` (short.toml, inproc) sent SIGINT twice or SIGTERM once mid-run: exit 130,
+    a complete folder marked partial, no work folder beside it."""
+    import os
+    import signal as sig
+    import subprocess
+    import sys
+    import time as _t
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "sil", "run", "sil/scenarios/short.toml", "--out", str(out),
+                          "--transport", "inproc", "--no-figures", "--hours", "1.5"], cwd=root,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = tmp_path / f".o.partial-{p.pid}" / "can.log"
+    t0 = _t.monotonic()
+    while not (log.exists() and log.stat().st_size > 100_000):    # the loop is running (frames logged)
+        assert p.poll() is None and _t.monotonic() - t0 < 60.0, p.communicate()
+        _t.sleep(0.05)
+    for name in signals:
+        p.send_signal(getattr(sig, name))
+        _t.sleep(0.05)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["partial"] is True and "interrupted" in s["error"]
+    assert (out / "can.log.gz").exists() and not (out / "can.log").exists()
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["o"], os.listdir(tmp_path)
