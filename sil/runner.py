@@ -33,6 +33,7 @@ import numpy as np
 from sil import outdir
 from sil import results as R
 from sil import spacecraft
+from sil.faults import FAULT_STREAM, FaultInjector
 from sil.scenario import Scenario
 
 FSW_MODE_DETUMBLE = 1        # FSW_MODE_DETUMBLE of fsw_mode_t (fsw/include/fsw_cycle.h; a test checks)
@@ -161,10 +162,15 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                          rel_vel_m_s=s0.rel_vel_m_s, rel_new=True, q_body_orb=None,
                          rate_body_orb_rad_s=None) for i in range(2)]
     deadline = None if wall_timeout_s is None else time.monotonic() + wall_timeout_s
+    inj = FaultInjector(scn.faults, scn.seed, 2, dt) if scn.faults.active else None
     tr = None
     try:
         with transport_factory(kind, node_cfgs, log_path) as tr:
             tr_name = getattr(tr, "name", kind)
+            if inj is not None:
+                if not hasattr(tr, "set_faults"):
+                    raise RunFailed(f"the {tr_name} transport cannot inject faults ([faults] is set)")
+                tr.set_faults(inj)
             exchange = tr.exchange
             sensors = plant.sensors
             step = plant.step
@@ -193,6 +199,8 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                     if truth_src:
                         inp.q_body_orb = s.q_body_orb[i]
                         inp.rate_body_orb_rad_s = s.rate_body_orb_rad_s[i]
+                if inj is not None:
+                    inj.sensors(t, inputs)
                 outs = exchange(k, t, inputs)
                 for i in (0, 1):
                     o = outs[i]
@@ -200,7 +208,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                         dip[i] = 0.0
                         misses[i] += 1
                         consec[i] += 1
-                        if consec[i] >= max_consec:
+                        if consec[i] >= max_consec and not (inj is not None and inj.dead(i, t)):
                             raise RunFailed(
                                 f"node {i + 1} silent: no answer to {consec[i]} consecutive ticks "
                                 f"(cycles {k - consec[i] + 1}..{k}, t = {t:.0f} s); "
@@ -209,6 +217,8 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                         consec[i] = 0
                         if control:
                             dip[i] = o.dipole_Am2
+                if inj is not None:
+                    inj.actuators(t, dip)              # what faulty torquers make of the commands
                 if k % rec_every == 0:
                     _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses)
                 if bar is not None and k % PROGRESS_EVERY == 0 and k:
@@ -249,7 +259,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
     with outdir.deferred_interrupts():
         summary = _write_results(work, scn, plant_cfg, node_cfgs, rec, C, omega, error, free_motion, n_rows,
                                  log_path, stats, compress_log, tr_name, wall_s, k * dt, misses,
-                                 ekf_converged_status, figures)
+                                 ekf_converged_status, figures, inj)
         outdir.commit(work, out_dir)
     if error is not None:
         raise RunFailed(f"{error}; partial results in {out_dir}")
@@ -267,7 +277,8 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
                    C: dict[str, int], omega: float, error: str | None,
                    free_motion: Callable[[Any, Scenario, int], np.ndarray] | None, n_rows: int, log_path: Path,
                    stats: dict[str, Any], compress_log: bool, tr_name: str, wall_s: float, sim_s: float,
-                   misses: list[int], ekf_converged_status: int, figures: bool) -> dict[str, Any]:
+                   misses: list[int], ekf_converged_status: int, figures: bool,
+                   inj: FaultInjector | None) -> dict[str, Any]:
     table = rec.table()
     # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
     _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
@@ -279,6 +290,8 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
     meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_info)
     rho = table[:, [C["rho1_kg_m3"], C["rho2_kg_m3"]]]
     rho = rho[np.isfinite(rho)]
+    meta["faults"] = None if inj is None else {"table": scn.faults.record(), "injected": inj.stats(),
+                                               "seed": [scn.seed, FAULT_STREAM]}
     meta["environment"] = spacecraft.environment_record(plant_cfg)
     meta["model_error"] = spacecraft.model_error_record(
         plant_cfg, scn.model_error, (float(rho.min()), float(rho.max())) if rho.size else None)

@@ -9,6 +9,7 @@ A scenario has five tables (see docs/sil.md for the full reference):
                declared once; the flight nodes' physical parameters are derived from it
                (sil/spacecraft.py)
     [model_error]  where the flight code's beliefs differ from that truth (sil/spacecraft.py)
+    [faults]   faults injected on the bus, the nodes, the sensors and the torquers (sil/faults.py)
     [fsw]      flight-node tunings for both nodes (fsw_cycle_config_set names; not the keys
                the spacecraft model owns); [fsw.sat1] / [fsw.sat2] override them per node
 
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sil.faults import FaultSpec, FaultSpecError, parse_faults
 from sil.spacecraft import MODEL_ERROR_SPECS, MODEL_KEYS, ModelErrorError, parse_model_error
 
 ATTITUDE_SOURCES = {"truth": 0, "ekf": 1}
@@ -129,6 +131,7 @@ class Scenario:
     rel_every: int
     plant: Mapping[str, Any] = field(default_factory=dict)    # raw [plant] table
     model_error: Mapping[str, Any] = field(default_factory=dict)   # [model_error], every key (spacecraft.py)
+    faults: FaultSpec = field(default_factory=lambda: parse_faults({}, "[faults]"))
     fsw_common: Mapping[str, float] = field(default_factory=dict)
     fsw_per_node: tuple[Mapping[str, float], Mapping[str, float]] = ({}, {})
     overrides: tuple[str, ...] = ()          # --set TABLE.KEY=VALUE items applied to the file
@@ -354,9 +357,9 @@ def apply_sets(doc: dict[str, Any], sets: list[str] | tuple[str, ...], where: st
             raise ScenarioError(f"{where} --set {item!r}: expected TABLE.KEY=VALUE, e.g. plant.density_kg_m3=2e-11")
         *tables, key = lhs.strip().split(".")
         table = ".".join(tables)
-        if table not in ("run", "metrics", "sensors", "plant", "model_error", "fsw", "fsw.sat1", "fsw.sat2"):
+        if table not in ("run", "metrics", "sensors", "plant", "model_error", "faults", "fsw", "fsw.sat1", "fsw.sat2"):
             raise ScenarioError(f"{where} --set {item!r}: unknown table [{table}]; allowed: run, metrics, "
-                                "sensors, plant, model_error, fsw, fsw.sat1, fsw.sat2")
+                                "sensors, plant, model_error, faults, fsw, fsw.sat1, fsw.sat2")
         try:
             value = tomllib.loads(f"v = {rhs.strip()}")["v"]
         except tomllib.TOMLDecodeError:
@@ -395,7 +398,7 @@ def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True,
 def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
               plant_fields: Mapping[str, Any] | None | bool = True) -> Scenario:
     path = Path(path)
-    known = {"run", "metrics", "sensors", "plant", "model_error", "fsw"}
+    known = {"run", "metrics", "sensors", "plant", "model_error", "faults", "fsw"}
     unknown = sorted(set(doc) - known)
     if unknown:
         raise ScenarioError(f"{path}: unknown table(s)/key(s) {', '.join(unknown)}; allowed tables: "
@@ -426,6 +429,10 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         model_error = parse_model_error(doc.get("model_error"), f"{path}: [model_error]")
     except ModelErrorError as e:
         raise ScenarioError(str(e)) from None
+    try:
+        faults = parse_faults(doc.get("faults"), f"{path}: [faults]")
+    except FaultSpecError as e:
+        raise ScenarioError(str(e)) from None
 
     fsw_raw = doc.get("fsw", {})
     if not isinstance(fsw_raw, dict):
@@ -446,7 +453,8 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         record_interval_s=run["record_interval_s"], max_consecutive_misses=run["max_consecutive_misses"],
         control=run["control"], c1_tol_m=met["C1_tol_m"], alpha_settle_s=met["alpha_settle_h"] * 3600.0,
         att_est_tol_deg=met["att_est_tol_deg"], mag_every=every["mag"], gnss_every=every["gnss"],
-        rel_every=every["rel"], plant=plant, model_error=model_error, fsw_common=common, fsw_per_node=per)
+        rel_every=every["rel"], plant=plant, model_error=model_error, faults=faults, fsw_common=common,
+        fsw_per_node=per)
 
 
 def reference() -> str:

@@ -58,3 +58,32 @@ def test_c1_down_with_control_and_not_without_on_vcan(pairs):
     assert abs(c["final"]) < 0.5 * abs(c["initial"])
     assert abs(f["final"]) > abs(c["initial"])
     assert np.isfinite(c["final"])
+
+
+def test_node_killed_9_mid_run_leaves_a_partial_folder(tmp_path):
+    """kill -9 of node 2's process on vcan: the run fails naming the node, and its folder is complete and
+    marked partial (the record up to the death, the CAN log, the summary), with no work folder beside it."""
+    import os
+    import signal
+
+    from sil.transport import open_transport
+    scn = S.load(SHORT).with_overrides(hours=0.1)
+    box = {}
+
+    def factory(kind, cfgs, log_path):
+        box["tr"] = tr = open_transport(kind, cfgs, log_path)
+        real = tr.exchange
+
+        def exchange(counter, t_s, inputs):
+            if counter == 60:
+                os.kill(tr.procs[1].pid, signal.SIGKILL)
+            return real(counter, t_s, inputs)
+        tr.exchange = exchange
+        return tr
+    out = tmp_path / "o"
+    with pytest.raises(runner.RunFailed, match="node 2"):
+        runner.run(scn, out, "vcan", progress=False, figures=False, transport_factory=factory)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and s["partial"] is True and "node 2" in s["error"]
+    assert (out / "timeseries.csv").exists() and (out / "can.log.gz").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
