@@ -235,7 +235,7 @@ class FswLib:
         self.real = ctypes.c_double if nbytes == 8 else ctypes.c_float
 
         class Value(ctypes.Structure):
-            _fields_ = [("real", self.real), ("uint", ctypes.c_uint32)]
+            _fields_ = [("real", self.real), ("uint", ctypes.c_uint64)]
         self.Value = Value
         P = ctypes.POINTER
         L.fsw_codec_pack.argtypes = [ctypes.c_int, P(Value), ctypes.c_uint8, P(CanFrame)]

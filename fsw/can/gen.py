@@ -9,8 +9,8 @@ output), the Python side (sil/can_defs.py loads the same file with cantools) and
 the documentation all come from it, so none of them can drift.
 
 Only the DBC subset the codec implements is accepted (classic CAN, 29-bit ids,
-8-byte frames, little-endian integer signals up to 32 bits, offset 0, no
-multiplexing); anything else is rejected with the message and signal named.
+8-byte frames, little-endian integer signals, offset 0, no multiplexing; scaled
+signals up to 32 bits, unscaled unsigned counts up to 63 bits); anything else is rejected with the message and signal named.
 """
 from __future__ import annotations
 
@@ -64,7 +64,14 @@ class Sig:
 
     @property
     def c_int_type(self) -> str:
-        return "uint8_t" if self.length <= 8 else "uint16_t" if self.length <= 16 else "uint32_t"
+        if self.length <= 8:
+            return "uint8_t"
+        if self.length <= 16:
+            return "uint16_t"
+        return "uint32_t" if self.length <= 32 else "uint64_t"
+
+    def c_int_literal(self, x: int) -> str:
+        return f"{x}u" if self.length <= 32 else f"UINT64_C({x})"
 
 
 @dataclass(frozen=True)
@@ -109,13 +116,17 @@ def load(path: Path = DBC_PATH) -> tuple[list[Msg], str]:
                 raise DbcError(f"{w}: only little-endian (Intel) signals are supported")
             if s.is_float or s.offset != 0:
                 raise DbcError(f"{w}: only integer signals with offset 0 are supported")
-            if not 1 <= s.length <= 32 or s.start + s.length > 64:
-                raise DbcError(f"{w}: bits {s.start}+{s.length} do not fit 1..32 bits inside 64")
+            is_int = s.scale == 1
+            # A scaled value goes through fsw_real_t and the codec's 32-bit rounding; an unscaled
+            # count (a counter, the integer mission time) is carried as uint64_t, never as a real.
+            max_len = 63 if is_int else 32
+            if not 1 <= s.length <= max_len or s.start + s.length > 64:
+                raise DbcError(f"{w}: bits {s.start}+{s.length} do not fit 1..{max_len} bits inside 64"
+                               f" ({'unscaled' if is_int else 'scaled'} signal)")
             mask = ((1 << s.length) - 1) << s.start
             if used & mask:
                 raise DbcError(f"{w}: overlaps another signal")
             used |= mask
-            is_int = s.scale == 1
             if is_int and s.is_signed:
                 raise DbcError(f"{w}: signed unscaled signals are not supported")
             if s.minimum is None or s.maximum is None:
@@ -221,6 +232,12 @@ def gen_header(msgs: list[Msg]) -> str:
     for m in msgs:
         w(f"#define FSW_CAN_ID_{m.name:<15} 0x{m.base_id:08X}u")
     w("")
+    w("/* Largest value of each unscaled integer signal (counters wrap modulo MAX + 1). */")
+    for m in msgs:
+        for s in m.signals:
+            if s.is_int:
+                w(f"#define FSW_CAN_{m.name}_{s.name.upper()}_MAX {s.c_int_literal(s.raw_max)}")
+    w("")
     for m in msgs:
         direction = "harness -> node" if m.from_harness else "node -> harness"
         w(f"/* {m.name} ({direction}). */")
@@ -241,7 +258,7 @@ def gen_header(msgs: list[Msg]) -> str:
     w(" * pack and 0 after unpack). */")
     w("typedef struct {")
     w("    fsw_real_t real;")
-    w("    uint32_t uint;")
+    w("    uint64_t uint;")
     w("} fsw_codec_value_t;")
     w("")
     w("#define FSW_CODEC_MAX_SIGNALS 8u")
@@ -350,7 +367,8 @@ static fsw_status_t encode_sig(const codec_sig_t *s, const fsw_codec_value_t *v,
     int64_t raw;
     uint64_t mask = (((uint64_t)1) << s->len) - 1u;
     if (s->is_int) {
-        raw = (int64_t)v->uint;
+        /* Compared unsigned first: a count above 2^63 must clamp high, not wrap negative. */
+        raw = (v->uint > (uint64_t)s->raw_max) ? s->raw_max + 1 : (int64_t)v->uint;
     } else {
         fsw_real_t q = v->real / s->lsb;
         if (q >= s->hi_out) {
@@ -395,7 +413,7 @@ static fsw_status_t decode_sig(const codec_sig_t *s, uint64_t word, fsw_codec_va
         st = FSW_ERR_RANGE;
     }
     if (s->is_int) {
-        v->uint = (uint32_t)raw;
+        v->uint = (uint64_t)raw;
         v->real = FSW_C(0.0);
     } else {
         v->uint = 0u;
@@ -540,7 +558,7 @@ def gen_source(msgs: list[Msg]) -> str:
         for i, s in enumerate(m.signals):
             if s.is_int:
                 w(f"    v[{i}].real = FSW_C(0.0);")
-                w(f"    v[{i}].uint = (uint32_t)m->{s.name};")
+                w(f"    v[{i}].uint = (uint64_t)m->{s.name};")
             else:
                 w(f"    v[{i}].real = m->{s.name};")
                 w(f"    v[{i}].uint = 0u;")
@@ -727,7 +745,7 @@ def gen_icd(msgs: list[Msg], db_comment: str) -> str:
                 why = s.comment + " Values: " + ", ".join(f"{k} = {v}" for k, v in sorted(s.choices.items())) + "."
             else:
                 why = s.comment
-            rng = f"{fmt(s.phys_min)} .. {fmt(s.phys_max)}"
+            rng = f"{s.raw_min} .. {s.raw_max}" if s.is_int else f"{fmt(s.phys_min)} .. {fmt(s.phys_max)}"
             w(f"| {s.name} | {s.start}..{s.start + s.length - 1} | {typ} | {s.unit or '-'} | {lsb_str(s)} | {rng} | {why} |")
     w("")
     return "\n".join(o)

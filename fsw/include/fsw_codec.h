@@ -85,6 +85,20 @@ typedef enum {
 #define FSW_CAN_ID_TLM_Q_EST       0x001AD430u
 #define FSW_CAN_ID_TLM_RATE        0x001AD440u
 
+/* Largest value of each unscaled integer signal (counters wrap modulo MAX + 1). */
+#define FSW_CAN_TICK_COUNTER_MAX 4294967295u
+#define FSW_CAN_DIPOLE_COUNTER_MAX 65535u
+#define FSW_CAN_MAG_STATUS_MAX 1u
+#define FSW_CAN_MAG_COUNTER_MAX 255u
+#define FSW_CAN_TLM_STATUS_COUNTER_MAX 255u
+#define FSW_CAN_TLM_STATUS_MODE_MAX 3u
+#define FSW_CAN_TLM_STATUS_EKF_STATUS_MAX 15u
+#define FSW_CAN_TLM_STATUS_FAULTS_MAX 65535u
+#define FSW_CAN_TLM_GUID_COUNTER_MAX 255u
+#define FSW_CAN_TLM_Q_TARGET_COUNTER_MAX 255u
+#define FSW_CAN_TLM_Q_EST_COUNTER_MAX 255u
+#define FSW_CAN_TLM_RATE_COUNTER_MAX 255u
+
 /* TICK (harness -> node). */
 typedef struct {
     uint32_t counter;  /* [0, 4294967295] */
@@ -229,7 +243,7 @@ fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rat
  * pack and 0 after unpack). */
 typedef struct {
     fsw_real_t real;
-    uint32_t uint;
+    uint64_t uint;
 } fsw_codec_value_t;
 
 #define FSW_CODEC_MAX_SIGNALS 8u

@@ -179,7 +179,8 @@ static fsw_status_t encode_sig(const codec_sig_t *s, const fsw_codec_value_t *v,
     int64_t raw;
     uint64_t mask = (((uint64_t)1) << s->len) - 1u;
     if (s->is_int) {
-        raw = (int64_t)v->uint;
+        /* Compared unsigned first: a count above 2^63 must clamp high, not wrap negative. */
+        raw = (v->uint > (uint64_t)s->raw_max) ? s->raw_max + 1 : (int64_t)v->uint;
     } else {
         fsw_real_t q = v->real / s->lsb;
         if (q >= s->hi_out) {
@@ -224,7 +225,7 @@ static fsw_status_t decode_sig(const codec_sig_t *s, uint64_t word, fsw_codec_va
         st = FSW_ERR_RANGE;
     }
     if (s->is_int) {
-        v->uint = (uint32_t)raw;
+        v->uint = (uint64_t)raw;
         v->real = FSW_C(0.0);
     } else {
         v->uint = 0u;
@@ -337,7 +338,7 @@ fsw_status_t fsw_codec_pack_tick(const fsw_can_tick_t *m, uint8_t node_id, fsw_c
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->t_s;
     v[1].uint = 0u;
     return fsw_codec_pack(FSW_CAN_MSG_TICK, v, node_id, f);
@@ -372,7 +373,7 @@ fsw_status_t fsw_codec_pack_dipole(const fsw_can_dipole_t *m, uint8_t node_id, f
     v[2].real = m->m_z_Am2;
     v[2].uint = 0u;
     v[3].real = FSW_C(0.0);
-    v[3].uint = (uint32_t)m->counter;
+    v[3].uint = (uint64_t)m->counter;
     return fsw_codec_pack(FSW_CAN_MSG_DIPOLE, v, node_id, f);
 }
 
@@ -407,9 +408,9 @@ fsw_status_t fsw_codec_pack_mag(const fsw_can_mag_t *m, uint8_t node_id, fsw_can
     v[2].real = m->b_z_T;
     v[2].uint = 0u;
     v[3].real = FSW_C(0.0);
-    v[3].uint = (uint32_t)m->status;
+    v[3].uint = (uint64_t)m->status;
     v[4].real = FSW_C(0.0);
-    v[4].uint = (uint32_t)m->counter;
+    v[4].uint = (uint64_t)m->counter;
     return fsw_codec_pack(FSW_CAN_MSG_MAG, v, node_id, f);
 }
 
@@ -634,13 +635,13 @@ fsw_status_t fsw_codec_pack_tlm_status(const fsw_can_tlm_status_t *m, uint8_t no
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = FSW_C(0.0);
-    v[1].uint = (uint32_t)m->mode;
+    v[1].uint = (uint64_t)m->mode;
     v[2].real = FSW_C(0.0);
-    v[2].uint = (uint32_t)m->ekf_status;
+    v[2].uint = (uint64_t)m->ekf_status;
     v[3].real = FSW_C(0.0);
-    v[3].uint = (uint32_t)m->faults;
+    v[3].uint = (uint64_t)m->faults;
     v[4].real = m->alpha_req_rad;
     v[4].uint = 0u;
     v[5].real = m->alpha_est_rad;
@@ -675,7 +676,7 @@ fsw_status_t fsw_codec_pack_tlm_guid(const fsw_can_tlm_guid_t *m, uint8_t node_i
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->c1_m;
     v[1].uint = 0u;
     v[2].real = m->u_req_m_s2;
@@ -710,7 +711,7 @@ fsw_status_t fsw_codec_pack_tlm_q_target(const fsw_can_tlm_q_target_t *m, uint8_
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->qt_x;
     v[1].uint = 0u;
     v[2].real = m->qt_y;
@@ -748,7 +749,7 @@ fsw_status_t fsw_codec_pack_tlm_q_est(const fsw_can_tlm_q_est_t *m, uint8_t node
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->qe_x;
     v[1].uint = 0u;
     v[2].real = m->qe_y;
@@ -786,7 +787,7 @@ fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_i
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->we_x_rad_s;
     v[1].uint = 0u;
     v[2].real = m->we_y_rad_s;

@@ -181,9 +181,9 @@ def test_pack_edges_match_cantools(lib: FswLib, m: can_defs.MessageDef) -> None:
 def test_pack_out_of_range_clamps_and_reports(lib: FswLib, m: can_defs.MessageDef) -> None:
     for s_i, s in enumerate(m.signals):
         if s.is_int:
-            if s.raw_max >= 2**32 - 1:
-                continue              # a uint32 cannot be out of range of a 32-bit field
-            bad = [s.raw_max + 1, 2**32 - 1]
+            # integer values travel as uint64: 2^63 and above must clamp high, not wrap negative
+            bad = [s.raw_max + 1, 2**32 - 1, 2**32, 2**63, 2**64 - 1]
+            bad = [v for v in bad if v > s.raw_max]
         else:
             span = s.maximum - s.minimum
             bad = [s.maximum + s.scale, s.minimum - s.scale, s.maximum + 0.51 * s.scale, s.maximum + 10 * span,
