@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -193,6 +194,31 @@ def load_defs(path: Path = DBC_PATH) -> CanDefs:
     db = cantools.database.load_file(str(path), frame_id_mask=FRAME_ID_MASK)
     msgs = {m.name: _message_def(m) for m in db.messages}
     return CanDefs(db, msgs, {m.type_code: m for m in msgs.values()})
+
+
+MS_PER_S = 1000
+
+
+def mission_time_ms(t_s: float | int) -> int:
+    """The integer mission time of TICK.t_ms (whole milliseconds since the epoch) for t_s seconds.
+
+    The harness keeps time as k * dt in float seconds; this is the one place it becomes the
+    integer the flight code runs on. t_s must be a whole number of milliseconds (k * dt for any
+    period the flight code accepts is, to double rounding: 6e-5 ms after 10 years at 10 ms), else
+    ValueError: a fraction would be rounded away silently and the node's times would not be k * dt."""
+    if isinstance(t_s, bool) or not isinstance(t_s, numbers.Real):
+        raise ValueError(f"mission time must be a number of seconds, got {t_s!r}")
+    if isinstance(t_s, numbers.Integral):
+        if t_s < 0:
+            raise ValueError(f"mission time must be >= 0, got {t_s!r} s")
+        return int(t_s) * MS_PER_S
+    if not math.isfinite(t_s) or t_s < 0:
+        raise ValueError(f"mission time must be finite and >= 0, got {t_s!r} s")
+    q = float(t_s) * MS_PER_S
+    t_ms = round(q)
+    if abs(q - t_ms) > 1e-3:
+        raise ValueError(f"mission time {t_s!r} s is not a whole number of milliseconds")
+    return t_ms
 
 
 def clamp_for_cantools(sig: SignalDef, value: float) -> float:

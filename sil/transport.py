@@ -41,7 +41,7 @@ import can
 import numpy as np
 from can.interfaces.virtual import VirtualBus
 
-from sil.can_defs import ID_BLOCK, ID_BLOCK_MASK, NODE_MASK, CanDefs, load_defs
+from sil.can_defs import ID_BLOCK, ID_BLOCK_MASK, NODE_MASK, CanDefs, load_defs, mission_time_ms
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD_CAN = ROOT / "build" / "can"
@@ -115,6 +115,8 @@ class _Frames:
         self.mag, self.gpos, self.gvel = m["MAG"], m["GNSS_POS"], m["GNSS_VEL"]
         self.rpos, self.rvel, self.attq, self.attw = m["REL_POS"], m["REL_VEL"], m["ATT_Q"], m["ATT_RATE"]
         self.tick = m["TICK"]
+        self.tick_counter_mod = self.tick.signals[0].raw_max + 1   # TICK.counter wraps (2^24)
+        self.tick_t_max_ms = self.tick.signals[1].raw_max
         self.reply = [m[n] for n in REPLY_TYPES]
         self.reply_index = {m[n].type_code: i for i, n in enumerate(REPLY_TYPES)}
         self.clamped: dict[str, int] = {}
@@ -145,9 +147,14 @@ class _Frames:
             self._enc(self.attw, node, _floats(inp.rate_body_orb_rad_s, 3, "rate_body_orb_rad_s"), out)
 
     def tick_frame(self, counter: int, t_s: float, out: list[tuple[int, bytes]]) -> None:
-        if not 0 <= counter <= 0xFFFFFFFF:
-            raise ValueError(f"counter must be 0..2^32-1, got {counter}")
-        self._enc(self.tick, 0, [counter, float(t_s)], out)
+        """TICK of cycle `counter` (any int >= 0: the frame carries it modulo 2^24, the node expects
+        the wrap) at mission time t_s seconds (sent as integer ms, sil.can_defs.mission_time_ms)."""
+        if counter < 0:
+            raise ValueError(f"counter must be >= 0, got {counter}")
+        t_ms = mission_time_ms(t_s)
+        if t_ms > self.tick_t_max_ms:
+            raise ValueError(f"mission time {t_s!r} s is beyond TICK.t_ms ({self.tick_t_max_ms} ms)")
+        self._enc(self.tick, 0, [counter % self.tick_counter_mod, t_ms], out)
 
     def outputs(self, counter: int, parts: list[list[Any]]) -> NodeOutputs:
         d, st, g, qt, qe, w = parts
@@ -261,7 +268,7 @@ class FswLib:
             L.fsw_inproc_push.restype = u32
             L.fsw_inproc_run.argtypes = [vp]
             L.fsw_inproc_run.restype = u32
-            L.fsw_inproc_run_cycle.argtypes = [vp, ctypes.c_double]
+            L.fsw_inproc_run_cycle.argtypes = [vp, ctypes.c_uint64]
             L.fsw_inproc_run_cycle.restype = ctypes.c_int
             L.fsw_inproc_pop.argtypes = [vp, ctypes.c_void_p, u32]
             L.fsw_inproc_pop.restype = u32
@@ -316,7 +323,8 @@ class InprocNode:
         return int(self.lib.lib.fsw_inproc_run(self.h))
 
     def run_cycle(self, t_s: float) -> int:
-        return int(self.lib.lib.fsw_inproc_run_cycle(self.h, t_s))
+        """Free-running node: one cycle at mission time t_s seconds (whole ms)."""
+        return int(self.lib.lib.fsw_inproc_run_cycle(self.h, mission_time_ms(t_s)))
 
     def pop(self) -> list[tuple[int, bytes]]:
         k = self.lib.lib.fsw_inproc_pop(self.h, self._out, self.RX_MAX)

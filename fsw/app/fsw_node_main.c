@@ -158,16 +158,17 @@ int main(int argc, char **argv)
         }
     } else {
         const double dt = (double)cfg.dt_s;
+        const fsw_time_ms_t period_ms = node.cycle.period_ms;
         const double t0 = now_s();
-        unsigned long k = 0;
+        fsw_time_ms_t k = 0;
         double next = t0 + dt;
         while (!g_stop) {
             double now = now_s();
             if (now >= next) {
                 /* The cycle takes what arrived up to its deadline; mission time is
-                 * the schedule (k dt), not the jittery wake-up time. */
+                 * the schedule (k periods, in integer ms), not the jittery wake-up time. */
                 (void)fsw_node_poll(&node, 0xFFFFFFFFu);
-                (void)fsw_node_run_cycle(&node, (fsw_real_t)((double)k * dt));
+                (void)fsw_node_run_cycle(&node, k * period_ms);
                 k++;
                 next += dt;
                 if (now_s() > next) {

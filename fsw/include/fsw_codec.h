@@ -86,14 +86,15 @@ typedef enum {
 #define FSW_CAN_ID_TLM_RATE        0x001AD440u
 
 /* Largest value of each unscaled integer signal (counters wrap modulo MAX + 1). */
-#define FSW_CAN_TICK_COUNTER_MAX 4294967295u
+#define FSW_CAN_TICK_COUNTER_MAX 16777215u
+#define FSW_CAN_TICK_T_MS_MAX UINT64_C(1099511627775)
 #define FSW_CAN_DIPOLE_COUNTER_MAX 65535u
 #define FSW_CAN_MAG_STATUS_MAX 1u
 #define FSW_CAN_MAG_COUNTER_MAX 255u
 #define FSW_CAN_TLM_STATUS_COUNTER_MAX 255u
 #define FSW_CAN_TLM_STATUS_MODE_MAX 3u
 #define FSW_CAN_TLM_STATUS_EKF_STATUS_MAX 15u
-#define FSW_CAN_TLM_STATUS_FAULTS_MAX 65535u
+#define FSW_CAN_TLM_STATUS_FAULTS_MAX 262143u
 #define FSW_CAN_TLM_GUID_COUNTER_MAX 255u
 #define FSW_CAN_TLM_Q_TARGET_COUNTER_MAX 255u
 #define FSW_CAN_TLM_Q_EST_COUNTER_MAX 255u
@@ -101,8 +102,8 @@ typedef enum {
 
 /* TICK (harness -> node). */
 typedef struct {
-    uint32_t counter;  /* [0, 4294967295] */
-    fsw_real_t t_s;  /* s, LSB 0.0009765625, [0.0, 4194303.9990234375] */
+    uint32_t counter;  /* [0, 16777215] */
+    uint64_t t_ms;  /* [0, 1099511627775] */
 } fsw_can_tick_t;
 fsw_status_t fsw_codec_pack_tick(const fsw_can_tick_t *m, uint8_t node_id, fsw_can_frame_t *f);
 fsw_status_t fsw_codec_unpack_tick(const fsw_can_frame_t *f, fsw_can_tick_t *m);
@@ -188,7 +189,7 @@ typedef struct {
     uint8_t counter;  /* [0, 255] */
     uint8_t mode;  /* [0, 3] */
     uint8_t ekf_status;  /* [0, 15] */
-    uint16_t faults;  /* [0, 65535] */
+    uint32_t faults;  /* [0, 262143] */
     fsw_real_t alpha_req_rad;  /* rad, LSB 3.0517578125e-05, [0.0, 1.999969482421875] */
     fsw_real_t alpha_est_rad;  /* rad, LSB 3.0517578125e-05, [0.0, 1.999969482421875] */
 } fsw_can_tlm_status_t;

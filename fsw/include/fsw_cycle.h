@@ -10,6 +10,7 @@
 #define FSW_CYCLE_H
 
 #include "fsw_types.h"
+#include "fsw_time.h"
 
 typedef enum {
     FSW_MODE_SAFE = 0,        /* zero dipole: input fault with no usable fallback */
@@ -24,7 +25,7 @@ typedef enum {
 } fsw_att_source_t;
 
 typedef struct {
-    fsw_real_t t_s;               /* mission time of this cycle (tick) */
+    fsw_time_ms_t t_ms;           /* mission time of this cycle (the tick's), integer ms */
     bool mag_new;
     fsw_vec3_t mag_body_T;        /* raw magnetometer reading, body frame */
     bool gnss_new;
@@ -68,7 +69,7 @@ typedef struct {
 typedef struct {
     uint8_t node_id;              /* 1 or 2: satellite 1 or 2 of the pair */
     uint8_t att_source;           /* fsw_att_source_t */
-    fsw_real_t dt_s;              /* control period (mode timers, attitude hold) */
+    fsw_real_t dt_s;              /* control period, a whole number of ms (period_ms of the state) */
     fsw_real_t m_max_Am2;         /* torquer limit; copied into bdot and pd at init */
     fsw_real_t earth_rot_angle0_rad; /* theta(0) for the onboard field model (EKF) */
     /* Age limits, in cycles since the last accepted sample. */
@@ -109,11 +110,14 @@ typedef struct {
     fsw_guid_state_t guid;
     fsw_modes_state_t modes;
     uint32_t counter;             /* cycles run */
+    uint32_t period_ms;           /* cfg.dt_s in ms: every span the cycle assumes is a multiple */
     bool have_t;
-    fsw_real_t t_s;               /* time of the last cycle (validated or dead-reckoned) */
-    fsw_real_t t_bad_s;           /* last refused input time */
+    fsw_time_ms_t t_ms;           /* time of this cycle (validated or dead-reckoned) */
+    uint32_t elapsed_ms;          /* since the previous cycle: what timers, ages and propagation use */
+    fsw_time_ms_t t_bad_ms;       /* last refused input time */
     uint32_t t_mismatch;          /* consecutive consistent refused times (resync after 10) */
-    /* Ages in cycles since the last accepted sample (saturating; "never" = max). */
+    /* Ages in control periods of mission time since the last accepted sample
+     * (saturating; "never" = max). */
     uint32_t mag_age, att_age, gnss_age, rel_age;
     /* true when the most recent sample of that input was rejected */
     bool mag_rejected, att_rejected, gnss_rejected, rel_rejected;

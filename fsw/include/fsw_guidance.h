@@ -20,7 +20,8 @@
  *   FSW_GUID_ALLOC_SYMMETRIC (2): sin a1,2 = 1/2 -+ (-u/u_max)/2.
  *
  * Timing: u and the angles are held for dT and recomputed when the time
- * crosses a multiple of dT (boundaries aligned on t = k dT, so both nodes
+ * crosses a multiple of dT (boundaries aligned on t = k dT, dT rounded to the
+ * millisecond and k counted in integer mission time, so both nodes
  * switch together even if one restarted), and immediately when the first
  * valid relative state arrives. With no valid relative state at a boundary
  * u = 0 (C1 was driven to ~0 by the interval just flown; holding u longer
@@ -29,6 +30,7 @@
 #define FSW_GUIDANCE_H
 
 #include "fsw_types.h"
+#include "fsw_time.h"
 
 #define FSW_MU_EARTH_M3_S2 FSW_C(3.986004418e14)
 
@@ -50,7 +52,7 @@ typedef struct {
 } fsw_guid_config_t;
 
 typedef struct {
-    fsw_real_t t_s;
+    fsw_time_ms_t t_ms;        /* mission time */
     bool rel_valid;            /* fresh and checked by the caller */
     fsw_vec3_t rel_pos_m;      /* x along-track, y normal, z radial */
     fsw_vec3_t rel_vel_m_s;
@@ -78,6 +80,7 @@ typedef struct {
     bool active;
     bool pending;
     bool have_k;
+    uint32_t dT_ms;            /* cfg.dT_s in whole milliseconds */
     uint32_t k_last;           /* index of the last boundary handled */
     fsw_real_t r_m;            /* last valid |r| (or nominal) */
     fsw_real_t c1_m;
@@ -91,8 +94,7 @@ typedef struct {
 fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index);
 fsw_status_t fsw_guid_config_check(const fsw_guid_config_t *cfg);
 fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg);
-/* FSW_OK; FSW_ERR_INPUT when t_s is not finite or negative (held values
- * out, no update); FSW_ERR_CONFIG not initialised; FSW_ERR_NULL. */
+/* FSW_OK; FSW_ERR_CONFIG not initialised; FSW_ERR_NULL. */
 fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_guid_out_t *out);
 
 /* Pure pieces, each tested on its own. */

@@ -8,12 +8,14 @@
  *   dB/dt   = (b_filt_k - b_filt_{k-1}) / dt, valid only for two consecutive
  *             accepted samples no more than gap_max_s apart.
  *
- * dt is the time between accepted samples (from the caller's t_s), so the
- * filter stays correct when samples arrive irregularly. */
+ * dt is the time between accepted samples, from the caller's integer mission
+ * time (a span, so it is exact in float at any mission time), and the filter
+ * stays correct when samples arrive irregularly. */
 #ifndef FSW_MAGFILTER_H
 #define FSW_MAGFILTER_H
 
 #include "fsw_types.h"
+#include "fsw_time.h"
 
 typedef struct {
     fsw_vec3_t bias_T;          /* subtracted first (hard iron + sensor offset) */
@@ -28,7 +30,7 @@ typedef struct {
 } fsw_magfilter_config_t;
 
 typedef struct {
-    fsw_real_t t_s;             /* sample time */
+    fsw_time_ms_t t_ms;         /* sample time (mission time) */
     fsw_vec3_t b_raw_T;         /* raw reading, body axes */
 } fsw_magfilter_in_t;
 
@@ -45,7 +47,7 @@ typedef struct {
     fsw_magfilter_config_t cfg;
     bool have_ref;              /* last accepted sample is a usable reference (jump test, low-pass state) */
     bool chain;                 /* the previous sample was accepted: the next accepted one yields dB/dt */
-    fsw_real_t t_ref_s;         /* time of the last accepted sample */
+    fsw_time_ms_t t_ref_ms;     /* time of the last accepted sample */
     fsw_vec3_t b_cal_ref_T;     /* last accepted calibrated sample */
     fsw_vec3_t b_filt_T;
     fsw_vec3_t dbdt_T_s;
@@ -65,7 +67,7 @@ fsw_status_t fsw_magfilter_init(fsw_magfilter_state_t *s, const fsw_magfilter_co
 fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s);
 /* Process one new sample. Returns FSW_OK when accepted (dB/dt may still be
  * not valid: see out->dbdt_valid). FSW_ERR_INPUT when rejected (non-finite,
- * out of range, jump, or t_s not after the last accepted sample): b_valid and
+ * out of range, jump, or t_ms not after the last accepted sample): b_valid and
  * dbdt_valid false, dbdt zero, b_cal/b_filt hold the last accepted values
  * (zero if none), and the next accepted sample cannot yield dB/dt (two
  * consecutive accepted samples are needed). FSW_ERR_NULL: nothing written.

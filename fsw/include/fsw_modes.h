@@ -21,6 +21,7 @@
 #define FSW_MODES_H
 
 #include "fsw_types.h"
+#include "fsw_time.h"
 /* Modes are the fsw_mode_t values of fsw_cycle.h, carried as uint8_t here so
  * that fsw_cycle.h can include this header for the config struct. */
 
@@ -36,8 +37,11 @@ typedef struct {
     fsw_real_t fault_reset_s;             /* 300 */
 } fsw_modes_config_t;
 
+/* Longest dwell or reset time accepted (its milliseconds must fit a uint32_t). */
+#define FSW_MODES_TIME_MAX_S FSW_C(1e6)
+
 typedef struct {
-    fsw_real_t dt_s;           /* time since the previous step */
+    uint32_t dt_ms;            /* mission time since the previous step */
     bool b_valid;
     bool dbdt_valid;
     bool att_valid;
@@ -51,23 +55,28 @@ typedef struct {
     bool changed;              /* nominal mode changed this step */
 } fsw_modes_out_t;
 
+/* Timers count integer milliseconds of mission time (a float timer adding
+ * 10 ms steps drifts by percent past a few hours); the dwells are the config's
+ * seconds rounded to the millisecond at init. */
 typedef struct {
     fsw_modes_config_t cfg;
+    uint32_t acq_dwell_ms, detumble_dwell_ms, form_dwell_ms, form_exit_dwell_ms, fault_reset_ms;
     uint8_t nominal;
-    fsw_real_t t_cond_s;       /* time the current advance condition has held */
-    fsw_real_t t_rate_s;       /* time the rate has exceeded rate_detumble_enter */
-    fsw_real_t t_fault_s;      /* time in an input-fault fallback */
+    uint32_t t_cond_ms;        /* time the current advance condition has held */
+    uint32_t t_rate_ms;        /* time the rate has exceeded rate_detumble_enter */
+    uint32_t t_fault_ms;       /* time in an input-fault fallback */
     uint32_t magic;
 } fsw_modes_state_t;
 
 fsw_status_t fsw_modes_config_default(fsw_modes_config_t *cfg);
-/* Everything finite and >= 0; rate_acq_enter < rate_detumble_enter and
- * err_form_enter < err_form_exit (the hysteresis), error thresholds <= pi. */
+/* Everything finite and >= 0, times <= FSW_MODES_TIME_MAX_S; rate_acq_enter <
+ * rate_detumble_enter and err_form_enter < err_form_exit (the hysteresis),
+ * error thresholds <= pi. */
 fsw_status_t fsw_modes_config_check(const fsw_modes_config_t *cfg);
 /* Starts in nominal DETUMBLE (after separation rates are unknown). */
 fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg);
-/* FSW_OK; FSW_ERR_INPUT when dt, rate or error is not finite (treated as a
- * condition not met, dt as 0): the mode never advances on bad numbers.
+/* FSW_OK; FSW_ERR_INPUT when rate or error is not finite (treated as a
+ * condition not met): the mode never advances on bad numbers.
  * FSW_ERR_CONFIG when not initialised (mode SAFE). */
 fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
 

@@ -40,9 +40,10 @@ typedef struct {
     uint32_t tx_frames;        /* frames the port accepted */
     uint32_t tx_errors;        /* frames the port refused (dropped) */
     uint32_t tx_clamped;       /* reply frames with a value clamped to its signal's range */
+    uint32_t time_faults;      /* cycles whose mission time was refused (FSW_FAULT_TIME) */
 } fsw_node_counters_t;
 
-#define FSW_NODE_N_COUNTERS 17u
+#define FSW_NODE_N_COUNTERS 18u
 
 typedef struct {
     uint8_t node_id;                 /* 1..15: our id on the bus */
@@ -54,7 +55,7 @@ typedef struct {
     uint8_t mag_counter;             /* counter and status of the collected MAG */
     uint8_t mag_status;
     bool have_tick;                  /* a tick has been run: last_counter is valid */
-    uint32_t last_counter;
+    uint32_t last_counter;           /* TICK counter, modulo FSW_CAN_TICK_COUNTER_MAX + 1 */
     uint32_t free_counter;           /* cycle number when self-paced (no TICK) */
     uint32_t pending_faults;         /* FSW_FAULT_CAN_* for the next cycle's telemetry */
     fsw_node_counters_t counters;
@@ -76,9 +77,9 @@ fsw_status_t fsw_node_handle(fsw_node_t *n, const fsw_can_frame_t *f);
  * many were taken (fewer when the port ran dry or failed). */
 uint32_t fsw_node_poll(fsw_node_t *n, uint32_t max_frames);
 
-/* Free-running: one cycle now at mission time t_s with what was collected,
+/* Free-running: one cycle now at mission time t_ms with what was collected,
  * reply numbered by the node's own cycle counter. FSW_ERR_INPUT in lockstep. */
-fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_real_t t_s);
+fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms);
 
 /* Name / value of the index-th counter (NULL / 0 past the last). */
 const char *fsw_node_counter_name(uint32_t index);

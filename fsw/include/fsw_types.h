@@ -32,7 +32,8 @@ typedef enum {
     FSW_ERR_RANGE = -7      /* value does not fit the target representation */
 } fsw_status_t;
 
-/* Fault flags, one bit each, carried in telemetry. One place for all modules. */
+/* Fault flags, one bit each, carried in telemetry (TLM_STATUS.faults, 18 bits).
+ * One place for all modules. */
 enum {
     FSW_FAULT_MAG_INVALID   = 1u << 0,  /* magnetometer sample NaN/inf/out of range */
     FSW_FAULT_MAG_STALE     = 1u << 1,  /* no valid magnetometer sample within age limit */
@@ -49,7 +50,8 @@ enum {
     FSW_FAULT_CAN_BAD_FRAME = 1u << 12, /* wrong length / undecodable / out of range */
     FSW_FAULT_CAN_COUNTER   = 1u << 13, /* tick counter jump or duplicate */
     FSW_FAULT_CAN_MISSING   = 1u << 14, /* sensor frame missing at tick */
-    FSW_FAULT_CONFIG        = 1u << 15
+    FSW_FAULT_CONFIG        = 1u << 15,
+    FSW_FAULT_TIME          = 1u << 16  /* mission time refused (not advancing, backwards, jump): dead-reckoned */
 };
 
 typedef struct { fsw_real_t v[3]; } fsw_vec3_t;

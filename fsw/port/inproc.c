@@ -156,11 +156,11 @@ uint32_t fsw_inproc_run(void *h)
     return (p == NULL) ? 0u : fsw_node_poll(&p->node, RX_CAP);
 }
 
-/* Free-running node: one cycle now at mission time t_s. */
-int fsw_inproc_run_cycle(void *h, double t_s)
+/* Free-running node: one cycle now at mission time t_ms (integer ms). */
+int fsw_inproc_run_cycle(void *h, uint64_t t_ms)
 {
     inproc_t *p = (inproc_t *)h;
-    return (p == NULL) ? (int)FSW_ERR_NULL : (int)fsw_node_run_cycle(&p->node, (fsw_real_t)t_s);
+    return (p == NULL) ? (int)FSW_ERR_NULL : (int)fsw_node_run_cycle(&p->node, t_ms);
 }
 
 /* Takes up to max transmitted frames, oldest first; returns how many. */

@@ -26,8 +26,8 @@ typedef struct {
 } codec_msg_t;
 
 static const codec_sig_t k_sig_tick[2] = {
-    /* counter */ {0u, 32u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(4294967296.0), INT64_C(0), INT64_C(4294967295)},
-    /* t_s */ {32u, 32u, 0u, FSW_C(0.0009765625), FSW_C(-1.0), FSW_C(4294967296.0), INT64_C(0), INT64_C(4294967295)},
+    /* counter */ {0u, 24u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(16777216.0), INT64_C(0), INT64_C(16777215)},
+    /* t_ms */ {24u, 40u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(1099511627776.0), INT64_C(0), INT64_C(1099511627775)},
 };
 static const codec_sig_t k_sig_dipole[4] = {
     /* m_x_Am2 */ {0u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
@@ -75,9 +75,9 @@ static const codec_sig_t k_sig_att_rate[3] = {
 };
 static const codec_sig_t k_sig_tlm_status[6] = {
     /* counter */ {0u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
-    /* mode */ {8u, 4u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(4.0), INT64_C(0), INT64_C(3)},
-    /* ekf_status */ {12u, 4u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(16.0), INT64_C(0), INT64_C(15)},
-    /* faults */ {16u, 16u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(65536.0), INT64_C(0), INT64_C(65535)},
+    /* mode */ {8u, 2u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(4.0), INT64_C(0), INT64_C(3)},
+    /* ekf_status */ {10u, 4u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(16.0), INT64_C(0), INT64_C(15)},
+    /* faults */ {14u, 18u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(262144.0), INT64_C(0), INT64_C(262143)},
     /* alpha_req_rad */ {32u, 16u, 0u, FSW_C(3.0517578125e-05), FSW_C(-1.0), FSW_C(65536.0), INT64_C(0), INT64_C(65535)},
     /* alpha_est_rad */ {48u, 16u, 0u, FSW_C(3.0517578125e-05), FSW_C(-1.0), FSW_C(65536.0), INT64_C(0), INT64_C(65535)},
 };
@@ -339,8 +339,8 @@ fsw_status_t fsw_codec_pack_tick(const fsw_can_tick_t *m, uint8_t node_id, fsw_c
     }
     v[0].real = FSW_C(0.0);
     v[0].uint = (uint64_t)m->counter;
-    v[1].real = m->t_s;
-    v[1].uint = 0u;
+    v[1].real = FSW_C(0.0);
+    v[1].uint = (uint64_t)m->t_ms;
     return fsw_codec_pack(FSW_CAN_MSG_TICK, v, node_id, f);
 }
 
@@ -356,7 +356,7 @@ fsw_status_t fsw_codec_unpack_tick(const fsw_can_frame_t *f, fsw_can_tick_t *m)
         return st;
     }
     m->counter = (uint32_t)v[0].uint;
-    m->t_s = v[1].real;
+    m->t_ms = (uint64_t)v[1].uint;
     return st;
 }
 
@@ -663,7 +663,7 @@ fsw_status_t fsw_codec_unpack_tlm_status(const fsw_can_frame_t *f, fsw_can_tlm_s
     m->counter = (uint8_t)v[0].uint;
     m->mode = (uint8_t)v[1].uint;
     m->ekf_status = (uint8_t)v[2].uint;
-    m->faults = (uint16_t)v[3].uint;
+    m->faults = (uint32_t)v[3].uint;
     m->alpha_req_rad = v[4].real;
     m->alpha_est_rad = v[5].real;
     return st;

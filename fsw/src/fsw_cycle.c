@@ -10,7 +10,9 @@
 
 /* ---- parameter table: the one place parameter names live --------------- */
 
-typedef enum { KT_REAL, KT_U8, KT_U16, KT_U32 } key_type_t;
+/* KT_PERIOD: seconds that must be a whole number of milliseconds (the control
+ * period: k periods must be exact in integer mission time). */
+typedef enum { KT_REAL, KT_PERIOD, KT_U8, KT_U16, KT_U32 } key_type_t;
 
 typedef struct {
     const char *key;
@@ -20,6 +22,7 @@ typedef struct {
 } key_def_t;
 
 #define KR(name, field, lo, hi) { name, KT_REAL, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
+#define KP(name, field, lo, hi) { name, KT_PERIOD, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 #define KU8(name, field, lo, hi) { name, KT_U8, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 #define KU16(name, field, lo, hi) { name, KT_U16, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 #define KU32(name, field, lo, hi) { name, KT_U32, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
@@ -28,7 +31,7 @@ typedef struct {
  * module's *_config_check, run by fsw_cycle_init. */
 static const key_def_t KEYS[] = {
     KU8("node_id", node_id, 1.0, 2.0),
-    KR("dt_s", dt_s, 0.01, 60.0),
+    KP("dt_s", dt_s, 0.01, 60.0),
     KU8("att_source", att_source, 0.0, 1.0),
     KR("m_max_Am2", m_max_Am2, 1e-6, 100.0),
     KR("earth_rot_angle0_rad", earth_rot_angle0_rad, -1000.0, 1000.0),
@@ -158,6 +161,14 @@ fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_
     case KT_REAL:
         *(fsw_real_t *)(void *)base = value;
         break;
+    case KT_PERIOD: {
+        uint32_t ms;
+        if (fsw_time_ms_of_s_exact(value, &ms) != FSW_OK) {
+            return FSW_ERR_CONFIG;
+        }
+        *(fsw_real_t *)(void *)base = value;
+        break;
+    }
     case KT_U8: {
         const uint8_t u = (uint8_t)value;
         if ((fsw_real_t)u != value) {
@@ -208,6 +219,7 @@ fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key
     base = (const unsigned char *)cfg + k->offset;
     switch (k->type) {
     case KT_REAL:
+    case KT_PERIOD:
         *value = *(const fsw_real_t *)(const void *)base;
         break;
     case KT_U8:
@@ -283,9 +295,13 @@ static fsw_status_t check_cycle_config(const fsw_cycle_config_t *c)
 {
     size_t i;
     fsw_real_t v;
+    uint32_t ms;
     /* Every key within its range (catches a struct filled by hand). */
     for (i = 0; i < N_KEYS; ++i) {
         if (fsw_cycle_config_get(c, KEYS[i].key, &v) != FSW_OK || !real_in(v, KEYS[i].lo, KEYS[i].hi)) {
+            return FSW_ERR_CONFIG;
+        }
+        if (KEYS[i].type == KT_PERIOD && fsw_time_ms_of_s_exact(v, &ms) != FSW_OK) {
             return FSW_ERR_CONFIG;
         }
     }
@@ -327,9 +343,11 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     }
     s->cfg = c;
     s->counter = 0u;
+    (void)fsw_time_ms_of_s_exact(c.dt_s, &s->period_ms);   /* checked above */
     s->have_t = false;
-    s->t_s = FSW_C(0.0);
-    s->t_bad_s = FSW_C(0.0);
+    s->t_ms = 0u;
+    s->elapsed_ms = s->period_ms;
+    s->t_bad_ms = 0u;
     s->t_mismatch = 0u;
     s->mag_age = AGE_NEVER;
     s->att_age = AGE_NEVER;
@@ -361,9 +379,18 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
 
 /* ---- the cycle ---------------------------------------------------------- */
 
-static uint32_t age_next(uint32_t age)
+/* Periods of mission time in this cycle's elapsed time, at least one: a tick
+ * that skipped cycles ages every input by what it skipped. */
+static uint32_t periods_elapsed(const fsw_cycle_state_t *s)
 {
-    return (age == AGE_NEVER) ? AGE_NEVER : age + 1u;
+    const uint32_t n = (s->elapsed_ms + s->period_ms / 2u) / s->period_ms;
+    return (n == 0u) ? 1u : n;
+}
+
+static uint32_t age_next(const fsw_cycle_state_t *s, uint32_t age)
+{
+    const uint32_t n = periods_elapsed(s);
+    return (age >= AGE_NEVER - n) ? AGE_NEVER : age + n;
 }
 
 static bool fresh(uint32_t age, uint32_t limit)
@@ -388,42 +415,51 @@ static void safe_out(fsw_cycle_out_t *out, uint32_t faults)
 }
 
 /* Time plausibility: a tick may skip some cycles, but not jump further
- * ahead than this; larger jumps or backwards steps are dead-reckoned until
- * the source has been consistent for TIME_RESYNC_CYCLES (a restarted
- * harness), then adopted. Beyond T_MAX_S float time has no resolution left. */
-#define TIME_JUMP_MAX_CYCLES FSW_C(100.0)
+ * ahead than this; a time that does not advance, a larger jump or a step
+ * backwards is refused (FSW_FAULT_TIME) and the time dead-reckoned by one
+ * period until the source has been consistent for TIME_RESYNC_CYCLES (a
+ * restarted harness), then adopted. */
+#define TIME_JUMP_MAX_CYCLES 100u
 #define TIME_RESYNC_CYCLES 10u
-#define T_MAX_S FSW_C(1e8)
+
+/* Dead reckoning saturates at the end of the representation (34.8 years). */
+static fsw_time_ms_t time_add(fsw_time_ms_t t_ms, uint32_t d_ms)
+{
+    return (t_ms > FSW_TIME_MS_MAX - d_ms) ? FSW_TIME_MS_MAX : t_ms + d_ms;
+}
 
 static void step_time(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
 {
     /* Mission time comes with the tick (as from GNSS time). */
-    const fsw_real_t t = in->t_s;
-    const fsw_real_t jump_max = TIME_JUMP_MAX_CYCLES * s->cfg.dt_s;
-    const bool ok = fsw_isfinite(t) && fsw_fabs(t) <= T_MAX_S;
+    const fsw_time_ms_t t = in->t_ms;
+    const fsw_time_ms_t jump_max = (fsw_time_ms_t)TIME_JUMP_MAX_CYCLES * s->period_ms;
+    const bool ok = t <= FSW_TIME_MS_MAX;
+    s->elapsed_ms = s->period_ms;
     if (!s->have_t) {
-        s->t_s = ok ? t : FSW_C(0.0);
+        s->t_ms = ok ? t : 0u;
         if (!ok) {
-            *faults |= FSW_FAULT_GNSS_INVALID;
+            *faults |= FSW_FAULT_TIME;
         }
         s->have_t = true;
         s->t_mismatch = 0u;
         return;
     }
-    if (ok && t >= s->t_s && t <= s->t_s + jump_max) {
-        s->t_s = t;
+    if (ok && t > s->t_ms && t - s->t_ms <= jump_max) {
+        s->elapsed_ms = (uint32_t)(t - s->t_ms);
+        s->t_ms = t;
         s->t_mismatch = 0u;
         return;
     }
-    *faults |= FSW_FAULT_GNSS_INVALID;
+    *faults |= FSW_FAULT_TIME;
     if (ok) {
-        const bool consistent = s->t_mismatch > 0u && t >= s->t_bad_s && t <= s->t_bad_s + jump_max;
+        const bool consistent = s->t_mismatch > 0u && t > s->t_bad_ms && t - s->t_bad_ms <= jump_max;
         s->t_mismatch = consistent ? s->t_mismatch + 1u : 1u;
-        s->t_bad_s = t;
+        s->t_bad_ms = t;
         if (s->t_mismatch >= TIME_RESYNC_CYCLES) {
             /* The source moved for good: adopt it, and restart what keeps
-             * time stamps (the filter would refuse "older" samples). */
-            s->t_s = t;
+             * time stamps (the filter would refuse "older" samples). The
+             * satellite itself moved on by one period, not by the jump. */
+            s->t_ms = t;
             s->t_mismatch = 0u;
             (void)fsw_magfilter_reset(&s->mag);
             s->mag_last.dbdt_valid = false;
@@ -433,7 +469,7 @@ static void step_time(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *
     } else {
         s->t_mismatch = 0u;
     }
-    s->t_s = s->t_s + s->cfg.dt_s;
+    s->t_ms = time_add(s->t_ms, s->period_ms);
 }
 
 static void step_mag(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
@@ -441,7 +477,7 @@ static void step_mag(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *f
     if (in->mag_new) {
         fsw_magfilter_in_t mi;
         fsw_magfilter_out_t mo;
-        mi.t_s = s->t_s;
+        mi.t_ms = s->t_ms;
         mi.b_raw_T = in->mag_body_T;
         if (fsw_magfilter_step(&s->mag, &mi, &mo) == FSW_OK) {
             s->mag_last = mo;
@@ -449,11 +485,11 @@ static void step_mag(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *f
             s->mag_rejected = false;
         } else {
             s->mag_rejected = true;
-            s->mag_age = age_next(s->mag_age);
+            s->mag_age = age_next(s, s->mag_age);
             *faults |= FSW_FAULT_MAG_INVALID;
         }
     } else {
-        s->mag_age = age_next(s->mag_age);
+        s->mag_age = age_next(s, s->mag_age);
     }
     if (!fresh(s->mag_age, s->cfg.mag_age_max_cycles)) {
         *faults |= FSW_FAULT_MAG_STALE;
@@ -491,13 +527,13 @@ static void step_att_truth(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint3
         s->att_rejected = true;
         *faults |= FSW_FAULT_ATT_INVALID;
     }
-    s->att_age = age_next(s->att_age);
+    s->att_age = age_next(s, s->att_age);
     if (s->att_age != AGE_NEVER && !s->att_rejected) {
         /* Hold by propagation: exact for a constant Omega, A(t+dt) = R(Omega dt) A(t). */
         const fsw_real_t w = fsw_vec3_norm(&s->rate_body_orb_rad_s);
         fsw_vec3_t axis;
         if (fsw_vec3_normalize(&s->rate_body_orb_rad_s, &axis) == FSW_OK) {
-            const fsw_quat_t dq = fsw_quat_from_axis_angle(&axis, w * s->cfg.dt_s);
+            const fsw_quat_t dq = fsw_quat_from_axis_angle(&axis, w * fsw_time_span_s(s->elapsed_ms));
             const fsw_quat_t q = fsw_quat_mul(&dq, &s->q_body_orb);
             (void)fsw_quat_normalize(&q, &s->q_body_orb);
         }
@@ -517,10 +553,10 @@ static bool step_att_ekf(fsw_cycle_state_t *s, uint32_t *faults)
         s->r_prop_m = s->r_eci_m;
         s->v_prop_m_s = s->v_eci_m_s;
     } else if (gnss_fresh && s->orb_ok) {
-        (void)fsw_orbit_propagate(&s->r_prop_m, &s->v_prop_m_s, s->cfg.dt_s);
+        (void)fsw_orbit_propagate(&s->r_prop_m, &s->v_prop_m_s, fsw_time_span_s(s->elapsed_ms));
     }
     s->orb_ok = gnss_fresh && fsw_orbit_frame(&s->r_prop_m, &s->v_prop_m_s, &s->orb) == FSW_OK;
-    model_ok = s->orb_ok && fsw_field_orb(&s->cfg.field, &s->orb, s->t_s, &b_orb_T) == FSW_OK;
+    model_ok = s->orb_ok && fsw_field_orb(&s->cfg.field, &s->orb, fsw_time_span_s(s->t_ms), &b_orb_T) == FSW_OK;
     /* Calibrated, not low-passed: a filter lag would read as attitude error. */
     if (model_ok && s->mag_age == 0u && !s->mag_rejected) {
         (void)fsw_ekf_update(&s->ekf, &s->mag_last.b_cal_T, &b_orb_T, faults);
@@ -565,7 +601,7 @@ static void step_gnss(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *
         s->gnss_rejected = true;
         *faults |= FSW_FAULT_GNSS_INVALID;
     }
-    s->gnss_age = age_next(s->gnss_age);
+    s->gnss_age = age_next(s, s->gnss_age);
 }
 
 static void step_rel(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
@@ -583,7 +619,7 @@ static void step_rel(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *f
         s->rel_rejected = true;
         *faults |= FSW_FAULT_REL_INVALID;
     }
-    s->rel_age = age_next(s->rel_age);
+    s->rel_age = age_next(s, s->rel_age);
 }
 
 static fsw_real_t finite_or(fsw_real_t x, fsw_real_t fallback)
@@ -649,7 +685,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
 
     /* Guidance runs in every mode so that C1 is always in telemetry and the
      * interval boundaries stay aligned. */
-    gi.t_s = s->t_s;
+    gi.t_ms = s->t_ms;
     gi.rel_valid = rel_valid;
     gi.rel_pos_m = s->rel_pos_m;
     gi.rel_vel_m_s = s->rel_vel_m_s;
@@ -660,7 +696,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     /* The mode decision uses the error to the target of the current nominal mode. */
     alpha_t = (s->modes.nominal == (uint8_t)FSW_MODE_FORMATION) ? go.alpha_rad : s->cfg.alpha_acq_rad;
     q_target = cycle_target(s, alpha_t);
-    mi.dt_s = s->cfg.dt_s;
+    mi.dt_ms = s->elapsed_ms;
     mi.b_valid = b_valid;
     mi.dbdt_valid = dbdt_valid;
     mi.att_valid = att_valid;
@@ -709,7 +745,8 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     (void)fsw_vec3_saturate_axis(&out->dipole_Am2, s->cfg.m_max_Am2, &out->dipole_Am2);
     if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
         /* Prior of the next cycle: the dipole held over exactly this period. */
-        (void)fsw_ekf_predict(&s->ekf, &out->dipole_Am2, s->orb_ok ? &s->orb : NULL, s->cfg.dt_s, &faults);
+        (void)fsw_ekf_predict(&s->ekf, &out->dipole_Am2, s->orb_ok ? &s->orb : NULL,
+                              fsw_time_span_s(s->period_ms), &faults);
     }
 
     out->mode = mo.mode;

@@ -11,9 +11,6 @@
 #define R_MAX_M FSW_C(5.0e7)
 #define R_NOMINAL_M FSW_C(6.711e6) /* 6371 km + 340 km (Table 1) */
 
-/* Largest boundary index representable: t/dT beyond this is not a mission. */
-#define K_MAX FSW_C(4.0e9)
-
 fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index)
 {
     if (cfg == 0) {
@@ -183,6 +180,8 @@ fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
         return st;
     }
     s->cfg = *cfg;
+    /* dT_s <= 1e6 s (config_check): its ms fit a uint32_t; >= 1 s, so never 0. */
+    (void)fsw_time_ms_of_s(cfg->dT_s, &s->dT_ms);
     s->active = false;
     s->pending = false;
     s->have_k = false;
@@ -203,10 +202,9 @@ static fsw_real_t alpha_of_sin(fsw_real_t s)
 
 fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_guid_out_t *out)
 {
-    fsw_status_t st = FSW_OK;
     fsw_real_t omega, v, u_max;
-    bool rel_ok, crossing = false;
-    uint32_t k = 0u;
+    bool rel_ok, crossing;
+    uint32_t k;
 
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
@@ -247,12 +245,12 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
         }
     }
 
-    if (fsw_isfinite(in->t_s) && in->t_s >= FSW_C(0.0)) {
-        const fsw_real_t kr = in->t_s / s->cfg.dT_s;
-        k = (kr < K_MAX) ? (uint32_t)kr : (uint32_t)K_MAX;
+    {
+        /* Integer division: the boundary index is exact at any mission time
+         * (a float t / dT loses the boundary once t has no fraction bits left). */
+        const fsw_time_ms_t kq = in->t_ms / (fsw_time_ms_t)s->dT_ms;
+        k = (kq > (fsw_time_ms_t)0xFFFFFFFFu) ? 0xFFFFFFFFu : (uint32_t)kq;
         crossing = !s->have_k || k != s->k_last;
-    } else {
-        st = FSW_ERR_INPUT;
     }
 
     out->updated = false;
@@ -289,5 +287,5 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     out->saturated = s->saturated;
     out->active = s->active;
     out->faults = s->saturated ? (uint32_t)FSW_FAULT_GUID_SAT : 0u;
-    return st;
+    return FSW_OK;
 }

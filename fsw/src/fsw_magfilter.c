@@ -110,7 +110,7 @@ fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s)
     }
     s->have_ref = false;
     s->chain = false;
-    s->t_ref_s = FSW_C(0.0);
+    s->t_ref_ms = 0u;
     s->dbdt_T_s = zero3();
     s->spike_count = 0u;
     return FSW_OK;
@@ -151,7 +151,7 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
     }
     c = &s->cfg;
 
-    if (!fsw_vec3_isfinite(&in->b_raw_T) || !fsw_isfinite(in->t_s)) {
+    if (!fsw_vec3_isfinite(&in->b_raw_T)) {
         return reject(s, out);
     }
     d = fsw_vec3_sub(&in->b_raw_T, &c->bias_T);
@@ -164,11 +164,11 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
 
     continue_ref = false;
     if (s->have_ref) {
-        dt = in->t_s - s->t_ref_s;
-        if (!(dt > FSW_C(0.0))) {
+        if (in->t_ms <= s->t_ref_ms) {
             /* Time went backwards or a duplicate: dB/dt would divide by zero. */
             return reject(s, out);
         }
+        dt = fsw_time_span_s(in->t_ms - s->t_ref_ms);
         continue_ref = (dt <= c->gap_max_s);
     }
 
@@ -215,7 +215,7 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
     }
     s->have_ref = true;
     s->chain = true;
-    s->t_ref_s = in->t_s;
+    s->t_ref_ms = in->t_ms;
     s->b_cal_ref_T = b_cal;
 
     out->b_cal_T = b_cal;

@@ -5,8 +5,8 @@
 
 #define MODES_MAGIC 0x4d4f4445u /* "MODE" */
 #define DEG FSW_C(0.017453292519943295)
-/* Timers saturate here (~32 years): never inf, never wrap. */
-#define T_CAP_S FSW_C(1e9)
+/* Timers saturate (49.7 days, above any dwell): never wrap. */
+#define T_CAP_MS 0xFFFFFFFFu
 
 fsw_status_t fsw_modes_config_default(fsw_modes_config_t *cfg)
 {
@@ -30,6 +30,11 @@ static bool nonneg(fsw_real_t x)
     return x >= FSW_C(0.0) && fsw_isfinite(x);
 }
 
+static bool time_ok(fsw_real_t t_s)
+{
+    return t_s >= FSW_C(0.0) && t_s <= FSW_MODES_TIME_MAX_S;
+}
+
 fsw_status_t fsw_modes_config_check(const fsw_modes_config_t *c)
 {
     if (c == 0) {
@@ -39,6 +44,10 @@ fsw_status_t fsw_modes_config_check(const fsw_modes_config_t *c)
         || !nonneg(c->acq_dwell_s) || !nonneg(c->detumble_dwell_s)
         || !nonneg(c->err_form_enter_rad) || !nonneg(c->err_form_exit_rad)
         || !nonneg(c->form_dwell_s) || !nonneg(c->form_exit_dwell_s) || !nonneg(c->fault_reset_s)) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!time_ok(c->acq_dwell_s) || !time_ok(c->detumble_dwell_s) || !time_ok(c->form_dwell_s)
+        || !time_ok(c->form_exit_dwell_s) || !time_ok(c->fault_reset_s)) {
         return FSW_ERR_CONFIG;
     }
     if (!(c->rate_acq_enter_rad_s < c->rate_detumble_enter_rad_s)
@@ -60,18 +69,23 @@ fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg)
         return st;
     }
     s->cfg = *cfg;
+    /* Checked above: every time converts. */
+    (void)fsw_time_ms_of_s(cfg->acq_dwell_s, &s->acq_dwell_ms);
+    (void)fsw_time_ms_of_s(cfg->detumble_dwell_s, &s->detumble_dwell_ms);
+    (void)fsw_time_ms_of_s(cfg->form_dwell_s, &s->form_dwell_ms);
+    (void)fsw_time_ms_of_s(cfg->form_exit_dwell_s, &s->form_exit_dwell_ms);
+    (void)fsw_time_ms_of_s(cfg->fault_reset_s, &s->fault_reset_ms);
     s->nominal = (uint8_t)FSW_MODE_DETUMBLE;
-    s->t_cond_s = FSW_C(0.0);
-    s->t_rate_s = FSW_C(0.0);
-    s->t_fault_s = FSW_C(0.0);
+    s->t_cond_ms = 0u;
+    s->t_rate_ms = 0u;
+    s->t_fault_ms = 0u;
     s->magic = MODES_MAGIC;
     return FSW_OK;
 }
 
-static fsw_real_t tick(fsw_real_t t, fsw_real_t dt)
+static uint32_t tick(uint32_t t_ms, uint32_t dt_ms)
 {
-    t += dt;
-    return (t > T_CAP_S) ? T_CAP_S : t;
+    return (dt_ms > T_CAP_MS - t_ms) ? T_CAP_MS : t_ms + dt_ms;
 }
 
 static void set_nominal(fsw_modes_state_t *s, uint8_t m, bool *changed)
@@ -80,15 +94,15 @@ static void set_nominal(fsw_modes_state_t *s, uint8_t m, bool *changed)
         s->nominal = m;
         *changed = true;
     }
-    s->t_cond_s = FSW_C(0.0);
-    s->t_rate_s = FSW_C(0.0);
+    s->t_cond_ms = 0u;
+    s->t_rate_ms = 0u;
 }
 
 fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out)
 {
     const fsw_modes_config_t *c;
     fsw_status_t st = FSW_OK;
-    fsw_real_t dt = FSW_C(0.0);
+    uint32_t dt;
     bool rate_ok, err_ok, changed = false;
 
     if (s == 0 || in == 0 || out == 0) {
@@ -101,23 +115,19 @@ fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_
         return FSW_ERR_CONFIG;
     }
     c = &s->cfg;
-    if (nonneg(in->dt_s)) {
-        dt = in->dt_s;
-    } else {
-        st = FSW_ERR_INPUT;
-    }
+    dt = in->dt_ms;
     rate_ok = nonneg(in->rate_norm_rad_s);
     err_ok = nonneg(in->att_err_rad);
 
     if (!in->b_valid || !in->att_valid) {
-        s->t_cond_s = FSW_C(0.0);
-        s->t_rate_s = FSW_C(0.0);
-        s->t_fault_s = tick(s->t_fault_s, dt);
-        if (s->t_fault_s >= c->fault_reset_s) {
+        s->t_cond_ms = 0u;
+        s->t_rate_ms = 0u;
+        s->t_fault_ms = tick(s->t_fault_ms, dt);
+        if (s->t_fault_ms >= s->fault_reset_ms) {
             set_nominal(s, (uint8_t)FSW_MODE_DETUMBLE, &changed);
         }
     } else {
-        s->t_fault_s = FSW_C(0.0);
+        s->t_fault_ms = 0u;
         if (!rate_ok || !err_ok) {
             /* A bad number blocks every advance, not only its own test. */
             st = FSW_ERR_INPUT;
@@ -126,32 +136,32 @@ fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_
         }
         if (s->nominal != (uint8_t)FSW_MODE_DETUMBLE) {
             /* Losing control shows first as a rate: back to B-dot. */
-            s->t_rate_s = (rate_ok && in->rate_norm_rad_s > c->rate_detumble_enter_rad_s)
-                              ? tick(s->t_rate_s, dt) : FSW_C(0.0);
-            if (s->t_rate_s >= c->detumble_dwell_s && s->t_rate_s > FSW_C(0.0)) {
+            s->t_rate_ms = (rate_ok && in->rate_norm_rad_s > c->rate_detumble_enter_rad_s)
+                              ? tick(s->t_rate_ms, dt) : 0u;
+            if (s->t_rate_ms >= s->detumble_dwell_ms && s->t_rate_ms > 0u) {
                 set_nominal(s, (uint8_t)FSW_MODE_DETUMBLE, &changed);
             }
         }
         if (!changed) {
             switch (s->nominal) {
             case FSW_MODE_DETUMBLE:
-                s->t_cond_s = (rate_ok && in->rate_norm_rad_s < c->rate_acq_enter_rad_s)
-                                  ? tick(s->t_cond_s, dt) : FSW_C(0.0);
-                if (s->t_cond_s >= c->acq_dwell_s && rate_ok && in->rate_norm_rad_s < c->rate_acq_enter_rad_s) {
+                s->t_cond_ms = (rate_ok && in->rate_norm_rad_s < c->rate_acq_enter_rad_s)
+                                  ? tick(s->t_cond_ms, dt) : 0u;
+                if (s->t_cond_ms >= s->acq_dwell_ms && rate_ok && in->rate_norm_rad_s < c->rate_acq_enter_rad_s) {
                     set_nominal(s, (uint8_t)FSW_MODE_ACQUIRE, &changed);
                 }
                 break;
             case FSW_MODE_ACQUIRE:
-                s->t_cond_s = (err_ok && in->att_err_rad < c->err_form_enter_rad)
-                                  ? tick(s->t_cond_s, dt) : FSW_C(0.0);
-                if (s->t_cond_s >= c->form_dwell_s && err_ok && in->att_err_rad < c->err_form_enter_rad) {
+                s->t_cond_ms = (err_ok && in->att_err_rad < c->err_form_enter_rad)
+                                  ? tick(s->t_cond_ms, dt) : 0u;
+                if (s->t_cond_ms >= s->form_dwell_ms && err_ok && in->att_err_rad < c->err_form_enter_rad) {
                     set_nominal(s, (uint8_t)FSW_MODE_FORMATION, &changed);
                 }
                 break;
             case FSW_MODE_FORMATION:
-                s->t_cond_s = (err_ok && in->att_err_rad > c->err_form_exit_rad)
-                                  ? tick(s->t_cond_s, dt) : FSW_C(0.0);
-                if (s->t_cond_s >= c->form_exit_dwell_s && err_ok && in->att_err_rad > c->err_form_exit_rad) {
+                s->t_cond_ms = (err_ok && in->att_err_rad > c->err_form_exit_rad)
+                                  ? tick(s->t_cond_ms, dt) : 0u;
+                if (s->t_cond_ms >= s->form_exit_dwell_ms && err_ok && in->att_err_rad > c->err_form_exit_rad) {
                     set_nominal(s, (uint8_t)FSW_MODE_ACQUIRE, &changed);
                 }
                 break;

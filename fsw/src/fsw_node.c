@@ -21,7 +21,7 @@ enum {
 static const char *const k_counter_name[FSW_NODE_N_COUNTERS] = {
     "rx_frames", "accepted", "ignored", "bad_length", "unknown_id", "bad_range", "counter_jump",
     "duplicate_tick", "stale_sensor", "missing_sensor", "duplicate_sensor", "sensor_invalid",
-    "cycles", "cycle_errors", "tx_frames", "tx_errors", "tx_clamped"
+    "cycles", "cycle_errors", "tx_frames", "tx_errors", "tx_clamped", "time_faults"
 };
 
 static const size_t k_counter_off[FSW_NODE_N_COUNTERS] = {
@@ -33,7 +33,7 @@ static const size_t k_counter_off[FSW_NODE_N_COUNTERS] = {
     offsetof(fsw_node_counters_t, duplicate_sensor), offsetof(fsw_node_counters_t, sensor_invalid),
     offsetof(fsw_node_counters_t, cycles), offsetof(fsw_node_counters_t, cycle_errors),
     offsetof(fsw_node_counters_t, tx_frames), offsetof(fsw_node_counters_t, tx_errors),
-    offsetof(fsw_node_counters_t, tx_clamped)
+    offsetof(fsw_node_counters_t, tx_clamped), offsetof(fsw_node_counters_t, time_faults)
 };
 
 const char *fsw_node_counter_name(uint32_t index)
@@ -113,7 +113,7 @@ static void send_reply(fsw_node_t *n, uint32_t counter, const fsw_cycle_out_t *o
     ts.counter = c8;
     ts.mode = o->mode;
     ts.ekf_status = o->ekf_status;
-    ts.faults = (uint16_t)(o->faults & 0xFFFFu);
+    ts.faults = o->faults & FSW_CAN_TLM_STATUS_FAULTS_MAX;
     ts.alpha_req_rad = o->alpha_req_rad;
     ts.alpha_est_rad = o->alpha_est_rad;
     st = fsw_codec_pack_tlm_status(&ts, n->node_id, &f);
@@ -166,12 +166,12 @@ static bool take_pair(fsw_node_t *n, uint16_t a, uint16_t b)
     return false;
 }
 
-static void run_cycle(fsw_node_t *n, uint32_t counter, fsw_real_t t_s, bool check_mag_counter)
+static void run_cycle(fsw_node_t *n, uint32_t counter, fsw_time_ms_t t_ms, bool check_mag_counter)
 {
     fsw_cycle_in_t in = n->in;
     fsw_cycle_out_t out;
 
-    in.t_s = t_s;
+    in.t_ms = t_ms;
     in.mag_new = false;
     if ((n->have & HAVE_MAG) == 0u) {
         n->counters.missing_sensor++;
@@ -194,6 +194,9 @@ static void run_cycle(fsw_node_t *n, uint32_t counter, fsw_real_t t_s, bool chec
         /* fsw_cycle_step still wrote its fallback (zero dipole, SAFE) unless a
          * pointer was NULL, which cannot happen here; send what it wrote. */
         n->counters.cycle_errors++;
+    }
+    if ((out.faults & (uint32_t)FSW_FAULT_TIME) != 0u) {
+        n->counters.time_faults++;
     }
     out.faults |= n->pending_faults;
     n->pending_faults = 0u;
@@ -235,16 +238,17 @@ static fsw_status_t handle_tick(fsw_node_t *n, const fsw_can_frame_t *f)
         n->have = 0u;
         return FSW_ERR_INPUT;
     }
-    if (n->have_tick && t.counter != n->last_counter + 1u) {
+    if (n->have_tick && t.counter != ((n->last_counter + 1u) & FSW_CAN_TICK_COUNTER_MAX)) {
         /* Missed or reordered ticks: run this one anyway and resynchronise,
-         * the harness is the master of time. */
+         * the harness is the master of time. The counter is modular: its
+         * wrap is the expected successor, not a jump. */
         n->counters.counter_jump++;
         n->pending_faults |= FSW_FAULT_CAN_COUNTER;
     }
     n->counters.accepted++;
     n->have_tick = true;
     n->last_counter = t.counter;
-    run_cycle(n, t.counter, t.t_s, true);
+    run_cycle(n, t.counter, t.t_ms, true);
     return FSW_OK;
 }
 
@@ -383,7 +387,7 @@ uint32_t fsw_node_poll(fsw_node_t *n, uint32_t max_frames)
     return taken;
 }
 
-fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_real_t t_s)
+fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms)
 {
     if (n == NULL) {
         return FSW_ERR_NULL;
@@ -391,7 +395,7 @@ fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_real_t t_s)
     if (n->node_id == 0u || n->pacing != FSW_NODE_FREE_RUN) {
         return FSW_ERR_INPUT;
     }
-    run_cycle(n, n->free_counter, t_s, false);
+    run_cycle(n, n->free_counter, t_ms, false);
     n->free_counter++;
     return FSW_OK;
 }

@@ -19,6 +19,7 @@
 #include <cmocka.h>
 #include "fsw_types.h"
 #include "fsw_math.h"
+#include "fsw_time.h"
 
 #ifdef FSW_REAL_DOUBLE
 #define FSW_TEST_EPS (DBL_EPSILON / 2.0)
@@ -27,6 +28,14 @@
 #define FSW_TEST_EPS ((double)FLT_EPSILON / 2.0)
 #define FSW_TEST_VARIANT "float"
 #endif
+
+/* Mission time of t_s seconds (t_s >= 0), the nearest whole ms. */
+static inline fsw_time_ms_t test_ms(double t_s)
+{
+    return (fsw_time_ms_t)llround(t_s * 1000.0);
+}
+
+#define TEST_DAY_MS UINT64_C(86400000)
 
 #define TEST_PI 3.14159265358979323846
 #define TEST_DEG (TEST_PI / 180.0)

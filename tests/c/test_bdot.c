@@ -163,7 +163,7 @@ static fixed_field_run_t run_fixed_field(test_rng_t *r, double sign, int n_steps
         fsw_bdot_in_t bi = {0};
         fsw_bdot_out_t bo;
         tp_field_body(&p, b);
-        mi.t_s = (fsw_real_t)p.t;
+        mi.t_ms = test_ms(p.t);
         mi.b_raw_T = test_vec(b[0], b[1], b[2]);
         (void)fsw_magfilter_step(&ms, &mi, &mo);
         bi.dbdt_T_s = mo.dbdt_T_s;
@@ -273,7 +273,7 @@ static orbit_run_t run_in_orbit(uint64_t seed, const double spin_ref[3], int n_s
         fsw_bdot_in_t bi = {0};
         fsw_bdot_out_t bo;
         tp_field_body(&p, b);
-        mi.t_s = (fsw_real_t)p.t;
+        mi.t_ms = test_ms(p.t);
         mi.b_raw_T = test_vec(b[0] + 300e-9 * test_rng_normal(&r), b[1] + 300e-9 * test_rng_normal(&r),
                               b[2] + 300e-9 * test_rng_normal(&r));
         (void)fsw_magfilter_step(&ms, &mi, &mo);

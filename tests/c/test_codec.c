@@ -76,7 +76,7 @@ static void test_out_of_range_clamps_and_reports(void **st)
     fsw_can_dipole_t d = {FSW_C(1.0), FSW_C(-1.0), (fsw_real_t)test_nan(), 65535u};
     fsw_can_frame_t f;
     fsw_can_tlm_status_t t = {0u, 9u, 0u, 0u, FSW_C(-0.1), (fsw_real_t)test_inf()};
-    fsw_can_tick_t k = {0xFFFFFFFFu, FSW_C(4194304.0)};
+    fsw_can_tick_t k = {0xFFFFFFFFu, UINT64_C(1) << 40};
     (void)st;
     assert_int_equal(fsw_codec_pack_dipole(&d, 1u, &f), FSW_ERR_RANGE);
     assert_int_equal(s16(&f, 0), 32767);
@@ -85,11 +85,17 @@ static void test_out_of_range_clamps_and_reports(void **st)
     assert_int_equal(f.data[6] | (f.data[7] << 8), 65535);
     assert_int_equal(f.dlc, 8);                /* the frame is complete */
     assert_int_equal(fsw_codec_pack_tlm_status(&t, 1u, &f), FSW_ERR_RANGE);
-    assert_int_equal(f.data[1] & 0x0Fu, 3u);   /* mode 9 -> 3, the last defined */
+    assert_int_equal(f.data[1] & 0x03u, 3u);   /* mode 9 -> 3, the last defined */
     assert_int_equal(f.data[4] | (f.data[5] << 8), 0);
     assert_int_equal(f.data[6] | (f.data[7] << 8), 65535);
-    assert_int_equal(fsw_codec_pack_tick(&k, 0u, &f), FSW_ERR_RANGE);   /* 2^32 LSB: one past the end */
-    assert_int_equal(f.data[4] & f.data[5] & f.data[6] & f.data[7], 0xFF);
+    /* counter beyond 24 bits and t_ms = 2^40 ms, one past the end: both clamp */
+    assert_int_equal(fsw_codec_pack_tick(&k, 0u, &f), FSW_ERR_RANGE);
+    {
+        unsigned b;
+        for (b = 0u; b < 8u; ++b) {
+            assert_int_equal(f.data[b], 0xFF);
+        }
+    }
     /* within half an LSB of the end is in range: quantisation, not an error */
     d.m_x_Am2 = FSW_C(0.4999847412109375) + FSW_C(0.25) * FSW_C(1.52587890625e-05);
     d.m_y_Am2 = FSW_C(0.0);
@@ -103,6 +109,27 @@ static void test_out_of_range_clamps_and_reports(void **st)
     assert_int_equal(fsw_codec_pack_tlm_status(&t, 1u, &f), FSW_OK);
     t.alpha_req_rad = FSW_C(-0.6) * FSW_C(3.0517578125e-05);
     assert_int_equal(fsw_codec_pack_tlm_status(&t, 1u, &f), FSW_ERR_RANGE);
+}
+
+/* The TICK carries the flight code's whole time representation, bit exact:
+ * the last representable ms, the 24-bit counter's last value. */
+static void test_tick_carries_integer_time(void **st)
+{
+    static const uint64_t times[] = {0u, 1u, UINT64_C(4294967295), UINT64_C(4294967296),
+                                     UINT64_C(315576000000) + 7u, FSW_TIME_MS_MAX};
+    fsw_can_tick_t k, back;
+    fsw_can_frame_t f;
+    unsigned i;
+    (void)st;
+    assert_true(FSW_CAN_TICK_T_MS_MAX == FSW_TIME_MS_MAX);   /* one representation, wire and code */
+    for (i = 0u; i < sizeof(times) / sizeof(times[0]); ++i) {
+        k.counter = FSW_CAN_TICK_COUNTER_MAX - i;
+        k.t_ms = times[i];
+        assert_int_equal(fsw_codec_pack_tick(&k, 0u, &f), FSW_OK);
+        assert_int_equal(fsw_codec_unpack_tick(&f, &back), FSW_OK);
+        assert_true(back.t_ms == times[i]);
+        assert_int_equal(back.counter, k.counter);
+    }
 }
 
 static void test_unpack_most_negative_raw_is_out_of_range(void **st)
@@ -208,6 +235,7 @@ int main(void)
         cmocka_unit_test(test_gnss_pos_21_bit_fields),
         cmocka_unit_test(test_ties_round_half_to_even),
         cmocka_unit_test(test_out_of_range_clamps_and_reports),
+        cmocka_unit_test(test_tick_carries_integer_time),
         cmocka_unit_test(test_unpack_most_negative_raw_is_out_of_range),
         cmocka_unit_test(test_shape_checks),
         cmocka_unit_test(test_all_messages_random_words),

@@ -11,7 +11,7 @@ static fsw_cycle_in_t quiet_in(double t_s)
 {
     fsw_cycle_in_t in;
     memset(&in, 0, sizeof in);
-    in.t_s = (fsw_real_t)t_s;
+    in.t_ms = test_ms(t_s);
     in.q_body_orb = fsw_quat_identity();
     return in;
 }
@@ -506,25 +506,44 @@ static void test_bad_time_dead_reckons(void **st)
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_cycle_in_t in = nominal_in(10.0, &b, &q, &rate);
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    in = nominal_in(test_nan(), &b, &q, &rate);
+    /* a duplicate time (the same tick time twice) is refused: dead-reckoned,
+     * TIME raised, and the magnetometer sample is still used (no MAG_INVALID) */
+    in = nominal_in(10.0, &b, &q, &rate);
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
-    assert_close(s.t_s, 11.0, 0.0);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_false(o.faults & (FSW_FAULT_MAG_INVALID | FSW_FAULT_GNSS_INVALID));
+    assert_true(s.t_ms == 11000u);
     in = nominal_in(5.0, &b, &q, &rate); /* backwards */
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
-    assert_close(s.t_s, 12.0, 0.0);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 12000u);
     /* the magnetometer kept its chain through the dead-reckoned times */
     assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
     /* a single absurd jump ahead is refused ... */
     in = nominal_in(1e7, &b, &q, &rate);
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
-    assert_close(s.t_s, 13.0, 0.0);
-    in = nominal_in(14.0, &b, &q, &rate);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 13000u);
+    /* ... as is a time beyond the representation (only an API caller can send one) */
+    in.t_ms = FSW_TIME_MS_MAX + 1u;
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_false(o.faults & FSW_FAULT_GNSS_INVALID);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 14000u);
+    in = nominal_in(15.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_false(o.faults & FSW_FAULT_TIME);
     assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+    /* a forward jump within 100 periods is time that passed: accepted, no fault */
+    in = nominal_in(15.0 + 100.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_false(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 115000u && s.elapsed_ms == 100000u);
+    in = nominal_in(115.0 + 100.001, &b, &q, &rate);   /* 1 ms too far */
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 116000u);
+    in = nominal_in(117.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
     /* ... but a source that restarted at an earlier epoch is adopted after
      * 10 consistent ticks, and the magnetometer restarts with it */
     {
@@ -532,15 +551,177 @@ static void test_bad_time_dead_reckons(void **st)
         for (k = 0; k < 10; ++k) {
             in = nominal_in(2.0 + k, &b, &q, &rate);
             assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-            assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
+            assert_true(o.faults & FSW_FAULT_TIME);
         }
-        assert_close(s.t_s, 11.0, 0.0);
+        assert_true(s.t_ms == 11000u);
         for (k = 0; k < 3; ++k) {
             in = nominal_in(12.0 + k, &b, &q, &rate);
             assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-            assert_false(o.faults & (FSW_FAULT_GNSS_INVALID | FSW_FAULT_MAG_INVALID));
+            assert_false(o.faults & (FSW_FAULT_TIME | FSW_FAULT_MAG_INVALID));
         }
-        assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+        /* controlling again (ACQUIRE by now: the 100 s jump ran the acquisition dwell) */
+        assert_true(o.mode != FSW_MODE_SAFE && s.mag_last.dbdt_valid);
+        /* a restarted source that repeats its times is never consistent */
+        for (k = 0; k < 30; ++k) {
+            in = nominal_in(3.0, &b, &q, &rate);
+            assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+            assert_true(o.faults & FSW_FAULT_TIME);
+        }
+        assert_true(s.t_ms == 44000u);
+    }
+    /* dead reckoning stops at the end of the representation instead of wrapping to 0 */
+    s = make(1u);
+    in = nominal_in(0.0, &b, &q, &rate);
+    in.t_ms = FSW_TIME_MS_MAX - 1500u;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_false(o.faults & FSW_FAULT_TIME);
+    in.t_ms = FSW_TIME_MS_MAX + 1u;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(s.t_ms == FSW_TIME_MS_MAX - 500u);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(s.t_ms == FSW_TIME_MS_MAX);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(s.t_ms == FSW_TIME_MS_MAX);
+}
+
+/* A config for the long-mission runs: period dt_ms, truth attitude. */
+static fsw_cycle_state_t make_dt(uint32_t dt_ms, uint8_t att_source)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    assert_int_equal(fsw_cycle_config_default(&cfg, 1u), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt_s", (fsw_real_t)(dt_ms / 1000.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", (fsw_real_t)att_source), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_int_equal(s.period_ms, dt_ms);
+    return s;
+}
+
+/* Months in orbit: 1, 30, 365 and 3650 days after the epoch, at the shortest
+ * period (10 ms) and at 0.1 s and 1 s, every tick is exactly k periods after
+ * the epoch, accepted without a time fault, and the magnetometer filter gets
+ * a dB/dt every cycle (B-dot keeps running). With time as float seconds the
+ * ticks collapsed (0.1 s from day 12.7, 10 ms from day 1.7): the samples were
+ * refused as not newer (MAG_INVALID) and B-dot gave zero. Each run also
+ * crosses the next guidance boundary (dT = 3600 s) exactly on its tick. */
+static void test_long_mission_time(void **st)
+{
+    static const uint32_t days[] = {1u, 30u, 365u, 3650u};
+    static const uint32_t dts[] = {10u, 100u, 1000u};
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    size_t i, j;
+    for (i = 0; i < sizeof days / sizeof days[0]; ++i) {
+        for (j = 0; j < sizeof dts / sizeof dts[0]; ++j) {
+            fsw_cycle_state_t s = make_dt(dts[j], 0u);
+            const fsw_time_ms_t t0 = days[i] * TEST_DAY_MS - 50u * dts[j];
+            fsw_cycle_out_t o;
+            uint32_t k, n_dbdt = 0u, n_updates = 0u;
+            for (k = 0u; k < 100u; ++k) {
+                fsw_cycle_in_t in;
+                /* a field that turns: dB/dt is a real derivative, not zero */
+                const double a = 1e-3 * k;
+                const fsw_vec3_t b = test_vec(20e-6 * cos(a), 20e-6 * sin(a), 25e-6);
+                in = nominal_in(0.0, &b, &q, &rate);
+                in.t_ms = t0 + (fsw_time_ms_t)k * dts[j];
+                assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+                assert_false(o.faults & (FSW_FAULT_TIME | FSW_FAULT_MAG_INVALID | FSW_FAULT_MAG_STALE));
+                assert_true(s.t_ms == in.t_ms);
+                assert_int_equal(s.elapsed_ms, dts[j]);
+                n_dbdt += s.mag_last.dbdt_valid;
+                n_updates += s.guid.k_last == (uint32_t)(in.t_ms / 3600000u);
+            }
+            assert_int_equal(n_dbdt, 99u);            /* all but the seeding sample */
+            assert_int_equal(n_updates, 100u);
+            /* the run ends 50 periods past midnight: boundary days*24 was crossed */
+            assert_int_equal(s.guid.k_last, days[i] * 24u);
+            assert_true(o.mode != FSW_MODE_SAFE);
+            assert_true(fabs((double)s.mag_last.dbdt_T_s.v[1]) > 0.0);
+        }
+    }
+}
+
+/* Twenty 10 ms ticks starting at t0: the filter's dB/dt at the end. */
+static fsw_vec3_t dbdt_after_20_ticks(fsw_time_ms_t t0)
+{
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    fsw_cycle_state_t s = make_dt(10u, 0u);
+    fsw_cycle_out_t o;
+    uint32_t k;
+    for (k = 0u; k < 20u; ++k) {
+        const double a = 1e-3 * k;
+        const fsw_vec3_t b = test_vec(20e-6 * cos(a), 20e-6 * sin(a), 25e-6);
+        fsw_cycle_in_t in = nominal_in(0.0, &b, &q, &rate);
+        in.t_ms = t0 + (fsw_time_ms_t)k * 10u;
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & (FSW_FAULT_TIME | FSW_FAULT_MAG_INVALID));
+        assert_true(s.t_ms == in.t_ms && s.elapsed_ms == 10u);
+    }
+    assert_true(s.mag_last.dbdt_valid);
+    return s.mag_last.dbdt_T_s;
+}
+
+/* Every boundary where a narrower time would wrap or lose its unit: 2^24 ms
+ * (float-exact ms), 2^31 and 2^32 ms (an int32 / uint32 ms counter), 2^24 s
+ * (float-exact seconds), 2^32 x 10 ms (a uint32 count of 10 ms ticks) and the
+ * end of the TICK frame's 40 bits. Ticks every 10 ms across each: every one
+ * accepted with elapsed exactly 10 ms, and the filter's dB/dt bit for bit the
+ * one of the same samples at t = 0 (the derivative sees only spans). */
+static void test_time_across_wraps(void **st)
+{
+    static const fsw_time_ms_t edges[] = {
+        UINT64_C(1) << 24, UINT64_C(1) << 31, UINT64_C(1) << 32, UINT64_C(16777216000),
+        UINT64_C(42949672960), FSW_TIME_MS_MAX - 99u};
+    const fsw_vec3_t ref = dbdt_after_20_ticks(0u);
+    size_t i;
+    assert_true(ref.v[1] != FSW_C(0.0));
+    for (i = 0; i < sizeof edges / sizeof edges[0]; ++i) {
+        const fsw_vec3_t d = dbdt_after_20_ticks(edges[i] - 100u);
+        assert_vec_close(d, ref, 0.0);
+    }
+}
+
+/* A tick that skipped cycles (lost TICK frames) advances every timer by the
+ * time that passed: the inputs age by the skipped periods (a 5-period limit
+ * is exceeded by one jump of 6), the mode timers by the elapsed ms. */
+static void test_forward_jump_ages_and_timers(void **st)
+{
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
+    fsw_cycle_in_t in = nominal_in(100.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    in = nominal_in(101.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_int_equal(s.mag_age, 0u);
+    /* 5 periods without a magnetometer sample: held, age 5 */
+    in = nominal_in(106.0, &b, &q, &rate);
+    in.mag_new = false;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_int_equal(s.mag_age, 5u);
+    assert_false(o.faults & (FSW_FAULT_MAG_STALE | FSW_FAULT_TIME));
+    in = nominal_in(107.0, &b, &q, &rate);
+    in.mag_new = false;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_MAG_STALE);
+    /* the mode timers: nominal DETUMBLE with no attitude is a fault fallback;
+     * 300 s of it (fault_reset_s) in three jumps of 100 s resets the nominal mode */
+    s = make(1u);
+    in = nominal_in(0.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    s.modes.nominal = (uint8_t)FSW_MODE_ACQUIRE;
+    {
+        int k;
+        for (k = 1; k <= 3; ++k) {
+            in = nominal_in(100.0 * k, &b, &q, &rate);
+            in.att_new = false;
+            assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+            assert_false(o.faults & FSW_FAULT_TIME);
+            assert_int_equal(s.modes.nominal, (k < 3) ? FSW_MODE_ACQUIRE : FSW_MODE_DETUMBLE);
+        }
     }
 }
 
@@ -684,6 +865,9 @@ int main(void)
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_detumble_opposes_dbdt),
         cmocka_unit_test(test_staleness_and_ages),
+        cmocka_unit_test(test_long_mission_time),
+        cmocka_unit_test(test_time_across_wraps),
+        cmocka_unit_test(test_forward_jump_ages_and_timers),
         cmocka_unit_test(test_attitude_hold_propagates),
         cmocka_unit_test(test_mode_progression_truth_attitude),
         cmocka_unit_test(test_pair_of_nodes_agrees),

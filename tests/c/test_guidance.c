@@ -18,7 +18,7 @@ static fsw_guid_state_t make(const fsw_guid_config_t *c)
 static fsw_guid_in_t rel_in(double t, const double pos[3], const double vel[3], double r_m)
 {
     fsw_guid_in_t in;
-    in.t_s = (fsw_real_t)t;
+    in.t_ms = test_ms(t);
     in.rel_valid = true;
     in.rel_pos_m = test_vec(pos[0], pos[1], pos[2]);
     in.rel_vel_m_s = test_vec(vel[0], vel[1], vel[2]);
@@ -375,13 +375,43 @@ static void test_holds_for_dT_and_updates_on_boundaries(void **st)
     in = rel_in(250.0, pos, vel, 6.711e6);
     assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
     assert_true(o.updated && o.active);
-    assert_close(o.u_req_m_s2, u_first, 4 * FSW_TEST_EPS * fabs(u_first));
-    /* bad time: held values, error, no update */
-    in = rel_in(test_nan(), pos2, vel, 6.711e6);
-    assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_ERR_INPUT);
-    assert_false(o.updated);
-    assert_close(o.u_req_m_s2, u_first, 4 * FSW_TEST_EPS * fabs(u_first));
-    assert_true(isfinite((double)o.alpha_rad) && isfinite((double)o.c1_m));
+}
+
+/* Boundaries stay exact years into the mission: at 3650 days (3.15e8 s, where
+ * a float's step is 32 s) the update comes on the first tick at or after
+ * k dT, not a tick earlier or a few later. dT = 600 s, ticks every 10 ms. */
+static void test_boundaries_exact_after_years(void **st)
+{
+    static const uint32_t days[] = {1u, 30u, 365u, 3650u};
+    const double pos[3] = {0, 0, 1.0}, vel[3] = {0, 0, 0};
+    size_t i;
+    (void)st;
+    for (i = 0; i < sizeof days / sizeof days[0]; ++i) {
+        fsw_guid_config_t c;
+        fsw_guid_state_t s;
+        fsw_guid_out_t o;
+        fsw_guid_in_t in = rel_in(0.0, pos, vel, 6.711e6);
+        const fsw_time_ms_t b = days[i] * TEST_DAY_MS + 600000u;   /* a multiple of dT */
+        fsw_time_ms_t t;
+        (void)fsw_guid_config_default(&c, 1u);
+        c.dT_s = FSW_C(600.0);
+        s = make(&c);
+        in.t_ms = b - 30000u;
+        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+        assert_true(o.updated);                               /* the first relative state */
+        for (t = b - 29990u; t < b; t += 10u) {
+            in.t_ms = t;
+            assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+            assert_false(o.updated);
+        }
+        in.t_ms = b;
+        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+        assert_true(o.updated);
+        assert_int_equal(s.k_last, (uint32_t)(b / 600000u));
+        in.t_ms = b + 10u;
+        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+        assert_false(o.updated);
+    }
 }
 
 static void test_pair_agrees(void **st)
@@ -529,6 +559,7 @@ int main(void)
         cmocka_unit_test(test_target_quaternion),
         cmocka_unit_test(test_alpha_of_any_attitude),
         cmocka_unit_test(test_holds_for_dT_and_updates_on_boundaries),
+        cmocka_unit_test(test_boundaries_exact_after_years),
         cmocka_unit_test(test_pair_agrees),
         cmocka_unit_test(test_config_and_null),
         cmocka_unit_test(test_orbital_frame_turns_positive_about_y),

@@ -14,7 +14,7 @@ static fsw_magfilter_state_t make(const fsw_magfilter_config_t *c)
 static fsw_status_t feed(fsw_magfilter_state_t *s, double t, fsw_vec3_t b, fsw_magfilter_out_t *o)
 {
     fsw_magfilter_in_t in;
-    in.t_s = (fsw_real_t)t;
+    in.t_ms = test_ms(t);
     in.b_raw_T = b;
     return fsw_magfilter_step(s, &in, o);
 }
@@ -140,7 +140,6 @@ static void test_rejects_bad_samples(void **st)
     assert_int_equal(feed(&s, 5.0, good, &o), FSW_OK);
     assert_int_equal(feed(&s, 5.0, good, &o), FSW_ERR_INPUT);
     assert_int_equal(feed(&s, 4.0, good, &o), FSW_ERR_INPUT);
-    assert_int_equal(feed(&s, test_nan(), good, &o), FSW_ERR_INPUT);
     /* NULLs and an uninitialised state */
     assert_int_equal(fsw_magfilter_step(NULL, NULL, NULL), FSW_ERR_NULL);
     assert_int_equal(fsw_magfilter_reset(NULL), FSW_ERR_NULL);
@@ -236,6 +235,7 @@ static void test_dbdt_of_ramp_with_irregular_sampling(void **st)
         bt = fsw_vec3_add(&b0, &bt);
         assert_int_equal(feed(&s, t, bt, &o), FSW_OK);
         t += test_rng_range(&r, 0.5, 1.5);
+        t = (double)test_ms(t) / 1000.0;   /* sample times are whole ms of mission time */
     }
     assert_true(o.dbdt_valid);
     /* The backward-Euler low-pass keeps a constant lag c tau for any dt, so

@@ -18,7 +18,7 @@ static fsw_modes_state_t make(void)
 static fsw_modes_in_t good_in(double rate_deg_s, double err_deg)
 {
     fsw_modes_in_t in;
-    in.dt_s = FSW_C(1.0);
+    in.dt_ms = 1000u;
     in.b_valid = true;
     in.dbdt_valid = true;
     in.att_valid = true;
@@ -59,6 +59,11 @@ static void test_config(void **st)
     assert_int_equal(fsw_modes_config_check(&d), FSW_ERR_CONFIG);
     d = c; d.form_dwell_s = (fsw_real_t)test_inf();
     assert_int_equal(fsw_modes_config_check(&d), FSW_ERR_CONFIG);
+    /* the timers count ms in a uint32_t: a dwell beyond 1e6 s is refused, not wrapped */
+    d = c; d.form_exit_dwell_s = FSW_C(1.1e6);
+    assert_int_equal(fsw_modes_config_check(&d), FSW_ERR_CONFIG);
+    d = c; d.form_exit_dwell_s = FSW_MODES_TIME_MAX_S;
+    assert_int_equal(fsw_modes_config_check(&d), FSW_OK);
 }
 
 static void test_nominal_progression_with_dwell(void **st)
@@ -180,14 +185,6 @@ static void test_bad_numbers_never_advance(void **st)
     assert_int_equal(fsw_modes_step(&s, &in, &o), FSW_ERR_INPUT);
     o = run(&s, &in, 1000);
     assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
-    in = good_in(0.1, 5.0);
-    in.dt_s = (fsw_real_t)test_inf();
-    assert_int_equal(fsw_modes_step(&s, &in, &o), FSW_ERR_INPUT);
-    o = run(&s, &in, 1000);
-    assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
-    in.dt_s = -FSW_C(5.0);
-    o = run(&s, &in, 1000);
-    assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
     /* NaN error in ACQUIRE: stays */
     in = good_in(0.1, 5.0);
     o = run(&s, &in, 60);
@@ -210,6 +207,38 @@ static void test_bad_numbers_never_advance(void **st)
         assert_int_equal(fsw_modes_step(&z, &in, &o), FSW_ERR_CONFIG);
         assert_int_equal(o.mode, FSW_MODE_SAFE);
     }
+}
+
+/* The timers count integer ms of mission time: at the shortest period (10 ms)
+ * the dwells end on exactly the step they should, also the 3 h exit dwell
+ * (1,080,000 steps). A float timer adding 0.01 s steps is off by percent past
+ * a few hours (0.01 rounds to a multiple of 2^-10 s there), so it fails here. */
+static void test_dwells_exact_at_10_ms(void **st)
+{
+    fsw_modes_state_t s = make();
+    fsw_modes_in_t in = good_in(0.1, 5.0);
+    fsw_modes_out_t o;
+    in.dt_ms = 10u;
+    o = run(&s, &in, 5999);
+    assert_int_equal(o.nominal, FSW_MODE_DETUMBLE);
+    o = run(&s, &in, 1);                    /* 6000 x 10 ms = acq_dwell_s */
+    assert_int_equal(o.nominal, FSW_MODE_ACQUIRE);
+    o = run(&s, &in, 11999);
+    assert_int_equal(o.nominal, FSW_MODE_ACQUIRE);
+    o = run(&s, &in, 1);                    /* form_dwell_s = 120 s */
+    assert_int_equal(o.nominal, FSW_MODE_FORMATION);
+    in.att_err_rad = (fsw_real_t)(130.0 * DEGR);
+    o = run(&s, &in, 1079999);
+    assert_int_equal(o.nominal, FSW_MODE_FORMATION);
+    o = run(&s, &in, 1);                    /* form_exit_dwell_s = 10800 s */
+    assert_int_equal(o.nominal, FSW_MODE_ACQUIRE);
+    /* a step of the whole uint32_t range saturates the fault timer, no wrap */
+    in = good_in(0.1, 5.0);
+    in.att_valid = false;
+    in.dt_ms = 0xFFFFFFFFu;
+    o = run(&s, &in, 3);
+    assert_int_equal(s.t_fault_ms, 0xFFFFFFFFu);
+    assert_int_equal(o.nominal, FSW_MODE_DETUMBLE);
 }
 
 static void test_zero_dwell_is_immediate(void **st)
@@ -237,6 +266,7 @@ int main(void)
         cmocka_unit_test(test_fault_fallbacks),
         cmocka_unit_test(test_bad_numbers_never_advance),
         cmocka_unit_test(test_zero_dwell_is_immediate),
+        cmocka_unit_test(test_dwells_exact_at_10_ms),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -48,7 +48,7 @@ static void put(fake_port_t *p, const fsw_can_frame_t *f)
     p->rx_len++;
 }
 
-static void put_cycle(fake_port_t *p, uint32_t counter)
+static void put_cycle_at(fake_port_t *p, uint32_t counter, fsw_time_ms_t t_ms)
 {
     fsw_can_frame_t f;
     fsw_can_mag_t m = {FSW_C(2e-5), FSW_C(-5e-6), FSW_C(3e-5), 0u, (uint8_t)(counter & 0xFFu)};
@@ -56,7 +56,7 @@ static void put_cycle(fake_port_t *p, uint32_t counter)
     fsw_can_gnss_vel_t v = {FSW_C(0.0), FSW_C(4790.0), FSW_C(6037.0)};
     fsw_can_tick_t t;
     t.counter = counter;
-    t.t_s = (fsw_real_t)counter;
+    t.t_ms = t_ms;
     assert_int_equal(fsw_codec_pack_mag(&m, 1u, &f), FSW_OK);
     put(p, &f);
     assert_int_equal(fsw_codec_pack_gnss_pos(&r, 1u, &f), FSW_OK);
@@ -65,6 +65,11 @@ static void put_cycle(fake_port_t *p, uint32_t counter)
     put(p, &f);
     assert_int_equal(fsw_codec_pack_tick(&t, 0u, &f), FSW_OK);
     put(p, &f);
+}
+
+static void put_cycle(fake_port_t *p, uint32_t counter)
+{
+    put_cycle_at(p, counter, (fsw_time_ms_t)counter * 1000u);
 }
 
 typedef struct {
@@ -104,7 +109,7 @@ static void test_lockstep_one_reply_per_tick(void **st)
     }
     assert_int_equal(g.node.counters.cycles, 10u);
     assert_int_equal(g.node.counters.counter_jump, 0u);
-    assert_int_equal(fsw_node_run_cycle(&g.node, FSW_C(0.0)), FSW_ERR_INPUT);
+    assert_int_equal(fsw_node_run_cycle(&g.node, 0u), FSW_ERR_INPUT);
 }
 
 static void test_port_refusals_are_counted(void **st)
@@ -191,13 +196,44 @@ static void test_free_run(void **st)
         put_cycle(&g.port, 77u);             /* its TICK is ignored, its MAG counter not checked */
         (void)fsw_node_poll(&g.node, 100u);
         assert_int_equal(g.port.tx_len, 0u);
-        assert_int_equal(fsw_node_run_cycle(&g.node, (fsw_real_t)k), FSW_OK);
+        assert_int_equal(fsw_node_run_cycle(&g.node, (fsw_time_ms_t)k * 1000u), FSW_OK);
         assert_int_equal(g.port.tx_len, 6u);
         assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
         assert_int_equal(d.counter, k);
     }
     assert_int_equal(g.node.counters.stale_sensor, 0u);
     assert_int_equal(g.node.counters.ignored, 5u);
+    /* the node's own 32-bit cycle number wraps; the replies carry its low 16 bits */
+    g.node.free_counter = 0xFFFFFFFEu;
+    for (k = 0u; k < 3u; ++k) {
+        g.port.tx_len = 0u;
+        assert_int_equal(fsw_node_run_cycle(&g.node, (fsw_time_ms_t)(10u + k) * 1000u), FSW_OK);
+        assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
+        assert_int_equal(d.counter, (k == 0u) ? 0xFFFEu : (k == 1u) ? 0xFFFFu : 0u);
+    }
+}
+
+/* Lockstep across the TICK counter's 24-bit wrap: no counter jump, every tick
+ * answered, the MAG counter's 8 bits wrap with it (no stale sample). */
+static void test_tick_counter_wrap(void **st)
+{
+    static rig_t g;
+    fsw_can_dipole_t d;
+    uint32_t k, i = 0u;
+    (void)st;
+    rig_init(&g, FSW_NODE_LOCKSTEP);
+    for (k = FSW_CAN_TICK_COUNTER_MAX - 2u; k != 3u; k = (k + 1u) & FSW_CAN_TICK_COUNTER_MAX) {
+        g.port.tx_len = 0u;
+        put_cycle_at(&g.port, k, UINT64_C(16777213000) + 1000u * i++);
+        assert_int_equal(fsw_node_poll(&g.node, 100u), 4u);
+        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
+        assert_int_equal(d.counter, k & 0xFFFFu);
+    }
+    assert_int_equal(g.node.counters.counter_jump, 0u);
+    assert_int_equal(g.node.counters.stale_sensor, 0u);
+    assert_int_equal(g.node.counters.time_faults, 0u);
+    assert_int_equal(g.node.counters.cycles, 6u);
 }
 
 /* ---- the bare-metal port with a fake controller -------------------------- */
@@ -297,6 +333,7 @@ int main(void)
         cmocka_unit_test(test_init_checks),
         cmocka_unit_test(test_random_frames_between_cycles),
         cmocka_unit_test(test_free_run),
+        cmocka_unit_test(test_tick_counter_wrap),
         cmocka_unit_test(test_baremetal_port),
     };
     return cmocka_run_group_tests_name("node (" FSW_TEST_VARIANT ")", tests, NULL, NULL);

@@ -169,7 +169,7 @@ def test_pack_edges_match_cantools(lib: FswLib, m: can_defs.MessageDef) -> None:
             want = cantools_bytes(m, vals)
             st, f = c_pack(lib, m, vals)
             py, clamped = m.encode(vals)
-            # float32 of an edge value can itself lie outside (e.g. max t_s rounds up to 2^22 s)
+            # float32 of an edge value can itself lie outside (e.g. a range end that rounds up)
             in_range = clamped == ()
             assert in_range or lib.real.__name__ == "c_float", (m.name, s.name, v)
             assert st == (FSW_OK if in_range else FSW_ERR_RANGE), (m.name, s.name, v)
@@ -248,7 +248,7 @@ def test_unpack_random_frames_matches_cantools(lib: FswLib, m: can_defs.MessageD
             vals = m.cantools_message.decode(data, decode_choices=False)
             assert vals == dict(zip(m.names, py))
             # decoding then re-encoding with cantools gives the raw values back, exactly where
-            # fsw_real_t holds them (float: |raw| <= 2^24, e.g. t_s up to 4.6 h)
+            # fsw_real_t holds them (float: |raw| <= 2^24; integer signals, TICK.t_ms among them, always)
             again = m.cantools_message.decode(
                 m.cantools_message.encode(dict(zip(m.names, got)), padding=False, strict=False),
                 decode_choices=False, scaling=False)

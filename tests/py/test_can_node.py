@@ -11,12 +11,15 @@ import math
 import numpy as np
 import pytest
 
-from sil.can_defs import ID_BLOCK, load_defs
+from sil.can_defs import ID_BLOCK, load_defs, mission_time_ms
 from sil.transport import FRAME_EXT, FRAME_RTR, INPROC_LIB, INPROC_LIB_DOUBLE, FswLib, InprocNode, TransportError
 
 DEFS = load_defs()
 M = DEFS.messages
+FAULT_MAG_INVALID = 1 << 0
 FAULT_CAN_BAD_FRAME, FAULT_CAN_COUNTER, FAULT_CAN_MISSING = 1 << 12, 1 << 13, 1 << 14
+FAULT_TIME = 1 << 16
+DAY_S = 86400
 REPLY = ["DIPOLE", "TLM_STATUS", "TLM_GUID", "TLM_Q_TARGET", "TLM_Q_EST", "TLM_RATE"]
 
 R = [6711e3, 0.0, 0.0]
@@ -39,7 +42,8 @@ def mag(counter: int, node: int = 1, b: tuple = (20e-6, -5e-6, 30e-6), status: i
 
 
 def tick(counter: int, t_s: float | None = None) -> tuple:
-    return frame("TICK", [counter, float(counter) if t_s is None else t_s], 0)
+    """TICK of `counter` (sent modulo 2^24) at t_s seconds (default: counter seconds)."""
+    return frame("TICK", [counter % 2**24, mission_time_ms(float(counter) if t_s is None else t_s)], 0)
 
 
 def sensors(counter: int, node: int = 1, att: bool = True) -> list[tuple]:
@@ -287,6 +291,71 @@ def test_receive_queue_overflow_is_counted(lib: FswLib) -> None:
     assert n.push(f) == 256
     c = n.counters()
     assert c["rx_overflow"] == 44
+
+
+# ------------------------------------------------------------------ mission time
+def test_harness_time_encoding_is_exact_integer_ms() -> None:
+    assert mission_time_ms(0.0) == 0 and mission_time_ms(7) == 7000
+    assert mission_time_ms(np.float64(0.3)) == 300 and mission_time_ms(np.int64(2)) == 2000
+    # k * dt as the runner computes it, 10 years at the shortest period: still whole ms
+    k = 3650 * DAY_S * 100 + 7
+    assert mission_time_ms(k * 0.01) == k * 10
+    assert mission_time_ms(k * 0.1) == k * 100
+    for bad in (0.0005, 1.0001, -1.0, math.nan, math.inf, "1", True):
+        with pytest.raises(ValueError):
+            mission_time_ms(bad)   # type: ignore[arg-type]
+    # the frame carries the integer exactly, up to 2^40 - 1 ms
+    t = M["TICK"]
+    for t_ms in (0, 2**32 - 1, 2**32, 3650 * DAY_S * 1000 + 10, 2**40 - 1):
+        vals, bad = t.decode(t.encode([5, t_ms])[0])
+        assert vals == [5, t_ms] and bad == ()
+    assert t.encode([5, 2**40])[1] == ("t_ms",)
+
+
+@pytest.mark.parametrize("days", [1, 30, 365, 3650])
+@pytest.mark.parametrize("dt_s", [0.01, 0.1, 1.0])
+def test_node_runs_months_of_mission_time(lib: FswLib, days: int, dt_s: float) -> None:
+    """Over the wire: 40 ticks around midnight of day 1/30/365/3650 at 10 ms, 0.1 s, 1 s. Every
+    tick is a new time (no TIME fault), every magnetometer sample is used (no MAG_INVALID: with
+    float seconds the ticks collapsed from day 1.7 at 10 ms, day 12.7 at 0.1 s)."""
+    n = new_node(lib, dt_s=dt_s)
+    k0 = round(days * DAY_S / dt_s) - 20
+    for k in range(k0, k0 + 40):
+        rep = decode_reply(cycle(n, sensors(k) + [tick(k, k * dt_s)]))
+        assert rep["TLM_STATUS"]["faults"] & (FAULT_TIME | FAULT_MAG_INVALID | FAULT_CAN_COUNTER) == 0, k
+        assert rep["DIPOLE"]["counter"] == k & 0xFFFF
+    c = n.counters()
+    assert (c["cycles"], c["time_faults"], c["counter_jump"], c["stale_sensor"]) == (40, 0, 0, 0)
+
+
+def test_tick_counter_wraps_without_a_jump(lib: FswLib) -> None:
+    """The 24-bit TICK counter wraps every 2^24 cycles (46.6 h at 10 ms): 2^24 - 1 -> 0 is the
+    expected successor; the replies' 16- and 8-bit counters and the MAG's wrap with it."""
+    n = new_node(lib)
+    for k in range(2**24 - 3, 2**24 + 3):
+        rep = decode_reply(cycle(n, sensors(k) + [tick(k)]))
+        assert rep["DIPOLE"]["counter"] == k & 0xFFFF and rep["TLM_RATE"]["counter"] == k & 0xFF
+        assert rep["TLM_STATUS"]["faults"] & (FAULT_CAN_COUNTER | FAULT_TIME) == 0
+    c = n.counters()
+    assert (c["counter_jump"], c["stale_sensor"], c["cycles"]) == (0, 0, 6)
+
+
+def test_time_jumps_over_the_wire(lib: FswLib) -> None:
+    """Duplicate, backward and too-far-forward tick times: the cycle still runs and answers, on
+    the dead-reckoned time, with TIME in its telemetry and counted; a forward jump within 100
+    periods (lost ticks) is not a time fault."""
+    n = new_node(lib)
+    decode_reply(cycle(n, sensors(1) + [tick(1, 1000.0)]))
+    for k, t_s, fault in [(2, 1000.0, True),        # duplicate time, new counter
+                          (3, 900.0, True),         # backwards
+                          (4, 1003.0, False),       # the dead-reckoned 1003 s: on track again
+                          (5, 1003.0 + 101, True),  # more than 100 periods ahead
+                          (6, 1005.0, False),
+                          (7, 1050.0, False)]:      # 45 periods ahead: accepted
+        rep = decode_reply(cycle(n, sensors(k) + [tick(k, t_s)]))
+        assert bool(rep["TLM_STATUS"]["faults"] & FAULT_TIME) == fault, k
+        assert rep["TLM_STATUS"]["faults"] & FAULT_MAG_INVALID == 0, k
+    assert n.counters()["time_faults"] == 3
 
 
 # ------------------------------------------------------------------ free-running

@@ -36,12 +36,34 @@ def test_exchange_returns_every_nodes_answer(tmp_path: Path) -> None:
             assert isinstance(o, NodeOutputs) and o.counter == k
             assert o.dipole_Am2.shape == (3,) and o.q_target_orb.shape == (4,) and o.q_est_orb.shape == (4,)
             assert o.rate_est_rad_s.shape == (3,)
-            assert 0 <= o.mode <= 3 and 0 <= o.faults < 1 << 16
+            assert 0 <= o.mode <= 3 and 0 <= o.faults < 1 << 18
             assert all(np.isfinite([o.alpha_req_rad, o.alpha_est_rad, o.c1_m, o.u_req_m_s2, o.ekf_sigma_att_rad]))
             assert np.all(np.abs(o.dipole_Am2) <= 0.3 + 2**-16)     # the node saturates at m_max
     assert st["missed_ticks"] == 0 and st["bad"] == 0 and st["late"] == 0
     assert st["tx"] > 0 and st["rx"] == 40 * 2 * 6
     assert [c["cycles"] for c in st["nodes"]] == [40, 40]
+
+
+def test_exchange_after_years_and_across_the_counter_wrap(tmp_path: Path) -> None:
+    """The harness's cycle number is unbounded: the TICK carries it modulo 2^24, the replies'
+    low bits still match it, and 10 years of mission time at 10 ms ticks is sent exactly."""
+    seq = synthetic_inputs(8, np.random.default_rng(3))
+    cfg = [{"att_source": 0.0, "dt_s": 0.01}, {"att_source": 0.0, "dt_s": 0.01}]
+    k0 = 3650 * 86400 * 100 - 4          # 10 years of 10 ms cycles, far past 2^24
+    with open_transport("inproc", cfg, tmp_path / "y.log") as tr:
+        for j, (_, _, ins) in enumerate(seq):
+            outs = tr.exchange(k0 + j, (k0 + j) * 0.01, ins)
+            assert [o.counter for o in outs] == [k0 + j, k0 + j]
+            assert all(o.faults & (1 << 16) == 0 for o in outs)
+        k1 = 2**24 - 4
+        for j, (_, _, ins) in enumerate(seq):
+            outs = tr.exchange(k1 + j, 1e6 + j * 0.01, ins)   # a restarted source: counter and time
+            assert all(o is not None for o in outs)
+        st = tr.stats()
+    assert st["missed_ticks"] == 0 and st["late"] == 0
+    assert [c["counter_jump"] for c in st["nodes"]] == [1, 1]      # only the restart itself
+    with pytest.raises(ValueError, match="whole number of milliseconds"):
+        T._Frames(DEFS).tick_frame(1, 0.0001, [])
 
 
 def test_inproc_is_deterministic_to_the_byte(tmp_path: Path) -> None:

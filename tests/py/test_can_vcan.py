@@ -103,7 +103,7 @@ def sensors(k: int, node: int = 1) -> list[tuple]:
 
 
 def tick(k: int) -> tuple:
-    return frame("TICK", [k, float(k)], 0)
+    return frame("TICK", [k, 1000 * k], 0)
 
 
 def fault_script() -> list[list[tuple]]:

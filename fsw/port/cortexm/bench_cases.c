@@ -78,7 +78,7 @@ static fsw_magfilter_out_t mf_out;
 static void mf_sample(uint32_t k)
 {
     canned_sample(k, &smp);
-    mf_in.t_s = smp.t_s;
+    mf_in.t_ms = smp.t_ms;
     mf_in.b_raw_T = smp.b_body_T;
 }
 static void setup_mf_first(void)
@@ -286,7 +286,7 @@ static fsw_guid_out_t gd_out;
 static void gd_input(uint32_t k)
 {
     canned_sample(k, &smp);
-    gd_in.t_s = smp.t_s;
+    gd_in.t_ms = smp.t_ms;
     gd_in.rel_valid = true;
     gd_in.rel_pos_m = smp.rel_pos_m;
     gd_in.rel_vel_m_s = smp.rel_vel_m_s;
@@ -312,7 +312,7 @@ static void setup_gd_boundary(void)
 {
     setup_gd_hold();
     (void)fsw_guid_step(&gd_st, &gd_in, &gd_out);
-    gd_in.t_s = gd_cfg.dT_s + FSW_C(0.5);
+    gd_in.t_ms = (fsw_time_ms_t)gd_st.dT_ms + 500u;
 }
 /* Large drift: |u| above u_max, the extreme attitudes. */
 static void setup_gd_saturated(void)
@@ -356,7 +356,7 @@ static void setup_md_first(void)
 {
     (void)fsw_modes_config_default(&md_cfg);
     (void)fsw_modes_init(&md_st, &md_cfg);
-    md_in.dt_s = CANNED_DT_S;
+    md_in.dt_ms = CANNED_DT_MS;
     md_in.b_valid = true;
     md_in.dbdt_valid = true;
     md_in.att_valid = true;

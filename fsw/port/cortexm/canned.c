@@ -26,6 +26,7 @@ void canned_sample(uint32_t k, canned_sample_t *s)
     int i;
 
     s->t_s = t;
+    s->t_ms = (fsw_time_ms_t)k * CANNED_DT_MS;
     s->r_eci_m = fsw_vec3_scale(&rhat, R_ORBIT_M);
     s->v_eci_m_s = fsw_vec3_scale(&vhat, vel);
     /* Orbital frame: z radial, y = r x v normal, x = y x z along-track. */
@@ -60,7 +61,7 @@ void canned_cycle_in(uint32_t k, fsw_cycle_in_t *in)
 {
     canned_sample_t s;
     canned_sample(k, &s);
-    in->t_s = s.t_s;
+    in->t_ms = s.t_ms;
     in->mag_new = true;
     in->mag_body_T = s.b_body_T;
     in->gnss_new = true;
@@ -111,8 +112,8 @@ uint32_t canned_frames(uint32_t k, uint8_t node_id, fsw_can_frame_t frames[CANNE
     ar.w_x_rad_s = in.rate_body_orb_rad_s.v[0];
     ar.w_y_rad_s = in.rate_body_orb_rad_s.v[1];
     ar.w_z_rad_s = in.rate_body_orb_rad_s.v[2];
-    tk.counter = k;
-    tk.t_s = in.t_s;
+    tk.counter = k & FSW_CAN_TICK_COUNTER_MAX;
+    tk.t_ms = in.t_ms;
     (void)fsw_codec_pack_mag(&mag, node_id, &frames[0]);
     (void)fsw_codec_pack_gnss_pos(&gp, node_id, &frames[1]);
     (void)fsw_codec_pack_gnss_vel(&gv, node_id, &frames[2]);

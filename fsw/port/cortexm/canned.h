@@ -11,10 +11,12 @@
 #include "fsw_cycle.h"
 
 #define CANNED_DT_S FSW_C(1.0)
+#define CANNED_DT_MS 1000u           /* CANNED_DT_S in integer mission time */
 #define CANNED_M_MAX_AM2 FSW_C(0.3)
 
 typedef struct {
     fsw_real_t t_s;
+    fsw_time_ms_t t_ms;            /* the same instant, integer mission time */
     fsw_vec3_t r_eci_m, v_eci_m_s;
     fsw_quat_t q_orb_eci;          /* A_orb_eci */
     fsw_quat_t q_body_orb;         /* A_body_orb (truth) */

@@ -1,0 +1,41 @@
+/* Mission time: one integer representation, from the TICK frame to every
+ * onboard model.
+ *
+ * Mission time is a count of whole milliseconds since the mission epoch
+ * (fsw_time_ms_t). Every control period the cycle accepts is a whole number
+ * of milliseconds (10 ms .. 60 s), so k periods after the epoch is exactly
+ * k * period_ms at any k: nothing accumulates, nothing rounds. The TICK frame
+ * carries 40 bits of it (FSW_TIME_MS_MAX, 34.8 years).
+ *
+ * A float holds 24 bits: as seconds it would resolve 10 ms only up to
+ * 2^24 x 10 ms / 2 = 23 h, 0.1 s up to 9.7 days. So the flight code keeps time
+ * as this integer and turns only *spans* (the time since the last sample,
+ * the period) into fsw_real_t seconds; the field model reduces the Earth
+ * rotation angle in integer arithmetic (fsw_field.h). */
+#ifndef FSW_TIME_H
+#define FSW_TIME_H
+
+#include "fsw_types.h"
+
+typedef uint64_t fsw_time_ms_t;
+
+#define FSW_TIME_MS_PER_S 1000u
+/* Latest representable mission time: 2^40 - 1 ms = 34.8 years (the width of
+ * TICK.t_ms; test_codec holds the two equal). */
+#define FSW_TIME_MS_MAX UINT64_C(0xFFFFFFFFFF)
+
+/* A span in seconds: (fsw_real_t)span_ms / 1000, correctly rounded below
+ * 2^24 ms (4.66 h) and within 2 float roundings above. No 64-bit integer to
+ * float conversion (a library call on the Cortex-M4F). */
+fsw_real_t fsw_time_span_s(fsw_time_ms_t span_ms);
+
+/* The whole number of ms nearest to s seconds. FSW_ERR_INPUT (and *ms = 0)
+ * for NaN, negative or s >= 4.29e6 s (no uint32_t). */
+fsw_status_t fsw_time_ms_of_s(fsw_real_t s, uint32_t *ms);
+
+/* Like fsw_time_ms_of_s, but also FSW_ERR_INPUT unless s is a whole number of
+ * milliseconds (within 0.01 ms: float resolution at 60 s is 0.004 ms). For
+ * the control period, whose multiples must be exact. */
+fsw_status_t fsw_time_ms_of_s_exact(fsw_real_t s, uint32_t *ms);
+
+#endif /* FSW_TIME_H */
