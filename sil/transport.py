@@ -41,7 +41,7 @@ import can
 import numpy as np
 from can.interfaces.virtual import VirtualBus
 
-from sil.can_defs import ID_BLOCK, ID_BLOCK_MASK, NODE_MASK, CanDefs, load_defs
+from sil.can_defs import ID_BLOCK, ID_BLOCK_MASK, NODE_MASK, CanDefs, load_defs, mission_time_ms
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD_CAN = ROOT / "build" / "can"
@@ -87,6 +87,7 @@ class NodeOutputs:
     u_req_m_s2: float
     ekf_status: int
     ekf_sigma_att_rad: float
+    act_limit_count: int = 0          # cycles with a dipole clamped to the torquer's hard limit, mod 256
 
 
 class TransportError(RuntimeError):
@@ -115,6 +116,8 @@ class _Frames:
         self.mag, self.gpos, self.gvel = m["MAG"], m["GNSS_POS"], m["GNSS_VEL"]
         self.rpos, self.rvel, self.attq, self.attw = m["REL_POS"], m["REL_VEL"], m["ATT_Q"], m["ATT_RATE"]
         self.tick = m["TICK"]
+        self.tick_counter_mod = self.tick.signals[0].raw_max + 1   # TICK.counter wraps (2^24)
+        self.tick_t_max_ms = self.tick.signals[1].raw_max
         self.reply = [m[n] for n in REPLY_TYPES]
         self.reply_index = {m[n].type_code: i for i, n in enumerate(REPLY_TYPES)}
         self.clamped: dict[str, int] = {}
@@ -145,16 +148,22 @@ class _Frames:
             self._enc(self.attw, node, _floats(inp.rate_body_orb_rad_s, 3, "rate_body_orb_rad_s"), out)
 
     def tick_frame(self, counter: int, t_s: float, out: list[tuple[int, bytes]]) -> None:
-        if not 0 <= counter <= 0xFFFFFFFF:
-            raise ValueError(f"counter must be 0..2^32-1, got {counter}")
-        self._enc(self.tick, 0, [counter, float(t_s)], out)
+        """TICK of cycle `counter` (any int >= 0: the frame carries it modulo 2^24, the node expects
+        the wrap) at mission time t_s seconds (sent as integer ms, sil.can_defs.mission_time_ms)."""
+        if counter < 0:
+            raise ValueError(f"counter must be >= 0, got {counter}")
+        t_ms = mission_time_ms(t_s)
+        if t_ms > self.tick_t_max_ms:
+            raise ValueError(f"mission time {t_s!r} s is beyond TICK.t_ms ({self.tick_t_max_ms} ms)")
+        self._enc(self.tick, 0, [counter % self.tick_counter_mod, t_ms], out)
 
     def outputs(self, counter: int, parts: list[list[Any]]) -> NodeOutputs:
         d, st, g, qt, qe, w = parts
         return NodeOutputs(counter=counter, dipole_Am2=np.array(d[0:3]), mode=st[1], faults=st[3],
                            q_target_orb=np.array(qt[1:5]), q_est_orb=np.array(qe[1:5]),
                            rate_est_rad_s=np.array(w[1:4]), alpha_req_rad=st[4], alpha_est_rad=st[5],
-                           c1_m=g[1], u_req_m_s2=g[2], ekf_status=st[2], ekf_sigma_att_rad=g[3])
+                           c1_m=g[1], u_req_m_s2=g[2], ekf_status=st[2], ekf_sigma_att_rad=g[3],
+                           act_limit_count=w[4])
 
 
 class _Collector:
@@ -235,7 +244,7 @@ class FswLib:
         self.real = ctypes.c_double if nbytes == 8 else ctypes.c_float
 
         class Value(ctypes.Structure):
-            _fields_ = [("real", self.real), ("uint", ctypes.c_uint32)]
+            _fields_ = [("real", self.real), ("uint", ctypes.c_uint64)]
         self.Value = Value
         P = ctypes.POINTER
         L.fsw_codec_pack.argtypes = [ctypes.c_int, P(Value), ctypes.c_uint8, P(CanFrame)]
@@ -261,7 +270,7 @@ class FswLib:
             L.fsw_inproc_push.restype = u32
             L.fsw_inproc_run.argtypes = [vp]
             L.fsw_inproc_run.restype = u32
-            L.fsw_inproc_run_cycle.argtypes = [vp, ctypes.c_double]
+            L.fsw_inproc_run_cycle.argtypes = [vp, ctypes.c_uint64]
             L.fsw_inproc_run_cycle.restype = ctypes.c_int
             L.fsw_inproc_pop.argtypes = [vp, ctypes.c_void_p, u32]
             L.fsw_inproc_pop.restype = u32
@@ -316,7 +325,8 @@ class InprocNode:
         return int(self.lib.lib.fsw_inproc_run(self.h))
 
     def run_cycle(self, t_s: float) -> int:
-        return int(self.lib.lib.fsw_inproc_run_cycle(self.h, t_s))
+        """Free-running node: one cycle at mission time t_s seconds (whole ms)."""
+        return int(self.lib.lib.fsw_inproc_run_cycle(self.h, mission_time_ms(t_s)))
 
     def pop(self) -> list[tuple[int, bytes]]:
         k = self.lib.lib.fsw_inproc_pop(self.h, self._out, self.RX_MAX)

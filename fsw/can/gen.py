@@ -9,8 +9,8 @@ output), the Python side (sil/can_defs.py loads the same file with cantools) and
 the documentation all come from it, so none of them can drift.
 
 Only the DBC subset the codec implements is accepted (classic CAN, 29-bit ids,
-8-byte frames, little-endian integer signals up to 32 bits, offset 0, no
-multiplexing); anything else is rejected with the message and signal named.
+8-byte frames, little-endian integer signals, offset 0, no multiplexing; scaled
+signals up to 32 bits, unscaled unsigned counts up to 63 bits); anything else is rejected with the message and signal named.
 """
 from __future__ import annotations
 
@@ -64,7 +64,14 @@ class Sig:
 
     @property
     def c_int_type(self) -> str:
-        return "uint8_t" if self.length <= 8 else "uint16_t" if self.length <= 16 else "uint32_t"
+        if self.length <= 8:
+            return "uint8_t"
+        if self.length <= 16:
+            return "uint16_t"
+        return "uint32_t" if self.length <= 32 else "uint64_t"
+
+    def c_int_literal(self, x: int) -> str:
+        return f"{x}u" if self.length <= 32 else f"UINT64_C({x})"
 
 
 @dataclass(frozen=True)
@@ -109,13 +116,17 @@ def load(path: Path = DBC_PATH) -> tuple[list[Msg], str]:
                 raise DbcError(f"{w}: only little-endian (Intel) signals are supported")
             if s.is_float or s.offset != 0:
                 raise DbcError(f"{w}: only integer signals with offset 0 are supported")
-            if not 1 <= s.length <= 32 or s.start + s.length > 64:
-                raise DbcError(f"{w}: bits {s.start}+{s.length} do not fit 1..32 bits inside 64")
+            is_int = s.scale == 1
+            # A scaled value goes through fsw_real_t and the codec's 32-bit rounding; an unscaled
+            # count (a counter, the integer mission time) is carried as uint64_t, never as a real.
+            max_len = 63 if is_int else 32
+            if not 1 <= s.length <= max_len or s.start + s.length > 64:
+                raise DbcError(f"{w}: bits {s.start}+{s.length} do not fit 1..{max_len} bits inside 64"
+                               f" ({'unscaled' if is_int else 'scaled'} signal)")
             mask = ((1 << s.length) - 1) << s.start
             if used & mask:
                 raise DbcError(f"{w}: overlaps another signal")
             used |= mask
-            is_int = s.scale == 1
             if is_int and s.is_signed:
                 raise DbcError(f"{w}: signed unscaled signals are not supported")
             if s.minimum is None or s.maximum is None:
@@ -221,6 +232,12 @@ def gen_header(msgs: list[Msg]) -> str:
     for m in msgs:
         w(f"#define FSW_CAN_ID_{m.name:<15} 0x{m.base_id:08X}u")
     w("")
+    w("/* Largest value of each unscaled integer signal (counters wrap modulo MAX + 1). */")
+    for m in msgs:
+        for s in m.signals:
+            if s.is_int:
+                w(f"#define FSW_CAN_{m.name}_{s.name.upper()}_MAX {s.c_int_literal(s.raw_max)}")
+    w("")
     for m in msgs:
         direction = "harness -> node" if m.from_harness else "node -> harness"
         w(f"/* {m.name} ({direction}). */")
@@ -241,7 +258,7 @@ def gen_header(msgs: list[Msg]) -> str:
     w(" * pack and 0 after unpack). */")
     w("typedef struct {")
     w("    fsw_real_t real;")
-    w("    uint32_t uint;")
+    w("    uint64_t uint;")
     w("} fsw_codec_value_t;")
     w("")
     w("#define FSW_CODEC_MAX_SIGNALS 8u")
@@ -350,7 +367,8 @@ static fsw_status_t encode_sig(const codec_sig_t *s, const fsw_codec_value_t *v,
     int64_t raw;
     uint64_t mask = (((uint64_t)1) << s->len) - 1u;
     if (s->is_int) {
-        raw = (int64_t)v->uint;
+        /* Compared unsigned first: a count above 2^63 must clamp high, not wrap negative. */
+        raw = (v->uint > (uint64_t)s->raw_max) ? s->raw_max + 1 : (int64_t)v->uint;
     } else {
         fsw_real_t q = v->real / s->lsb;
         if (q >= s->hi_out) {
@@ -395,7 +413,7 @@ static fsw_status_t decode_sig(const codec_sig_t *s, uint64_t word, fsw_codec_va
         st = FSW_ERR_RANGE;
     }
     if (s->is_int) {
-        v->uint = (uint32_t)raw;
+        v->uint = (uint64_t)raw;
         v->real = FSW_C(0.0);
     } else {
         v->uint = 0u;
@@ -540,7 +558,7 @@ def gen_source(msgs: list[Msg]) -> str:
         for i, s in enumerate(m.signals):
             if s.is_int:
                 w(f"    v[{i}].real = FSW_C(0.0);")
-                w(f"    v[{i}].uint = (uint32_t)m->{s.name};")
+                w(f"    v[{i}].uint = (uint64_t)m->{s.name};")
             else:
                 w(f"    v[{i}].real = m->{s.name};")
                 w(f"    v[{i}].uint = 0u;")
@@ -654,14 +672,47 @@ def gen_icd(msgs: list[Msg], db_comment: str) -> str:
     w("- The float build of the codec divides in single precision: for LSBs that are not powers of two")
     w("  (2.5 nT, 1/32767, 1/8191) a value within about 2e-7 relative of a rounding tie can round one LSB")
     w("  differently from cantools' double division; the double build and every power-of-two LSB match")
-    w("  cantools exactly (tested). A float also holds at most 24 bits: decoded into the float build,")
-    w("  t_s keeps its 2^-10 s LSB only up to 2^24 LSB = 4.55 h (at 12 h a float's step is 3.9 ms).")
+    w("  cantools exactly (tested).")
+    w("- Unscaled signals (LSB 1: counters, the status enumerations, `faults`, `TICK.t_ms`) are integers")
+    w("  end to end: `uint8_t` .. `uint64_t` in the C structs, `int` in Python, never a float.")
+    w("")
+    w("## Mission time")
+    w("")
+    tick = by["TICK"]
+    t_ms, ctr = sig("TICK", "t_ms"), sig("TICK", "counter")
+    years = (t_ms.raw_max + 1) / 1000 / 86400 / 365.25
+    w(f"Mission time is an integer: whole milliseconds since the mission epoch (`fsw_time_ms_t`,")
+    w(f"`uint64_t`, in `fsw/include/fsw_time.h`). The TICK carries {t_ms.length} bits of it (`t_ms`, up to")
+    w(f"2^{t_ms.length} - 1 ms = {years:.1f} years) beside a {ctr.length}-bit cycle counter. Nothing converts it to a float:")
+    w("")
+    w("- Every control period the flight code accepts (`dt_s` 0.01 .. 60 s) must be a whole number of ms")
+    w("  (`fsw_cycle_config_set` refuses 0.0105 s), so tick k of a run is at exactly k x period, at any k.")
+    w("  The harness converts its float seconds once, `sil.can_defs.mission_time_ms`, which refuses a time")
+    w("  that is not a whole ms (k x dt in double is within 6e-5 ms of one after 10 years at 10 ms).")
+    w("- The cycle turns only spans into seconds: the time since the previous cycle (mode timers in")
+    w("  integer ms, input ages in periods, attitude and orbit propagation), the time between two")
+    w("  magnetometer samples (dB/dt), the period (EKF prediction). A span is exact in float below 2^24 ms")
+    w("  (4.66 h). The guidance boundaries are an integer division `t_ms / dT_ms`.")
+    w("- The field model's Earth rotation angle counts turns in 64-bit fixed point (`fsw_field.h`), so it")
+    w("  keeps float precision (2e-7 rad) at any mission time.")
+    w(f"- The counter is modular: the node expects (last + 1) mod 2^{ctr.length}; 2^{ctr.length} is a multiple of the")
+    w("  16 and 8 bits the replies carry, so all of them wrap together. The node's own free-running")
+    w("  cycle number is 32 bits (its low 16 / 8 bits go in the replies).")
+    w("")
+    w("With time as float seconds (the frame before this one: 32 bits of 2^-10 s, decoded into")
+    w("`fsw_real_t`), consecutive 0.1 s ticks decoded to the same time from day 12.7 and 10 ms ticks from")
+    w("day 1.7 (issue 13); the magnetometer filter then refused the samples as not newer, and past 48.5")
+    w("days the frame's time stopped. Tests: `tests/c/test_cycle.c` (`test_long_mission_time`: 1, 30, 365,")
+    w("3650 days at 10 ms / 0.1 s / 1 s; `test_time_across_wraps`; `test_bad_time_dead_reckons`;")
+    w("`test_forward_jump_ages_and_timers`), `tests/c/test_modes.c` (`test_dwells_exact_at_10_ms`),")
+    w("`tests/c/test_field.c` (`test_mission_time_angle_after_years`), `tests/py/test_can_node.py` (the")
+    w("same over the wire, the counter wrap, time jumps).")
     w("")
     w("## Lockstep protocol")
     w("")
     w("1. Each cycle the harness sends every node its sensor frames (MAG, GNSS_POS + GNSS_VEL,")
     w("   REL_POS + REL_VEL, and in `truth` mode ATT_Q + ATT_RATE), then one TICK with the cycle")
-    w("   counter and the mission time.")
+    w("   counter (modulo 2^24) and the mission time (integer ms).")
     w("2. A node collects sensor frames until the TICK, then runs exactly one flight cycle on them and")
     w("   answers DIPOLE, TLM_STATUS, TLM_GUID, TLM_Q_TARGET, TLM_Q_EST, TLM_RATE, all carrying the tick's")
     w("   counter (low 16 bits in DIPOLE, low 8 in the TLM frames).")
@@ -682,15 +733,20 @@ def gen_icd(msgs: list[Msg], db_comment: str) -> str:
     w("| raw value outside a signal's range | whole frame dropped | bad_range | CAN_BAD_FRAME |")
     w("| tick counter != last + 1 (not the first tick) | cycle runs, counter resynchronised | counter_jump | CAN_COUNTER |")
     w("| tick counter == last | no cycle, no answer; sensor frames since the last tick dropped | duplicate_tick | CAN_COUNTER |")
+    w("| tick counter wraps 2^24 - 1 -> 0 | the expected successor: no fault | - | - |")
+    w("| tick time not after the last cycle's (duplicate, backwards), or more than 100 periods ahead, or beyond 2^40 - 1 ms | cycle runs on the dead-reckoned time (last + one period); a source consistent for 10 ticks is adopted (magnetometer filter restarted) | time_faults | TIME (bit 16) |")
+    w("| tick time 1 .. 100 periods ahead (lost ticks) | accepted: timers and input ages advance by the time that passed | - | - |")
     w("| MAG counter != tick counter (low 8 bits) | sample dropped (stale) | stale_sensor | CAN_COUNTER |")
     w("| MAG missing at a tick, or half of a pair (POS without VEL, Q without RATE) | pair dropped, cycle runs without it | missing_sensor | CAN_MISSING |")
     w("| same sensor frame twice before a tick | the later one is used | duplicate_sensor | - |")
     w("| MAG status INVALID | sample not used (mag_new false) | sensor_invalid | - |")
     w("| frame for another node, 11-bit id, other block | ignored | ignored | - |")
     w("| a telemetry value outside its range | clamped, still sent | tx_clamped | - |")
+    w("| a dipole command beyond the torquer's hard limit (`FSW_HW_TORQUER_MAX_*_AM2`, fsw/port/hw/fsw_hw.h) | clamped per axis to it, still sent | act_limited (also TLM_RATE act_limit_count, mod 256) | ACT_LIMIT (bit 17) |")
     w("")
-    w("The telemetry bits are OR-ed into `faults` of the cycle that follows the event; the counters")
-    w("are cumulative (printed by `fsw_node` at exit, returned by `Transport.stats()`).")
+    w("The CAN telemetry bits are OR-ed into `faults` of the cycle that follows the event, TIME and")
+    w("ACT_LIMIT into that of the cycle itself; the counters are cumulative (printed by `fsw_node` at")
+    w("exit, returned by `Transport.stats()`).")
     w("")
     w("## Derived resolutions")
     w("")
@@ -709,7 +765,8 @@ def gen_icd(msgs: list[Msg], db_comment: str) -> str:
     w(f"- Attitude quaternion LSB {q.scale:.3e}: at most ~{2 * q.scale:.1e} rad ({math.degrees(2 * q.scale):.4f} deg) "
       "per axis.")
     d = sig("DIPOLE", "m_x_Am2")
-    w(f"- Dipole LSB {d.scale:.3e} A m2 = {d.scale / 0.3:.1e} of m_max = 0.3 A m2; range +-{d.phys_max:.5f} A m2.")
+    w(f"- Dipole LSB {d.scale:.3e} A m2 = {d.scale / 0.3:.1e} of m_max = 0.3 A m2; range +-{d.phys_max:.5f} A m2, above")
+    w("  the torquers' hard limit of 0.3 A m2 per axis, so the frame never clamps a command the flight code let out.")
     w("")
     w("## Signals")
     for m in msgs:
@@ -727,7 +784,7 @@ def gen_icd(msgs: list[Msg], db_comment: str) -> str:
                 why = s.comment + " Values: " + ", ".join(f"{k} = {v}" for k, v in sorted(s.choices.items())) + "."
             else:
                 why = s.comment
-            rng = f"{fmt(s.phys_min)} .. {fmt(s.phys_max)}"
+            rng = f"{s.raw_min} .. {s.raw_max}" if s.is_int else f"{fmt(s.phys_min)} .. {fmt(s.phys_max)}"
             w(f"| {s.name} | {s.start}..{s.start + s.length - 1} | {typ} | {s.unit or '-'} | {lsb_str(s)} | {rng} | {why} |")
     w("")
     return "\n".join(o)

@@ -85,10 +85,26 @@ typedef enum {
 #define FSW_CAN_ID_TLM_Q_EST       0x001AD430u
 #define FSW_CAN_ID_TLM_RATE        0x001AD440u
 
+/* Largest value of each unscaled integer signal (counters wrap modulo MAX + 1). */
+#define FSW_CAN_TICK_COUNTER_MAX 16777215u
+#define FSW_CAN_TICK_T_MS_MAX UINT64_C(1099511627775)
+#define FSW_CAN_DIPOLE_COUNTER_MAX 65535u
+#define FSW_CAN_MAG_STATUS_MAX 1u
+#define FSW_CAN_MAG_COUNTER_MAX 255u
+#define FSW_CAN_TLM_STATUS_COUNTER_MAX 255u
+#define FSW_CAN_TLM_STATUS_MODE_MAX 3u
+#define FSW_CAN_TLM_STATUS_EKF_STATUS_MAX 15u
+#define FSW_CAN_TLM_STATUS_FAULTS_MAX 262143u
+#define FSW_CAN_TLM_GUID_COUNTER_MAX 255u
+#define FSW_CAN_TLM_Q_TARGET_COUNTER_MAX 255u
+#define FSW_CAN_TLM_Q_EST_COUNTER_MAX 255u
+#define FSW_CAN_TLM_RATE_COUNTER_MAX 255u
+#define FSW_CAN_TLM_RATE_ACT_LIMIT_COUNT_MAX 255u
+
 /* TICK (harness -> node). */
 typedef struct {
-    uint32_t counter;  /* [0, 4294967295] */
-    fsw_real_t t_s;  /* s, LSB 0.0009765625, [0.0, 4194303.9990234375] */
+    uint32_t counter;  /* [0, 16777215] */
+    uint64_t t_ms;  /* [0, 1099511627775] */
 } fsw_can_tick_t;
 fsw_status_t fsw_codec_pack_tick(const fsw_can_tick_t *m, uint8_t node_id, fsw_can_frame_t *f);
 fsw_status_t fsw_codec_unpack_tick(const fsw_can_frame_t *f, fsw_can_tick_t *m);
@@ -174,7 +190,7 @@ typedef struct {
     uint8_t counter;  /* [0, 255] */
     uint8_t mode;  /* [0, 3] */
     uint8_t ekf_status;  /* [0, 15] */
-    uint16_t faults;  /* [0, 65535] */
+    uint32_t faults;  /* [0, 262143] */
     fsw_real_t alpha_req_rad;  /* rad, LSB 3.0517578125e-05, [0.0, 1.999969482421875] */
     fsw_real_t alpha_est_rad;  /* rad, LSB 3.0517578125e-05, [0.0, 1.999969482421875] */
 } fsw_can_tlm_status_t;
@@ -219,6 +235,7 @@ typedef struct {
     fsw_real_t we_x_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
     fsw_real_t we_y_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
     fsw_real_t we_z_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
+    uint8_t act_limit_count;  /* [0, 255] */
 } fsw_can_tlm_rate_t;
 fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_id, fsw_can_frame_t *f);
 fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rate_t *m);
@@ -229,7 +246,7 @@ fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rat
  * pack and 0 after unpack). */
 typedef struct {
     fsw_real_t real;
-    uint32_t uint;
+    uint64_t uint;
 } fsw_codec_value_t;
 
 #define FSW_CODEC_MAX_SIGNALS 8u

@@ -40,9 +40,11 @@ typedef struct {
     uint32_t tx_frames;        /* frames the port accepted */
     uint32_t tx_errors;        /* frames the port refused (dropped) */
     uint32_t tx_clamped;       /* reply frames with a value clamped to its signal's range */
+    uint32_t time_faults;      /* cycles whose mission time was refused (FSW_FAULT_TIME) */
+    uint32_t act_limited;      /* cycles whose dipole was clamped to the hardware limit (FSW_FAULT_ACT_LIMIT) */
 } fsw_node_counters_t;
 
-#define FSW_NODE_N_COUNTERS 17u
+#define FSW_NODE_N_COUNTERS 19u
 
 typedef struct {
     uint8_t node_id;                 /* 1..15: our id on the bus */
@@ -54,7 +56,7 @@ typedef struct {
     uint8_t mag_counter;             /* counter and status of the collected MAG */
     uint8_t mag_status;
     bool have_tick;                  /* a tick has been run: last_counter is valid */
-    uint32_t last_counter;
+    uint32_t last_counter;           /* TICK counter, modulo FSW_CAN_TICK_COUNTER_MAX + 1 */
     uint32_t free_counter;           /* cycle number when self-paced (no TICK) */
     uint32_t pending_faults;         /* FSW_FAULT_CAN_* for the next cycle's telemetry */
     fsw_node_counters_t counters;
@@ -76,9 +78,19 @@ fsw_status_t fsw_node_handle(fsw_node_t *n, const fsw_can_frame_t *f);
  * many were taken (fewer when the port ran dry or failed). */
 uint32_t fsw_node_poll(fsw_node_t *n, uint32_t max_frames);
 
-/* Free-running: one cycle now at mission time t_s with what was collected,
+/* Free-running: one cycle now at mission time t_ms with what was collected,
  * reply numbered by the node's own cycle counter. FSW_ERR_INPUT in lockstep. */
-fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_real_t t_s);
+fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms);
+
+/* Frames a free-running node takes from the port at its deadline before it
+ * runs the cycle: four cycles' worth of sensor frames (7 per cycle, plus the
+ * TICKs it ignores). What is left stays queued for after the cycle, so a
+ * babbling node on the bus delays the cycle by at most this many frames. */
+#define FSW_NODE_FREE_RUN_POLL_MAX 32u
+
+/* Free-running, at the deadline: takes at most max_frames pending frames,
+ * then runs the cycle at t_ms (fsw_node_run_cycle). Returns its status. */
+fsw_status_t fsw_node_free_run_step(fsw_node_t *n, fsw_time_ms_t t_ms, uint32_t max_frames);
 
 /* Name / value of the index-th counter (NULL / 0 past the last). */
 const char *fsw_node_counter_name(uint32_t index);

@@ -26,8 +26,8 @@ typedef struct {
 } codec_msg_t;
 
 static const codec_sig_t k_sig_tick[2] = {
-    /* counter */ {0u, 32u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(4294967296.0), INT64_C(0), INT64_C(4294967295)},
-    /* t_s */ {32u, 32u, 0u, FSW_C(0.0009765625), FSW_C(-1.0), FSW_C(4294967296.0), INT64_C(0), INT64_C(4294967295)},
+    /* counter */ {0u, 24u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(16777216.0), INT64_C(0), INT64_C(16777215)},
+    /* t_ms */ {24u, 40u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(1099511627776.0), INT64_C(0), INT64_C(1099511627775)},
 };
 static const codec_sig_t k_sig_dipole[4] = {
     /* m_x_Am2 */ {0u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
@@ -75,9 +75,9 @@ static const codec_sig_t k_sig_att_rate[3] = {
 };
 static const codec_sig_t k_sig_tlm_status[6] = {
     /* counter */ {0u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
-    /* mode */ {8u, 4u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(4.0), INT64_C(0), INT64_C(3)},
-    /* ekf_status */ {12u, 4u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(16.0), INT64_C(0), INT64_C(15)},
-    /* faults */ {16u, 16u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(65536.0), INT64_C(0), INT64_C(65535)},
+    /* mode */ {8u, 2u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(4.0), INT64_C(0), INT64_C(3)},
+    /* ekf_status */ {10u, 4u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(16.0), INT64_C(0), INT64_C(15)},
+    /* faults */ {14u, 18u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(262144.0), INT64_C(0), INT64_C(262143)},
     /* alpha_req_rad */ {32u, 16u, 0u, FSW_C(3.0517578125e-05), FSW_C(-1.0), FSW_C(65536.0), INT64_C(0), INT64_C(65535)},
     /* alpha_est_rad */ {48u, 16u, 0u, FSW_C(3.0517578125e-05), FSW_C(-1.0), FSW_C(65536.0), INT64_C(0), INT64_C(65535)},
 };
@@ -101,11 +101,12 @@ static const codec_sig_t k_sig_tlm_q_est[5] = {
     /* qe_z */ {36u, 14u, 0u, FSW_C(0.00012208521548040532), FSW_C(-8192.0), FSW_C(8192.0), INT64_C(-8191), INT64_C(8191)},
     /* qe_w */ {50u, 14u, 0u, FSW_C(0.00012208521548040532), FSW_C(-8192.0), FSW_C(8192.0), INT64_C(-8191), INT64_C(8191)},
 };
-static const codec_sig_t k_sig_tlm_rate[4] = {
+static const codec_sig_t k_sig_tlm_rate[5] = {
     /* counter */ {0u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
     /* we_x_rad_s */ {8u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
     /* we_y_rad_s */ {24u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
     /* we_z_rad_s */ {40u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
+    /* act_limit_count */ {56u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
 };
 
 static const codec_msg_t k_msg[FSW_CAN_MSG_COUNT] = {
@@ -122,7 +123,7 @@ static const codec_msg_t k_msg[FSW_CAN_MSG_COUNT] = {
     {FSW_CAN_ID_TLM_GUID, 4u, 0u, k_sig_tlm_guid},
     {FSW_CAN_ID_TLM_Q_TARGET, 5u, 0u, k_sig_tlm_q_target},
     {FSW_CAN_ID_TLM_Q_EST, 5u, 0u, k_sig_tlm_q_est},
-    {FSW_CAN_ID_TLM_RATE, 4u, 0u, k_sig_tlm_rate},
+    {FSW_CAN_ID_TLM_RATE, 5u, 0u, k_sig_tlm_rate},
 };
 
 static uint64_t frame_word(const uint8_t d[8])
@@ -179,7 +180,8 @@ static fsw_status_t encode_sig(const codec_sig_t *s, const fsw_codec_value_t *v,
     int64_t raw;
     uint64_t mask = (((uint64_t)1) << s->len) - 1u;
     if (s->is_int) {
-        raw = (int64_t)v->uint;
+        /* Compared unsigned first: a count above 2^63 must clamp high, not wrap negative. */
+        raw = (v->uint > (uint64_t)s->raw_max) ? s->raw_max + 1 : (int64_t)v->uint;
     } else {
         fsw_real_t q = v->real / s->lsb;
         if (q >= s->hi_out) {
@@ -224,7 +226,7 @@ static fsw_status_t decode_sig(const codec_sig_t *s, uint64_t word, fsw_codec_va
         st = FSW_ERR_RANGE;
     }
     if (s->is_int) {
-        v->uint = (uint32_t)raw;
+        v->uint = (uint64_t)raw;
         v->real = FSW_C(0.0);
     } else {
         v->uint = 0u;
@@ -337,9 +339,9 @@ fsw_status_t fsw_codec_pack_tick(const fsw_can_tick_t *m, uint8_t node_id, fsw_c
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
-    v[1].real = m->t_s;
-    v[1].uint = 0u;
+    v[0].uint = (uint64_t)m->counter;
+    v[1].real = FSW_C(0.0);
+    v[1].uint = (uint64_t)m->t_ms;
     return fsw_codec_pack(FSW_CAN_MSG_TICK, v, node_id, f);
 }
 
@@ -355,7 +357,7 @@ fsw_status_t fsw_codec_unpack_tick(const fsw_can_frame_t *f, fsw_can_tick_t *m)
         return st;
     }
     m->counter = (uint32_t)v[0].uint;
-    m->t_s = v[1].real;
+    m->t_ms = (uint64_t)v[1].uint;
     return st;
 }
 
@@ -372,7 +374,7 @@ fsw_status_t fsw_codec_pack_dipole(const fsw_can_dipole_t *m, uint8_t node_id, f
     v[2].real = m->m_z_Am2;
     v[2].uint = 0u;
     v[3].real = FSW_C(0.0);
-    v[3].uint = (uint32_t)m->counter;
+    v[3].uint = (uint64_t)m->counter;
     return fsw_codec_pack(FSW_CAN_MSG_DIPOLE, v, node_id, f);
 }
 
@@ -407,9 +409,9 @@ fsw_status_t fsw_codec_pack_mag(const fsw_can_mag_t *m, uint8_t node_id, fsw_can
     v[2].real = m->b_z_T;
     v[2].uint = 0u;
     v[3].real = FSW_C(0.0);
-    v[3].uint = (uint32_t)m->status;
+    v[3].uint = (uint64_t)m->status;
     v[4].real = FSW_C(0.0);
-    v[4].uint = (uint32_t)m->counter;
+    v[4].uint = (uint64_t)m->counter;
     return fsw_codec_pack(FSW_CAN_MSG_MAG, v, node_id, f);
 }
 
@@ -634,13 +636,13 @@ fsw_status_t fsw_codec_pack_tlm_status(const fsw_can_tlm_status_t *m, uint8_t no
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = FSW_C(0.0);
-    v[1].uint = (uint32_t)m->mode;
+    v[1].uint = (uint64_t)m->mode;
     v[2].real = FSW_C(0.0);
-    v[2].uint = (uint32_t)m->ekf_status;
+    v[2].uint = (uint64_t)m->ekf_status;
     v[3].real = FSW_C(0.0);
-    v[3].uint = (uint32_t)m->faults;
+    v[3].uint = (uint64_t)m->faults;
     v[4].real = m->alpha_req_rad;
     v[4].uint = 0u;
     v[5].real = m->alpha_est_rad;
@@ -662,7 +664,7 @@ fsw_status_t fsw_codec_unpack_tlm_status(const fsw_can_frame_t *f, fsw_can_tlm_s
     m->counter = (uint8_t)v[0].uint;
     m->mode = (uint8_t)v[1].uint;
     m->ekf_status = (uint8_t)v[2].uint;
-    m->faults = (uint16_t)v[3].uint;
+    m->faults = (uint32_t)v[3].uint;
     m->alpha_req_rad = v[4].real;
     m->alpha_est_rad = v[5].real;
     return st;
@@ -675,7 +677,7 @@ fsw_status_t fsw_codec_pack_tlm_guid(const fsw_can_tlm_guid_t *m, uint8_t node_i
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->c1_m;
     v[1].uint = 0u;
     v[2].real = m->u_req_m_s2;
@@ -710,7 +712,7 @@ fsw_status_t fsw_codec_pack_tlm_q_target(const fsw_can_tlm_q_target_t *m, uint8_
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->qt_x;
     v[1].uint = 0u;
     v[2].real = m->qt_y;
@@ -748,7 +750,7 @@ fsw_status_t fsw_codec_pack_tlm_q_est(const fsw_can_tlm_q_est_t *m, uint8_t node
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->qe_x;
     v[1].uint = 0u;
     v[2].real = m->qe_y;
@@ -781,24 +783,26 @@ fsw_status_t fsw_codec_unpack_tlm_q_est(const fsw_can_frame_t *f, fsw_can_tlm_q_
 
 fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_id, fsw_can_frame_t *f)
 {
-    fsw_codec_value_t v[4];
+    fsw_codec_value_t v[5];
     if (m == NULL) {
         return FSW_ERR_NULL;
     }
     v[0].real = FSW_C(0.0);
-    v[0].uint = (uint32_t)m->counter;
+    v[0].uint = (uint64_t)m->counter;
     v[1].real = m->we_x_rad_s;
     v[1].uint = 0u;
     v[2].real = m->we_y_rad_s;
     v[2].uint = 0u;
     v[3].real = m->we_z_rad_s;
     v[3].uint = 0u;
+    v[4].real = FSW_C(0.0);
+    v[4].uint = (uint64_t)m->act_limit_count;
     return fsw_codec_pack(FSW_CAN_MSG_TLM_RATE, v, node_id, f);
 }
 
 fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rate_t *m)
 {
-    fsw_codec_value_t v[4];
+    fsw_codec_value_t v[5];
     fsw_status_t st;
     if (m == NULL) {
         return FSW_ERR_NULL;
@@ -811,5 +815,6 @@ fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rat
     m->we_x_rad_s = v[1].real;
     m->we_y_rad_s = v[2].real;
     m->we_z_rad_s = v[3].real;
+    m->act_limit_count = (uint8_t)v[4].uint;
     return st;
 }

@@ -6,12 +6,13 @@
 #include "fsw_cycle.h"
 #include "fsw_guidance.h"
 #include "fsw_libm.h"
+#include "fsw_hw.h"
 
 static fsw_cycle_in_t quiet_in(double t_s)
 {
     fsw_cycle_in_t in;
     memset(&in, 0, sizeof in);
-    in.t_s = (fsw_real_t)t_s;
+    in.t_ms = test_ms(t_s);
     in.q_body_orb = fsw_quat_identity();
     return in;
 }
@@ -163,6 +164,18 @@ static void test_init_checks_cross_rules(void **st)
     (void)fsw_cycle_config_default(&cfg, 1u);
     assert_int_equal(fsw_cycle_config_set(&cfg, "gnss_r_min_m", FSW_C(9e6)), FSW_OK);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* the EKF predicts one period per cycle: a period beyond its longest step is refused */
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt_s", FSW_C(20.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);                  /* truth source: fine */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* dt_s must be a whole number of ms, also in a struct filled by hand */
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt_s", FSW_C(0.0105)), FSW_ERR_CONFIG);
+    assert_true(cfg.dt_s == FSW_C(1.0));
+    cfg.dt_s = FSW_C(0.0105);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
     /* a struct filled by hand with an out-of-range value */
     (void)fsw_cycle_config_default(&cfg, 1u);
     cfg.dt_s = (fsw_real_t)test_nan();
@@ -224,6 +237,79 @@ static void test_detumble_opposes_dbdt(void **st)
             assert_true(test_vdot(&o.dipole_Am2, &dbdt) < 0.0);
         }
     }
+}
+
+/* B-dot driven hard (gain 1e9, a field turning at 0.05 rad/s) for n cycles:
+ * the largest |dipole| component seen and the OR of the faults. */
+static double bdot_hard(fsw_cycle_state_t *s, int k0, int n, uint32_t *faults)
+{
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0.05, 0.0, 0.0);
+    fsw_cycle_out_t o;
+    double worst = 0.0;
+    int k, i;
+    *faults = 0u;
+    for (k = k0; k < k0 + n; ++k) {
+        const double a = -0.05 * k;
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6 * cos(a), 30e-6 * sin(a));
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(s, &in, &o), FSW_OK);
+        assert_false(o.faults & FSW_FAULT_TIME);
+        assert_true(test_vec_finite(&o.dipole_Am2));
+        for (i = 0; i < 3; ++i) {
+            worst = fmax(worst, fabs((double)o.dipole_Am2.v[i]));
+        }
+        *faults |= o.faults;
+    }
+    return worst;
+}
+
+/* The torquer's limit belongs to the hardware port (fsw_hw.h): config may ask
+ * for less, never for more, and a command beyond it never leaves the cycle. */
+static void test_hard_actuator_limit(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    fsw_real_t lo, hi;
+    uint32_t faults;
+    double worst;
+    const char *why;
+    (void)st;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_true(cfg.m_max_Am2 <= FSW_HW_TORQUER_MAX_AM2);
+    assert_int_equal(fsw_cycle_config_range("m_max_Am2", &lo, &hi), FSW_OK);
+    assert_true(hi == FSW_HW_TORQUER_MAX_AM2 && lo > FSW_C(0.0));
+    /* above the hardware: refused, cfg unchanged, with the reason */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "m_max_Am2", FSW_C(0.45)), FSW_ERR_CONFIG);
+    assert_true(cfg.m_max_Am2 == FSW_C(0.3) && cfg.bdot.m_max_Am2 == FSW_C(0.3));
+    why = fsw_cycle_config_error("m_max_Am2", FSW_C(0.45));
+    assert_non_null(why);
+    assert_non_null(strstr(why, "hard limit"));
+    assert_null(fsw_cycle_config_error("m_max_Am2", FSW_HW_TORQUER_MAX_AM2));
+    assert_string_equal(fsw_cycle_config_error("m_max_Am2", FSW_C(0.0)), "outside the key's range");
+    assert_string_equal(fsw_cycle_config_error("no_such_key", FSW_C(0.0)), "unknown key");
+    assert_string_equal(fsw_cycle_config_error("dt_s", FSW_C(0.0105)), "not a whole number of milliseconds");
+    assert_string_equal(fsw_cycle_config_error("node_id", FSW_C(1.5)), "not an integer");
+    assert_int_equal(fsw_cycle_config_set(&cfg, "m_max_Am2", FSW_HW_TORQUER_MAX_AM2), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "m_max_Am2", FSW_C(0.2)), FSW_OK);
+    /* a hand-filled struct above it: init refuses */
+    cfg.m_max_Am2 = FSW_C(0.45);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* the nominal cycle saturates at m_max (CTRL_SAT) and never reaches the clamp */
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "bdot_gain", FSW_C(1e9)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    worst = bdot_hard(&s, 0, 10, &faults);
+    assert_true(worst == (double)FSW_C(0.3));
+    assert_true(faults & FSW_FAULT_CTRL_SAT);
+    assert_false(faults & FSW_FAULT_ACT_LIMIT);
+    /* a corrupted limit in the state (a bit flip of the config copy): the
+     * command that gets past it is clamped to the hardware and reported */
+    s.cfg.m_max_Am2 = FSW_C(0.45);
+    s.bdot.cfg.m_max_Am2 = FSW_C(0.45);
+    worst = bdot_hard(&s, 10, 10, &faults);
+    assert_true(worst == (double)FSW_HW_TORQUER_MAX_AM2);
+    assert_true(faults & FSW_FAULT_ACT_LIMIT);
 }
 
 static void test_staleness_and_ages(void **st)
@@ -428,10 +514,18 @@ static void test_ekf_needs_convergence_before_attitude(void **st)
 /* The EKF path end to end through the cycle: a slowly tumbling satellite
  * (the independent test plant: Euler (7), gravity gradient (13)) on an
  * inclined circular orbit, the magnetometer reading the onboard model field
- * rotated into the true body axes. The torquers are silenced (zero gains),
- * so the cycle must hand the EKF the right frame, field, time and dipole for
- * it to converge, and must claim no attitude before the filter has converged. */
-static void test_ekf_path_converges_through_cycle(void **st)
+ * rotated into the true body axes. The torquers are silenced (zero gains).
+ * From gap_from_s on, every 600 s the cycle misses gap_periods ticks (lost
+ * TICK frames) while the plant flies on; the tick after each gap is accepted
+ * as a forward jump. Returns the first usable second, and the final and the
+ * worst post-gap attitude error. */
+typedef struct {
+    int first_usable;
+    double err_deg, worst_after_gap_deg;
+    int n_gaps, n_after_gap;
+} ekf_run_t;
+
+static ekf_run_t ekf_cycle_run(int gap_from_s, int gap_periods)
 {
     fsw_cycle_config_t cfg;
     fsw_cycle_state_t s;
@@ -440,9 +534,8 @@ static void test_ekf_path_converges_through_cycle(void **st)
     const double r = 6.711e6, n = sqrt(3.986004418e14 / (r * r * r)), inc = 0.9006;
     const double zero[3] = {0.0, 0.0, 0.0};
     const double d2r = 0.017453292519943295;
-    int i, k, first_usable = -1;
-    double err_deg = 180.0;
-    (void)st;
+    ekf_run_t res = {-1, 180.0, 0.0, 0, 0};
+    int i, k, skip = 0;
     memset(&p, 0, sizeof p);
     p.J[0] = 1.2e-2; p.J[1] = 1.1e-2; p.J[2] = 0.5e-2;
     p.w0 = n; p.wu = n; p.incl = inc; p.b0_T = 1.0; p.gg_scale = 1.0;
@@ -461,40 +554,124 @@ static void test_ekf_path_converges_through_cycle(void **st)
         fsw_vec3_t b_orb;
         double bo[3], bb[3];
         fsw_quat_t q_true;
+        const bool after_gap = skip == 0 && res.n_gaps > 0 && k == gap_from_s + 600 * (res.n_gaps - 1) + gap_periods;
+        if (gap_periods > 0 && k >= gap_from_s && (k - gap_from_s) % 600 == 0) {
+            skip = gap_periods;
+            res.n_gaps++;
+        }
+        if (skip > 0) {
+            --skip;
+            tp_advance(&p, zero, zero, 1.0, 0.25);
+            continue;
+        }
         in.gnss_new = true;
         in.r_eci_m = test_vec(r * c, r * sn * cos(inc), r * sn * sin(inc));
         in.v_eci_m_s = test_vec(-r * n * sn, r * n * c * cos(inc), r * n * c * sin(inc));
         assert_int_equal(fsw_orbit_frame(&in.r_eci_m, &in.v_eci_m_s, &orb), FSW_OK);
-        assert_int_equal(fsw_field_orb(&cfg.field, &orb, (fsw_real_t)t, &b_orb), FSW_OK);
+        assert_int_equal(fsw_field_orb(&cfg.field, &orb, test_ms(t), &b_orb), FSW_OK);
         for (i = 0; i < 3; ++i) { bo[i] = (double)b_orb.v[i]; }
         tp_matvec(p.A, bo, bb);
         in.mag_new = true;
         in.mag_body_T = test_vec(bb[0], bb[1], bb[2]);
         assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
         assert_out_sane(&o, 0.3);
+        assert_false(o.faults & FSW_FAULT_TIME);
         q_true = tp_quat_of(p.A);
-        err_deg = (double)fsw_quat_angle_between(&o.q_est_orb, &q_true) / d2r;
+        res.err_deg = (double)fsw_quat_angle_between(&o.q_est_orb, &q_true) / d2r;
+        if (after_gap) {
+            res.n_after_gap++;
+            res.worst_after_gap_deg = (res.err_deg > res.worst_after_gap_deg) ? res.err_deg : res.worst_after_gap_deg;
+        }
         if (getenv("EKF_CYCLE_TRACE") && k % 300 == 0) {
             print_message("t %d status %d sigma %.2f deg err %.2f deg\n", k, o.ekf_status,
-                          (double)o.ekf_sigma_att_rad / d2r, err_deg);
+                          (double)o.ekf_sigma_att_rad / d2r, res.err_deg);
         }
-        if (!(o.faults & FSW_FAULT_ATT_INVALID) && first_usable < 0) {
-            first_usable = k;
+        if (!(o.faults & FSW_FAULT_ATT_INVALID) && res.first_usable < 0) {
+            res.first_usable = k;
             assert_int_equal(o.ekf_status, FSW_EKF_CONVERGED);
         }
-        if (first_usable < 0) {
+        if (res.first_usable < 0) {
             assert_true(o.mode == FSW_MODE_DETUMBLE || o.mode == FSW_MODE_SAFE);
         }
         tp_advance(&p, zero, zero, 1.0, 0.25);
     }
-    print_message("EKF through the cycle: usable after %d s, final error %.3f deg, sigma %.3f deg\n",
-                  first_usable, err_deg, (double)o.ekf_sigma_att_rad / d2r);
-    assert_true(first_usable > 0);
+    return res;
+}
+
+/* The cycle must hand the EKF the right frame, field, time and dipole for it
+ * to converge, and must claim no attitude before the filter has converged. */
+static void test_ekf_path_converges_through_cycle(void **st)
+{
+    const ekf_run_t r = ekf_cycle_run(0, 0);
+    (void)st;
+    print_message("EKF through the cycle: usable after %d s, final error %.3f deg\n", r.first_usable, r.err_deg);
+    assert_true(r.first_usable > 0);
     /* Noise-free field from the onboard model itself: nothing but float
      * rounding and the filter's transients separate estimate and truth (the
      * trace shows 0.00 deg from 900 s on), so 0.5 deg is a wide margin that
      * still fails on any wiring error (wrong frame, time, field or sign). */
-    assert_true(err_deg < 0.5);
+    assert_true(r.err_deg < 0.5);
+}
+
+/* Lost ticks after convergence: six gaps of 30 periods. The tick after a gap
+ * is accepted as a 30 s forward jump, and the filter is carried over the 29 s
+ * its last prediction did not cover (torquers off) before it takes the
+ * sample. Without that it would take the sample 29 s of tumble (~20 deg at
+ * 0.7 deg/s) behind; with it the first estimate after each gap is within the
+ * same 0.5 deg as without gaps. */
+static void test_ekf_carried_over_lost_ticks(void **st)
+{
+    const ekf_run_t r = ekf_cycle_run(3600, 30);
+    (void)st;
+    print_message("EKF over 30 s gaps: worst error after a gap %.4f deg, final %.4f deg (%d gaps)\n",
+                  r.worst_after_gap_deg, r.err_deg, r.n_gaps);
+    assert_true(r.first_usable > 0 && r.first_usable < 3600);
+    assert_int_equal(r.n_gaps, 6);
+    assert_int_equal(r.n_after_gap, 6);
+    assert_true(r.worst_after_gap_deg < 0.5);
+    assert_true(r.err_deg < 0.5);
+}
+
+/* The catch-up is bounded: EKF_CATCHUP_MAX_STEPS chunks of the filter's
+ * longest step (here 2 s: 20 s). A 15-period jump is carried (the filter keeps
+ * its history); a 30-period one is more than it may be carried over in one
+ * cycle, so it restarts and re-seeds from this cycle's sample. */
+static void test_ekf_catch_up_is_bounded(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    uint32_t k, before;
+    (void)st;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    cfg.ekf.dt_max_s = FSW_C(2.0);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_int_equal(s.ekf_step_max_ms, 2000u);
+    for (k = 0u; k < 20u; ++k) {
+        const double a = 0.01 * k;
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6 * cos(a), 30e-6 * sin(a));
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    }
+    /* samples the filter has processed since its init (accepted or gated) */
+#define EKF_SEEN(st) ((st).ekf.n_updates + (st).ekf.n_outliers)
+    before = EKF_SEEN(s);
+    assert_true(before >= 10u);
+    {
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6, 1e-6);
+        fsw_cycle_in_t in = nominal_in(19.0 + 15.0, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & FSW_FAULT_TIME);
+        assert_true(EKF_SEEN(s) > before);                   /* carried: the same filter */
+        in = nominal_in(34.0 + 30.0, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & FSW_FAULT_TIME);
+        assert_true(EKF_SEEN(s) <= 1u);                      /* restarted */
+        assert_out_sane(&o, 0.3);
+    }
 }
 
 static void test_bad_time_dead_reckons(void **st)
@@ -506,25 +683,44 @@ static void test_bad_time_dead_reckons(void **st)
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_cycle_in_t in = nominal_in(10.0, &b, &q, &rate);
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    in = nominal_in(test_nan(), &b, &q, &rate);
+    /* a duplicate time (the same tick time twice) is refused: dead-reckoned,
+     * TIME raised, and the magnetometer sample is still used (no MAG_INVALID) */
+    in = nominal_in(10.0, &b, &q, &rate);
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
-    assert_close(s.t_s, 11.0, 0.0);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_false(o.faults & (FSW_FAULT_MAG_INVALID | FSW_FAULT_GNSS_INVALID));
+    assert_true(s.t_ms == 11000u);
     in = nominal_in(5.0, &b, &q, &rate); /* backwards */
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
-    assert_close(s.t_s, 12.0, 0.0);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 12000u);
     /* the magnetometer kept its chain through the dead-reckoned times */
     assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
     /* a single absurd jump ahead is refused ... */
     in = nominal_in(1e7, &b, &q, &rate);
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
-    assert_close(s.t_s, 13.0, 0.0);
-    in = nominal_in(14.0, &b, &q, &rate);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 13000u);
+    /* ... as is a time beyond the representation (only an API caller can send one) */
+    in.t_ms = FSW_TIME_MS_MAX + 1u;
     assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-    assert_false(o.faults & FSW_FAULT_GNSS_INVALID);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 14000u);
+    in = nominal_in(15.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_false(o.faults & FSW_FAULT_TIME);
     assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+    /* a forward jump within 100 periods is time that passed: accepted, no fault */
+    in = nominal_in(15.0 + 100.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_false(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 115000u && s.elapsed_ms == 100000u);
+    in = nominal_in(115.0 + 100.001, &b, &q, &rate);   /* 1 ms too far */
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_TIME);
+    assert_true(s.t_ms == 116000u);
+    in = nominal_in(117.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
     /* ... but a source that restarted at an earlier epoch is adopted after
      * 10 consistent ticks, and the magnetometer restarts with it */
     {
@@ -532,15 +728,177 @@ static void test_bad_time_dead_reckons(void **st)
         for (k = 0; k < 10; ++k) {
             in = nominal_in(2.0 + k, &b, &q, &rate);
             assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-            assert_true(o.faults & FSW_FAULT_GNSS_INVALID);
+            assert_true(o.faults & FSW_FAULT_TIME);
         }
-        assert_close(s.t_s, 11.0, 0.0);
+        assert_true(s.t_ms == 11000u);
         for (k = 0; k < 3; ++k) {
             in = nominal_in(12.0 + k, &b, &q, &rate);
             assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
-            assert_false(o.faults & (FSW_FAULT_GNSS_INVALID | FSW_FAULT_MAG_INVALID));
+            assert_false(o.faults & (FSW_FAULT_TIME | FSW_FAULT_MAG_INVALID));
         }
-        assert_int_equal(o.mode, FSW_MODE_DETUMBLE);
+        /* controlling again (ACQUIRE by now: the 100 s jump ran the acquisition dwell) */
+        assert_true(o.mode != FSW_MODE_SAFE && s.mag_last.dbdt_valid);
+        /* a restarted source that repeats its times is never consistent */
+        for (k = 0; k < 30; ++k) {
+            in = nominal_in(3.0, &b, &q, &rate);
+            assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+            assert_true(o.faults & FSW_FAULT_TIME);
+        }
+        assert_true(s.t_ms == 44000u);
+    }
+    /* dead reckoning stops at the end of the representation instead of wrapping to 0 */
+    s = make(1u);
+    in = nominal_in(0.0, &b, &q, &rate);
+    in.t_ms = FSW_TIME_MS_MAX - 1500u;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_false(o.faults & FSW_FAULT_TIME);
+    in.t_ms = FSW_TIME_MS_MAX + 1u;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(s.t_ms == FSW_TIME_MS_MAX - 500u);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(s.t_ms == FSW_TIME_MS_MAX);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(s.t_ms == FSW_TIME_MS_MAX);
+}
+
+/* A config for the long-mission runs: period dt_ms, truth attitude. */
+static fsw_cycle_state_t make_dt(uint32_t dt_ms, uint8_t att_source)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    assert_int_equal(fsw_cycle_config_default(&cfg, 1u), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt_s", (fsw_real_t)(dt_ms / 1000.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", (fsw_real_t)att_source), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_int_equal(s.period_ms, dt_ms);
+    return s;
+}
+
+/* Months in orbit: 1, 30, 365 and 3650 days after the epoch, at the shortest
+ * period (10 ms) and at 0.1 s and 1 s, every tick is exactly k periods after
+ * the epoch, accepted without a time fault, and the magnetometer filter gets
+ * a dB/dt every cycle (B-dot keeps running). With time as float seconds the
+ * ticks collapsed (0.1 s from day 12.7, 10 ms from day 1.7): the samples were
+ * refused as not newer (MAG_INVALID) and B-dot gave zero. Each run also
+ * crosses the next guidance boundary (dT = 3600 s) exactly on its tick. */
+static void test_long_mission_time(void **st)
+{
+    static const uint32_t days[] = {1u, 30u, 365u, 3650u};
+    static const uint32_t dts[] = {10u, 100u, 1000u};
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    size_t i, j;
+    for (i = 0; i < sizeof days / sizeof days[0]; ++i) {
+        for (j = 0; j < sizeof dts / sizeof dts[0]; ++j) {
+            fsw_cycle_state_t s = make_dt(dts[j], 0u);
+            const fsw_time_ms_t t0 = days[i] * TEST_DAY_MS - 50u * dts[j];
+            fsw_cycle_out_t o;
+            uint32_t k, n_dbdt = 0u, n_updates = 0u;
+            for (k = 0u; k < 100u; ++k) {
+                fsw_cycle_in_t in;
+                /* a field that turns: dB/dt is a real derivative, not zero */
+                const double a = 1e-3 * k;
+                const fsw_vec3_t b = test_vec(20e-6 * cos(a), 20e-6 * sin(a), 25e-6);
+                in = nominal_in(0.0, &b, &q, &rate);
+                in.t_ms = t0 + (fsw_time_ms_t)k * dts[j];
+                assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+                assert_false(o.faults & (FSW_FAULT_TIME | FSW_FAULT_MAG_INVALID | FSW_FAULT_MAG_STALE));
+                assert_true(s.t_ms == in.t_ms);
+                assert_int_equal(s.elapsed_ms, dts[j]);
+                n_dbdt += s.mag_last.dbdt_valid;
+                n_updates += s.guid.k_last == (uint32_t)(in.t_ms / 3600000u);
+            }
+            assert_int_equal(n_dbdt, 99u);            /* all but the seeding sample */
+            assert_int_equal(n_updates, 100u);
+            /* the run ends 50 periods past midnight: boundary days*24 was crossed */
+            assert_int_equal(s.guid.k_last, days[i] * 24u);
+            assert_true(o.mode != FSW_MODE_SAFE);
+            assert_true(fabs((double)s.mag_last.dbdt_T_s.v[1]) > 0.0);
+        }
+    }
+}
+
+/* Twenty 10 ms ticks starting at t0: the filter's dB/dt at the end. */
+static fsw_vec3_t dbdt_after_20_ticks(fsw_time_ms_t t0)
+{
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    fsw_cycle_state_t s = make_dt(10u, 0u);
+    fsw_cycle_out_t o;
+    uint32_t k;
+    for (k = 0u; k < 20u; ++k) {
+        const double a = 1e-3 * k;
+        const fsw_vec3_t b = test_vec(20e-6 * cos(a), 20e-6 * sin(a), 25e-6);
+        fsw_cycle_in_t in = nominal_in(0.0, &b, &q, &rate);
+        in.t_ms = t0 + (fsw_time_ms_t)k * 10u;
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & (FSW_FAULT_TIME | FSW_FAULT_MAG_INVALID));
+        assert_true(s.t_ms == in.t_ms && s.elapsed_ms == 10u);
+    }
+    assert_true(s.mag_last.dbdt_valid);
+    return s.mag_last.dbdt_T_s;
+}
+
+/* Every boundary where a narrower time would wrap or lose its unit: 2^24 ms
+ * (float-exact ms), 2^31 and 2^32 ms (an int32 / uint32 ms counter), 2^24 s
+ * (float-exact seconds), 2^32 x 10 ms (a uint32 count of 10 ms ticks) and the
+ * end of the TICK frame's 40 bits. Ticks every 10 ms across each: every one
+ * accepted with elapsed exactly 10 ms, and the filter's dB/dt bit for bit the
+ * one of the same samples at t = 0 (the derivative sees only spans). */
+static void test_time_across_wraps(void **st)
+{
+    static const fsw_time_ms_t edges[] = {
+        UINT64_C(1) << 24, UINT64_C(1) << 31, UINT64_C(1) << 32, UINT64_C(16777216000),
+        UINT64_C(42949672960), FSW_TIME_MS_MAX - 99u};
+    const fsw_vec3_t ref = dbdt_after_20_ticks(0u);
+    size_t i;
+    assert_true(ref.v[1] != FSW_C(0.0));
+    for (i = 0; i < sizeof edges / sizeof edges[0]; ++i) {
+        const fsw_vec3_t d = dbdt_after_20_ticks(edges[i] - 100u);
+        assert_vec_close(d, ref, 0.0);
+    }
+}
+
+/* A tick that skipped cycles (lost TICK frames) advances every timer by the
+ * time that passed: the inputs age by the skipped periods (a 5-period limit
+ * is exceeded by one jump of 6), the mode timers by the elapsed ms. */
+static void test_forward_jump_ages_and_timers(void **st)
+{
+    fsw_cycle_state_t s = make(1u);
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
+    fsw_cycle_in_t in = nominal_in(100.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    in = nominal_in(101.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_int_equal(s.mag_age, 0u);
+    /* 5 periods without a magnetometer sample: held, age 5 */
+    in = nominal_in(106.0, &b, &q, &rate);
+    in.mag_new = false;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_int_equal(s.mag_age, 5u);
+    assert_false(o.faults & (FSW_FAULT_MAG_STALE | FSW_FAULT_TIME));
+    in = nominal_in(107.0, &b, &q, &rate);
+    in.mag_new = false;
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(o.faults & FSW_FAULT_MAG_STALE);
+    /* the mode timers: nominal DETUMBLE with no attitude is a fault fallback;
+     * 300 s of it (fault_reset_s) in three jumps of 100 s resets the nominal mode */
+    s = make(1u);
+    in = nominal_in(0.0, &b, &q, &rate);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    s.modes.nominal = (uint8_t)FSW_MODE_ACQUIRE;
+    {
+        int k;
+        for (k = 1; k <= 3; ++k) {
+            in = nominal_in(100.0 * k, &b, &q, &rate);
+            in.att_new = false;
+            assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+            assert_false(o.faults & FSW_FAULT_TIME);
+            assert_int_equal(s.modes.nominal, (k < 3) ? FSW_MODE_ACQUIRE : FSW_MODE_DETUMBLE);
+        }
     }
 }
 
@@ -684,11 +1042,17 @@ int main(void)
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_detumble_opposes_dbdt),
         cmocka_unit_test(test_staleness_and_ages),
+        cmocka_unit_test(test_hard_actuator_limit),
+        cmocka_unit_test(test_long_mission_time),
+        cmocka_unit_test(test_time_across_wraps),
+        cmocka_unit_test(test_forward_jump_ages_and_timers),
         cmocka_unit_test(test_attitude_hold_propagates),
         cmocka_unit_test(test_mode_progression_truth_attitude),
         cmocka_unit_test(test_pair_of_nodes_agrees),
         cmocka_unit_test(test_ekf_needs_convergence_before_attitude),
         cmocka_unit_test(test_ekf_path_converges_through_cycle),
+        cmocka_unit_test(test_ekf_carried_over_lost_ticks),
+        cmocka_unit_test(test_ekf_catch_up_is_bounded),
         cmocka_unit_test(test_bad_time_dead_reckons),
         cmocka_unit_test(test_no_input_gives_nonfinite_output),
         cmocka_unit_test(test_closed_loop_detumble_to_acquire),

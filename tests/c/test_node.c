@@ -48,15 +48,15 @@ static void put(fake_port_t *p, const fsw_can_frame_t *f)
     p->rx_len++;
 }
 
-static void put_cycle(fake_port_t *p, uint32_t counter)
+static void put_cycle_mag(fake_port_t *p, uint32_t counter, fsw_time_ms_t t_ms, fsw_vec3_t b)
 {
     fsw_can_frame_t f;
-    fsw_can_mag_t m = {FSW_C(2e-5), FSW_C(-5e-6), FSW_C(3e-5), 0u, (uint8_t)(counter & 0xFFu)};
+    fsw_can_mag_t m = {b.v[0], b.v[1], b.v[2], 0u, (uint8_t)(counter & 0xFFu)};
     fsw_can_gnss_pos_t r = {FSW_C(6711e3), FSW_C(0.0), FSW_C(0.0)};
     fsw_can_gnss_vel_t v = {FSW_C(0.0), FSW_C(4790.0), FSW_C(6037.0)};
     fsw_can_tick_t t;
     t.counter = counter;
-    t.t_s = (fsw_real_t)counter;
+    t.t_ms = t_ms;
     assert_int_equal(fsw_codec_pack_mag(&m, 1u, &f), FSW_OK);
     put(p, &f);
     assert_int_equal(fsw_codec_pack_gnss_pos(&r, 1u, &f), FSW_OK);
@@ -65,6 +65,16 @@ static void put_cycle(fake_port_t *p, uint32_t counter)
     put(p, &f);
     assert_int_equal(fsw_codec_pack_tick(&t, 0u, &f), FSW_OK);
     put(p, &f);
+}
+
+static void put_cycle_at(fake_port_t *p, uint32_t counter, fsw_time_ms_t t_ms)
+{
+    put_cycle_mag(p, counter, t_ms, fsw_vec3(FSW_C(2e-5), FSW_C(-5e-6), FSW_C(3e-5)));
+}
+
+static void put_cycle(fake_port_t *p, uint32_t counter)
+{
+    put_cycle_at(p, counter, (fsw_time_ms_t)counter * 1000u);
 }
 
 typedef struct {
@@ -104,7 +114,7 @@ static void test_lockstep_one_reply_per_tick(void **st)
     }
     assert_int_equal(g.node.counters.cycles, 10u);
     assert_int_equal(g.node.counters.counter_jump, 0u);
-    assert_int_equal(fsw_node_run_cycle(&g.node, FSW_C(0.0)), FSW_ERR_INPUT);
+    assert_int_equal(fsw_node_run_cycle(&g.node, 0u), FSW_ERR_INPUT);
 }
 
 static void test_port_refusals_are_counted(void **st)
@@ -191,13 +201,148 @@ static void test_free_run(void **st)
         put_cycle(&g.port, 77u);             /* its TICK is ignored, its MAG counter not checked */
         (void)fsw_node_poll(&g.node, 100u);
         assert_int_equal(g.port.tx_len, 0u);
-        assert_int_equal(fsw_node_run_cycle(&g.node, (fsw_real_t)k), FSW_OK);
+        assert_int_equal(fsw_node_run_cycle(&g.node, (fsw_time_ms_t)k * 1000u), FSW_OK);
         assert_int_equal(g.port.tx_len, 6u);
         assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
         assert_int_equal(d.counter, k);
     }
     assert_int_equal(g.node.counters.stale_sensor, 0u);
     assert_int_equal(g.node.counters.ignored, 5u);
+    /* the node's own 32-bit cycle number wraps; the replies carry its low 16 bits */
+    g.node.free_counter = 0xFFFFFFFEu;
+    for (k = 0u; k < 3u; ++k) {
+        g.port.tx_len = 0u;
+        assert_int_equal(fsw_node_run_cycle(&g.node, (fsw_time_ms_t)(10u + k) * 1000u), FSW_OK);
+        assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
+        assert_int_equal(d.counter, (k == 0u) ? 0xFFFEu : (k == 1u) ? 0xFFFFu : 0u);
+    }
+}
+
+/* Lockstep across the TICK counter's 24-bit wrap: no counter jump, every tick
+ * answered, the MAG counter's 8 bits wrap with it (no stale sample). */
+static void test_tick_counter_wrap(void **st)
+{
+    static rig_t g;
+    fsw_can_dipole_t d;
+    uint32_t k, i = 0u;
+    (void)st;
+    rig_init(&g, FSW_NODE_LOCKSTEP);
+    for (k = FSW_CAN_TICK_COUNTER_MAX - 2u; k != 3u; k = (k + 1u) & FSW_CAN_TICK_COUNTER_MAX) {
+        g.port.tx_len = 0u;
+        put_cycle_at(&g.port, k, UINT64_C(16777213000) + 1000u * i++);
+        assert_int_equal(fsw_node_poll(&g.node, 100u), 4u);
+        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
+        assert_int_equal(d.counter, k & 0xFFFFu);
+    }
+    assert_int_equal(g.node.counters.counter_jump, 0u);
+    assert_int_equal(g.node.counters.stale_sensor, 0u);
+    assert_int_equal(g.node.counters.time_faults, 0u);
+    assert_int_equal(g.node.counters.cycles, 6u);
+}
+
+/* A port that never runs dry: a babbling node (another node's id and block,
+ * so every frame is handled and ignored). Counts what it handed out. */
+typedef struct {
+    fake_port_t out;
+    uint32_t given;
+} babble_port_t;
+
+static fsw_status_t babble_recv(void *ctx, fsw_can_frame_t *f)
+{
+    babble_port_t *p = (babble_port_t *)ctx;
+    memset(f, 0, sizeof(*f));
+    f->id = FSW_CAN_ID_MAG | 3u;
+    f->dlc = 8u;
+    f->flags = FSW_CAN_FRAME_EXT;
+    p->given++;
+    return FSW_OK;
+}
+
+static fsw_status_t babble_send(void *ctx, const fsw_can_frame_t *f)
+{
+    return fake_send(&((babble_port_t *)ctx)->out, f);
+}
+
+/* The free-running node at its deadline with a bus that never goes quiet:
+ * it takes FSW_NODE_FREE_RUN_POLL_MAX frames, no more, and runs its cycle
+ * on time, every period. (fsw_node_poll(n, 0xFFFFFFFF), the loop before,
+ * would not return at all on this port.) */
+static void test_free_run_babbler_cannot_starve_the_cycle(void **st)
+{
+    static babble_port_t bp;
+    static fsw_node_t node;
+    fsw_cycle_config_t cfg;
+    fsw_can_port_t port;
+    uint32_t k;
+    (void)st;
+    memset(&bp, 0, sizeof(bp));
+    bp.out.refuse_after = QCAP;
+    assert_int_equal(fsw_cycle_config_default(&cfg, 1u), FSW_OK);
+    port.ctx = &bp;
+    port.send = babble_send;
+    port.recv = babble_recv;
+    assert_int_equal(fsw_node_init(&node, 1u, FSW_NODE_FREE_RUN, &cfg, &port), FSW_OK);
+    for (k = 0u; k < 5u; ++k) {
+        bp.out.tx_len = 0u;
+        assert_int_equal(fsw_node_free_run_step(&node, (fsw_time_ms_t)k * 1000u, FSW_NODE_FREE_RUN_POLL_MAX), FSW_OK);
+        assert_int_equal(bp.given, (k + 1u) * FSW_NODE_FREE_RUN_POLL_MAX);
+        assert_int_equal(bp.out.tx_len, 6u);               /* the reply of this cycle */
+    }
+    assert_int_equal(node.counters.cycles, 5u);
+    assert_int_equal(node.counters.ignored, 5u * FSW_NODE_FREE_RUN_POLL_MAX);
+    /* only free-running nodes step this way */
+    {
+        static rig_t g;
+        rig_init(&g, FSW_NODE_LOCKSTEP);
+        assert_int_equal(fsw_node_free_run_step(&g.node, 0u, 1u), FSW_ERR_INPUT);
+        assert_int_equal(fsw_node_free_run_step(NULL, 0u, 1u), FSW_ERR_NULL);
+    }
+}
+
+/* A dipole beyond the torquer's hard limit (here from a corrupted limit in the
+ * cycle's state, B-dot driven hard) goes out clamped to it, with ACT_LIMIT in
+ * TLM_STATUS and the count in TLM_RATE and the node's counters. */
+static void test_act_limit_in_telemetry(void **st)
+{
+    static rig_t g;
+    fsw_can_dipole_t d;
+    fsw_can_tlm_status_t ts;
+    fsw_can_tlm_rate_t tr;
+    uint32_t k, limited = 0u;
+    (void)st;
+    rig_init(&g, FSW_NODE_LOCKSTEP);
+    g.node.cycle.cfg.bdot.gain_Am2_s_T = FSW_C(1e9);
+    g.node.cycle.bdot.cfg.gain_Am2_s_T = FSW_C(1e9);
+    for (k = 1u; k <= 12u; ++k) {
+        const double a = -0.05 * (double)k;
+        if (k == 6u) {
+            g.node.cycle.cfg.m_max_Am2 = FSW_C(0.45);
+            g.node.cycle.bdot.cfg.m_max_Am2 = FSW_C(0.45);
+        }
+        g.port.tx_len = 0u;
+        put_cycle_mag(&g.port, k, (fsw_time_ms_t)k * 1000u,
+                      fsw_vec3(FSW_C(10e-6), (fsw_real_t)(30e-6 * cos(a)), (fsw_real_t)(30e-6 * sin(a))));
+        (void)fsw_node_poll(&g.node, 100u);
+        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
+        assert_int_equal(fsw_codec_unpack_tlm_status(&g.port.tx[1], &ts), FSW_OK);
+        assert_int_equal(fsw_codec_unpack_tlm_rate(&g.port.tx[5], &tr), FSW_OK);
+        {
+            /* on the wire: the limit rounded to the DIPOLE LSB (2^-16), half an LSB at most above */
+            const double wire_max = 0.3 + 0.5 / 65536.0;
+            assert_true(fabs((double)d.m_x_Am2) <= wire_max && fabs((double)d.m_y_Am2) <= wire_max
+                        && fabs((double)d.m_z_Am2) <= wire_max);
+        }
+        limited += (ts.faults & FSW_FAULT_ACT_LIMIT) != 0u;
+        assert_int_equal(tr.act_limit_count, limited);
+        if (k < 6u) {
+            assert_false(ts.faults & FSW_FAULT_ACT_LIMIT);
+        }
+    }
+    assert_true(limited >= 5u);
+    assert_int_equal(g.node.counters.act_limited, limited);
+    assert_string_equal(fsw_node_counter_name(FSW_NODE_N_COUNTERS - 1u), "act_limited");
 }
 
 /* ---- the bare-metal port with a fake controller -------------------------- */
@@ -297,6 +442,9 @@ int main(void)
         cmocka_unit_test(test_init_checks),
         cmocka_unit_test(test_random_frames_between_cycles),
         cmocka_unit_test(test_free_run),
+        cmocka_unit_test(test_tick_counter_wrap),
+        cmocka_unit_test(test_act_limit_in_telemetry),
+        cmocka_unit_test(test_free_run_babbler_cannot_starve_the_cycle),
         cmocka_unit_test(test_baremetal_port),
     };
     return cmocka_run_group_tests_name("node (" FSW_TEST_VARIANT ")", tests, NULL, NULL);
