@@ -4,6 +4,7 @@
     python -m sil plot DIR
     python -m sil mc SCENARIO --runs N --out DIR [--jobs J] [--hours H]
     python -m sil bench [SCENARIO] [--repeat N]     (timing: harness overhead + full runs)
+    python -m sil faults SCENARIO --out DIR [--seeds N] (fault campaign, sil/faultcampaign.py)
 
 Exit status: 0 ok, 1 the run failed (message on stderr, partial results kept), 2 bad usage
 or bad scenario file, 130 interrupted.
@@ -193,6 +194,10 @@ def _print_summary(s: dict[str, Any], out: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "faults":                  # the fault campaign has its own parser
+        from sil import faultcampaign  # noqa: PLC0415
+        return faultcampaign.main(argv[1:])
     args = _parser().parse_args(argv)
     from sil import scenario as S  # noqa: PLC0415
     from sil.outdir import OutDirError  # noqa: PLC0415

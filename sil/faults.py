@@ -171,6 +171,10 @@ class FaultInjector:
     def babbling(self, t_s: float) -> list[int]:
         return [n - 1 for n, a, b in self.spec["babble"] if a <= t_s < b]
 
+    def expected_silent(self, node_index: int, t_s: float) -> bool:
+        """The node's silence is the injected fault itself (dead, or babbling instead of answering)."""
+        return self.dead(node_index, t_s) or node_index in self.babbling(t_s)
+
     # ---------------------------------------------------------------- the bus
     def bus_tx(self, t_s: float, frames: list[Frame], starve_above: int | None) -> list[Frame]:
         """Harness -> node frames as they reach the nodes' controllers."""

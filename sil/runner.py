@@ -208,7 +208,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                         dip[i] = 0.0
                         misses[i] += 1
                         consec[i] += 1
-                        if consec[i] >= max_consec and not (inj is not None and inj.dead(i, t)):
+                        if consec[i] >= max_consec and not (inj is not None and inj.expected_silent(i, t)):
                             raise RunFailed(
                                 f"node {i + 1} silent: no answer to {consec[i]} consecutive ticks "
                                 f"(cycles {k - consec[i] + 1}..{k}, t = {t:.0f} s); "

@@ -53,6 +53,9 @@ FSW_OK, FSW_ERR_NULL, FSW_ERR_CONFIG, FSW_ERR_INPUT = 0, -1, -2, -3
 FSW_ERR_STALE, FSW_ERR_NOT_READY, FSW_ERR_NUMERIC, FSW_ERR_RANGE = -4, -5, -6, -7
 FRAME_EXT, FRAME_RTR, FRAME_ERR = 0x01, 0x02, 0x04
 REPLY_TYPES = ("DIPOLE", "TLM_STATUS", "TLM_GUID", "TLM_Q_TARGET", "TLM_Q_EST", "TLM_RATE")
+# A babbling node's flood per 1 s cycle as the harness sees it (a fraction of what a 1 Mbit/s bus carries:
+# the effect that matters, starvation of every lower-priority identifier, is modelled by arbitration).
+BABBLE_FRAMES_PER_CYCLE = 500
 
 
 # ====================================================================== public data
@@ -147,6 +150,10 @@ class _Frames:
             self._enc(self.attq, node, _floats(inp.q_body_orb, 4, "q_body_orb"), out)
             self._enc(self.attw, node, _floats(inp.rate_body_orb_rad_s, 3, "rate_body_orb_rad_s"), out)
 
+    def dipole_id(self, node: int) -> int:
+        """A node's highest-priority reply identifier (what a babbling node floods)."""
+        return int(self.reply[0].base_id | node)
+
     def tick_frame(self, counter: int, t_s: float, out: list[tuple[int, bytes]]) -> None:
         """TICK of cycle `counter` (any int >= 0: the frame carries it modulo 2^24, the node expects
         the wrap) at mission time t_s seconds (sent as integer ms, sil.can_defs.mission_time_ms)."""
@@ -179,6 +186,7 @@ class _Collector:
         self.pending = n_nodes
         self.bad = 0      # undecodable, out of range, not a reply, unknown node, repeated
         self.late = 0     # a reply frame carrying another counter (an earlier tick's straggler)
+        self.partial = 0  # replies used from their DIPOLE alone (telemetry lost)
 
     def add(self, arbitration_id: int, is_extended: bool, data: bytes | bytearray) -> None:
         node = arbitration_id & NODE_MASK
@@ -205,7 +213,20 @@ class _Collector:
             self.pending -= 1
 
     def result(self) -> list[NodeOutputs | None]:
-        return [self.f.outputs(self.counter, p) if m == 0 else None for p, m in zip(self.parts, self.missing)]
+        """Each node's outputs: complete, or from its DIPOLE alone when telemetry frames were lost (the
+        command is what the torquers need; the missing telemetry reads NaN), or None without a DIPOLE."""
+        out: list[NodeOutputs | None] = []
+        for p, m in zip(self.parts, self.missing):
+            if m == 0:
+                out.append(self.f.outputs(self.counter, p))
+            elif p[0] is not None:
+                self.partial += 1
+                out.append(self.f.outputs(self.counter, [v if v is not None else
+                                                         [math.nan] * len(self.f.reply[i].signals)
+                                                         for i, v in enumerate(p)]))
+            else:
+                out.append(None)
+        return out
 
 
 def _accepts(node: int, arbitration_id: int, is_extended: bool) -> bool:
@@ -379,9 +400,21 @@ class Transport:
         self._frames = _Frames(load_defs())
         self._log = can.CanutilsLogWriter(self.log_path, channel=log_channel)
         self._log_channel = log_channel
-        self._tx = self._rx = self._bad = self._late = self._missed = 0
+        self._tx = self._rx = self._bad = self._late = self._missed = self._partial = 0
         self._node_counters: list[dict[str, int] | None] = [None] * self.n_nodes
         self._closed = False
+        self._faults: Any = None          # sil.faults.FaultInjector, or None (the fast path)
+
+    def set_faults(self, injector: Any) -> None:
+        """Inject the faults of a scenario's [faults] table on this bus and its nodes (sil/faults.py)."""
+        self._faults = injector
+
+    def _babble(self, t_s: float) -> tuple[list[int], int | None]:
+        """Babbling nodes now, and the identifier above which arbitration starves every frame."""
+        nodes = self._faults.babbling(t_s)
+        if not nodes:
+            return nodes, None
+        return nodes, min(self._frames.dipole_id(j + 1) for j in nodes)
 
     def __enter__(self) -> Transport:
         return self
@@ -413,7 +446,7 @@ class Transport:
 
     def stats(self) -> dict[str, Any]:
         return {"tx": self._tx, "rx": self._rx, "bad": self._bad, "missed_ticks": self._missed,
-                "late": self._late, "clamped": dict(self._frames.clamped),
+                "late": self._late, "partial_replies": self._partial, "clamped": dict(self._frames.clamped),
                 "nodes": [dict(c) if c is not None else None for c in self._node_counters],
                 "transport": self.name}
 
@@ -446,9 +479,12 @@ class InprocTransport(Transport):
             self.close()
             raise
         self._inbuf = [bytearray(FRAME_SIZE * 32) for _ in self._nodes]
+        self._stuck_frame: list[list[tuple[int, bytes]] | None] = [None] * self.n_nodes
 
     def exchange(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
         self._check(counter, inputs)
+        if self._faults is not None:
+            return self._exchange_with_faults(counter, t_s, inputs)
         Message = can.Message
         log = self._log.on_message_received
         bus_h, bus_n = self._bus_h, self._bus_n
@@ -492,6 +528,54 @@ class InprocTransport(Transport):
         self._bad += col.bad
         self._late += col.late
         outs = col.result()
+        self._missed += sum(o is None for o in outs)
+        return outs
+
+    def _exchange_with_faults(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
+        """exchange() with the injector between the harness, the bus and the nodes (sil/faults.py).
+
+        Without python-can's bus: the injector decides frame by frame what each side receives; the
+        log still holds what the harness sent and what reached it."""
+        inj = self._faults
+        log = self._log.on_message_received
+        ts = float(t_s)
+        chan = self._log_channel
+        for j in inj.resets_at(ts):                 # state lost: a fresh node with the same configuration
+            self._node_counters[j] = None
+            self._nodes[j].close()
+            self._nodes[j] = InprocNode(self.lib, j + 1, self.node_configs[j])
+        babblers, starve = self._babble(ts)
+        frames = self._cycle_frames(counter, t_s, inputs)
+        for aid, data in frames:
+            log(can.Message(timestamp=ts, arbitration_id=aid, is_extended_id=True, is_rx=False, data=data,
+                            channel=chan, check=False))
+        self._tx += len(frames)
+        delivered = inj.bus_tx(ts, frames, starve)
+        replies: list[tuple[int, bytes]] = []
+        for j, node in enumerate(self._nodes):
+            if inj.dead(j, ts):
+                continue
+            mine = [(a, d) for a, d in delivered if _accepts(j + 1, a, True)][:32]     # receive FIFO depth
+            buf = b"".join(FRAME_STRUCT.pack(a, 8, FRAME_EXT, d) for a, d in mine)
+            out = node.exchange(buf, len(mine))
+            if j in babblers:                       # its controller stuck repeating the frame it was sending
+                if self._stuck_frame[j] is None:
+                    self._stuck_frame[j] = out[:1] or [(self._frames.dipole_id(j + 1), bytes(8))]
+                inj.counts["babble_frames"] += BABBLE_FRAMES_PER_CYCLE
+                out = self._stuck_frame[j] * BABBLE_FRAMES_PER_CYCLE
+            else:
+                self._stuck_frame[j] = None
+            replies += inj.bus_rx(j, out, starve)
+        col = _Collector(self._frames, self.n_nodes, counter)
+        for aid, data in replies:
+            log(can.Message(timestamp=ts, arbitration_id=aid, is_extended_id=True, is_rx=True, data=data,
+                            channel=chan, check=False))
+            self._rx += 1
+            col.add(aid, True, data)
+        self._bad += col.bad
+        self._late += col.late
+        outs = col.result()
+        self._partial += col.partial
         self._missed += sum(o is None for o in outs)
         return outs
 
@@ -552,25 +636,49 @@ class VcanTransport(Transport):
         self.node_logs: list[Path] = []
         self.exit_codes: list[int | None] = [None] * self.n_nodes
         self._bus = None
+        self._node_exe = node_exe
+        self._start_timeout_s = float(start_timeout_s)
+        self._stopped: set[int] = set()       # nodes a [faults] node_dead has frozen (SIGSTOP)
+        self._stuck_frame: list[tuple[int, bytes] | None] = [None] * self.n_nodes
         try:
             self._bus = can.Bus(interface="socketcan", channel=iface, receive_own_messages=False,
                                 can_filters=[{"can_id": ID_BLOCK, "can_mask": ID_BLOCK_MASK, "extended": True}])
-            stem = self.log_path.name.rsplit(".", 1)[0]
-            for i, cfg in enumerate(self.node_configs):
-                node = i + 1
-                cfg_path = self.log_path.parent / f"{stem}.node{node}.cfg"
-                cfg_path.write_text("".join(f"{k} = {float(v)!r}\n" for k, v in cfg.items()))
-                out_path = self.log_path.parent / f"{stem}.node{node}.out"
-                with open(out_path, "wb") as out:
-                    p = subprocess.Popen([str(node_exe), "--can", iface, "--node", str(node), "--config",
-                                          str(cfg_path), "--lockstep"], stdin=subprocess.DEVNULL, stdout=out,
-                                         stderr=subprocess.STDOUT, preexec_fn=_pdeathsig)
-                self.procs.append(p)
-                self.node_logs.append(out_path)
+            for i in range(self.n_nodes):
+                self.procs.append(self._spawn(i, "wb"))
+                self.node_logs.append(self._node_paths(i)[1])
             self._wait_ready(start_timeout_s)
         except BaseException:
             self.close()
             raise
+
+    def _node_paths(self, i: int) -> tuple[Path, Path]:
+        stem = self.log_path.name.rsplit(".", 1)[0]
+        return (self.log_path.parent / f"{stem}.node{i + 1}.cfg", self.log_path.parent / f"{stem}.node{i + 1}.out")
+
+    def _spawn(self, i: int, mode: str) -> subprocess.Popen[bytes]:
+        cfg_path, out_path = self._node_paths(i)
+        cfg_path.write_text("".join(f"{k} = {float(v)!r}\n" for k, v in self.node_configs[i].items()))
+        with open(out_path, mode) as out:
+            return subprocess.Popen([str(self._node_exe), "--can", self.iface, "--node", str(i + 1), "--config",
+                                     str(cfg_path), "--lockstep"], stdin=subprocess.DEVNULL, stdout=out,
+                                    stderr=subprocess.STDOUT, preexec_fn=_pdeathsig)
+
+    def _restart(self, i: int) -> None:
+        """A node reset: the process is killed and started again (its state is lost)."""
+        p = self.procs[i]
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        with open(self.node_logs[i], "ab") as out:
+            out.write(b"\n[harness: node reset by [faults]]\n")
+        self.procs[i] = self._spawn(i, "ab")
+        deadline = time.monotonic() + self._start_timeout_s
+        while b"fsw_node: ready" not in self.node_logs[i].read_bytes().rsplit(b"[harness: node reset", 1)[-1]:
+            if self.procs[i].poll() is not None:
+                raise self._died(i, "restarting after a [faults] reset")
+            if time.monotonic() > deadline:
+                raise TransportError(f"node {i + 1} not ready {self._start_timeout_s:g} s after its reset")
+            time.sleep(0.01)
 
     def _tail(self, i: int, n: int = 6) -> str:
         try:
@@ -618,6 +726,8 @@ class VcanTransport(Transport):
 
     def exchange(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
         self._check(counter, inputs)
+        if self._faults is not None:
+            return self._exchange_with_faults(counter, t_s, inputs)
         for i, p in enumerate(self.procs):
             if p.poll() is not None:
                 raise self._died(i, f"before tick {counter}")
@@ -648,9 +758,71 @@ class VcanTransport(Transport):
         self._bad += col.bad
         self._late += col.late
         outs = col.result()
+        self._partial += col.partial
         for i, o in enumerate(outs):
             if o is None and self.procs[i].poll() is not None:
                 raise self._died(i, f"while answering tick {counter}")
+        self._missed += sum(o is None for o in outs)
+        return outs
+
+    def _exchange_with_faults(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
+        """exchange() with the injector (sil/faults.py) at the harness's side of vcan0: the harness does
+        not send the frames the bus would lose, sends corrupted ones as corrupted, floods a babbling
+        node's stuck frame in its name, and passes the replies it receives through the reply faults."""
+        inj = self._faults
+        ts = float(t_s)
+        for j in inj.resets_at(ts):
+            self._restart(j)
+        for j in range(self.n_nodes):
+            if inj.dead(j, ts) and j not in self._stopped:
+                self.procs[j].send_signal(signal.SIGSTOP)      # silent from now on, and not "died"
+                self._stopped.add(j)
+        for i, p in enumerate(self.procs):
+            if p.poll() is not None:
+                raise self._died(i, f"before tick {counter}")
+        log = self._log.on_message_received
+        babblers, starve = self._babble(ts)
+        frames = self._cycle_frames(counter, t_s, inputs)
+        for aid, data in inj.bus_tx(ts, frames, starve):
+            m = can.Message(timestamp=time.time(), arbitration_id=aid, is_extended_id=True, is_rx=False,
+                            data=data, channel=self.iface, check=False)
+            self._send(m)
+            log(m)
+            self._tx += 1
+        expect = [j for j in range(self.n_nodes) if j not in self._stopped and j not in babblers]
+        got: list[list[tuple[int, bytes]]] = [[] for _ in range(self.n_nodes)]
+        deadline = time.monotonic() + self.reply_timeout_s
+        while any(len(got[j]) < len(REPLY_TYPES) for j in expect):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            m = self._bus.recv(timeout=left)
+            if m is None:
+                continue
+            node = (m.arbitration_id & NODE_MASK) - 1
+            if 0 <= node < self.n_nodes:
+                got[node].append((m.arbitration_id, bytes(m.data)))
+        col = _Collector(self._frames, self.n_nodes, counter)
+        for j in range(self.n_nodes):
+            out = got[j]
+            if j in babblers:
+                if self._stuck_frame[j] is None:
+                    self._stuck_frame[j] = out[0] if out else (self._frames.dipole_id(j + 1), bytes(8))
+                inj.counts["babble_frames"] += BABBLE_FRAMES_PER_CYCLE
+                out = [self._stuck_frame[j]] * BABBLE_FRAMES_PER_CYCLE
+                for aid, data in out:              # on the wire, in the babbler's name
+                    self._send(can.Message(arbitration_id=aid, is_extended_id=True, data=data, check=False))
+            else:
+                self._stuck_frame[j] = None
+            for aid, data in inj.bus_rx(j, out, starve):
+                log(can.Message(timestamp=time.time(), arbitration_id=aid, is_extended_id=True, is_rx=True,
+                                data=data, channel=self.iface, check=False))
+                self._rx += 1
+                col.add(aid, True, data)
+        self._bad += col.bad
+        self._late += col.late
+        outs = col.result()
+        self._partial += col.partial
         self._missed += sum(o is None for o in outs)
         return outs
 
@@ -658,6 +830,9 @@ class VcanTransport(Transport):
         if self._closed:
             return
         try:
+            for j in self._stopped:
+                if self.procs[j].poll() is None:
+                    self.procs[j].send_signal(signal.SIGCONT)
             for p in self.procs:
                 if p.poll() is None:
                     p.send_signal(signal.SIGTERM)

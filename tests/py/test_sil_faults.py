@@ -2,6 +2,7 @@
 sensor and torquer faults, determinism; every bad value names its key."""
 from __future__ import annotations
 
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -127,3 +128,72 @@ def test_deterministic_from_the_seed_and_independent_streams() -> None:
 def test_bad_faults_name_the_key(raw: dict[str, object], needle: str) -> None:
     with pytest.raises(F.FaultSpecError, match=needle):
         F.parse_faults(raw, "[faults]")
+
+
+# ------------------------------------------------------------------ through the real inproc transport
+def _transport_run(tmp_path, n: int = 30, **faults: object):
+    from pathlib import Path as _P
+
+    from sil.transport import open_transport, synthetic_inputs
+    seq = synthetic_inputs(n, np.random.default_rng(3))
+    cfg = [{"att_source": 0.0}, {"att_source": 0.0}]
+    inj = F.FaultInjector(F.parse_faults(faults, "[faults]"), 1, 2, 1.0)
+    with open_transport("inproc", cfg, _P(tmp_path) / "f.log") as tr:
+        tr.set_faults(inj)
+        outs = [tr.exchange(k, t, ins) for k, t, ins in seq]
+        st = tr.stats()
+    return outs, st, inj
+
+
+def test_inproc_dead_node_and_reset(tmp_path) -> None:
+    outs, st, _ = _transport_run(tmp_path, node_dead=[[2, 10.0]], node_reset=[[1, 20.0]])
+    assert all(o[1] is not None for o in outs[:10]) and all(o[1] is None for o in outs[10:])
+    assert all(o[0] is not None for o in outs)
+    assert st["nodes"][0]["cycles"] == 10                   # node 1 restarted at 20 s: a fresh count
+    # state lost: SAFE until its inputs are back (first cycle), then DETUMBLE, the start of every mission
+    assert outs[20][0].mode == 0 and all(o[0].mode == 1 for o in outs[22:])
+
+
+def test_inproc_babbling_node_does_not_stop_the_other(tmp_path) -> None:
+    """Node 2 floods its DIPOLE identifier: node 1's TICK and DIPOLE win arbitration, its commands keep
+    coming every cycle (its lower-priority sensor and telemetry frames are starved: telemetry NaN)."""
+    outs, st, inj = _transport_run(tmp_path, babble=[[2, 5.0, 15.0]])
+    for k in range(5, 15):
+        o1, o2 = outs[k]
+        assert o1 is not None and o1.counter == k and np.all(np.isfinite(o1.dipole_Am2))
+        assert np.isnan(o1.c1_m) and (o2 is None) == (k > 5)       # at 5 its stuck frame is still current
+    assert all(o[0] is not None and np.isfinite(o[0].c1_m) for o in outs[16:])
+    assert st["partial_replies"] >= 10 and inj.stats()["babble_frames"] == 10 * 500
+    assert inj.stats()["frames_starved"] > 0
+
+
+def test_inproc_frame_loss_drops_ticks_and_sensor_frames(tmp_path) -> None:
+    outs, st, inj = _transport_run(tmp_path, n=200, frame_loss_prob=0.2)
+    lost = inj.stats()["frames_lost"]
+    missed = sum(o is None for pair in outs for o in pair)
+    assert lost > 0 and 0 < missed < 200
+    assert st["missed_ticks"] == missed
+    answered = [o for pair in outs for o in pair if o is not None]
+    assert any(o.faults & (1 << 14) for o in answered)      # FSW_FAULT_CAN_MISSING: a sensor frame lost
+
+
+def test_fault_campaign_command_writes_its_table(tmp_path) -> None:
+    from pathlib import Path as _P
+
+    from sil import cli
+    from sil import faultcampaign as FC
+    root = _P(__file__).resolve().parents[2]
+    rc = cli.main(["faults", str(root / "sil/scenarios/short.toml"), "--out", str(tmp_path / "fc"), "--seeds", "1",
+                   "--jobs", "1", "--hours", "0.05", "--only", "frame_loss_10pct", "torquer_z_dead"])
+    assert rc == 0
+    text = (tmp_path / "fc" / "fault_table.md").read_text()
+    assert "| none | 1 |" in text and "| frame_loss_10pct | 1 |" in text and "| torquer_z_dead | 1 |" in text
+    res = json.loads((tmp_path / "fc" / "fault_campaign.json").read_text())
+    rows = {r["class"]: r for r in res["rows"]}
+    assert rows["frame_loss_10pct"]["injected"]["frames_lost"] > 0
+    assert rows["torquer_z_dead"]["injected"]["torquer_faulty_cycles"] == 180
+    assert all(r["nonfinite"] == 0 and r["over_limit"] == 0 and not r["hang"] for r in rows.values())
+    # the flight fault bits the table names are the header's
+    hdr = (root / "fsw/include/fsw_types.h").read_text()
+    for i, name in enumerate(FC.FAULT_BITS):
+        assert f"FSW_FAULT_{name}" in hdr and f"1u << {i}" in hdr.split(f"FSW_FAULT_{name}")[1].split("\n")[0]
