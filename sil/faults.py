@@ -157,6 +157,8 @@ class FaultInjector:
                                       "frames_starved", "node_resets", "mag_stuck_samples", "mag_spikes",
                                       "mag_axis_dead_samples", "gnss_outage_cycles", "torquer_faulty_cycles")}
         self._spikes_done: set[tuple[int, float]] = set()
+        # nodes whose traffic the bus faults touched this cycle: their silence is the fault's, not a hang
+        self._touched = [False] * n_nodes
 
     # ---------------------------------------------------------------- node lifecycle
     def resets_at(self, t_s: float) -> list[int]:
@@ -172,27 +174,40 @@ class FaultInjector:
         return [n - 1 for n, a, b in self.spec["babble"] if a <= t_s < b]
 
     def expected_silent(self, node_index: int, t_s: float) -> bool:
-        """The node's silence is the injected fault itself (dead, or babbling instead of answering)."""
-        return self.dead(node_index, t_s) or node_index in self.babbling(t_s)
+        """The node's silence this cycle is the injected fault's doing (dead, babbling instead of answering,
+        or its tick, sensor frames or reply lost, corrupted, starved or delayed on the bus)."""
+        return self.dead(node_index, t_s) or node_index in self.babbling(t_s) or self._touched[node_index]
+
+    def _touch(self, aid: int) -> None:
+        node = aid & 0x0F
+        if node == 0:
+            self._touched = [True] * self.n
+        elif node <= self.n:
+            self._touched[node - 1] = True
 
     # ---------------------------------------------------------------- the bus
     def bus_tx(self, t_s: float, frames: list[Frame], starve_above: int | None) -> list[Frame]:
         """Harness -> node frames as they reach the nodes' controllers."""
         out: list[Frame] = []
+        self._touched = [False] * self.n                 # a new cycle
         p_crc, p_flip = self.spec["corrupt_caught_prob"], self.spec["corrupt_uncaught_prob"]
         for aid, data in frames:
             if starve_above is not None and aid > starve_above:
                 self.counts["frames_starved"] += 1
+                self._touch(aid)
                 continue
             if self._lost():
                 self.counts["frames_lost"] += 1
+                self._touch(aid)
                 continue
             if p_crc and self._r_crc.random() < p_crc:
                 self.counts["crc_errors"] += 1
+                self._touch(aid)
                 continue
             if p_flip and self._r_flip.random() < p_flip:
                 data = self._flip(data)
                 self.counts["frames_corrupted_uncaught"] += 1
+                self._touch(aid)
             out.append((aid, data))
         return out
 
@@ -202,18 +217,22 @@ class FaultInjector:
         if self.spec["late_reply_prob"] and frames and self._r_late.random() < self.spec["late_reply_prob"]:
             self._late[node_index] = frames
             self.counts["replies_late"] += 1
+            self._touched[node_index] = True
             frames = []
         out = list(held)
         p_loss, p_crc = self.spec["reply_loss_prob"], self.spec["corrupt_caught_prob"]
         for aid, data in frames:
             if starve_above is not None and aid > starve_above:
                 self.counts["frames_starved"] += 1
+                self._touched[node_index] = True
                 continue
             if p_loss and self._r_reply.random() < p_loss:
                 self.counts["replies_lost"] += 1
+                self._touched[node_index] = True
                 continue
             if p_crc and self._r_crc.random() < p_crc:
                 self.counts["crc_errors"] += 1
+                self._touched[node_index] = True
                 continue
             out.append((aid, data))
         if self.spec["duplicate_reply_prob"] and frames and self._r_dup.random() < self.spec["duplicate_reply_prob"]:

@@ -197,3 +197,14 @@ def test_fault_campaign_command_writes_its_table(tmp_path) -> None:
     hdr = (root / "fsw/include/fsw_types.h").read_text()
     for i, name in enumerate(FC.FAULT_BITS):
         assert f"FSW_FAULT_{name}" in hdr and f"1u << {i}" in hdr.split(f"FSW_FAULT_{name}")[1].split("\n")[0]
+
+
+def test_silence_caused_by_the_bus_is_expected_only_for_the_node_it_touched() -> None:
+    inj = _inj(frame_loss_prob=0.999999)
+    inj.bus_tx(0.0, [(0x001AD202, b"\0" * 8)], None)           # node 2's MAG frame lost
+    assert inj.expected_silent(1, 0.0) and not inj.expected_silent(0, 0.0)
+    inj.bus_tx(1.0, [(0x001AD010, b"\0" * 8)], None)           # the broadcast TICK lost: both
+    assert inj.expected_silent(0, 1.0) and inj.expected_silent(1, 1.0)
+    clean = _inj()
+    clean.bus_tx(2.0, [(0x001AD010, b"\0" * 8)], None)
+    assert not clean.expected_silent(0, 2.0) and not clean.expected_silent(1, 2.0)
