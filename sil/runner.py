@@ -76,9 +76,10 @@ def default_plant_factory(scn: Scenario) -> tuple[Any, Any]:
     return cfg, FormationPlant(cfg, np.random.default_rng(scn.seed))
 
 
-def default_transport_factory(kind: str, node_configs: list[dict[str, float]], log_path: Path) -> Any:
+def default_transport_factory(kind: str, node_configs: list[dict[str, float]], log_path: Path,
+                              log_frames: bool = True) -> Any:
     from sil.transport import open_transport  # noqa: PLC0415
-    return open_transport(kind, node_configs, log_path)
+    return open_transport(kind, node_configs, log_path, log_frames=log_frames)
 
 
 def _node_inputs_cls() -> Any:
@@ -165,7 +166,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
     inj = FaultInjector(scn.faults, scn.seed, 2, dt) if scn.faults.active else None
     tr = None
     try:
-        with transport_factory(kind, node_cfgs, log_path) as tr:
+        with transport_factory(kind, node_cfgs, log_path, **({} if scn.can_log else {"log_frames": False})) as tr:
             tr_name = getattr(tr, "name", kind)
             if inj is not None:
                 if not hasattr(tr, "set_faults"):

@@ -96,6 +96,7 @@ _RUN: dict[str, _Spec] = {
     "max_consecutive_misses": _Spec(int, 5, _int_range(1, 1_000_000),
                                     "a node silent this many cycles in a row fails the run"),
     "control": _Spec(bool, True, doc="false: node commands are recorded but zero dipole is applied"),
+    "can_log": _Spec(bool, True, doc="keep every frame in can.log.gz (false for months-long runs: ~0.8 GB of gzip a month)"),
 }
 _METRICS: dict[str, _Spec] = {
     "C1_tol_m": _Spec(float, 1.0, _positive, "converged_h: abs(C1) below this for the rest of the run"),
@@ -129,6 +130,7 @@ class Scenario:
     mag_every: int           # sensor periods in control cycles
     gnss_every: int
     rel_every: int
+    can_log: bool = True
     plant: Mapping[str, Any] = field(default_factory=dict)    # raw [plant] table
     model_error: Mapping[str, Any] = field(default_factory=dict)   # [model_error], every key (spacecraft.py)
     faults: FaultSpec = field(default_factory=lambda: parse_faults({}, "[faults]"))
@@ -451,7 +453,7 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         path=path, name=run["name"], description=run["description"], seed=run["seed"],
         duration_s=duration_s, control_period_s=dt, attitude_source=run["attitude_source"],
         record_interval_s=run["record_interval_s"], max_consecutive_misses=run["max_consecutive_misses"],
-        control=run["control"], c1_tol_m=met["C1_tol_m"], alpha_settle_s=met["alpha_settle_h"] * 3600.0,
+        control=run["control"], can_log=run["can_log"], c1_tol_m=met["C1_tol_m"], alpha_settle_s=met["alpha_settle_h"] * 3600.0,
         att_est_tol_deg=met["att_est_tol_deg"], mag_every=every["mag"], gnss_every=every["gnss"],
         rel_every=every["rel"], plant=plant, model_error=model_error, faults=faults, fsw_common=common,
         fsw_per_node=per)

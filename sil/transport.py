@@ -388,7 +388,8 @@ class Transport:
 
     name = "base"
 
-    def __init__(self, node_configs: list[dict[str, float]], log_path: Path | str, log_channel: str) -> None:
+    def __init__(self, node_configs: list[dict[str, float]], log_path: Path | str, log_channel: str,
+                 log_frames: bool = True) -> None:
         if not node_configs:
             raise TransportError("node_configs is empty: one config dict per node (node i+1)")
         if len(node_configs) > 15:
@@ -398,7 +399,8 @@ class Transport:
         self.log_path = Path(log_path)
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._frames = _Frames(load_defs())
-        self._log = can.CanutilsLogWriter(self.log_path, channel=log_channel)
+        # log_frames=False (a months-long run: ~2.6 GB of candump text per month) keeps no frame log
+        self._log = can.CanutilsLogWriter(self.log_path, channel=log_channel) if log_frames else _NoLog()
         self._log_channel = log_channel
         self._tx = self._rx = self._bad = self._late = self._missed = self._partial = 0
         self._node_counters: list[dict[str, int] | None] = [None] * self.n_nodes
@@ -457,16 +459,26 @@ class Transport:
         self._log.stop()
 
 
+class _NoLog:
+    """Stands in for the candump writer when no frame log is kept."""
+
+    def on_message_received(self, msg: can.Message) -> None:
+        pass
+
+    def stop(self) -> None:
+        pass
+
+
 class InprocTransport(Transport):
     """The flight code in this process; frames over python-can's virtual bus."""
 
     name = "inproc"
 
     def __init__(self, node_configs: list[dict[str, float]], log_path: Path | str, *,
-                 lib: Path | str | None = None, precision: str = "float") -> None:
+                 lib: Path | str | None = None, precision: str = "float", log_frames: bool = True) -> None:
         if precision not in ("float", "double"):
             raise TransportError(f"precision must be 'float' or 'double', got {precision!r}")
-        super().__init__(node_configs, log_path, "inproc0")
+        super().__init__(node_configs, log_path, "inproc0", log_frames)
         self._nodes: list[InprocNode] = []
         self._bus_h = self._bus_n = None
         try:
@@ -618,7 +630,7 @@ class VcanTransport(Transport):
 
     def __init__(self, node_configs: list[dict[str, float]], log_path: Path | str, *, iface: str = "vcan0",
                  node_exe: Path | str = NODE_EXE, reply_timeout_s: float = 2.0, start_timeout_s: float = 60.0,
-                 stop_timeout_s: float = 10.0) -> None:
+                 stop_timeout_s: float = 10.0, log_frames: bool = True) -> None:
         if not Path("/sys/class/net", iface).exists():
             raise TransportError(
                 f"no CAN interface {iface} on this machine (this kernel has no SocketCAN/vcan?): run inside "
@@ -628,7 +640,7 @@ class VcanTransport(Transport):
             raise TransportError(f"{node_exe} is not built: run `make can`")
         if not (reply_timeout_s > 0 and start_timeout_s > 0 and stop_timeout_s > 0):
             raise TransportError("timeouts must be positive")
-        super().__init__(node_configs, log_path, iface)
+        super().__init__(node_configs, log_path, iface, log_frames)
         self.iface = iface
         self.reply_timeout_s = float(reply_timeout_s)
         self.stop_timeout_s = float(stop_timeout_s)
@@ -874,7 +886,7 @@ def parse_node_counters(path: Path) -> dict[str, int] | None:
 def open_transport(kind: str, node_configs: list[dict[str, float]], log_path: Path, **opts: Any) -> Transport:
     """kind "vcan" | "inproc"; node_configs[i] = config key -> value of node i+1 (for vcan written to its
     --config file). opts: inproc: lib=PATH, precision="float"|"double"; vcan: iface="vcan0", node_exe=PATH,
-    reply_timeout_s=2.0, start_timeout_s=60.0, stop_timeout_s=10.0."""
+    reply_timeout_s=2.0, start_timeout_s=60.0, stop_timeout_s=10.0; both: log_frames=True (the candump log)."""
     if kind == "inproc":
         cls: type[Transport] = InprocTransport
     elif kind == "vcan":
