@@ -101,8 +101,11 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
 /* omega and V of a circular orbit of radius r. FSW_ERR_INPUT if r is not
  * finite or below 6.0e6 m / above 5.0e7 m (outputs then for r_nominal of the default). */
 fsw_status_t fsw_guid_orbit_rates(fsw_real_t r_m, fsw_real_t *omega_rad_s, fsw_real_t *v_m_s);
-/* C1 = xdot/omega + 2 z. */
-fsw_real_t fsw_guid_c1(const fsw_vec3_t *rel_pos_m, const fsw_vec3_t *rel_vel_m_s, fsw_real_t omega_rad_s);
+/* C1 = xdot/omega + 2 z in curvilinear coordinates about satellite 1's orbit radius r_m: the
+ * along-track arc r atan2(x, r + z) and the radius difference |r2| - r (the straight-line form
+ * misses the curvature by ~x^2/r). Equals xdot/omega + 2 z to O(separation/r). */
+fsw_real_t fsw_guid_c1(const fsw_vec3_t *rel_pos_m, const fsw_vec3_t *rel_vel_m_s, fsw_real_t omega_rad_s,
+                       fsw_real_t r_m);
 /* Ca rho V^2 dS / (2 m). */
 fsw_real_t fsw_guid_u_max(const fsw_guid_config_t *cfg, fsw_real_t v_m_s);
 /* sin a1, sin a2 in [0, 1] with -u_max (sin2 - sin1) = clip(u). Returns true if

@@ -75,9 +75,21 @@ fsw_status_t fsw_guid_orbit_rates(fsw_real_t r_m, fsw_real_t *omega_rad_s, fsw_r
     return st;
 }
 
-fsw_real_t fsw_guid_c1(const fsw_vec3_t *rel_pos_m, const fsw_vec3_t *rel_vel_m_s, fsw_real_t omega_rad_s)
+fsw_real_t fsw_guid_c1(const fsw_vec3_t *rel_pos_m, const fsw_vec3_t *rel_vel_m_s, fsw_real_t omega_rad_s,
+                       fsw_real_t r_m)
 {
-    return rel_vel_m_s->v[0] / omega_rad_s + FSW_C(2.0) * rel_pos_m->v[2];
+    /* The paper's C1 = xdot/w + 2 z, taken in curvilinear coordinates about satellite 1's radius r:
+     * z_c = |r2| - r (the radius difference) and x_c = r atan2(x, r + z) (the along-track arc). In
+     * straight-line coordinates z is short of z_c by ~x^2/(2 r): steering that C1 to zero leaves a true
+     * drift growing with the square of the separation (a run-away over weeks, docs/fsw-guidance.md). */
+    const fsw_real_t x = rel_pos_m->v[0];
+    const fsw_real_t y = rel_pos_m->v[1];
+    const fsw_real_t z = rel_pos_m->v[2];
+    const fsw_real_t a = r_m + z;                          /* satellite 2's radial coordinate */
+    const fsw_real_t h2 = x * x + y * y;
+    const fsw_real_t zc = z + h2 / (fsw_sqrt(a * a + h2) + a);   /* |r2| - r without cancellation */
+    const fsw_real_t xdc = r_m * (a * rel_vel_m_s->v[0] - x * rel_vel_m_s->v[2]) / (a * a + x * x);
+    return xdc / omega_rad_s + FSW_C(2.0) * zc;
 }
 
 fsw_real_t fsw_guid_u_max(const fsw_guid_config_t *cfg, fsw_real_t v_m_s)
@@ -237,7 +249,7 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
 
     rel_ok = in->rel_valid && fsw_vec3_isfinite(&in->rel_pos_m) && fsw_vec3_isfinite(&in->rel_vel_m_s);
     if (rel_ok) {
-        const fsw_real_t c1 = fsw_guid_c1(&in->rel_pos_m, &in->rel_vel_m_s, omega);
+        const fsw_real_t c1 = fsw_guid_c1(&in->rel_pos_m, &in->rel_vel_m_s, omega, s->r_m);
         if (fsw_isfinite(c1)) {
             s->c1_m = c1;
         } else {

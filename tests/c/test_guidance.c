@@ -119,8 +119,27 @@ static void test_u_max_table1(void **st)
 
 static void test_c1(void **st)
 {
+    /* Near: the straight-line xdot/w + 2 z to O(separation / r). */
     const fsw_vec3_t pos = test_vec(120.0, 3.0, -4.0), vel = test_vec(0.01, 0.2, -0.3);
-    assert_close(fsw_guid_c1(&pos, &vel, FSW_C(1e-3)), 0.01 / 1e-3 + 2.0 * -4.0, 4 * FSW_TEST_EPS * 10.0);
+    const double r = 6718137.0, a = r - 4.0;
+    const double lin = 0.01 / 1e-3 + 2.0 * -4.0;
+    const double curv = r * (a * 0.01 - 120.0 * -0.3) / (a * a + 120.0 * 120.0) / 1e-3
+                        + 2.0 * (sqrt(a * a + 120.0 * 120.0 + 9.0) - r);
+    assert_close(fsw_guid_c1(&pos, &vel, FSW_C(1e-3), FSW_C(6718137.0)), curv, 1e-4);
+    assert_close(curv, lin, 0.01);
+}
+
+static void test_c1_curvilinear_far_apart(void **st)
+{
+    /* Two satellites on one circular orbit of radius r, 2.6 km of arc apart, have no drift. In
+     * satellite 1's rotating frame satellite 2 is at rest at x = r sin(th), z = r (cos th - 1): the
+     * straight-line xdot/w + 2 z is 2 r (cos th - 1) = -1.006 m, the curvilinear C1 is 0
+     * (as sim/drift.py's, tests/py/test_sim_drift.py). */
+    const double r = 6718137.0, th = 2600.0 / r;
+    const fsw_vec3_t pos = test_vec(r * sin(th), 0.0, r * (cos(th) - 1.0));
+    const fsw_vec3_t vel = test_vec(0.0, 0.0, 0.0);
+    assert_close(2.0 * r * (cos(th) - 1.0), -1.006, 0.001);
+    assert_close(fsw_guid_c1(&pos, &vel, FSW_C(1.1469e-3), FSW_C(6718137.0)), 0.0, 0.02);
 }
 
 static void test_constant_u_zeroes_c1_under_hcw(void **st)
@@ -160,10 +179,18 @@ static void test_constant_u_zeroes_c1_under_hcw(void **st)
         assert_false(o.saturated);
         e = hcw_const_u(w, (double)o.u_req_m_s2, pos[0], pos[2], vel[0], vel[2], (double)c.dT_s);
         {
+            /* the guidance's C1 is the curvilinear one (test_c1); in the linear HCW world of (2) it
+             * removes exactly that: C1(dT) = C1(0) - C1_curvilinear(0) */
             const double c1_0 = vel[0] / w + 2.0 * pos[2];
+            const double rr = (double)(fsw_real_t)r_m, a = rr + pos[2];
+            const double h2 = pos[0] * pos[0] + in.rel_pos_m.v[1] * (double)in.rel_pos_m.v[1];
+            const double c1_curv = rr * (a * vel[0] - pos[0] * vel[2]) / (a * a + pos[0] * pos[0]) / (double)wr
+                                   + 2.0 * (sqrt(a * a + h2) - rr);
             const double c1_end = e.xd / w + 2.0 * e.z;
-            assert_close(o.c1_m, c1_0, 16 * FSW_TEST_EPS * (fabs(vel[0]) / w + 2 * fabs(pos[2])));
-            assert_close(c1_end, 0.0, 32 * FSW_TEST_EPS * (fabs(vel[0]) / w + 2 * fabs(pos[2])) + 1e-9);
+            const double scale = fabs(vel[0]) / w + 2 * fabs(pos[2]) + h2 / rr;
+            assert_close(o.c1_m, c1_curv, 64 * FSW_TEST_EPS * scale + 1e-6);
+            assert_true(fabs(c1_curv - c1_0) < 0.2);          /* x^2/r + x zdot/(r w) at |x| <= 1 km */
+            assert_close(c1_end, c1_0 - c1_curv, 64 * FSW_TEST_EPS * scale + 1e-6);
             /* and without control C1 would not have moved */
             {
                 const hcw_t f = hcw_const_u(w, 0.0, pos[0], pos[2], vel[0], vel[2], (double)c.dT_s);
@@ -553,6 +580,7 @@ int main(void)
         cmocka_unit_test(test_orbit_rates),
         cmocka_unit_test(test_u_max_table1),
         cmocka_unit_test(test_c1),
+        cmocka_unit_test(test_c1_curvilinear_far_apart),
         cmocka_unit_test(test_constant_u_zeroes_c1_under_hcw),
         cmocka_unit_test(test_saturation_gives_extreme_attitudes),
         cmocka_unit_test(test_allocation_reproduces_u),
