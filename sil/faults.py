@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from sil.tables import checked_table
+
 FAULT_STREAM = 0xFA017        # second word of the injector's seed: independent of the plant's streams
 
 Frame = tuple[int, bytes]     # (29-bit arbitration id, 8-byte payload)
@@ -78,13 +80,7 @@ def _num(v: Any) -> bool:
 
 def parse_faults(raw: Any, where: str, n_sats: int = 2) -> FaultSpec:
     """Validate [faults]: every error names the key (and row)."""
-    if raw is None:
-        raw = {}
-    if not isinstance(raw, Mapping):
-        raise FaultSpecError(f"{where}: must be a table, got {type(raw).__name__}")
-    unknown = sorted(set(raw) - set(FAULT_KEYS))
-    if unknown:
-        raise FaultSpecError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(FAULT_KEYS)}")
+    raw = checked_table(raw, where, FAULT_KEYS, FaultSpecError)
     out: dict[str, Any] = {}
     for key, (kind, _doc) in FAULT_KEYS.items():
         w = f"{where} {key}"

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from sil.faults import FaultSpec, FaultSpecError, parse_faults
+from sil.tables import checked_table
 from sil.spacecraft import MODEL_ERROR_SPECS, MODEL_KEYS, ModelErrorError, parse_model_error
 
 ATTITUDE_SOURCES = {"truth": 0, "ekf": 1}
@@ -226,16 +227,9 @@ def _coerce(value: Any, spec: _Spec, where: str) -> Any:
 def _table(doc: Mapping[str, Any], name: str, specs: dict[str, _Spec], path: Path,
            required: bool = True) -> dict[str, Any]:
     raw = doc.get(name)
-    if raw is None:
-        if required:
-            raise ScenarioError(f"{path}: missing table [{name}]")
-        raw = {}
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"{path}: [{name}] must be a table, got {type(raw).__name__}")
-    unknown = sorted(set(raw) - set(specs))
-    if unknown:
-        raise ScenarioError(f"{path}: [{name}] unknown key(s) {', '.join(unknown)}; "
-                            f"allowed: {', '.join(sorted(specs))}")
+    if raw is None and required:
+        raise ScenarioError(f"{path}: missing table [{name}]")
+    raw = checked_table(raw, f"{path}: [{name}]", specs, ScenarioError)
     out: dict[str, Any] = {}
     for key, spec in specs.items():
         where = f"{path}: [{name}] {key}"

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from sil.tables import checked_table
+
 # Node config keys owned by the spacecraft model (fsw_cycle_config_set names).
 MODEL_KEYS = (
     "m_max_Am2", "guid_rho_kg_m3", "guid_Ca", "guid_dS_m2", "guid_mass_kg", "guid_r_nominal_m",
@@ -49,14 +51,7 @@ class ModelErrorError(ValueError):
 
 def parse_model_error(raw: Any, where: str) -> dict[str, Any]:
     """Validate a [model_error] table; returns every key with its value or default."""
-    if raw is None:
-        raw = {}
-    if not isinstance(raw, Mapping):
-        raise ModelErrorError(f"{where}: must be a table, got {type(raw).__name__}")
-    unknown = sorted(set(raw) - set(MODEL_ERROR_SPECS))
-    if unknown:
-        raise ModelErrorError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: "
-                              f"{', '.join(sorted(MODEL_ERROR_SPECS))}")
+    raw = checked_table(raw, where, MODEL_ERROR_SPECS, ModelErrorError)
     out: dict[str, Any] = {}
     for key, (kind, default, _doc) in MODEL_ERROR_SPECS.items():
         v = raw.get(key, default)

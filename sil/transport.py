@@ -446,6 +446,18 @@ class Transport:
     def exchange(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
         raise NotImplementedError
 
+    def _tally(self, col: _Collector) -> list[NodeOutputs | None]:
+        """The cycle's outputs from its collector, the collector's counts added to the transport's."""
+        outs = col.result()                  # counts the partial replies
+        self._bad += col.bad
+        self._late += col.late
+        self._partial += col.partial
+        return outs
+
+    def _count_missed(self, outs: list[NodeOutputs | None]) -> list[NodeOutputs | None]:
+        self._missed += sum(o is None for o in outs)
+        return outs
+
     def stats(self) -> dict[str, Any]:
         return {"tx": self._tx, "rx": self._rx, "bad": self._bad, "missed_ticks": self._missed,
                 "late": self._late, "partial_replies": self._partial, "clamped": dict(self._frames.clamped),
@@ -537,11 +549,7 @@ class InprocTransport(Transport):
             log(m)
             self._rx += 1
             col.add(m.arbitration_id, m.is_extended_id, m.data)
-        self._bad += col.bad
-        self._late += col.late
-        outs = col.result()
-        self._missed += sum(o is None for o in outs)
-        return outs
+        return self._count_missed(self._tally(col))
 
     def _exchange_with_faults(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
         """exchange() with the injector between the harness, the bus and the nodes (sil/faults.py).
@@ -584,12 +592,7 @@ class InprocTransport(Transport):
                             channel=chan, check=False))
             self._rx += 1
             col.add(aid, True, data)
-        self._bad += col.bad
-        self._late += col.late
-        outs = col.result()
-        self._partial += col.partial
-        self._missed += sum(o is None for o in outs)
-        return outs
+        return self._count_missed(self._tally(col))
 
     def node_counters(self) -> list[dict[str, int]]:
         return [n.counters() for n in self._nodes]
@@ -767,15 +770,11 @@ class VcanTransport(Transport):
             log(m)
             self._rx += 1
             col.add(m.arbitration_id, m.is_extended_id, m.data)
-        self._bad += col.bad
-        self._late += col.late
-        outs = col.result()
-        self._partial += col.partial
+        outs = self._tally(col)
         for i, o in enumerate(outs):
             if o is None and self.procs[i].poll() is not None:
                 raise self._died(i, f"while answering tick {counter}")
-        self._missed += sum(o is None for o in outs)
-        return outs
+        return self._count_missed(outs)
 
     def _exchange_with_faults(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
         """exchange() with the injector (sil/faults.py) at the harness's side of vcan0: the harness does
@@ -831,12 +830,7 @@ class VcanTransport(Transport):
                                 data=data, channel=self.iface, check=False))
                 self._rx += 1
                 col.add(aid, True, data)
-        self._bad += col.bad
-        self._late += col.late
-        outs = col.result()
-        self._partial += col.partial
-        self._missed += sum(o is None for o in outs)
-        return outs
+        return self._count_missed(self._tally(col))
 
     def close(self) -> None:
         if self._closed:

@@ -42,6 +42,16 @@ Array = NDArray[np.float64]
 OUTAGES_KEY = "gnss_outages_s"
 
 
+def _as_list(x: Any, message: str) -> list[Any]:
+    """x as a list if it is a sequence (not text), else ValueError(message)."""
+    if isinstance(x, (str, bytes)):
+        raise ValueError(message)
+    try:
+        return list(x)
+    except TypeError:
+        raise ValueError(message) from None
+
+
 def validate_outages(rows: Iterable[Any] | None, n_sats: int) -> tuple[tuple[int, float, float], ...]:
     """Check outage rows (sat, start_s, end_s) and return them normalised to (int, float, float).
 
@@ -51,21 +61,11 @@ def validate_outages(rows: Iterable[Any] | None, n_sats: int) -> tuple[tuple[int
     """
     if rows is None:
         return ()
-    if isinstance(rows, (str, bytes)):
-        raise ValueError(f"{OUTAGES_KEY}: expected a sequence of (sat, start_s, end_s) rows, got {rows!r}")
-    try:
-        rows_list = list(rows)
-    except TypeError:
-        raise ValueError(f"{OUTAGES_KEY}: expected a sequence of (sat, start_s, end_s) rows, got {rows!r}") from None
+    rows_list = _as_list(rows, f"{OUTAGES_KEY}: expected a sequence of (sat, start_s, end_s) rows, got {rows!r}")
     out: list[tuple[int, float, float]] = []
     for i, row in enumerate(rows_list):
         where = f"{OUTAGES_KEY}: row {i} {row!r}"
-        if isinstance(row, (str, bytes)):
-            raise ValueError(f"{where}: expected (sat, start_s, end_s)")
-        try:
-            vals = list(row)
-        except TypeError:
-            raise ValueError(f"{where}: expected (sat, start_s, end_s)") from None
+        vals = _as_list(row, f"{where}: expected (sat, start_s, end_s)")
         if len(vals) != 3:
             raise ValueError(f"{where}: expected 3 values (sat, start_s, end_s), got {len(vals)}")
         if not all(isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in vals):
