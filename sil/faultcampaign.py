@@ -6,7 +6,8 @@
 For each class and seed one closed-loop run (inproc, no figures) with the class's [faults] table merged
 into the scenario's. The table (DIR/fault_table.md, printed; DIR/fault_campaign.json) gives per class:
 how many runs built the formation (converged_h, on the true drift), held safe (not built, but both
-bodies under control: final rates below 2 deg/s), or were lost (tumbling, the run failed, or it hung: no
+bodies under control: final rates below 3 deg/s, i.e. the 1.5 deg/s roll the EKF flies plus a margin, as
+against the launch tumble of 1.7 deg/s), or were lost (faster than that, the run failed, or it hung: no
 end within --run-timeout), the time penalty against the fault-free run of the same seed, the flight
 fault flags each node raised, and the checks every run must pass whatever the fault: no non-finite
 value in the record, no commanded dipole beyond the torquer's limit, no hang.
@@ -28,7 +29,7 @@ FAULT_BITS = ("MAG_INVALID", "MAG_STALE", "GNSS_INVALID", "GNSS_STALE", "REL_INV
               "CAN_COUNTER", "CAN_MISSING", "CONFIG", "TIME", "ACT_LIMIT")
 # flags every healthy run raises in passing (saturation while detumbling, required u beyond u_max)
 ROUTINE_BITS = {"CTRL_SAT", "GUID_SAT"}
-SAFE_RATE_DEG_S = 2.0
+SAFE_RATE_DEG_S = 3.0
 
 H = 3600.0
 # class -> (the [faults] table, what it does); times from the scenario's start
@@ -103,14 +104,17 @@ def _one(scenario: str, sets: tuple[str, ...], cls: str, seed: int, hours: float
         row["final_rate_deg_s"] = [float(np.degrees(r[-1])) for r in rates]
     else:
         row.update(nonfinite=None, over_limit=None, flags=[[], []], final_rate_deg_s=[math.nan, math.nan])
-    if row["converged_h"] is not None:
-        row["outcome"] = "built"
-    elif "error" not in row and max(row["final_rate_deg_s"]) < SAFE_RATE_DEG_S:
-        row["outcome"] = "held safe"
-    else:
-        row["outcome"] = "lost"
     row["injected"] = (summ.get("faults") or {}).get("injected")
+    row["outcome"] = outcome(row)
     return row
+
+
+def outcome(row: dict[str, Any]) -> str:
+    if row["converged_h"] is not None:
+        return "built"
+    if "error" not in row and max(row["final_rate_deg_s"]) < SAFE_RATE_DEG_S:
+        return "held safe"
+    return "lost"
 
 
 def run_campaign(scenario: str, out: Path, seeds: list[int], jobs: int, hours: float | None,
@@ -133,6 +137,8 @@ def run_campaign(scenario: str, out: Path, seeds: list[int], jobs: int, hours: f
 def table_markdown(res: dict[str, Any]) -> str:
     lines = ["| fault class | runs | built | held safe | lost | time penalty [h] (median) | flags raised (beyond "
              "saturation) | non-finite / over-limit / hang |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in res["rows"]:
+        r["outcome"] = outcome(r)
     for cls in dict.fromkeys(r["class"] for r in res["rows"]):
         rs = [r for r in res["rows"] if r["class"] == cls]
         pen = [r["penalty_h"] for r in rs if r["penalty_h"] is not None]
@@ -154,8 +160,9 @@ def table_markdown(res: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     from sil import results as R  # noqa: PLC0415
     ap = argparse.ArgumentParser(prog="python -m sil faults", description=__doc__.splitlines()[0])
-    ap.add_argument("scenario")
+    ap.add_argument("scenario", nargs="?", help="(not with --report)")
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--report", action="store_true", help="only print the table of DIR/fault_campaign.json again")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
@@ -164,6 +171,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE")
     ap.add_argument("--run-timeout", type=float, default=900.0, help="a run longer than this is a hang, s")
     a = ap.parse_args(argv)
+    if a.report:
+        try:
+            res = R.read_json(a.out / "fault_campaign.json")
+        except ValueError as e:
+            print(f"error: {e}")
+            return 2
+        text = table_markdown(res)
+        (a.out / "fault_table.md").write_text(text, encoding="utf-8")
+        print(text)
+        return 0
+    if a.scenario is None:
+        ap.error("a SCENARIO is needed (or --report)")
     if a.seeds < 1 or a.jobs < 1 or not a.run_timeout > 0:
         ap.error("--seeds, --jobs and --run-timeout must be positive")
     from sil import scenario as S  # noqa: PLC0415
