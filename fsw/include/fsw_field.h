@@ -6,13 +6,25 @@
  * written with the Gauss coefficients m = (g11, h11, g10) (Earth-fixed):
  *   B = (R/r)^3 [3 (m.u) u - m],  u = r/|r|,
  * which is -grad of V = R (R/r)^2 (g10 cos(th) + (g11 cos(ph) + h11 sin(ph)) sin(th)).
- * Earth rotation: theta(t) = earth_rot_angle0_rad + earth_rate_rad_s t about
- * ECI z; an Earth-fixed vector e appears in ECI as Rz(theta) e. */
+ * Earth rotation: theta(t) = earth_rot_angle0_rad + FSW_FIELD_EARTH_RATE_RAD_S t
+ * about ECI z; an Earth-fixed vector e appears in ECI as Rz(theta) e.
+ *
+ * The flight path takes the integer mission time (fsw_field_eci_at,
+ * fsw_field_orb): the turns of the Earth are counted in 64-bit fixed point
+ * (2^-64 revolution per unit, wrapping = whole turns), so theta keeps float
+ * precision, 2e-7 rad, at any mission time. theta = rate t in float seconds
+ * would round to 2e-3 rad after 10 years (t ~ 3e8 s, rate t ~ 2.3e4 rad). */
 #ifndef FSW_FIELD_H
 #define FSW_FIELD_H
 
 #include "fsw_types.h"
+#include "fsw_time.h"
 #include "fsw_orbit.h"
+
+/* Earth rotation rate, rad/s (IERS conventional value, the simulator's): the
+ * one definition, a bare literal so that it can be typed (FSW_C) or folded
+ * into the fixed-point rate at compile time. */
+#define FSW_FIELD_EARTH_RATE_RAD_S_VALUE 7.2921150e-5
 
 typedef struct {
     fsw_real_t g10_nT;              /* IGRF-14, epoch 2025: -29350.0 */
@@ -20,24 +32,34 @@ typedef struct {
     fsw_real_t h11_nT;              /* 4545.5 */
     fsw_real_t r_ref_m;             /* 6371.2e3 */
     fsw_real_t earth_rot_angle0_rad;/* Earth rotation angle at t = 0 (config key earth_rot_angle0_rad) */
-    fsw_real_t earth_rate_rad_s;    /* 7.2921150e-5 */
 } fsw_field_config_t;
 
 /* Fills the interfaces.md values (theta0 = 0). */
 fsw_status_t fsw_field_config_default(fsw_field_config_t *cfg);
 /* FSW_OK when every member is finite, |m| in [1e3, 1e5] nT, r_ref in
- * [6.0e6, 7.0e6] m and |earth_rate| <= 1e-3 rad/s; else FSW_ERR_CONFIG. */
+ * [6.0e6, 7.0e6] m and |theta0| <= 1000 rad; else FSW_ERR_CONFIG. */
 fsw_status_t fsw_field_config_check(const fsw_field_config_t *cfg);
 
-/* Field at r_eci_m at mission time t_s, ECI axes, tesla. |r| must lie in
- * [FSW_ORBIT_R_MIN_M, FSW_ORBIT_R_MAX_M] and t_s be finite and within
- * +-1e8 s; otherwise FSW_ERR_INPUT and *b_eci_T is set to (0, 0, 0). */
+/* Earth rotation angle at mission time t_ms, in [-pi, pi]: theta0 plus the
+ * fixed-point turns (any t_ms; exact to float rounding). */
+fsw_real_t fsw_field_earth_angle(const fsw_field_config_t *cfg, fsw_time_ms_t t_ms);
+
+/* Field at r_eci_m at mission time t_ms, ECI axes, tesla. |r| must lie in
+ * [FSW_ORBIT_R_MIN_M, FSW_ORBIT_R_MAX_M]; otherwise FSW_ERR_INPUT and
+ * *b_eci_T is set to (0, 0, 0). */
+fsw_status_t fsw_field_eci_at(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_time_ms_t t_ms,
+                              fsw_vec3_t *b_eci_T);
+
+/* The same at t_s seconds, theta = theta0 + rate t_s in fsw_real_t: for ground
+ * tools and model checks (exact in the double build; in float it loses the
+ * angle as above). t_s finite and within +-1e8 s, else FSW_ERR_INPUT. */
 fsw_status_t fsw_field_eci(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_real_t t_s,
                            fsw_vec3_t *b_eci_T);
 
 /* Field in the orbital frame of `orbit` (built by fsw_orbit_frame from the same
- * fix), at its position: b_orb = A_orb_eci b_eci. Errors as fsw_field_eci. */
-fsw_status_t fsw_field_orb(const fsw_field_config_t *cfg, const fsw_orbit_frame_t *orbit, fsw_real_t t_s,
+ * fix), at its position, at mission time t_ms: b_orb = A_orb_eci b_eci.
+ * Errors as fsw_field_eci_at. */
+fsw_status_t fsw_field_orb(const fsw_field_config_t *cfg, const fsw_orbit_frame_t *orbit, fsw_time_ms_t t_ms,
                            fsw_vec3_t *b_orb_T);
 
 #endif /* FSW_FIELD_H */

@@ -556,7 +556,7 @@ static bool step_att_ekf(fsw_cycle_state_t *s, uint32_t *faults)
         (void)fsw_orbit_propagate(&s->r_prop_m, &s->v_prop_m_s, fsw_time_span_s(s->elapsed_ms));
     }
     s->orb_ok = gnss_fresh && fsw_orbit_frame(&s->r_prop_m, &s->v_prop_m_s, &s->orb) == FSW_OK;
-    model_ok = s->orb_ok && fsw_field_orb(&s->cfg.field, &s->orb, fsw_time_span_s(s->t_ms), &b_orb_T) == FSW_OK;
+    model_ok = s->orb_ok && fsw_field_orb(&s->cfg.field, &s->orb, s->t_ms, &b_orb_T) == FSW_OK;
     /* Calibrated, not low-passed: a filter lag would read as attitude error. */
     if (model_ok && s->mag_age == 0u && !s->mag_rejected) {
         (void)fsw_ekf_update(&s->ekf, &s->mag_last.b_cal_T, &b_orb_T, faults);

@@ -465,7 +465,7 @@ static void test_ekf_path_converges_through_cycle(void **st)
         in.r_eci_m = test_vec(r * c, r * sn * cos(inc), r * sn * sin(inc));
         in.v_eci_m_s = test_vec(-r * n * sn, r * n * c * cos(inc), r * n * c * sin(inc));
         assert_int_equal(fsw_orbit_frame(&in.r_eci_m, &in.v_eci_m_s, &orb), FSW_OK);
-        assert_int_equal(fsw_field_orb(&cfg.field, &orb, (fsw_real_t)t, &b_orb), FSW_OK);
+        assert_int_equal(fsw_field_orb(&cfg.field, &orb, test_ms(t), &b_orb), FSW_OK);
         for (i = 0; i < 3; ++i) { bo[i] = (double)b_orb.v[i]; }
         tp_matvec(p.A, bo, bb);
         in.mag_new = true;

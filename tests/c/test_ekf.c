@@ -346,7 +346,7 @@ static void flight_inputs(const truth_t *tr, const fsw_field_config_t *fc, fsw_o
     rv = fv(r);
     vv = fv(v);
     assert_int_equal(fsw_orbit_frame(&rv, &vv, fr), FSW_OK);
-    assert_int_equal(fsw_field_orb(fc, fr, (fsw_real_t)tr->t, b_orb), FSW_OK);
+    assert_int_equal(fsw_field_orb(fc, fr, (fsw_time_ms_t)llround(tr->t * 1000.0), b_orb), FSW_OK);
 }
 
 static void field_cfg_for(const truth_t *tr, fsw_field_config_t *fc)

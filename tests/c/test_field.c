@@ -13,6 +13,7 @@
 #include "fsw_field.h"
 #include "fsw_orbit.h"
 #include "fsw_math.h"
+#include "fsw_time.h"
 
 #define PI 3.14159265358979323846
 #define MU 3.986004418e14
@@ -90,7 +91,7 @@ static void test_defaults_match_interfaces(void **st)
     (void)st;
     assert_int_equal(fsw_field_config_default(&c), FSW_OK);
     assert_true(c.g10_nT == FSW_C(-29350.0) && c.g11_nT == FSW_C(-1410.3) && c.h11_nT == FSW_C(4545.5));
-    assert_true(c.r_ref_m == FSW_C(6371.2e3) && c.earth_rate_rad_s == FSW_C(7.2921150e-5));
+    assert_true(c.r_ref_m == FSW_C(6371.2e3) && FSW_FIELD_EARTH_RATE_RAD_S_VALUE == WE);
     assert_int_equal(fsw_field_config_check(&c), FSW_OK);
 }
 
@@ -160,7 +161,7 @@ static void test_direct_dipole_matches_eq14(void **st)
                 vv = to_v(v);
                 assert_int_equal(fsw_orbit_frame(&rv, &vv, &fr), FSW_OK);
                 /* Earth rotation must not matter for the axial dipole */
-                assert_int_equal(fsw_field_orb(&c, &fr, (fsw_real_t)(977.0 * ku), &b), FSW_OK);
+                assert_int_equal(fsw_field_orb(&c, &fr, (fsw_time_ms_t)(977000 * ku), &b), FSW_OK);
                 for (k = 0; k < 3; ++k) {
                     const double e = fabs((double)b.v[k] - ref[k]) / B0;
                     worst = (e > worst) ? e : worst;
@@ -256,6 +257,70 @@ static void test_earth_rotation(void **st)
     }
 }
 
+/* The flight path (integer mission time) against the double reference at 1,
+ * 30, 365 and 3650 days: the angle is reduced in fixed point, so the float
+ * build keeps float accuracy of the field at every one of them, and the angle
+ * itself is within 3e-7 rad of theta0 + rate t (float resolution at pi). The
+ * double build shows the fixed point's own limit: the rate rounded to 2^-64
+ * turn per ms, 0.4 unit x 3.15e11 ms = 4.3e-8 rad at 3650 days. In float
+ * seconds the angle was off by 1.3e-3 rad at 3650 days, 7e-5 rad at 365 days
+ * (t rounded to ulp(3e8) = 32 s, rate t at ulp(2.3e4), the float rate's
+ * 4.6e-8 relative error), and the seconds API refuses t > 1e8 s (3.2 years).
+ * Also the seconds API against it at 12 h, and the last bit: t and t + 1 s at
+ * 3650 days differ by rate x 1 s. */
+static void test_mission_time_angle_after_years(void **st)
+{
+    static const uint64_t days[] = {0u, 1u, 30u, 365u, 3650u};
+    fsw_field_config_t c;
+    const double x[3] = {4.0e6, -3.0e6, 4.5e6};
+    fsw_vec3_t r = to_v(x), b, b_s;
+    double worst_b = 0.0, worst_a = 0.0;
+    size_t i;
+    int j;
+    (void)st;
+    assert_int_equal(fsw_field_config_default(&c), FSW_OK);
+    c.earth_rot_angle0_rad = FSW_C(1.3);
+    for (i = 0; i < sizeof days / sizeof days[0]; ++i) {
+        for (j = 0; j < 4; ++j) {
+            const uint64_t t_ms = days[i] * UINT64_C(86400000) + (uint64_t)j * UINT64_C(3599999) + 17u;
+            /* reference angle: t split into whole days (exact) and the rest */
+            const double t_d = (double)(t_ms / UINT64_C(86400000)), t_r = (double)(t_ms % UINT64_C(86400000)) / 1000.0;
+            const double th = fmod(1.3 + WE * 86400.0 * t_d + WE * t_r, 2.0 * PI);
+            double ref[3], e = 0.0, da;
+            int k;
+            ref_dipole_eci(-29350.0, -1410.3, 4545.5, 6371.2e3, th, x, ref);
+            assert_int_equal(fsw_field_eci_at(&c, &r, t_ms, &b), FSW_OK);
+            for (k = 0; k < 3; ++k) {
+                e += ((double)b.v[k] - ref[k]) * ((double)b.v[k] - ref[k]);
+            }
+            e = sqrt(e) / norm3(ref);
+            worst_b = (e > worst_b) ? e : worst_b;
+            da = fabs(remainder((double)fsw_field_earth_angle(&c, t_ms) - th, 2.0 * PI));
+            worst_a = (da > worst_a) ? da : worst_a;
+        }
+    }
+    print_message("mission time 0..3650 days: worst angle error %.2e rad, worst field error %.2e relative\n",
+                  worst_a, worst_b);
+#ifdef FSW_REAL_DOUBLE
+    assert_true(worst_a < 6e-8 && worst_b < 1e-7);
+#else
+    assert_true(worst_a < 3e-7 && worst_b < 3e-6);
+#endif
+    /* the seconds API (ground tools) agrees at 12 h */
+    assert_int_equal(fsw_field_eci(&c, &r, FSW_C(43200.0), &b_s), FSW_OK);
+    assert_int_equal(fsw_field_eci_at(&c, &r, UINT64_C(43200000), &b), FSW_OK);
+    for (j = 0; j < 3; ++j) {
+        assert_true(fabs((double)b.v[j] - (double)b_s.v[j]) < TOL_REL * (double)fsw_vec3_norm(&b));
+    }
+    /* one ms at 3650 days still turns the Earth by rate x 1 ms (7.3e-8 rad) */
+    {
+        const uint64_t t = UINT64_C(3650) * UINT64_C(86400000) + 123u;
+        const double d = remainder((double)fsw_field_earth_angle(NULL, t + 1000u) -
+                                   (double)fsw_field_earth_angle(NULL, t), 2.0 * PI);
+        assert_true(fabs(d - WE) < 4e-7);
+    }
+}
+
 /* Long mission times: the angle reduction keeps float sin/cos on [-pi, pi];
  * at t = 3e6 s (35 days) the float time itself rounds to 0.25 s (2e-5 rad). */
 static void test_long_time_reduction(void **st)
@@ -322,13 +387,24 @@ static void test_bad_inputs(void **st)
     bad.h11_nT = FSW_C(0.0);
     assert_int_equal(fsw_field_config_check(&bad), FSW_ERR_CONFIG);
     bad = c;
-    bad.earth_rate_rad_s = FSW_C(1.0);
+    bad.earth_rot_angle0_rad = FSW_C(1001.0);
     assert_int_equal(fsw_field_config_check(&bad), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_field_eci_at(&bad, &ok, 0u, &b), FSW_ERR_CONFIG);
     assert_int_equal(fsw_orbit_frame(&ok, &vv, &fr), FSW_OK);
-    assert_int_equal(fsw_field_orb(&c, &fr, FSW_C(10.0), &b), FSW_OK);
-    assert_int_equal(fsw_field_orb(&c, &fr, (fsw_real_t)NAN, &b), FSW_ERR_INPUT);
+    assert_int_equal(fsw_field_orb(&c, &fr, 10000u, &b), FSW_OK);
+    /* any mission time is a time: the end of the representation too */
+    assert_int_equal(fsw_field_orb(&c, &fr, FSW_TIME_MS_MAX, &b), FSW_OK);
+    assert_true(isfinite((double)b.v[0]) && isfinite((double)b.v[1]) && isfinite((double)b.v[2]));
+    for (i = 0; i < sizeof bads / sizeof bads[0]; ++i) {
+        b = fsw_vec3(FSW_C(1.0), FSW_C(1.0), FSW_C(1.0));
+        assert_int_equal(fsw_field_eci_at(&c, &bads[i], 0u, &b), FSW_ERR_INPUT);
+        assert_true(b.v[0] == FSW_C(0.0) && b.v[1] == FSW_C(0.0) && b.v[2] == FSW_C(0.0));
+    }
+    fr.r_eci_m = bads[2];
+    assert_int_equal(fsw_field_orb(&c, &fr, 0u, &b), FSW_ERR_INPUT);
     assert_true(b.v[0] == FSW_C(0.0) && b.v[1] == FSW_C(0.0) && b.v[2] == FSW_C(0.0));
-    assert_int_equal(fsw_field_orb(&c, NULL, FSW_C(0.0), &b), FSW_ERR_NULL);
+    assert_int_equal(fsw_field_orb(&c, NULL, 0u, &b), FSW_ERR_NULL);
+    assert_int_equal(fsw_field_eci_at(NULL, &ok, 0u, &b), FSW_ERR_NULL);
 }
 
 int main(void)
@@ -340,6 +416,7 @@ int main(void)
         cmocka_unit_test(test_inclined_dipole_vs_spherical_reference),
         cmocka_unit_test(test_earth_rotation),
         cmocka_unit_test(test_long_time_reduction),
+        cmocka_unit_test(test_mission_time_angle_after_years),
         cmocka_unit_test(test_bad_inputs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -255,22 +255,30 @@ static void run_ob_prop(void) { (void)fsw_orbit_propagate(&ob_r, &ob_v, ob_dt); 
 static fsw_field_config_t fd_cfg;
 static fsw_orbit_frame_t fd_frame;
 static fsw_vec3_t fd_b;
-static fsw_real_t fd_t;
+static fsw_time_ms_t fd_t;
 static void setup_fd_nominal(void)
 {
     (void)fsw_field_config_default(&fd_cfg);
     canned_sample(9u, &smp);
     (void)fsw_orbit_frame(&smp.r_eci_m, &smp.v_eci_m_s, &fd_frame);
-    fd_t = smp.t_s;
+    fd_t = smp.t_ms;
 }
+/* Ten years in: the same fixed-point path (the cost does not grow with time). */
+static void setup_fd_late(void)
+{
+    setup_fd_nominal();
+    fd_t = UINT64_C(315576000000) + smp.t_ms;
+}
+/* A position outside the orbit shell: the early exit. */
 static void setup_fd_bad(void)
 {
     setup_fd_nominal();
-    fd_t = (fsw_real_t)NAN;
+    fd_frame.r_eci_m.v[0] = (fsw_real_t)NAN;
 }
 static void run_fd(void) { (void)fsw_field_orb(&fd_cfg, &fd_frame, fd_t, &fd_b); }
 #define FIELD_ROWS \
     ROW("field", "fsw_field_orb", "nominal", setup_fd_nominal, run_fd), \
+    ROW("field", "fsw_field_orb", "ten_years", setup_fd_late, run_fd), \
     ROW("field", "fsw_field_orb", "nan", setup_fd_bad, run_fd),
 #else
 #define FIELD_ROWS
@@ -421,7 +429,7 @@ static void ek_inputs(uint32_t k)
 {
     canned_sample(k, &smp);
     (void)fsw_orbit_frame(&smp.r_eci_m, &smp.v_eci_m_s, &ek_frame);
-    (void)fsw_field_orb(&ek_fcfg, &ek_frame, smp.t_s, &ek_model);
+    (void)fsw_field_orb(&ek_fcfg, &ek_frame, smp.t_ms, &ek_model);
     ek_meas = fsw_quat_rotate(&smp.q_body_orb, &ek_model);
     ek_dipole = fsw_vec3(FSW_C(0.05), FSW_C(-0.1), FSW_C(0.02));
     ek_dt = CANNED_DT_S;
