@@ -114,6 +114,7 @@ typedef struct {
     bool have_t;
     fsw_time_ms_t t_ms;           /* time of this cycle (validated or dead-reckoned) */
     uint32_t elapsed_ms;          /* since the previous cycle: what timers, ages and propagation use */
+    uint32_t ekf_step_max_ms;     /* cfg.ekf.dt_max_s in ms: chunk of the EKF's catch-up over lost ticks */
     fsw_time_ms_t t_bad_ms;       /* last refused input time */
     uint32_t t_mismatch;          /* consecutive consistent refused times (resync after 10) */
     /* Ages in control periods of mission time since the last accepted sample

@@ -308,6 +308,11 @@ static fsw_status_t check_cycle_config(const fsw_cycle_config_t *c)
     if (!(c->gnss_r_min_m < c->gnss_r_max_m) || !(c->gnss_v_min_m_s < c->gnss_v_max_m_s)) {
         return FSW_ERR_CONFIG;
     }
+    /* The EKF predicts one period per cycle: a period beyond its longest step
+     * would be refused every cycle and the filter never propagated. */
+    if (c->att_source == (uint8_t)FSW_ATT_SOURCE_EKF && !(c->dt_s <= c->ekf.dt_max_s)) {
+        return FSW_ERR_CONFIG;
+    }
     return FSW_OK;
 }
 
@@ -344,6 +349,9 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     s->cfg = c;
     s->counter = 0u;
     (void)fsw_time_ms_of_s_exact(c.dt_s, &s->period_ms);   /* checked above */
+    if (fsw_time_ms_of_s(c.ekf.dt_max_s, &s->ekf_step_max_ms) != FSW_OK || s->ekf_step_max_ms == 0u) {
+        return FSW_ERR_CONFIG;
+    }
     s->have_t = false;
     s->t_ms = 0u;
     s->elapsed_ms = s->period_ms;
@@ -540,6 +548,34 @@ static void step_att_truth(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint3
     }
 }
 
+/* Chunks of the EKF's longest step over which one cycle may carry the filter
+ * after lost ticks: with the default 10 s step, 100 s (100 periods at 1 Hz). */
+#define EKF_CATCHUP_MAX_STEPS 10u
+
+/* The last cycle predicted one period; a tick that came later (lost ticks)
+ * leaves the rest of the elapsed time. A dipole command holds for one period
+ * (DIPOLE, docs/icd.md), so the torquers were off: carry the filter over it
+ * with zero dipole before it takes this cycle's sample. Longer than the
+ * chunks allow: the estimate is too old to carry, the filter restarts. */
+static void ekf_catch_up(fsw_cycle_state_t *s, uint32_t *faults)
+{
+    const fsw_vec3_t off = zero3();
+    uint32_t left_ms, n = 0u;
+    if (s->elapsed_ms <= s->period_ms) {
+        return;
+    }
+    left_ms = s->elapsed_ms - s->period_ms;
+    while (left_ms > 0u && n < EKF_CATCHUP_MAX_STEPS) {
+        const uint32_t step_ms = (left_ms < s->ekf_step_max_ms) ? left_ms : s->ekf_step_max_ms;
+        (void)fsw_ekf_predict(&s->ekf, &off, s->orb_ok ? &s->orb : NULL, fsw_time_span_s(step_ms), faults);
+        left_ms -= step_ms;
+        ++n;
+    }
+    if (left_ms > 0u) {
+        (void)fsw_ekf_init(&s->ekf, &s->cfg.ekf);
+    }
+}
+
 /* Magnetometer-only attitude (docs/fsw-ekf.md): measurement with the torquers
  * off -> update -> (control) -> predict with the dipole just commanded. The
  * orbit is carried between GNSS fixes so the field model always has a frame. */
@@ -549,6 +585,7 @@ static bool step_att_ekf(fsw_cycle_state_t *s, uint32_t *faults)
     const bool gnss_fresh = fresh(s->gnss_age, s->cfg.gnss_age_max_cycles) && !s->gnss_rejected;
     fsw_vec3_t b_orb_T;
     bool model_ok = false;
+    ekf_catch_up(s, faults);
     if (gnss_new_ok) {
         s->r_prop_m = s->r_eci_m;
         s->v_prop_m_s = s->v_eci_m_s;

@@ -163,6 +163,18 @@ static void test_init_checks_cross_rules(void **st)
     (void)fsw_cycle_config_default(&cfg, 1u);
     assert_int_equal(fsw_cycle_config_set(&cfg, "gnss_r_min_m", FSW_C(9e6)), FSW_OK);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* the EKF predicts one period per cycle: a period beyond its longest step is refused */
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt_s", FSW_C(20.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);                  /* truth source: fine */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* dt_s must be a whole number of ms, also in a struct filled by hand */
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "dt_s", FSW_C(0.0105)), FSW_ERR_CONFIG);
+    assert_true(cfg.dt_s == FSW_C(1.0));
+    cfg.dt_s = FSW_C(0.0105);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
     /* a struct filled by hand with an out-of-range value */
     (void)fsw_cycle_config_default(&cfg, 1u);
     cfg.dt_s = (fsw_real_t)test_nan();
@@ -428,10 +440,18 @@ static void test_ekf_needs_convergence_before_attitude(void **st)
 /* The EKF path end to end through the cycle: a slowly tumbling satellite
  * (the independent test plant: Euler (7), gravity gradient (13)) on an
  * inclined circular orbit, the magnetometer reading the onboard model field
- * rotated into the true body axes. The torquers are silenced (zero gains),
- * so the cycle must hand the EKF the right frame, field, time and dipole for
- * it to converge, and must claim no attitude before the filter has converged. */
-static void test_ekf_path_converges_through_cycle(void **st)
+ * rotated into the true body axes. The torquers are silenced (zero gains).
+ * From gap_from_s on, every 600 s the cycle misses gap_periods ticks (lost
+ * TICK frames) while the plant flies on; the tick after each gap is accepted
+ * as a forward jump. Returns the first usable second, and the final and the
+ * worst post-gap attitude error. */
+typedef struct {
+    int first_usable;
+    double err_deg, worst_after_gap_deg;
+    int n_gaps, n_after_gap;
+} ekf_run_t;
+
+static ekf_run_t ekf_cycle_run(int gap_from_s, int gap_periods)
 {
     fsw_cycle_config_t cfg;
     fsw_cycle_state_t s;
@@ -440,9 +460,8 @@ static void test_ekf_path_converges_through_cycle(void **st)
     const double r = 6.711e6, n = sqrt(3.986004418e14 / (r * r * r)), inc = 0.9006;
     const double zero[3] = {0.0, 0.0, 0.0};
     const double d2r = 0.017453292519943295;
-    int i, k, first_usable = -1;
-    double err_deg = 180.0;
-    (void)st;
+    ekf_run_t res = {-1, 180.0, 0.0, 0, 0};
+    int i, k, skip = 0;
     memset(&p, 0, sizeof p);
     p.J[0] = 1.2e-2; p.J[1] = 1.1e-2; p.J[2] = 0.5e-2;
     p.w0 = n; p.wu = n; p.incl = inc; p.b0_T = 1.0; p.gg_scale = 1.0;
@@ -461,6 +480,16 @@ static void test_ekf_path_converges_through_cycle(void **st)
         fsw_vec3_t b_orb;
         double bo[3], bb[3];
         fsw_quat_t q_true;
+        const bool after_gap = skip == 0 && res.n_gaps > 0 && k == gap_from_s + 600 * (res.n_gaps - 1) + gap_periods;
+        if (gap_periods > 0 && k >= gap_from_s && (k - gap_from_s) % 600 == 0) {
+            skip = gap_periods;
+            res.n_gaps++;
+        }
+        if (skip > 0) {
+            --skip;
+            tp_advance(&p, zero, zero, 1.0, 0.25);
+            continue;
+        }
         in.gnss_new = true;
         in.r_eci_m = test_vec(r * c, r * sn * cos(inc), r * sn * sin(inc));
         in.v_eci_m_s = test_vec(-r * n * sn, r * n * c * cos(inc), r * n * c * sin(inc));
@@ -472,29 +501,103 @@ static void test_ekf_path_converges_through_cycle(void **st)
         in.mag_body_T = test_vec(bb[0], bb[1], bb[2]);
         assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
         assert_out_sane(&o, 0.3);
+        assert_false(o.faults & FSW_FAULT_TIME);
         q_true = tp_quat_of(p.A);
-        err_deg = (double)fsw_quat_angle_between(&o.q_est_orb, &q_true) / d2r;
+        res.err_deg = (double)fsw_quat_angle_between(&o.q_est_orb, &q_true) / d2r;
+        if (after_gap) {
+            res.n_after_gap++;
+            res.worst_after_gap_deg = (res.err_deg > res.worst_after_gap_deg) ? res.err_deg : res.worst_after_gap_deg;
+        }
         if (getenv("EKF_CYCLE_TRACE") && k % 300 == 0) {
             print_message("t %d status %d sigma %.2f deg err %.2f deg\n", k, o.ekf_status,
-                          (double)o.ekf_sigma_att_rad / d2r, err_deg);
+                          (double)o.ekf_sigma_att_rad / d2r, res.err_deg);
         }
-        if (!(o.faults & FSW_FAULT_ATT_INVALID) && first_usable < 0) {
-            first_usable = k;
+        if (!(o.faults & FSW_FAULT_ATT_INVALID) && res.first_usable < 0) {
+            res.first_usable = k;
             assert_int_equal(o.ekf_status, FSW_EKF_CONVERGED);
         }
-        if (first_usable < 0) {
+        if (res.first_usable < 0) {
             assert_true(o.mode == FSW_MODE_DETUMBLE || o.mode == FSW_MODE_SAFE);
         }
         tp_advance(&p, zero, zero, 1.0, 0.25);
     }
-    print_message("EKF through the cycle: usable after %d s, final error %.3f deg, sigma %.3f deg\n",
-                  first_usable, err_deg, (double)o.ekf_sigma_att_rad / d2r);
-    assert_true(first_usable > 0);
+    return res;
+}
+
+/* The cycle must hand the EKF the right frame, field, time and dipole for it
+ * to converge, and must claim no attitude before the filter has converged. */
+static void test_ekf_path_converges_through_cycle(void **st)
+{
+    const ekf_run_t r = ekf_cycle_run(0, 0);
+    (void)st;
+    print_message("EKF through the cycle: usable after %d s, final error %.3f deg\n", r.first_usable, r.err_deg);
+    assert_true(r.first_usable > 0);
     /* Noise-free field from the onboard model itself: nothing but float
      * rounding and the filter's transients separate estimate and truth (the
      * trace shows 0.00 deg from 900 s on), so 0.5 deg is a wide margin that
      * still fails on any wiring error (wrong frame, time, field or sign). */
-    assert_true(err_deg < 0.5);
+    assert_true(r.err_deg < 0.5);
+}
+
+/* Lost ticks after convergence: six gaps of 30 periods. The tick after a gap
+ * is accepted as a 30 s forward jump, and the filter is carried over the 29 s
+ * its last prediction did not cover (torquers off) before it takes the
+ * sample. Without that it would take the sample 29 s of tumble (~20 deg at
+ * 0.7 deg/s) behind; with it the first estimate after each gap is within the
+ * same 0.5 deg as without gaps. */
+static void test_ekf_carried_over_lost_ticks(void **st)
+{
+    const ekf_run_t r = ekf_cycle_run(3600, 30);
+    (void)st;
+    print_message("EKF over 30 s gaps: worst error after a gap %.4f deg, final %.4f deg (%d gaps)\n",
+                  r.worst_after_gap_deg, r.err_deg, r.n_gaps);
+    assert_true(r.first_usable > 0 && r.first_usable < 3600);
+    assert_int_equal(r.n_gaps, 6);
+    assert_int_equal(r.n_after_gap, 6);
+    assert_true(r.worst_after_gap_deg < 0.5);
+    assert_true(r.err_deg < 0.5);
+}
+
+/* The catch-up is bounded: EKF_CATCHUP_MAX_STEPS chunks of the filter's
+ * longest step (here 2 s: 20 s). A 15-period jump is carried (the filter keeps
+ * its history); a 30-period one is more than it may be carried over in one
+ * cycle, so it restarts and re-seeds from this cycle's sample. */
+static void test_ekf_catch_up_is_bounded(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    fsw_cycle_out_t o;
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0, 0, 0);
+    uint32_t k, before;
+    (void)st;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    cfg.ekf.dt_max_s = FSW_C(2.0);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_int_equal(s.ekf_step_max_ms, 2000u);
+    for (k = 0u; k < 20u; ++k) {
+        const double a = 0.01 * k;
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6 * cos(a), 30e-6 * sin(a));
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    }
+    /* samples the filter has processed since its init (accepted or gated) */
+#define EKF_SEEN(st) ((st).ekf.n_updates + (st).ekf.n_outliers)
+    before = EKF_SEEN(s);
+    assert_true(before >= 10u);
+    {
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6, 1e-6);
+        fsw_cycle_in_t in = nominal_in(19.0 + 15.0, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & FSW_FAULT_TIME);
+        assert_true(EKF_SEEN(s) > before);                   /* carried: the same filter */
+        in = nominal_in(34.0 + 30.0, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+        assert_false(o.faults & FSW_FAULT_TIME);
+        assert_true(EKF_SEEN(s) <= 1u);                      /* restarted */
+        assert_out_sane(&o, 0.3);
+    }
 }
 
 static void test_bad_time_dead_reckons(void **st)
@@ -873,6 +976,8 @@ int main(void)
         cmocka_unit_test(test_pair_of_nodes_agrees),
         cmocka_unit_test(test_ekf_needs_convergence_before_attitude),
         cmocka_unit_test(test_ekf_path_converges_through_cycle),
+        cmocka_unit_test(test_ekf_carried_over_lost_ticks),
+        cmocka_unit_test(test_ekf_catch_up_is_bounded),
         cmocka_unit_test(test_bad_time_dead_reckons),
         cmocka_unit_test(test_no_input_gives_nonfinite_output),
         cmocka_unit_test(test_closed_loop_detumble_to_acquire),
