@@ -10,6 +10,13 @@ PY      := $(VENV)/bin/python
 PYTEST  := $(PY) -m pytest
 VENV_STAMP := $(VENV)/.requirements.stamp
 
+# The flight code's include path and headers, for every build of it (host, inproc, node, cross,
+# fuzz): its own headers and this satellite's hardware (fsw_hw.h: the torquer's hard limit), a
+# compile-time fact of the port. Another satellite is another FSW_HW_DIR.
+FSW_HW_DIR ?= fsw/port/hw
+FSW_INC    := -Ifsw/include -I$(FSW_HW_DIR)
+FSW_HDR    := $(wildcard fsw/include/*.h $(FSW_HW_DIR)/*.h)
+
 # Each fragment appends its test targets here, in the order it is included.
 TEST_TARGETS :=
 

@@ -14,7 +14,7 @@
 # (mk/fsw.mk is included after this file: its variables are used only in recipes.)
 CAN_DIR      := $(BUILD)/can
 CAN_SRC      := $(sort $(wildcard fsw/src/*.c))
-CAN_HDR       = $(wildcard fsw/include/*.h)
+CAN_HDR       = $(FSW_HDR)
 CAN_WARN      = $(FSW_WARN)
 CAN_PORT_WARN = -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Wconversion -Wshadow -Werror
 CAN_OPT      := -O2 -g -fPIC
@@ -37,15 +37,15 @@ can-gen: $(VENV_STAMP)
 	$(PY) $(CAN_GEN) --write
 
 $(CAN_DIR)/obj/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj
-	$(CC) $(CAN_WARN) -Ifsw/include $(CAN_OPT) -MMD -c $< -o $@
+	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
 $(CAN_DIR)/obj-double/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj-double
-	$(CC) $(CAN_WARN) -Ifsw/include $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
+	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
 $(CAN_DIR)/port/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port
-	$(CC) $(CAN_PORT_WARN) -Ifsw/include $(CAN_OPT) -MMD -c $< -o $@
+	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
 $(CAN_DIR)/port-double/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port-double
-	$(CC) $(CAN_PORT_WARN) -Ifsw/include $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
+	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
 $(CAN_DIR)/app/%.o: fsw/app/%.c $(CAN_HDR) $(wildcard fsw/app/*.h) | $(CAN_DIR)/app
-	$(CC) $(CAN_PORT_WARN) -Ifsw/include -Ifsw/app -Ifsw/port $(CAN_OPT) -MMD -c $< -o $@
+	$(CC) $(CAN_PORT_WARN) $(FSW_INC) -Ifsw/app -Ifsw/port $(CAN_OPT) -MMD -c $< -o $@
 
 $(CAN_CODEC): $(CAN_DIR)/obj/fsw_codec.o
 	$(CC) -shared $^ -o $@
@@ -66,12 +66,12 @@ $(CAN_DIR)/obj $(CAN_DIR)/obj-double $(CAN_DIR)/port $(CAN_DIR)/port-double $(CA
 # The bare-metal seam is flight code: the flight warning set, host float/double and, when the
 # cross compiler is installed, Cortex-M4F (mk/cross.mk's CPU flags).
 can-baremetal-check: fsw/port/can_baremetal.c fsw/port/can_baremetal.h $(CAN_HDR) | $(CAN_DIR)/port
-	$(CC) $(FSW_WARN) -Ifsw/include -Ifsw/port -O2 -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal.o
-	$(CC) $(FSW_WARN) -Ifsw/include -Ifsw/port -O2 -DFSW_REAL_DOUBLE -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal_d.o
+	$(CC) $(FSW_WARN) $(FSW_INC) -Ifsw/port -O2 -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal.o
+	$(CC) $(FSW_WARN) $(FSW_INC) -Ifsw/port -O2 -DFSW_REAL_DOUBLE -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal_d.o
 	@if command -v arm-none-eabi-gcc >/dev/null 2>&1; then \
 	  echo "arm-none-eabi-gcc $(FSW_WARN) -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 ... can_baremetal.c"; \
 	  arm-none-eabi-gcc $(FSW_WARN) -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2 \
-	    -Ifsw/include -Ifsw/port -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal_m4.o; \
+	    $(FSW_INC) -Ifsw/port -c fsw/port/can_baremetal.c -o $(CAN_DIR)/port/can_baremetal_m4.o; \
 	else echo "can-baremetal-check: arm-none-eabi-gcc not installed: Cortex-M4F compile skipped"; fi
 
 test-can: $(VENV_STAMP) can can-baremetal-check

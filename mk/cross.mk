@@ -44,7 +44,7 @@ CROSS_OBJDUMP = $(CROSS_COMPILE)objdump
 # FSW_WARN (mk/fsw.mk) is the flight warning set; expanded when used.
 CROSS_CFLAGS = $(FSW_WARN) $(CPU_FLAGS) $(CROSS_OPT) -g $(CROSS_DEFS) \
     -ffunction-sections -fdata-sections -fno-common -fno-math-errno \
-    -fstack-usage -Wstack-usage=$(CROSS_FRAME_MAX) -Ifsw/include
+    -fstack-usage -Wstack-usage=$(CROSS_FRAME_MAX) $(FSW_INC)
 CROSS_PORT   := fsw/port/cortexm
 CROSS_LDS    := $(CROSS_PORT)/mps2_an386.ld
 CROSS_LDFLAGS = $(CPU_FLAGS) -nostartfiles --specs=nano.specs -T $(CROSS_LDS) \
@@ -87,7 +87,7 @@ cross-toolchain:
 	elif ! command -v $(CROSS_CC) >/dev/null 2>&1; then \
 	  echo "cross: $(CROSS_CC) not found on PATH (CROSS_COMPILE=$(CROSS_COMPILE))" >&2; exit 1; fi
 
-$(CROSS_DIR)/obj/%.o: fsw/src/%.c $(wildcard fsw/include/*.h) | cross-toolchain $(CROSS_DIR)/obj
+$(CROSS_DIR)/obj/%.o: fsw/src/%.c $(FSW_HDR) | cross-toolchain $(CROSS_DIR)/obj
 	$(call cross_say,CC)$(CROSS_CC) $(CROSS_CFLAGS) -MMD -c $< -o $@
 $(CROSS_DIR)/port/%.o: $(CROSS_PORT)/%.c $(wildcard fsw/include/*.h $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
 	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@

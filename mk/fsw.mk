@@ -2,7 +2,8 @@
 # Three host variants: float (default scalar), double, and float with
 # AddressSanitizer + UBSan. Every test_*.c in tests/c is one test program.
 FSW_WARN := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
-FSW_INC  := -Ifsw/include
+# FSW_INC and FSW_HDR (the flight headers and this satellite's fsw_hw.h) are set in the
+# Makefile, before any fragment's rules need them.
 FSW_SRC  := $(sort $(wildcard fsw/src/*.c))
 FSW_TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 # Tests may include helpers under tests/c/ (e.g. tests/c/fsw_test.h).
@@ -15,7 +16,7 @@ $(1)_OBJ := $$(patsubst fsw/src/%.c,$$($(1)_DIR)/obj/%.o,$(FSW_SRC))
 $(1)_LIB := $$($(1)_DIR)/libfsw.a
 $(1)_TESTS := $$(patsubst tests/c/%.c,$$($(1)_DIR)/tests/%,$(FSW_TEST_SRC))
 
-$$($(1)_DIR)/obj/%.o: fsw/src/%.c $$(wildcard fsw/include/*.h) | $$($(1)_DIR)/obj
+$$($(1)_DIR)/obj/%.o: fsw/src/%.c $$(FSW_HDR) | $$($(1)_DIR)/obj
 	$$(CC) $(FSW_WARN) $(FSW_INC) $(2) -MMD -c $$< -o $$@
 $$($(1)_LIB): $$($(1)_OBJ)
 	rm -f $$@ && $$(AR) rcs $$@ $$^

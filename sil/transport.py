@@ -87,6 +87,7 @@ class NodeOutputs:
     u_req_m_s2: float
     ekf_status: int
     ekf_sigma_att_rad: float
+    act_limit_count: int = 0          # cycles with a dipole clamped to the torquer's hard limit, mod 256
 
 
 class TransportError(RuntimeError):
@@ -161,7 +162,8 @@ class _Frames:
         return NodeOutputs(counter=counter, dipole_Am2=np.array(d[0:3]), mode=st[1], faults=st[3],
                            q_target_orb=np.array(qt[1:5]), q_est_orb=np.array(qe[1:5]),
                            rate_est_rad_s=np.array(w[1:4]), alpha_req_rad=st[4], alpha_est_rad=st[5],
-                           c1_m=g[1], u_req_m_s2=g[2], ekf_status=st[2], ekf_sigma_att_rad=g[3])
+                           c1_m=g[1], u_req_m_s2=g[2], ekf_status=st[2], ekf_sigma_att_rad=g[3],
+                           act_limit_count=w[4])
 
 
 class _Collector:

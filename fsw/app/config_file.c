@@ -3,6 +3,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,6 +24,17 @@ static char *trim(char *s)
         *--e = '\0';
     }
     return s;
+}
+
+/* A double beyond fsw_real_t's range has no value in the flight code (the
+ * conversion would be undefined in the float build): out of every key's range. */
+static int fits_real(double v)
+{
+#ifdef FSW_REAL_DOUBLE
+    return isfinite(v);
+#else
+    return isfinite(v) && fabs(v) <= (double)FLT_MAX;
+#endif
 }
 
 static int valid_key(const char *k)
@@ -115,10 +127,16 @@ int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *
             fclose(fp);
             return -1;
         }
-        if (fsw_cycle_config_set(cfg, key, (fsw_real_t)v) != FSW_OK) {
-            snprintf(err, errlen,
-                     "%s:%u: '%s = %s' rejected by fsw_cycle_config_set (unknown key, value out of its "
-                     "range, or not an integer for an integer key)", path, lineno, key, val);
+        if (!fits_real(v) || fsw_cycle_config_set(cfg, key, (fsw_real_t)v) != FSW_OK) {
+            fsw_real_t lo, hi;
+            const char *why = fits_real(v) ? fsw_cycle_config_error(key, (fsw_real_t)v) : "outside the key's range";
+            if (fsw_cycle_config_range(key, &lo, &hi) == FSW_OK) {
+                snprintf(err, errlen, "%s:%u: '%s = %s' rejected: %s (accepted: %g .. %g)", path, lineno, key,
+                         val, why != NULL ? why : "refused", (double)lo, (double)hi);
+            } else {
+                snprintf(err, errlen, "%s:%u: '%s = %s' rejected: %s", path, lineno, key, val,
+                         why != NULL ? why : "refused");
+            }
             fclose(fp);
             return -1;
         }

@@ -99,6 +99,7 @@ typedef enum {
 #define FSW_CAN_TLM_Q_TARGET_COUNTER_MAX 255u
 #define FSW_CAN_TLM_Q_EST_COUNTER_MAX 255u
 #define FSW_CAN_TLM_RATE_COUNTER_MAX 255u
+#define FSW_CAN_TLM_RATE_ACT_LIMIT_COUNT_MAX 255u
 
 /* TICK (harness -> node). */
 typedef struct {
@@ -234,6 +235,7 @@ typedef struct {
     fsw_real_t we_x_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
     fsw_real_t we_y_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
     fsw_real_t we_z_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
+    uint8_t act_limit_count;  /* [0, 255] */
 } fsw_can_tlm_rate_t;
 fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_id, fsw_can_frame_t *f);
 fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rate_t *m);

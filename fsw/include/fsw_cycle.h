@@ -70,7 +70,7 @@ typedef struct {
     uint8_t node_id;              /* 1 or 2: satellite 1 or 2 of the pair */
     uint8_t att_source;           /* fsw_att_source_t */
     fsw_real_t dt_s;              /* control period, a whole number of ms (period_ms of the state) */
-    fsw_real_t m_max_Am2;         /* torquer limit; copied into bdot and pd at init */
+    fsw_real_t m_max_Am2;         /* per-axis dipole limit, <= the hardware's (fsw_hw.h); copied into bdot and pd */
     fsw_real_t earth_rot_angle0_rad; /* theta(0) for the onboard field model (EKF) */
     /* Age limits, in cycles since the last accepted sample. */
     uint32_t mag_age_max_cycles;
@@ -149,6 +149,12 @@ fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_
 fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key, fsw_real_t *value);
 /* Name of the index-th key, NULL past the last (to list or dump the config). */
 const char *fsw_cycle_config_key(uint32_t index);
+/* The accepted range of a key, inclusive (FSW_ERR_CONFIG for an unknown key). */
+fsw_status_t fsw_cycle_config_range(const char *key, fsw_real_t *lo, fsw_real_t *hi);
+/* Why fsw_cycle_config_set would refuse key = value, as a fixed sentence
+ * ("unknown key", "outside the key's range", "above the torquer's hard limit
+ * ..."), or NULL when it would accept it. For error messages. */
+const char *fsw_cycle_config_error(const char *key, fsw_real_t value);
 /* Validates the whole config (every module's check) and starts in nominal
  * DETUMBLE with no input history. FSW_ERR_CONFIG leaves s unusable (step
  * then commands zero dipole). */

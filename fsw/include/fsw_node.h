@@ -41,9 +41,10 @@ typedef struct {
     uint32_t tx_errors;        /* frames the port refused (dropped) */
     uint32_t tx_clamped;       /* reply frames with a value clamped to its signal's range */
     uint32_t time_faults;      /* cycles whose mission time was refused (FSW_FAULT_TIME) */
+    uint32_t act_limited;      /* cycles whose dipole was clamped to the hardware limit (FSW_FAULT_ACT_LIMIT) */
 } fsw_node_counters_t;
 
-#define FSW_NODE_N_COUNTERS 18u
+#define FSW_NODE_N_COUNTERS 19u
 
 typedef struct {
     uint8_t node_id;                 /* 1..15: our id on the bus */

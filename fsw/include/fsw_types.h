@@ -51,7 +51,8 @@ enum {
     FSW_FAULT_CAN_COUNTER   = 1u << 13, /* tick counter jump or duplicate */
     FSW_FAULT_CAN_MISSING   = 1u << 14, /* sensor frame missing at tick */
     FSW_FAULT_CONFIG        = 1u << 15,
-    FSW_FAULT_TIME          = 1u << 16  /* mission time refused (not advancing, backwards, jump): dead-reckoned */
+    FSW_FAULT_TIME          = 1u << 16, /* mission time refused (not advancing, backwards, jump): dead-reckoned */
+    FSW_FAULT_ACT_LIMIT     = 1u << 17  /* a dipole command beyond the torquer's hard limit (fsw_hw.h): clamped */
 };
 
 typedef struct { fsw_real_t v[3]; } fsw_vec3_t;

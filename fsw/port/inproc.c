@@ -10,6 +10,8 @@
  *
  * This is a port (it may use the OS): each node is one heap block, created
  * and destroyed by the harness. */
+#include <float.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -94,11 +96,21 @@ void *fsw_inproc_create(uint8_t node_id, uint32_t pacing, uint32_t n_keys, const
             set_err(err, errlen, msg);
             return NULL;
         }
-        if (fsw_cycle_config_set(&cfg, keys[i], (fsw_real_t)values[i]) != FSW_OK) {
-            (void)snprintf(msg, sizeof(msg),
-                           "config key '%s' = %.17g rejected by fsw_cycle_config_set (unknown key, "
-                           "value out of its range, or not an integer for an integer key)",
-                           keys[i], values[i]);
+        /* A double beyond fsw_real_t has no value here (the float conversion would be undefined). */
+        const double v = values[i];
+        const int fits = isfinite(v) && fabs(v) <= ((sizeof(fsw_real_t) == sizeof(float)) ? (double)FLT_MAX : DBL_MAX);
+        if (!fits || fsw_cycle_config_set(&cfg, keys[i], (fsw_real_t)v) != FSW_OK) {
+            fsw_real_t lo = FSW_C(0.0), hi = FSW_C(0.0);
+            const char *why = !isfinite(v) ? "not a finite number"
+                              : !fits      ? "outside the key's range"
+                                           : fsw_cycle_config_error(keys[i], (fsw_real_t)v);
+            if (fsw_cycle_config_range(keys[i], &lo, &hi) == FSW_OK) {
+                (void)snprintf(msg, sizeof(msg), "config key '%s' = %.17g rejected: %s (accepted: %g .. %g)",
+                               keys[i], values[i], why != NULL ? why : "refused", (double)lo, (double)hi);
+            } else {
+                (void)snprintf(msg, sizeof(msg), "config key '%s' = %.17g rejected: %s", keys[i], values[i],
+                               why != NULL ? why : "refused");
+            }
             set_err(err, errlen, msg);
             return NULL;
         }

@@ -101,11 +101,12 @@ static const codec_sig_t k_sig_tlm_q_est[5] = {
     /* qe_z */ {36u, 14u, 0u, FSW_C(0.00012208521548040532), FSW_C(-8192.0), FSW_C(8192.0), INT64_C(-8191), INT64_C(8191)},
     /* qe_w */ {50u, 14u, 0u, FSW_C(0.00012208521548040532), FSW_C(-8192.0), FSW_C(8192.0), INT64_C(-8191), INT64_C(8191)},
 };
-static const codec_sig_t k_sig_tlm_rate[4] = {
+static const codec_sig_t k_sig_tlm_rate[5] = {
     /* counter */ {0u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
     /* we_x_rad_s */ {8u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
     /* we_y_rad_s */ {24u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
     /* we_z_rad_s */ {40u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
+    /* act_limit_count */ {56u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
 };
 
 static const codec_msg_t k_msg[FSW_CAN_MSG_COUNT] = {
@@ -122,7 +123,7 @@ static const codec_msg_t k_msg[FSW_CAN_MSG_COUNT] = {
     {FSW_CAN_ID_TLM_GUID, 4u, 0u, k_sig_tlm_guid},
     {FSW_CAN_ID_TLM_Q_TARGET, 5u, 0u, k_sig_tlm_q_target},
     {FSW_CAN_ID_TLM_Q_EST, 5u, 0u, k_sig_tlm_q_est},
-    {FSW_CAN_ID_TLM_RATE, 4u, 0u, k_sig_tlm_rate},
+    {FSW_CAN_ID_TLM_RATE, 5u, 0u, k_sig_tlm_rate},
 };
 
 static uint64_t frame_word(const uint8_t d[8])
@@ -782,7 +783,7 @@ fsw_status_t fsw_codec_unpack_tlm_q_est(const fsw_can_frame_t *f, fsw_can_tlm_q_
 
 fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_id, fsw_can_frame_t *f)
 {
-    fsw_codec_value_t v[4];
+    fsw_codec_value_t v[5];
     if (m == NULL) {
         return FSW_ERR_NULL;
     }
@@ -794,12 +795,14 @@ fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_i
     v[2].uint = 0u;
     v[3].real = m->we_z_rad_s;
     v[3].uint = 0u;
+    v[4].real = FSW_C(0.0);
+    v[4].uint = (uint64_t)m->act_limit_count;
     return fsw_codec_pack(FSW_CAN_MSG_TLM_RATE, v, node_id, f);
 }
 
 fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rate_t *m)
 {
-    fsw_codec_value_t v[4];
+    fsw_codec_value_t v[5];
     fsw_status_t st;
     if (m == NULL) {
         return FSW_ERR_NULL;
@@ -812,5 +815,6 @@ fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rat
     m->we_x_rad_s = v[1].real;
     m->we_y_rad_s = v[2].real;
     m->we_z_rad_s = v[3].real;
+    m->act_limit_count = (uint8_t)v[4].uint;
     return st;
 }

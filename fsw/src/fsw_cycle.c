@@ -4,6 +4,7 @@
 #include "fsw_cycle.h"
 #include "fsw_math.h"
 #include "fsw_libm.h"
+#include "fsw_hw.h"
 
 #define CYCLE_MAGIC 0x4359434cu /* "CYCL" */
 #define AGE_NEVER 0xffffffffu
@@ -33,7 +34,8 @@ static const key_def_t KEYS[] = {
     KU8("node_id", node_id, 1.0, 2.0),
     KP("dt_s", dt_s, 0.01, 60.0),
     KU8("att_source", att_source, 0.0, 1.0),
-    KR("m_max_Am2", m_max_Am2, 1e-6, 100.0),
+    /* The limit of the coils themselves (fsw_hw.h) is the top of the range. */
+    { "m_max_Am2", KT_REAL, offsetof(fsw_cycle_config_t, m_max_Am2), FSW_C(1e-6), FSW_HW_TORQUER_MAX_AM2 },
     KR("earth_rot_angle0_rad", earth_rot_angle0_rad, -1000.0, 1000.0),
     KU32("mag_age_max_cycles", mag_age_max_cycles, 1.0, 1e6),
     KU32("att_age_max_cycles", att_age_max_cycles, 1.0, 1e6),
@@ -143,6 +145,52 @@ static const key_def_t *find_key(const char *key)
 const char *fsw_cycle_config_key(uint32_t index)
 {
     return (index < N_KEYS) ? KEYS[index].key : 0;
+}
+
+fsw_status_t fsw_cycle_config_range(const char *key, fsw_real_t *lo, fsw_real_t *hi)
+{
+    const key_def_t *k;
+    if (key == 0 || lo == 0 || hi == 0) {
+        return FSW_ERR_NULL;
+    }
+    k = find_key(key);
+    if (k == 0) {
+        return FSW_ERR_CONFIG;
+    }
+    *lo = k->lo;
+    *hi = k->hi;
+    return FSW_OK;
+}
+
+const char *fsw_cycle_config_error(const char *key, fsw_real_t value)
+{
+    const key_def_t *k;
+    uint32_t ms;
+    if (key == 0) {
+        return "no key";
+    }
+    k = find_key(key);
+    if (k == 0) {
+        return "unknown key";
+    }
+    if (!fsw_isfinite(value)) {
+        return "not a finite number";
+    }
+    if (k->offset == offsetof(fsw_cycle_config_t, m_max_Am2) && value > k->hi) {
+        return "above the torquer's hard limit (FSW_HW_TORQUER_MAX_AM2 of this hardware, fsw_hw.h)";
+    }
+    if (!(value >= k->lo && value <= k->hi)) {
+        return "outside the key's range";
+    }
+    if (k->type == KT_PERIOD && fsw_time_ms_of_s_exact(value, &ms) != FSW_OK) {
+        return "not a whole number of milliseconds";
+    }
+    if ((k->type == KT_U8 && (fsw_real_t)(uint8_t)value != value)
+        || (k->type == KT_U16 && (fsw_real_t)(uint16_t)value != value)
+        || (k->type == KT_U32 && (fsw_real_t)(uint32_t)value != value)) {
+        return "not an integer";
+    }
+    return 0;
 }
 
 fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_real_t value)
@@ -676,6 +724,26 @@ static fsw_quat_t cycle_target(const fsw_cycle_state_t *s, fsw_real_t alpha_rad)
     return q;
 }
 
+/* The coils' own limit, independent of the config: cfg.m_max_Am2 never
+ * exceeds it (set and init refuse), so a command beyond it means the state
+ * was corrupted (a bit flip in the config copy, a code path that skipped the
+ * saturation). Clamped per axis, and reported. */
+static void clamp_to_hardware(fsw_vec3_t *m_Am2, uint32_t *faults)
+{
+    static const fsw_real_t k_max_Am2[3] = {FSW_HW_TORQUER_MAX_X_AM2, FSW_HW_TORQUER_MAX_Y_AM2,
+                                            FSW_HW_TORQUER_MAX_Z_AM2};
+    int i;
+    for (i = 0; i < 3; ++i) {
+        if (m_Am2->v[i] > k_max_Am2[i]) {
+            m_Am2->v[i] = k_max_Am2[i];
+            *faults |= FSW_FAULT_ACT_LIMIT;
+        } else if (m_Am2->v[i] < -k_max_Am2[i]) {
+            m_Am2->v[i] = -k_max_Am2[i];
+            *faults |= FSW_FAULT_ACT_LIMIT;
+        }
+    }
+}
+
 fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_cycle_out_t *out)
 {
     uint32_t faults = 0u;
@@ -780,6 +848,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
         out->dipole_Am2 = zero3();
     }
     (void)fsw_vec3_saturate_axis(&out->dipole_Am2, s->cfg.m_max_Am2, &out->dipole_Am2);
+    clamp_to_hardware(&out->dipole_Am2, &faults);
     if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
         /* Prior of the next cycle: the dipole held over exactly this period. */
         (void)fsw_ekf_predict(&s->ekf, &out->dipole_Am2, s->orb_ok ? &s->orb : NULL,

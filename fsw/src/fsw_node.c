@@ -21,7 +21,7 @@ enum {
 static const char *const k_counter_name[FSW_NODE_N_COUNTERS] = {
     "rx_frames", "accepted", "ignored", "bad_length", "unknown_id", "bad_range", "counter_jump",
     "duplicate_tick", "stale_sensor", "missing_sensor", "duplicate_sensor", "sensor_invalid",
-    "cycles", "cycle_errors", "tx_frames", "tx_errors", "tx_clamped", "time_faults"
+    "cycles", "cycle_errors", "tx_frames", "tx_errors", "tx_clamped", "time_faults", "act_limited"
 };
 
 static const size_t k_counter_off[FSW_NODE_N_COUNTERS] = {
@@ -33,7 +33,8 @@ static const size_t k_counter_off[FSW_NODE_N_COUNTERS] = {
     offsetof(fsw_node_counters_t, duplicate_sensor), offsetof(fsw_node_counters_t, sensor_invalid),
     offsetof(fsw_node_counters_t, cycles), offsetof(fsw_node_counters_t, cycle_errors),
     offsetof(fsw_node_counters_t, tx_frames), offsetof(fsw_node_counters_t, tx_errors),
-    offsetof(fsw_node_counters_t, tx_clamped), offsetof(fsw_node_counters_t, time_faults)
+    offsetof(fsw_node_counters_t, tx_clamped), offsetof(fsw_node_counters_t, time_faults),
+    offsetof(fsw_node_counters_t, act_limited)
 };
 
 const char *fsw_node_counter_name(uint32_t index)
@@ -146,6 +147,8 @@ static void send_reply(fsw_node_t *n, uint32_t counter, const fsw_cycle_out_t *o
     tr.we_x_rad_s = o->rate_est_rad_s.v[0];
     tr.we_y_rad_s = o->rate_est_rad_s.v[1];
     tr.we_z_rad_s = o->rate_est_rad_s.v[2];
+    /* Modular: the ground differences successive frames (one event per cycle at most). */
+    tr.act_limit_count = (uint8_t)(n->counters.act_limited & FSW_CAN_TLM_RATE_ACT_LIMIT_COUNT_MAX);
     st = fsw_codec_pack_tlm_rate(&tr, n->node_id, &f);
     send_frame(n, &f, st);
 }
@@ -197,6 +200,9 @@ static void run_cycle(fsw_node_t *n, uint32_t counter, fsw_time_ms_t t_ms, bool 
     }
     if ((out.faults & (uint32_t)FSW_FAULT_TIME) != 0u) {
         n->counters.time_faults++;
+    }
+    if ((out.faults & (uint32_t)FSW_FAULT_ACT_LIMIT) != 0u) {
+        n->counters.act_limited++;
     }
     out.faults |= n->pending_faults;
     n->pending_faults = 0u;

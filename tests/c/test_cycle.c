@@ -6,6 +6,7 @@
 #include "fsw_cycle.h"
 #include "fsw_guidance.h"
 #include "fsw_libm.h"
+#include "fsw_hw.h"
 
 static fsw_cycle_in_t quiet_in(double t_s)
 {
@@ -236,6 +237,79 @@ static void test_detumble_opposes_dbdt(void **st)
             assert_true(test_vdot(&o.dipole_Am2, &dbdt) < 0.0);
         }
     }
+}
+
+/* B-dot driven hard (gain 1e9, a field turning at 0.05 rad/s) for n cycles:
+ * the largest |dipole| component seen and the OR of the faults. */
+static double bdot_hard(fsw_cycle_state_t *s, int k0, int n, uint32_t *faults)
+{
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t rate = test_vec(0.05, 0.0, 0.0);
+    fsw_cycle_out_t o;
+    double worst = 0.0;
+    int k, i;
+    *faults = 0u;
+    for (k = k0; k < k0 + n; ++k) {
+        const double a = -0.05 * k;
+        const fsw_vec3_t b = test_vec(10e-6, 30e-6 * cos(a), 30e-6 * sin(a));
+        const fsw_cycle_in_t in = nominal_in((double)k, &b, &q, &rate);
+        assert_int_equal(fsw_cycle_step(s, &in, &o), FSW_OK);
+        assert_false(o.faults & FSW_FAULT_TIME);
+        assert_true(test_vec_finite(&o.dipole_Am2));
+        for (i = 0; i < 3; ++i) {
+            worst = fmax(worst, fabs((double)o.dipole_Am2.v[i]));
+        }
+        *faults |= o.faults;
+    }
+    return worst;
+}
+
+/* The torquer's limit belongs to the hardware port (fsw_hw.h): config may ask
+ * for less, never for more, and a command beyond it never leaves the cycle. */
+static void test_hard_actuator_limit(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    fsw_real_t lo, hi;
+    uint32_t faults;
+    double worst;
+    const char *why;
+    (void)st;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_true(cfg.m_max_Am2 <= FSW_HW_TORQUER_MAX_AM2);
+    assert_int_equal(fsw_cycle_config_range("m_max_Am2", &lo, &hi), FSW_OK);
+    assert_true(hi == FSW_HW_TORQUER_MAX_AM2 && lo > FSW_C(0.0));
+    /* above the hardware: refused, cfg unchanged, with the reason */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "m_max_Am2", FSW_C(0.45)), FSW_ERR_CONFIG);
+    assert_true(cfg.m_max_Am2 == FSW_C(0.3) && cfg.bdot.m_max_Am2 == FSW_C(0.3));
+    why = fsw_cycle_config_error("m_max_Am2", FSW_C(0.45));
+    assert_non_null(why);
+    assert_non_null(strstr(why, "hard limit"));
+    assert_null(fsw_cycle_config_error("m_max_Am2", FSW_HW_TORQUER_MAX_AM2));
+    assert_string_equal(fsw_cycle_config_error("m_max_Am2", FSW_C(0.0)), "outside the key's range");
+    assert_string_equal(fsw_cycle_config_error("no_such_key", FSW_C(0.0)), "unknown key");
+    assert_string_equal(fsw_cycle_config_error("dt_s", FSW_C(0.0105)), "not a whole number of milliseconds");
+    assert_string_equal(fsw_cycle_config_error("node_id", FSW_C(1.5)), "not an integer");
+    assert_int_equal(fsw_cycle_config_set(&cfg, "m_max_Am2", FSW_HW_TORQUER_MAX_AM2), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "m_max_Am2", FSW_C(0.2)), FSW_OK);
+    /* a hand-filled struct above it: init refuses */
+    cfg.m_max_Am2 = FSW_C(0.45);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
+    /* the nominal cycle saturates at m_max (CTRL_SAT) and never reaches the clamp */
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "bdot_gain", FSW_C(1e9)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    worst = bdot_hard(&s, 0, 10, &faults);
+    assert_true(worst == (double)FSW_C(0.3));
+    assert_true(faults & FSW_FAULT_CTRL_SAT);
+    assert_false(faults & FSW_FAULT_ACT_LIMIT);
+    /* a corrupted limit in the state (a bit flip of the config copy): the
+     * command that gets past it is clamped to the hardware and reported */
+    s.cfg.m_max_Am2 = FSW_C(0.45);
+    s.bdot.cfg.m_max_Am2 = FSW_C(0.45);
+    worst = bdot_hard(&s, 10, 10, &faults);
+    assert_true(worst == (double)FSW_HW_TORQUER_MAX_AM2);
+    assert_true(faults & FSW_FAULT_ACT_LIMIT);
 }
 
 static void test_staleness_and_ages(void **st)
@@ -968,6 +1042,7 @@ int main(void)
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_detumble_opposes_dbdt),
         cmocka_unit_test(test_staleness_and_ages),
+        cmocka_unit_test(test_hard_actuator_limit),
         cmocka_unit_test(test_long_mission_time),
         cmocka_unit_test(test_time_across_wraps),
         cmocka_unit_test(test_forward_jump_ages_and_timers),

@@ -48,10 +48,10 @@ static void put(fake_port_t *p, const fsw_can_frame_t *f)
     p->rx_len++;
 }
 
-static void put_cycle_at(fake_port_t *p, uint32_t counter, fsw_time_ms_t t_ms)
+static void put_cycle_mag(fake_port_t *p, uint32_t counter, fsw_time_ms_t t_ms, fsw_vec3_t b)
 {
     fsw_can_frame_t f;
-    fsw_can_mag_t m = {FSW_C(2e-5), FSW_C(-5e-6), FSW_C(3e-5), 0u, (uint8_t)(counter & 0xFFu)};
+    fsw_can_mag_t m = {b.v[0], b.v[1], b.v[2], 0u, (uint8_t)(counter & 0xFFu)};
     fsw_can_gnss_pos_t r = {FSW_C(6711e3), FSW_C(0.0), FSW_C(0.0)};
     fsw_can_gnss_vel_t v = {FSW_C(0.0), FSW_C(4790.0), FSW_C(6037.0)};
     fsw_can_tick_t t;
@@ -65,6 +65,11 @@ static void put_cycle_at(fake_port_t *p, uint32_t counter, fsw_time_ms_t t_ms)
     put(p, &f);
     assert_int_equal(fsw_codec_pack_tick(&t, 0u, &f), FSW_OK);
     put(p, &f);
+}
+
+static void put_cycle_at(fake_port_t *p, uint32_t counter, fsw_time_ms_t t_ms)
+{
+    put_cycle_mag(p, counter, t_ms, fsw_vec3(FSW_C(2e-5), FSW_C(-5e-6), FSW_C(3e-5)));
 }
 
 static void put_cycle(fake_port_t *p, uint32_t counter)
@@ -236,6 +241,51 @@ static void test_tick_counter_wrap(void **st)
     assert_int_equal(g.node.counters.cycles, 6u);
 }
 
+/* A dipole beyond the torquer's hard limit (here from a corrupted limit in the
+ * cycle's state, B-dot driven hard) goes out clamped to it, with ACT_LIMIT in
+ * TLM_STATUS and the count in TLM_RATE and the node's counters. */
+static void test_act_limit_in_telemetry(void **st)
+{
+    static rig_t g;
+    fsw_can_dipole_t d;
+    fsw_can_tlm_status_t ts;
+    fsw_can_tlm_rate_t tr;
+    uint32_t k, limited = 0u;
+    (void)st;
+    rig_init(&g, FSW_NODE_LOCKSTEP);
+    g.node.cycle.cfg.bdot.gain_Am2_s_T = FSW_C(1e9);
+    g.node.cycle.bdot.cfg.gain_Am2_s_T = FSW_C(1e9);
+    for (k = 1u; k <= 12u; ++k) {
+        const double a = -0.05 * (double)k;
+        if (k == 6u) {
+            g.node.cycle.cfg.m_max_Am2 = FSW_C(0.45);
+            g.node.cycle.bdot.cfg.m_max_Am2 = FSW_C(0.45);
+        }
+        g.port.tx_len = 0u;
+        put_cycle_mag(&g.port, k, (fsw_time_ms_t)k * 1000u,
+                      fsw_vec3(FSW_C(10e-6), (fsw_real_t)(30e-6 * cos(a)), (fsw_real_t)(30e-6 * sin(a))));
+        (void)fsw_node_poll(&g.node, 100u);
+        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
+        assert_int_equal(fsw_codec_unpack_tlm_status(&g.port.tx[1], &ts), FSW_OK);
+        assert_int_equal(fsw_codec_unpack_tlm_rate(&g.port.tx[5], &tr), FSW_OK);
+        {
+            /* on the wire: the limit rounded to the DIPOLE LSB (2^-16), half an LSB at most above */
+            const double wire_max = 0.3 + 0.5 / 65536.0;
+            assert_true(fabs((double)d.m_x_Am2) <= wire_max && fabs((double)d.m_y_Am2) <= wire_max
+                        && fabs((double)d.m_z_Am2) <= wire_max);
+        }
+        limited += (ts.faults & FSW_FAULT_ACT_LIMIT) != 0u;
+        assert_int_equal(tr.act_limit_count, limited);
+        if (k < 6u) {
+            assert_false(ts.faults & FSW_FAULT_ACT_LIMIT);
+        }
+    }
+    assert_true(limited >= 5u);
+    assert_int_equal(g.node.counters.act_limited, limited);
+    assert_string_equal(fsw_node_counter_name(FSW_NODE_N_COUNTERS - 1u), "act_limited");
+}
+
 /* ---- the bare-metal port with a fake controller -------------------------- */
 static fsw_bm_can_filter_t g_hw_filters[4];
 static uint32_t g_hw_n_filters, g_hw_bitrate, g_hw_tx_count;
@@ -334,6 +384,7 @@ int main(void)
         cmocka_unit_test(test_random_frames_between_cycles),
         cmocka_unit_test(test_free_run),
         cmocka_unit_test(test_tick_counter_wrap),
+        cmocka_unit_test(test_act_limit_in_telemetry),
         cmocka_unit_test(test_baremetal_port),
     };
     return cmocka_run_group_tests_name("node (" FSW_TEST_VARIANT ")", tests, NULL, NULL);

@@ -7,12 +7,14 @@ bit the next telemetry carries.
 from __future__ import annotations
 
 import math
+import subprocess
 
 import numpy as np
 import pytest
 
 from sil.can_defs import ID_BLOCK, load_defs, mission_time_ms
-from sil.transport import FRAME_EXT, FRAME_RTR, INPROC_LIB, INPROC_LIB_DOUBLE, FswLib, InprocNode, TransportError
+from sil.transport import (FRAME_EXT, FRAME_RTR, INPROC_LIB, INPROC_LIB_DOUBLE, NODE_EXE, FswLib, InprocNode,
+                           TransportError)
 
 DEFS = load_defs()
 M = DEFS.messages
@@ -376,6 +378,24 @@ def test_free_run_numbers_its_own_cycles_and_ignores_ticks(lib: FswLib) -> None:
 
 
 # ------------------------------------------------------------------ configuration
+def test_torquer_limit_is_the_hardwares_not_the_configs(lib: FswLib, tmp_path) -> None:
+    """m_max_Am2 above the torquer's hard limit (fsw/port/hw/fsw_hw.h, 0.3 A m^2) is refused with
+    that reason, in-process and by the node program; at or below it the node runs."""
+    for bad in (0.45, 0.3001, 100.0):
+        with pytest.raises(TransportError, match=r"m_max_Am2.*hard limit.*accepted: 1e-06 \.\. 0\.3"):
+            new_node(lib, m_max_Am2=bad)
+    for ok in (0.3, 0.1):
+        n = new_node(lib, m_max_Am2=ok)
+        rep = decode_reply(cycle(n, sensors(1) + [tick(1)]))
+        assert rep["TLM_RATE"]["act_limit_count"] == 0
+    cfg = tmp_path / "node1.cfg"
+    cfg.write_text("att_source = 0\nm_max_Am2 = 0.45\n")
+    r = subprocess.run([str(NODE_EXE), "--can", "vcan0", "--node", "1", "--config", str(cfg)],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert f"{cfg}:2: 'm_max_Am2 = 0.45' rejected: above the torquer's hard limit" in r.stderr
+
+
 def test_config_errors_name_the_key(lib: FswLib) -> None:
     with pytest.raises(TransportError, match="no_such_key"):
         new_node(lib, no_such_key=1.0)

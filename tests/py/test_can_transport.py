@@ -198,4 +198,5 @@ def test_inputs_dataclass_matches_interfaces_md() -> None:
     assert i.q_body_orb is None and i.rate_body_orb_rad_s is None
     names = list(NodeOutputs.__dataclass_fields__)
     assert names == ["counter", "dipole_Am2", "mode", "faults", "q_target_orb", "q_est_orb", "rate_est_rad_s",
-                     "alpha_req_rad", "alpha_est_rad", "c1_m", "u_req_m_s2", "ekf_status", "ekf_sigma_att_rad"]
+                     "alpha_req_rad", "alpha_est_rad", "c1_m", "u_req_m_s2", "ekf_status", "ekf_sigma_att_rad",
+                     "act_limit_count"]
