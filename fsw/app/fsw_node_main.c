@@ -165,10 +165,11 @@ int main(int argc, char **argv)
         while (!g_stop) {
             double now = now_s();
             if (now >= next) {
-                /* The cycle takes what arrived up to its deadline; mission time is
-                 * the schedule (k periods, in integer ms), not the jittery wake-up time. */
-                (void)fsw_node_poll(&node, 0xFFFFFFFFu);
-                (void)fsw_node_run_cycle(&node, k * period_ms);
+                /* The cycle takes what arrived up to its deadline, bounded: a node
+                 * babbling on the bus must not hold the cycle back (the rest is
+                 * read after it). Mission time is the schedule (k periods, in
+                 * integer ms), not the jittery wake-up time. */
+                (void)fsw_node_free_run_step(&node, k * period_ms, FSW_NODE_FREE_RUN_POLL_MAX);
                 k++;
                 next += dt;
                 if (now_s() > next) {

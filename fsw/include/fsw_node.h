@@ -82,6 +82,16 @@ uint32_t fsw_node_poll(fsw_node_t *n, uint32_t max_frames);
  * reply numbered by the node's own cycle counter. FSW_ERR_INPUT in lockstep. */
 fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms);
 
+/* Frames a free-running node takes from the port at its deadline before it
+ * runs the cycle: four cycles' worth of sensor frames (7 per cycle, plus the
+ * TICKs it ignores). What is left stays queued for after the cycle, so a
+ * babbling node on the bus delays the cycle by at most this many frames. */
+#define FSW_NODE_FREE_RUN_POLL_MAX 32u
+
+/* Free-running, at the deadline: takes at most max_frames pending frames,
+ * then runs the cycle at t_ms (fsw_node_run_cycle). Returns its status. */
+fsw_status_t fsw_node_free_run_step(fsw_node_t *n, fsw_time_ms_t t_ms, uint32_t max_frames);
+
 /* Name / value of the index-th counter (NULL / 0 past the last). */
 const char *fsw_node_counter_name(uint32_t index);
 uint32_t fsw_node_counter_value(const fsw_node_counters_t *c, uint32_t index);

@@ -393,6 +393,18 @@ uint32_t fsw_node_poll(fsw_node_t *n, uint32_t max_frames)
     return taken;
 }
 
+fsw_status_t fsw_node_free_run_step(fsw_node_t *n, fsw_time_ms_t t_ms, uint32_t max_frames)
+{
+    if (n == NULL) {
+        return FSW_ERR_NULL;
+    }
+    if (n->node_id == 0u || n->pacing != FSW_NODE_FREE_RUN) {
+        return FSW_ERR_INPUT;
+    }
+    (void)fsw_node_poll(n, max_frames);
+    return fsw_node_run_cycle(n, t_ms);
+}
+
 fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms)
 {
     if (n == NULL) {

@@ -241,6 +241,65 @@ static void test_tick_counter_wrap(void **st)
     assert_int_equal(g.node.counters.cycles, 6u);
 }
 
+/* A port that never runs dry: a babbling node (another node's id and block,
+ * so every frame is handled and ignored). Counts what it handed out. */
+typedef struct {
+    fake_port_t out;
+    uint32_t given;
+} babble_port_t;
+
+static fsw_status_t babble_recv(void *ctx, fsw_can_frame_t *f)
+{
+    babble_port_t *p = (babble_port_t *)ctx;
+    memset(f, 0, sizeof(*f));
+    f->id = FSW_CAN_ID_MAG | 3u;
+    f->dlc = 8u;
+    f->flags = FSW_CAN_FRAME_EXT;
+    p->given++;
+    return FSW_OK;
+}
+
+static fsw_status_t babble_send(void *ctx, const fsw_can_frame_t *f)
+{
+    return fake_send(&((babble_port_t *)ctx)->out, f);
+}
+
+/* The free-running node at its deadline with a bus that never goes quiet:
+ * it takes FSW_NODE_FREE_RUN_POLL_MAX frames, no more, and runs its cycle
+ * on time, every period. (fsw_node_poll(n, 0xFFFFFFFF), the loop before,
+ * would not return at all on this port.) */
+static void test_free_run_babbler_cannot_starve_the_cycle(void **st)
+{
+    static babble_port_t bp;
+    static fsw_node_t node;
+    fsw_cycle_config_t cfg;
+    fsw_can_port_t port;
+    uint32_t k;
+    (void)st;
+    memset(&bp, 0, sizeof(bp));
+    bp.out.refuse_after = QCAP;
+    assert_int_equal(fsw_cycle_config_default(&cfg, 1u), FSW_OK);
+    port.ctx = &bp;
+    port.send = babble_send;
+    port.recv = babble_recv;
+    assert_int_equal(fsw_node_init(&node, 1u, FSW_NODE_FREE_RUN, &cfg, &port), FSW_OK);
+    for (k = 0u; k < 5u; ++k) {
+        bp.out.tx_len = 0u;
+        assert_int_equal(fsw_node_free_run_step(&node, (fsw_time_ms_t)k * 1000u, FSW_NODE_FREE_RUN_POLL_MAX), FSW_OK);
+        assert_int_equal(bp.given, (k + 1u) * FSW_NODE_FREE_RUN_POLL_MAX);
+        assert_int_equal(bp.out.tx_len, 6u);               /* the reply of this cycle */
+    }
+    assert_int_equal(node.counters.cycles, 5u);
+    assert_int_equal(node.counters.ignored, 5u * FSW_NODE_FREE_RUN_POLL_MAX);
+    /* only free-running nodes step this way */
+    {
+        static rig_t g;
+        rig_init(&g, FSW_NODE_LOCKSTEP);
+        assert_int_equal(fsw_node_free_run_step(&g.node, 0u, 1u), FSW_ERR_INPUT);
+        assert_int_equal(fsw_node_free_run_step(NULL, 0u, 1u), FSW_ERR_NULL);
+    }
+}
+
 /* A dipole beyond the torquer's hard limit (here from a corrupted limit in the
  * cycle's state, B-dot driven hard) goes out clamped to it, with ACT_LIMIT in
  * TLM_STATUS and the count in TLM_RATE and the node's counters. */
@@ -385,6 +444,7 @@ int main(void)
         cmocka_unit_test(test_free_run),
         cmocka_unit_test(test_tick_counter_wrap),
         cmocka_unit_test(test_act_limit_in_telemetry),
+        cmocka_unit_test(test_free_run_babbler_cannot_starve_the_cycle),
         cmocka_unit_test(test_baremetal_port),
     };
     return cmocka_run_group_tests_name("node (" FSW_TEST_VARIANT ")", tests, NULL, NULL);
