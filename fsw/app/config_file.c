@@ -51,22 +51,26 @@ static int valid_key(const char *k)
     return 1;
 }
 
-int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *cfg, char *err, size_t errlen)
+static int defaults(unsigned node_id, fsw_cycle_config_t *cfg, char *err, size_t errlen)
+{
+    if (node_id > 0xFFu || fsw_cycle_config_default(cfg, (uint8_t)node_id) != FSW_OK) {
+        (void)fsw_cycle_config_default(cfg, 1u);
+        snprintf(err, errlen, "node id %u: the flight cycle supports node ids 1 and 2", node_id);
+        return -1;
+    }
+    return 0;
+}
+
+int fsw_app_read_config(FILE *fp, const char *path, unsigned node_id, fsw_cycle_config_t *cfg, char *err,
+                        size_t errlen)
 {
     char seen[KEYS_MAX][KEY_MAX_CHARS];
     unsigned seen_line[KEYS_MAX];
     unsigned n_seen = 0;
     char line[LINE_MAX_CHARS + 2];
     unsigned lineno = 0;
-    FILE *fp;
 
-    if (fsw_cycle_config_default(cfg, (uint8_t)node_id) != FSW_OK) {
-        snprintf(err, errlen, "node id %u: the flight cycle supports node ids 1 and 2", node_id);
-        return -1;
-    }
-    fp = fopen(path, "r");
-    if (fp == NULL) {
-        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+    if (defaults(node_id, cfg, err, errlen) != 0) {
         return -1;
     }
     while (fgets(line, sizeof(line), fp) != NULL) {
@@ -76,7 +80,6 @@ int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *
         lineno++;
         if (strchr(line, '\n') == NULL && !feof(fp)) {
             snprintf(err, errlen, "%s:%u: line longer than %d characters", path, lineno, LINE_MAX_CHARS);
-            fclose(fp);
             return -1;
         }
         hash = strchr(line, '#');
@@ -90,7 +93,6 @@ int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *
         eq = strchr(s, '=');
         if (eq == NULL) {
             snprintf(err, errlen, "%s:%u: expected 'key = value', got '%s'", path, lineno, s);
-            fclose(fp);
             return -1;
         }
         *eq = '\0';
@@ -99,7 +101,6 @@ int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *
         if (!valid_key(key)) {
             snprintf(err, errlen, "%s:%u: bad key '%s' (letters, digits and _, at most %d characters)", path,
                      lineno, key, KEY_MAX_CHARS - 1);
-            fclose(fp);
             return -1;
         }
         errno = 0;
@@ -107,13 +108,11 @@ int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *
         if (*val == '\0' || *end != '\0' || errno == ERANGE || !isfinite(v)) {
             snprintf(err, errlen, "%s:%u: key '%s': value '%s' is not a finite decimal number", path, lineno, key,
                      val);
-            fclose(fp);
             return -1;
         }
         for (i = 0; i < n_seen; ++i) {
             if (strcmp(seen[i], key) == 0) {
                 snprintf(err, errlen, "%s:%u: key '%s' already set on line %u", path, lineno, key, seen_line[i]);
-                fclose(fp);
                 return -1;
             }
         }
@@ -124,7 +123,6 @@ int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *
         }
         if (strcmp(key, "node_id") == 0 && v != (double)node_id) {
             snprintf(err, errlen, "%s:%u: node_id = %s contradicts --node %u", path, lineno, val, node_id);
-            fclose(fp);
             return -1;
         }
         if (!fits_real(v) || fsw_cycle_config_set(cfg, key, (fsw_real_t)v) != FSW_OK) {
@@ -137,15 +135,29 @@ int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *
                 snprintf(err, errlen, "%s:%u: '%s = %s' rejected: %s", path, lineno, key, val,
                          why != NULL ? why : "refused");
             }
-            fclose(fp);
             return -1;
         }
     }
     if (ferror(fp)) {
         snprintf(err, errlen, "%s: read error: %s", path, strerror(errno));
-        fclose(fp);
         return -1;
     }
-    fclose(fp);
     return 0;
+}
+
+int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *cfg, char *err, size_t errlen)
+{
+    FILE *fp;
+    int rc;
+    if (defaults(node_id, cfg, err, errlen) != 0) {
+        return -1;
+    }
+    fp = fopen(path, "r");
+    if (fp == NULL) {
+        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
+    rc = fsw_app_read_config(fp, path, node_id, cfg, err, errlen);
+    fclose(fp);
+    return rc;
 }

@@ -3,6 +3,7 @@
 #define FSW_APP_CONFIG_FILE_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "fsw_cycle.h"
 
@@ -14,5 +15,10 @@
  * node_id that contradicts node_id, an unreadable file.
  * 0 on success; -1 with the message in err. */
 int fsw_app_load_config(const char *path, unsigned node_id, fsw_cycle_config_t *cfg, char *err, size_t errlen);
+
+/* The same on an open stream (not closed here); path only names it in the
+ * messages. The parser's seam for tests and the fuzzer (tests/c/fuzz). */
+int fsw_app_read_config(FILE *fp, const char *path, unsigned node_id, fsw_cycle_config_t *cfg, char *err,
+                        size_t errlen);
 
 #endif /* FSW_APP_CONFIG_FILE_H */
