@@ -73,10 +73,18 @@ fsw_real_t fsw_field_earth_angle(const fsw_field_config_t *cfg, fsw_time_ms_t t_
     const int32_t turn_q32 = (hi >= 0x80000000u) ? -(int32_t)(0xFFFFFFFFu - hi) - 1 : (int32_t)hi;
     const fsw_real_t turn = (fsw_real_t)turn_q32 + (fsw_real_t)lo * (FSW_C(1.0) / FSW_C(4294967296.0));
     const fsw_real_t rot = turn * (FIELD_TWO_PI / FSW_C(4294967296.0));
+    fsw_real_t theta;
     if (cfg == 0) {
-        return reduce_angle(rot);
+        return rot;
     }
-    return reduce_angle(reduce_angle(cfg->earth_rot_angle0_rad) + rot);
+    /* Both terms are in [-pi, pi]: one turn more or less brings the sum back. */
+    theta = reduce_angle(cfg->earth_rot_angle0_rad) + rot;
+    if (theta > FSW_PI) {
+        theta -= FIELD_TWO_PI;
+    } else if (theta < -FSW_PI) {
+        theta += FIELD_TWO_PI;
+    }
+    return theta;
 }
 
 /* The dipole at an Earth rotation angle theta in [-pi, pi]; r checked here. */

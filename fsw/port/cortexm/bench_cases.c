@@ -278,7 +278,7 @@ static void setup_fd_bad(void)
 static void run_fd(void) { (void)fsw_field_orb(&fd_cfg, &fd_frame, fd_t, &fd_b); }
 #define FIELD_ROWS \
     ROW("field", "fsw_field_orb", "nominal", setup_fd_nominal, run_fd), \
-    ROW("field", "fsw_field_orb", "10 years", setup_fd_late, run_fd), \
+    ROW("field", "fsw_field_orb", "ten_years", setup_fd_late, run_fd), \
     ROW("field", "fsw_field_orb", "nan", setup_fd_bad, run_fd),
 #else
 #define FIELD_ROWS
