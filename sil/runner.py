@@ -409,6 +409,9 @@ def _meta(scn: Scenario, tr_name: str, wall_s: float, sim_s: float, stats: dict[
           log_info: dict[str, Any] | None) -> dict[str, Any]:
     frames = {"tx": stats.get("tx"), "rx": stats.get("rx"), "bad": stats.get("bad"),
               "missed_ticks": stats.get("missed_ticks", sum(misses))}
+    for key in ("late", "partial_replies", "clamped"):       # what a real transport also counts
+        if key in stats:
+            frames[key] = stats[key]
     return {
         "status": "ok" if error is None else "failed",
         "error": error,
