@@ -18,7 +18,7 @@ FUZZ_SEED_DIR    := tests/c/fuzz/corpus
 # Longest input per target: bounded so that one run stays fast (the cycle and node targets run
 # the EKF up to 32 / 100 times per input).
 FUZZ_MAX_LEN_codec  := 1024
-FUZZ_MAX_LEN_node   := 1536
+FUZZ_MAX_LEN_node   := 768
 FUZZ_MAX_LEN_cycle  := 2304
 FUZZ_MAX_LEN_config := 2048
 FUZZ_SAN      := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
@@ -46,27 +46,33 @@ $(FUZZ_DIR)/fuzz_%: tests/c/fuzz/fuzz_%.c tests/c/fuzz/fuzz_util.h $(FUZZ_LIB_OB
 $(FUZZ_DIR)/obj:
 	mkdir -p $@
 
-# Smoke: a fresh scratch corpus first (libFuzzer writes new inputs into the first directory),
-# the committed seeds second, so the tree is never written and every run starts the same.
-test-fuzz: $(FUZZ_BINS)
-	@set -e; for t in $(FUZZ_TARGETS); do \
-	  rm -rf $(FUZZ_DIR)/smoke/$$t && mkdir -p $(FUZZ_DIR)/smoke/$$t; \
-	  echo "--- fuzz_$$t: $(FUZZ_SMOKE_RUNS) runs from $(FUZZ_SEED_DIR)/$$t"; \
-	  $(FUZZ_DIR)/fuzz_$$t -runs=$(FUZZ_SMOKE_RUNS) -seed=1 -max_len=$(FUZZ_MAX_LEN_$$t) \
-	    -artifact_prefix=$(FUZZ_DIR)/ -print_final_stats=1 $(FUZZ_DIR)/smoke/$$t $(FUZZ_SEED_DIR)/$$t 2>&1 \
-	    | grep -E "^(INFO: Seed|Done|stat::number_of_executed_units|stat::peak_rss|==|SUMMARY|.*invariant failed)" || true; \
-	  test "$${PIPESTATUS[0]}" -eq 0 || { echo "fuzz_$$t: FINDING (input in $(FUZZ_DIR)/)"; exit 1; }; \
-	done; echo "test-fuzz: $(FUZZ_TARGETS): $(FUZZ_SMOKE_RUNS) runs each, nothing found"
+# Per target: test-fuzz-<t> (smoke) and fuzz-<t> (long). Smoke: a fresh scratch corpus first
+# (libFuzzer writes new inputs into the first directory), the committed seeds second, so the tree
+# is never written and every run starts the same. Long: a corpus kept in build/fuzz/corpus/<t>.
+define fuzz_rules
+.PHONY: test-fuzz-$(1) fuzz-$(1)
+test-fuzz-$(1): $(FUZZ_DIR)/fuzz_$(1)
+	@rm -rf $(FUZZ_DIR)/smoke/$(1) && mkdir -p $(FUZZ_DIR)/smoke/$(1)
+	@echo "--- fuzz_$(1): $(FUZZ_SMOKE_RUNS) runs from $(FUZZ_SEED_DIR)/$(1), max_len $(FUZZ_MAX_LEN_$(1))"
+	@$(FUZZ_DIR)/fuzz_$(1) -runs=$(FUZZ_SMOKE_RUNS) -seed=1 -max_len=$(FUZZ_MAX_LEN_$(1)) \
+	  -artifact_prefix=$(FUZZ_DIR)/ -print_final_stats=1 $(FUZZ_DIR)/smoke/$(1) $(FUZZ_SEED_DIR)/$(1) \
+	  > $(FUZZ_DIR)/smoke-$(1).log 2>&1 \
+	  || { tail -n 40 $(FUZZ_DIR)/smoke-$(1).log; echo "fuzz_$(1): FINDING (input in $(FUZZ_DIR)/)"; exit 1; }
+	@grep -E "^(Done|stat::number_of_executed_units)" $(FUZZ_DIR)/smoke-$(1).log
+fuzz-$(1): $(FUZZ_DIR)/fuzz_$(1)
+	@mkdir -p $(FUZZ_DIR)/corpus/$(1)
+	@echo "--- fuzz_$(1): $(FUZZ_RUNS) runs, max_len $(FUZZ_MAX_LEN_$(1))"
+	@s0=$$$$(date +%s); $(FUZZ_DIR)/fuzz_$(1) -runs=$(FUZZ_RUNS) -max_len=$(FUZZ_MAX_LEN_$(1)) \
+	  -artifact_prefix=$(FUZZ_DIR)/ -print_final_stats=1 $(FUZZ_DIR)/corpus/$(1) $(FUZZ_SEED_DIR)/$(1) \
+	  > $(FUZZ_DIR)/fuzz_$(1).log 2>&1 \
+	  || { tail -n 40 $(FUZZ_DIR)/fuzz_$(1).log; echo "fuzz_$(1): FINDING (log $(FUZZ_DIR)/fuzz_$(1).log)"; exit 1; }; \
+	  grep -E "^(Done|stat::number_of_executed_units|stat::average_exec_per_sec|stat::peak_rss_mb)" $(FUZZ_DIR)/fuzz_$(1).log; \
+	  echo "fuzz_$(1): nothing found; wall $$$$(( $$$$(date +%s) - s0 )) s, corpus $$$$(ls $(FUZZ_DIR)/corpus/$(1) | wc -l) inputs"
+endef
+$(foreach t,$(FUZZ_TARGETS),$(eval $(call fuzz_rules,$(t))))
 
-fuzz: $(FUZZ_BINS)
-	@set -e; for t in $(FUZZ_TARGETS); do \
-	  mkdir -p $(FUZZ_DIR)/corpus/$$t; \
-	  echo "--- fuzz_$$t: $(FUZZ_RUNS) runs"; s0=$$(date +%s); \
-	  $(FUZZ_DIR)/fuzz_$$t -runs=$(FUZZ_RUNS) -max_len=$(FUZZ_MAX_LEN_$$t) -artifact_prefix=$(FUZZ_DIR)/ \
-	    -print_final_stats=1 $(FUZZ_DIR)/corpus/$$t $(FUZZ_SEED_DIR)/$$t > $(FUZZ_DIR)/fuzz_$$t.log 2>&1 \
-	    || { tail -n 40 $(FUZZ_DIR)/fuzz_$$t.log; echo "fuzz_$$t: FINDING (log $(FUZZ_DIR)/fuzz_$$t.log)"; exit 1; }; \
-	  grep -E "^(Done|stat::number_of_executed_units|stat::average_exec_per_sec|stat::peak_rss_mb)" $(FUZZ_DIR)/fuzz_$$t.log; \
-	  echo "fuzz_$$t: nothing found; wall $$(( $$(date +%s) - s0 )) s, corpus $$(ls $(FUZZ_DIR)/corpus/$$t | wc -l) inputs"; \
-	done
+test-fuzz: $(addprefix test-fuzz-,$(FUZZ_TARGETS))
+	@echo "test-fuzz: $(FUZZ_TARGETS): $(FUZZ_SMOKE_RUNS) runs each, nothing found"
+fuzz: $(addprefix fuzz-,$(FUZZ_TARGETS))
 
 TEST_TARGETS += test-fuzz

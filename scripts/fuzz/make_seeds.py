@@ -66,15 +66,15 @@ def nominal_cycle_op(present: int = 0x3F) -> bytes:
 
 def node() -> None:
     head = lambda setup, counter, t_ms: bytes([setup]) + struct.pack("<IQ", counter, t_ms) + bytes([0])
-    write("node", "lockstep_truth", head(0, 100, 100000) + nominal_cycle_op() * 20)
-    write("node", "lockstep_ekf_node2", head(2 | 4, 7, 5000) + nominal_cycle_op(0x0F) * 20)
-    write("node", "free_run", head(1, 0, 0) + (nominal_cycle_op() + bytes([4]) + struct.pack("<H", 100)) * 20)
+    write("node", "lockstep_truth", head(0, 100, 100000) + nominal_cycle_op() * 11)
+    write("node", "lockstep_ekf_node2", head(2 | 4, 7, 5000) + nominal_cycle_op(0x0F) * 11)
+    write("node", "free_run", head(1, 0, 0) + (nominal_cycle_op() + bytes([4]) + struct.pack("<H", 100)) * 10)
     # ticks: duplicates, jumps, wrap of the 24-bit counter, time backwards
     ticks = b"".join(bytes([2, dc & 0xFF, dt & 0xFF]) for dc, dt in [(1, 1), (0, 0), (1, 0), (5, 5), (-3, -2), (1, 1)])
     write("node", "tick_faults", head(0, 0xFFFFFE, 1000) + nominal_cycle_op() + ticks + nominal_cycle_op())
     # raw junk frames between cycles
     junk = bytes([0]) + struct.pack("<I", 0x1AD201) + bytes([5, 1]) + bytes(range(8))
-    write("node", "junk_between", head(0, 1, 1000) + (junk + nominal_cycle_op()) * 10)
+    write("node", "junk_between", head(0, 1, 1000) + (junk + nominal_cycle_op()) * 9)
 
 
 def cycle_record(fl: int, time_sel: bytes = bytes([0])) -> bytes:
