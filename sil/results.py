@@ -66,7 +66,10 @@ FREE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "C1_m"
 
 
 class Record:
-    """Preallocated table of rows; `next_row()` hands out the next row to fill in place."""
+    """Preallocated table of rows; `next_row()` hands out the next row to fill in place, `commit()` adds it.
+
+    Two steps so that a row is in the table only once complete: a run interrupted (SIGINT, SIGTERM,
+    an exception) while a row is being filled must not leave a half-written row (t_s NaN) in it."""
 
     def __init__(self, n_rows: int, columns: Sequence[str] = COLUMNS) -> None:
         self.columns = tuple(columns)
@@ -77,8 +80,12 @@ class Record:
         if self.n >= self.data.shape[0]:   # never silently drop: grow (only if the caller miscounted)
             self.data = np.vstack([self.data, np.full_like(self.data, np.nan)])
         row = self.data[self.n]
-        self.n += 1
+        row[:] = np.nan                    # what an uncommitted, interrupted fill left behind
         return row
+
+    def commit(self) -> None:
+        """The row last handed out by next_row() is complete: add it to the table."""
+        self.n += 1
 
     def table(self) -> np.ndarray:
         return self.data[: self.n]

@@ -222,6 +222,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                     inj.actuators(t, dip)              # what faulty torquers make of the commands
                 if k % rec_every == 0:
                     _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses)
+                    rec.commit()
                 if bar is not None and k % PROGRESS_EVERY == 0 and k:
                     el = time.perf_counter() - t_wall0
                     bar.update(t - bar.n)
@@ -233,6 +234,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                 step(dip, dt)
             k = n
             _record_row(rec.next_row(), C, n * dt, plant.truth(), None, None, misses)
+            rec.commit()
             stats = dict(tr.stats())
             if bar is not None:
                 bar.update(n * dt - bar.n)

@@ -104,6 +104,10 @@ def test_csv_and_json_round_trip(tmp_path):
         row = rec.next_row()
         row[R.COL["t_s"]] = k
         row[R.COL["C1_m"]] = -k * 0.5
+        rec.commit()
+    half = rec.next_row()                                # handed out, filled in part, never committed
+    half[R.COL["C1_m"]] = 9.0
+    assert rec.table().shape[0] == 5
     R.write_csv(tmp_path / "ts.csv", rec.table(), R.COLUMNS)
     back = R.read_csv(tmp_path / "ts.csv")
     assert list(back) == list(R.COLUMNS)

@@ -399,3 +399,26 @@ def test_cli_run_interrupted_by_signals_leaves_a_partial_folder(tmp_path, signal
     assert s["partial"] is True and "interrupted" in s["error"]
     assert (out / "can.log.gz").exists() and not (out / "can.log").exists()
     assert sorted(x.name for x in tmp_path.iterdir()) == ["o"], os.listdir(tmp_path)
+
+
+def test_interrupt_while_a_row_is_recorded_leaves_no_half_row(tmp_path, monkeypatch):
+    """SIGINT/SIGTERM can land between handing out a record row and filling it (inside plant.truth(),
+    say): the record holds complete rows only, so the partial summary is still computed (a half row,
+    t_s NaN, once made the metrics fail with 'zero-size array to reduction operation')."""
+    real = runner._record_row
+    calls = []
+
+    def record_then_interrupt(row, C, t, *a):
+        calls.append(t)
+        if len(calls) == 5:
+            row[C["x_m"]] = 1.0                         # part of the row written, t_s not yet
+            raise KeyboardInterrupt()
+        real(row, C, t, *a)
+    monkeypatch.setattr(runner, "_record_row", record_then_interrupt)
+    out = tmp_path / "o"
+    with pytest.raises(runner.RunFailed, match="interrupted"):
+        _fake_run(_scn(), out)
+    ts = R.read_csv(out / "timeseries.csv")
+    assert ts["t_s"].size == 4 and np.isfinite(ts["t_s"]).all() and np.array_equal(ts["t_s"], [0, 10, 20, 30])
+    s = json.loads((out / "summary.json").read_text())
+    assert s["partial"] is True and s["status"] == "failed"
