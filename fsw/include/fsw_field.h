@@ -43,6 +43,9 @@ fsw_status_t fsw_field_config_check(const fsw_field_config_t *cfg);
 /* Earth rotation angle at mission time t_ms, in [-pi, pi]: theta0 plus the
  * fixed-point turns (any t_ms; exact to float rounding). */
 fsw_real_t fsw_field_earth_angle(const fsw_field_config_t *cfg, fsw_time_ms_t t_ms);
+/* The same from theta0 alone, for the other field models (fsw_igrf.h):
+ * theta0 finite with |theta0| <= 1000 rad (callers check it in their config). */
+fsw_real_t fsw_field_earth_angle_of(fsw_real_t earth_rot_angle0_rad, fsw_time_ms_t t_ms);
 
 /* Field at r_eci_m at mission time t_ms, ECI axes, tesla. |r| must lie in
  * [FSW_ORBIT_R_MIN_M, FSW_ORBIT_R_MAX_M]; otherwise FSW_ERR_INPUT and

@@ -62,7 +62,8 @@ static fsw_real_t reduce_angle(fsw_real_t theta)
     return theta - (fsw_real_t)k * FIELD_TWO_PI;
 }
 
-fsw_real_t fsw_field_earth_angle(const fsw_field_config_t *cfg, fsw_time_ms_t t_ms)
+/* The fixed-point turns of the Earth at t_ms, in [-pi, pi). */
+static fsw_real_t earth_turn_rad(fsw_time_ms_t t_ms)
 {
     /* Unsigned wrap of the product is exactly the whole turns dropped. */
     const uint64_t turn_q64 = t_ms * k_earth_q64_per_ms;
@@ -72,19 +73,27 @@ fsw_real_t fsw_field_earth_angle(const fsw_field_config_t *cfg, fsw_time_ms_t t_
     const uint32_t lo = (uint32_t)(turn_q64 & 0xFFFFFFFFu);
     const int32_t turn_q32 = (hi >= 0x80000000u) ? -(int32_t)(0xFFFFFFFFu - hi) - 1 : (int32_t)hi;
     const fsw_real_t turn = (fsw_real_t)turn_q32 + (fsw_real_t)lo * (FSW_C(1.0) / FSW_C(4294967296.0));
-    const fsw_real_t rot = turn * (FIELD_TWO_PI / FSW_C(4294967296.0));
-    fsw_real_t theta;
-    if (cfg == 0) {
-        return rot;
-    }
+    return turn * (FIELD_TWO_PI / FSW_C(4294967296.0));
+}
+
+fsw_real_t fsw_field_earth_angle_of(fsw_real_t earth_rot_angle0_rad, fsw_time_ms_t t_ms)
+{
     /* Both terms are in [-pi, pi]: one turn more or less brings the sum back. */
-    theta = reduce_angle(cfg->earth_rot_angle0_rad) + rot;
+    fsw_real_t theta = reduce_angle(earth_rot_angle0_rad) + earth_turn_rad(t_ms);
     if (theta > FSW_PI) {
         theta -= FIELD_TWO_PI;
     } else if (theta < -FSW_PI) {
         theta += FIELD_TWO_PI;
     }
     return theta;
+}
+
+fsw_real_t fsw_field_earth_angle(const fsw_field_config_t *cfg, fsw_time_ms_t t_ms)
+{
+    if (cfg == 0) {
+        return earth_turn_rad(t_ms);
+    }
+    return fsw_field_earth_angle_of(cfg->earth_rot_angle0_rad, t_ms);
 }
 
 /* The dipole at an Earth rotation angle theta in [-pi, pi]; r checked here. */

@@ -284,6 +284,108 @@ static void run_fd(void) { (void)fsw_field_orb(&fd_cfg, &fd_frame, fd_t, &fd_b);
 #define FIELD_ROWS
 #endif
 
+/* ---- onboard IGRF: one synthesis per degree, and the interpolating tracker ---- */
+#if FSW_HAVE_IGRF && FSW_HAVE_ORBIT
+#include "fsw_igrf.h"
+static fsw_igrf_config_t ig_cfg;
+static fsw_igrf_state_t ig_st;
+static fsw_orbit_frame_t ig_frame;
+static fsw_vec3_t ig_r, ig_v, ig_b;
+static fsw_time_ms_t ig_t;
+/* The canned orbit at 2027-06-01 (epoch day 882) with an Earth angle beyond
+ * pi/4 (theta0 = 2 rad), where newlib's sinf/cosf take their longer path. */
+static void ig_base(uint8_t degree)
+{
+    (void)fsw_igrf_config_default(&ig_cfg);
+    ig_cfg.degree = degree;
+    ig_cfg.epoch_day = 882u;
+    ig_cfg.earth_rot_angle0_rad = FSW_C(2.0);
+    canned_sample(9u, &smp);
+    ig_r = smp.r_eci_m;
+    ig_v = smp.v_eci_m_s;
+    ig_t = smp.t_ms;
+    (void)fsw_orbit_frame(&ig_r, &ig_v, &ig_frame);
+}
+#define IG_SETUP_N(n) static void setup_ig_n##n(void) { ig_base((uint8_t)(n)); }
+IG_SETUP_N(1) IG_SETUP_N(2) IG_SETUP_N(3) IG_SETUP_N(4) IG_SETUP_N(5) IG_SETUP_N(6) IG_SETUP_N(7)
+IG_SETUP_N(8) IG_SETUP_N(9) IG_SETUP_N(10) IG_SETUP_N(11) IG_SETUP_N(12) IG_SETUP_N(13)
+static void setup_ig_nan(void)
+{
+    ig_base((uint8_t)FSW_IGRF_DEGREE_MAX);
+    ig_r.v[1] = (fsw_real_t)NAN;
+}
+static void run_ig_eval(void) { (void)fsw_igrf_eci_at(&ig_cfg, &ig_r, ig_t, &ig_b); }
+/* The tracker with the default configuration (degree and interval as flown):
+ * the first call (a new segment: one synthesis, its start), the second (its
+ * end: one synthesis and the f, g prediction), a cycle inside a segment
+ * (none), the cycle that starts the next segment (one, with the prediction),
+ * a NaN velocity. */
+static void ig_track_base(void)
+{
+    ig_base((uint8_t)FSW_IGRF_DEGREE_MAX);
+    (void)fsw_igrf_config_default(&ig_cfg);
+    ig_cfg.epoch_day = 882u;
+    ig_cfg.earth_rot_angle0_rad = FSW_C(2.0);
+    (void)fsw_igrf_init(&ig_st, &ig_cfg);
+}
+static void ig_track_to(uint32_t k)
+{
+    canned_sample(k, &smp);
+    ig_r = smp.r_eci_m;
+    ig_v = smp.v_eci_m_s;
+    ig_t = smp.t_ms;
+    (void)fsw_orbit_frame(&ig_r, &ig_v, &ig_frame);
+}
+static void run_ig_track(void);
+static void setup_ig_restart(void) { ig_track_base(); }
+static void setup_ig_end(void)
+{
+    ig_track_base();
+    run_ig_track();
+    ig_track_to(10u);
+}
+static void setup_ig_interp(void)
+{
+    setup_ig_end();
+    run_ig_track();
+    ig_track_to(11u);
+}
+static void setup_ig_advance(void)
+{
+    setup_ig_end();
+    run_ig_track();
+    ig_track_to(9u + ig_cfg.interval_ms / CANNED_DT_MS);
+}
+static void setup_ig_track_nan(void)
+{
+    setup_ig_interp();
+    ig_v.v[0] = (fsw_real_t)NAN;
+}
+static void run_ig_track(void) { (void)fsw_igrf_track_orb(&ig_st, &ig_frame, &ig_v, ig_t, &ig_b); }
+#define IGRF_ROWS \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n1", setup_ig_n1, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n2", setup_ig_n2, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n3", setup_ig_n3, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n4", setup_ig_n4, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n5", setup_ig_n5, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n6", setup_ig_n6, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n7", setup_ig_n7, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n8", setup_ig_n8, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n9", setup_ig_n9, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n10", setup_ig_n10, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n11", setup_ig_n11, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n12", setup_ig_n12, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "n13", setup_ig_n13, run_ig_eval), \
+    ROW("igrf.eval", "fsw_igrf_eci_at", "nan", setup_ig_nan, run_ig_eval), \
+    ROW("igrf.track", "fsw_igrf_track_orb", "restart", setup_ig_restart, run_ig_track), \
+    ROW("igrf.track", "fsw_igrf_track_orb", "end", setup_ig_end, run_ig_track), \
+    ROW("igrf.track", "fsw_igrf_track_orb", "interp", setup_ig_interp, run_ig_track), \
+    ROW("igrf.track", "fsw_igrf_track_orb", "advance", setup_ig_advance, run_ig_track), \
+    ROW("igrf.track", "fsw_igrf_track_orb", "nan", setup_ig_track_nan, run_ig_track),
+#else
+#define IGRF_ROWS
+#endif
+
 /* ---- drag-angle guidance (1)-(5) ---- */
 #if FSW_HAVE_GUIDANCE
 #include "fsw_guidance.h"
@@ -913,6 +1015,7 @@ const bench_case_t bench_cases[] = {
     PD_ROWS
     ORBIT_ROWS
     FIELD_ROWS
+    IGRF_ROWS
     GUIDANCE_ROWS
     MODES_ROWS
     EKF_ROWS
