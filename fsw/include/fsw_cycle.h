@@ -64,7 +64,13 @@ typedef struct {
 #include "fsw_modes.h"
 #include "fsw_orbit.h"
 #include "fsw_field.h"
+#include "fsw_igrf.h"
 #include "fsw_ekf.h"
+
+typedef enum {
+    FSW_FIELD_MODEL_DIPOLE = 0,   /* fsw_field.h: IGRF-14 2025 degree 1 */
+    FSW_FIELD_MODEL_IGRF = 1      /* fsw_igrf.h: IGRF-14 to a configured degree, with secular variation */
+} fsw_field_model_t;
 
 typedef struct {
     uint8_t node_id;              /* 1 or 2: satellite 1 or 2 of the pair */
@@ -96,9 +102,15 @@ typedef struct {
     fsw_pd_config_t pd;
     fsw_guid_config_t guid;
     fsw_modes_config_t modes;
-    /* Magnetometer-only attitude (att_source = EKF). field.earth_rot_angle0_rad is
-     * derived from earth_rot_angle0_rad by fsw_cycle_init. */
+    /* Magnetometer-only attitude (att_source = EKF). field.earth_rot_angle0_rad and
+     * igrf.earth_rot_angle0_rad are derived from earth_rot_angle0_rad by
+     * fsw_cycle_init. field_model picks the EKF's model field: the inclined
+     * dipole (fsw_field.h, the paper's) or IGRF to igrf.degree (fsw_igrf.h,
+     * tracked once per igrf.interval_ms); docs/fsw-field.md has the accuracy
+     * and cost of each. */
+    uint8_t field_model;          /* fsw_field_model_t */
     fsw_field_config_t field;
+    fsw_igrf_config_t igrf;
     fsw_ekf_config_t ekf;
 } fsw_cycle_config_t;
 
@@ -132,6 +144,7 @@ typedef struct {
     fsw_ekf_state_t ekf;
     fsw_orbit_frame_t orb;
     bool orb_ok;
+    fsw_igrf_state_t igrf;        /* field_model = IGRF: the interpolation segment */
     fsw_vec3_t r_prop_m, v_prop_m_s;
     fsw_ekf_out_t ekf_out;        /* estimate of this cycle (telemetry) */
     uint32_t magic;

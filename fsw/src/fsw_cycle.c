@@ -28,6 +28,12 @@ typedef struct {
 #define KU16(name, field, lo, hi) { name, KT_U16, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 #define KU32(name, field, lo, hi) { name, KT_U32, offsetof(fsw_cycle_config_t, field), FSW_C(lo), FSW_C(hi) }
 
+/* The igrf_* key ranges above are fsw_igrf.h's limits, written as literals
+ * (FSW_C pastes a suffix); these fail to compile if the module's change. */
+typedef char igrf_degree_range_matches[(FSW_IGRF_DEGREE_MAX == 13) ? 1 : -1];
+typedef char igrf_day_range_matches[(FSW_IGRF_DAY_MAX == 3652u) ? 1 : -1];
+typedef char igrf_interval_range_matches[(FSW_IGRF_INTERVAL_MS_MAX == 300000u) ? 1 : -1];
+
 /* Ranges catch unit slips and nonsense; finer cross-checks live in each
  * module's *_config_check, run by fsw_cycle_init. */
 static const key_def_t KEYS[] = {
@@ -117,7 +123,12 @@ static const key_def_t KEYS[] = {
     KR("ekf_gate_nis", ekf.gate_nis, 1.0, 1e4),
     KU8("ekf_n_hyp", ekf.n_hyp, 1.0, 8.0),
     KR("ekf_sigma0_tau_Nm", ekf.sigma0_tau_Nm, 1e-11, 1e-4),
-    KR("ekf_use_sigma_rad", ekf.use_sigma_rad, 1e-4, 4.0)
+    KR("ekf_use_sigma_rad", ekf.use_sigma_rad, 1e-4, 4.0),
+    KU8("field_model", field_model, 0.0, 1.0),
+    KU8("igrf_degree", igrf.degree, 1.0, 13.0),
+    KU8("igrf_secular_variation", igrf.secular_variation, 0.0, 1.0),
+    KU16("igrf_epoch_day", igrf.epoch_day, 0.0, 3652.0),
+    KU32("igrf_interval_ms", igrf.interval_ms, 0.0, 300000.0)
 };
 
 #define N_KEYS (sizeof(KEYS) / sizeof(KEYS[0]))
@@ -325,7 +336,9 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     (void)fsw_pd_config_default(&cfg->pd);
     (void)fsw_guid_config_default(&cfg->guid, node_id);
     (void)fsw_modes_config_default(&cfg->modes);
+    cfg->field_model = (uint8_t)FSW_FIELD_MODEL_DIPOLE;
     (void)fsw_field_config_default(&cfg->field);
+    (void)fsw_igrf_config_default(&cfg->igrf);
     (void)fsw_ekf_config_default(&cfg->ekf);
     cfg->bdot.m_max_Am2 = cfg->m_max_Am2;
     cfg->pd.m_max_Am2 = cfg->m_max_Am2;
@@ -384,6 +397,7 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     c.pd.alpha_roll_rate_rad_s = (c.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) ? c.ekf_roll_rate_rad_s : FSW_C(0.0);
     c.guid.sat_index = c.node_id;
     c.field.earth_rot_angle0_rad = c.earth_rot_angle0_rad;
+    c.igrf.earth_rot_angle0_rad = c.earth_rot_angle0_rad;
     if (check_cycle_config(&c) != FSW_OK
         || fsw_magfilter_init(&s->mag, &c.mag) != FSW_OK
         || fsw_bdot_init(&s->bdot, &c.bdot) != FSW_OK
@@ -391,6 +405,7 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
         || fsw_guid_init(&s->guid, &c.guid) != FSW_OK
         || fsw_modes_init(&s->modes, &c.modes) != FSW_OK
         || fsw_field_config_check(&c.field) != FSW_OK
+        || fsw_igrf_init(&s->igrf, &c.igrf) != FSW_OK
         || fsw_ekf_init(&s->ekf, &c.ekf) != FSW_OK) {
         return FSW_ERR_CONFIG;
     }
@@ -641,7 +656,11 @@ static bool step_att_ekf(fsw_cycle_state_t *s, uint32_t *faults)
         (void)fsw_orbit_propagate(&s->r_prop_m, &s->v_prop_m_s, fsw_time_span_s(s->elapsed_ms));
     }
     s->orb_ok = gnss_fresh && fsw_orbit_frame(&s->r_prop_m, &s->v_prop_m_s, &s->orb) == FSW_OK;
-    model_ok = s->orb_ok && fsw_field_orb(&s->cfg.field, &s->orb, s->t_ms, &b_orb_T) == FSW_OK;
+    if (s->orb_ok) {
+        model_ok = ((s->cfg.field_model == (uint8_t)FSW_FIELD_MODEL_IGRF)
+                        ? fsw_igrf_track_orb(&s->igrf, &s->orb, &s->v_prop_m_s, s->t_ms, &b_orb_T)
+                        : fsw_field_orb(&s->cfg.field, &s->orb, s->t_ms, &b_orb_T)) == FSW_OK;
+    }
     /* Calibrated, not low-passed: a filter lag would read as attitude error. */
     if (model_ok && s->mag_age == 0u && !s->mag_rejected) {
         (void)fsw_ekf_update(&s->ekf, &s->mag_last.b_cal_T, &b_orb_T, faults);

@@ -525,7 +525,9 @@ typedef struct {
     int n_gaps, n_after_gap;
 } ekf_run_t;
 
-static ekf_run_t ekf_cycle_run(int gap_from_s, int gap_periods)
+typedef enum { FIELD_DIPOLE, FIELD_IGRF } field_kind_t;
+
+static ekf_run_t ekf_cycle_run_fields(int gap_from_s, int gap_periods, field_kind_t truth, field_kind_t onboard)
 {
     fsw_cycle_config_t cfg;
     fsw_cycle_state_t s;
@@ -546,6 +548,7 @@ static ekf_run_t ekf_cycle_run(int gap_from_s, int gap_periods)
     assert_int_equal(fsw_cycle_config_set(&cfg, "bdot_gain", FSW_C(0.0)), FSW_OK);
     assert_int_equal(fsw_cycle_config_set(&cfg, "pd_k_w", FSW_C(0.0)), FSW_OK);
     assert_int_equal(fsw_cycle_config_set(&cfg, "pd_k_a", FSW_C(0.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "field_model", (fsw_real_t)onboard), FSW_OK);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
     for (k = 0; k < 7200; ++k) {
         const double t = (double)k, c = cos(n * t), sn = sin(n * t);
@@ -568,7 +571,13 @@ static ekf_run_t ekf_cycle_run(int gap_from_s, int gap_periods)
         in.r_eci_m = test_vec(r * c, r * sn * cos(inc), r * sn * sin(inc));
         in.v_eci_m_s = test_vec(-r * n * sn, r * n * c * cos(inc), r * n * c * sin(inc));
         assert_int_equal(fsw_orbit_frame(&in.r_eci_m, &in.v_eci_m_s, &orb), FSW_OK);
-        assert_int_equal(fsw_field_orb(&cfg.field, &orb, test_ms(t), &b_orb), FSW_OK);
+        if (truth == FIELD_IGRF) {
+            fsw_vec3_t b_eci;   /* degree 13 at every cycle: the onboard tracker interpolates over 10 s */
+            assert_int_equal(fsw_igrf_eci_at(&cfg.igrf, &in.r_eci_m, test_ms(t), &b_eci), FSW_OK);
+            b_orb = fsw_mat3_mul_vec(&orb.A_orb_eci, &b_eci);
+        } else {
+            assert_int_equal(fsw_field_orb(&cfg.field, &orb, test_ms(t), &b_orb), FSW_OK);
+        }
         for (i = 0; i < 3; ++i) { bo[i] = (double)b_orb.v[i]; }
         tp_matvec(p.A, bo, bb);
         in.mag_new = true;
@@ -596,6 +605,30 @@ static ekf_run_t ekf_cycle_run(int gap_from_s, int gap_periods)
         tp_advance(&p, zero, zero, 1.0, 0.25);
     }
     return res;
+}
+
+static ekf_run_t ekf_cycle_run(int gap_from_s, int gap_periods)
+{
+    return ekf_cycle_run_fields(gap_from_s, gap_periods, FIELD_DIPOLE, FIELD_DIPOLE);
+}
+
+/* field_model = IGRF: the cycle feeds the EKF the IGRF tracker's field. In an
+ * IGRF world (degree 13, noise-free) it converges as the dipole path does in
+ * a dipole world, the tracker's 10 s interpolation (0.004 deg) being far
+ * inside the margin; the dipole model in the same world is off by the field's
+ * ~11 deg rms of higher degrees, so the check fails if the selector is not
+ * wired (or wired to the wrong model). */
+static void test_ekf_with_the_onboard_igrf(void **st)
+{
+    const ekf_run_t igrf = ekf_cycle_run_fields(0, 0, FIELD_IGRF, FIELD_IGRF);
+    const ekf_run_t dip = ekf_cycle_run_fields(0, 0, FIELD_IGRF, FIELD_DIPOLE);
+    (void)st;
+    print_message("EKF in an IGRF field: onboard IGRF usable after %d s, final error %.3f deg; onboard dipole "
+                  "usable after %d s, final error %.3f deg\n", igrf.first_usable, igrf.err_deg, dip.first_usable,
+                  dip.err_deg);
+    assert_true(igrf.first_usable > 0);
+    assert_true(igrf.err_deg < 0.5);
+    assert_true(dip.first_usable < 0 || dip.err_deg > 2.0);
 }
 
 /* The cycle must hand the EKF the right frame, field, time and dipole for it
@@ -1051,6 +1084,7 @@ int main(void)
         cmocka_unit_test(test_pair_of_nodes_agrees),
         cmocka_unit_test(test_ekf_needs_convergence_before_attitude),
         cmocka_unit_test(test_ekf_path_converges_through_cycle),
+        cmocka_unit_test(test_ekf_with_the_onboard_igrf),
         cmocka_unit_test(test_ekf_carried_over_lost_ticks),
         cmocka_unit_test(test_ekf_catch_up_is_bounded),
         cmocka_unit_test(test_bad_time_dead_reckons),

@@ -292,7 +292,7 @@ static fsw_igrf_state_t ig_st;
 static fsw_orbit_frame_t ig_frame;
 static fsw_vec3_t ig_r, ig_v, ig_b;
 static fsw_time_ms_t ig_t;
-/* The canned orbit at 2027-06-01 (epoch day 882) with an Earth angle beyond
+/* The canned orbit at 2027-06-02 (epoch day 882) with an Earth angle beyond
  * pi/4 (theta0 = 2 rad), where newlib's sinf/cosf take their longer path. */
 static void ig_base(uint8_t degree)
 {
@@ -857,6 +857,40 @@ static void setup_cy_ekf_nan(void)
     setup_cy_ekf();
     cy_in.mag_body_T.v[1] = (fsw_real_t)NAN;
 }
+/* The EKF with the onboard IGRF (field_model 1, degree 13, one synthesis per
+ * 10 s): the same 30 warm cycles, then cycle 30, which starts the next
+ * interpolation segment (the worst cycle: one synthesis), and cycle 31,
+ * inside the segment (the other nine cycles of ten). */
+static fsw_cycle_state_t cy_igrf_warm_st;
+static bool cy_igrf_warm;
+static void cy_igrf_to(uint32_t k_end)
+{
+    uint32_t k;
+    if (!cy_igrf_warm) {
+        (void)fsw_cycle_config_default(&cy_cfg, 1u);
+        (void)fsw_cycle_config_set(&cy_cfg, "att_source", (fsw_real_t)FSW_ATT_SOURCE_EKF);
+        (void)fsw_cycle_config_set(&cy_cfg, "guid_dT_s", CY_DT_GUID_S);
+        (void)fsw_cycle_config_set(&cy_cfg, "field_model", (fsw_real_t)FSW_FIELD_MODEL_IGRF);
+        (void)fsw_cycle_init(&cy_st, &cy_cfg);
+        for (k = 0u; k < CY_EKF_WARM; ++k) {
+            canned_cycle_in(k, &cy_in);
+            cy_in.att_new = false;
+            (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+        }
+        cy_igrf_warm_st = cy_st;
+        cy_igrf_warm = true;
+    }
+    cy_st = cy_igrf_warm_st;
+    for (k = CY_EKF_WARM; k < k_end; ++k) {
+        canned_cycle_in(k, &cy_in);
+        cy_in.att_new = false;
+        (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+    }
+    canned_cycle_in(k_end, &cy_in);
+    cy_in.att_new = false;
+}
+static void setup_cy_igrf_synth(void) { cy_igrf_to(CY_EKF_WARM); }
+static void setup_cy_igrf_interp(void) { cy_igrf_to(CY_EKF_WARM + 1u); }
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
 {
@@ -878,7 +912,9 @@ static void note_cy(void)
     ROWN("cycle", "fsw_cycle_step", "nothing-new", setup_cy_nothing_new, run_cy, note_cy), \
     ROWN("cycle.ekf", "fsw_cycle_step", "first", setup_cy_ekf_first, run_cy, note_cy), \
     ROWN("cycle.ekf", "fsw_cycle_step", "nominal", setup_cy_ekf, run_cy, note_cy), \
-    ROWN("cycle.ekf", "fsw_cycle_step", "nan", setup_cy_ekf_nan, run_cy, note_cy),
+    ROWN("cycle.ekf", "fsw_cycle_step", "nan", setup_cy_ekf_nan, run_cy, note_cy), \
+    ROWN("cycle.ekf.igrf", "fsw_cycle_step", "synthesis", setup_cy_igrf_synth, run_cy, note_cy), \
+    ROWN("cycle.ekf.igrf", "fsw_cycle_step", "interp", setup_cy_igrf_interp, run_cy, note_cy),
 #else
 #define CYCLE_ROWS
 #endif
