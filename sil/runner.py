@@ -133,6 +133,9 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
     plant_cfg, plant = plant_factory(scn)
     derived = spacecraft.onboard_config(plant_cfg, scn.model_error)
     node_cfgs = scn.node_configs(derived)
+    if derived:                                # a real plant config: its epoch dates the onboard IGRF
+        for c in node_cfgs:
+            spacecraft.check_onboard_field(c, plant_cfg.epoch_utc, f"{scn.path}: [fsw]")
     NodeInputs = node_inputs_cls or _node_inputs_cls()
     if ekf_converged_status is None:
         ekf_converged_status = FSW_EKF_CONVERGED
@@ -297,7 +300,7 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
                                                "seed": [scn.seed, FAULT_STREAM]}
     meta["environment"] = spacecraft.environment_record(plant_cfg)
     meta["model_error"] = spacecraft.model_error_record(
-        plant_cfg, scn.model_error, (float(rho.min()), float(rho.max())) if rho.size else None)
+        plant_cfg, scn.model_error, (float(rho.min()), float(rho.max())) if rho.size else None, node_cfgs[0])
     summary = R.summarise(ts, meta, c1_tol_m=scn.c1_tol_m, alpha_settle_s=scn.alpha_settle_s,
                           att_est_tol_deg=scn.att_est_tol_deg, formation_mode=FSW_MODE_FORMATION,
                           ekf_converged_status=ekf_converged_status, orbit_s=2 * math.pi / omega)

@@ -27,10 +27,42 @@ MODEL_KEYS = (
     "m_max_Am2", "guid_rho_kg_m3", "guid_Ca", "guid_dS_m2", "guid_mass_kg", "guid_r_nominal_m",
     "earth_rot_angle0_rad", "inertia_x_kg_m2", "inertia_y_kg_m2", "inertia_z_kg_m2",
     "ekf_mag_sigma_T", "mag_noise_T", "ekf_ctrl_duty", "mag_bias_x_T", "mag_bias_y_T", "mag_bias_z_T",
+    "igrf_epoch_day",
 )
 
-# The flight library's field model (fsw/src/fsw_field.c): a centred inclined dipole, IGRF-14 2025 degree 1.
-ONBOARD_FIELD_MODEL = "inclined_dipole"
+# The flight library's field models, chosen by the node key field_model (a flight choice, set in [fsw]):
+# 0 the centred inclined dipole (fsw_field.c, IGRF-14 2025 degree 1, the default), 1 IGRF-14 to
+# igrf_degree (fsw_igrf.c). The IGRF table's date range: whole days since 2025-01-01, up to 2034-12-31.
+ONBOARD_FIELD_MODELS = {0: "inclined_dipole", 1: "igrf"}
+ONBOARD_IGRF_DAY0 = "2025-01-01T00:00:00"
+ONBOARD_IGRF_DAY_MAX = 3652
+ONBOARD_IGRF_DEGREE_DEFAULT = 13
+
+
+def onboard_igrf_epoch_day(epoch_utc: str) -> int:
+    """Whole days from the onboard table's origin to the scenario epoch (what the node's clock gives it)."""
+    from sim import field as fld  # noqa: PLC0415
+    return (fld.parse_epoch(epoch_utc) - fld.parse_epoch(ONBOARD_IGRF_DAY0)).days
+
+
+def onboard_field_description(node_cfg: Mapping[str, float]) -> str:
+    """The model field the node's EKF uses, from its config (defaults as fsw_cycle_config_default)."""
+    model = int(node_cfg.get("field_model", 0))
+    if model == 1:
+        degree = int(node_cfg.get("igrf_degree", ONBOARD_IGRF_DEGREE_DEFAULT))
+        sv = int(node_cfg.get("igrf_secular_variation", 1))
+        return f"igrf degree {degree}" + ("" if sv else " (secular variation frozen)")
+    return ONBOARD_FIELD_MODELS.get(model, f"field_model {model}")
+
+
+def check_onboard_field(node_cfg: Mapping[str, float], epoch_utc: str, where: str) -> None:
+    """ValueError naming the keys when the onboard IGRF is chosen for an epoch its table does not cover."""
+    if int(node_cfg.get("field_model", 0)) != 1:
+        return
+    day = onboard_igrf_epoch_day(epoch_utc)
+    if not 0 <= day <= ONBOARD_IGRF_DAY_MAX:
+        raise ValueError(f"{where}: field_model = 1 (onboard IGRF) needs [plant] epoch_utc from 2025-01-01 to "
+                         f"2034-12-31 (the flight table's range), got {epoch_utc}")
 
 # [model_error] keys: name -> (kind, default, doc). kind "vec3" = three numbers.
 MODEL_ERROR_SPECS: dict[str, tuple[str, Any, str]] = {
@@ -125,6 +157,9 @@ def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> di
         "ekf_mag_sigma_T": float(sigma), "mag_noise_T": float(sigma),
         "ekf_ctrl_duty": float(cfg.actuation_fraction),
         "mag_bias_x_T": me["mag_bias_T"][0], "mag_bias_y_T": me["mag_bias_T"][1], "mag_bias_z_T": me["mag_bias_T"][2],
+        # the date the node's clock gives it (used by the onboard IGRF only; clipped into the key's range,
+        # check_onboard_field refuses an IGRF node outside it)
+        "igrf_epoch_day": float(min(max(onboard_igrf_epoch_day(cfg.epoch_utc), 0), ONBOARD_IGRF_DAY_MAX)),
     }
     assert set(out) == set(MODEL_KEYS)
     return out
@@ -162,10 +197,12 @@ def environment_record(cfg: Any) -> dict[str, Any] | None:
 
 
 def model_error_record(cfg: Any, model_error: Mapping[str, Any] | None,
-                       truth_density_kg_m3: tuple[float, float] | None = None) -> dict[str, Any] | None:
+                       truth_density_kg_m3: tuple[float, float] | None = None,
+                       node_cfg: Mapping[str, float] | None = None) -> dict[str, Any] | None:
     """summary.json "model_error": for each belief the truth and the onboard value.
 
-    truth_density_kg_m3: (min, max) of the true density along the run, when known."""
+    truth_density_kg_m3: (min, max) of the true density along the run, when known; node_cfg: the
+    flight config of node 1 (its onboard field model), default the flight defaults."""
     if not _is_plant_config(cfg):
         return None
     from sim.plant import drag_area_extremes_m2, inertia_tensor  # noqa: PLC0415
@@ -189,7 +226,7 @@ def model_error_record(cfg: Any, model_error: Mapping[str, Any] | None,
                      "onboard": "paper (1)", "onboard_S0_dS_m2": [drag_onboard["S0_m2"], drag_onboard["dS_m2"]]},
         "density_kg_m3": {"truth": dens_truth, "onboard": ob["guid_rho_kg_m3"]},
         "field_model": {"truth": cfg.field_model + (f" degree {cfg.igrf_degree}" if cfg.field_model == "igrf" else ""),
-                        "onboard": ONBOARD_FIELD_MODEL},
+                        "onboard": onboard_field_description(node_cfg or {})},
         "mag_sigma_T": {"truth": cfg.mag_sigma_T, "onboard": ob["ekf_mag_sigma_T"]},
         "mag_bias_T": {"truth_fixed": list(cfg.mag_bias_T), "truth_random_sigma": cfg.mag_bias0_sigma_T,
                        "onboard_calibration": list(me["mag_bias_T"])},

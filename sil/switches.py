@@ -25,6 +25,8 @@ _GMST = 'plant.earth_rot_angle0_rad="gmst"'
 CASES: dict[str, tuple[str, tuple[str, ...], str]] = {
     "paper": (PAPER, (), "none (paper.toml: inclined dipole, rho 1e-11, axisymmetric drag, no J2)"),
     "igrf": (PAPER, ('plant.field_model="igrf"',), "IGRF-14 degree 13 truth field"),
+    "igrf-onboard": (PAPER, ('plant.field_model="igrf"', "fsw.field_model=1"),
+                     "IGRF-14 degree 13 truth field, onboard IGRF (field_model 1)"),
     "j2": (PAPER, ("plant.j2=true",), "J2 (J2-consistent launch)"),
     "msis120": (PAPER, ('plant.atmosphere="nrlmsis"', "plant.msis_f107_sfu=120.0", "plant.msis_f107a_sfu=120.0",
                         _GMST), "NRLMSIS 2.1, F10.7 = 120, Ap 15"),
@@ -43,7 +45,13 @@ CASES: dict[str, tuple[str, tuple[str, ...], str]] = {
     "combined": (PAPER, ('plant.field_model="igrf"', "plant.j2=true", 'plant.atmosphere="nrlmsis"',
                          "plant.msis_f107_sfu=120.0", "plant.msis_f107a_sfu=120.0", _GMST,
                          "plant.corotating_atmosphere=true"), "IGRF, J2, NRLMSIS (F10.7 120), co-rotating"),
-    "real": (REAL, (), "real.toml (24 h): all of the above with the facet box, CoM offset, dipole, magnetometer bias"),
+    "combined-onboard": (PAPER, ('plant.field_model="igrf"', "plant.j2=true", 'plant.atmosphere="nrlmsis"',
+                                 "plant.msis_f107_sfu=120.0", "plant.msis_f107a_sfu=120.0", _GMST,
+                                 "plant.corotating_atmosphere=true", "fsw.field_model=1"),
+                         "IGRF, J2, NRLMSIS (F10.7 120), co-rotating; onboard IGRF"),
+    "real": (REAL, (), "real.toml (24 h): all of the above with the facet box, CoM offset, dipole, magnetometer "
+                       "bias; onboard IGRF"),
+    "real-dipole": (REAL, ("fsw.field_model=0",), "real.toml (24 h) with the onboard inclined dipole"),
 }
 
 

@@ -99,9 +99,31 @@ def test_real_scenario_declares_the_real_environment() -> None:
     env = SC.environment_record(cfg)
     assert env is not None and env["aero_torque"] and "IGRF-14 degree 13" in env["field"]
     assert "NRLMSIS" in env["density"] and env["drag_model"].startswith("facet")
-    rec = SC.model_error_record(cfg, scn.model_error)
-    assert rec is not None and rec["field_model"]["truth"] == "igrf degree 13"
+    nodes = scn.node_configs(SC.onboard_config(cfg, scn.model_error))
+    assert all(n["field_model"] == 1.0 and n["igrf_epoch_day"] == 881.0 for n in nodes)   # 2027-06-01
+    rec = SC.model_error_record(cfg, scn.model_error, None, nodes[0])
+    assert rec is not None and rec["field_model"] == {"truth": "igrf degree 13", "onboard": "igrf degree 13"}
     assert any("residual dipole" in x for x in rec["not_modelled_on_board"])
+
+
+def test_onboard_field_model_is_a_flight_choice_dated_by_the_epoch(tmp_path) -> None:
+    """The node's IGRF date comes from the scenario epoch (the spacecraft model, not [fsw]); the model
+    itself is [fsw] field_model; an epoch outside the flight table is refused by name."""
+    assert SC.onboard_igrf_epoch_day("2025-01-01T00:00:00") == 0
+    assert SC.onboard_igrf_epoch_day("2025-01-01T23:59:59") == 0             # whole days, as the node's clock
+    assert SC.onboard_igrf_epoch_day("2026-01-01T00:00:00") == 365
+    assert SC.onboard_config(PlantConfig(epoch_utc="2034-12-31T00:00:00"))["igrf_epoch_day"] == 3651.0
+    assert SC.onboard_config(PlantConfig(epoch_utc="2020-03-01T00:00:00"))["igrf_epoch_day"] == 0.0   # clipped...
+    with pytest.raises(ValueError, match=r"field_model = 1 .*epoch_utc.*2020-03-01"):
+        SC.check_onboard_field({"field_model": 1.0}, "2020-03-01T00:00:00", "x.toml: [fsw]")   # ...and refused
+    SC.check_onboard_field({"field_model": 0.0}, "2020-03-01T00:00:00", "x.toml: [fsw]")       # the dipole: any date
+    assert SC.onboard_field_description({}) == "inclined_dipole"
+    assert SC.onboard_field_description({"field_model": 1.0, "igrf_degree": 8.0}) == "igrf degree 8"
+    p = tmp_path / "s.toml"
+    p.write_text('[run]\nname = "t"\nseed = 1\nduration_h = 0.1\ncontrol_period_s = 1.0\n'
+                 'attitude_source = "truth"\n[fsw]\nigrf_epoch_day = 3\n')
+    with pytest.raises(S.ScenarioError, match=r"\[fsw\] igrf_epoch_day: a spacecraft-model value"):
+        S.load(p)
 
 
 def test_bound_time_closed_form() -> None:
