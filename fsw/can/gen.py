@@ -23,6 +23,9 @@ from pathlib import Path
 import cantools
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "fsw"))
+from gen_sync import sync  # noqa: E402  (fsw/gen_sync.py: run as a script, not a package)
+
 DBC_PATH = ROOT / "fsw" / "can" / "magdrag.dbc"
 OUT_H = ROOT / "fsw" / "include" / "fsw_codec.h"
 OUT_C = ROOT / "fsw" / "src" / "fsw_codec.c"
@@ -806,17 +809,7 @@ def main(argv: list[str] | None = None) -> int:
     except DbcError as e:
         print(f"gen.py: {e}", file=sys.stderr)
         return 2
-    stale = [p for p, text in out.items() if not p.exists() or p.read_text() != text]
-    if a.check:
-        for p in stale:
-            print(f"gen.py: {p.relative_to(ROOT)} differs from what fsw/can/gen.py generates from "
-                  f"{DBC_PATH.relative_to(ROOT)}; run `make can-gen`", file=sys.stderr)
-        return 1 if stale else 0
-    for p in stale:
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(out[p])
-        print(f"gen.py: wrote {p.relative_to(ROOT)}")
-    return 0
+    return sync(out, ROOT, a.check, "fsw/can/gen.py", str(DBC_PATH.relative_to(ROOT)), "can-gen")
 
 
 if __name__ == "__main__":

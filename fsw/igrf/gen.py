@@ -29,6 +29,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "fsw"))
+from gen_sync import sync  # noqa: E402  (fsw/gen_sync.py: run as a script, not a package)
 OUT_H = ROOT / "fsw" / "include" / "fsw_igrf_table.h"
 OUT_C = ROOT / "fsw" / "src" / "fsw_igrf_table.c"
 OUT_VEC = ROOT / "tests" / "c" / "igrf_vectors.h"
@@ -264,24 +266,8 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--check", action="store_true", help="fail if a generated file is out of date")
     a = ap.parse_args(argv)
     out = outputs()
-
-    def stale(p: Path) -> bool:
-        if not p.exists():
-            return True
-        old = p.read_text()
-        return not vectors_match(old, out[p]) if p == OUT_VEC else old != out[p]
-
-    bad = [p for p in out if stale(p)]
-    if a.check:
-        for p in bad:
-            print(f"gen.py: {p.relative_to(ROOT)} differs from what fsw/igrf/gen.py generates from "
-                  f"{shc_path().name}; run `make igrf-gen`", file=sys.stderr)
-        return 1 if bad else 0
-    for p in bad:
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(out[p])
-        print(f"gen.py: wrote {p.relative_to(ROOT)}")
-    return 0
+    return sync(out, ROOT, a.check, "fsw/igrf/gen.py", shc_path().name, "igrf-gen",
+                lambda p, text: not vectors_match(p.read_text(), text) if p == OUT_VEC else p.read_text() != text)
 
 
 if __name__ == "__main__":

@@ -827,60 +827,29 @@ static void setup_cy_nothing_new(void)
 /* Attitude source EKF (config att_source = 1): the first cycle (the EKF seeds
  * on it), a steady cycle after CY_EKF_WARM tumbling cycles, and a NaN field. */
 #define CY_EKF_WARM 30u
-static fsw_cycle_state_t cy_ekf_warm_st;
-static bool cy_ekf_warm;
-static void setup_cy_ekf_first(void)
-{
-    cy_init((uint8_t)FSW_ATT_SOURCE_EKF);
-    canned_cycle_in(0u, &cy_in);
-    cy_in.att_new = false;
-}
-static void setup_cy_ekf(void)
+/* The EKF cycle with field model fm after CY_EKF_WARM tumbling cycles (the
+ * warm state kept per model, computed once), stepped on to cycle k_end and
+ * given that cycle's input. */
+static fsw_cycle_state_t cy_ekf_warm_st[2];
+static bool cy_ekf_warm[2];
+static void cy_ekf_to(fsw_field_model_t fm, uint32_t k_end)
 {
     uint32_t k;
-    if (!cy_ekf_warm) {
-        cy_init((uint8_t)FSW_ATT_SOURCE_EKF);
-        for (k = 0u; k < CY_EKF_WARM; ++k) {
-            canned_cycle_in(k, &cy_in);
-            cy_in.att_new = false;
-            (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
-        }
-        cy_ekf_warm_st = cy_st;
-        cy_ekf_warm = true;
-    }
-    cy_st = cy_ekf_warm_st;
-    canned_cycle_in(CY_EKF_WARM, &cy_in);
-    cy_in.att_new = false;
-}
-static void setup_cy_ekf_nan(void)
-{
-    setup_cy_ekf();
-    cy_in.mag_body_T.v[1] = (fsw_real_t)NAN;
-}
-/* The EKF with the onboard IGRF (field_model 1, degree 13, one synthesis per
- * 10 s): the same 30 warm cycles, then cycle 30, which starts the next
- * interpolation segment (the worst cycle: one synthesis), and cycle 31,
- * inside the segment (the other nine cycles of ten). */
-static fsw_cycle_state_t cy_igrf_warm_st;
-static bool cy_igrf_warm;
-static void cy_igrf_to(uint32_t k_end)
-{
-    uint32_t k;
-    if (!cy_igrf_warm) {
+    if (!cy_ekf_warm[fm]) {
         (void)fsw_cycle_config_default(&cy_cfg, 1u);
         (void)fsw_cycle_config_set(&cy_cfg, "att_source", (fsw_real_t)FSW_ATT_SOURCE_EKF);
         (void)fsw_cycle_config_set(&cy_cfg, "guid_dT_s", CY_DT_GUID_S);
-        (void)fsw_cycle_config_set(&cy_cfg, "field_model", (fsw_real_t)FSW_FIELD_MODEL_IGRF);
+        (void)fsw_cycle_config_set(&cy_cfg, "field_model", (fsw_real_t)fm);
         (void)fsw_cycle_init(&cy_st, &cy_cfg);
         for (k = 0u; k < CY_EKF_WARM; ++k) {
             canned_cycle_in(k, &cy_in);
             cy_in.att_new = false;
             (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
         }
-        cy_igrf_warm_st = cy_st;
-        cy_igrf_warm = true;
+        cy_ekf_warm_st[fm] = cy_st;
+        cy_ekf_warm[fm] = true;
     }
-    cy_st = cy_igrf_warm_st;
+    cy_st = cy_ekf_warm_st[fm];
     for (k = CY_EKF_WARM; k < k_end; ++k) {
         canned_cycle_in(k, &cy_in);
         cy_in.att_new = false;
@@ -889,8 +858,24 @@ static void cy_igrf_to(uint32_t k_end)
     canned_cycle_in(k_end, &cy_in);
     cy_in.att_new = false;
 }
-static void setup_cy_igrf_synth(void) { cy_igrf_to(CY_EKF_WARM); }
-static void setup_cy_igrf_interp(void) { cy_igrf_to(CY_EKF_WARM + 1u); }
+static void setup_cy_ekf_first(void)
+{
+    cy_init((uint8_t)FSW_ATT_SOURCE_EKF);
+    canned_cycle_in(0u, &cy_in);
+    cy_in.att_new = false;
+}
+static void setup_cy_ekf(void) { cy_ekf_to(FSW_FIELD_MODEL_DIPOLE, CY_EKF_WARM); }
+static void setup_cy_ekf_nan(void)
+{
+    setup_cy_ekf();
+    cy_in.mag_body_T.v[1] = (fsw_real_t)NAN;
+}
+/* The EKF with the onboard IGRF (field_model 1, degree 13, one synthesis per
+ * 10 s): cycle 30, which starts the next interpolation segment (the worst
+ * cycle: one synthesis), and cycle 31, inside the segment (the other nine
+ * cycles of ten). */
+static void setup_cy_igrf_synth(void) { cy_ekf_to(FSW_FIELD_MODEL_IGRF, CY_EKF_WARM); }
+static void setup_cy_igrf_interp(void) { cy_ekf_to(FSW_FIELD_MODEL_IGRF, CY_EKF_WARM + 1u); }
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
 {
