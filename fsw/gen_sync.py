@@ -6,9 +6,19 @@ regenerates it.
 """
 from __future__ import annotations
 
+import argparse
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+
+
+def check_mode(argv: Sequence[str] | None, doc: str | None) -> bool:
+    """The generators' command line: exactly one of --write or --check; True for --check."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--write", action="store_true", help="write the generated files")
+    g.add_argument("--check", action="store_true", help="fail if a generated file is out of date")
+    return bool(ap.parse_args(argv).check)
 
 
 def sync(out: Mapping[Path, str], root: Path, check: bool, generator: str, source: str, make_target: str,

@@ -14,7 +14,6 @@ signals up to 32 bits, unscaled unsigned counts up to 63 bits); anything else is
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from dataclasses import dataclass
@@ -24,7 +23,7 @@ import cantools
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "fsw"))
-from gen_sync import sync  # noqa: E402  (fsw/gen_sync.py: run as a script, not a package)
+from gen_sync import check_mode, sync  # noqa: E402  (fsw/gen_sync.py: run as a script, not a package)
 
 DBC_PATH = ROOT / "fsw" / "can" / "magdrag.dbc"
 OUT_H = ROOT / "fsw" / "include" / "fsw_codec.h"
@@ -799,17 +798,13 @@ def outputs() -> dict[Path, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    g = ap.add_mutually_exclusive_group(required=True)
-    g.add_argument("--write", action="store_true", help="write the generated files")
-    g.add_argument("--check", action="store_true", help="fail if a generated file is out of date")
-    a = ap.parse_args(argv)
+    check = check_mode(argv, __doc__)
     try:
         out = outputs()
     except DbcError as e:
         print(f"gen.py: {e}", file=sys.stderr)
         return 2
-    return sync(out, ROOT, a.check, "fsw/can/gen.py", str(DBC_PATH.relative_to(ROOT)), "can-gen")
+    return sync(out, ROOT, check, "fsw/can/gen.py", str(DBC_PATH.relative_to(ROOT)), "can-gen")
 
 
 if __name__ == "__main__":

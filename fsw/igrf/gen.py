@@ -18,7 +18,6 @@ numerically (1e-9 relative) and the two table files byte for byte.
 """
 from __future__ import annotations
 
-import argparse
 import datetime as dt
 import hashlib
 import math
@@ -30,7 +29,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "fsw"))
-from gen_sync import sync  # noqa: E402  (fsw/gen_sync.py: run as a script, not a package)
+from gen_sync import check_mode, sync  # noqa: E402  (fsw/gen_sync.py: run as a script, not a package)
 OUT_H = ROOT / "fsw" / "include" / "fsw_igrf_table.h"
 OUT_C = ROOT / "fsw" / "src" / "fsw_igrf_table.c"
 OUT_VEC = ROOT / "tests" / "c" / "igrf_vectors.h"
@@ -260,13 +259,9 @@ def outputs() -> dict[Path, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    g = ap.add_mutually_exclusive_group(required=True)
-    g.add_argument("--write", action="store_true", help="write the generated files")
-    g.add_argument("--check", action="store_true", help="fail if a generated file is out of date")
-    a = ap.parse_args(argv)
+    check = check_mode(argv, __doc__)
     out = outputs()
-    return sync(out, ROOT, a.check, "fsw/igrf/gen.py", shc_path().name, "igrf-gen",
+    return sync(out, ROOT, check, "fsw/igrf/gen.py", shc_path().name, "igrf-gen",
                 lambda p, text: not vectors_match(p.read_text(), text) if p == OUT_VEC else p.read_text() != text)
 
 
