@@ -3,7 +3,7 @@
  *
  * Input: a config prefix, then cycles.
  *   config: byte 0 bit 0 the EKF attitude source, bits 1..2 the period (10 ms,
- *     0.1 s, 1 s, 5 s); byte 1 a count (mod 4) of config keys to set, each a
+ *     0.1 s, 1 s, 5 s), bit 3 the onboard IGRF as the EKF's field; byte 1 a count (mod 4) of config keys to set, each a
  *     key index byte and a fuzzed value (set may refuse; init may refuse, and
  *     then every step must fall back to SAFE with zero dipole).
  *   cycle: a flags byte (mag, gnss, rel, att new; bit 4 plausible values),
@@ -84,6 +84,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     int init_ok;
     FUZZ_CHECK(fsw_cycle_config_default(&cfg, 1u) == FSW_OK);
     FUZZ_CHECK(fsw_cycle_config_set(&cfg, "att_source", (b0 & 1u) ? FSW_C(1.0) : FSW_C(0.0)) == FSW_OK);
+    FUZZ_CHECK(fsw_cycle_config_set(&cfg, "field_model", (b0 & 8u) ? FSW_C(1.0) : FSW_C(0.0)) == FSW_OK);
     FUZZ_CHECK(fsw_cycle_config_set(&cfg, "dt_s", (fsw_real_t)period_ms / FSW_C(1000.0)) == FSW_OK);
     for (i = 0u; i < n_set; ++i) {
         uint32_t nk = 0u;
