@@ -123,10 +123,12 @@ static fsw_status_t field_at_angle(const fsw_field_config_t *cfg, const fsw_vec3
     return FSW_OK;
 }
 
-fsw_status_t fsw_field_eci_at(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_time_ms_t t_ms,
-                              fsw_vec3_t *b_eci_T)
+/* The checks both ECI entry points share: pointers, config, a finite
+ * position (time_ok: the caller's own time check). *b_eci_T is zero unless
+ * FSW_ERR_NULL. */
+static fsw_status_t eci_checks(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, bool time_ok,
+                               fsw_vec3_t *b_eci_T)
 {
-    fsw_status_t st;
     if (cfg == 0 || r_eci_m == 0 || b_eci_T == 0) {
         return FSW_ERR_NULL;
     }
@@ -134,35 +136,39 @@ fsw_status_t fsw_field_eci_at(const fsw_field_config_t *cfg, const fsw_vec3_t *r
     if (fsw_field_config_check(cfg) != FSW_OK) {
         return FSW_ERR_CONFIG;
     }
-    if (!fsw_vec3_isfinite(r_eci_m)) {
-        return FSW_ERR_INPUT;
-    }
-    st = field_at_angle(cfg, r_eci_m, fsw_field_earth_angle(cfg, t_ms), b_eci_T);
+    return (fsw_vec3_isfinite(r_eci_m) && time_ok) ? FSW_OK : FSW_ERR_INPUT;
+}
+
+/* field_at_angle with the zero field on failure. */
+static fsw_status_t field_at_angle_or_zero(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m,
+                                           fsw_real_t theta, fsw_vec3_t *b_eci_T)
+{
+    const fsw_status_t st = field_at_angle(cfg, r_eci_m, theta, b_eci_T);
     if (st != FSW_OK) {
         *b_eci_T = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
     }
     return st;
 }
 
+fsw_status_t fsw_field_eci_at(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_time_ms_t t_ms,
+                              fsw_vec3_t *b_eci_T)
+{
+    const fsw_status_t st = eci_checks(cfg, r_eci_m, true, b_eci_T);
+    if (st != FSW_OK) {
+        return st;
+    }
+    return field_at_angle_or_zero(cfg, r_eci_m, fsw_field_earth_angle(cfg, t_ms), b_eci_T);
+}
+
 fsw_status_t fsw_field_eci(const fsw_field_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_real_t t_s,
                            fsw_vec3_t *b_eci_T)
 {
-    fsw_status_t st;
-    if (cfg == 0 || r_eci_m == 0 || b_eci_T == 0) {
-        return FSW_ERR_NULL;
-    }
-    *b_eci_T = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
-    if (fsw_field_config_check(cfg) != FSW_OK) {
-        return FSW_ERR_CONFIG;
-    }
-    if (!fsw_vec3_isfinite(r_eci_m) || !(fsw_fabs(t_s) <= FIELD_T_MAX_S)) {
-        return FSW_ERR_INPUT;
-    }
-    st = field_at_angle(cfg, r_eci_m, reduce_angle(cfg->earth_rot_angle0_rad + EARTH_RATE_RAD_S * t_s), b_eci_T);
+    const fsw_status_t st = eci_checks(cfg, r_eci_m, fsw_fabs(t_s) <= FIELD_T_MAX_S, b_eci_T);
     if (st != FSW_OK) {
-        *b_eci_T = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+        return st;
     }
-    return st;
+    return field_at_angle_or_zero(cfg, r_eci_m, reduce_angle(cfg->earth_rot_angle0_rad + EARTH_RATE_RAD_S * t_s),
+                                  b_eci_T);
 }
 
 fsw_status_t fsw_field_orb(const fsw_field_config_t *cfg, const fsw_orbit_frame_t *orbit, fsw_time_ms_t t_ms,
