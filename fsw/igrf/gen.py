@@ -38,7 +38,18 @@ DEGREE = 13
 EPOCH0 = dt.datetime(2025, 1, 1)
 EPOCH1 = dt.datetime(2030, 1, 1)
 R_REF_KM = 6371.2          # IGRF reference radius (ppigrf's RE)
-EARTH_RATE_RAD_S = 7.2921150e-5   # FSW_FIELD_EARTH_RATE_RAD_S_VALUE
+
+
+def _header_constant(header: str, name: str) -> float:
+    """A numeric #define of the flight headers: the constant has one home, the C header."""
+    text = (ROOT / "fsw" / "include" / header).read_text(encoding="ascii")
+    m = re.search(rf"^#define\s+{name}\s+([-+0-9.eE]+)\s*$", text, re.M)
+    if m is None:
+        raise SystemExit(f"gen.py: {name} not found in fsw/include/{header}")
+    return float(m.group(1))
+
+
+EARTH_RATE_RAD_S = _header_constant("fsw_field.h", "FSW_FIELD_EARTH_RATE_RAD_S_VALUE")
 DAY_MS = 86_400_000
 N_VECTORS = 48
 VEC_SEED = 20250101
