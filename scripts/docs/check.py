@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """Checks the docs' claims that a program can print against what the programs print.
 
-    python scripts/docs/check.py --cycle-defaults build/host/tests/test_cycle
+    python scripts/docs/check.py --cycle-defaults build/host/tests/test_cycle \
+                                 --cycle-double build/host-double/tests/test_cycle
 
 - docs/fsw-cycle.md "Configuration keys and defaults": the keys of the table are exactly the keys the
   flight library prints (FSW_CYCLE_PRINT_DEFAULTS=1 test_cycle: `key = value` lines), and every default
   written as a number equals the printed default to the 4 significant digits the table uses;
+- the struct sizes in docs/fsw-cycle.md and docs/fsw-ekf.md against the `# sizeof ...` line the float
+  and double test_cycle print;
 - every "`tests/c/test_X.c`, N tests" (or "test_X.c (N tests)") in docs/*.md: N is the number of
   cmocka_unit_test entries of that file.
 
@@ -35,9 +38,39 @@ def _rel(p: Path) -> Path:
         return p
 
 
-def printed_defaults(test_cycle: Path) -> dict[str, float]:
+def _printed(test_cycle: Path) -> str:
     env = dict(os.environ, FSW_CYCLE_PRINT_DEFAULTS="1", CMOCKA_MESSAGE_OUTPUT="stdout")
-    out = subprocess.run([str(test_cycle)], env=env, capture_output=True, text=True, check=False).stdout
+    return subprocess.run([str(test_cycle)], env=env, capture_output=True, text=True, check=False).stdout
+
+
+def printed_sizes(test_cycle: Path) -> dict[str, int]:
+    """{"config": ..., "state": ..., "ekf": ...} bytes from the `# sizeof` line."""
+    m = re.search(r"# sizeof fsw_cycle_config_t = (\d+), fsw_cycle_state_t = (\d+), fsw_ekf_state_t = (\d+)",
+                  _printed(test_cycle))
+    if m is None:
+        raise SystemExit(f"docs check: {test_cycle} printed no `# sizeof` line")
+    return {"config": int(m.group(1)), "state": int(m.group(2)), "ekf": int(m.group(3))}
+
+
+def check_sizes(f: dict[str, int], d: dict[str, int]) -> list[str]:
+    problems = []
+    text = CYCLE_DOC.read_text(encoding="utf-8")
+    want = (f"config {f['config']} bytes, state {f['state']} bytes (float); {d['config']} / {d['state']} (double)")
+    m = re.search(r"config \d+ bytes, state \d+ bytes \(float\); \d+ / \d+ \(double\)", text)
+    if m is None or m.group(0) != want:
+        problems.append(f"docs/fsw-cycle.md: sizes should read '{want}'"
+                        + ("" if m is None else f", it says '{m.group(0)}'"))
+    ekf_doc = DOCS / "fsw-ekf.md"
+    want = f"struct is {f['ekf']} bytes in float ({d['ekf']} in double)"
+    m = re.search(r"struct is \d+ bytes in float \(\d+ in double\)", ekf_doc.read_text(encoding="utf-8"))
+    if m is None or m.group(0) != want:
+        problems.append(f"docs/fsw-ekf.md: the state size should read '{want}'"
+                        + ("" if m is None else f", it says '{m.group(0)}'"))
+    return problems
+
+
+def printed_defaults(test_cycle: Path) -> dict[str, float]:
+    out = _printed(test_cycle)
     vals = {}
     for line in out.splitlines():
         m = re.fullmatch(r"([A-Za-z][A-Za-z0-9_]*) = (\S+)", line.strip())
@@ -112,13 +145,15 @@ def check_test_counts() -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cycle-defaults", type=Path, required=True, help="the host test_cycle program")
+    ap.add_argument("--cycle-defaults", type=Path, required=True, help="the host test_cycle program (float)")
+    ap.add_argument("--cycle-double", type=Path, required=True, help="the host-double test_cycle program")
     a = ap.parse_args(argv)
-    problems = check_key_table(printed_defaults(a.cycle_defaults)) + check_test_counts()
+    problems = (check_key_table(printed_defaults(a.cycle_defaults)) + check_test_counts()
+                + check_sizes(printed_sizes(a.cycle_defaults), printed_sizes(a.cycle_double)))
     for p in problems:
         print(f"docs check: {p}", file=sys.stderr)
     if not problems:
-        print("docs check: the config key table and the test counts match the programs")
+        print("docs check: the config key table, the struct sizes and the test counts match the programs")
     return 1 if problems else 0
 
 

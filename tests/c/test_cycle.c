@@ -116,7 +116,11 @@ static void test_config_keys(void **st)
     }
     assert_null(fsw_cycle_config_key(n));
     if (getenv("FSW_CYCLE_PRINT_DEFAULTS") != NULL) {
-        /* the defaults table of docs/fsw-cycle.md, as a --config file */
+        /* the defaults table of docs/fsw-cycle.md, as a --config file; the
+         * struct sizes of its text as comment lines (scripts/docs/check.py) */
+        print_message("# sizeof fsw_cycle_config_t = %u, fsw_cycle_state_t = %u, fsw_ekf_state_t = %u (%s)\n",
+                      (unsigned)sizeof(fsw_cycle_config_t), (unsigned)sizeof(fsw_cycle_state_t),
+                      (unsigned)sizeof(fsw_ekf_state_t), FSW_TEST_VARIANT);
         for (i = 0; i < n; ++i) {
             (void)fsw_cycle_config_get(&cfg, fsw_cycle_config_key(i), &v);
             print_message("%s = %.9g\n", fsw_cycle_config_key(i), (double)v);

@@ -62,3 +62,10 @@ def test_a_wrong_test_count_is_named(tmp_path, monkeypatch) -> None:
                                        ("`p`, `q`", ["p", "q"])])
 def test_key_cells_expand(cell: str, keys: list[str]) -> None:
     assert check._expand(cell) == keys
+
+
+def test_wrong_struct_sizes_are_named() -> None:
+    problems = check.check_sizes({"config": 1, "state": 9999, "ekf": 2}, {"config": 3, "state": 4, "ekf": 5})
+    assert len(problems) == 2
+    assert "fsw-cycle.md" in problems[0] and "state 9999 bytes" in problems[0]
+    assert "fsw-ekf.md" in problems[1] and "struct is 2 bytes in float (5 in double)" in problems[1]
