@@ -78,7 +78,7 @@ static void test_defaults_init(void **st)
 
 static void test_config_keys(void **st)
 {
-    /* the keys interfaces.md promises */
+    /* keys the SIL and the docs rely on by name */
     static const char *const required[] = {
         "node_id", "dt_s", "att_source", "m_max_Am2", "bdot_gain", "pd_k_w", "pd_k_a", "guid_dT_s",
         "guid_rho_kg_m3", "guid_Ca", "guid_dS_m2", "guid_mass_kg", "guid_alloc", "earth_rot_angle0_rad",
