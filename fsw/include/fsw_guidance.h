@@ -31,8 +31,7 @@
 
 #include "fsw_types.h"
 #include "fsw_time.h"
-
-#define FSW_MU_EARTH_M3_S2 FSW_C(3.986004418e14)
+#include "fsw_constants.h"
 
 typedef enum {
     FSW_GUID_ALLOC_MAX_DRAG = 0,

@@ -8,9 +8,7 @@
 #define FSW_ORBIT_H
 
 #include "fsw_types.h"
-
-/* Earth's gravitational parameter [m^3/s^2] (same value as the simulator). */
-#define FSW_MU_EARTH_M3_S2 FSW_C(3.986004418e14)
+#include "fsw_constants.h"
 
 /* Plausibility limits for a GNSS state. Outside them the fix is rejected:
  * below 6000 km is inside the Earth, above 1e8 m is no longer a LEO mission;

@@ -1,0 +1,16 @@
+/* Physical constants of the flight library: each defined once, here or in
+ * the header of the one module that owns it (the Earth rotation rate in
+ * fsw_field.h, the IGRF reference radius in the generated fsw_igrf_table.h).
+ * The simulator's values (sim/constants.py) are held equal to these by
+ * tests/py/test_sim_constants.py. *_VALUE: the plain number, for tools
+ * that read this header. */
+#ifndef FSW_CONSTANTS_H
+#define FSW_CONSTANTS_H
+
+#include "fsw_types.h"
+
+/* Earth's gravitational parameter [m^3/s^2] (EGM96 / WGS-84). */
+#define FSW_MU_EARTH_M3_S2_VALUE 3.986004418e14
+#define FSW_MU_EARTH_M3_S2 FSW_C(3.986004418e14)
+
+#endif /* FSW_CONSTANTS_H */
