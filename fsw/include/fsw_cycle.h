@@ -11,13 +11,15 @@
 
 #include "fsw_types.h"
 #include "fsw_time.h"
-
-typedef enum {
-    FSW_MODE_SAFE = 0,        /* zero dipole: input fault with no usable fallback */
-    FSW_MODE_DETUMBLE = 1,    /* B-dot */
-    FSW_MODE_ACQUIRE = 2,     /* PD to the acquisition attitude */
-    FSW_MODE_FORMATION = 3    /* PD to the guidance target attitude */
-} fsw_mode_t;
+#include "fsw_magfilter.h"
+#include "fsw_bdot.h"
+#include "fsw_pd.h"
+#include "fsw_guidance.h"
+#include "fsw_modes.h"
+#include "fsw_orbit.h"
+#include "fsw_field.h"
+#include "fsw_igrf.h"
+#include "fsw_ekf.h"
 
 typedef enum {
     FSW_ATT_SOURCE_TRUTH = 0, /* attitude + rate frames (as from a star tracker) */
@@ -54,19 +56,7 @@ typedef struct {
     fsw_real_t ekf_sigma_att_rad; /* 1-sigma attitude uncertainty (max axis); 0 when not used */
 } fsw_cycle_out_t;
 
-/* ---- configuration and state (fsw-core) ---------------------------------
- * Included after the enums and in/out structs above: the module headers do
- * not include this one, so there is no include cycle. */
-#include "fsw_magfilter.h"
-#include "fsw_bdot.h"
-#include "fsw_pd.h"
-#include "fsw_guidance.h"
-#include "fsw_modes.h"
-#include "fsw_orbit.h"
-#include "fsw_field.h"
-#include "fsw_igrf.h"
-#include "fsw_ekf.h"
-
+/* ---- configuration and state ------------------------------------------ */
 typedef enum {
     FSW_FIELD_MODEL_DIPOLE = 0,   /* fsw_field.h: IGRF-14 2025 degree 1 */
     FSW_FIELD_MODEL_IGRF = 1      /* fsw_igrf.h: IGRF-14 to a configured degree, with secular variation */

@@ -1,5 +1,5 @@
 /* Mode manager: DETUMBLE -> ACQUIRE -> FORMATION, with hysteresis, dwell
- * times and safe fallbacks (fsw_mode_t in fsw_cycle.h).
+ * times and safe fallbacks.
  *
  * Two layers:
  *  - the nominal mode, which only advances on sustained good conditions:
@@ -22,8 +22,14 @@
 
 #include "fsw_types.h"
 #include "fsw_time.h"
-/* Modes are the fsw_mode_t values of fsw_cycle.h, carried as uint8_t here so
- * that fsw_cycle.h can include this header for the config struct. */
+
+/* The modes; carried as uint8_t in the state and in the cycle's output. */
+typedef enum {
+    FSW_MODE_SAFE = 0,        /* zero dipole: input fault with no usable fallback */
+    FSW_MODE_DETUMBLE = 1,    /* B-dot */
+    FSW_MODE_ACQUIRE = 2,     /* PD to the acquisition attitude */
+    FSW_MODE_FORMATION = 3    /* PD to the guidance target attitude */
+} fsw_mode_t;
 
 typedef struct {
     fsw_real_t rate_acq_enter_rad_s;      /* 0.5 deg/s */

@@ -1,6 +1,5 @@
 /* Mode manager (fsw_modes.h). */
 #include "fsw_modes.h"
-#include "fsw_cycle.h"
 #include "fsw_libm.h"
 
 #define MODES_MAGIC 0x4d4f4445u /* "MODE" */

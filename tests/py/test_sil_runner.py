@@ -247,7 +247,7 @@ def test_cli_usage_errors(tmp_path, capsys):
 def test_flight_enum_values_match_headers():
     import re
     root = Path(__file__).resolve().parents[2]
-    cyc = (root / "fsw/include/fsw_cycle.h").read_text()
+    cyc = (root / "fsw/include/fsw_modes.h").read_text()
     assert int(re.search(r"FSW_MODE_DETUMBLE\s*=\s*(\d+)", cyc).group(1)) == runner.FSW_MODE_DETUMBLE
     assert int(re.search(r"FSW_MODE_FORMATION\s*=\s*(\d+)", cyc).group(1)) == runner.FSW_MODE_FORMATION
     ekf = root / "fsw/include/fsw_ekf.h"
