@@ -763,6 +763,64 @@ static void clamp_to_hardware(fsw_vec3_t *m_Am2, uint32_t *faults)
     }
 }
 
+/* The controller of the effective mode: B-dot in DETUMBLE, the PD law in
+ * ACQUIRE and FORMATION, zero in SAFE. Its faults are ORed into *faults. */
+static fsw_vec3_t step_control(fsw_cycle_state_t *s, uint8_t mode, bool b_valid, bool dbdt_valid, bool att_valid,
+                               const fsw_vec3_t *rate_ref, const fsw_quat_t *q_target, fsw_real_t omega0_rad_s,
+                               uint32_t *faults)
+{
+    if (mode == (uint8_t)FSW_MODE_DETUMBLE) {
+        fsw_bdot_in_t bi;
+        fsw_bdot_out_t bo;
+        bi.dbdt_T_s = s->mag_last.dbdt_T_s;
+        bi.dbdt_valid = dbdt_valid;
+        bi.b_T = s->mag_last.b_filt_T;
+        bi.spin_ref_rad_s = *rate_ref;
+        (void)fsw_bdot_step(&s->bdot, &bi, &bo);
+        *faults |= bo.faults;
+        return bo.dipole_Am2;
+    }
+    if (mode == (uint8_t)FSW_MODE_ACQUIRE || mode == (uint8_t)FSW_MODE_FORMATION) {
+        fsw_pd_in_t pdi;
+        fsw_pd_out_t po;
+        pdi.b_body_T = s->mag_last.b_filt_T;
+        pdi.b_valid = b_valid;
+        pdi.q_body_orb = s->q_body_orb;
+        pdi.rate_body_orb_rad_s = s->rate_body_orb_rad_s;
+        pdi.att_valid = att_valid;
+        pdi.q_target_orb = *q_target;
+        pdi.omega0_rad_s = omega0_rad_s;
+        (void)fsw_pd_step(&s->pd, &pdi, &po);
+        *faults |= po.faults;
+        return po.dipole_Am2;
+    }
+    return zero3();
+}
+
+/* Everything of *out but the dipole: mode, faults, attitudes, guidance and
+ * EKF telemetry, each finite. */
+static void fill_telemetry(const fsw_cycle_state_t *s, uint8_t mode, uint32_t faults, const fsw_quat_t *q_target,
+                           fsw_real_t alpha_t, const fsw_guid_out_t *go, fsw_cycle_out_t *out)
+{
+    fsw_real_t a;
+    out->mode = mode;
+    out->faults = faults;
+    out->q_target_orb = *q_target;
+    out->q_est_orb = s->q_body_orb;
+    out->rate_est_rad_s = s->rate_body_orb_rad_s;
+    out->alpha_req_rad = finite_or(alpha_t, FSW_C(0.5) * FSW_PI);
+    out->alpha_est_rad = fsw_guid_alpha_of_attitude(&s->q_body_orb, &a) ? a : FSW_C(0.0);
+    out->c1_m = finite_or(go->c1_m, FSW_C(0.0));
+    out->u_req_m_s2 = finite_or(go->u_req_m_s2, FSW_C(0.0));
+    if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
+        out->ekf_status = s->ekf_out.status;
+        out->ekf_sigma_att_rad = finite_or(s->ekf_out.sigma_att_max_rad, FSW_C(0.0));
+    } else {
+        out->ekf_status = 0u;
+        out->ekf_sigma_att_rad = FSW_C(0.0);
+    }
+}
+
 fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_cycle_out_t *out)
 {
     uint32_t faults = 0u;
@@ -835,31 +893,8 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
         q_target = cycle_target(s, alpha_t);
     }
 
-    out->dipole_Am2 = zero3();
-    if (mo.mode == (uint8_t)FSW_MODE_DETUMBLE) {
-        fsw_bdot_in_t bi;
-        fsw_bdot_out_t bo;
-        bi.dbdt_T_s = s->mag_last.dbdt_T_s;
-        bi.dbdt_valid = dbdt_valid;
-        bi.b_T = s->mag_last.b_filt_T;
-        bi.spin_ref_rad_s = rate_ref;
-        (void)fsw_bdot_step(&s->bdot, &bi, &bo);
-        out->dipole_Am2 = bo.dipole_Am2;
-        faults |= bo.faults;
-    } else if (mo.mode == (uint8_t)FSW_MODE_ACQUIRE || mo.mode == (uint8_t)FSW_MODE_FORMATION) {
-        fsw_pd_in_t pdi;
-        fsw_pd_out_t po;
-        pdi.b_body_T = s->mag_last.b_filt_T;
-        pdi.b_valid = b_valid;
-        pdi.q_body_orb = s->q_body_orb;
-        pdi.rate_body_orb_rad_s = s->rate_body_orb_rad_s;
-        pdi.att_valid = att_valid;
-        pdi.q_target_orb = q_target;
-        pdi.omega0_rad_s = go.omega_rad_s;
-        (void)fsw_pd_step(&s->pd, &pdi, &po);
-        out->dipole_Am2 = po.dipole_Am2;
-        faults |= po.faults;
-    }
+    out->dipole_Am2 = step_control(s, mo.mode, b_valid, dbdt_valid, att_valid, &rate_ref, &q_target,
+                                   go.omega_rad_s, &faults);
     faults |= go.faults;
 
     /* Last line of defence: nothing non-finite or beyond the torquers leaves. */
@@ -874,24 +909,6 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
                               fsw_time_span_s(s->period_ms), &faults);
     }
 
-    out->mode = mo.mode;
-    out->faults = faults;
-    out->q_target_orb = q_target;
-    out->q_est_orb = s->q_body_orb;
-    out->rate_est_rad_s = s->rate_body_orb_rad_s;
-    out->alpha_req_rad = finite_or(alpha_t, FSW_C(0.5) * FSW_PI);
-    {
-        fsw_real_t a;
-        out->alpha_est_rad = fsw_guid_alpha_of_attitude(&s->q_body_orb, &a) ? a : FSW_C(0.0);
-    }
-    out->c1_m = finite_or(go.c1_m, FSW_C(0.0));
-    out->u_req_m_s2 = finite_or(go.u_req_m_s2, FSW_C(0.0));
-    if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
-        out->ekf_status = s->ekf_out.status;
-        out->ekf_sigma_att_rad = finite_or(s->ekf_out.sigma_att_max_rad, FSW_C(0.0));
-    } else {
-        out->ekf_status = 0u;
-        out->ekf_sigma_att_rad = FSW_C(0.0);
-    }
+    fill_telemetry(s, mo.mode, faults, &q_target, alpha_t, &go, out);
     return FSW_OK;
 }
