@@ -5,8 +5,9 @@
  * body rate (body axes, rad/s), b = magnetometer bias (T), tau = slowly varying
  * disturbance torque (body axes, N m: aerodynamic / solar pressure / residual
  * dipole, the paper's "constant 1e-7 .. 5e-7 N m" cases).
- * Error state (12): dtheta (3, body axes, q_true = dq(dtheta) (x) q, so
- * A_true = (I - [dtheta x]) A), d omega (3), d b (3), d tau (3).
+ * Error state (15): dtheta (3, body axes, q_true = dq(dtheta) (x) q, so
+ * A_true = (I - [dtheta x]) A), d omega (3), d b (3), d p (3), d p2 (3): two
+ * disturbance states, each a structure of the body torque (fsw_ekf_dist_t).
  * Dynamics: Euler (7) with gravity gradient (13), the known control torque
  * m x B (duty-cycled) and tau; kinematics (10) with Omega = omega - A (0, w0, 0) (6).
  * Measurement (15): b_meas = A(q) b_orb_model + b + noise.
@@ -20,8 +21,8 @@
 #include "fsw_types.h"
 #include "fsw_orbit.h"
 
-#define FSW_EKF_N 12
-enum { FSW_EKF_IX_ATT = 0, FSW_EKF_IX_RATE = 3, FSW_EKF_IX_BIAS = 6, FSW_EKF_IX_TORQUE = 9 };
+#define FSW_EKF_N 15
+enum { FSW_EKF_IX_ATT = 0, FSW_EKF_IX_RATE = 3, FSW_EKF_IX_BIAS = 6, FSW_EKF_IX_TORQUE = 9, FSW_EKF_IX_DIST2 = 12 };
 
 /* Telemetry status (fsw_cycle_out_t.ekf_status carries this value). */
 typedef enum {
@@ -31,6 +32,18 @@ typedef enum {
     FSW_EKF_CONVERGED = 3,    /* attitude sigma below threshold and innovations consistent */
     FSW_EKF_DIVERGED = 4      /* reset this cycle (FSW_FAULT_EKF_DIVERGED); re-initialises on the next fix */
 } fsw_ekf_status_t;
+
+/* What the 3-vector disturbance state p means (docs/fsw-ekf.md, "Disturbance models"). Each is a
+ * structure of the torque the body feels, so that a torque turning in body axes with the field or
+ * with the roll is one constant to estimate instead of a signal to track. */
+typedef enum {
+    FSW_EKF_DIST_CONST = 0,  /* tau = p (N m): constant in body axes */
+    FSW_EKF_DIST_DIPOLE = 1, /* tau = p x B_body (p: residual dipole, A m^2), B as for the control torque */
+    FSW_EKF_DIST_AERO = 2,   /* tau = x_flow x p (p = F_drag r_cp, N m; x_flow = A e1, the orbital
+                                along-track axis in body axes: the air comes from there) */
+    FSW_EKF_DIST_NONE = 3    /* no disturbance (second slot only): the state stays 0 */
+} fsw_ekf_dist_t;
+#define FSW_EKF_DIST_COUNT 4
 
 typedef struct {
     /* Plant model */
@@ -44,14 +57,19 @@ typedef struct {
     fsw_real_t q_att_rad2_s;        /* attitude random walk (integration / kinematic model error) */
     fsw_real_t q_torque_Nm2_s;      /* white disturbance torque -> rate random walk */
     fsw_real_t q_bias_T2_s;         /* magnetometer bias random walk (15) */
-    fsw_real_t q_tau_Nm2_s;         /* random walk of the disturbance-torque state */
+    fsw_real_t q_tau_Nm2_s;         /* random walk of the disturbance state (N^2 m^2/s, or A^2 m^4/s for
+                                       FSW_EKF_DIST_DIPOLE) */
     /* Initialisation */
     uint8_t n_hyp;                  /* hypotheses for the rotation about the first measured field, 1..8 */
     fsw_real_t sigma0_att_perp_rad; /* initial 1 sigma across the measured field direction */
     fsw_real_t sigma0_att_about_rad;/* initial 1 sigma about it (~ hypothesis spacing / 2) */
     fsw_real_t sigma0_rate_rad_s;
     fsw_real_t sigma0_bias_T;
-    fsw_real_t sigma0_tau_Nm;
+    fsw_real_t sigma0_tau_Nm;       /* initial 1 sigma of the disturbance state (N m, or A m^2) */
+    uint8_t dist_model;             /* fsw_ekf_dist_t (not NONE): what the disturbance state is */
+    uint8_t dist2_model;            /* fsw_ekf_dist_t: the second disturbance state, NONE by default */
+    fsw_real_t sigma0_dist2;        /* its initial 1 sigma (N m, or A m^2 for the dipole model) */
+    fsw_real_t q_dist2;             /* its random walk (N^2 m^2/s, or A^2 m^4/s) */
     /* Gating and health */
     fsw_real_t gate_nis;            /* chi-square(3) gate on the NIS */
     fsw_real_t nis_window;          /* updates in the NIS moving average (time constant) */
@@ -82,7 +100,8 @@ typedef struct {
     /* Bias and torque are kept in uT and uN m, and P in those units, so that
      * every covariance entry stays within a few decades of 1 in float. */
     fsw_vec3_t bias_uT;
-    fsw_vec3_t tau_uNm;
+    fsw_vec3_t tau_uNm;             /* disturbance state p, in uN m (or mA m^2 for FSW_EKF_DIST_DIPOLE) */
+    fsw_vec3_t dist2;               /* second disturbance state, same units by its model */
     fsw_real_t P[FSW_EKF_N][FSW_EKF_N];
     /* Inputs carried from update to predict */
     fsw_vec3_t b_ctrl_orb_uT;       /* field for m x B, orbital axes (rotated to body during predict) */
@@ -115,7 +134,8 @@ typedef struct {
     fsw_vec3_t rate_body_orb_rad_s; /* Omega = omega - A (0, w0, 0), body axes */
     fsw_vec3_t omega_rad_s;         /* absolute body rate */
     fsw_vec3_t bias_T;
-    fsw_vec3_t tau_Nm;
+    fsw_vec3_t tau_Nm;              /* the disturbance state p in SI (N m, or A m^2 for the dipole model) */
+    fsw_vec3_t dist2;               /* the second one, in SI */
     fsw_vec3_t sigma_att_rad;       /* per-axis 1 sigma of dtheta (body axes) */
     fsw_vec3_t sigma_rate_rad_s;
     fsw_real_t sigma_att_max_rad;   /* sqrt of the largest eigenvalue of P_att: telemetry ekf_sigma_att_rad */

@@ -11,10 +11,15 @@
 #define IW FSW_EKF_IX_RATE
 #define IB FSW_EKF_IX_BIAS
 #define IT FSW_EKF_IX_TORQUE
+#define IX2 FSW_EKF_IX_DIST2
 
 /* Internal units of the bias (uT) and disturbance torque (uN m) states. */
 #define UT_PER_T FSW_C(1e6)
 #define T_PER_UT FSW_C(1e-6)
+/* The dipole model's state is kept in mA m^2: with B in uT, p x B is then in nN m
+ * (1e-3 uN m), and a typical 1e-3..1e-2 A m^2 residual is 1..10 in the state. */
+#define MAM2_PER_AM2 FSW_C(1e3)
+#define UNM_PER_MAM2_UT FSW_C(1e-3)
 
 /* Covariance diagonal floors: below these the filter would trust itself more
  * than float arithmetic can represent a correction (1e-5 rad, 1e-7 rad/s,
@@ -58,6 +63,10 @@ fsw_status_t fsw_ekf_config_default(fsw_ekf_config_t *c)
     c->sigma0_rate_rad_s = FSW_C(0.02);
     c->sigma0_bias_T = FSW_C(1e-6);
     c->sigma0_tau_Nm = FSW_C(5e-7);
+    c->dist_model = (uint8_t)FSW_EKF_DIST_CONST;
+    c->dist2_model = (uint8_t)FSW_EKF_DIST_NONE;
+    c->sigma0_dist2 = FSW_C(5e-7);
+    c->q_dist2 = FSW_C(0.0);
     c->gate_nis = FSW_C(16.27);
     c->nis_window = FSW_C(50.0);
     c->trial_updates = 600;
@@ -107,7 +116,12 @@ fsw_status_t fsw_ekf_config_check(const fsw_ekf_config_t *c)
     ok = ok && in_range(c->sigma0_att_about_rad, FSW_C(1e-4), FSW_C(2.0));
     ok = ok && in_range(c->sigma0_rate_rad_s, FSW_C(1e-6), FSW_C(0.5));
     ok = ok && in_range(c->sigma0_bias_T, FSW_C(1e-9), FSW_C(1e-4));
-    ok = ok && in_range(c->sigma0_tau_Nm, FSW_C(1e-11), FSW_C(1e-4));
+    ok = ok && ((c->dist_model == (uint8_t)FSW_EKF_DIST_DIPOLE) ? in_range(c->sigma0_tau_Nm, FSW_C(1e-8), FSW_C(1.0))
+                                                               : in_range(c->sigma0_tau_Nm, FSW_C(1e-11), FSW_C(1e-4)));
+    ok = ok && c->dist_model < (uint8_t)FSW_EKF_DIST_NONE && c->dist2_model < (uint8_t)FSW_EKF_DIST_COUNT;
+    ok = ok && ((c->dist2_model == (uint8_t)FSW_EKF_DIST_DIPOLE) ? in_range(c->sigma0_dist2, FSW_C(1e-8), FSW_C(1.0))
+                                                                : in_range(c->sigma0_dist2, FSW_C(1e-11), FSW_C(1e-4)));
+    ok = ok && in_range(c->q_dist2, FSW_C(0.0), FSW_C(1e-10));
     ok = ok && in_range(c->gate_nis, FSW_C(3.0), FSW_C(1e4));
     ok = ok && in_range(c->nis_window, FSW_C(1.0), FSW_C(1e4));
     ok = ok && c->trial_updates >= 1;
@@ -178,6 +192,30 @@ static fsw_real_t att_sigma_max(const fsw_ekf_state_t *s)
     return fsw_sqrt(num / den);
 }
 
+/* State units per SI unit of a disturbance state of this model (uN m per N m, or mA m^2 per A m^2). */
+static fsw_real_t model_unit(uint8_t model)
+{
+    return (model == (uint8_t)FSW_EKF_DIST_DIPOLE) ? MAM2_PER_AM2 : UT_PER_T;
+}
+
+static fsw_real_t dist_unit(const fsw_ekf_config_t *c)
+{
+    return model_unit(c->dist_model);
+}
+
+/* Limit of a disturbance state's norm, in state units. */
+static fsw_real_t model_max(const fsw_ekf_config_t *c, uint8_t model)
+{
+    return (model == (uint8_t)FSW_EKF_DIST_DIPOLE) ? c->dipole_max_Am2 * MAM2_PER_AM2 : c->tau_max_Nm * UT_PER_T;
+}
+
+/* Initial variance of the second disturbance state (a NONE state keeps the floor). */
+static fsw_real_t dist2_var0(const fsw_ekf_config_t *c)
+{
+    const fsw_real_t sg = c->sigma0_dist2 * model_unit(c->dist2_model);
+    return (c->dist2_model == (uint8_t)FSW_EKF_DIST_NONE) ? FLOOR_TAU : sg * sg;
+}
+
 /* Written as "below the floor" so that a NaN stays NaN and is caught by
  * state_finite instead of being silently replaced by the floor. */
 static void floor_one(fsw_real_t *p, fsw_real_t floor)
@@ -195,6 +233,7 @@ static void floor_diag(fsw_real_t P[N][N])
         floor_one(&P[IW + i][IW + i], FLOOR_RATE);
         floor_one(&P[IB + i][IB + i], FLOOR_BIAS);
         floor_one(&P[IT + i][IT + i], FLOOR_TAU);
+        floor_one(&P[IX2 + i][IX2 + i], FLOOR_TAU);
     }
 }
 
@@ -209,7 +248,7 @@ static bool state_finite(const fsw_ekf_state_t *s)
     bool diag_ok = true;
     int i;
     for (i = 0; i < 3; ++i) {
-        acc += s->omega_rad_s.v[i] + s->bias_uT.v[i] + s->tau_uNm.v[i];
+        acc += s->omega_rad_s.v[i] + s->bias_uT.v[i] + s->tau_uNm.v[i] + s->dist2.v[i];
     }
     for (i = 0; i < N; ++i) {
         acc += s->P[i][i];
@@ -228,12 +267,14 @@ static fsw_real_t norm2(const fsw_vec3_t *a)
 static bool state_blown(const fsw_ekf_state_t *s)
 {
     const fsw_ekf_config_t *c = &s->cfg;
-    const fsw_real_t bmax = c->bias_max_T * UT_PER_T, tmax = c->tau_max_Nm * UT_PER_T;
+    const fsw_real_t bmax = c->bias_max_T * UT_PER_T;
+    const fsw_real_t tmax = model_max(c, c->dist_model), tmax2 = model_max(c, c->dist2_model);
     if (!state_finite(s)) {
         return true;
     }
     return !(norm2(&s->omega_rad_s) <= c->rate_max_rad_s * c->rate_max_rad_s) ||
-           !(norm2(&s->bias_uT) <= bmax * bmax) || !(norm2(&s->tau_uNm) <= tmax * tmax);
+           !(norm2(&s->bias_uT) <= bmax * bmax) || !(norm2(&s->tau_uNm) <= tmax * tmax) ||
+           !(norm2(&s->dist2) <= tmax2 * tmax2);
 }
 
 static bool field_plausible(const fsw_ekf_config_t *c, const fsw_vec3_t *b)
@@ -256,6 +297,7 @@ static void ekf_unseed(fsw_ekf_state_t *s, uint8_t status)
     s->omega_rad_s = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
     s->bias_uT = s->omega_rad_s;
     s->tau_uNm = s->omega_rad_s;
+    s->dist2 = s->omega_rad_s;
     for (i = 0; i < N; ++i) {
         for (j = 0; j < N; ++j) {
             s->P[i][j] = FSW_C(0.0);
@@ -380,6 +422,7 @@ static void ekf_seed(fsw_ekf_state_t *s, const fsw_vec3_t *b_body, const fsw_vec
     s->omega_rad_s = fsw_mat3_mul_vec(&A, &o_orb);
     s->bias_uT = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
     s->tau_uNm = s->bias_uT;
+    s->dist2 = s->bias_uT;
     for (i = 0; i < N; ++i) {
         for (j = 0; j < N; ++j) {
             s->P[i][j] = FSW_C(0.0);
@@ -395,7 +438,8 @@ static void ekf_seed(fsw_ekf_state_t *s, const fsw_vec3_t *b_body, const fsw_vec
             }
             s->P[IW + i][IW + i] = c->sigma0_rate_rad_s * c->sigma0_rate_rad_s;
             s->P[IB + i][IB + i] = (c->sigma0_bias_T * UT_PER_T) * (c->sigma0_bias_T * UT_PER_T);
-            s->P[IT + i][IT + i] = (c->sigma0_tau_Nm * UT_PER_T) * (c->sigma0_tau_Nm * UT_PER_T);
+            s->P[IT + i][IT + i] = (c->sigma0_tau_Nm * dist_unit(c)) * (c->sigma0_tau_Nm * dist_unit(c));
+            s->P[IX2 + i][IX2 + i] = dist2_var0(c);
         }
     }
     seed_finish(s);
@@ -427,7 +471,8 @@ fsw_status_t fsw_ekf_seed(fsw_ekf_state_t *s, const fsw_quat_t *q_body_orb, cons
         s->P[IA + i][IA + i] = sigma_att_rad * sigma_att_rad;
         s->P[IW + i][IW + i] = sigma_rate_rad_s * sigma_rate_rad_s;
         s->P[IB + i][IB + i] = (c->sigma0_bias_T * UT_PER_T) * (c->sigma0_bias_T * UT_PER_T);
-        s->P[IT + i][IT + i] = (c->sigma0_tau_Nm * UT_PER_T) * (c->sigma0_tau_Nm * UT_PER_T);
+        s->P[IT + i][IT + i] = (c->sigma0_tau_Nm * dist_unit(c)) * (c->sigma0_tau_Nm * dist_unit(c));
+        s->P[IX2 + i][IX2 + i] = dist2_var0(c);
     }
     seed_finish(s);
     return FSW_OK;
@@ -594,7 +639,7 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
     }
     r = (c->mag_sigma_T * UT_PER_T) * (c->mag_sigma_T * UT_PER_T);
 
-    /* U = P H^T (12 x 3): each H row has two skew entries and one bias 1. */
+    /* U = P H^T (N x 3): each H row has two skew entries and one bias 1. */
     for (i = 0; i < N; ++i) {
         const fsw_real_t p0 = s->P[i][IA], p1 = s->P[i][IA + 1], p2 = s->P[i][IA + 2];
         for (a = 0; a < 3; ++a) {
@@ -679,7 +724,7 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
         }
     }
     /* Two rows per pass share each Z_j load. */
-    for (i = 0; i < N; i += 2) {
+    for (i = 0; i + 1 < N; i += 2) {
         fsw_real_t *ra = s->P[i], *rb = s->P[i + 1];
         const fsw_real_t *za = Z[i], *zb = Z[i + 1];
         const fsw_real_t ka0 = K[i][0], ka1 = K[i][1], ka2 = K[i][2];
@@ -701,6 +746,11 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
             s->P[j][i + 1] = vb;
         }
     }
+    if ((N % 2) != 0) { /* the last row's diagonal: its off-diagonal entries were written above */
+        const fsw_real_t *za = Z[N - 1];
+        s->P[N - 1][N - 1] -= ((K[N - 1][0] * za[0] + K[N - 1][1] * za[1]) + K[N - 1][2] * za[2]) +
+                             ((U[N - 1][0] * za[3] + U[N - 1][1] * za[4]) + U[N - 1][2] * za[5]);
+    }
     floor_diag(s->P);
 
     /* Inject the error state into the reference and reset it to zero. */
@@ -716,6 +766,7 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
             s->omega_rad_s.v[i] += dx[IW + i];
             s->bias_uT.v[i] += dx[IB + i];
             s->tau_uNm.v[i] += dx[IT + i];
+            s->dist2.v[i] += dx[IX2 + i];
         }
     }
     s->n_updates++;
@@ -739,7 +790,9 @@ typedef struct {
     fsw_vec3_t Jinv_u;    /* 1e-6/J, rad/s^2 per uN m */
     fsw_vec3_t m_Am2;     /* duty-weighted dipole: the period-averaged moment */
     fsw_vec3_t b_orb_uT;  /* control field, orbital axes (zero when unknown) */
-    fsw_vec3_t tau_uNm;
+    fsw_vec3_t tau_uNm;   /* sum of the constant-model states, uN m */
+    fsw_vec3_t aero_uNm;  /* sum of the aerodynamic-model states p = F r_cp, uN m */
+    uint8_t dist[2];      /* fsw_ekf_dist_t of the two disturbance states (the dipole ones are in m_Am2) */
     fsw_real_t omega0;
     fsw_real_t n2;
 } ekf_model_t;
@@ -765,6 +818,15 @@ static void ekf_deriv(const ekf_model_t *md, const fsw_quat_t *q, const fsw_vec3
     *dq = fsw_quat_derivative(q, &om);
     b = fsw_mat3_mul_vec(&A, &md->b_orb_uT);
     m = fsw_vec3_cross(&md->m_Am2, &b);
+    if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO || md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
+        /* x_flow x p with x_flow = A e1 (first column) */
+        fsw_vec3_t xf;
+        for (i = 0; i < 3; ++i) {
+            xf.v[i] = A.m[i][0];
+        }
+        t = fsw_vec3_cross(&xf, &md->aero_uNm);
+        m = fsw_vec3_add(&m, &t);
+    }
     jc = hadamard(&md->J, &c);
     jw = hadamard(&md->J, w);
     t = fsw_vec3_cross(&c, &jc);
@@ -842,57 +904,55 @@ static void cross_cross(const fsw_vec3_t *a, const fsw_vec3_t *b, fsw_mat3_t *r)
     }
 }
 
-/* P <- Phi P Phi^T + Q over one sub-step h, Phi = I + F h + (F h)^2 / 2 from
- * the state at the start of the step, with
- *   F = [ -[w x]   I     0     0    ]   rows: dtheta
- *       [  Fwt    Fww   Fwb  J^-1   ]         d omega
- *       [   0      0     0     0    ]         d bias, d tau
- *   Fwt = J^-1 3 n^2 ([c x] J - [J c x]) [c x]   (gravity gradient, c = A e3)
- *   Fww = J^-1 ([J w x] - [w x] J)               (gyroscopic)
- *   Fwb = -J^-1 [m x]                            (m x B uses the bias-corrected field)
- * Phi's bias and torque rows are the identity, so only its first 6 rows (D)
- * are formed: P_xx+ = D P D^T, P_xy+ = (D P)_y, P_yy+ = P_yy
- * (x = att, rate; y = bias, torque). */
-static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
-{
-    const fsw_ekf_config_t *c = &s->cfg;
-    const fsw_real_t hh = FSW_C(0.5) * h * h;
-    const fsw_mat3_t A = fsw_quat_to_dcm(&s->q_body_orb);
-    const fsw_vec3_t *w = &s->omega_rad_s;
-    const fsw_real_t k3 = FSW_C(3.0) * md->n2;
-    fsw_mat3_t Ftt, Fwt, Fww, Fwb, t1, t2;
-    fsw_vec3_t cz, jc, jw;
-    fsw_real_t D[6][N], T[6][N];
-    int i, j, k;
+/* The blocks of the error-state dynamics F at the start of a sub-step
+ * (see ekf_cov_step):
+ *   Ftt = -[w x];  Fww = J^-1 ([J w x] - [w x] J);  Fwb = -J^-1 [m x]
+ *   Fwt = J^-1 3 n^2 ([c x] J - [J c x]) [c x]  (gravity gradient, c = A e3)
+ *         - J^-1 [p_aero x][x_flow x]           (the aerodynamic model's torque turns with dtheta:
+ *                                                x_flow_true = x_flow + [x_flow x] dtheta)
+ *   Fwp[k] = J^-1 d tau / d p_k of disturbance state k. */
+#if (FSW_EKF_N % 4) != 3
+#error "propagate_cov's column passes assume N = 4 k + 3"
+#endif
 
-    /* c = A e3 (third column of A(q)) */
+typedef struct {
+    fsw_mat3_t Ftt, Fww, Fwb, Fwt;
+    fsw_mat3_t Fwp[2];
+    fsw_mat3_t Fwpd[2];   /* d Fwp / dt: the body-axes field or flow axis turns at -Omega */
+    uint8_t model[2];
+} ekf_jac_t;
+
+static void jac_blocks(const ekf_model_t *md, const fsw_mat3_t *A, const fsw_vec3_t *w, ekf_jac_t *F)
+{
+    const fsw_real_t k3 = FSW_C(3.0) * md->n2;
+    fsw_mat3_t t1, t2;
+    fsw_vec3_t cz, jc, jw;
+    int i, j;
+
     for (i = 0; i < 3; ++i) {
-        cz.v[i] = A.m[i][2];
+        cz.v[i] = A->m[i][2];
     }
     jc = hadamard(&md->J, &cz);
     jw = hadamard(&md->J, w);
-
-    /* Ftt = -[w x];  Fww = J^-1 ([J w x] - [w x] J);  Fwb = -J^-1 [m x] */
-    Ftt.m[0][0] = Ftt.m[1][1] = Ftt.m[2][2] = FSW_C(0.0);
-    Ftt.m[0][1] = w->v[2];
-    Ftt.m[0][2] = -w->v[1];
-    Ftt.m[1][0] = -w->v[2];
-    Ftt.m[1][2] = w->v[0];
-    Ftt.m[2][0] = w->v[1];
-    Ftt.m[2][1] = -w->v[0];
+    F->Ftt.m[0][0] = F->Ftt.m[1][1] = F->Ftt.m[2][2] = FSW_C(0.0);
+    F->Ftt.m[0][1] = w->v[2];
+    F->Ftt.m[0][2] = -w->v[1];
+    F->Ftt.m[1][0] = -w->v[2];
+    F->Ftt.m[1][2] = w->v[0];
+    F->Ftt.m[2][0] = w->v[1];
+    F->Ftt.m[2][1] = -w->v[0];
     t1 = fsw_skew(&jw);
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
-            Fww.m[i][j] = md->Jinv.v[i] * (t1.m[i][j] + Ftt.m[i][j] * md->J.v[j]);
+            F->Fww.m[i][j] = md->Jinv.v[i] * (t1.m[i][j] + F->Ftt.m[i][j] * md->J.v[j]);
         }
     }
     t1 = fsw_skew(&md->m_Am2);
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
-            Fwb.m[i][j] = -md->Jinv_u.v[i] * t1.m[i][j];
+            F->Fwb.m[i][j] = -md->Jinv_u.v[i] * t1.m[i][j];
         }
     }
-    /* Fwt = J^-1 3 n^2 ([c x] J - [J c x]) [c x] */
     t1 = fsw_skew(&cz);
     t2 = fsw_skew(&jc);
     for (i = 0; i < 3; ++i) {
@@ -900,34 +960,103 @@ static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h
             t2.m[i][j] = t1.m[i][j] * md->J.v[j] - t2.m[i][j];
         }
     }
-    m3_mul(&t2, &t1, &Fwt);
+    m3_mul(&t2, &t1, &F->Fwt);
     for (i = 0; i < 3; ++i) {
         const fsw_real_t g = k3 * md->Jinv.v[i];
         for (j = 0; j < 3; ++j) {
-            Fwt.m[i][j] *= g;
+            F->Fwt.m[i][j] *= g;
         }
     }
+    if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO || md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
+        fsw_vec3_t xf;
+        for (i = 0; i < 3; ++i) {
+            xf.v[i] = A->m[i][0];
+        }
+        cross_cross(&md->aero_uNm, &xf, &t2);
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                F->Fwt.m[i][j] -= md->Jinv_u.v[i] * t2.m[i][j];
+            }
+        }
+    }
+}
 
-    /* Attitude rows of Phi. Ftt^2 = [w x]^2 = w w^T - |w|^2 I. */
+/* Fwp of one disturbance state: the constant model's J^-1 (uN m), the dipole's
+ * -J^-1 [B x] / 1000 (mA m^2, B in body axes), the aerodynamic one's
+ * J^-1 [x_flow x] (uN m); zero for NONE. Both vectors are fixed in orbital
+ * axes, so in body axes they turn as u' = u x Omega, and so does Fwp (Fwpd). */
+static void jac_dist(const ekf_model_t *md, const fsw_mat3_t *A, const fsw_vec3_t *w, uint8_t model, fsw_mat3_t *Fwp,
+                     fsw_mat3_t *Fwpd)
+{
+    fsw_mat3_t t1;
+    fsw_vec3_t u, om, ud;
+    fsw_real_t g = FSW_C(1.0);
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        Fwp->m[i][0] = Fwp->m[i][1] = Fwp->m[i][2] = FSW_C(0.0);
+        Fwpd->m[i][0] = Fwpd->m[i][1] = Fwpd->m[i][2] = FSW_C(0.0);
+    }
+    if (model == (uint8_t)FSW_EKF_DIST_CONST) {
+        for (i = 0; i < 3; ++i) {
+            Fwp->m[i][i] = md->Jinv_u.v[i];
+        }
+        return;
+    }
+    if (model == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+        u = fsw_mat3_mul_vec(A, &md->b_orb_uT);
+        g = -UNM_PER_MAM2_UT;
+    } else if (model == (uint8_t)FSW_EKF_DIST_AERO) {
+        for (i = 0; i < 3; ++i) {
+            u.v[i] = A->m[i][0];
+        }
+    } else {
+        return;
+    }
+    for (i = 0; i < 3; ++i) {
+        om.v[i] = w->v[i] - md->omega0 * A->m[i][1];
+    }
+    ud = fsw_vec3_cross(&u, &om);
+    t1 = fsw_skew(&u);
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            Fwp->m[i][j] = g * md->Jinv_u.v[i] * t1.m[i][j];
+        }
+    }
+    t1 = fsw_skew(&ud);
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            Fwpd->m[i][j] = g * md->Jinv_u.v[i] * t1.m[i][j];
+        }
+    }
+}
+
+/* The first 6 rows of Phi = I + F h + (F h)^2 / 2 (the bias and disturbance
+ * rows are the identity). */
+static void transition_rows(const ekf_model_t *md, const fsw_mat3_t *A, const fsw_vec3_t *w, const ekf_jac_t *F,
+                            fsw_real_t h, fsw_real_t D[6][N])
+{
+    const fsw_real_t hh = FSW_C(0.5) * h * h;
+    fsw_mat3_t t1, t2;
+    int i, j, k;
+    /* Attitude rows. Ftt^2 = [w x]^2 = w w^T - |w|^2 I. */
     {
         const fsw_real_t w2 = w->v[0] * w->v[0] + w->v[1] * w->v[1] + w->v[2] * w->v[2];
         for (i = 0; i < 3; ++i) {
             for (j = 0; j < 3; ++j) {
                 const fsw_real_t id = (i == j) ? FSW_C(1.0) : FSW_C(0.0);
                 const fsw_real_t f2 = w->v[i] * w->v[j] - id * w2;
-                D[i][IA + j] = id + h * Ftt.m[i][j] + hh * (f2 + Fwt.m[i][j]);
-                D[i][IW + j] = h * id + hh * (Ftt.m[i][j] + Fww.m[i][j]);
-                D[i][IB + j] = hh * Fwb.m[i][j];
-                D[i][IT + j] = hh * id * md->Jinv_u.v[i];
+                D[i][IA + j] = id + h * F->Ftt.m[i][j] + hh * (f2 + F->Fwt.m[i][j]);
+                D[i][IW + j] = h * id + hh * (F->Ftt.m[i][j] + F->Fww.m[i][j]);
+                D[i][IB + j] = hh * F->Fwb.m[i][j];
             }
         }
     }
-    /* Rate rows of Phi. */
-    m3_mul(&Fwt, &Ftt, &t1);
-    m3_mul(&Fww, &Fwt, &t2);
+    /* Rate rows. */
+    m3_mul(&F->Fwt, &F->Ftt, &t1);
+    m3_mul(&F->Fww, &F->Fwt, &t2);
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
-            D[3 + i][IA + j] = h * Fwt.m[i][j] + hh * (t1.m[i][j] + t2.m[i][j]);
+            D[3 + i][IA + j] = h * F->Fwt.m[i][j] + hh * (t1.m[i][j] + t2.m[i][j]);
         }
     }
     /* Within the step the control field in body axes turns with the body
@@ -937,8 +1066,8 @@ static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h
      * At the start of the step the body-axes field is the measurement, so
      * there is no first-order term in dtheta. */
     {
-        const fsw_vec3_t bb = fsw_mat3_mul_vec(&A, &md->b_orb_uT);
-        m3_mul(&Fww, &Fww, &t1);
+        const fsw_vec3_t bb = fsw_mat3_mul_vec(A, &md->b_orb_uT);
+        m3_mul(&F->Fww, &F->Fww, &t1);
         cross_cross(&md->m_Am2, &bb, &t2);
         for (i = 0; i < 3; ++i) {
             for (j = 0; j < 3; ++j) {
@@ -952,10 +1081,10 @@ static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h
         fsw_mat3_t t3;
         fsw_vec3_t om;
         for (i = 0; i < 3; ++i) {
-            om.v[i] = w->v[i] - md->omega0 * A.m[i][1];
+            om.v[i] = w->v[i] - md->omega0 * A->m[i][1];
         }
         cross_cross(&md->m_Am2, &om, &t3);
-        m3_mul(&Fww, &Fwb, &t2);
+        m3_mul(&F->Fww, &F->Fwb, &t2);
         for (i = 0; i < 3; ++i) {
             for (j = 0; j < 3; ++j) {
                 t2.m[i][j] += md->Jinv_u.v[i] * t3.m[i][j];
@@ -965,25 +1094,61 @@ static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
             const fsw_real_t id = (i == j) ? FSW_C(1.0) : FSW_C(0.0);
-            D[3 + i][IW + j] = id + h * Fww.m[i][j] + hh * (Fwt.m[i][j] + t1.m[i][j]);
-            D[3 + i][IB + j] = h * Fwb.m[i][j] + hh * t2.m[i][j];
-            D[3 + i][IT + j] = (h * id + hh * Fww.m[i][j]) * md->Jinv_u.v[j];
+            D[3 + i][IW + j] = id + h * F->Fww.m[i][j] + hh * (F->Fwt.m[i][j] + t1.m[i][j]);
+            D[3 + i][IB + j] = h * F->Fwb.m[i][j] + hh * t2.m[i][j];
         }
     }
+    /* Disturbance columns: h^2/2 Fwp in the attitude rows, h Fwp + h^2/2 (Fww Fwp + Fwp') in the rate rows
+     * (the constant model's Fwp = J^-1 is diagonal and written out so). */
+    for (k = 0; k < 2; ++k) {
+        const int ix = (k == 0) ? IT : IX2;
+        const fsw_mat3_t *Fwp = &F->Fwp[k];
+        if (F->model[k] == (uint8_t)FSW_EKF_DIST_CONST) {
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    const fsw_real_t id = (i == j) ? FSW_C(1.0) : FSW_C(0.0);
+                    D[i][ix + j] = hh * id * md->Jinv_u.v[i];
+                    D[3 + i][ix + j] = (h * id + hh * F->Fww.m[i][j]) * md->Jinv_u.v[j];
+                }
+            }
+            continue;
+        }
+        if (F->model[k] == (uint8_t)FSW_EKF_DIST_NONE) {
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    D[i][ix + j] = FSW_C(0.0);
+                    D[3 + i][ix + j] = FSW_C(0.0);
+                }
+            }
+            continue;
+        }
+        m3_mul(&F->Fww, Fwp, &t1);
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                D[i][ix + j] = hh * Fwp->m[i][j];
+                D[3 + i][ix + j] = h * Fwp->m[i][j] + hh * (t1.m[i][j] + F->Fwpd[k].m[i][j]);
+            }
+        }
+    }
+}
 
-    /* T = D P (6 x 12): rows i and i + 3 and four columns per pass, so each
-     * P element loaded serves two multiply-adds and the eight accumulators
-     * stay in FPU registers (about 3 instructions per multiply-add on the
-     * M4F at -O2). The attitude rows' structural zeros (torque block off the
-     * diagonal) are multiplied anyway: cheaper than a second loop shape. */
+/* P_xx <- D P D^T, P_xy <- (D P)_y, P_yy unchanged (x = att, rate; y = bias,
+ * disturbances). T = D P (6 x N): rows i and i + 3 and four columns per pass,
+ * so each P element loaded serves two multiply-adds and the eight accumulators
+ * stay in FPU registers (about 3 instructions per multiply-add on the M4F at
+ * -O2); the last N mod 4 columns in a second pass. Structural zeros of D are
+ * multiplied anyway: cheaper than a second loop shape. */
+static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N])
+{
+    fsw_real_t T[6][N];
+    int i, j, k, j0;
     for (i = 0; i < 3; ++i) {
-        int j0;
-        for (j0 = 0; j0 < N; j0 += 4) {
+        for (j0 = 0; j0 + 4 <= N; j0 += 4) {
             fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0), a3 = FSW_C(0.0);
             fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0), b3 = FSW_C(0.0);
             for (k = 0; k < N; ++k) {
                 const fsw_real_t da = D[i][k], db = D[i + 3][k];
-                const fsw_real_t *p = &s->P[k][j0];
+                const fsw_real_t *p = &P[k][j0];
                 const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2], p3 = p[3];
                 a0 += da * p0;
                 a1 += da * p1;
@@ -1003,41 +1168,116 @@ static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h
             T[i + 3][j0 + 2] = b2;
             T[i + 3][j0 + 3] = b3;
         }
+        { /* the last N mod 4 = 3 columns in one pass */
+            fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0);
+            fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0);
+            for (k = 0; k < N; ++k) {
+                const fsw_real_t da = D[i][k], db = D[i + 3][k];
+                const fsw_real_t *p = &P[k][j0];
+                const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2];
+                a0 += da * p0;
+                a1 += da * p1;
+                a2 += da * p2;
+                b0 += db * p0;
+                b1 += db * p1;
+                b2 += db * p2;
+            }
+            T[i][j0] = a0;
+            T[i][j0 + 1] = a1;
+            T[i][j0 + 2] = a2;
+            T[i + 3][j0] = b0;
+            T[i + 3][j0 + 1] = b1;
+            T[i + 3][j0 + 2] = b2;
+        }
     }
-    /* P_xx = T D^T (upper, mirrored), P_xy = T_y */
     for (i = 0; i < 6; ++i) {
         const fsw_real_t *t = T[i];
         for (j = i; j < 6; ++j) {
             const fsw_real_t *d = D[j];
-            /* written out: a fixed-length dot product the compiler keeps in
-             * registers (the attitude rows' zero torque terms cost 6 MACs) */
+            /* written out: a fixed-length dot product the compiler keeps in registers */
             const fsw_real_t v = ((t[0] * d[0] + t[1] * d[1]) + (t[2] * d[2] + t[3] * d[3])) +
                                  ((t[4] * d[4] + t[5] * d[5]) + (t[6] * d[6] + t[7] * d[7])) +
-                                 ((t[8] * d[8] + t[9] * d[9]) + (t[10] * d[10] + t[11] * d[11]));
-            s->P[i][j] = v;
-            s->P[j][i] = v;
+                                 ((t[8] * d[8] + t[9] * d[9]) + (t[10] * d[10] + t[11] * d[11])) +
+                                 ((t[12] * d[12] + t[13] * d[13]) + t[14] * d[14]);
+            P[i][j] = v;
+            P[j][i] = v;
         }
         for (j = 6; j < N; ++j) {
-            s->P[i][j] = t[j];
-            s->P[j][i] = t[j];
+            P[i][j] = t[j];
+            P[j][i] = t[j];
         }
     }
-    /* Q: white torque noise q_w = q_torque / J^2 integrated through
-     * dtheta' = d omega (h^3/3, h^2/2, h); bias and torque random walks; the
-     * torque walk also feeds the rate (first two terms of its integral). */
+}
+
+/* Q: white torque noise q_w = q_torque / J^2 integrated through
+ * dtheta' = d omega (h^3/3, h^2/2, h); bias and disturbance random walks; a
+ * disturbance walk also feeds the rate through Fwp (first two terms of its
+ * integral: Fwp Q Fwp^T h^3/3 and Fwp Q h^2/2). */
+static void process_noise(fsw_ekf_state_t *s, const ekf_model_t *md, const ekf_jac_t *F, fsw_real_t h)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    const fsw_real_t hh = FSW_C(0.5) * h * h;
+    const fsw_real_t h3 = h * h * h / FSW_C(3.0);
+    const fsw_real_t u2 = model_unit(c->dist2_model);
+    const fsw_real_t q2 = c->q_dist2 * (u2 * u2);
+    int i, j, k, n;
     for (i = 0; i < 3; ++i) {
         const fsw_real_t qw = c->q_torque_Nm2_s * md->Jinv.v[i] * md->Jinv.v[i];
-        const fsw_real_t qt = c->q_tau_Nm2_s * (UT_PER_T * UT_PER_T);
-        const fsw_real_t h3 = h * h * h / FSW_C(3.0);
+        const fsw_real_t qt = c->q_tau_Nm2_s * (dist_unit(c) * dist_unit(c));
         s->P[IA + i][IA + i] += c->q_att_rad2_s * h + qw * h3;
         s->P[IA + i][IW + i] += qw * hh;
         s->P[IW + i][IA + i] += qw * hh;
-        s->P[IW + i][IW + i] += qw * h + qt * md->Jinv_u.v[i] * md->Jinv_u.v[i] * h3;
-        s->P[IW + i][IT + i] += qt * md->Jinv_u.v[i] * hh;
-        s->P[IT + i][IW + i] += qt * md->Jinv_u.v[i] * hh;
+        if (F->model[0] == (uint8_t)FSW_EKF_DIST_CONST) {
+            s->P[IW + i][IW + i] += qw * h + qt * md->Jinv_u.v[i] * md->Jinv_u.v[i] * h3;
+            s->P[IW + i][IT + i] += qt * md->Jinv_u.v[i] * hh;
+            s->P[IT + i][IW + i] += qt * md->Jinv_u.v[i] * hh;
+        } else {
+            s->P[IW + i][IW + i] += qw * h;
+        }
         s->P[IB + i][IB + i] += c->q_bias_T2_s * (UT_PER_T * UT_PER_T) * h;
         s->P[IT + i][IT + i] += qt * h;
+        s->P[IX2 + i][IX2 + i] += q2 * h;
     }
+    for (n = 0; n < 2; ++n) {
+        const int ix = (n == 0) ? IT : IX2;
+        const fsw_real_t q = (n == 0) ? c->q_tau_Nm2_s * (dist_unit(c) * dist_unit(c)) : q2;
+        if ((n == 0 && F->model[0] == (uint8_t)FSW_EKF_DIST_CONST) || F->model[n] == (uint8_t)FSW_EKF_DIST_NONE ||
+            !(q > FSW_C(0.0))) {
+            continue;
+        }
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                const fsw_real_t fq = F->Fwp[n].m[i][j] * q;
+                s->P[IW + i][ix + j] += fq * hh;
+                s->P[ix + j][IW + i] += fq * hh;
+                for (k = 0; k < 3; ++k) {
+                    s->P[IW + i][IW + k] += fq * F->Fwp[n].m[k][j] * h3;
+                }
+            }
+        }
+    }
+}
+
+/* P <- Phi P Phi^T + Q over one sub-step h, Phi = I + F h + (F h)^2 / 2 from
+ * the state at the start of the step, with
+ *   F = [ -[w x]   I     0     0     0   ]   rows: dtheta
+ *       [  Fwt    Fww   Fwb  Fwp1  Fwp2  ]         d omega
+ *       [   0      0     0     0     0   ]         d bias, d p1, d p2
+ * (blocks: jac_blocks, jac_dist). */
+static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
+{
+    const fsw_mat3_t A = fsw_quat_to_dcm(&s->q_body_orb);
+    ekf_jac_t F;
+    fsw_real_t D[6][N];
+    int k;
+    jac_blocks(md, &A, &s->omega_rad_s, &F);
+    for (k = 0; k < 2; ++k) {
+        F.model[k] = md->dist[k];
+        jac_dist(md, &A, &s->omega_rad_s, md->dist[k], &F.Fwp[k], &F.Fwpd[k]);
+    }
+    transition_rows(md, &A, &s->omega_rad_s, &F, h, D);
+    propagate_cov(s->P, D);
+    process_noise(s, md, &F, h);
     floor_diag(s->P);
 }
 
@@ -1049,6 +1289,7 @@ fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, c
     fsw_status_t st = FSW_OK;
     int i, nsub;
     fsw_real_t h;
+    bool dip;
 
     if (s == 0) {
         return FSW_ERR_NULL;
@@ -1078,19 +1319,46 @@ fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, c
         md.Jinv.v[i] = FSW_C(1.0) / md.J.v[i];
         md.Jinv_u.v[i] = T_PER_UT * md.Jinv.v[i];
     }
+    md.dist[0] = c->dist_model;
+    md.dist[1] = c->dist2_model;
     md.m_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
     md.b_orb_uT = md.m_Am2;
-    if (dipole_Am2 != 0 && s->b_ctrl_valid && s->b_ctrl_age_s <= B_CTRL_MAX_AGE_S + dt_s) {
+    md.tau_uNm = md.m_Am2;
+    md.aero_uNm = md.m_Am2;
+    dip = md.dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE || md.dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE;
+    if ((dipole_Am2 != 0 || dip) && s->b_ctrl_valid && s->b_ctrl_age_s <= B_CTRL_MAX_AGE_S + dt_s) {
+        if (dipole_Am2 != 0) {
+            for (i = 0; i < 3; ++i) {
+                /* fsw_clamp maps NaN to 0, the same as the actuator driver does. */
+                md.m_Am2.v[i] = c->ctrl_duty * fsw_clamp(dipole_Am2->v[i], -c->dipole_max_Am2, c->dipole_max_Am2);
+            }
+            if (!fsw_vec3_isfinite(dipole_Am2)) {
+                st = FSW_ERR_INPUT;
+            }
+        }
+        /* a residual dipole acts all period long, next to the duty-weighted command */
         for (i = 0; i < 3; ++i) {
-            /* fsw_clamp maps NaN to 0, the same as the actuator driver does. */
-            md.m_Am2.v[i] = c->ctrl_duty * fsw_clamp(dipole_Am2->v[i], -c->dipole_max_Am2, c->dipole_max_Am2);
+            if (md.dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+                md.m_Am2.v[i] += s->tau_uNm.v[i] / MAM2_PER_AM2;
+            }
+            if (md.dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+                md.m_Am2.v[i] += s->dist2.v[i] / MAM2_PER_AM2;
+            }
         }
         md.b_orb_uT = s->b_ctrl_orb_uT;
-        if (!fsw_vec3_isfinite(dipole_Am2)) {
-            st = FSW_ERR_INPUT;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (md.dist[0] == (uint8_t)FSW_EKF_DIST_CONST) {
+            md.tau_uNm.v[i] = s->tau_uNm.v[i];
+        } else if (md.dist[0] == (uint8_t)FSW_EKF_DIST_AERO) {
+            md.aero_uNm.v[i] = s->tau_uNm.v[i];
+        }
+        if (md.dist[1] == (uint8_t)FSW_EKF_DIST_CONST) {
+            md.tau_uNm.v[i] += s->dist2.v[i];
+        } else if (md.dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
+            md.aero_uNm.v[i] += s->dist2.v[i];
         }
     }
-    md.tau_uNm = s->tau_uNm;
     md.omega0 = s->omega0_rad_s;
     md.n2 = s->n2_rad2_s2;
 
@@ -1130,7 +1398,9 @@ fsw_status_t fsw_ekf_get(const fsw_ekf_state_t *s, fsw_ekf_out_t *out)
     out->q_body_orb = s->q_body_orb;
     out->omega_rad_s = s->omega_rad_s;
     out->bias_T = fsw_vec3_scale(&s->bias_uT, T_PER_UT);
-    out->tau_Nm = fsw_vec3_scale(&s->tau_uNm, T_PER_UT);
+    out->tau_Nm = fsw_vec3_scale(&s->tau_uNm, (s->cfg.dist_model == (uint8_t)FSW_EKF_DIST_DIPOLE)
+                                                  ? FSW_C(1.0) / MAM2_PER_AM2 : T_PER_UT);
+    out->dist2 = fsw_vec3_scale(&s->dist2, FSW_C(1.0) / model_unit(s->cfg.dist2_model));
     out->sigma_att_max_rad = s->sigma_att_max_rad;
     out->usable = s->seeded && s->converged_once && s->sigma_att_max_rad < s->cfg.use_sigma_rad;
     if (!s->seeded) {
@@ -1139,6 +1409,7 @@ fsw_status_t fsw_ekf_get(const fsw_ekf_state_t *s, fsw_ekf_out_t *out)
         out->omega_rad_s = out->rate_body_orb_rad_s;
         out->bias_T = out->rate_body_orb_rad_s;
         out->tau_Nm = out->rate_body_orb_rad_s;
+        out->dist2 = out->rate_body_orb_rad_s;
         out->sigma_att_rad = out->rate_body_orb_rad_s;
         out->sigma_rate_rad_s = out->rate_body_orb_rad_s;
         out->sigma_att_max_rad = FSW_C(0.0);

@@ -169,6 +169,8 @@ typedef struct {
     double q[4];                 /* q_body_orb */
     double w[3];                 /* absolute body rate */
     double tau_const[3];         /* disturbance torque, body, N m */
+    double m_res[3];             /* residual dipole, body, A m^2: torque m_res x B */
+    double aero_c[3];            /* F_drag r_cp, body, N m: torque x_flow x aero_c, x_flow = A e1 */
     double tau_sigma;            /* white part, held per control period */
     double tau_hold[3];
     double bias[3];              /* magnetometer bias, T */
@@ -234,7 +236,7 @@ static void truth_field_orb(const truth_t *tr, double t, double b_orb[3])
 static void truth_deriv(const truth_t *tr, const double q[4], const double w[3], const double m[3],
                         const double b_orb[3], double dq[4], double dw[3])
 {
-    double A[3][3], c[3], jc[3], jw[3], om[3], b[3], t1[3], t2[3], t3[3];
+    double A[3][3], c[3], jc[3], jw[3], om[3], b[3], t1[3], t2[3], t3[3], mt[3], xf[3], ta[3];
     int i;
     dq_dcm(q, A);
     for (i = 0; i < 3; ++i) {
@@ -249,11 +251,16 @@ static void truth_deriv(const truth_t *tr, const double q[4], const double w[3],
     dq[2] = 0.5 * (q[3] * om[2] + (q[0] * om[1] - q[1] * om[0]));
     dq[3] = -0.5 * (q[0] * om[0] + q[1] * om[1] + q[2] * om[2]);
     mv(A, b_orb, b);
-    cross(m, b, t1);
+    for (i = 0; i < 3; ++i) {
+        mt[i] = m[i] + tr->m_res[i];
+        xf[i] = A[i][0];
+    }
+    cross(mt, b, t1);
     cross(c, jc, t2);
     cross(w, jw, t3);
+    cross(xf, tr->aero_c, ta);
     for (i = 0; i < 3; ++i) {
-        dw[i] = (t1[i] + 3.0 * tr->n * tr->n * t2[i] + tr->tau_const[i] + tr->tau_hold[i] - t3[i]) / tr->J[i];
+        dw[i] = (t1[i] + 3.0 * tr->n * tr->n * t2[i] + tr->tau_const[i] + tr->tau_hold[i] + ta[i] - t3[i]) / tr->J[i];
     }
 }
 
@@ -372,6 +379,7 @@ typedef struct {
     int late_false_conv;      /* cycles CONVERGED with an error beyond 9 deg (second half) */
     double bias_err_nT;       /* at the end */
     double tau_err_rel;       /* |tau_est - tau| / |tau| at the end (0 if tau = 0) */
+    double dist_err_rel[2];   /* the same for each disturbance state against the truth of its model */
     uint32_t resets, switches, outliers;
     int final_status;
 } run_stats_t;
@@ -561,6 +569,20 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
             d += ((double)out.tau_Nm.v[i] - tr->tau_const[i]) * ((double)out.tau_Nm.v[i] - tr->tau_const[i]);
         }
         rs->tau_err_rel = norm3(tr->tau_const) > 0.0 ? sqrt(d) / norm3(tr->tau_const) : 0.0;
+        {
+            const uint8_t models[2] = {cfg->dist_model, cfg->dist2_model};
+            const fsw_vec3_t *est[2] = {&out.tau_Nm, &out.dist2};
+            int k;
+            for (k = 0; k < 2; ++k) {
+                const double *ref = models[k] == FSW_EKF_DIST_DIPOLE ? tr->m_res
+                                    : models[k] == FSW_EKF_DIST_AERO ? tr->aero_c : tr->tau_const;
+                d = 0.0;
+                for (i = 0; i < 3; ++i) {
+                    d += ((double)est[k]->v[i] - ref[i]) * ((double)est[k]->v[i] - ref[i]);
+                }
+                rs->dist_err_rel[k] = norm3(ref) > 0.0 ? sqrt(d) / norm3(ref) : 0.0;
+            }
+        }
         rs->final_status = out.status;
     }
     rs->conv_fraction = (rs->conv_cycle >= 0) ? (double)n_conv / (double)(cycles - rs->conv_cycle) : 0.0;
@@ -902,6 +924,8 @@ static void test_predict_control_torque_and_duty(void **st)
     }
 }
 
+#define NX FSW_EKF_N
+
 /* The covariance propagation P+ = Phi P Phi^T against a central-difference
  * Jacobian of the filter's own nonlinear propagation (no process noise),
  * with a strong control torque (m x B / J ~ 2e-3 rad/s^2) and 1.5 deg/s:
@@ -911,36 +935,39 @@ static void test_predict_control_torque_and_duty(void **st)
  * the perturbation scales; a missing second-order term shows at >= 5e-4
  * (this test found two: the turning of the held control field with the
  * body, 1.7e-3, and of its bias error, 5.3e-4). */
-static void test_covariance_propagation_matches_fd_jacobian(void **st)
+static double fd_jacobian_worst(uint8_t dist1, uint8_t dist2, const fsw_vec3_t *p1, const fsw_vec3_t *p2,
+                                double sc_p1, double sc_p2)
 {
     fsw_ekf_config_t c;
     fsw_ekf_state_t base, s1;
     const double a = 6378137.0 + 340e3, w0 = sqrt(MU / (a * a * a));
     const double q0[4] = {0.3, -0.5, 0.2, 0.78}, w[3] = {0.02, -0.012, 0.015};
-    const double sc[12] = {1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-4, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1};
+    const double sc[NX] = {1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-4, 0.1, 0.1, 0.1, sc_p1, sc_p1, sc_p1, sc_p2, sc_p2, sc_p2};
     fsw_vec3_t m = fsw_vec3(FSW_C(0.2), FSW_C(-0.1), FSW_C(0.15));
-    double Phi[12][12], qn[4], worst = 0.0;
+    double Phi[NX][NX], qn[4], worst = 0.0;
     int i, j, k, wi = -1, wj = -1;
-    (void)st;
     cfg_default(&c);
-    c.q_att_rad2_s = c.q_torque_Nm2_s = c.q_bias_T2_s = c.q_tau_Nm2_s = FSW_C(0.0);
+    c.q_att_rad2_s = c.q_torque_Nm2_s = c.q_bias_T2_s = c.q_tau_Nm2_s = c.q_dist2 = FSW_C(0.0);
+    c.dist_model = dist1;
+    c.dist2_model = dist2;
     memcpy(qn, q0, sizeof qn);
     dq_normalize(qn);
     seeded_filter(&base, &c, qn, w, w0, w0 * w0);
     base.bias_uT = fsw_vec3(FSW_C(0.3), FSW_C(-0.2), FSW_C(0.1));
-    base.tau_uNm = fsw_vec3(FSW_C(0.1), FSW_C(-0.05), FSW_C(0.2));
+    base.tau_uNm = *p1;
+    base.dist2 = *p2;
     base.b_ctrl_orb_uT = fsw_vec3(FSW_C(20.0), FSW_C(-10.0), FSW_C(30.0));
     base.b_ctrl_valid = true;
     base.b_ctrl_age_s = FSW_C(0.0);
-    for (i = 0; i < 12; ++i) {
-        for (j = 0; j < 12; ++j) {
+    for (i = 0; i < NX; ++i) {
+        for (j = 0; j < NX; ++j) {
             base.P[i][j] = (i == j) ? (fsw_real_t)(sc[i] * sc[i]) : FSW_C(0.0);
         }
     }
     s1 = base;
     predict_n(&s1, 1, w0, w0 * w0, &m);
-    for (k = 0; k < 12; ++k) {
-        double outp[2][12];
+    for (k = 0; k < NX; ++k) {
+        double outp[2][NX];
         int sgn;
         for (sgn = 0; sgn < 2; ++sgn) {
             fsw_ekf_state_t sp = base;
@@ -981,8 +1008,10 @@ static void test_covariance_propagation_matches_fd_jacobian(void **st)
                 for (i = 0; i < 3; ++i) {
                     sp.b_ctrl_orb_uT.v[i] -= (fsw_real_t)(Ab[0][i] * db[0] + Ab[1][i] * db[1] + Ab[2][i] * db[2]);
                 }
-            } else {
+            } else if (k < 12) {
                 sp.tau_uNm.v[k - 9] += (fsw_real_t)d;
+            } else {
+                sp.dist2.v[k - 12] += (fsw_real_t)d;
             }
             predict_n(&sp, 1, w0, w0 * w0, &m);
             {
@@ -995,18 +1024,19 @@ static void test_covariance_propagation_matches_fd_jacobian(void **st)
                     outp[sgn][3 + i] = (double)sp.omega_rad_s.v[i] - (double)s1.omega_rad_s.v[i];
                     outp[sgn][6 + i] = (double)sp.bias_uT.v[i] - (double)s1.bias_uT.v[i];
                     outp[sgn][9 + i] = (double)sp.tau_uNm.v[i] - (double)s1.tau_uNm.v[i];
+                    outp[sgn][12 + i] = (double)sp.dist2.v[i] - (double)s1.dist2.v[i];
                 }
             }
         }
-        for (i = 0; i < 12; ++i) {
+        for (i = 0; i < NX; ++i) {
             Phi[i][k] = (outp[0][i] - outp[1][i]) / (2.0 * sc[k]);
         }
     }
     /* compare in units of the scales: (P_ij - (Phi S Phi^T)_ij) / (s_i s_j) */
-    for (i = 0; i < 12; ++i) {
-        for (j = 0; j < 12; ++j) {
+    for (i = 0; i < NX; ++i) {
+        for (j = 0; j < NX; ++j) {
             double ref = 0.0, e;
-            for (k = 0; k < 12; ++k) {
+            for (k = 0; k < NX; ++k) {
                 ref += Phi[i][k] * sc[k] * sc[k] * Phi[j][k];
             }
             e = fabs((double)s1.P[i][j] - ref) / (sc[i] * sc[j]);
@@ -1017,9 +1047,36 @@ static void test_covariance_propagation_matches_fd_jacobian(void **st)
             }
         }
     }
-    print_message("Phi P Phi^T vs finite-difference Jacobian: worst scaled difference %.2e at (%d, %d)\n", worst, wi,
-                  wj);
-    assert_true(worst < TOL_FD);
+    print_message("Phi P Phi^T vs finite-difference Jacobian, disturbance models %d + %d: worst scaled difference "
+                  "%.2e at (%d, %d)\n", dist1, dist2, worst, wi, wj);
+    return worst;
+}
+
+static void test_covariance_propagation_matches_fd_jacobian(void **st)
+{
+    const fsw_vec3_t tau = fsw_vec3(FSW_C(0.1), FSW_C(-0.05), FSW_C(0.2));
+    const fsw_vec3_t zero = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    (void)st;
+    assert_true(fd_jacobian_worst((uint8_t)FSW_EKF_DIST_CONST, (uint8_t)FSW_EKF_DIST_NONE, &tau, &zero, 0.1, 0.1) <
+                TOL_FD);
+}
+
+/* The same oracle for the structured disturbance states: a residual dipole
+ * (p x B, mA m^2, with the control field's turning) and the aerodynamic
+ * torque x_flow x p (uN m, which also turns with an attitude error), each in
+ * either slot, and a constant torque in the second slot. */
+static void test_disturbance_models_match_fd_jacobian(void **st)
+{
+    const fsw_vec3_t dip = fsw_vec3(FSW_C(3.0), FSW_C(-2.0), FSW_C(5.0));   /* mA m^2 */
+    const fsw_vec3_t aero = fsw_vec3(FSW_C(0.4), FSW_C(-0.3), FSW_C(0.6));  /* uN m */
+    const fsw_vec3_t tau = fsw_vec3(FSW_C(0.1), FSW_C(-0.05), FSW_C(0.2));
+    (void)st;
+    assert_true(fd_jacobian_worst((uint8_t)FSW_EKF_DIST_DIPOLE, (uint8_t)FSW_EKF_DIST_AERO, &dip, &aero, 1.0, 0.1) <
+                TOL_FD);
+    assert_true(fd_jacobian_worst((uint8_t)FSW_EKF_DIST_AERO, (uint8_t)FSW_EKF_DIST_DIPOLE, &aero, &dip, 0.1, 1.0) <
+                TOL_FD);
+    assert_true(fd_jacobian_worst((uint8_t)FSW_EKF_DIST_DIPOLE, (uint8_t)FSW_EKF_DIST_CONST, &dip, &tau, 1.0, 0.1) <
+                TOL_FD);
 }
 
 /* ------------------------------------------------ convergence scenarios */
@@ -1165,6 +1222,57 @@ static void test_convergence_from_unknown_attitude(void **st)
  * its 3 deg threshold at 2.5e-14); at 2.5e-13 the filter cannot converge and
  * must stay honest: never CONVERGED with an error beyond the 9 deg the status
  * promises. The printed figures are the ones quoted in docs/fsw-ekf.md. */
+
+/* A residual dipole (5e-3 A m^2, ~1.5e-7 N m) and the aerodynamic torque of a
+ * centre-of-pressure offset (F r = 4e-7 N m across the long axis) turn in body
+ * axes with the field and with the flow direction. With the residual-dipole
+ * and aerodynamic states the filter estimates both and the attitude stays at
+ * near scenario A's accuracy (measured p95 2.0 deg against A's 0.4..0.5:
+ * six more unknowns learned from a slow tumble, CONVERGED later, at ~5500 s);
+ * with the constant-torque state instead (the default) the same truth never
+ * converges, or is several times worse. */
+static void test_structured_disturbance_states(void **st)
+{
+    static const scenario_t sc = {"", CTRL_OFF, 0.1, 0.0, 9000, 0.0, 0.0, 0.0, 0.0};
+    fsw_ekf_config_t cs, cc;
+    run_stats_t rs, rc;
+    truth_t tr;
+    ctrl_t ctrl;
+    (void)st;
+    cfg_default(&cs);
+    cs.dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
+    cs.sigma0_tau_Nm = FSW_C(1e-2);
+    cs.q_tau_Nm2_s = FSW_C(0.0);
+    cs.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
+    cs.sigma0_dist2 = FSW_C(1e-6);
+    assert_int_equal(fsw_ekf_config_check(&cs), FSW_OK);
+    cfg_default(&cc);
+    scenario_truth(&sc, 5u, &tr);
+    tr.m_res[2] = 5e-3;
+    tr.aero_c[0] = 1e-7;
+    tr.aero_c[1] = 4e-7;
+    ctrl_init(&ctrl, sc.ctrl);
+    run_ekf(&tr, &cs, sc.cycles, 600, &ctrl, &rs);
+    scenario_truth(&sc, 5u, &tr);
+    tr.m_res[2] = 5e-3;
+    tr.aero_c[0] = 1e-7;
+    tr.aero_c[1] = 4e-7;
+    ctrl_init(&ctrl, sc.ctrl);
+    run_ekf(&tr, &cc, sc.cycles, 600, &ctrl, &rc);
+    print_message("residual dipole + aerodynamic torque: structured states CONVERGED at %d s, p50 %.2f p95 %.2f deg, "
+                  "in 3 sigma %.3f, dipole error %.1f %%, aero error %.1f %%; constant-torque state: CONVERGED at %d s, "
+                  "p50 %.2f p95 %.2f deg, in 3 sigma %.3f\n",
+                  rs.conv_cycle, rs.err_p50_deg, rs.err_p95_deg, rs.frac_in_3sigma, 100.0 * rs.dist_err_rel[0],
+                  100.0 * rs.dist_err_rel[1], rc.conv_cycle, rc.err_p50_deg, rc.err_p95_deg, rc.frac_in_3sigma);
+    assert_true(rs.conv_cycle >= 0);
+    assert_true(rs.conv_cycle <= 7200);
+    assert_true(rs.err_p95_deg < 2.5);
+    assert_true(rs.frac_in_3sigma > 0.9);
+    assert_true(rs.dist_err_rel[0] < 0.1);
+    assert_true(rs.dist_err_rel[1] < 0.2);
+    assert_true(rc.conv_cycle < 0 || rc.err_p95_deg > 2.0 * rs.err_p95_deg);
+}
+
 static void test_white_disturbance_levels(void **st)
 {
     static const double psd[] = {2.5e-15, 2.5e-14, 2.5e-13};
@@ -1646,6 +1754,8 @@ int main(void)
         cmocka_unit_test(test_predict_gravity_gradient_pitch_libration),
         cmocka_unit_test(test_predict_control_torque_and_duty),
         cmocka_unit_test(test_covariance_propagation_matches_fd_jacobian),
+        cmocka_unit_test(test_disturbance_models_match_fd_jacobian),
+        cmocka_unit_test(test_structured_disturbance_states),
         cmocka_unit_test(test_predict_bad_inputs),
         cmocka_unit_test(test_bad_measurements_rejected_state_untouched),
         cmocka_unit_test(test_outlier_gated_and_counted),
