@@ -374,7 +374,8 @@ def test_timeout_is_checked_at_every_exchange(tmp_path):
 @pytest.mark.parametrize("signals", [("SIGINT", "SIGINT"), ("SIGTERM",)])
 def test_cli_run_interrupted_by_signals_leaves_a_partial_folder(tmp_path, signals):
     """A real `python -m sil run` (short.toml, inproc) sent SIGINT twice or SIGTERM once mid-run: exit 130,
-    a complete folder marked partial, no work folder beside it."""
+    a complete folder marked partial, no work folder beside it. 24 simulated hours, so that the run
+    cannot end before the signals arrive (1.5 h ran to completion in 1.5 s once the loop got faster)."""
     import os
     import signal as sig
     import subprocess
@@ -383,7 +384,7 @@ def test_cli_run_interrupted_by_signals_leaves_a_partial_folder(tmp_path, signal
     root = Path(__file__).resolve().parents[2]
     out = tmp_path / "o"
     p = subprocess.Popen([sys.executable, "-m", "sil", "run", "sil/scenarios/short.toml", "--out", str(out),
-                          "--transport", "inproc", "--no-figures", "--hours", "1.5"], cwd=root,
+                          "--transport", "inproc", "--no-figures", "--hours", "24"], cwd=root,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log = tmp_path / f".o.partial-{p.pid}" / "can.log"
     t0 = _t.monotonic()
