@@ -49,6 +49,13 @@ CASES: dict[str, tuple[str, tuple[str, ...], str]] = {
                                  "plant.msis_f107_sfu=120.0", "plant.msis_f107a_sfu=120.0", _GMST,
                                  "plant.corotating_atmosphere=true", "fsw.field_model=1"),
                          "IGRF, J2, NRLMSIS (F10.7 120), co-rotating; onboard IGRF"),
+    "dipole-states": (PAPER, ('plant.field_model="igrf"', "fsw.field_model=1",
+                              "plant.residual_dipole_Am2=[0.0, 0.0, 5e-3]", "fsw.ekf_dist_model=1",
+                              "fsw.ekf_sigma0_tau_Nm=1e-2"),
+                      "IGRF, onboard IGRF, residual dipole 5e-3 A m^2; EKF residual-dipole state"),
+    "com-states": (PAPER, ('plant.field_model="igrf"', "fsw.field_model=1", "plant.com_offset_m=[0.0, 0.0, 0.01]",
+                           "fsw.ekf_dist_model=2", "fsw.ekf_sigma0_tau_Nm=1e-6", "fsw.ekf_q_tau_Nm2_s=1e-18"),
+                   "IGRF, onboard IGRF, CoM 1 cm; EKF aerodynamic-torque state"),
     "real": (REAL, (), "real.toml (24 h): all of the above with the facet box, CoM offset, dipole, magnetometer "
                        "bias; onboard IGRF"),
     "real-dipole": (REAL, ("fsw.field_model=0",), "real.toml (24 h) with the onboard inclined dipole"),
