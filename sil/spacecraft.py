@@ -27,7 +27,7 @@ MODEL_KEYS = (
     "m_max_Am2", "guid_rho_kg_m3", "guid_Ca", "guid_dS_m2", "guid_mass_kg", "guid_r_nominal_m",
     "earth_rot_angle0_rad", "inertia_x_kg_m2", "inertia_y_kg_m2", "inertia_z_kg_m2",
     "ekf_mag_sigma_T", "mag_noise_T", "ekf_ctrl_duty", "mag_bias_x_T", "mag_bias_y_T", "mag_bias_z_T",
-    "igrf_epoch_day",
+    "igrf_epoch_day", "guid_area_end_m2", "guid_area_side_m2", "guid_area_side2_m2",
 )
 
 # The flight library's field models, chosen by the node key field_model (a flight choice, set in [fsw]):
@@ -133,6 +133,18 @@ def onboard_drag_model(cfg: Any) -> dict[str, float]:
     return {"S0_m2": float(cfg.area_min_m2), "dS_m2": float(cfg.area_delta_m2)}
 
 
+def onboard_box_faces(cfg: Any) -> dict[str, float]:
+    """The box's faces the flight guidance's box law uses (fsw_cycle.h): the end face (across the long
+    axis z), the side across body y (the one the flow meets at roll 0 in the guidance's target, whose
+    body x is the orbit normal) and the side across x. All 0 for the paper's drag model: the guidance
+    then uses the paper's law with dS."""
+    from sim import drag  # noqa: PLC0415
+    if cfg.drag_model != "facet":
+        return {"guid_area_end_m2": 0.0, "guid_area_side_m2": 0.0, "guid_area_side2_m2": 0.0}
+    a = drag.box_face_areas(cfg.box_size_m)
+    return {"guid_area_end_m2": float(a[4]), "guid_area_side_m2": float(a[2]), "guid_area_side2_m2": float(a[0])}
+
+
 def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> dict[str, float]:
     """Node config values of the spacecraft model (MODEL_KEYS) for a sim.plant.PlantConfig.
 
@@ -150,6 +162,7 @@ def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> di
         "guid_rho_kg_m3": float(rho),
         "guid_Ca": float(cfg.drag_coeff * (1.0 + me["drag_coeff_frac"])),
         "guid_dS_m2": onboard_drag_model(cfg)["dS_m2"],
+        **onboard_box_faces(cfg),
         "guid_mass_kg": float(cfg.mass_kg * (1.0 + me["mass_frac"])),
         "guid_r_nominal_m": float(constants.R_EARTH_M + cfg.altitude_m),   # |r| until the first GNSS fix
         "earth_rot_angle0_rad": float(cfg.theta0_rad),                      # GNSS time gives GMST on board

@@ -85,6 +85,11 @@ typedef struct {
      * reference, mode rates measured from it). Drag depends only on alpha; a
      * magnetometer-only filter needs the motion (docs/fsw-ekf.md, "Closed loop"). */
     fsw_real_t ekf_roll_rate_rad_s;
+    /* A box's faces for the guidance's drag law (0: the paper's law, guid.dS_m2): the end face
+     * (across the long axis), the side the flow meets at roll 0 (the one across body y), the other
+     * side. fsw_cycle_init sets guid.area_cos_m2 = end and guid.area_sin_m2 = side, or the
+     * roll average 2/pi (side + side2) when the body rolls (the EKF source). */
+    fsw_real_t guid_area_end_m2, guid_area_side_m2, guid_area_side2_m2;
     /* Modules. bdot.m_max_Am2, pd.m_max_Am2 and guid.sat_index are derived
      * (from m_max_Am2 and node_id) by fsw_cycle_init. */
     fsw_magfilter_config_t mag;

@@ -10,6 +10,16 @@
  * so the allocation must give sin a2 - sin a1 = -u/u_max; with |u| > u_max it
  * is clipped to +-1: the extreme attitudes alpha = 0 and 90 deg.
  *
+ * A box (config area_cos_m2 > 0): the drag area is A(alpha) = A_c cos(alpha)
+ * + A_s sin(alpha) (end face A_c, side faces A_s, roll-averaged by the cycle
+ * when the body rolls), largest at alpha_pk = atan2(A_s, A_c) < 90 deg, so
+ * beyond alpha_pk less alpha means MORE drag: the allocation works on the
+ * monotonic range [0, alpha_pk] only, in the normalised level
+ * s = (A(alpha) - A_c) / (|A| - A_c) in [0, 1] where |A| = sqrt(A_c^2 + A_s^2),
+ * with u_max = Ca rho V^2 (|A| - A_c) / (2 m) and alpha = alpha_pk -
+ * acos(A / |A|). The levels take the place of sin a1, sin a2 below (the
+ * paper's law is the case A_c = 0, where s = sin alpha).
+ *
  * Allocation rules (config alloc):
  *   FSW_GUID_ALLOC_MAX_DRAG (0, default): the satellite that must drag less
  *     leaves 90 deg, the other stays at 90 deg. At u = 0 both fly alpha = 90
@@ -25,7 +35,26 @@
  * switch together even if one restarted), and immediately when the first
  * valid relative state arrives. With no valid relative state at a boundary
  * u = 0 (C1 was driven to ~0 by the interval just flown; holding u longer
- * would overshoot) and the update is pending until one arrives. */
+ * would overshoot) and the update is pending until one arrives.
+ *
+ * Mean drift (config mean_drift = 1): under J2 and with the launch's relative
+ * eccentricity the instantaneous C1 swings at once and twice the orbital rate
+ * by about a metre per km of separation, which is no drift; steering it
+ * drives the true (mean-element) drift by as much. The guidance then steers
+ * the orbit average of C1 instead: C1~ = C1 - I, with I the C1 change its own
+ * commands caused (dC1/dt = u_cmd / omega, integrated each step), is averaged
+ * in 60 s buckets over the last orbital period (2 pi / omega), and
+ * C1_mean = mean(C1~) + I. I grows only while this satellite flies the
+ * allocation (input executing: FORMATION mode). Until a full period of
+ * buckets is in (after boot or a long gap), the instantaneous C1 is used.
+ *
+ * Learned authority (config gain_learn = 1, with mean_drift): the density and
+ * the drag law on board are assumptions (x0.3..x3 off over the solar cycle),
+ * so the realised C1 change is k times the model's I. At each bucket the
+ * window means obey mean(C1) = a + k mean(I); a recursive least-squares fit
+ * of (a, k) with forgetting (memory gain_memory_orbits periods), k bounded to
+ * [gain_min, gain_max], gives k; the allocation then divides by k (u_max
+ * believed = k u_max) and C1_mean = mean(C1) + k (I - mean(I)). */
 #ifndef FSW_GUIDANCE_H
 #define FSW_GUIDANCE_H
 
@@ -48,13 +77,24 @@ typedef struct {
     fsw_real_t dS_m2;          /* max - min cross-section (0.02) */
     fsw_real_t mass_kg;        /* (3) */
     fsw_real_t r_nominal_m;    /* |r| used until the first valid GNSS fix */
+    uint8_t mean_drift;        /* 1: steer the orbit-averaged C1 (above); 0: the instantaneous one (paper) */
+    uint8_t gain_learn;        /* 1: learn the authority k on board (needs mean_drift) */
+    fsw_real_t gain_min, gain_max;      /* bounds of k (0.2, 5) */
+    fsw_real_t gain_memory_orbits;      /* RLS memory in orbital periods (3) */
+    fsw_real_t area_cos_m2;    /* box law A_c (0: the paper's law with dS_m2) */
+    fsw_real_t area_sin_m2;    /* box law A_s */
 } fsw_guid_config_t;
+
+/* Mean-drift buckets: 60 s each, up to 128 (an orbital period up to 2 h 8 min, a LEO to ~2000 km). */
+#define FSW_GUID_BUCKET_MS 60000u
+#define FSW_GUID_BUCKETS 128
 
 typedef struct {
     fsw_time_ms_t t_ms;        /* mission time */
     bool rel_valid;            /* fresh and checked by the caller */
     fsw_vec3_t rel_pos_m;      /* x along-track, y normal, z radial */
     fsw_vec3_t rel_vel_m_s;
+    bool executing;            /* this satellite is flying the allocated alpha (FORMATION) */
     bool r_valid;
     fsw_real_t r_norm_m;       /* own |r| from GNSS */
 } fsw_guid_in_t;
@@ -66,7 +106,11 @@ typedef struct {
     fsw_real_t u_req_m_s2;     /* (5) at the last update, before the limit */
     fsw_real_t u_cmd_m_s2;     /* what the allocation realises: -u_max (sin2 - sin1) */
     fsw_real_t u_max_m_s2;
-    fsw_real_t c1_m;           /* from the latest valid relative state */
+    fsw_real_t c1_m;           /* the C1 the law steers: the mean one when mean_valid, else c1_raw_m */
+    fsw_real_t c1_raw_m;       /* instantaneous C1 of the latest valid relative state */
+    bool mean_valid;           /* c1_m is the orbit average (mean_drift on and a full period of buckets) */
+    fsw_real_t gain;           /* learned authority k (1 without gain_learn) */
+    uint32_t gain_updates;     /* RLS updates so far */
     fsw_real_t omega_rad_s;
     bool saturated;            /* |u_req| > u_max at the last update */
     bool updated;              /* recomputed this step */
@@ -86,6 +130,27 @@ typedef struct {
     fsw_real_t u_req_m_s2;
     fsw_real_t sin1, sin2;
     bool saturated;
+    /* mean drift (config mean_drift) */
+    fsw_real_t c1_raw_m;
+    fsw_real_t i_m;            /* C1 change caused by the commands so far (integral of u_cmd / omega) */
+    bool have_t;
+    fsw_time_ms_t t_last_ms;
+    bool have_bucket;
+    fsw_time_ms_t bucket_k;    /* t_ms / FSW_GUID_BUCKET_MS of the bucket being filled */
+    fsw_real_t cur_sum;        /* sum of C1 - I over the bucket being filled */
+    uint16_t cur_n;
+    uint16_t head;             /* next ring slot */
+    uint16_t filled;           /* ring slots written, up to FSW_GUID_BUCKETS */
+    fsw_real_t ring_sum[FSW_GUID_BUCKETS];
+    uint16_t ring_n[FSW_GUID_BUCKETS];
+    bool mean_valid;
+    fsw_real_t c1t_mean_m;     /* window mean of C1 - I at the last bucket push */
+    fsw_real_t win_c1_m, win_i_m;       /* window means of C1 and of I at the last push */
+    fsw_real_t ring_isum[FSW_GUID_BUCKETS];   /* sum of I per bucket */
+    fsw_real_t cur_isum;
+    fsw_real_t rls_a, rls_k;   /* fit of mean(C1) = a + k mean(I) */
+    fsw_real_t rls_P[2][2];
+    uint32_t gain_updates;
     uint32_t magic;
 } fsw_guid_state_t;
 
@@ -111,6 +176,9 @@ fsw_real_t fsw_guid_u_max(const fsw_guid_config_t *cfg, fsw_real_t v_m_s);
  * |u| > u_max (saturated). u NaN or u_max not > 0: the u = 0 allocation and true. */
 bool fsw_guid_allocate(fsw_real_t u_m_s2, fsw_real_t u_max_m_s2, uint8_t alloc,
                        fsw_real_t *sin1, fsw_real_t *sin2);
+/* alpha of a normalised drag level in [0, 1] (clamped): asin for the paper's law, the inverse
+ * of the box's A(alpha) on [0, alpha_pk] otherwise (above). */
+fsw_real_t fsw_guid_alpha_of_level(const fsw_guid_config_t *cfg, fsw_real_t level);
 /* A_target_orb for alpha: x_t = y_orb, z_t = cos(a) x_orb + sin(a) z_orb,
  * y_t = z_t x x_t. alpha is clamped to [0, pi/2]; NaN gives pi/2. */
 fsw_quat_t fsw_guid_target_quat(fsw_real_t alpha_rad);

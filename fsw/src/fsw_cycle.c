@@ -100,6 +100,14 @@ static const key_def_t KEYS[] = {
     KR("guid_dS_m2", guid.dS_m2, 1e-4, 100.0),
     KR("guid_mass_kg", guid.mass_kg, 0.1, 1e4),
     KU8("guid_alloc", guid.alloc, 0.0, 2.0),
+    KU8("guid_mean_drift", guid.mean_drift, 0.0, 1.0),
+    KU8("guid_gain_learn", guid.gain_learn, 0.0, 1.0),
+    KR("guid_gain_min", guid.gain_min, 0.01, 1.0),
+    KR("guid_gain_max", guid.gain_max, 1.0, 100.0),
+    KR("guid_gain_memory_orbits", guid.gain_memory_orbits, 0.5, 1000.0),
+    KR("guid_area_end_m2", guid_area_end_m2, 0.0, 100.0),
+    KR("guid_area_side_m2", guid_area_side_m2, 0.0, 100.0),
+    KR("guid_area_side2_m2", guid_area_side2_m2, 0.0, 100.0),
     KR("guid_r_nominal_m", guid.r_nominal_m, 6.0e6, 5.0e7),
     KR("mode_rate_acq_enter_rad_s", modes.rate_acq_enter_rad_s, 0.0, 1.0),
     KR("mode_rate_detumble_enter_rad_s", modes.rate_detumble_enter_rad_s, 0.0, 1.0),
@@ -335,6 +343,9 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     cfg->rel_vel_max_m_s = FSW_C(100.0);
     cfg->alpha_acq_rad = FSW_C(0.5) * FSW_PI;
     cfg->ekf_roll_rate_rad_s = FSW_C(1.5) * FSW_PI / FSW_C(180.0);   /* paper scenario, docs/fsw-ekf.md */
+    cfg->guid_area_end_m2 = FSW_C(0.0);
+    cfg->guid_area_side_m2 = FSW_C(0.0);
+    cfg->guid_area_side2_m2 = FSW_C(0.0);
     (void)fsw_magfilter_config_default(&cfg->mag);
     (void)fsw_bdot_config_default(&cfg->bdot);
     (void)fsw_pd_config_default(&cfg->pd);
@@ -400,6 +411,12 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     c.pd.dt_s = c.dt_s;
     c.pd.alpha_roll_rate_rad_s = (c.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) ? c.ekf_roll_rate_rad_s : FSW_C(0.0);
     c.guid.sat_index = c.node_id;
+    if (c.guid_area_end_m2 > FSW_C(0.0)) {
+        const bool rolls = c.pd.alpha_roll_rate_rad_s != FSW_C(0.0);
+        c.guid.area_cos_m2 = c.guid_area_end_m2;
+        c.guid.area_sin_m2 = rolls ? (FSW_C(2.0) / FSW_PI) * (c.guid_area_side_m2 + c.guid_area_side2_m2)
+                                   : c.guid_area_side_m2;
+    }
     c.field.earth_rot_angle0_rad = c.earth_rot_angle0_rad;
     c.igrf.earth_rot_angle0_rad = c.earth_rot_angle0_rad;
     if (check_cycle_config(&c) != FSW_OK
@@ -875,6 +892,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     gi.rel_valid = rel_valid;
     gi.rel_pos_m = s->rel_pos_m;
     gi.rel_vel_m_s = s->rel_vel_m_s;
+    gi.executing = s->modes.nominal == (uint8_t)FSW_MODE_FORMATION;   /* as of the last cycle */
     gi.r_valid = gnss_valid;
     gi.r_norm_m = fsw_vec3_norm(&s->r_eci_m);
     (void)fsw_guid_step(&s->guid, &gi, &go);

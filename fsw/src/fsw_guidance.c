@@ -24,6 +24,13 @@ fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index)
     cfg->dS_m2 = FSW_C(0.02);
     cfg->mass_kg = FSW_C(3.0);
     cfg->r_nominal_m = R_NOMINAL_M;
+    cfg->mean_drift = 0u;
+    cfg->gain_learn = 0u;
+    cfg->gain_min = FSW_C(0.2);
+    cfg->gain_max = FSW_C(5.0);
+    cfg->gain_memory_orbits = FSW_C(3.0);
+    cfg->area_cos_m2 = FSW_C(0.0);
+    cfg->area_sin_m2 = FSW_C(0.0);
     return (sat_index == 1u || sat_index == 2u) ? FSW_OK : FSW_ERR_CONFIG;
 }
 
@@ -40,7 +47,12 @@ fsw_status_t fsw_guid_config_check(const fsw_guid_config_t *cfg)
     if (cfg->sat_index != 1u && cfg->sat_index != 2u) {
         return FSW_ERR_CONFIG;
     }
-    if (cfg->alloc > (uint8_t)FSW_GUID_ALLOC_SYMMETRIC) {
+    if (cfg->alloc > (uint8_t)FSW_GUID_ALLOC_SYMMETRIC || cfg->mean_drift > 1u || cfg->gain_learn > 1u ||
+        (cfg->gain_learn != 0u && cfg->mean_drift == 0u)) {
+        return FSW_ERR_CONFIG;
+    }
+    if (!in_range(cfg->gain_min, FSW_C(0.01), FSW_C(1.0)) || !in_range(cfg->gain_max, FSW_C(1.0), FSW_C(100.0)) ||
+        !in_range(cfg->gain_memory_orbits, FSW_C(0.5), FSW_C(1000.0))) {
         return FSW_ERR_CONFIG;
     }
     /* Ranges: wide enough for any LEO drag case, narrow enough to catch a
@@ -50,7 +62,10 @@ fsw_status_t fsw_guid_config_check(const fsw_guid_config_t *cfg)
         || !in_range(cfg->Ca, FSW_C(0.1), FSW_C(10.0))
         || !in_range(cfg->dS_m2, FSW_C(1e-4), FSW_C(100.0))
         || !in_range(cfg->mass_kg, FSW_C(0.1), FSW_C(1e4))
-        || !in_range(cfg->r_nominal_m, R_MIN_M, R_MAX_M)) {
+        || !in_range(cfg->r_nominal_m, R_MIN_M, R_MAX_M)
+        || !in_range(cfg->area_cos_m2, FSW_C(0.0), FSW_C(100.0))
+        || !in_range(cfg->area_sin_m2, FSW_C(0.0), FSW_C(100.0))
+        || (cfg->area_cos_m2 > FSW_C(0.0) && !(cfg->area_sin_m2 >= FSW_C(1e-4)))) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;
@@ -95,6 +110,10 @@ fsw_real_t fsw_guid_c1(const fsw_vec3_t *rel_pos_m, const fsw_vec3_t *rel_vel_m_
 fsw_real_t fsw_guid_u_max(const fsw_guid_config_t *cfg, fsw_real_t v_m_s)
 {
     /* Grouped so that no float intermediate underflows: rho V^2 ~ 6e-4. */
+    if (cfg->area_cos_m2 > FSW_C(0.0)) {
+        const fsw_real_t amax = fsw_sqrt(cfg->area_cos_m2 * cfg->area_cos_m2 + cfg->area_sin_m2 * cfg->area_sin_m2);
+        return FSW_C(0.5) * cfg->Ca * (cfg->rho_kg_m3 * v_m_s * v_m_s) * (amax - cfg->area_cos_m2) / cfg->mass_kg;
+    }
     return FSW_C(0.5) * cfg->Ca * (cfg->rho_kg_m3 * v_m_s * v_m_s) * cfg->dS_m2 / cfg->mass_kg;
 }
 
@@ -203,18 +222,173 @@ fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
     s->u_req_m_s2 = FSW_C(0.0);
     s->saturated = false;
     (void)fsw_guid_allocate(FSW_C(0.0), FSW_C(1.0), cfg->alloc, &s->sin1, &s->sin2);
+    s->c1_raw_m = FSW_C(0.0);
+    s->i_m = FSW_C(0.0);
+    s->have_t = false;
+    s->t_last_ms = 0u;
+    s->have_bucket = false;
+    s->bucket_k = 0u;
+    s->cur_sum = FSW_C(0.0);
+    s->cur_n = 0u;
+    s->head = 0u;
+    s->filled = 0u;
+    {
+        int i;
+        for (i = 0; i < FSW_GUID_BUCKETS; ++i) {
+            s->ring_sum[i] = FSW_C(0.0);
+            s->ring_n[i] = 0u;
+        }
+    }
+    s->mean_valid = false;
+    s->c1t_mean_m = FSW_C(0.0);
+    s->win_c1_m = FSW_C(0.0);
+    s->win_i_m = FSW_C(0.0);
+    {
+        int i;
+        for (i = 0; i < FSW_GUID_BUCKETS; ++i) {
+            s->ring_isum[i] = FSW_C(0.0);
+        }
+    }
+    s->cur_isum = FSW_C(0.0);
+    s->rls_a = FSW_C(0.0);
+    s->rls_k = FSW_C(1.0);
+    /* prior: a unknown (100 m^2), k = 1 +- 1 */
+    s->rls_P[0][0] = FSW_C(1e4);
+    s->rls_P[0][1] = s->rls_P[1][0] = FSW_C(0.0);
+    s->rls_P[1][1] = FSW_C(1.0);
+    s->gain_updates = 0u;
     s->magic = GUID_MAGIC;
     return FSW_OK;
 }
 
-static fsw_real_t alpha_of_sin(fsw_real_t s)
+/* One RLS step of mean(C1) = a + k mean(I) with forgetting lambda; k is
+ * clamped to its bounds and P kept below its prior (no wind-up while the
+ * commands, hence I, stay still). */
+static void gain_update(fsw_guid_state_t *s, fsw_real_t lambda)
 {
-    return fsw_asin(fsw_clamp(s, FSW_C(0.0), FSW_C(1.0)));
+    const fsw_real_t x = s->win_i_m, y = s->win_c1_m;
+    const fsw_real_t p0 = s->rls_P[0][0] + s->rls_P[0][1] * x;   /* (P phi)_0, phi = (1, x) */
+    const fsw_real_t p1 = s->rls_P[1][0] + s->rls_P[1][1] * x;
+    const fsw_real_t den = lambda + p0 + p1 * x;
+    fsw_real_t k0, k1, e;
+    if (!(den > FSW_C(0.0)) || !fsw_isfinite(den)) {
+        return;
+    }
+    k0 = p0 / den;
+    k1 = p1 / den;
+    e = y - (s->rls_a + s->rls_k * x);
+    s->rls_a += k0 * e;
+    s->rls_k = fsw_clamp(s->rls_k + k1 * e, s->cfg.gain_min, s->cfg.gain_max);
+    {
+        const fsw_real_t a00 = (s->rls_P[0][0] - k0 * p0) / lambda;
+        const fsw_real_t a01 = (s->rls_P[0][1] - k0 * p1) / lambda;
+        const fsw_real_t a11 = (s->rls_P[1][1] - k1 * p1) / lambda;
+        s->rls_P[0][0] = fsw_clamp(a00, FSW_C(1e-6), FSW_C(1e4));
+        s->rls_P[1][1] = fsw_clamp(a11, FSW_C(1e-8), FSW_C(1.0));
+        s->rls_P[0][1] = s->rls_P[1][0] = a01;
+    }
+    if (s->gain_updates < 0xFFFFFFFFu) {
+        s->gain_updates++;
+    }
+}
+
+/* Closes the bucket being filled into the ring (and empty ones for any
+ * buckets skipped by a gap), then the window mean over the last orbital
+ * period: valid when the ring holds a period and at least 80 % of its
+ * buckets saw a relative state. */
+static void mean_push(fsw_guid_state_t *s, fsw_time_ms_t k_new, fsw_real_t omega_rad_s)
+{
+    const fsw_time_ms_t gap = k_new - s->bucket_k;
+    const uint16_t npush = (gap > (fsw_time_ms_t)FSW_GUID_BUCKETS) ? (uint16_t)FSW_GUID_BUCKETS : (uint16_t)gap;
+    fsw_real_t period_b, sum = FSW_C(0.0);
+    uint32_t n = 0u;
+    uint16_t i, nw, nonempty = 0u;
+    fsw_real_t isum = FSW_C(0.0);
+    for (i = 0u; i < npush; ++i) {
+        s->ring_sum[s->head] = (i == 0u) ? s->cur_sum : FSW_C(0.0);
+        s->ring_isum[s->head] = (i == 0u) ? s->cur_isum : FSW_C(0.0);
+        s->ring_n[s->head] = (i == 0u) ? s->cur_n : 0u;
+        s->head = (uint16_t)((s->head + 1u) % FSW_GUID_BUCKETS);
+        if (s->filled < FSW_GUID_BUCKETS) {
+            s->filled++;
+        }
+    }
+    s->cur_sum = FSW_C(0.0);
+    s->cur_isum = FSW_C(0.0);
+    s->cur_n = 0u;
+    s->bucket_k = k_new;
+    /* buckets per orbital period, 1..FSW_GUID_BUCKETS */
+    period_b = FSW_C(2.0) * FSW_PI / omega_rad_s / (FSW_C(0.001) * (fsw_real_t)FSW_GUID_BUCKET_MS);
+    nw = (uint16_t)fsw_clamp(period_b + FSW_C(0.5), FSW_C(1.0), (fsw_real_t)FSW_GUID_BUCKETS);
+    if (s->filled < nw) {
+        s->mean_valid = false;
+        return;
+    }
+    for (i = 0u; i < nw; ++i) {
+        const uint16_t j = (uint16_t)((s->head + FSW_GUID_BUCKETS - 1u - i) % FSW_GUID_BUCKETS);
+        sum += s->ring_sum[j];
+        isum += s->ring_isum[j];
+        n += s->ring_n[j];
+        nonempty = (uint16_t)(nonempty + ((s->ring_n[j] > 0u) ? 1u : 0u));
+    }
+    s->mean_valid = n > 0u && (uint32_t)nonempty * 5u >= (uint32_t)nw * 4u;
+    s->c1t_mean_m = s->mean_valid ? sum / (fsw_real_t)n : FSW_C(0.0);
+    if (s->mean_valid) {
+        s->win_i_m = isum / (fsw_real_t)n;
+        s->win_c1_m = s->c1t_mean_m + s->win_i_m;
+        if (s->cfg.gain_learn != 0u) {
+            gain_update(s, FSW_C(1.0) - FSW_C(1.0) / (s->cfg.gain_memory_orbits * (fsw_real_t)nw));
+        }
+    }
+}
+
+/* The mean-drift bookkeeping of one step: integrate the commands' effect
+ * over the time since the last step (the allocation in force then), close
+ * a bucket on its boundary, add this step's C1 - I. */
+static void mean_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, bool rel_ok, fsw_real_t omega_rad_s,
+                      fsw_real_t u_max)
+{
+    /* buckets close 5 s before each whole minute: not in the cycle that synthesises the onboard
+     * IGRF (whole multiples of 10 s), the other once-a-minute cost of the cycle */
+    const fsw_time_ms_t kb = (in->t_ms + (fsw_time_ms_t)5000u) / (fsw_time_ms_t)FSW_GUID_BUCKET_MS;
+    if (s->have_t && in->t_ms > s->t_last_ms && in->executing) {
+        /* through 32 bits: a 64-bit integer to float conversion is a soft-float call on the M4F */
+        const fsw_time_ms_t d_ms = in->t_ms - s->t_last_ms;
+        const uint32_t d32 = (d_ms > (fsw_time_ms_t)0xFFFFFFFFu) ? 0xFFFFFFFFu : (uint32_t)d_ms;
+        const fsw_real_t dt_s = FSW_C(0.001) * (fsw_real_t)d32;
+        s->i_m += (-u_max * (s->sin2 - s->sin1)) / omega_rad_s * dt_s;
+    }
+    s->have_t = true;
+    s->t_last_ms = in->t_ms;
+    if (!s->have_bucket) {
+        s->bucket_k = kb;
+        s->have_bucket = true;
+    } else if (kb > s->bucket_k) {
+        mean_push(s, kb, omega_rad_s);
+    }
+    if (rel_ok && s->cur_n < 0xFFFFu) {
+        s->cur_sum += s->c1_raw_m - s->i_m;
+        s->cur_isum += s->i_m;
+        s->cur_n++;
+    }
+}
+
+fsw_real_t fsw_guid_alpha_of_level(const fsw_guid_config_t *cfg, fsw_real_t level)
+{
+    const fsw_real_t s = fsw_clamp(level, FSW_C(0.0), FSW_C(1.0));
+    fsw_real_t amax, a;
+    if (cfg == 0 || !(cfg->area_cos_m2 > FSW_C(0.0))) {
+        return fsw_asin(s);
+    }
+    amax = fsw_sqrt(cfg->area_cos_m2 * cfg->area_cos_m2 + cfg->area_sin_m2 * cfg->area_sin_m2);
+    a = cfg->area_cos_m2 + s * (amax - cfg->area_cos_m2);
+    /* A(alpha) = |A| cos(alpha - alpha_pk) on [0, alpha_pk] */
+    return fsw_atan2(cfg->area_sin_m2, cfg->area_cos_m2) - fsw_acos(fsw_clamp(a / amax, FSW_C(0.0), FSW_C(1.0)));
 }
 
 fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_guid_out_t *out)
 {
-    fsw_real_t omega, v, u_max;
+    fsw_real_t omega, v, u_max, u_max_eff;
     bool rel_ok, crossing;
     uint32_t k;
 
@@ -232,7 +406,11 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
         out->u_req_m_s2 = FSW_C(0.0);
         out->u_cmd_m_s2 = FSW_C(0.0);
         out->u_max_m_s2 = FSW_C(0.0);
+        out->gain = FSW_C(1.0);
+        out->gain_updates = 0u;
         out->c1_m = FSW_C(0.0);
+        out->c1_raw_m = FSW_C(0.0);
+        out->mean_valid = false;
         out->omega_rad_s = FSW_C(0.0);
         out->saturated = false;
         out->updated = false;
@@ -246,14 +424,26 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     }
     (void)fsw_guid_orbit_rates(s->r_m, &omega, &v);
     u_max = fsw_guid_u_max(&s->cfg, v);
+    u_max_eff = u_max;
 
     rel_ok = in->rel_valid && fsw_vec3_isfinite(&in->rel_pos_m) && fsw_vec3_isfinite(&in->rel_vel_m_s);
     if (rel_ok) {
         const fsw_real_t c1 = fsw_guid_c1(&in->rel_pos_m, &in->rel_vel_m_s, omega, s->r_m);
         if (fsw_isfinite(c1)) {
             s->c1_m = c1;
+            s->c1_raw_m = c1;
         } else {
             rel_ok = false;
+        }
+    }
+    if (s->cfg.mean_drift != 0u) {
+        mean_step(s, in, rel_ok, omega, u_max);
+        if (s->cfg.gain_learn != 0u) {
+            u_max_eff = s->rls_k * u_max;
+        }
+        if (s->mean_valid) {
+            /* mean(C1) + k (I - mean(I)); k = 1 without learning */
+            s->c1_m = s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
         }
     }
 
@@ -268,7 +458,7 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     out->updated = false;
     if (rel_ok && (!s->active || s->pending || crossing)) {
         s->u_req_m_s2 = -omega * s->c1_m / s->cfg.dT_s;
-        s->saturated = fsw_guid_allocate(s->u_req_m_s2, u_max, s->cfg.alloc, &s->sin1, &s->sin2);
+        s->saturated = fsw_guid_allocate(s->u_req_m_s2, u_max_eff, s->cfg.alloc, &s->sin1, &s->sin2);
         s->active = true;
         s->pending = false;
         out->updated = true;
@@ -288,13 +478,17 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
 
     out->sin1 = s->sin1;
     out->sin2 = s->sin2;
-    out->alpha1_rad = alpha_of_sin(s->sin1);
-    out->alpha2_rad = alpha_of_sin(s->sin2);
+    out->alpha1_rad = fsw_guid_alpha_of_level(&s->cfg, s->sin1);
+    out->alpha2_rad = fsw_guid_alpha_of_level(&s->cfg, s->sin2);
     out->alpha_rad = (s->cfg.sat_index == 2u) ? out->alpha2_rad : out->alpha1_rad;
     out->u_req_m_s2 = s->u_req_m_s2;
-    out->u_cmd_m_s2 = -u_max * (s->sin2 - s->sin1);
-    out->u_max_m_s2 = u_max;
+    out->u_cmd_m_s2 = -u_max_eff * (s->sin2 - s->sin1);
+    out->u_max_m_s2 = u_max_eff;
+    out->gain = s->rls_k;
+    out->gain_updates = s->gain_updates;
     out->c1_m = s->c1_m;
+    out->c1_raw_m = s->c1_raw_m;
+    out->mean_valid = s->mean_valid;
     out->omega_rad_s = omega;
     out->saturated = s->saturated;
     out->active = s->active;

@@ -22,6 +22,7 @@ static fsw_guid_in_t rel_in(double t, const double pos[3], const double vel[3], 
     in.rel_valid = true;
     in.rel_pos_m = test_vec(pos[0], pos[1], pos[2]);
     in.rel_vel_m_s = test_vec(vel[0], vel[1], vel[2]);
+    in.executing = true;
     in.r_valid = true;
     in.r_norm_m = (fsw_real_t)r_m;
     return in;
@@ -284,6 +285,149 @@ static void test_allocation_reproduces_u(void **st)
         assert_false(fsw_guid_allocate(FSW_C(0.0), umax, 9u, &s1, &s2));
         assert_true(s1 == FSW_C(1.0) && s2 == FSW_C(1.0));
     }
+}
+
+/* A 10 x 10 x 34 cm box rolling about its long axis: A(alpha) = A_c cos + A_s sin with the end face
+ * A_c = 0.01 and the roll-averaged side A_s = 2/pi (0.034 + 0.034) m^2, largest at alpha_pk = 77 deg,
+ * where the paper's sin law would have it at 90. Over the whole command range the alphas the box law
+ * allocates, put through the test's own A(alpha), give exactly the clipped command, stay on the
+ * monotonic branch [0, alpha_pk] (so a smaller command never has the wrong sign), and are monotonic
+ * in u; the paper's law, applied to the same box, gets the sign of small commands wrong. */
+static void test_box_allocation_sign_and_monotonic(void **st)
+{
+    fsw_guid_config_t c;
+    const double ac = 0.01, as = 2.0 / 3.14159265358979 * 0.068;
+    const double apk = atan2(as, ac), amax = sqrt(ac * ac + as * as);
+    double prev1 = -1.0, prev2 = 10.0, worst = 0.0;
+    int k, wrong_sign_paper = 0;
+    (void)st;
+    assert_int_equal(fsw_guid_config_default(&c, 1u), FSW_OK);
+    c.area_cos_m2 = (fsw_real_t)ac;
+    c.area_sin_m2 = (fsw_real_t)as;
+    assert_int_equal(fsw_guid_config_check(&c), FSW_OK);
+    {
+        /* u_max is the box's whole range, A(alpha_pk) - A(0) */
+        const double k_drag = 0.5 * (double)c.Ca * (double)c.rho_kg_m3 * 7700.0 * 7700.0 / (double)c.mass_kg;
+        assert_true(fabs((double)fsw_guid_u_max(&c, FSW_C(7700.0)) - k_drag * (amax - ac)) < 1e-5 * k_drag * amax);
+    }
+    for (k = -200; k <= 200; ++k) {
+        const double umax = 1e-5, u = umax * 1.5 * (double)k / 200.0;
+        fsw_real_t s1, s2;
+        double a1, a2, real, want;
+        (void)fsw_guid_allocate((fsw_real_t)u, (fsw_real_t)umax, c.alloc, &s1, &s2);
+        a1 = (double)fsw_guid_alpha_of_level(&c, s1);
+        a2 = (double)fsw_guid_alpha_of_level(&c, s2);
+        assert_true(a1 >= -1e-6 && a1 <= apk + 1e-5 && a2 >= -1e-6 && a2 <= apk + 1e-5);
+        /* realised differential acceleration, in units of umax: -(A(a2) - A(a1)) / (A_pk - A_c) */
+        real = -((ac * cos(a2) + as * sin(a2)) - (ac * cos(a1) + as * sin(a1))) / (amax - ac) * umax;
+        want = fabs(u) > umax ? (u > 0 ? umax : -umax) : u;
+        if (fabs(real - want) > worst) {
+            worst = fabs(real - want);
+        }
+        /* monotonic: as u grows satellite 1 drags more (a1 up) and satellite 2 less (a2 down) */
+        assert_true(a1 >= prev1 - 1e-6 && a2 <= prev2 + 1e-6);
+        prev1 = a1;
+        prev2 = a2;
+        /* the paper's law on this box: alpha = asin(level) */
+        if (u != 0.0 && fabs(u) < 0.2 * umax) {
+            const double p1 = asin((double)s1), p2 = asin((double)s2);
+            const double rp = -((ac * cos(p2) + as * sin(p2)) - (ac * cos(p1) + as * sin(p1)));
+            wrong_sign_paper += (rp * u < 0.0) ? 1 : 0;
+        }
+    }
+    print_message("box law: worst |u_real - u| %.2e of u_max over +-1.5 u_max, alpha_pk %.1f deg; the sin law on "
+                  "the box: %d of the small commands with the wrong sign\n", worst / 1e-5, apk * 180.0 / 3.14159265358979,
+                  wrong_sign_paper);
+    assert_true(worst < 1e-4 * 1e-5);
+    assert_true(wrong_sign_paper > 0);
+    /* the paper's law is the box law's A_c = 0 case: level = sin(alpha) */
+    c.area_cos_m2 = FSW_C(0.0);
+    assert_true(fabs((double)fsw_guid_alpha_of_level(&c, FSW_C(0.5)) - asin(0.5)) < 1e-6);
+    /* a box with no side is refused */
+    c.area_cos_m2 = FSW_C(0.01);
+    c.area_sin_m2 = FSW_C(0.0);
+    assert_int_equal(fsw_guid_config_check(&c), FSW_ERR_CONFIG);
+}
+
+/* Mean drift: a toy world where C1 = c0 + (the guidance's own commands integrated, dC1/dt = u/w)
+ * + 1 m at once and 0.6 m at twice the orbital rate (J2 and relative-eccentricity swings). The
+ * instantaneous-C1 guidance chases the swing forever; the mean-drift guidance takes the secular
+ * part to zero and, once it is there, commands almost nothing. While it does not fly the allocation
+ * (executing false) its commands do not count. */
+static double mean_drift_run_k(int mean_drift, int learn, double k_true, double sec0, double *late_u_rms,
+                               double *late_c1_err, double *gain)
+{
+    fsw_guid_config_t c;
+    fsw_guid_state_t s;
+    fsw_guid_out_t o;
+    const double r = 6.711e6, w = sqrt(MU / (r * r * r)), pos_x = 0.0;
+    double sec = sec0, u2 = 0.0, err2 = 0.0, final_sec;
+    int t, n = 0;
+    assert_int_equal(fsw_guid_config_default(&c, 1u), FSW_OK);
+    c.dT_s = FSW_C(600.0);
+    c.mean_drift = (uint8_t)mean_drift;
+    c.gain_learn = (uint8_t)learn;
+    s = make(&c);
+    for (t = 0; t < 12 * 5500; ++t) {
+        const double per = 1.0 * sin(w * t) + 0.6 * sin(2.0 * w * t + 0.3);
+        const double pos[3] = {pos_x, 0.0, 0.5 * (sec + per)}, vel[3] = {0.0, 0.0, 0.0};
+        fsw_guid_in_t in = rel_in((double)t, pos, vel, r);
+        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+        /* the world: the realised acceleration is k_true times what the model gives (the believed
+         * u_cmd over the learned gain) */
+        sec += k_true * (double)o.u_cmd_m_s2 / (double)o.gain / w * 1.0;
+        if (t > 8 * 5500) {
+            u2 += (double)o.u_cmd_m_s2 * (double)o.u_cmd_m_s2;
+            err2 += ((double)o.c1_m - sec) * ((double)o.c1_m - sec);
+            ++n;
+        }
+    }
+    final_sec = sec;
+    *late_u_rms = sqrt(u2 / n);
+    *late_c1_err = sqrt(err2 / n);
+    *gain = (double)o.gain;
+    return final_sec;
+}
+
+static double mean_drift_run(int mean_drift, double *late_u_rms, double *late_c1_err)
+{
+    double g;
+    return mean_drift_run_k(mean_drift, 0, 1.0, 5.0, late_u_rms, late_c1_err, &g);
+}
+
+/* The authority the guidance believes is x0.4 and x2.5 off the truth (a density a solar cycle away
+ * from the assumed one): without learning the deadbeat law at x2.5 over-corrects every interval
+ * (C1 -> (1 - 2.5) C1: a growing oscillation, held only by the saturation) and at x0.4 it is slow;
+ * the learned gain comes within 10 % of the truth and the secular C1 is taken to zero. */
+static void test_learned_authority(void **st)
+{
+    const double ks[2] = {0.4, 2.5};
+    int i;
+    (void)st;
+    for (i = 0; i < 2; ++i) {
+        double u, e, g, u0, e0, g0, sec, sec0;
+        sec = mean_drift_run_k(1, 1, ks[i], 30.0, &u, &e, &g);
+        sec0 = mean_drift_run_k(1, 0, ks[i], 30.0, &u0, &e0, &g0);
+        print_message("authority x%.1f: learned gain %.3f, secular C1 %.3f m at the end, C1 error %.3f m; "
+                      "without learning: secular %.3f m, C1 error %.3f m\n", ks[i], g, sec, e, sec0, e0);
+        assert_true(fabs(g - ks[i]) < 0.1 * ks[i]);
+        assert_true(fabs(sec) < 0.05);
+    }
+}
+
+static void test_mean_drift_ignores_the_periodic_swing(void **st)
+{
+    double u_inst, e_inst, u_mean, e_mean, s_inst, s_mean;
+    (void)st;
+    s_inst = mean_drift_run(0, &u_inst, &e_inst);
+    s_mean = mean_drift_run(1, &u_mean, &e_mean);
+    print_message("instantaneous C1: secular %.3f m at the end, late rms command %.2e m/s^2, C1 error %.3f m; "
+                  "mean drift: secular %.3f m, rms command %.2e m/s^2, C1 error %.3f m\n",
+                  s_inst, u_inst, e_inst, s_mean, u_mean, e_mean);
+    assert_true(fabs(s_mean) < 0.05);
+    assert_true(e_mean < 0.05);
+    assert_true(e_inst > 0.5);
+    assert_true(u_mean < 0.1 * u_inst);
 }
 
 static void test_target_quaternion(void **st)
@@ -584,6 +728,9 @@ int main(void)
         cmocka_unit_test(test_constant_u_zeroes_c1_under_hcw),
         cmocka_unit_test(test_saturation_gives_extreme_attitudes),
         cmocka_unit_test(test_allocation_reproduces_u),
+        cmocka_unit_test(test_box_allocation_sign_and_monotonic),
+        cmocka_unit_test(test_mean_drift_ignores_the_periodic_swing),
+        cmocka_unit_test(test_learned_authority),
         cmocka_unit_test(test_target_quaternion),
         cmocka_unit_test(test_alpha_of_any_attitude),
         cmocka_unit_test(test_holds_for_dT_and_updates_on_boundaries),

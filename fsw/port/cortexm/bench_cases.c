@@ -400,6 +400,7 @@ static void gd_input(uint32_t k)
     gd_in.rel_valid = true;
     gd_in.rel_pos_m = smp.rel_pos_m;
     gd_in.rel_vel_m_s = smp.rel_vel_m_s;
+    gd_in.executing = true;
     gd_in.r_valid = true;
     gd_in.r_norm_m = fsw_vec3_norm(&smp.r_eci_m);
 }
@@ -443,6 +444,27 @@ static void setup_gd_nan(void)
     gd_in.rel_vel_m_s.v[0] = (fsw_real_t)NAN;
     gd_in.r_norm_m = (fsw_real_t)NAN;
 }
+/* Mean drift with the learned authority and a box: a full window of buckets (one orbit of 1 s
+ * steps), the counted step closes a bucket: ring push, window sums over the period, RLS update
+ * (the worst step; the other 59 of each minute only add to the bucket). */
+static void setup_gd_mean_common(uint32_t t_end_ms)
+{
+    uint32_t t;
+    (void)fsw_guid_config_default(&gd_cfg, 1u);
+    gd_cfg.mean_drift = 1u;
+    gd_cfg.gain_learn = 1u;
+    gd_cfg.area_cos_m2 = FSW_C(0.01);
+    gd_cfg.area_sin_m2 = FSW_C(0.0433);
+    (void)fsw_guid_init(&gd_st, &gd_cfg);
+    gd_input(1u);
+    for (t = 0u; t < t_end_ms; t += 1000u) {
+        gd_in.t_ms = t;
+        (void)fsw_guid_step(&gd_st, &gd_in, &gd_out);
+    }
+    gd_in.t_ms = t_end_ms;
+}
+static void setup_gd_mean_push(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS - 5000u); }
+static void setup_gd_mean_fill(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS + 30000u); }
 static void run_gd(void) { (void)fsw_guid_step(&gd_st, &gd_in, &gd_out); }
 #define GUIDANCE_ROWS \
     ROW("guidance", "fsw_guid_step", "first", setup_gd_first, run_gd), \
@@ -450,7 +472,9 @@ static void run_gd(void) { (void)fsw_guid_step(&gd_st, &gd_in, &gd_out); }
     ROW("guidance", "fsw_guid_step", "boundary", setup_gd_boundary, run_gd), \
     ROW("guidance", "fsw_guid_step", "saturated", setup_gd_saturated, run_gd), \
     ROW("guidance", "fsw_guid_step", "unsaturated", setup_gd_unsaturated, run_gd), \
-    ROW("guidance", "fsw_guid_step", "nan", setup_gd_nan, run_gd),
+    ROW("guidance", "fsw_guid_step", "nan", setup_gd_nan, run_gd), \
+    ROW("guidance.mean", "fsw_guid_step", "bucket", setup_gd_mean_push, run_gd), \
+    ROW("guidance.mean", "fsw_guid_step", "fill", setup_gd_mean_fill, run_gd),
 #else
 #define GUIDANCE_ROWS
 #endif
