@@ -206,9 +206,10 @@ def mission_time_ms(t_s: float | int) -> int:
     integer the flight code runs on. t_s must be a whole number of milliseconds (k * dt for any
     period the flight code accepts is, to double rounding: 6e-5 ms after 10 years at 10 ms), else
     ValueError: a fraction would be rounded away silently and the node's times would not be k * dt."""
-    if isinstance(t_s, bool) or not isinstance(t_s, numbers.Real):
-        raise ValueError(f"mission time must be a number of seconds, got {t_s!r}")
-    if isinstance(t_s, numbers.Integral):
+    if type(t_s) is not float:                   # (a float, the usual case, skips the ABC checks)
+        if isinstance(t_s, bool) or not isinstance(t_s, numbers.Real):
+            raise ValueError(f"mission time must be a number of seconds, got {t_s!r}")
+    if type(t_s) is not float and isinstance(t_s, numbers.Integral):
         if t_s < 0:
             raise ValueError(f"mission time must be >= 0, got {t_s!r} s")
         return int(t_s) * MS_PER_S

@@ -56,8 +56,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", type=Path)
     r.add_argument("--out", type=Path, required=True, help="results folder (created; must be empty or absent)")
     r.add_argument("--force", action="store_true", help="clear a non-empty results folder first")
-    r.add_argument("--transport", choices=("vcan", "inproc", "auto"), default="auto",
-                   help="auto = vcan if vcan0 exists, else inproc (default)")
+    r.add_argument("--transport", choices=("vcan", "inproc", "inproc-bus", "auto"), default="auto",
+                   help="auto = vcan if vcan0 exists, else inproc (default); inproc-bus = inproc with the "
+                        "frames over python-can's virtual bus (the same frames, slower)")
     r.add_argument("--hours", type=_positive_float, help="override [run] duration_h")
     r.add_argument("--seed", type=_seed, help="override [run] seed")
     r.add_argument("--attitude-source", choices=("truth", "ekf"), help="override [run] attitude_source")
@@ -86,7 +87,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("scenario", type=Path, nargs="?", default=Path("sil/scenarios/paper.toml"))
     b.add_argument("--repeat", type=_positive_int, default=3)
     b.add_argument("--out", type=Path, default=Path("out/bench"))
-    b.add_argument("--transport", choices=("vcan", "inproc", "auto"), default="inproc")
+    b.add_argument("--transport", choices=("vcan", "inproc", "inproc-bus", "auto"), default="inproc")
     b.add_argument("--hours", type=_positive_float, help="override [run] duration_h")
     return p
 

@@ -53,6 +53,9 @@ class RunOutcome:
     out_dir: Path
 
 
+TRANSPORTS = ("vcan", "inproc", "inproc-bus")   # inproc-bus: inproc over python-can's virtual bus
+
+
 def vcan_available(ifname: str = "vcan0") -> bool:
     return Path("/sys/class/net", ifname).exists()
 
@@ -60,8 +63,8 @@ def vcan_available(ifname: str = "vcan0") -> bool:
 def resolve_transport(kind: str) -> str:
     if kind == "auto":
         return "vcan" if vcan_available() else "inproc"
-    if kind not in ("vcan", "inproc"):
-        raise ValueError(f"--transport must be vcan, inproc or auto, got {kind!r}")
+    if kind not in TRANSPORTS:
+        raise ValueError(f"--transport must be {', '.join(TRANSPORTS)} or auto, got {kind!r}")
     return kind
 
 

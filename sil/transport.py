@@ -154,15 +154,19 @@ class _Frames:
         """A node's highest-priority reply identifier (what a babbling node floods)."""
         return int(self.reply[0].base_id | node)
 
-    def tick_frame(self, counter: int, t_s: float, out: list[tuple[int, bytes]]) -> None:
-        """TICK of cycle `counter` (any int >= 0: the frame carries it modulo 2^24, the node expects
-        the wrap) at mission time t_s seconds (sent as integer ms, sil.can_defs.mission_time_ms)."""
+    def tick_values(self, counter: int, t_s: float) -> list[int]:
+        """TICK's signal values for cycle `counter` (any int >= 0: the frame carries it modulo 2^24, the
+        node expects the wrap) at mission time t_s seconds (sent as integer ms, sil.can_defs.mission_time_ms)."""
         if counter < 0:
             raise ValueError(f"counter must be >= 0, got {counter}")
         t_ms = mission_time_ms(t_s)
         if t_ms > self.tick_t_max_ms:
             raise ValueError(f"mission time {t_s!r} s is beyond TICK.t_ms ({self.tick_t_max_ms} ms)")
-        self._enc(self.tick, 0, [counter % self.tick_counter_mod, t_ms], out)
+        return [counter % self.tick_counter_mod, t_ms]
+
+    def tick_frame(self, counter: int, t_s: float, out: list[tuple[int, bytes]]) -> None:
+        """The TICK frame of tick_values(counter, t_s), appended to out."""
+        self._enc(self.tick, 0, self.tick_values(counter, t_s), out)
 
     def outputs(self, counter: int, parts: list[list[Any]]) -> NodeOutputs:
         d, st, g, qt, qe, w = parts
@@ -246,6 +250,36 @@ FRAME_SIZE = ctypes.sizeof(CanFrame)
 FRAME_STRUCT = struct.Struct("<IBB8s2x")   # the same layout, for pack_into / iter_unpack
 assert FRAME_STRUCT.size == FRAME_SIZE
 
+# The harness's bus of fsw/port/fsw_inproc.h (its FSW_INPROC_BUS_* capacities).
+BUS_NODES_MAX, BUS_TX_MAX, BUS_VALUES_MAX, BUS_NODE_TX_MAX = 15, 128, 1024, 64
+BUS_REPLY_VALUES_MAX, BUS_LINE_MAX = 64, 80
+BUS_FRAMES_MAX = BUS_TX_MAX + BUS_NODES_MAX * BUS_NODE_TX_MAX
+BUS_NO_COUNTER, BUS_NOT_A_REPLY = 0xFF, 0xFF
+
+
+class BusSignal(ctypes.Structure):
+    """fsw_inproc_signal_t."""
+    _fields_ = [("scale", ctypes.c_double), ("raw_min", ctypes.c_int64), ("raw_max", ctypes.c_int64),
+                ("nan_raw", ctypes.c_int64), ("start", ctypes.c_uint8), ("length", ctypes.c_uint8),
+                ("is_signed", ctypes.c_uint8), ("is_int", ctypes.c_uint8), ("pad", ctypes.c_uint8 * 4)]
+
+
+class BusMessage(ctypes.Structure):
+    """fsw_inproc_message_t."""
+    _fields_ = [("base_id", ctypes.c_uint32), ("first_signal", ctypes.c_uint8), ("n_signals", ctypes.c_uint8),
+                ("counter_signal", ctypes.c_uint8), ("reply_slot", ctypes.c_uint8)]
+
+
+class BusCycle(ctypes.Structure):
+    """fsw_inproc_cycle_t."""
+    _fields_ = [("counter", ctypes.c_uint64), ("log_t_s", ctypes.c_double), ("n_tx", ctypes.c_uint32),
+                ("log", ctypes.c_uint32), ("tx_msg", ctypes.c_uint8 * BUS_TX_MAX),
+                ("tx_node", ctypes.c_uint8 * BUS_TX_MAX), ("values", ctypes.c_double * BUS_VALUES_MAX),
+                ("n_frames_tx", ctypes.c_uint32), ("n_frames_rx", ctypes.c_uint32), ("nominal", ctypes.c_uint32),
+                ("log_len", ctypes.c_uint32), ("frames", CanFrame * BUS_FRAMES_MAX),
+                ("reply_values", ctypes.c_double * (BUS_NODES_MAX * BUS_REPLY_VALUES_MAX)),
+                ("log_text", ctypes.c_char * (BUS_FRAMES_MAX * BUS_LINE_MAX))]
+
 
 class FswLib:
     """ctypes binding of a shared object built from the flight code (mk/can.mk):
@@ -304,6 +338,15 @@ class FswLib:
             L.fsw_inproc_counters.restype = u32
             n = int(L.fsw_inproc_n_counters())
             self.counter_names = tuple(L.fsw_inproc_counter_name(i).decode() for i in range(n))
+            L.fsw_inproc_bus_create.argtypes = [P(BusSignal), u32, P(BusMessage), u32, u32, ctypes.c_char_p,
+                                                buf, u32]
+            L.fsw_inproc_bus_create.restype = vp
+            L.fsw_inproc_bus_destroy.argtypes = [vp]
+            L.fsw_inproc_bus_destroy.restype = None
+            L.fsw_inproc_bus_cycle.argtypes = [vp, vp, u32, vp]
+            L.fsw_inproc_bus_cycle.restype = ctypes.c_int
+            L.fsw_inproc_bus_clamped.argtypes = [vp, P(ctypes.c_uint64), P(ctypes.c_uint64), u32]
+            L.fsw_inproc_bus_clamped.restype = u32
 
 
 class InprocNode:
@@ -363,6 +406,127 @@ class InprocNode:
             self.h = ctypes.c_void_p(None)
 
 
+# ====================================================================== the in-library bus
+def _vec(a: Any, n: int, name: str) -> Any:
+    """A sensor vector as given, after the length check of _floats (numpy copies it into place)."""
+    if len(a) != n:
+        raise ValueError(f"NodeInputs.{name}: {n} values needed, got {len(a)}")
+    return a
+
+
+class _DirectBus:
+    """The harness's side of the in-process bus inside the library (fsw_inproc_bus_cycle).
+
+    One foreign call per control cycle encodes the sensor frames and the TICK from their signal
+    values, hands every node what its acceptance filter takes, runs the nodes, decodes their
+    replies and formats the cycle's candump lines: the frames and the log of python-can's virtual
+    bus ("inproc-bus"), without a Message object per frame (tests/py/test_sil_fastpath.py holds the
+    two to the byte). The frame layouts are the DBC's as sil/can_defs.py reads it; a cycle whose
+    replies are not complete and clean (nominal = 0) is sorted out by _Collector, as on the bus."""
+
+    def __init__(self, lib: FswLib, frames: _Frames, channel: str) -> None:
+        self.lib = lib.lib
+        msgs = list(frames.defs.messages.values())
+        self.index = {m.name: i for i, m in enumerate(msgs)}
+        sigs: list[BusSignal] = []
+        cmsgs = (BusMessage * len(msgs))()
+        self.signal_names: list[str] = []
+        slot_off: dict[str, int] = {}
+        for i, m in enumerate(msgs):
+            reply = m.name in REPLY_TYPES
+            cmsgs[i] = BusMessage(base_id=m.base_id, first_signal=len(sigs), n_signals=len(m.signals),
+                                  counter_signal=m.names.index("counter") if reply else BUS_NO_COUNTER,
+                                  reply_slot=REPLY_TYPES.index(m.name) if reply else BUS_NOT_A_REPLY)
+            for sg in m.signals:
+                sigs.append(BusSignal(scale=sg.scale, raw_min=sg.raw_min, raw_max=sg.raw_max, nan_raw=sg.nan_raw,
+                                      start=sg.start, length=sg.length, is_signed=int(sg.signed),
+                                      is_int=int(sg.is_int)))
+                self.signal_names.append(f"{m.name}.{sg.name}")
+        off = 0
+        for name in REPLY_TYPES:
+            slot_off[name] = off
+            off += len(frames.defs.messages[name].signals)
+        self.row_len = off
+
+        def at(msg: str, sig: str) -> int:
+            return slot_off[msg] + frames.defs.messages[msg].names.index(sig)
+        # NodeOutputs' fields in a node's row of reply values, by signal name
+        self.o_dip, self.o_qt, self.o_qe = at("DIPOLE", "m_x_Am2"), at("TLM_Q_TARGET", "qt_x"), at("TLM_Q_EST", "qe_x")
+        self.o_w, self.o_act = at("TLM_RATE", "we_x_rad_s"), at("TLM_RATE", "act_limit_count")
+        self.o_mode, self.o_faults = at("TLM_STATUS", "mode"), at("TLM_STATUS", "faults")
+        self.o_ekf, self.o_areq = at("TLM_STATUS", "ekf_status"), at("TLM_STATUS", "alpha_req_rad")
+        self.o_aest, self.o_c1 = at("TLM_STATUS", "alpha_est_rad"), at("TLM_GUID", "c1_m")
+        self.o_u, self.o_sig = at("TLM_GUID", "u_req_m_s2"), at("TLM_GUID", "ekf_sigma_att_rad")
+        csigs = (BusSignal * len(sigs))(*sigs)
+        err = ctypes.create_string_buffer(256)
+        h = self.lib.fsw_inproc_bus_create(csigs, len(sigs), cmsgs, len(msgs), len(REPLY_TYPES), channel.encode(),
+                                           err, len(err))
+        if not h:
+            raise TransportError(f"in-library bus: {err.value.decode()}")
+        self.h: int | None = h
+        self._final_clamped: dict[str, int] = {}
+        self.io = io = BusCycle()
+        self.io_addr = ctypes.addressof(io)
+        self.values = np.ctypeslib.as_array(io.values)
+        self.rows = np.ctypeslib.as_array(io.reply_values)
+        self.tx_msg_addr = self.io_addr + BusCycle.tx_msg.offset
+        self.tx_node_addr = self.io_addr + BusCycle.tx_node.offset
+        self.frames_addr = self.io_addr + BusCycle.frames.offset
+        self.log_addr = self.io_addr + BusCycle.log_text.offset
+        self.plans: dict[tuple[Any, ...], tuple[int, bytes, bytes]] = {}
+        self.last_key: tuple[Any, ...] | None = None     # the plan now in io.tx_msg / io.tx_node
+        self.cycle = self.lib.fsw_inproc_bus_cycle
+        self.m_mag, self.m_gpos, self.m_gvel = self.index["MAG"], self.index["GNSS_POS"], self.index["GNSS_VEL"]
+        self.m_rpos, self.m_rvel = self.index["REL_POS"], self.index["REL_VEL"]
+        self.m_attq, self.m_attw, self.m_tick = self.index["ATT_Q"], self.index["ATT_RATE"], self.index["TICK"]
+
+    def outputs(self, counter: int, n_nodes: int) -> list[NodeOutputs | None]:
+        """Every node's NodeOutputs from the reply values of a nominal cycle (arrays: views of one copy)."""
+        a = self.rows[:n_nodes * BUS_REPLY_VALUES_MAX].copy()
+        r = a.tolist()
+        out: list[NodeOutputs | None] = []
+        for b in range(0, n_nodes * BUS_REPLY_VALUES_MAX, BUS_REPLY_VALUES_MAX):
+            dp, qt, qe, w = b + self.o_dip, b + self.o_qt, b + self.o_qe, b + self.o_w
+            out.append(NodeOutputs(counter, a[dp:dp + 3], int(r[b + self.o_mode]), int(r[b + self.o_faults]),
+                                   a[qt:qt + 4], a[qe:qe + 4], a[w:w + 3], r[b + self.o_areq], r[b + self.o_aest],
+                                   r[b + self.o_c1], r[b + self.o_u], int(r[b + self.o_ekf]), r[b + self.o_sig],
+                                   int(r[b + self.o_act])))
+        return out
+
+    def plan(self, key: tuple[Any, ...]) -> tuple[int, bytes, bytes]:
+        """(frame count, message indices, node ids) of a cycle sending the frames that key names:
+        per node (mag, gnss, rel, attitude), in the order of _Frames.inputs, then the TICK."""
+        msg: list[int] = []
+        node: list[int] = []
+        for j in range(len(key) // 4):
+            mag, gnss, rel, att = key[4 * j:4 * j + 4]
+            mine = ([self.m_mag] * mag + [self.m_gpos, self.m_gvel] * gnss + [self.m_rpos, self.m_rvel] * rel
+                    + [self.m_attq, self.m_attw] * att)
+            msg += mine
+            node += [j + 1] * len(mine)
+        msg.append(self.m_tick)
+        node.append(0)
+        p = (len(msg), bytes(msg), bytes(node))
+        self.plans[key] = p
+        return p
+
+    def clamped(self) -> dict[str, int]:
+        """Signal name -> values clamped when encoding, in the order of each one's first clamp."""
+        if self.h is None:
+            return dict(self._final_clamped)
+        n = len(self.signal_names)
+        count, first = (ctypes.c_uint64 * n)(), (ctypes.c_uint64 * n)()
+        self.lib.fsw_inproc_bus_clamped(self.h, count, first, n)
+        hit = sorted((first[i], i) for i in range(n) if count[i])
+        return {self.signal_names[i]: int(count[i]) for _, i in hit}
+
+    def close(self) -> None:
+        if self.h is not None:
+            self._final_clamped = self.clamped()
+            self.lib.fsw_inproc_bus_destroy(self.h)
+            self.h = None
+
+
 # ====================================================================== transports
 class _SharedVirtualBus(VirtualBus):
     """python-can's virtual bus, minus the deepcopy of every Message for every receiver.
@@ -402,6 +566,7 @@ class Transport:
         # log_frames=False (a months-long run: ~2.6 GB of candump text per month) keeps no frame log
         self._log = can.CanutilsLogWriter(self.log_path, channel=log_channel) if log_frames else _NoLog()
         self._log_channel = log_channel
+        self._log_frames = bool(log_frames)
         self._tx = self._rx = self._bad = self._late = self._missed = self._partial = 0
         self._node_counters: list[dict[str, int] | None] = [None] * self.n_nodes
         self._closed = False
@@ -481,27 +646,44 @@ class _NoLog:
         pass
 
 
+INPROC_BUSES = ("direct", "python-can")
+
+
 class InprocTransport(Transport):
-    """The flight code in this process; frames over python-can's virtual bus."""
+    """The flight code in this process. bus="direct" (the default, name "inproc"): the harness's side
+    of the bus is in the library too, one foreign call per cycle (_DirectBus); bus="python-can" (name
+    "inproc-bus"): frames over python-can's virtual bus, a Message per frame. Both send and log the
+    same frames, byte for byte."""
 
     name = "inproc"
 
     def __init__(self, node_configs: list[dict[str, float]], log_path: Path | str, *,
-                 lib: Path | str | None = None, precision: str = "float", log_frames: bool = True) -> None:
+                 lib: Path | str | None = None, precision: str = "float", log_frames: bool = True,
+                 bus: str = "direct") -> None:
         if precision not in ("float", "double"):
             raise TransportError(f"precision must be 'float' or 'double', got {precision!r}")
+        if bus not in INPROC_BUSES:
+            raise TransportError(f"bus must be one of {', '.join(INPROC_BUSES)}, got {bus!r}")
+        self.name = "inproc" if bus == "direct" else "inproc-bus"
         super().__init__(node_configs, log_path, "inproc0", log_frames)
         self._nodes: list[InprocNode] = []
         self._bus_h = self._bus_n = None
+        self._direct: _DirectBus | None = None
         try:
             self.lib = FswLib(lib if lib is not None else (INPROC_LIB if precision == "float" else INPROC_LIB_DOUBLE))
             self._nodes = [InprocNode(self.lib, i + 1, c) for i, c in enumerate(self.node_configs)]
-            channel = f"magdrag-inproc-{uuid.uuid4().hex}"   # one private bus per transport
-            self._bus_h = _SharedVirtualBus(channel=channel, preserve_timestamps=True)
-            self._bus_n = _SharedVirtualBus(channel=channel, preserve_timestamps=True)
+            if bus == "direct":
+                self._direct = _DirectBus(self.lib, self._frames, self._log_channel)
+            else:
+                channel = f"magdrag-inproc-{uuid.uuid4().hex}"   # one private bus per transport
+                self._bus_h = _SharedVirtualBus(channel=channel, preserve_timestamps=True)
+                self._bus_n = _SharedVirtualBus(channel=channel, preserve_timestamps=True)
         except BaseException:
             self.close()
             raise
+        self._node_ptrs = (ctypes.c_void_p * self.n_nodes)(*[n.h.value for n in self._nodes])
+        if self._direct is not None:
+            self._direct.io.log = int(self._log_frames)
         self._inbuf = [bytearray(FRAME_SIZE * 32) for _ in self._nodes]
         self._stuck_frame: list[list[tuple[int, bytes]] | None] = [None] * self.n_nodes
 
@@ -509,6 +691,8 @@ class InprocTransport(Transport):
         self._check(counter, inputs)
         if self._faults is not None:
             return self._exchange_with_faults(counter, t_s, inputs)
+        if self._direct is not None:
+            return self._exchange_direct(counter, t_s, inputs)
         Message = can.Message
         log = self._log.on_message_received
         bus_h, bus_n = self._bus_h, self._bus_n
@@ -551,6 +735,82 @@ class InprocTransport(Transport):
             col.add(m.arbitration_id, m.is_extended_id, m.data)
         return self._count_missed(self._tally(col))
 
+    def _exchange_direct(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
+        """exchange() through the in-library bus: what the python-can path does, in one foreign call."""
+        d = self._direct
+        assert d is not None
+        tick = self._frames.tick_values(counter, t_s)          # checks counter and time first
+        v = d.values
+        o = 0
+        key: tuple[Any, ...] = ()
+        for inp in inputs:
+            q, w = inp.q_body_orb, inp.rate_body_orb_rad_s
+            att = q is not None or w is not None
+            if att and (q is None or w is None):
+                raise ValueError("q_body_orb and rate_body_orb_rad_s go together: give both or neither")
+            mag, gnss, rel = bool(inp.mag_new), bool(inp.gnss_new), bool(inp.rel_new)
+            if mag:
+                a = inp.mag_body_T
+                if len(a) != 3:
+                    _floats(a, 3, "mag_body_T")
+                v[o:o + 3] = a
+                v[o + 3] = 0.0
+                v[o + 4] = counter & 0xFF
+                o += 5
+            if gnss:
+                a, b = inp.r_eci_m, inp.v_eci_m_s
+                if len(a) != 3 or len(b) != 3:
+                    _floats(a, 3, "r_eci_m"), _floats(b, 3, "v_eci_m_s")
+                v[o:o + 3] = a
+                v[o + 3:o + 6] = b
+                o += 6
+            if rel:
+                a, b = inp.rel_pos_m, inp.rel_vel_m_s
+                if len(a) != 3 or len(b) != 3:
+                    _floats(a, 3, "rel_pos_m"), _floats(b, 3, "rel_vel_m_s")
+                v[o:o + 3] = a
+                v[o + 3:o + 6] = b
+                o += 6
+            if att:
+                if len(q) != 4 or len(w) != 3:
+                    _floats(q, 4, "q_body_orb"), _floats(w, 3, "rate_body_orb_rad_s")
+                v[o:o + 4] = q
+                v[o + 4:o + 7] = w
+                o += 7
+            key += (mag, gnss, rel, att)
+        v[o] = tick[0]
+        v[o + 1] = tick[1]
+        io = d.io
+        if key != d.last_key:
+            n_tx, tx_msg, tx_node = d.plans.get(key) or d.plan(key)
+            io.n_tx = n_tx
+            ctypes.memmove(d.tx_msg_addr, tx_msg, n_tx)
+            ctypes.memmove(d.tx_node_addr, tx_node, n_tx)
+            d.last_key = key
+        io.counter = counter
+        logging = self._log_frames
+        if logging:
+            lw = self._log
+            ts = float(t_s)                     # CanutilsLogWriter: no line earlier than the first one
+            if lw.last_timestamp is None:
+                lw.last_timestamp = ts or 0.0
+            io.log_t_s = ts if ts >= lw.last_timestamp else lw.last_timestamp
+        rc = d.cycle(d.h, self._node_ptrs, self.n_nodes, d.io_addr)
+        if rc != 0:
+            raise TransportError(f"fsw_inproc_bus_cycle: status {rc} (cycle {counter})")
+        n_tx, n_rx = io.n_frames_tx, io.n_frames_rx
+        self._tx += n_tx
+        self._rx += n_rx
+        if logging:
+            self._log.file.write(ctypes.string_at(d.log_addr, io.log_len).decode("ascii"))
+        if io.nominal:
+            return self._count_missed(d.outputs(counter, self.n_nodes))
+        col = _Collector(self._frames, self.n_nodes, counter)    # something odd: sorted out as on the bus
+        raw = ctypes.string_at(d.frames_addr + n_tx * FRAME_SIZE, n_rx * FRAME_SIZE)
+        for aid, _dlc, _fl, data in FRAME_STRUCT.iter_unpack(raw):
+            col.add(aid, True, data)
+        return self._count_missed(self._tally(col))
+
     def _exchange_with_faults(self, counter: int, t_s: float, inputs: list[NodeInputs]) -> list[NodeOutputs | None]:
         """exchange() with the injector between the harness, the bus and the nodes (sil/faults.py).
 
@@ -564,6 +824,7 @@ class InprocTransport(Transport):
             self._node_counters[j] = None
             self._nodes[j].close()
             self._nodes[j] = InprocNode(self.lib, j + 1, self.node_configs[j])
+            self._node_ptrs[j] = self._nodes[j].h.value
         babblers, starve = self._babble(ts)
         frames = self._cycle_frames(counter, t_s, inputs)
         for aid, data in frames:
@@ -600,7 +861,10 @@ class InprocTransport(Transport):
     def stats(self) -> dict[str, Any]:
         if not self._closed:
             self._node_counters = list(self.node_counters())
-        return super().stats()
+        s = super().stats()
+        if self._direct is not None:
+            s["clamped"] = {**self._direct.clamped(), **s["clamped"]}
+        return s
 
     def close(self) -> None:
         if self._closed:
@@ -611,6 +875,8 @@ class InprocTransport(Transport):
         finally:
             for n in self._nodes:
                 n.close()
+            if self._direct is not None:
+                self._direct.close()
             for b in (self._bus_h, self._bus_n):
                 if b is not None:
                     b.shutdown()
@@ -878,15 +1144,20 @@ def parse_node_counters(path: Path) -> dict[str, int] | None:
 
 
 def open_transport(kind: str, node_configs: list[dict[str, float]], log_path: Path, **opts: Any) -> Transport:
-    """kind "vcan" | "inproc"; node_configs[i] = config key -> value of node i+1 (for vcan written to its
-    --config file). opts: inproc: lib=PATH, precision="float"|"double"; vcan: iface="vcan0", node_exe=PATH,
+    """kind "vcan" | "inproc" | "inproc-bus" (inproc over python-can's virtual bus: bus="python-can");
+    node_configs[i] = config key -> value of node i+1 (for vcan written to its --config file). opts: inproc:
+    lib=PATH, precision="float"|"double", bus="direct"|"python-can"; vcan: iface="vcan0", node_exe=PATH,
     reply_timeout_s=2.0, start_timeout_s=60.0, stop_timeout_s=10.0; both: log_frames=True (the candump log)."""
-    if kind == "inproc":
+    if kind in ("inproc", "inproc-bus"):
         cls: type[Transport] = InprocTransport
+        if kind == "inproc-bus":
+            if opts.get("bus", "python-can") != "python-can":
+                raise ValueError(f"transport 'inproc-bus' is bus='python-can', not bus={opts['bus']!r}")
+            opts["bus"] = "python-can"
     elif kind == "vcan":
         cls = VcanTransport
     else:
-        raise ValueError(f"transport kind must be 'vcan' or 'inproc', got {kind!r}")
+        raise ValueError(f"transport kind must be 'vcan', 'inproc' or 'inproc-bus', got {kind!r}")
     try:
         return cls(node_configs, log_path, **opts)   # type: ignore[call-arg]
     except TypeError as e:

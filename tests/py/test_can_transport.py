@@ -131,7 +131,7 @@ def test_out_of_range_inputs_are_clamped_and_counted(tmp_path: Path) -> None:
 
 
 def test_api_errors_are_clear(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="vcan' or 'inproc"):
+    with pytest.raises(ValueError, match="'vcan', 'inproc' or 'inproc-bus'"):
         open_transport("can0", CFG, tmp_path / "x.log")
     with pytest.raises(TypeError, match="inproc"):
         open_transport("inproc", CFG, tmp_path / "x.log", bogus_option=1)
