@@ -3,7 +3,7 @@
     python -m sil run SCENARIO --out DIR [--transport vcan|inproc|auto] [--hours H] [--seed S]
     python -m sil plot DIR
     python -m sil mc SCENARIO --runs N --out DIR [--jobs J] [--hours H]
-    python -m sil bench [SCENARIO] [--repeat N]     (timing: harness overhead + full runs)
+    python -m sil bench [SCENARIO] [--repeat N]     (timing: harness overhead, per-cycle split, full runs)
     python -m sil faults SCENARIO --out DIR [--seeds N] (fault campaign, sil/faultcampaign.py)
 
 Exit status: 0 ok, 1 the run failed (message on stderr, partial results kept), 2 bad usage
@@ -82,7 +82,8 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                    help="override one scenario value (TOML syntax); repeatable")
     m.add_argument("--no-progress", action="store_true")
-    b = sub.add_parser("bench", help="time the harness: its own per-cycle cost (null plant and transport) "
+    b = sub.add_parser("bench", help="time the harness: its own per-cycle cost (null plant and transport), "
+                                     "where a cycle's time goes (plant, exchange, flight code, recording) "
                                      "and REPEAT full runs of a scenario")
     b.add_argument("scenario", type=Path, nargs="?", default=Path("sil/scenarios/paper.toml"))
     b.add_argument("--repeat", type=_positive_int, default=3)
@@ -93,67 +94,12 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    """Harness overhead with a null plant and transport, then full runs (wall_s of each)."""
-    import time  # noqa: PLC0415
-    from types import SimpleNamespace  # noqa: PLC0415
-
-    import numpy as np  # noqa: PLC0415
-
-    from sil import runner  # noqa: PLC0415
+    """Harness overhead with a null plant and transport, the per-cycle split, then full runs (sil/bench.py)."""
+    from sil import bench  # noqa: PLC0415
     from sil import scenario as S  # noqa: PLC0415
-    from sil.transport import NodeInputs  # noqa: PLC0415
 
     scn = S.load(args.scenario).with_overrides(hours=args.hours)
-    two3, q = np.zeros((2, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1))
-    sample = SimpleNamespace(mag_body_T=two3, mag_valid=np.ones(2, bool), r_eci_m=two3 + [6.7e6, 0, 0],
-                             v_eci_m_s=two3 + [0, 7.7e3, 0], rel_pos_m=np.zeros(3), rel_vel_m_s=np.zeros(3),
-                             q_body_orb=q, rate_body_orb_rad_s=two3)
-    truth = SimpleNamespace(t_s=0.0, q_body_orb=q, rate_body_orb_rad_s=two3, alpha_rad=np.zeros(2),
-                            rel_pos_m=np.zeros(3), rel_vel_m_s=np.zeros(3), c1_m=0.0, dipole_applied_Am2=two3)
-    out = SimpleNamespace(counter=0, dipole_Am2=np.zeros(3), mode=3, faults=0, q_target_orb=q[0], q_est_orb=q[0],
-                          rate_est_rad_s=np.zeros(3), alpha_req_rad=0.0, alpha_est_rad=0.0, c1_m=0.0,
-                          u_req_m_s2=0.0, ekf_status=0, ekf_sigma_att_rad=0.0)
-
-    class NullPlant:
-        def sensors(self) -> Any:
-            return sample
-
-        def truth(self) -> Any:
-            return truth
-
-        def step(self, dipole: Any, dt: float) -> None:
-            pass
-
-    class NullTransport:
-        name = "null"
-
-        def __enter__(self) -> Any:
-            return self
-
-        def __exit__(self, *a: Any) -> None:
-            pass
-
-        def exchange(self, counter: int, t_s: float, inputs: Any) -> Any:
-            return [out, out]
-
-        def stats(self) -> dict[str, Any]:
-            return {}
-
-    r = runner.run(scn, args.out / "null", "inproc", progress=False, figures=False, force=True,
-                   plant_factory=lambda s: (SimpleNamespace(), NullPlant()),
-                   transport_factory=lambda k, c, p: NullTransport(), node_inputs_cls=NodeInputs, free_motion=None)
-    n = scn.n_cycles
-    print(f"harness only (null plant and transport): {r.summary['wall_s']:.3f} s for {n} cycles = "
-          f"{r.summary['wall_s'] / n * 1e6:.1f} us/cycle")
-    for i in range(args.repeat):
-        t0 = time.perf_counter()
-        res = runner.run(scn, args.out / "run", args.transport, progress=False, force=True)
-        total = time.perf_counter() - t0
-        s = res.summary
-        print(f"run {i + 1}: {s['sim_hours']:.1f} h {s['transport']}: closed loop {s['wall_s']:.2f} s "
-              f"(x{s['realtime_factor']:.0f}, {s['wall_s'] / n * 1e6:.0f} us/cycle), with results and figures "
-              f"{total:.2f} s")
-    return 0
+    return bench.main(scn, args.scenario.stem, args.out, args.transport, args.repeat)
 
 
 def _ignore_further_interrupts() -> None:

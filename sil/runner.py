@@ -24,6 +24,7 @@ import platform
 import shutil
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -288,13 +289,16 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
                    stats: dict[str, Any], compress_log: bool, tr_name: str, wall_s: float, sim_s: float,
                    misses: list[int], ekf_converged_status: int, figures: bool,
                    inj: FaultInjector | None) -> dict[str, Any]:
-    table = rec.table()
-    # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
-    _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
-    R.write_csv(work / "timeseries.csv", table, R.COLUMNS)
-    if error is None and free_motion is not None:
-        R.write_csv(work / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
-    log_info = _finish_log(log_path, stats, compress_log)
+    # the CAN log's gzip (zlib runs without the GIL) beside the derived columns, the CSVs and free motion
+    with ThreadPoolExecutor(1, thread_name_prefix="gzip-can-log") as pool:
+        log_job = pool.submit(_finish_log, log_path, stats, compress_log)
+        table = rec.table()
+        # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
+        _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
+        R.write_csv(work / "timeseries.csv", table, R.COLUMNS)
+        if error is None and free_motion is not None:
+            R.write_csv(work / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
+        log_info = log_job.result()
     ts = {c: table[:, j] for j, c in enumerate(R.COLUMNS)}
     meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_info)
     rho = table[:, [C["rho1_kg_m3"], C["rho2_kg_m3"]]]

@@ -273,10 +273,10 @@ class BusMessage(ctypes.Structure):
 class BusCycle(ctypes.Structure):
     """fsw_inproc_cycle_t."""
     _fields_ = [("counter", ctypes.c_uint64), ("log_t_s", ctypes.c_double), ("n_tx", ctypes.c_uint32),
-                ("log", ctypes.c_uint32), ("tx_msg", ctypes.c_uint8 * BUS_TX_MAX),
+                ("log", ctypes.c_uint32), ("timing", ctypes.c_uint32), ("tx_msg", ctypes.c_uint8 * BUS_TX_MAX),
                 ("tx_node", ctypes.c_uint8 * BUS_TX_MAX), ("values", ctypes.c_double * BUS_VALUES_MAX),
                 ("n_frames_tx", ctypes.c_uint32), ("n_frames_rx", ctypes.c_uint32), ("nominal", ctypes.c_uint32),
-                ("log_len", ctypes.c_uint32), ("frames", CanFrame * BUS_FRAMES_MAX),
+                ("log_len", ctypes.c_uint32), ("node_ns", ctypes.c_uint64), ("frames", CanFrame * BUS_FRAMES_MAX),
                 ("reply_values", ctypes.c_double * (BUS_NODES_MAX * BUS_REPLY_VALUES_MAX)),
                 ("log_text", ctypes.c_char * (BUS_FRAMES_MAX * BUS_LINE_MAX))]
 
@@ -347,6 +347,10 @@ class FswLib:
             L.fsw_inproc_bus_cycle.restype = ctypes.c_int
             L.fsw_inproc_bus_clamped.argtypes = [vp, P(ctypes.c_uint64), P(ctypes.c_uint64), u32]
             L.fsw_inproc_bus_clamped.restype = u32
+            L.fsw_inproc_bus_abi_size.restype = u32
+            if int(L.fsw_inproc_bus_abi_size()) != ctypes.sizeof(BusCycle):
+                raise TransportError(f"{path}: fsw_inproc_cycle_t is {int(L.fsw_inproc_bus_abi_size())} bytes, "
+                                     f"sil/transport.py declares {ctypes.sizeof(BusCycle)}: rebuild (`make can`)")
 
 
 class InprocNode:

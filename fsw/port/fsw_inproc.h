@@ -11,7 +11,7 @@
  *   sil/can_defs.py reads it), so this file knows no message.
  *
  * This is a port (it may use the OS): the handles are heap blocks the harness creates
- * and destroys; the arithmetic of the bus layer is the harness's (double, round half to
+ * and destroys; a clock is read only when the caller asks for timing; the arithmetic of the bus layer is the harness's (double, round half to
  * even), not the flight code's fsw_real_t. */
 #ifndef FSW_INPROC_H
 #define FSW_INPROC_H
@@ -80,6 +80,7 @@ typedef struct {
     double log_t_s;                            /* timestamp of the cycle's candump lines */
     uint32_t n_tx;                             /* harness frames to encode and send, in order */
     uint32_t log;                              /* 0: no candump lines */
+    uint32_t timing;                           /* 1: measure the nodes' time (node_ns); outputs unchanged */
     uint8_t tx_msg[FSW_INPROC_BUS_TX_MAX];     /* message index of each */
     uint8_t tx_node[FSW_INPROC_BUS_TX_MAX];    /* node id of each (0: broadcast) */
     double values[FSW_INPROC_BUS_VALUES_MAX];  /* their signal values, frame after frame */
@@ -90,6 +91,8 @@ typedef struct {
                                                   valid, in range and carrying the counter: reply_values hold
                                                   the decoded signals; 0: the caller sorts the frames out */
     uint32_t log_len;                          /* bytes of log_text */
+    uint64_t node_ns;                          /* timing: monotonic ns inside the nodes (fsw_inproc_exchange),
+                                                  summed over the cycles (the caller zeroes it) */
     fsw_can_frame_t frames[FSW_INPROC_BUS_FRAMES_MAX];
     double reply_values[FSW_INPROC_BUS_NODES_MAX * FSW_INPROC_BUS_REPLY_VALUES_MAX];  /* per node: the reply
                                                   set's signals in reply-slot order, a row of REPLY_VALUES_MAX */
@@ -108,5 +111,7 @@ int fsw_inproc_bus_cycle(void *bus, void *const *nodes, uint32_t n_nodes, fsw_in
 /* Per signal: how many values were clamped (or NaN) when encoding, and the sequence number of the
  * first such value (0: never), for n = min(n, n_signals) signals; returns n. */
 uint32_t fsw_inproc_bus_clamped(const void *bus, uint64_t *count, uint64_t *first, uint32_t n);
+/* sizeof(fsw_inproc_cycle_t): the caller's declaration of it must have the same size. */
+uint32_t fsw_inproc_bus_abi_size(void);
 
 #endif

@@ -5,16 +5,22 @@
  * harness pushes a cycle's frames, runs them (a TICK inside runs the flight
  * cycle), and pops the reply frames the node "transmitted": all in one call
  * (fsw_inproc_exchange) so the per-cycle cost is one foreign call per node.
- * No threads, no clocks: the same inputs give the same outputs, bit for bit,
+ * No threads, and no clock but the optional timing of the bus cycle (which changes
+ * no output): the same inputs give the same outputs, bit for bit,
  * as the fsw_node program (built from the same objects, mk/can.mk).
  *
- * This is a port (it may use the OS): each node is one heap block, created
- * and destroyed by the harness. */
+ * The harness's bus (fsw_inproc_bus_*, fsw_inproc.h) sits on top: one call per
+ * control cycle for all nodes, with the frames' encoding, the acceptance filter,
+ * the decoding of the replies and the candump lines of python-can's virtual bus.
+ *
+ * This is a port (it may use the OS): each node and each bus is one heap block,
+ * created and destroyed by the harness. */
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "fsw_inproc.h"
 #include "fsw_node.h"
@@ -525,7 +531,16 @@ int fsw_inproc_bus_cycle(void *bus, void *const *nodes, uint32_t n_nodes, fsw_in
                 in[n_in++] = io->frames[i];
             }
         }
-        got = fsw_inproc_exchange(nodes[j], in, n_in, &io->frames[io->n_tx + n_rx], FSW_INPROC_BUS_NODE_TX_MAX);
+        if (io->timing) {
+            struct timespec t0, t1;
+            (void)clock_gettime(CLOCK_MONOTONIC, &t0);
+            got = fsw_inproc_exchange(nodes[j], in, n_in, &io->frames[io->n_tx + n_rx], FSW_INPROC_BUS_NODE_TX_MAX);
+            (void)clock_gettime(CLOCK_MONOTONIC, &t1);
+            io->node_ns += (uint64_t)((int64_t)(t1.tv_sec - t0.tv_sec) * INT64_C(1000000000)
+                                      + (int64_t)(t1.tv_nsec - t0.tv_nsec));
+        } else {
+            got = fsw_inproc_exchange(nodes[j], in, n_in, &io->frames[io->n_tx + n_rx], FSW_INPROC_BUS_NODE_TX_MAX);
+        }
         n_rx += got;
         seen[j] = 0u;
     }
@@ -551,6 +566,11 @@ int fsw_inproc_bus_cycle(void *bus, void *const *nodes, uint32_t n_nodes, fsw_in
     }
     io->log_len = log_len;
     return (int)FSW_OK;
+}
+
+uint32_t fsw_inproc_bus_abi_size(void)
+{
+    return (uint32_t)sizeof(fsw_inproc_cycle_t);
 }
 
 uint32_t fsw_inproc_bus_clamped(const void *bus, uint64_t *count, uint64_t *first, uint32_t n)

@@ -135,3 +135,19 @@ def test_closed_loop_is_byte_identical(tmp_path: Path, name: str, hours: float) 
     la, lb = _gunzip(a / "can.log.gz"), _gunzip(b / "can.log.gz")
     assert la == lb and la.count(b"\n") == res["inproc"].summary["frames"]["tx"] + res["inproc"].summary["frames"]["rx"]
     assert res["inproc"].summary["frames"] == res["inproc-bus"].summary["frames"]
+
+
+def test_bench_splits_a_cycle(tmp_path: Path) -> None:
+    """python -m sil bench's split: every part measured, the nested ones inside their parent."""
+    from sil import bench
+    scn = S.load(SCN / "paper.toml").with_overrides(hours=0.05)
+    sp = bench.split_run(scn, tmp_path / "split", "inproc")
+    assert sp.n_cycles == 180 and sp.loop_s > 0 and sp.results_s > 0
+    assert 0 < sp.flight_s < sp.library_s < sp.exchange_s < sp.loop_s
+    assert 0 < sp.plant_s < sp.loop_s and 0 < sp.truth_s and 0 < sp.record_row_s
+    assert sp.plant_s + sp.exchange_s + sp.recording_s < sp.loop_s
+    sp_bus = bench.split_run(scn, tmp_path / "split-bus", "inproc-bus")
+    assert sp_bus.library_s is None and sp_bus.flight_s is None and sp_bus.exchange_s > 0
+    # the run under the proxies is the run: the same bytes
+    plain = runner.run(scn, tmp_path / "plain", "inproc", progress=False, figures=False)
+    assert (plain.out_dir / "timeseries.csv").read_bytes() == (tmp_path / "split" / "timeseries.csv").read_bytes()
