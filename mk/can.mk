@@ -1,8 +1,10 @@
 # CAN interface, node program and harness transports (docs/icd.md, docs/can-tools.md).
 #
 #   make can-gen     regenerate fsw_codec.h/.c and docs/icd.md from fsw/can/magdrag.dbc
+#   make abi-gen     regenerate sil/_fsw_abi.py (enums, fault bits, structs, ctypes signatures, signals
+#                    by name) from the flight headers, fsw/port/fsw_inproc.h and the DBC
 #   make can         build/can/fsw_node, build/can/libfsw_inproc.so (+ _double), codec test libraries
-#   make test-can    generated files up to date, codec vs cantools, node fault handling (inproc),
+#   make test-can    generated files up to date (codec, sil/_fsw_abi.py), codec vs cantools, node fault handling (inproc),
 #                    transport API (pytest tests/py/test_can_*.py, the vcan ones skip without vcan0)
 #   make test-vcan   the vcan tests inside the qemu VM of scripts/vm (real SocketCAN vcan0): node
 #                    process fault handling, SIGTERM, inproc/vcan parity; skipped with the reason
@@ -28,13 +30,18 @@ CAN_CODEC    := $(CAN_DIR)/libfsw_codec.so
 CAN_CODEC_D  := $(CAN_DIR)/libfsw_codec_double.so
 CAN_GEN      := fsw/can/gen.py
 CAN_GEN_OUT  := fsw/include/fsw_codec.h fsw/src/fsw_codec.c docs/icd.md
+ABI_GEN      := fsw/abi/gen.py
 CAN_VM_TIMEOUT ?= 900
 
-.PHONY: can can-gen test-can test-vcan bench-can can-baremetal-check
+.PHONY: can can-gen abi-gen test-can test-vcan bench-can can-baremetal-check
 can: $(CAN_NODE) $(CAN_INPROC) $(CAN_INPROC_D) $(CAN_CODEC) $(CAN_CODEC_D)
 
 can-gen: $(VENV_STAMP)
 	$(PY) $(CAN_GEN) --write
+
+# sil/_fsw_abi.py: the harness's view of the C interface, from the headers and the DBC
+abi-gen: $(VENV_STAMP)
+	$(PY) $(ABI_GEN) --write
 
 $(CAN_DIR)/obj/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj
 	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
@@ -76,6 +83,7 @@ can-baremetal-check: fsw/port/can_baremetal.c fsw/port/can_baremetal.h $(CAN_HDR
 
 test-can: $(VENV_STAMP) can can-baremetal-check
 	$(PY) $(CAN_GEN) --check
+	$(PY) $(ABI_GEN) --check
 	$(PYTEST) -q tests/py/test_can_*.py
 
 # Inside the VM the repo is the working directory on a read-only view of this machine,
@@ -95,11 +103,12 @@ test-vcan: $(VENV_STAMP) can
 	fi
 
 bench-can: $(VENV_STAMP) can
-	$(PY) -m sil.transport bench --transport inproc
-	$(PY) -m sil.transport bench --transport inproc --no-attitude
-	@if [ -e /sys/class/net/vcan0 ]; then $(PY) -m sil.transport bench --transport vcan; \
+	$(PY) -m sil.bench transport --transport inproc
+	$(PY) -m sil.bench transport --transport inproc --no-attitude
+	$(PY) -m sil.bench transport --transport inproc-bus --cycles 5000
+	@if [ -e /sys/class/net/vcan0 ]; then $(PY) -m sil.bench transport --transport vcan; \
 	elif command -v qemu-system-x86_64 >/dev/null 2>&1 && [ -x scripts/vm/run.sh ]; then \
-	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PY)) -m sil.transport bench --transport vcan; \
+	  scripts/vm/run.sh --timeout $(CAN_VM_TIMEOUT) -- $(abspath $(PY)) -m sil.bench transport --transport vcan; \
 	else echo "bench-can: no vcan0 and no VM: vcan not measured"; fi
 
 TEST_TARGETS += test-can test-vcan

@@ -1,4 +1,6 @@
-"""`python -m sil bench`: where a closed-loop cycle's time goes, and timed full runs.
+"""Benchmarks of the harness.
+
+`python -m sil bench` (main): where a closed-loop cycle's time goes, and timed full runs:
 
 1. The harness alone: the runner with a null plant and a null transport.
 2. The split: the scenario once, the plant and the transport behind timing proxies. Per cycle:
@@ -10,19 +12,33 @@
 3. REPEAT full runs, as `python -m sil run` does them.
 
 The proxies add ~0.1-0.2 us per call they wrap; the split's total is within that of a plain run.
+
+`python -m sil.bench transport --transport inproc|inproc-bus|vcan [--cycles N] [--no-attitude]`
+(transport_bench, `make bench-can`): one transport alone on the synthetic inputs (sil/synthetic.py):
+wall and CPU time per exchange, the TICK-only floor, the flight code's share, and over vcan the
+round trip TICK -> replies read from the candump log's kernel timestamps.
 """
 from __future__ import annotations
 
+import argparse
+import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
+import can
 import numpy as np
 
+from sil import _fsw_abi as abi
 from sil import runner
+from sil.can_defs import load_defs
+from sil.fswlib import FswLib, InprocNode
 from sil.scenario import Scenario
+from sil.synthetic import synthetic_inputs
+from sil.transport import INPROC_LIB, NodeInputs, _Frames, open_transport
 
 
 @dataclass
@@ -173,7 +189,6 @@ def print_split(name: str, scn: Scenario, sp: Split, transport: str) -> None:
 
 def harness_only(scn: Scenario, out: Path) -> float:
     """Seconds of the runner with a null plant and transport (its own per-cycle cost)."""
-    from sil.transport import NodeInputs  # noqa: PLC0415
     two3, q = np.zeros((2, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1))
     sample = SimpleNamespace(mag_body_T=two3, mag_valid=np.ones(2, bool), r_eci_m=two3 + [6.7e6, 0, 0],
                              v_eci_m_s=two3 + [0, 7.7e3, 0], rel_pos_m=np.zeros(3), rel_vel_m_s=np.zeros(3),
@@ -231,3 +246,119 @@ def main(scn: Scenario, name: str, out: Path, transport: str, repeat: int) -> in
               f"(x{s['realtime_factor']:.0f}, {s['wall_s'] / n * 1e6:.0f} us/cycle), with results and figures "
               f"{total:.2f} s")
     return 0
+
+
+# ====================================================================== one transport alone
+def transport_bench(argv: list[str] | None = None) -> int:
+    """python -m sil.bench transport --transport inproc|inproc-bus|vcan [--cycles N]: per-cycle cost and frame
+    round trip. Prints wall and CPU time per exchange, and, from the candump log, the time from each
+    TICK leaving the harness to the first and the last reply frame received."""
+    ap = argparse.ArgumentParser(prog="python -m sil.bench transport")
+    ap.add_argument("--transport", choices=("inproc", "inproc-bus", "vcan"), required=True)
+    ap.add_argument("--cycles", type=int, default=None, help="default 20000 inproc, 1000 vcan")
+    ap.add_argument("--no-attitude", action="store_true", help="no ATT frames (EKF mode)")
+    a = ap.parse_args(argv)
+    n = a.cycles or (1000 if a.transport == "vcan" else 20000)
+    seq = synthetic_inputs(min(n, 2000), np.random.default_rng(1), attitude=not a.no_attitude)
+    cfg = [{"att_source": 0.0 if not a.no_attitude else 1.0}, {"att_source": 0.0 if not a.no_attitude else 1.0}]
+    with tempfile.TemporaryDirectory() as d:
+        log = Path(d) / "bench.log"
+        with open_transport(a.transport, cfg, log) as tr:
+            for k in range(20):       # warm-up: imports, caches, first cycles
+                tr.exchange(k, float(k), seq[k % len(seq)][2])
+            w0, c0 = time.perf_counter(), time.process_time()
+            for k in range(20, 20 + n):
+                tr.exchange(k, float(k), seq[k % len(seq)][2])
+            wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+            st = tr.stats()
+            # the protocol's minimum: a TICK alone out, every node's six replies back
+            bare = [NodeInputs(mag_body_T=i.mag_body_T, mag_new=False, r_eci_m=i.r_eci_m, v_eci_m_s=i.v_eci_m_s,
+                               gnss_new=False, rel_pos_m=i.rel_pos_m, rel_vel_m_s=i.rel_vel_m_s, rel_new=False)
+                    for i in seq[0][2]]
+            m = min(n, 2000)
+            w1 = time.perf_counter()
+            for k in range(20 + n, 20 + n + m):
+                tr.exchange(k, float(k), bare)
+            tick_only = (time.perf_counter() - w1) / m
+        rtt_first, rtt_last = _round_trips(log)
+    lib_us = _bench_library(seq, cfg, n) if a.transport != "vcan" else None
+    frames = (st["tx"] + st["rx"]) / (n + 20)   # stats taken before the TICK-only cycles
+    print(f"transport {a.transport}: {n} cycles, 2 nodes, {frames:.1f} frames/cycle "
+          f"({'with' if not a.no_attitude else 'without'} attitude frames)")
+    print(f"  per cycle: wall {1e6 * wall / n:.0f} us, harness CPU {1e6 * cpu / n:.0f} us "
+          f"(12 h at 1 Hz = 43,200 cycles: {43200 * wall / n:.1f} s wall)")
+    print(f"  TICK-only exchange (1 frame out, {6 * len(cfg)} back): wall {1e6 * tick_only:.0f} us per cycle")
+    if lib_us is not None:
+        rest = ("the in-library bus (encoding, filter, decoding, candump lines) and the Python around one "
+                "foreign call" if a.transport == "inproc" else
+                "Python: encoding, python-can virtual bus, decoding, candump log")
+        print(f"  of which the flight code behind ctypes (fsw_inproc_exchange, both nodes, frames pre-packed): "
+              f"{lib_us:.0f} us; the rest is {rest}")
+    if rtt_first.size:
+        print(f"  round trip TICK -> first reply frame: median {1e6 * np.median(rtt_first):.0f} us, "
+              f"p95 {1e6 * np.percentile(rtt_first, 95):.0f} us; -> last reply frame: median "
+              f"{1e6 * np.median(rtt_last):.0f} us, p95 {1e6 * np.percentile(rtt_last, 95):.0f} us")
+    print(f"  missed ticks {st['missed_ticks']}, bad {st['bad']}, late {st['late']}")
+    return 0
+
+
+def _bench_library(seq: list[tuple[int, float, list[NodeInputs]]], cfg: list[dict[str, float]], n: int) -> float:
+    """CPU microseconds per cycle of the two nodes' fsw_inproc_exchange calls alone."""
+    lib = FswLib(INPROC_LIB)
+    nodes = [InprocNode(lib, i + 1, c) for i, c in enumerate(cfg)]
+    fr = _Frames(load_defs())
+    FRAME_SIZE, FRAME_STRUCT = abi.FSW_CAN_FRAME_SIZE, abi.FSW_CAN_FRAME_STRUCT
+    packed = []
+    for k, t, ins in seq:
+        per = []
+        for j, inp in enumerate(ins):
+            out: list[tuple[int, bytes]] = []
+            fr.inputs(j + 1, k, inp, out)
+            fr.tick_frame(k, t, out)
+            buf = bytearray(FRAME_SIZE * len(out))
+            for i, (aid, data) in enumerate(out):
+                FRAME_STRUCT.pack_into(buf, i * FRAME_SIZE, aid, abi.FSW_CAN_DLC, abi.FSW_CAN_FRAME_EXT, data)
+            per.append((bytes(buf), len(out)))
+        packed.append(per)
+    c0 = time.process_time()
+    for k in range(n):
+        for node, (buf, cnt) in zip(nodes, packed[k % len(packed)]):
+            node.exchange(buf, cnt)
+    us = 1e6 * (time.process_time() - c0) / n
+    for node in nodes:
+        node.close()
+    return us
+
+
+def _round_trips(log: Path) -> tuple[np.ndarray, np.ndarray]:
+    """From a candump log with wall-clock timestamps: per TICK, time to the first/last reply frame."""
+    first: list[float] = []
+    last: list[float] = []
+    t_tick = None
+    t_first = t_last = None
+    tick_id = abi.FSW_CAN_ID_TICK
+    with can.LogReader(str(log)) as rd:
+        for m in rd:
+            if m.arbitration_id == tick_id and not m.is_rx:
+                if t_tick is not None and t_first is not None:
+                    first.append(t_first - t_tick)
+                    last.append(t_last - t_tick)
+                t_tick, t_first, t_last = m.timestamp, None, None
+            elif m.is_rx and t_tick is not None:
+                t_first = m.timestamp if t_first is None else t_first
+                t_last = m.timestamp
+    if t_tick is not None and t_first is not None:
+        first.append(t_first - t_tick)
+        last.append(t_last - t_tick)
+    a, b = np.array(first), np.array(last)
+    if a.size and not np.any(a > 0):   # inproc logs carry mission time: no round trip to read
+        return np.array([]), np.array([])
+    return a, b
+
+
+if __name__ == "__main__":
+    if len(sys.argv) >= 2 and sys.argv[1] == "transport":
+        sys.exit(transport_bench(sys.argv[2:]))
+    print("usage: python -m sil.bench transport --transport inproc|inproc-bus|vcan [--cycles N] [--no-attitude]\n"
+          "       (the closed-loop benchmark is python -m sil bench)", file=sys.stderr)
+    sys.exit(2)

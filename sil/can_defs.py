@@ -32,17 +32,19 @@ from typing import Any
 
 import cantools
 
+from sil import _fsw_abi as abi
+
 DBC_PATH = Path(__file__).resolve().parents[1] / "fsw" / "can" / "magdrag.dbc"
 
-# Identifier layout (fsw_codec.h defines the same; a test compares them).
-ID_BLOCK = 0x001AD000
-ID_BLOCK_MASK = 0x1FFFF000
-TYPE_SHIFT = 4
-TYPE_MASK = 0xFF
-NODE_MASK = 0x0F
-NODE_MAX = 15
+# Identifier layout: fsw_codec.h's (generated from this DBC), through sil/_fsw_abi.py.
+ID_BLOCK = abi.FSW_CAN_ID_BLOCK
+ID_BLOCK_MASK = abi.FSW_CAN_ID_BLOCK_MASK
+TYPE_SHIFT = abi.FSW_CAN_ID_TYPE_SHIFT
+TYPE_MASK = abi.FSW_CAN_ID_TYPE_MASK
+NODE_MASK = abi.FSW_CAN_ID_NODE_MASK
+NODE_MAX = abi.FSW_CAN_NODE_MAX
 FRAME_ID_MASK = 0x1FFFFFFF & ~NODE_MASK  # for cantools lookups of any node's frame
-DLC = 8
+DLC = abi.FSW_CAN_DLC
 
 
 @dataclass(frozen=True)

@@ -23,10 +23,10 @@ from typing import Any
 
 import numpy as np
 
-# Flight fault bits (fsw_types.h FSW_FAULT_*), for the table; a test checks them against the header.
-FAULT_BITS = ("MAG_INVALID", "MAG_STALE", "GNSS_INVALID", "GNSS_STALE", "REL_INVALID", "REL_STALE",
-              "ATT_INVALID", "ATT_STALE", "EKF_DIVERGED", "EKF_OUTLIER", "CTRL_SAT", "GUID_SAT", "CAN_BAD_FRAME",
-              "CAN_COUNTER", "CAN_MISSING", "CONFIG", "TIME", "ACT_LIMIT")
+from sil import _fsw_abi as abi
+
+# Flight fault bits (fsw_types.h FSW_FAULT_*) by bit, for the table (generated from the header).
+FAULT_BITS = abi.FAULT_BITS
 # flags every healthy run raises in passing (saturation while detumbling, required u beyond u_max)
 ROUTINE_BITS = {"CTRL_SAT", "GUID_SAT"}
 SAFE_RATE_DEG_S = 3.0

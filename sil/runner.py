@@ -31,15 +31,16 @@ from typing import Any
 
 import numpy as np
 
+from sil import _fsw_abi as abi
 from sil import outdir
 from sil import results as R
 from sil import spacecraft
 from sil.faults import FAULT_STREAM, FaultInjector
 from sil.scenario import Scenario
 
-FSW_MODE_DETUMBLE = 1        # FSW_MODE_DETUMBLE of fsw_mode_t (fsw/include/fsw_modes.h; a test checks)
-FSW_MODE_FORMATION = 3       # FSW_MODE_FORMATION of fsw_mode_t (fsw/include/fsw_modes.h; a test checks)
-FSW_EKF_CONVERGED = 3        # FSW_EKF_CONVERGED of fsw_ekf_status_t (fsw/include/fsw_ekf.h; a test checks)
+FSW_MODE_DETUMBLE = abi.FSW_MODE_DETUMBLE        # fsw_mode_t, fsw_ekf_status_t (generated from the headers)
+FSW_MODE_FORMATION = abi.FSW_MODE_FORMATION
+FSW_EKF_CONVERGED = abi.FSW_EKF_CONVERGED
 RAD2DEG = 180.0 / math.pi
 PROGRESS_EVERY = 600         # cycles between progress-bar updates (10 simulated minutes at 1 s)
 

@@ -27,11 +27,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sil import _fsw_abi as abi
 from sil.faults import FaultSpec, FaultSpecError, parse_faults
 from sil.tables import checked_table
 from sil.spacecraft import MODEL_ERROR_SPECS, MODEL_KEYS, ModelErrorError, parse_model_error
 
-ATTITUDE_SOURCES = {"truth": 0, "ekf": 1}
+ATTITUDE_SOURCES = {"truth": abi.FSW_ATT_SOURCE_TRUTH, "ekf": abi.FSW_ATT_SOURCE_EKF}   # fsw_att_source_t
 # Node keys the harness sets itself from [run]; a scenario must not set them in [fsw].
 HARNESS_NODE_KEYS = ("node_id", "dt_s", "att_source")
 

@@ -49,6 +49,7 @@ uint32_t fsw_inproc_counters(void *h, uint32_t *out, uint32_t n);
 #define FSW_INPROC_BUS_LINE_MAX 80u       /* one candump line */
 #define FSW_INPROC_BUS_LOG_MAX (FSW_INPROC_BUS_FRAMES_MAX * FSW_INPROC_BUS_LINE_MAX)
 #define FSW_INPROC_BUS_NO_COUNTER 0xFFu   /* fsw_inproc_message_t.counter_signal of a message without one */
+#define FSW_INPROC_BUS_NOT_A_REPLY 0xFFu  /* fsw_inproc_message_t.reply_slot of a harness frame */
 
 /* One signal: little-endian integer field, value = raw * scale (raw alone when is_int). */
 typedef struct {
@@ -70,7 +71,7 @@ typedef struct {
     uint8_t n_signals;
     uint8_t counter_signal;   /* replies: the signal (index within the message) that must equal the
                                  tick's counter modulo raw_max + 1; FSW_INPROC_BUS_NO_COUNTER: none */
-    uint8_t reply_slot;       /* position in a node's reply set, 0..n_replies-1; 0xFF: not a reply */
+    uint8_t reply_slot;       /* position in a node's reply set, 0..n_replies-1, or FSW_INPROC_BUS_NOT_A_REPLY */
 } fsw_inproc_message_t;
 
 /* One control cycle's input and output (the caller owns it; one per bus). */

@@ -303,7 +303,7 @@ void *fsw_inproc_bus_create(const fsw_inproc_signal_t *signals, uint32_t n_signa
         const uint32_t type = FSW_CAN_TYPE_OF(m->base_id);
         if ((uint32_t)m->first_signal + m->n_signals > n_signals || b->by_type[type] != 0u
             || (m->counter_signal != FSW_INPROC_BUS_NO_COUNTER && m->counter_signal >= m->n_signals)
-            || (m->reply_slot != 0xFFu && m->reply_slot >= n_replies)) {
+            || (m->reply_slot != FSW_INPROC_BUS_NOT_A_REPLY && m->reply_slot >= n_replies)) {
             (void)snprintf(msg, sizeof(msg), "message %u (id 0x%08X): bad signal run, type, counter or slot",
                            (unsigned)i, (unsigned)m->base_id);
             set_err(err, errlen, msg);
@@ -311,7 +311,7 @@ void *fsw_inproc_bus_create(const fsw_inproc_signal_t *signals, uint32_t n_signa
             return NULL;
         }
         b->by_type[type] = (uint8_t)(i + 1u);
-        if (m->reply_slot != 0xFFu) {
+        if (m->reply_slot != FSW_INPROC_BUS_NOT_A_REPLY) {
             n_slots++;
         }
     }
@@ -450,7 +450,7 @@ static int take_reply(const inproc_bus_t *b, uint32_t n_nodes, uint64_t counter,
         return 0;
     }
     mi = b->by_type[FSW_CAN_TYPE_OF(f->id)];
-    if (mi == 0u || b->msg[mi - 1u].reply_slot == 0xFFu) {
+    if (mi == 0u || b->msg[mi - 1u].reply_slot == FSW_INPROC_BUS_NOT_A_REPLY) {
         return 0;
     }
     m = &b->msg[mi - 1u];

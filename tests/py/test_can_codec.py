@@ -17,8 +17,12 @@ import pytest
 
 from sil import can_defs
 from sil.can_defs import clamp_for_cantools, load_defs
-from sil.transport import BUILD_CAN, FRAME_ERR, FRAME_EXT, FRAME_RTR, FSW_ERR_INPUT, FSW_ERR_NULL, FSW_ERR_RANGE, \
-    FSW_OK, CanFrame, FswLib
+from sil._fsw_abi import FSW_CAN_FRAME_ERR as FRAME_ERR
+from sil._fsw_abi import FSW_CAN_FRAME_EXT as FRAME_EXT
+from sil._fsw_abi import FSW_CAN_FRAME_RTR as FRAME_RTR
+from sil._fsw_abi import FSW_ERR_INPUT, FSW_ERR_NULL, FSW_ERR_RANGE, FSW_OK
+from sil.fswlib import CanFrame, FswLib
+from sil.transport import BUILD_CAN
 
 DEFS = load_defs()
 MSGS = list(DEFS.messages.values())

@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 
 from sil.can_defs import ID_BLOCK, load_defs, mission_time_ms
-from sil.transport import (FRAME_EXT, FRAME_RTR, INPROC_LIB, INPROC_LIB_DOUBLE, NODE_EXE, FswLib, InprocNode,
-                           TransportError)
+from sil._fsw_abi import FSW_CAN_FRAME_EXT as FRAME_EXT
+from sil._fsw_abi import FSW_CAN_FRAME_RTR as FRAME_RTR
+from sil.fswlib import FswLib, InprocNode
+from sil.transport import INPROC_LIB, INPROC_LIB_DOUBLE, NODE_EXE, TransportError
 
 DEFS = load_defs()
 M = DEFS.messages

@@ -11,7 +11,8 @@ import pytest
 
 from sil import transport as T
 from sil.can_defs import load_defs
-from sil.transport import NodeInputs, NodeOutputs, TransportError, open_transport, synthetic_inputs
+from sil.synthetic import synthetic_inputs
+from sil.transport import NodeInputs, NodeOutputs, TransportError, open_transport
 
 DEFS = load_defs()
 ROOT = Path(__file__).resolve().parents[2]

@@ -18,8 +18,12 @@ import numpy as np
 import pytest
 
 from sil.can_defs import ID_BLOCK, load_defs
-from sil.transport import (FRAME_EXT, FRAME_RTR, INPROC_LIB, NODE_EXE, FswLib, InprocNode, NodeDied,
-                           _accepts, open_transport, parse_node_counters, synthetic_inputs)
+from sil._fsw_abi import FSW_CAN_FRAME_EXT as FRAME_EXT
+from sil._fsw_abi import FSW_CAN_FRAME_RTR as FRAME_RTR
+from sil.fswlib import FswLib, InprocNode
+from sil.synthetic import synthetic_inputs
+from sil.transport import INPROC_LIB, NODE_EXE, NodeDied, accepts, open_transport
+from sil.vcan import parse_node_counters
 
 IFACE = "vcan0"
 pytestmark = pytest.mark.skipif(not Path("/sys/class/net", IFACE).exists(),
@@ -149,7 +153,7 @@ def test_process_fault_handling_matches_the_library(tmp_path: Path) -> None:
     node = InprocNode(FswLib(INPROC_LIB), 1, {"att_source": 0.0})
     lib_replies = []
     for frames in script:
-        node.push([f for f in frames if _accepts(1, f[0], bool(f[2] & FRAME_EXT))])
+        node.push([f for f in frames if accepts(1, f[0], bool(f[2] & FRAME_EXT))])
         node.run()
         lib_replies.append(node.pop())
     assert replies == lib_replies

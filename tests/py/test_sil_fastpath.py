@@ -10,7 +10,8 @@ import pytest
 
 from sil import runner
 from sil import scenario as S
-from sil.transport import NodeInputs, open_transport, synthetic_inputs
+from sil.synthetic import synthetic_inputs
+from sil.transport import NodeInputs, open_transport
 
 ROOT = Path(__file__).resolve().parents[2]
 SCN = ROOT / "sil" / "scenarios"

@@ -134,7 +134,8 @@ def test_bad_faults_name_the_key(raw: dict[str, object], needle: str) -> None:
 def _transport_run(tmp_path, n: int = 30, **faults: object):
     from pathlib import Path as _P
 
-    from sil.transport import open_transport, synthetic_inputs
+    from sil.synthetic import synthetic_inputs
+    from sil.transport import open_transport
     seq = synthetic_inputs(n, np.random.default_rng(3))
     cfg = [{"att_source": 0.0}, {"att_source": 0.0}]
     inj = F.FaultInjector(F.parse_faults(faults, "[faults]"), 1, 2, 1.0)
