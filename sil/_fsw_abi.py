@@ -2,6 +2,7 @@
 file and its sources disagree.
 
 The flight code's C interface as the Python harness uses it (docs/interfaces.md), from
+    fsw/app/fsw_node_protocol.h
     fsw/include/fsw_codec.h
     fsw/include/fsw_cycle.h
     fsw/include/fsw_ekf.h
@@ -247,6 +248,12 @@ FSW_INPROC_BUS_LINE_MAX = 80
 FSW_INPROC_BUS_LOG_MAX = 87040
 FSW_INPROC_BUS_NO_COUNTER = 255
 FSW_INPROC_BUS_NOT_A_REPLY = 255
+
+# ---------------------------------------------------------------- string macros
+# fsw_node_protocol.h
+FSW_NODE_LINE_READY = "fsw_node: ready"
+FSW_NODE_LINE_EXIT = "fsw_node: exit on"
+FSW_NODE_LINE_COUNTERS = "fsw_node: counters"
 
 # ---------------------------------------------------------------- structs
 

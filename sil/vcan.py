@@ -3,8 +3,8 @@
 python-can `socketcan` on vcan0 (docs/can-tools.md, docs/vm-vcan.md): the processes are started
 with --lockstep, watched (a node that dies raises NodeDied with its exit status and last output)
 and always reaped (SIGTERM, then SIGKILL; PR_SET_PDEATHSIG so none outlives the harness). Each
-node's output goes to <log stem>.node<i>.out: "fsw_node: ready" when it listens, and at exit the
-line of counters parse_node_counters reads.
+node's output goes to <log stem>.node<i>.out: the lines of fsw/app/fsw_node_protocol.h ("ready" when
+it listens, at exit the counters parse_node_counters reads).
 """
 from __future__ import annotations
 
@@ -21,6 +21,8 @@ import can
 from sil import _fsw_abi as abi
 from sil.transport import (BABBLE_FRAMES_PER_CYCLE, NODE_EXE, REPLY_TYPES, NodeDied, NodeInputs, NodeOutputs,
                            Transport, TransportError, _Collector)
+
+READY = abi.FSW_NODE_LINE_READY.encode()      # the node's line once its socket is bound
 
 
 def _pdeathsig() -> None:
@@ -95,7 +97,7 @@ class VcanTransport(Transport):
             out.write(b"\n[harness: node reset by [faults]]\n")
         self.procs[i] = self._spawn(i, "ab")
         deadline = time.monotonic() + self._start_timeout_s
-        while b"fsw_node: ready" not in self.node_logs[i].read_bytes().rsplit(b"[harness: node reset", 1)[-1]:
+        while READY not in self.node_logs[i].read_bytes().rsplit(b"[harness: node reset", 1)[-1]:
             if self.procs[i].poll() is not None:
                 raise self._died(i, "restarting after a [faults] reset")
             if time.monotonic() > deadline:
@@ -125,7 +127,7 @@ class VcanTransport(Transport):
                 if p.poll() is not None:
                     raise self._died(i, "during start-up")
                 try:
-                    ready[i] = b"fsw_node: ready" in self.node_logs[i].read_bytes()
+                    ready[i] = READY in self.node_logs[i].read_bytes()
                 except OSError:
                     pass
             if all(ready):
@@ -268,13 +270,13 @@ class VcanTransport(Transport):
 
 
 def parse_node_counters(path: Path) -> dict[str, int] | None:
-    """The counters fsw_node prints at exit ("fsw_node: counters node=N key=value ...")."""
+    """The counters fsw_node prints at exit (FSW_NODE_LINE_COUNTERS " node=N key=value ...")."""
     try:
         lines = path.read_text(errors="replace").splitlines()
     except OSError:
         return None
     for line in reversed(lines):
-        if line.startswith("fsw_node: counters "):
+        if line.startswith(abi.FSW_NODE_LINE_COUNTERS + " "):
             out: dict[str, int] = {}
             for tok in line.split()[2:]:
                 k, _, v = tok.partition("=")

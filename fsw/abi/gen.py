@@ -9,7 +9,8 @@ What the harness needs of the C side, each from the one place it is defined:
   fsw_field_model_t, fsw_can_msg_t, fsw_codec_id_class_t (as IntEnum classes and as the C names);
 - the fault bits FSW_FAULT_* (IntFlag, and FAULT_BITS: the names by bit);
 - every integer #define of fsw_types.h, fsw_codec.h, fsw_node.h and fsw/port/fsw_inproc.h (identifier
-  layout, frame flags, the in-library bus's capacities, ...);
+  layout, frame flags, the in-library bus's capacities, ...), and the node program's stdout lines
+  (fsw/app/fsw_node_protocol.h);
 - the structs that cross the library boundary as ctypes classes (fsw_can_frame_t with its struct module
   format, fsw_codec_value_t for either fsw_real_t, the bus's tables and cycle block);
 - the ctypes signatures of the shared objects' entry points (the generic codec of fsw_codec.h, every
@@ -39,6 +40,7 @@ INC = ROOT / "fsw" / "include"
 HEADERS = {name: INC / name for name in ("fsw_types.h", "fsw_modes.h", "fsw_ekf.h", "fsw_cycle.h", "fsw_codec.h",
                                          "fsw_node.h")}
 HEADERS["fsw_inproc.h"] = ROOT / "fsw" / "port" / "fsw_inproc.h"
+HEADERS["fsw_node_protocol.h"] = ROOT / "fsw" / "app" / "fsw_node_protocol.h"
 DBC_PATH = ROOT / "fsw" / "can" / "magdrag.dbc"
 OUT = ROOT / "sil" / "_fsw_abi.py"
 
@@ -47,6 +49,7 @@ ENUMS = {"fsw_status_t": "FswStatus", "fsw_mode_t": "FswMode", "fsw_ekf_status_t
          "fsw_att_source_t": "FswAttSource", "fsw_field_model_t": "FswFieldModel", "fsw_can_msg_t": "FswCanMsg",
          "fsw_codec_id_class_t": "FswCodecIdClass"}
 DEFINE_HEADERS = ("fsw_types.h", "fsw_codec.h", "fsw_node.h", "fsw_inproc.h")
+STRING_HEADERS = ("fsw_node_protocol.h",)            # string macros: the node program's stdout lines
 STRUCTS = ("fsw_can_frame_t", "fsw_codec_value_t", "fsw_inproc_signal_t", "fsw_inproc_message_t",
            "fsw_inproc_cycle_t")
 CODEC_FUNCTIONS = ("fsw_codec_real_bytes", "fsw_codec_id", "fsw_codec_classify", "fsw_codec_signal_count",
@@ -322,6 +325,15 @@ def generate() -> str:
             w(f"# {hn}")
             last = hn
         w(f"{k} = 0x{v:08X}" if v > 255 and ("_ID_" in k or "MASK" in k) else f"{k} = {v}")
+    w("")
+    w("# ---------------------------------------------------------------- string macros")
+    for hn in STRING_HEADERS:
+        w(f"# {hn}")
+        found = re.findall(r'^[ \t]*#define[ \t]+(FSW_\w+)[ \t]+("[^"\\]*")[ \t]*$', hs[hn].text, flags=re.M)
+        if not found:
+            raise AbiError(f"{hn}: no string macro")
+        for k, v in found:
+            w(f"{k} = {v}")
     w("")
     w("# ---------------------------------------------------------------- structs")
     # build the classes here too, to write the struct module format of fsw_can_frame_t

@@ -6,7 +6,7 @@
  * --free-run: one cycle every dt_s (from the config) on CLOCK_MONOTONIC, with
  *   the sensor frames received since the previous cycle.
  * Prints "fsw_node: ready ..." once the socket is bound (the harness waits for
- * it), exits 0 on SIGTERM/SIGINT after printing its counters, 2 on a usage or
+ * it; the lines are fsw_node_protocol.h's), exits 0 on SIGTERM/SIGINT after printing its counters, 2 on a usage or
  * configuration error, 1 when the CAN socket fails. */
 #include <errno.h>
 #include <signal.h>
@@ -17,6 +17,7 @@
 
 #include "config_file.h"
 #include "fsw_node.h"
+#include "fsw_node_protocol.h"
 #include "socketcan.h"
 
 #define POLL_MS_LOCKSTEP 250   /* upper bound on the reaction time to SIGTERM */
@@ -50,7 +51,7 @@ static double now_s(void)
 static void print_counters(const fsw_node_t *n, const fsw_socketcan_t *s, unsigned long overruns)
 {
     uint32_t i;
-    printf("fsw_node: counters node=%u", (unsigned)n->node_id);
+    printf(FSW_NODE_LINE_COUNTERS " node=%u", (unsigned)n->node_id);
     for (i = 0; i < FSW_NODE_N_COUNTERS; ++i) {
         printf(" %s=%lu", fsw_node_counter_name(i), (unsigned long)fsw_node_counter_value(&n->counters, i));
     }
@@ -141,7 +142,7 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
 
-    printf("fsw_node: ready node=%u can=%s mode=%s dt_s=%.9g\n", node_id, iface, free_run ? "free-run" : "lockstep",
+    printf(FSW_NODE_LINE_READY " node=%u can=%s mode=%s dt_s=%.9g\n", node_id, iface, free_run ? "free-run" : "lockstep",
            (double)cfg.dt_s);
 
     if (!free_run) {
@@ -192,7 +193,7 @@ int main(int argc, char **argv)
             }
         }
     }
-    printf("fsw_node: exit on %s\n", g_stop == SIGTERM ? "SIGTERM" : "SIGINT");
+    printf(FSW_NODE_LINE_EXIT " %s\n", g_stop == SIGTERM ? "SIGTERM" : "SIGINT");
     print_counters(&node, &sock, overruns);
     fsw_socketcan_close(&sock);
     return 0;
