@@ -29,6 +29,10 @@ from sil.fswlib import FRAME_SIZE, FRAME_STRUCT, FswLib, InprocNode
 from sil.transport import (BABBLE_FRAMES_PER_CYCLE, INPROC_LIB, INPROC_LIB_DOUBLE, REPLY_TYPES, NodeInputs,
                            NodeOutputs, Transport, TransportError, _Collector, _floats, _Frames, accepts)
 
+# the frame pairs of a node's inputs: (values of the first, of the second, their NodeInputs fields)
+_GNSS = (3, 3, "r_eci_m", "v_eci_m_s")
+_REL = (3, 3, "rel_pos_m", "rel_vel_m_s")
+_ATT = (4, 3, "q_body_orb", "rate_body_orb_rad_s")
 NODE_RX_MAX = abi.FSW_INPROC_BUS_NODE_RX_MAX    # frames a node receives per cycle (its receive FIFO)
 ROW = abi.FSW_INPROC_BUS_REPLY_VALUES_MAX       # a node's row of reply values in fsw_inproc_cycle_t
 
@@ -288,26 +292,14 @@ class InprocTransport(Transport):
                 v[o + 3] = 0.0
                 v[o + 4] = counter & 0xFF
                 o += 5
-            if gnss:
-                a, b = inp.r_eci_m, inp.v_eci_m_s
-                if len(a) != 3 or len(b) != 3:
-                    _floats(a, 3, "r_eci_m"), _floats(b, 3, "v_eci_m_s")
-                v[o:o + 3] = a
-                v[o + 3:o + 6] = b
-                o += 6
-            if rel:
-                a, b = inp.rel_pos_m, inp.rel_vel_m_s
-                if len(a) != 3 or len(b) != 3:
-                    _floats(a, 3, "rel_pos_m"), _floats(b, 3, "rel_vel_m_s")
-                v[o:o + 3] = a
-                v[o + 3:o + 6] = b
-                o += 6
-            if att:
-                if len(q) != 4 or len(w) != 3:
-                    _floats(q, 4, "q_body_orb"), _floats(w, 3, "rate_body_orb_rad_s")
-                v[o:o + 4] = q
-                v[o + 4:o + 7] = w
-                o += 7
+            for new, a, b, (na, nb, name_a, name_b) in ((gnss, inp.r_eci_m, inp.v_eci_m_s, _GNSS),
+                                                        (rel, inp.rel_pos_m, inp.rel_vel_m_s, _REL), (att, q, w, _ATT)):
+                if new:                         # two frames of na and nb values
+                    if len(a) != na or len(b) != nb:
+                        _floats(a, na, name_a), _floats(b, nb, name_b)      # raises, naming the field
+                    v[o:o + na] = a
+                    v[o + na:o + na + nb] = b
+                    o += na + nb
             key += (mag, gnss, rel, att)
         v[o] = tick[0]
         v[o + 1] = tick[1]
