@@ -103,16 +103,7 @@ class _DirectBus:
         self.m_mag, self.m_gpos, self.m_gvel = self.index["MAG"], self.index["GNSS_POS"], self.index["GNSS_VEL"]
         self.m_rpos, self.m_rvel = self.index["REL_POS"], self.index["REL_VEL"]
         self.m_attq, self.m_attw, self.m_tick = self.index["ATT_Q"], self.index["ATT_RATE"], self.index["TICK"]
-        # the signal order InprocTransport._exchange_direct writes values in (as _Frames.inputs does)
-        D = frames.defs.messages
-        for cls, want in ((abi.MAG, ("b_x_T", "b_y_T", "b_z_T", "status", "counter")),
-                          (abi.TICK, ("counter", "t_ms"))):
-            if abi.SIGNALS[cls.NAME] != want or D[cls.NAME].names != want:
-                raise TransportError(f"{cls.NAME}: signals {D[cls.NAME].names}, the in-library bus fills {want}")
-        for name, n in (("GNSS_POS", 3), ("GNSS_VEL", 3), ("REL_POS", 3), ("REL_VEL", 3), ("ATT_Q", 4),
-                        ("ATT_RATE", 3)):
-            if len(D[name].signals) != n:
-                raise TransportError(f"{name}: {len(D[name].signals)} signals, the in-library bus fills {n}")
+        # InprocTransport._exchange_direct writes the values in _Frames.inputs' order (_Frames checks it)
 
     def outputs(self, counter: int, n_nodes: int) -> list[NodeOutputs | None]:
         """Every node's NodeOutputs from the reply values of a nominal cycle (arrays: views of one copy)."""

@@ -113,9 +113,18 @@ class _Frames:
     """NodeInputs -> sensor frames, reply frames -> NodeOutputs, with the fast packers of
     sil/can_defs.py (tested equal to cantools)."""
 
+    # The signals inputs() (and the in-library bus, sil/inproc.py) fill, in this order: a DBC that
+    # moves or renames one is refused here rather than sent wrong.
+    INPUT_LAYOUT = (("MAG", ("b_x_T", "b_y_T", "b_z_T", "status", "counter")), ("TICK", ("counter", "t_ms")),
+                    ("GNSS_POS", 3), ("GNSS_VEL", 3), ("REL_POS", 3), ("REL_VEL", 3), ("ATT_Q", 4), ("ATT_RATE", 3))
+
     def __init__(self, defs: CanDefs) -> None:
         m = defs.messages
         self.defs = defs
+        for name, want in self.INPUT_LAYOUT:
+            got = m[name].names
+            if (got != want) if isinstance(want, tuple) else (len(got) != want):
+                raise TransportError(f"{name}: signals {got}, the harness fills {want}")
         self.mag, self.gpos, self.gvel = m["MAG"], m["GNSS_POS"], m["GNSS_VEL"]
         self.rpos, self.rvel, self.attq, self.attw = m["REL_POS"], m["REL_VEL"], m["ATT_Q"], m["ATT_RATE"]
         self.tick = m["TICK"]
