@@ -32,17 +32,19 @@ from typing import Any
 
 import cantools
 
+from sil import _fsw_abi as abi
+
 DBC_PATH = Path(__file__).resolve().parents[1] / "fsw" / "can" / "magdrag.dbc"
 
-# Identifier layout (fsw_codec.h defines the same; a test compares them).
-ID_BLOCK = 0x001AD000
-ID_BLOCK_MASK = 0x1FFFF000
-TYPE_SHIFT = 4
-TYPE_MASK = 0xFF
-NODE_MASK = 0x0F
-NODE_MAX = 15
+# Identifier layout: fsw_codec.h's (generated from this DBC), through sil/_fsw_abi.py.
+ID_BLOCK = abi.FSW_CAN_ID_BLOCK
+ID_BLOCK_MASK = abi.FSW_CAN_ID_BLOCK_MASK
+TYPE_SHIFT = abi.FSW_CAN_ID_TYPE_SHIFT
+TYPE_MASK = abi.FSW_CAN_ID_TYPE_MASK
+NODE_MASK = abi.FSW_CAN_ID_NODE_MASK
+NODE_MAX = abi.FSW_CAN_NODE_MAX
 FRAME_ID_MASK = 0x1FFFFFFF & ~NODE_MASK  # for cantools lookups of any node's frame
-DLC = 8
+DLC = abi.FSW_CAN_DLC
 
 
 @dataclass(frozen=True)
@@ -206,9 +208,10 @@ def mission_time_ms(t_s: float | int) -> int:
     integer the flight code runs on. t_s must be a whole number of milliseconds (k * dt for any
     period the flight code accepts is, to double rounding: 6e-5 ms after 10 years at 10 ms), else
     ValueError: a fraction would be rounded away silently and the node's times would not be k * dt."""
-    if isinstance(t_s, bool) or not isinstance(t_s, numbers.Real):
-        raise ValueError(f"mission time must be a number of seconds, got {t_s!r}")
-    if isinstance(t_s, numbers.Integral):
+    if type(t_s) is not float:                   # (a float, the usual case, skips the ABC checks)
+        if isinstance(t_s, bool) or not isinstance(t_s, numbers.Real):
+            raise ValueError(f"mission time must be a number of seconds, got {t_s!r}")
+    if type(t_s) is not float and isinstance(t_s, numbers.Integral):
         if t_s < 0:
             raise ValueError(f"mission time must be >= 0, got {t_s!r} s")
         return int(t_s) * MS_PER_S

@@ -24,21 +24,23 @@ import platform
 import shutil
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sil import _fsw_abi as abi
 from sil import outdir
 from sil import results as R
 from sil import spacecraft
 from sil.faults import FAULT_STREAM, FaultInjector
 from sil.scenario import Scenario
 
-FSW_MODE_DETUMBLE = 1        # FSW_MODE_DETUMBLE of fsw_mode_t (fsw/include/fsw_modes.h; a test checks)
-FSW_MODE_FORMATION = 3       # FSW_MODE_FORMATION of fsw_mode_t (fsw/include/fsw_modes.h; a test checks)
-FSW_EKF_CONVERGED = 3        # FSW_EKF_CONVERGED of fsw_ekf_status_t (fsw/include/fsw_ekf.h; a test checks)
+FSW_MODE_DETUMBLE = abi.FSW_MODE_DETUMBLE        # fsw_mode_t, fsw_ekf_status_t (generated from the headers)
+FSW_MODE_FORMATION = abi.FSW_MODE_FORMATION
+FSW_EKF_CONVERGED = abi.FSW_EKF_CONVERGED
 RAD2DEG = 180.0 / math.pi
 PROGRESS_EVERY = 600         # cycles between progress-bar updates (10 simulated minutes at 1 s)
 
@@ -53,6 +55,9 @@ class RunOutcome:
     out_dir: Path
 
 
+TRANSPORTS = ("vcan", "inproc", "inproc-bus")   # inproc-bus: inproc over python-can's virtual bus
+
+
 def vcan_available(ifname: str = "vcan0") -> bool:
     return Path("/sys/class/net", ifname).exists()
 
@@ -60,8 +65,8 @@ def vcan_available(ifname: str = "vcan0") -> bool:
 def resolve_transport(kind: str) -> str:
     if kind == "auto":
         return "vcan" if vcan_available() else "inproc"
-    if kind not in ("vcan", "inproc"):
-        raise ValueError(f"--transport must be vcan, inproc or auto, got {kind!r}")
+    if kind not in TRANSPORTS:
+        raise ValueError(f"--transport must be {', '.join(TRANSPORTS)} or auto, got {kind!r}")
     return kind
 
 
@@ -285,13 +290,16 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
                    stats: dict[str, Any], compress_log: bool, tr_name: str, wall_s: float, sim_s: float,
                    misses: list[int], ekf_converged_status: int, figures: bool,
                    inj: FaultInjector | None) -> dict[str, Any]:
-    table = rec.table()
-    # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
-    _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
-    R.write_csv(work / "timeseries.csv", table, R.COLUMNS)
-    if error is None and free_motion is not None:
-        R.write_csv(work / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
-    log_info = _finish_log(log_path, stats, compress_log)
+    # the CAN log's gzip (zlib runs without the GIL) beside the derived columns, the CSVs and free motion
+    with ThreadPoolExecutor(1, thread_name_prefix="gzip-can-log") as pool:
+        log_job = pool.submit(_finish_log, log_path, stats, compress_log)
+        table = rec.table()
+        # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
+        _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
+        R.write_csv(work / "timeseries.csv", table, R.COLUMNS)
+        if error is None and free_motion is not None:
+            R.write_csv(work / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
+        log_info = log_job.result()
     ts = {c: table[:, j] for j, c in enumerate(R.COLUMNS)}
     meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_info)
     rho = table[:, [C["rho1_kg_m3"], C["rho2_kg_m3"]]]
