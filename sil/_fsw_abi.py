@@ -80,7 +80,8 @@ class FswCanMsg(enum.IntEnum):
     TLM_Q_TARGET = 11
     TLM_Q_EST = 12
     TLM_RATE = 13
-    COUNT = 14
+    TLM_GUID2 = 14
+    COUNT = 15
 
 
 class FswCodecIdClass(enum.IntEnum):
@@ -125,7 +126,8 @@ FSW_CAN_MSG_TLM_GUID = 10
 FSW_CAN_MSG_TLM_Q_TARGET = 11
 FSW_CAN_MSG_TLM_Q_EST = 12
 FSW_CAN_MSG_TLM_RATE = 13
-FSW_CAN_MSG_COUNT = 14
+FSW_CAN_MSG_TLM_GUID2 = 14
+FSW_CAN_MSG_COUNT = 15
 FSW_CODEC_ID_KNOWN = 0
 FSW_CODEC_ID_UNKNOWN_TYPE = 1
 FSW_CODEC_ID_FOREIGN = 2
@@ -200,6 +202,7 @@ FSW_CAN_TYPE_TLM_GUID = 65
 FSW_CAN_TYPE_TLM_Q_TARGET = 66
 FSW_CAN_TYPE_TLM_Q_EST = 67
 FSW_CAN_TYPE_TLM_RATE = 68
+FSW_CAN_TYPE_TLM_GUID2 = 69
 FSW_CAN_ID_TICK = 0x001AD010
 FSW_CAN_ID_DIPOLE = 0x001AD100
 FSW_CAN_ID_MAG = 0x001AD200
@@ -214,6 +217,7 @@ FSW_CAN_ID_TLM_GUID = 0x001AD410
 FSW_CAN_ID_TLM_Q_TARGET = 0x001AD420
 FSW_CAN_ID_TLM_Q_EST = 0x001AD430
 FSW_CAN_ID_TLM_RATE = 0x001AD440
+FSW_CAN_ID_TLM_GUID2 = 0x001AD450
 FSW_CAN_TICK_COUNTER_MAX = 16777215
 FSW_CAN_TICK_T_MS_MAX = 1099511627775
 FSW_CAN_DIPOLE_COUNTER_MAX = 65535
@@ -228,9 +232,13 @@ FSW_CAN_TLM_Q_TARGET_COUNTER_MAX = 255
 FSW_CAN_TLM_Q_EST_COUNTER_MAX = 255
 FSW_CAN_TLM_RATE_COUNTER_MAX = 255
 FSW_CAN_TLM_RATE_ACT_LIMIT_COUNT_MAX = 255
+FSW_CAN_TLM_GUID2_COUNTER_MAX = 255
+FSW_CAN_TLM_GUID2_GAIN_UPDATES_MAX = 32767
+FSW_CAN_TLM_GUID2_MEAN_VALID_MAX = 1
 FSW_CODEC_MAX_SIGNALS = 8
 # fsw_node.h
 FSW_NODE_N_COUNTERS = 19
+FSW_NODE_REPLY_FRAMES = 7
 FSW_NODE_FREE_RUN_POLL_MAX = 32
 # fsw_inproc.h
 FSW_INPROC_BUS_NODES_MAX = 15
@@ -503,6 +511,16 @@ class TLM_RATE:
     act_limit_count = 4
 
 
+class TLM_GUID2:
+    """TLM_GUID2 (FSW -> HARNESS). Signals: counter, gain, c1_raw_m, gain_updates, mean_valid."""
+    NAME = "TLM_GUID2"
+    counter = 0
+    gain = 1
+    c1_raw_m = 2
+    gain_updates = 3
+    mean_valid = 4
+
+
 SIGNALS = {
     "TICK": ("counter", "t_ms"),
     "DIPOLE": ("m_x_Am2", "m_y_Am2", "m_z_Am2", "counter"),
@@ -518,4 +536,5 @@ SIGNALS = {
     "TLM_Q_TARGET": ("counter", "qt_x", "qt_y", "qt_z", "qt_w"),
     "TLM_Q_EST": ("counter", "qe_x", "qe_y", "qe_z", "qe_w"),
     "TLM_RATE": ("counter", "we_x_rad_s", "we_y_rad_s", "we_z_rad_s", "act_limit_count"),
+    "TLM_GUID2": ("counter", "gain", "c1_raw_m", "gain_updates", "mean_valid"),
 }

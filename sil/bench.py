@@ -38,7 +38,7 @@ from sil.can_defs import load_defs
 from sil.fswlib import FswLib, InprocNode
 from sil.scenario import Scenario
 from sil.synthetic import synthetic_inputs
-from sil.transport import INPROC_LIB, NodeInputs, _Frames, open_transport
+from sil.transport import INPROC_LIB, NodeInputs, NodeOutputs, _Frames, open_transport
 
 
 @dataclass
@@ -195,9 +195,9 @@ def harness_only(scn: Scenario, out: Path) -> float:
                              q_body_orb=q, rate_body_orb_rad_s=two3)
     truth = SimpleNamespace(t_s=0.0, q_body_orb=q, rate_body_orb_rad_s=two3, alpha_rad=np.zeros(2),
                             rel_pos_m=np.zeros(3), rel_vel_m_s=np.zeros(3), c1_m=0.0, dipole_applied_Am2=two3)
-    outp = SimpleNamespace(counter=0, dipole_Am2=np.zeros(3), mode=3, faults=0, q_target_orb=q[0],
-                           q_est_orb=q[0], rate_est_rad_s=np.zeros(3), alpha_req_rad=0.0, alpha_est_rad=0.0,
-                           c1_m=0.0, u_req_m_s2=0.0, ekf_status=0, ekf_sigma_att_rad=0.0)
+    outp = NodeOutputs(counter=0, dipole_Am2=np.zeros(3), mode=3, faults=0, q_target_orb=q[0],
+                       q_est_orb=q[0], rate_est_rad_s=np.zeros(3), alpha_req_rad=0.0, alpha_est_rad=0.0,
+                       c1_m=0.0, u_req_m_s2=0.0, ekf_status=0, ekf_sigma_att_rad=0.0)
 
     class NullPlant:
         def sensors(self) -> Any:

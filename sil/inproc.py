@@ -81,6 +81,8 @@ class _DirectBus:
         self.o_ekf, self.o_areq = at("TLM_STATUS", "ekf_status"), at("TLM_STATUS", "alpha_req_rad")
         self.o_aest, self.o_c1 = at("TLM_STATUS", "alpha_est_rad"), at("TLM_GUID", "c1_m")
         self.o_u, self.o_sig = at("TLM_GUID", "u_req_m_s2"), at("TLM_GUID", "ekf_sigma_att_rad")
+        self.o_c1raw, self.o_gain = at("TLM_GUID2", "c1_raw_m"), at("TLM_GUID2", "gain")
+        self.o_mvalid = at("TLM_GUID2", "mean_valid")
         csigs = (abi.fsw_inproc_signal_t * len(sigs))(*sigs)
         err = ctypes.create_string_buffer(256)
         h = self.lib.fsw_inproc_bus_create(csigs, len(sigs), cmsgs, len(msgs), len(REPLY_TYPES), channel.encode(),
@@ -115,7 +117,8 @@ class _DirectBus:
             out.append(NodeOutputs(counter, a[dp:dp + 3], int(r[b + self.o_mode]), int(r[b + self.o_faults]),
                                    a[qt:qt + 4], a[qe:qe + 4], a[w:w + 3], r[b + self.o_areq], r[b + self.o_aest],
                                    r[b + self.o_c1], r[b + self.o_u], int(r[b + self.o_ekf]), r[b + self.o_sig],
-                                   int(r[b + self.o_act])))
+                                   int(r[b + self.o_act]), r[b + self.o_c1raw], r[b + self.o_gain],
+                                   int(r[b + self.o_mvalid])))
         return out
 
     def plan(self, key: tuple[Any, ...]) -> tuple[int, bytes, bytes]:

@@ -38,11 +38,14 @@ _TRUTH = (
     "rho1_kg_m3", "rho2_kg_m3", "u_avail_m_s2",
     "x_curv_m", "C1_curv_m", "drift_m_orbit", "C1_true_m",
 )
+# The guidance's mean drift and learned authority from TLM_GUID2 (appended last for the same reason).
+_GUID2 = ("C1_raw_fsw{i}_m", "guid_gain{i}", "guid_mean_valid{i}")
 COLUMNS: tuple[str, ...] = (
     "t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "C1_m",
     "alpha1_req_deg", "alpha1_deg", "alpha2_req_deg", "alpha2_deg",
     "m2x_Am2", "m2y_Am2", "m2z_Am2", "m1x_Am2", "m1y_Am2", "m1z_Am2",
-) + tuple(c.format(i=i) for i in (1, 2) for c in _PER_SAT) + _TRUTH
+) + tuple(c.format(i=i) for i in (1, 2) for c in _PER_SAT) + _TRUTH + tuple(
+    c.format(i=i) for i in (1, 2) for c in _GUID2)
 COL: dict[str, int] = {c: j for j, c in enumerate(COLUMNS)}
 
 DRIFT_WINDOW_ORBITS = 3       # drift.final_m_per_orbit: measured over the last 3 orbits of the record

@@ -359,6 +359,9 @@ def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: An
         row[C[f"alpha{s}_est_deg"]] = o.alpha_est_rad * RAD2DEG
         row[C[f"C1_fsw{s}_m"]] = o.c1_m
         row[C[f"u_req{s}_m_s2"]] = o.u_req_m_s2
+        row[C[f"C1_raw_fsw{s}_m"]] = o.c1_raw_m
+        row[C[f"guid_gain{s}"]] = o.guid_gain
+        row[C[f"guid_mean_valid{s}"]] = o.guid_mean_valid
         row[C[f"ekf_status{s}"]] = o.ekf_status
         row[C[f"ekf_sigma{s}_deg"]] = o.ekf_sigma_att_rad * RAD2DEG
         row[C[f"q{s}_est_x"]:C[f"q{s}_est_x"] + 4] = o.q_est_orb

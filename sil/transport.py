@@ -5,7 +5,7 @@
 
 All kinds speak the frames of fsw/can/magdrag.dbc (docs/icd.md) in the lockstep
 protocol: each exchange sends every node its sensor frames, then one TICK, and
-waits for every node's DIPOLE + five TLM frames carrying that counter.
+waits for every node's DIPOLE + six TLM frames carrying that counter.
 
 - "vcan" (sil/vcan.py): python-can `socketcan` on a real SocketCAN interface (vcan0),
   one `build/can/fsw_node` process per satellite, started, watched and always reaped;
@@ -52,7 +52,7 @@ NODE_EXE = BUILD_CAN / "fsw_node"
 
 # a node's answer to a TICK, in the order it sends it (fsw/src/fsw_node.c)
 REPLY_TYPES = (abi.DIPOLE.NAME, abi.TLM_STATUS.NAME, abi.TLM_GUID.NAME, abi.TLM_Q_TARGET.NAME, abi.TLM_Q_EST.NAME,
-               abi.TLM_RATE.NAME)
+               abi.TLM_RATE.NAME, abi.TLM_GUID2.NAME)
 # A babbling node's flood per 1 s cycle as the harness sees it (a fraction of what a 1 Mbit/s bus carries:
 # the effect that matters, starvation of every lower-priority identifier, is modelled by arbitration).
 BABBLE_FRAMES_PER_CYCLE = 500
@@ -91,6 +91,9 @@ class NodeOutputs:
     ekf_status: int
     ekf_sigma_att_rad: float
     act_limit_count: int = 0          # cycles with a dipole clamped to the torquer's hard limit, mod 256
+    c1_raw_m: float = 0.0             # instantaneous C1 (c1_m is the steered one: the mean drift when valid)
+    guid_gain: float = 1.0            # learned drag authority k
+    guid_mean_valid: int = 0
 
 
 class TransportError(RuntimeError):
@@ -182,19 +185,21 @@ class _Frames:
 
     def outputs(self, counter: int, parts: list[list[Any]]) -> NodeOutputs:
         """NodeOutputs of one node's reply values (parts: one list per REPLY_TYPES message)."""
-        d, st, g, qt, qe, w = parts
+        d, st, g, qt, qe, w, g2 = parts
         D, S, G, QT, QE, W = abi.DIPOLE, abi.TLM_STATUS, abi.TLM_GUID, abi.TLM_Q_TARGET, abi.TLM_Q_EST, abi.TLM_RATE
+        G2 = abi.TLM_GUID2
         return NodeOutputs(counter=counter, dipole_Am2=np.array(d[D.m_x_Am2:D.m_z_Am2 + 1]), mode=st[S.mode],
                            faults=st[S.faults], q_target_orb=np.array(qt[QT.qt_x:QT.qt_w + 1]),
                            q_est_orb=np.array(qe[QE.qe_x:QE.qe_w + 1]),
                            rate_est_rad_s=np.array(w[W.we_x_rad_s:W.we_z_rad_s + 1]),
                            alpha_req_rad=st[S.alpha_req_rad], alpha_est_rad=st[S.alpha_est_rad], c1_m=g[G.c1_m],
                            u_req_m_s2=g[G.u_req_m_s2], ekf_status=st[S.ekf_status],
-                           ekf_sigma_att_rad=g[G.ekf_sigma_att_rad], act_limit_count=w[W.act_limit_count])
+                           ekf_sigma_att_rad=g[G.ekf_sigma_att_rad], act_limit_count=w[W.act_limit_count],
+                           c1_raw_m=g2[G2.c1_raw_m], guid_gain=g2[G2.gain], guid_mean_valid=g2[G2.mean_valid])
 
 
 class _Collector:
-    """Assembles each node's six reply frames for one counter."""
+    """Assembles each node's seven reply frames for one counter."""
 
     def __init__(self, frames: _Frames, n_nodes: int, counter: int) -> None:
         self.f = frames

@@ -718,7 +718,7 @@ def gen_icd(msgs: list[Msg], db_comment: str) -> str:
     w("2. A node collects sensor frames until the TICK, then runs exactly one flight cycle on them and")
     w("   answers DIPOLE, TLM_STATUS, TLM_GUID, TLM_Q_TARGET, TLM_Q_EST, TLM_RATE, all carrying the tick's")
     w("   counter (low 16 bits in DIPOLE, low 8 in the TLM frames).")
-    w("3. The harness waits, bounded, for every node's six frames with that counter; a node that does not")
+    w("3. The harness waits, bounded, for every node's seven frames with that counter; a node that does not")
     w("   answer in time is a counted missed tick (its output is `None`), never a hang; late frames are")
     w("   discarded by their counter.")
     w("")

@@ -51,7 +51,8 @@ typedef enum {
     FSW_CAN_MSG_TLM_Q_TARGET = 11,
     FSW_CAN_MSG_TLM_Q_EST = 12,
     FSW_CAN_MSG_TLM_RATE = 13,
-    FSW_CAN_MSG_COUNT = 14
+    FSW_CAN_MSG_TLM_GUID2 = 14,
+    FSW_CAN_MSG_COUNT = 15
 } fsw_can_msg_t;
 
 #define FSW_CAN_TYPE_TICK          0x01u
@@ -68,6 +69,7 @@ typedef enum {
 #define FSW_CAN_TYPE_TLM_Q_TARGET  0x42u
 #define FSW_CAN_TYPE_TLM_Q_EST     0x43u
 #define FSW_CAN_TYPE_TLM_RATE      0x44u
+#define FSW_CAN_TYPE_TLM_GUID2     0x45u
 
 /* Identifier of node 0; OR the node id in (fsw_codec_id). */
 #define FSW_CAN_ID_TICK            0x001AD010u
@@ -84,6 +86,7 @@ typedef enum {
 #define FSW_CAN_ID_TLM_Q_TARGET    0x001AD420u
 #define FSW_CAN_ID_TLM_Q_EST       0x001AD430u
 #define FSW_CAN_ID_TLM_RATE        0x001AD440u
+#define FSW_CAN_ID_TLM_GUID2       0x001AD450u
 
 /* Largest value of each unscaled integer signal (counters wrap modulo MAX + 1). */
 #define FSW_CAN_TICK_COUNTER_MAX 16777215u
@@ -100,6 +103,9 @@ typedef enum {
 #define FSW_CAN_TLM_Q_EST_COUNTER_MAX 255u
 #define FSW_CAN_TLM_RATE_COUNTER_MAX 255u
 #define FSW_CAN_TLM_RATE_ACT_LIMIT_COUNT_MAX 255u
+#define FSW_CAN_TLM_GUID2_COUNTER_MAX 255u
+#define FSW_CAN_TLM_GUID2_GAIN_UPDATES_MAX 32767u
+#define FSW_CAN_TLM_GUID2_MEAN_VALID_MAX 1u
 
 /* TICK (harness -> node). */
 typedef struct {
@@ -239,6 +245,17 @@ typedef struct {
 } fsw_can_tlm_rate_t;
 fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_id, fsw_can_frame_t *f);
 fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rate_t *m);
+
+/* TLM_GUID2 (node -> harness). */
+typedef struct {
+    uint8_t counter;  /* [0, 255] */
+    fsw_real_t gain;  /* LSB 0.000244140625, [0.0, 15.999755859375] */
+    fsw_real_t c1_raw_m;  /* m, LSB 0.015625, [-131071.984375, 131071.984375] */
+    uint16_t gain_updates;  /* [0, 32767] */
+    uint8_t mean_valid;  /* [0, 1] */
+} fsw_can_tlm_guid2_t;
+fsw_status_t fsw_codec_pack_tlm_guid2(const fsw_can_tlm_guid2_t *m, uint8_t node_id, fsw_can_frame_t *f);
+fsw_status_t fsw_codec_unpack_tlm_guid2(const fsw_can_frame_t *f, fsw_can_tlm_guid2_t *m);
 
 /* Table-driven core behind the typed functions, also the seam the Python tests
  * call through ctypes. One value per signal in DBC order: `real` for scaled

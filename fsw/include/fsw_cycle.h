@@ -50,8 +50,12 @@ typedef struct {
     fsw_vec3_t rate_est_rad_s;    /* Omega in use */
     fsw_real_t alpha_req_rad;     /* this satellite's required angle to the airflow */
     fsw_real_t alpha_est_rad;     /* angle to the airflow of the attitude in use */
-    fsw_real_t c1_m;              /* drift constant from the last relative state */
+    fsw_real_t c1_m;              /* drift constant the guidance steers (the mean one when guid_mean_valid) */
     fsw_real_t u_req_m_s2;        /* required differential acceleration (before limit) */
+    fsw_real_t c1_raw_m;          /* instantaneous drift constant from the last relative state */
+    fsw_real_t guid_gain;         /* learned drag authority k (1 without learning) */
+    uint32_t guid_gain_updates;   /* fits of k so far */
+    bool guid_mean_valid;         /* c1_m is the orbit average */
     uint8_t ekf_status;           /* fsw_ekf status enum; 0 when not used */
     fsw_real_t ekf_sigma_att_rad; /* 1-sigma attitude uncertainty (max axis); 0 when not used */
 } fsw_cycle_out_t;

@@ -86,6 +86,8 @@ fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms);
  * runs the cycle: four cycles' worth of sensor frames (7 per cycle, plus the
  * TICKs it ignores). What is left stays queued for after the cycle, so a
  * babbling node on the bus delays the cycle by at most this many frames. */
+/* Frames of one reply: DIPOLE and the six TLM frames (TLM_STATUS .. TLM_GUID2), in that order. */
+#define FSW_NODE_REPLY_FRAMES 7u
 #define FSW_NODE_FREE_RUN_POLL_MAX 32u
 
 /* Free-running, at the deadline: takes at most max_frames pending frames,

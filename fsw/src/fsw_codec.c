@@ -108,6 +108,13 @@ static const codec_sig_t k_sig_tlm_rate[5] = {
     /* we_z_rad_s */ {40u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
     /* act_limit_count */ {56u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
 };
+static const codec_sig_t k_sig_tlm_guid2[5] = {
+    /* counter */ {0u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
+    /* gain */ {8u, 16u, 0u, FSW_C(0.000244140625), FSW_C(-1.0), FSW_C(65536.0), INT64_C(0), INT64_C(65535)},
+    /* c1_raw_m */ {24u, 24u, 0u, FSW_C(0.015625), FSW_C(-8388608.0), FSW_C(8388608.0), INT64_C(-8388607), INT64_C(8388607)},
+    /* gain_updates */ {48u, 15u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(32768.0), INT64_C(0), INT64_C(32767)},
+    /* mean_valid */ {63u, 1u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(2.0), INT64_C(0), INT64_C(1)},
+};
 
 static const codec_msg_t k_msg[FSW_CAN_MSG_COUNT] = {
     {FSW_CAN_ID_TICK, 2u, 1u, k_sig_tick},
@@ -124,6 +131,7 @@ static const codec_msg_t k_msg[FSW_CAN_MSG_COUNT] = {
     {FSW_CAN_ID_TLM_Q_TARGET, 5u, 0u, k_sig_tlm_q_target},
     {FSW_CAN_ID_TLM_Q_EST, 5u, 0u, k_sig_tlm_q_est},
     {FSW_CAN_ID_TLM_RATE, 5u, 0u, k_sig_tlm_rate},
+    {FSW_CAN_ID_TLM_GUID2, 5u, 0u, k_sig_tlm_guid2},
 };
 
 static uint64_t frame_word(const uint8_t d[8])
@@ -816,5 +824,43 @@ fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rat
     m->we_y_rad_s = v[2].real;
     m->we_z_rad_s = v[3].real;
     m->act_limit_count = (uint8_t)v[4].uint;
+    return st;
+}
+
+fsw_status_t fsw_codec_pack_tlm_guid2(const fsw_can_tlm_guid2_t *m, uint8_t node_id, fsw_can_frame_t *f)
+{
+    fsw_codec_value_t v[5];
+    if (m == NULL) {
+        return FSW_ERR_NULL;
+    }
+    v[0].real = FSW_C(0.0);
+    v[0].uint = (uint64_t)m->counter;
+    v[1].real = m->gain;
+    v[1].uint = 0u;
+    v[2].real = m->c1_raw_m;
+    v[2].uint = 0u;
+    v[3].real = FSW_C(0.0);
+    v[3].uint = (uint64_t)m->gain_updates;
+    v[4].real = FSW_C(0.0);
+    v[4].uint = (uint64_t)m->mean_valid;
+    return fsw_codec_pack(FSW_CAN_MSG_TLM_GUID2, v, node_id, f);
+}
+
+fsw_status_t fsw_codec_unpack_tlm_guid2(const fsw_can_frame_t *f, fsw_can_tlm_guid2_t *m)
+{
+    fsw_codec_value_t v[5];
+    fsw_status_t st;
+    if (m == NULL) {
+        return FSW_ERR_NULL;
+    }
+    st = fsw_codec_unpack(FSW_CAN_MSG_TLM_GUID2, f, v);
+    if (st == FSW_ERR_NULL) {
+        return st;
+    }
+    m->counter = (uint8_t)v[0].uint;
+    m->gain = v[1].real;
+    m->c1_raw_m = v[2].real;
+    m->gain_updates = (uint16_t)v[3].uint;
+    m->mean_valid = (uint8_t)v[4].uint;
     return st;
 }

@@ -502,6 +502,10 @@ static void safe_out(fsw_cycle_out_t *out, uint32_t faults)
     out->alpha_est_rad = FSW_C(0.0);
     out->c1_m = FSW_C(0.0);
     out->u_req_m_s2 = FSW_C(0.0);
+    out->c1_raw_m = FSW_C(0.0);
+    out->guid_gain = FSW_C(1.0);
+    out->guid_gain_updates = 0u;
+    out->guid_mean_valid = false;
     out->ekf_status = 0u;
     out->ekf_sigma_att_rad = FSW_C(0.0);
 }
@@ -833,6 +837,10 @@ static void fill_telemetry(const fsw_cycle_state_t *s, uint8_t mode, uint32_t fa
     out->alpha_est_rad = fsw_guid_alpha_of_attitude(&s->q_body_orb, &a) ? a : FSW_C(0.0);
     out->c1_m = finite_or(go->c1_m, FSW_C(0.0));
     out->u_req_m_s2 = finite_or(go->u_req_m_s2, FSW_C(0.0));
+    out->c1_raw_m = finite_or(go->c1_raw_m, FSW_C(0.0));
+    out->guid_gain = finite_or(go->gain, FSW_C(1.0));
+    out->guid_gain_updates = go->gain_updates;
+    out->guid_mean_valid = go->mean_valid;
     if (s->cfg.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
         out->ekf_status = s->ekf_out.status;
         out->ekf_sigma_att_rad = finite_or(s->ekf_out.sigma_att_max_rad, FSW_C(0.0));

@@ -101,6 +101,7 @@ static void send_reply(fsw_node_t *n, uint32_t counter, const fsw_cycle_out_t *o
     fsw_can_tlm_q_target_t tq;
     fsw_can_tlm_q_est_t te;
     fsw_can_tlm_rate_t tr;
+    fsw_can_tlm_guid2_t t2;
     const uint8_t c8 = (uint8_t)(counter & 0xFFu);
     fsw_status_t st;
 
@@ -150,6 +151,15 @@ static void send_reply(fsw_node_t *n, uint32_t counter, const fsw_cycle_out_t *o
     /* Modular: the ground differences successive frames (one event per cycle at most). */
     tr.act_limit_count = (uint8_t)(n->counters.act_limited & FSW_CAN_TLM_RATE_ACT_LIMIT_COUNT_MAX);
     st = fsw_codec_pack_tlm_rate(&tr, n->node_id, &f);
+    send_frame(n, &f, st);
+
+    t2.counter = c8;
+    t2.gain = o->guid_gain;
+    t2.c1_raw_m = o->c1_raw_m;
+    t2.gain_updates = (uint16_t)((o->guid_gain_updates > FSW_CAN_TLM_GUID2_GAIN_UPDATES_MAX)
+                                     ? FSW_CAN_TLM_GUID2_GAIN_UPDATES_MAX : o->guid_gain_updates);
+    t2.mean_valid = o->guid_mean_valid ? 1u : 0u;
+    st = fsw_codec_pack_tlm_guid2(&t2, n->node_id, &f);
     send_frame(n, &f, st);
 }
 

@@ -106,7 +106,7 @@ static void test_lockstep_one_reply_per_tick(void **st)
         g.port.tx_len = 0u;
         put_cycle(&g.port, k);
         assert_int_equal(fsw_node_poll(&g.node, 100u), 4u);
-        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(g.port.tx_len, FSW_NODE_REPLY_FRAMES);
         assert_int_equal(g.port.tx[0].id, FSW_CAN_ID_DIPOLE | 1u);
         assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
         assert_int_equal(d.counter, k);
@@ -126,7 +126,7 @@ static void test_port_refusals_are_counted(void **st)
     put_cycle(&g.port, 1u);
     (void)fsw_node_poll(&g.node, 100u);
     assert_int_equal(g.node.counters.tx_frames, 2u);
-    assert_int_equal(g.node.counters.tx_errors, 4u);
+    assert_int_equal(g.node.counters.tx_errors, FSW_NODE_REPLY_FRAMES - 2u);
 }
 
 static void test_init_checks(void **st)
@@ -179,7 +179,7 @@ static void test_random_frames_between_cycles(void **st)
         g.port.tx_len = 0u;
         put_cycle(&g.port, k);
         (void)fsw_node_poll(&g.node, 100u);
-        if (g.port.tx_len == 6u) {
+        if (g.port.tx_len == FSW_NODE_REPLY_FRAMES) {
             answered++;
         }
         assert_true(test_vec_finite(&g.node.last_out.dipole_Am2));
@@ -202,7 +202,7 @@ static void test_free_run(void **st)
         (void)fsw_node_poll(&g.node, 100u);
         assert_int_equal(g.port.tx_len, 0u);
         assert_int_equal(fsw_node_run_cycle(&g.node, (fsw_time_ms_t)k * 1000u), FSW_OK);
-        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(g.port.tx_len, FSW_NODE_REPLY_FRAMES);
         assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
         assert_int_equal(d.counter, k);
     }
@@ -231,7 +231,7 @@ static void test_tick_counter_wrap(void **st)
         g.port.tx_len = 0u;
         put_cycle_at(&g.port, k, UINT64_C(16777213000) + 1000u * i++);
         assert_int_equal(fsw_node_poll(&g.node, 100u), 4u);
-        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(g.port.tx_len, FSW_NODE_REPLY_FRAMES);
         assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
         assert_int_equal(d.counter, k & 0xFFFFu);
     }
@@ -287,7 +287,7 @@ static void test_free_run_babbler_cannot_starve_the_cycle(void **st)
         bp.out.tx_len = 0u;
         assert_int_equal(fsw_node_free_run_step(&node, (fsw_time_ms_t)k * 1000u, FSW_NODE_FREE_RUN_POLL_MAX), FSW_OK);
         assert_int_equal(bp.given, (k + 1u) * FSW_NODE_FREE_RUN_POLL_MAX);
-        assert_int_equal(bp.out.tx_len, 6u);               /* the reply of this cycle */
+        assert_int_equal(bp.out.tx_len, FSW_NODE_REPLY_FRAMES);               /* the reply of this cycle */
     }
     assert_int_equal(node.counters.cycles, 5u);
     assert_int_equal(node.counters.ignored, 5u * FSW_NODE_FREE_RUN_POLL_MAX);
@@ -324,7 +324,7 @@ static void test_act_limit_in_telemetry(void **st)
         put_cycle_mag(&g.port, k, (fsw_time_ms_t)k * 1000u,
                       fsw_vec3(FSW_C(10e-6), (fsw_real_t)(30e-6 * cos(a)), (fsw_real_t)(30e-6 * sin(a))));
         (void)fsw_node_poll(&g.node, 100u);
-        assert_int_equal(g.port.tx_len, 6u);
+        assert_int_equal(g.port.tx_len, FSW_NODE_REPLY_FRAMES);
         assert_int_equal(fsw_codec_unpack_dipole(&g.port.tx[0], &d), FSW_OK);
         assert_int_equal(fsw_codec_unpack_tlm_status(&g.port.tx[1], &ts), FSW_OK);
         assert_int_equal(fsw_codec_unpack_tlm_rate(&g.port.tx[5], &tr), FSW_OK);
@@ -412,7 +412,7 @@ static void test_baremetal_port(void **st)
     f.flags = 0u;
     f.id = FSW_CAN_ID_MAG | 1u;
     assert_false(hw_accepts(&f));
-    /* "ISR" delivers a cycle; the main loop polls: one reply of 6, the 6th refused */
+    /* "ISR" delivers a cycle; the main loop polls: one reply, its 6th frame refused */
     memset(&gen, 0, sizeof(gen));
     put_cycle(&gen, 5u);
     for (i = 0u; i < gen.rx_len; ++i) {
@@ -420,8 +420,8 @@ static void test_baremetal_port(void **st)
     }
     assert_int_equal(fsw_node_poll(&node, FSW_BM_CAN_RXQ), 4u);
     assert_int_equal(node.counters.cycles, 1u);
-    assert_int_equal(g_hw_tx_count, 6u);
-    assert_int_equal(node.counters.tx_frames, 5u);
+    assert_int_equal(g_hw_tx_count, FSW_NODE_REPLY_FRAMES);
+    assert_int_equal(node.counters.tx_frames, FSW_NODE_REPLY_FRAMES - 1u);
     assert_int_equal(node.counters.tx_errors, 1u);
     assert_int_equal(can.tx_refused, 1u);
     /* a full queue drops and counts; the queue stays consistent after wrapping */

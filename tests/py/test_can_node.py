@@ -24,7 +24,7 @@ FAULT_MAG_INVALID = 1 << 0
 FAULT_CAN_BAD_FRAME, FAULT_CAN_COUNTER, FAULT_CAN_MISSING = 1 << 12, 1 << 13, 1 << 14
 FAULT_TIME = 1 << 16
 DAY_S = 86400
-REPLY = ["DIPOLE", "TLM_STATUS", "TLM_GUID", "TLM_Q_TARGET", "TLM_Q_EST", "TLM_RATE"]
+REPLY = ["DIPOLE", "TLM_STATUS", "TLM_GUID", "TLM_Q_TARGET", "TLM_Q_EST", "TLM_RATE", "TLM_GUID2"]
 
 R = [6711e3, 0.0, 0.0]
 V = [0.0, 7706.0 * math.cos(0.9), 7706.0 * math.sin(0.9)]
@@ -95,7 +95,7 @@ def test_one_cycle_per_tick_with_the_ticks_counter(lib: FswLib) -> None:
     assert all(rep[k]["counter"] == 41 for k in REPLY[1:])
     assert rep["TLM_STATUS"]["faults"] & (FAULT_CAN_BAD_FRAME | FAULT_CAN_COUNTER | FAULT_CAN_MISSING) == 0
     c = n.counters()
-    assert (c["cycles"], c["accepted"], c["tx_frames"], c["rx_frames"]) == (1, 8, 6, 8)
+    assert (c["cycles"], c["accepted"], c["tx_frames"], c["rx_frames"]) == (1, 8, 7, 8)
     # sensor frames alone never run a cycle
     assert cycle(n, sensors(42)) == []
     assert n.counters()["cycles"] == 1
@@ -104,6 +104,10 @@ def test_one_cycle_per_tick_with_the_ticks_counter(lib: FswLib) -> None:
     # counters wider than a frame's field: the reply carries the low bits
     rep = decode_reply(cycle(n, sensors(0x12345) + [tick(0x12345)]))
     assert rep["DIPOLE"]["counter"] == 0x2345 and rep["TLM_RATE"]["counter"] == 0x45
+    assert rep["TLM_GUID2"]["counter"] == 0x45
+    # the paper's guidance: no learning (gain 1), no mean drift (the steered C1 is the instantaneous one)
+    assert rep["TLM_GUID2"]["gain"] == 1.0 and rep["TLM_GUID2"]["mean_valid"] == 0
+    assert rep["TLM_GUID2"]["c1_raw_m"] == rep["TLM_GUID"]["c1_m"] != 0.0
 
 
 def test_reply_carries_what_the_cycle_computed(lib: FswLib) -> None:

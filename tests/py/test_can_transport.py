@@ -41,7 +41,7 @@ def test_exchange_returns_every_nodes_answer(tmp_path: Path) -> None:
             assert all(np.isfinite([o.alpha_req_rad, o.alpha_est_rad, o.c1_m, o.u_req_m_s2, o.ekf_sigma_att_rad]))
             assert np.all(np.abs(o.dipole_Am2) <= 0.3 + 2**-16)     # the node saturates at m_max
     assert st["missed_ticks"] == 0 and st["bad"] == 0 and st["late"] == 0
-    assert st["tx"] > 0 and st["rx"] == 40 * 2 * 6
+    assert st["tx"] > 0 and st["rx"] == 40 * 2 * 7
     assert [c["cycles"] for c in st["nodes"]] == [40, 40]
 
 
@@ -200,4 +200,4 @@ def test_inputs_dataclass_matches_interfaces_md() -> None:
     names = list(NodeOutputs.__dataclass_fields__)
     assert names == ["counter", "dipole_Am2", "mode", "faults", "q_target_orb", "q_est_orb", "rate_est_rad_s",
                      "alpha_req_rad", "alpha_est_rad", "c1_m", "u_req_m_s2", "ekf_status", "ekf_sigma_att_rad",
-                     "act_limit_count"]
+                     "act_limit_count", "c1_raw_m", "guid_gain", "guid_mean_valid"]

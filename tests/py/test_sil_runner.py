@@ -13,6 +13,7 @@ import pytest
 from sil import results as R
 from sil import runner
 from sil import scenario as S
+from sil.transport import NodeOutputs
 
 
 @dataclass
@@ -88,11 +89,11 @@ class FakeTransport:
             if (counter, n) in self.miss:
                 outs.append(None)
                 continue
-            outs.append(SimpleNamespace(counter=counter, dipole_Am2=np.array([counter, n, -counter], float) * 1e-3,
-                                        mode=3, faults=0, q_target_orb=np.array([0, 0, 0, 1.0]),
-                                        q_est_orb=np.array([0, 0, 0, 1.0]), rate_est_rad_s=np.zeros(3),
-                                        alpha_req_rad=0.15, alpha_est_rad=0.1, c1_m=1.0, u_req_m_s2=0.0,
-                                        ekf_status=0, ekf_sigma_att_rad=0.0))
+            outs.append(NodeOutputs(counter=counter, dipole_Am2=np.array([counter, n, -counter], float) * 1e-3,
+                                    mode=3, faults=0, q_target_orb=np.array([0, 0, 0, 1.0]),
+                                    q_est_orb=np.array([0, 0, 0, 1.0]), rate_est_rad_s=np.zeros(3),
+                                    alpha_req_rad=0.15, alpha_est_rad=0.1, c1_m=1.0, u_req_m_s2=0.0,
+                                    ekf_status=0, ekf_sigma_att_rad=0.0))
         return outs
 
     def stats(self):
@@ -385,7 +386,10 @@ def test_cli_run_interrupted_by_signals_leaves_a_partial_folder(tmp_path, signal
     out = tmp_path / "o"
     p = subprocess.Popen([sys.executable, "-m", "sil", "run", "sil/scenarios/short.toml", "--out", str(out),
                           "--transport", "inproc", "--no-figures", "--hours", "24"], cwd=root,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         # a test suite started in the background inherits SIGINT ignored, and Python then
+                         # installs no Ctrl-C handler: give the run the default disposition a terminal gives
+                         preexec_fn=lambda: sig.signal(sig.SIGINT, sig.SIG_DFL))
     log = tmp_path / f".o.partial-{p.pid}" / "can.log"
     t0 = _t.monotonic()
     while not (log.exists() and log.stat().st_size > 100_000):    # the loop is running (frames logged)

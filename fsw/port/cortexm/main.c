@@ -196,7 +196,7 @@ static void node_run(void)
         n = canned_frames(k, 1u, frames);
         port_deliver(frames, n);
         n = port_sent(&sent);
-        expect(n == 6u, "node: DIPOLE + 5 telemetry frames per tick");
+        expect(n == FSW_NODE_REPLY_FRAMES, "node: DIPOLE + 6 telemetry frames per tick");
         expect(n > 0u && fsw_codec_unpack_dipole(&sent[0], &d) == FSW_OK, "node: first reply is DIPOLE");
         expect(d.counter == (uint16_t)k, "node: DIPOLE carries the tick counter");
         expect(fsw_isfinite(d.m_x_Am2) && fsw_fabs(d.m_x_Am2) <= CANNED_M_MAX_AM2 * FSW_C(1.0001) &&
