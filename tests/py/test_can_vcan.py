@@ -20,6 +20,7 @@ import pytest
 from sil.can_defs import ID_BLOCK, load_defs
 from sil._fsw_abi import FSW_CAN_FRAME_EXT as FRAME_EXT
 from sil._fsw_abi import FSW_CAN_FRAME_RTR as FRAME_RTR
+from sil._fsw_abi import FSW_NODE_REPLY_FRAMES as REPLY
 from sil.fswlib import FswLib, InprocNode
 from sil.synthetic import synthetic_inputs
 from sil.transport import INPROC_LIB, NODE_EXE, NodeDied, accepts, open_transport
@@ -159,7 +160,7 @@ def test_process_fault_handling_matches_the_library(tmp_path: Path) -> None:
     assert replies == lib_replies
     lc = node.counters()
     assert {k: counters[k] for k in lc if k in counters} == {k: lc[k] for k in lc if k in counters}
-    assert [len(r) for r in replies] == [6, 6, 6, 6, 6, 6, 0, 6, 6, 6, 6]   # the duplicate got no answer
+    assert [len(r) for r in replies] == [REPLY] * 6 + [0] + [REPLY] * 4   # the duplicate got no answer
     want = {"bad_length": 2, "unknown_id": 2, "counter_jump": 1, "duplicate_tick": 1, "stale_sensor": 1,
             "bad_range": 1, "duplicate_sensor": 1, "missing_sensor": 3, "cycles": 10}
     assert {k: counters[k] for k in want} == want
@@ -194,7 +195,7 @@ def test_silent_node_is_a_counted_miss_not_a_hang(tmp_path: Path) -> None:
         outs = tr.exchange(*seq[2])          # node 1 answers tick 1 late, then tick 2
         assert outs[0] is not None and outs[0].counter == 2
     st = tr.stats()
-    assert st["missed_ticks"] == 1 and st["late"] == 6
+    assert st["missed_ticks"] == 1 and st["late"] == REPLY     # the late tick's whole reply
     assert st["exit_codes"] == [0, 0]
 
 
