@@ -74,19 +74,21 @@ static void check_out(const fsw_cycle_out_t *o)
     FUZZ_CHECK(fuzz_finite(o->q_target_orb.x) && fuzz_finite(o->q_target_orb.w));
     FUZZ_CHECK(fuzz_finite(o->alpha_req_rad) && fuzz_finite(o->alpha_est_rad));
     FUZZ_CHECK(fuzz_finite(o->c1_m) && fuzz_finite(o->u_req_m_s2) && fuzz_finite(o->ekf_sigma_att_rad));
+    FUZZ_CHECK(fuzz_finite(o->c1_raw_m) && fuzz_finite(o->guid_gain));
 }
 
-/* Every frame sent since the last check: whole replies of six, ours, decodable. */
+/* Every frame sent since the last check: whole replies, ours, in order, decodable. */
 static void check_sent(port_t *p, uint8_t node_id)
 {
-    static const fsw_can_msg_t order[6] = {FSW_CAN_MSG_DIPOLE, FSW_CAN_MSG_TLM_STATUS, FSW_CAN_MSG_TLM_GUID,
-                                           FSW_CAN_MSG_TLM_Q_TARGET, FSW_CAN_MSG_TLM_Q_EST, FSW_CAN_MSG_TLM_RATE};
+    static const fsw_can_msg_t order[FSW_NODE_REPLY_FRAMES] = {
+        FSW_CAN_MSG_DIPOLE, FSW_CAN_MSG_TLM_STATUS, FSW_CAN_MSG_TLM_GUID, FSW_CAN_MSG_TLM_Q_TARGET,
+        FSW_CAN_MSG_TLM_Q_EST, FSW_CAN_MSG_TLM_RATE, FSW_CAN_MSG_TLM_GUID2};
     fsw_codec_value_t v[FSW_CODEC_MAX_SIGNALS];
     unsigned i;
-    FUZZ_CHECK(p->tx_len % 6u == 0u);
+    FUZZ_CHECK(p->tx_len % FSW_NODE_REPLY_FRAMES == 0u);
     for (i = 0u; i < p->tx_len; ++i) {
-        FUZZ_CHECK(p->tx[i].id == fsw_codec_id(order[i % 6u], node_id));
-        FUZZ_CHECK(fsw_codec_unpack(order[i % 6u], &p->tx[i], v) == FSW_OK);
+        FUZZ_CHECK(p->tx[i].id == fsw_codec_id(order[i % FSW_NODE_REPLY_FRAMES], node_id));
+        FUZZ_CHECK(fsw_codec_unpack(order[i % FSW_NODE_REPLY_FRAMES], &p->tx[i], v) == FSW_OK);
     }
     p->tx_len = 0u;
 }
