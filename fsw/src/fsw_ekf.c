@@ -589,114 +589,120 @@ static bool ekf_health(fsw_ekf_state_t *s, fsw_real_t nis, uint32_t *faults)
     return false;
 }
 
-fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T, const fsw_vec3_t *b_model_orb_T,
-                            uint32_t *faults)
+/* Rejects a sample whose measured or model field is implausible (true).
+ * A plausible model still refreshes the control field, so the torque law
+ * keeps a field while the magnetometer is out. */
+static bool update_input_rejected(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
+                                  const fsw_vec3_t *b_model_orb_T, uint32_t *faults)
 {
-    const fsw_ekf_config_t *c;
-    fsw_mat3_t A, Bx;
-    fsw_vec3_t bm, bo, bp, z, bcorr;
-    fsw_mat3_t S, L;
-    fsw_real_t y[3], dx[N], U[N][3], K[N][3], Z[N][6];
-    fsw_real_t r, nis, beta;
-    int i, j, a;
-    bool model_ok, meas_ok;
+    const fsw_ekf_config_t *c = &s->cfg;
+    const bool model_ok = field_plausible(c, b_model_orb_T);
+    const bool meas_ok = field_plausible(c, b_meas_body_T);
+    if (meas_ok && model_ok) {
+        return false;
+    }
+    s->n_input_rejects++;
+    if (!meas_ok && faults != 0) {
+        *faults |= FSW_FAULT_MAG_INVALID;
+    }
+    if (model_ok && s->seeded) {
+        const fsw_vec3_t bo = fsw_vec3_scale(b_model_orb_T, UT_PER_T);
+        set_ctrl_field(s, 0, &bo);
+    }
+    return true;
+}
 
-    if (s == 0) {
-        return FSW_ERR_NULL;
-    }
-    if (s->status == (uint8_t)FSW_EKF_OFF) {
-        return FSW_ERR_NOT_READY;
-    }
-    c = &s->cfg;
-    model_ok = field_plausible(c, b_model_orb_T);
-    meas_ok = field_plausible(c, b_meas_body_T);
-    if (!meas_ok || !model_ok) {
-        s->n_input_rejects++;
-        if (!meas_ok && faults != 0) {
-            *faults |= FSW_FAULT_MAG_INVALID;
-        }
-        if (model_ok && s->seeded) {
-            bo = fsw_vec3_scale(b_model_orb_T, UT_PER_T);
-            set_ctrl_field(s, 0, &bo);
-        }
-        return FSW_ERR_INPUT;
-    }
-    bm = fsw_vec3_scale(b_meas_body_T, UT_PER_T);
-    bo = fsw_vec3_scale(b_model_orb_T, UT_PER_T);
-    if (!s->seeded) {
-        ekf_seed(s, &bm, &bo);
-        set_ctrl_field(s, &bm, &bo);
-        return FSW_OK;
-    }
-
-    /* Predicted measurement and its Jacobian H = [ [bp x]  0  I  0 ]:
-     * A_true b = (I - [dtheta x]) A b = bp + bp x dtheta. */
-    A = fsw_quat_to_dcm(&s->q_body_orb);
-    bp = fsw_mat3_mul_vec(&A, &bo);
-    Bx = fsw_skew(&bp);
+/* Predicted measurement and its Jacobian H = [ [bp x]  0  I  0 ]:
+ * A_true b = (I - [dtheta x]) A b = bp + bp x dtheta.
+ * Returns the innovation z and the skew block Bx of H. */
+static void predicted_measurement(const fsw_ekf_state_t *s, const fsw_vec3_t *bm, const fsw_vec3_t *bo,
+                                  fsw_vec3_t *z, fsw_mat3_t *Bx)
+{
+    const fsw_mat3_t A = fsw_quat_to_dcm(&s->q_body_orb);
+    const fsw_vec3_t bp = fsw_mat3_mul_vec(&A, bo);
+    int i;
+    *Bx = fsw_skew(&bp);
     for (i = 0; i < 3; ++i) {
-        z.v[i] = bm.v[i] - bp.v[i] - s->bias_uT.v[i];
+        z->v[i] = bm->v[i] - bp.v[i] - s->bias_uT.v[i];
     }
-    r = (c->mag_sigma_T * UT_PER_T) * (c->mag_sigma_T * UT_PER_T);
+}
 
-    /* U = P H^T (N x 3): each H row has two skew entries and one bias 1. */
+/* U = P H^T and S = H U + R. H is sparse (two skew entries and one bias 1
+ * per row), so both are formed from Bx without building H. */
+static void innovation_cov(const fsw_ekf_state_t *s, const fsw_mat3_t *Bx, fsw_real_t r, fsw_real_t U[N][3],
+                           fsw_mat3_t *S)
+{
+    int i, j, a;
     for (i = 0; i < N; ++i) {
         const fsw_real_t p0 = s->P[i][IA], p1 = s->P[i][IA + 1], p2 = s->P[i][IA + 2];
         for (a = 0; a < 3; ++a) {
-            U[i][a] = p0 * Bx.m[a][0] + p1 * Bx.m[a][1] + p2 * Bx.m[a][2] + s->P[i][IB + a];
+            U[i][a] = p0 * Bx->m[a][0] + p1 * Bx->m[a][1] + p2 * Bx->m[a][2] + s->P[i][IB + a];
         }
     }
-    /* S = H U + R (upper, mirrored) */
+    /* upper triangle mirrored, so S is exactly symmetric for the factor */
     for (a = 0; a < 3; ++a) {
         for (j = a; j < 3; ++j) {
-            S.m[a][j] = Bx.m[a][0] * U[IA][j] + Bx.m[a][1] * U[IA + 1][j] + Bx.m[a][2] * U[IA + 2][j] + U[IB + a][j];
-            S.m[j][a] = S.m[a][j];
+            S->m[a][j] = Bx->m[a][0] * U[IA][j] + Bx->m[a][1] * U[IA + 1][j] + Bx->m[a][2] * U[IA + 2][j] +
+                         U[IB + a][j];
+            S->m[j][a] = S->m[a][j];
         }
     }
     for (a = 0; a < 3; ++a) {
-        S.m[a][a] += r;
+        S->m[a][a] += r;
     }
-    /* NIS = z^T S^-1 z through the Cholesky factor of S; a failed factor
-     * means P has lost definiteness. */
-    if (!chol3(&S, &L)) {
-        ekf_divergence(s, faults);
-        return FSW_ERR_NUMERIC;
-    }
-    y[0] = z.v[0];
-    y[1] = z.v[1];
-    y[2] = z.v[2];
-    solve_lower3(&L, y);
-    nis = y[0] * y[0] + y[1] * y[1] + y[2] * y[2];
+}
 
-    if (!(nis <= c->gate_nis)) {
-        /* Outlier: the state and covariance are left as they were. */
-        s->n_outliers++;
-        if (s->consecutive_rejects < 0xFFFFu) {
-            s->consecutive_rejects++;
-        }
-        if (faults != 0) {
-            *faults |= FSW_FAULT_EKF_OUTLIER;
-        }
-        set_ctrl_field(s, 0, &bo);
-        return ekf_health(s, nis, faults) ? FSW_ERR_NUMERIC : FSW_OK;
+/* NIS = z^T S^-1 z through the Cholesky factor L of S (kept for the gain).
+ * False when the factor fails: P has lost definiteness. */
+static bool innovation_nis(const fsw_mat3_t *S, const fsw_vec3_t *z, fsw_mat3_t *L, fsw_real_t *nis)
+{
+    fsw_real_t y[3];
+    if (!chol3(S, L)) {
+        return false;
     }
-    s->consecutive_rejects = 0;
+    y[0] = z->v[0];
+    y[1] = z->v[1];
+    y[2] = z->v[2];
+    solve_lower3(L, y);
+    *nis = y[0] * y[0] + y[1] * y[1] + y[2] * y[2];
+    return true;
+}
 
-    /* Gain K = U Sg^-1. While the attitude is uncertain the gain is
-     * underweighted (Lear): Sg = (1 + beta) H P H^T + R, which keeps the
-     * EKF from collapsing its covariance on a linearisation far from the
-     * truth. */
-    beta = (s->sigma_att_max_rad > c->underweight_sigma_rad) ? c->underweight : FSW_C(0.0);
+/* Outlier: the state and covariance are left as they were; only the
+ * counters, the fault and the control field (from the model) move. */
+static fsw_status_t update_gated(fsw_ekf_state_t *s, fsw_real_t nis, const fsw_vec3_t *bo, uint32_t *faults)
+{
+    s->n_outliers++;
+    if (s->consecutive_rejects < 0xFFFFu) {
+        s->consecutive_rejects++;
+    }
+    if (faults != 0) {
+        *faults |= FSW_FAULT_EKF_OUTLIER;
+    }
+    set_ctrl_field(s, 0, bo);
+    return ekf_health(s, nis, faults) ? FSW_ERR_NUMERIC : FSW_OK;
+}
+
+/* Gain K = U Sg^-1 and the error state dx = K z. While the attitude is
+ * uncertain the gain is underweighted (Lear): Sg = (1 + beta) H P H^T + R,
+ * which keeps the EKF from collapsing its covariance on a linearisation far
+ * from the truth. L holds the factor of S on entry and is refactored for Sg
+ * only when beta > 0. False when that factor fails. */
+static bool update_gain(const fsw_ekf_state_t *s, const fsw_mat3_t *S, fsw_real_t r, fsw_mat3_t *L,
+                        fsw_real_t U[N][3], const fsw_vec3_t *z, fsw_real_t K[N][3], fsw_real_t dx[N])
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    const fsw_real_t beta = (s->sigma_att_max_rad > c->underweight_sigma_rad) ? c->underweight : FSW_C(0.0);
+    int i, j, a;
     if (beta > FSW_C(0.0)) {
         fsw_mat3_t Sg;
         for (a = 0; a < 3; ++a) {
             for (j = 0; j < 3; ++j) {
-                Sg.m[a][j] = S.m[a][j] + beta * (S.m[a][j] - ((a == j) ? r : FSW_C(0.0)));
+                Sg.m[a][j] = S->m[a][j] + beta * (S->m[a][j] - ((a == j) ? r : FSW_C(0.0)));
             }
         }
-        if (!chol3(&Sg, &L)) {
-            ekf_divergence(s, faults);
-            return FSW_ERR_NUMERIC;
+        if (!chol3(&Sg, L)) {
+            return false;
         }
     }
     for (i = 0; i < N; ++i) {
@@ -704,28 +710,35 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
         v[0] = U[i][0];
         v[1] = U[i][1];
         v[2] = U[i][2];
-        solve_lower3(&L, v);
-        solve_upper3t(&L, v);
+        solve_lower3(L, v);
+        solve_upper3t(L, v);
         K[i][0] = v[0];
         K[i][1] = v[1];
         K[i][2] = v[2];
-        dx[i] = v[0] * z.v[0] + v[1] * z.v[1] + v[2] * z.v[2];
+        dx[i] = v[0] * z->v[0] + v[1] * z->v[1] + v[2] * z->v[2];
     }
-    /* Joseph form, valid for any gain:
-     *   P+ = (I - K H) P (I - K H)^T + K R K^T = P - K U^T - U K^T + K S K^T
-     *      = P - K W^T - U K^T,   W = U - K S   (so P+_ij = P_ij - (K_i, U_i) . (W_j, K_j)),
-     * evaluated on the upper triangle and mirrored, so P stays exactly
-     * symmetric, in one pass over P. */
+    return true;
+}
+
+/* Joseph form, valid for any gain (the underweighted one is not optimal):
+ *   P+ = (I - K H) P (I - K H)^T + K R K^T = P - K U^T - U K^T + K S K^T
+ *      = P - K W^T - U K^T,   W = U - K S   (so P+_ij = P_ij - (K_i, U_i) . (W_j, K_j)),
+ * evaluated on the upper triangle and mirrored, so P stays exactly
+ * symmetric, in one pass over P. */
+static void joseph_update(fsw_real_t P[N][N], fsw_real_t U[N][3], fsw_real_t K[N][3], const fsw_mat3_t *S)
+{
+    fsw_real_t Z[N][6];
+    int i, j, a;
     /* Z_j = (W_j, K_j) packed so the inner loop reads one contiguous row */
     for (i = 0; i < N; ++i) {
         for (a = 0; a < 3; ++a) {
-            Z[i][a] = U[i][a] - (K[i][0] * S.m[0][a] + K[i][1] * S.m[1][a] + K[i][2] * S.m[2][a]);
+            Z[i][a] = U[i][a] - (K[i][0] * S->m[0][a] + K[i][1] * S->m[1][a] + K[i][2] * S->m[2][a]);
             Z[i][3 + a] = K[i][a];
         }
     }
     /* Two rows per pass share each Z_j load. */
     for (i = 0; i + 1 < N; i += 2) {
-        fsw_real_t *ra = s->P[i], *rb = s->P[i + 1];
+        fsw_real_t *ra = P[i], *rb = P[i + 1];
         const fsw_real_t *za = Z[i], *zb = Z[i + 1];
         const fsw_real_t ka0 = K[i][0], ka1 = K[i][1], ka2 = K[i][2];
         const fsw_real_t ua0 = U[i][0], ua1 = U[i][1], ua2 = U[i][2];
@@ -742,33 +755,83 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
             const fsw_real_t vb = rb[j] - (((kb0 * z0 + kb1 * z1) + kb2 * z2) + ((ub0 * z3 + ub1 * z4) + ub2 * z5));
             ra[j] = va;
             rb[j] = vb;
-            s->P[j][i] = va;
-            s->P[j][i + 1] = vb;
+            P[j][i] = va;
+            P[j][i + 1] = vb;
         }
     }
     if ((N % 2) != 0) { /* the last row's diagonal: its off-diagonal entries were written above */
         const fsw_real_t *za = Z[N - 1];
-        s->P[N - 1][N - 1] -= ((K[N - 1][0] * za[0] + K[N - 1][1] * za[1]) + K[N - 1][2] * za[2]) +
-                             ((U[N - 1][0] * za[3] + U[N - 1][1] * za[4]) + U[N - 1][2] * za[5]);
+        P[N - 1][N - 1] -= ((K[N - 1][0] * za[0] + K[N - 1][1] * za[1]) + K[N - 1][2] * za[2]) +
+                           ((U[N - 1][0] * za[3] + U[N - 1][1] * za[4]) + U[N - 1][2] * za[5]);
     }
-    floor_diag(s->P);
+    floor_diag(P);
+}
 
-    /* Inject the error state into the reference and reset it to zero. */
-    {
-        fsw_quat_t dq, qn;
-        dq.x = FSW_C(0.5) * dx[IA];
-        dq.y = FSW_C(0.5) * dx[IA + 1];
-        dq.z = FSW_C(0.5) * dx[IA + 2];
-        dq.w = FSW_C(1.0);
-        qn = fsw_quat_mul(&dq, &s->q_body_orb);
-        (void)fsw_quat_normalize(&qn, &s->q_body_orb);
-        for (i = 0; i < 3; ++i) {
-            s->omega_rad_s.v[i] += dx[IW + i];
-            s->bias_uT.v[i] += dx[IB + i];
-            s->tau_uNm.v[i] += dx[IT + i];
-            s->dist2.v[i] += dx[IX2 + i];
-        }
+/* Inject the error state into the reference, which is where the filter
+ * keeps it between updates (the error state is implicitly reset to zero). */
+static void inject_error_state(fsw_ekf_state_t *s, const fsw_real_t dx[N])
+{
+    fsw_quat_t dq, qn;
+    int i;
+    dq.x = FSW_C(0.5) * dx[IA];
+    dq.y = FSW_C(0.5) * dx[IA + 1];
+    dq.z = FSW_C(0.5) * dx[IA + 2];
+    dq.w = FSW_C(1.0);
+    qn = fsw_quat_mul(&dq, &s->q_body_orb);
+    (void)fsw_quat_normalize(&qn, &s->q_body_orb);
+    for (i = 0; i < 3; ++i) {
+        s->omega_rad_s.v[i] += dx[IW + i];
+        s->bias_uT.v[i] += dx[IB + i];
+        s->tau_uNm.v[i] += dx[IT + i];
+        s->dist2.v[i] += dx[IX2 + i];
     }
+}
+
+fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T, const fsw_vec3_t *b_model_orb_T,
+                            uint32_t *faults)
+{
+    const fsw_ekf_config_t *c;
+    fsw_mat3_t Bx, S, L;
+    fsw_vec3_t bm, bo, z, bcorr;
+    fsw_real_t dx[N], U[N][3], K[N][3];
+    fsw_real_t r, nis;
+    int i;
+
+    if (s == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (s->status == (uint8_t)FSW_EKF_OFF) {
+        return FSW_ERR_NOT_READY;
+    }
+    if (update_input_rejected(s, b_meas_body_T, b_model_orb_T, faults)) {
+        return FSW_ERR_INPUT;
+    }
+    c = &s->cfg;
+    bm = fsw_vec3_scale(b_meas_body_T, UT_PER_T);
+    bo = fsw_vec3_scale(b_model_orb_T, UT_PER_T);
+    if (!s->seeded) {
+        ekf_seed(s, &bm, &bo);
+        set_ctrl_field(s, &bm, &bo);
+        return FSW_OK;
+    }
+
+    predicted_measurement(s, &bm, &bo, &z, &Bx);
+    r = (c->mag_sigma_T * UT_PER_T) * (c->mag_sigma_T * UT_PER_T);
+    innovation_cov(s, &Bx, r, U, &S);
+    if (!innovation_nis(&S, &z, &L, &nis)) {
+        ekf_divergence(s, faults);
+        return FSW_ERR_NUMERIC;
+    }
+    if (!(nis <= c->gate_nis)) {
+        return update_gated(s, nis, &bo, faults);
+    }
+    s->consecutive_rejects = 0;
+    if (!update_gain(s, &S, r, &L, U, &z, K, dx)) {
+        ekf_divergence(s, faults);
+        return FSW_ERR_NUMERIC;
+    }
+    joseph_update(s->P, U, K, &S);
+    inject_error_state(s, dx);
     s->n_updates++;
     s->sigma_att_max_rad = att_sigma_max(s);
     if (state_blown(s)) {
