@@ -1344,6 +1344,69 @@ static void ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h
     floor_diag(s->P);
 }
 
+/* The model the sub-steps share for one period, built once so the
+ * sub-steps do not redo it. The commanded dipole and a residual-dipole state
+ * only act through a control field no older than B_CTRL_MAX_AGE_S (m x B);
+ * the constant and aerodynamic states are summed per kind. False when the
+ * commanded dipole was not finite: it is still used, clamped (NaN -> 0), so
+ * the period is propagated and the caller reports the input. */
+static bool ekf_model_build(const fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, fsw_real_t dt_s,
+                            ekf_model_t *md)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    bool dip, ok = true;
+    int i;
+
+    md->J = c->inertia_kg_m2;
+    for (i = 0; i < 3; ++i) {
+        md->Jinv.v[i] = FSW_C(1.0) / md->J.v[i];
+        md->Jinv_u.v[i] = T_PER_UT * md->Jinv.v[i];
+    }
+    md->dist[0] = c->dist_model;
+    md->dist[1] = c->dist2_model;
+    md->m_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    md->b_orb_uT = md->m_Am2;
+    md->tau_uNm = md->m_Am2;
+    md->aero_uNm = md->m_Am2;
+    dip = md->dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE || md->dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE;
+    if ((dipole_Am2 != 0 || dip) && s->b_ctrl_valid && s->b_ctrl_age_s <= B_CTRL_MAX_AGE_S + dt_s) {
+        if (dipole_Am2 != 0) {
+            for (i = 0; i < 3; ++i) {
+                /* fsw_clamp maps NaN to 0, the same as the actuator driver does. */
+                md->m_Am2.v[i] = c->ctrl_duty * fsw_clamp(dipole_Am2->v[i], -c->dipole_max_Am2, c->dipole_max_Am2);
+            }
+            if (!fsw_vec3_isfinite(dipole_Am2)) {
+                ok = false;
+            }
+        }
+        /* a residual dipole acts all period long, next to the duty-weighted command */
+        for (i = 0; i < 3; ++i) {
+            if (md->dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+                md->m_Am2.v[i] += s->tau_uNm.v[i] / MAM2_PER_AM2;
+            }
+            if (md->dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+                md->m_Am2.v[i] += s->dist2.v[i] / MAM2_PER_AM2;
+            }
+        }
+        md->b_orb_uT = s->b_ctrl_orb_uT;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (md->dist[0] == (uint8_t)FSW_EKF_DIST_CONST) {
+            md->tau_uNm.v[i] = s->tau_uNm.v[i];
+        } else if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO) {
+            md->aero_uNm.v[i] = s->tau_uNm.v[i];
+        }
+        if (md->dist[1] == (uint8_t)FSW_EKF_DIST_CONST) {
+            md->tau_uNm.v[i] += s->dist2.v[i];
+        } else if (md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
+            md->aero_uNm.v[i] += s->dist2.v[i];
+        }
+    }
+    md->omega0 = s->omega0_rad_s;
+    md->n2 = s->n2_rad2_s2;
+    return ok;
+}
+
 fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, const fsw_orbit_frame_t *orbit,
                              fsw_real_t dt_s, uint32_t *faults)
 {
@@ -1352,7 +1415,6 @@ fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, c
     fsw_status_t st = FSW_OK;
     int i, nsub;
     fsw_real_t h;
-    bool dip;
 
     if (s == 0) {
         return FSW_ERR_NULL;
@@ -1377,53 +1439,9 @@ fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, c
         return (st == FSW_OK) ? FSW_ERR_NOT_READY : st;
     }
 
-    md.J = c->inertia_kg_m2;
-    for (i = 0; i < 3; ++i) {
-        md.Jinv.v[i] = FSW_C(1.0) / md.J.v[i];
-        md.Jinv_u.v[i] = T_PER_UT * md.Jinv.v[i];
+    if (!ekf_model_build(s, dipole_Am2, dt_s, &md)) {
+        st = FSW_ERR_INPUT;
     }
-    md.dist[0] = c->dist_model;
-    md.dist[1] = c->dist2_model;
-    md.m_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
-    md.b_orb_uT = md.m_Am2;
-    md.tau_uNm = md.m_Am2;
-    md.aero_uNm = md.m_Am2;
-    dip = md.dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE || md.dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE;
-    if ((dipole_Am2 != 0 || dip) && s->b_ctrl_valid && s->b_ctrl_age_s <= B_CTRL_MAX_AGE_S + dt_s) {
-        if (dipole_Am2 != 0) {
-            for (i = 0; i < 3; ++i) {
-                /* fsw_clamp maps NaN to 0, the same as the actuator driver does. */
-                md.m_Am2.v[i] = c->ctrl_duty * fsw_clamp(dipole_Am2->v[i], -c->dipole_max_Am2, c->dipole_max_Am2);
-            }
-            if (!fsw_vec3_isfinite(dipole_Am2)) {
-                st = FSW_ERR_INPUT;
-            }
-        }
-        /* a residual dipole acts all period long, next to the duty-weighted command */
-        for (i = 0; i < 3; ++i) {
-            if (md.dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
-                md.m_Am2.v[i] += s->tau_uNm.v[i] / MAM2_PER_AM2;
-            }
-            if (md.dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
-                md.m_Am2.v[i] += s->dist2.v[i] / MAM2_PER_AM2;
-            }
-        }
-        md.b_orb_uT = s->b_ctrl_orb_uT;
-    }
-    for (i = 0; i < 3; ++i) {
-        if (md.dist[0] == (uint8_t)FSW_EKF_DIST_CONST) {
-            md.tau_uNm.v[i] = s->tau_uNm.v[i];
-        } else if (md.dist[0] == (uint8_t)FSW_EKF_DIST_AERO) {
-            md.aero_uNm.v[i] = s->tau_uNm.v[i];
-        }
-        if (md.dist[1] == (uint8_t)FSW_EKF_DIST_CONST) {
-            md.tau_uNm.v[i] += s->dist2.v[i];
-        } else if (md.dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
-            md.aero_uNm.v[i] += s->dist2.v[i];
-        }
-    }
-    md.omega0 = s->omega0_rad_s;
-    md.n2 = s->n2_rad2_s2;
 
     nsub = (int)(dt_s / SUBSTEP_MAX_S);
     if ((fsw_real_t)nsub * SUBSTEP_MAX_S < dt_s) {
