@@ -386,6 +386,57 @@ fsw_real_t fsw_guid_alpha_of_level(const fsw_guid_config_t *cfg, fsw_real_t leve
     return fsw_atan2(cfg->area_sin_m2, cfg->area_cos_m2) - fsw_acos(fsw_clamp(a / amax, FSW_C(0.0), FSW_C(1.0)));
 }
 
+/* Outputs of an unconfigured guidance (bad magic): a defined, inert
+ * answer (both levels 1, alpha 90 deg, no command) flagged as a
+ * configuration fault, so a caller that skipped init never flies garbage. */
+static void guid_out_unconfigured(fsw_guid_out_t *out)
+{
+    fsw_guid_config_t dflt;
+    (void)fsw_guid_config_default(&dflt, 1u);
+    out->sin1 = FSW_C(1.0);
+    out->sin2 = FSW_C(1.0);
+    out->alpha1_rad = FSW_C(0.5) * FSW_PI;
+    out->alpha2_rad = out->alpha1_rad;
+    out->alpha_rad = out->alpha1_rad;
+    out->u_req_m_s2 = FSW_C(0.0);
+    out->u_cmd_m_s2 = FSW_C(0.0);
+    out->u_max_m_s2 = FSW_C(0.0);
+    out->gain = FSW_C(1.0);
+    out->gain_updates = 0u;
+    out->c1_m = FSW_C(0.0);
+    out->c1_raw_m = FSW_C(0.0);
+    out->mean_valid = false;
+    out->omega_rad_s = FSW_C(0.0);
+    out->saturated = false;
+    out->updated = false;
+    out->active = false;
+    out->faults = FSW_FAULT_CONFIG;
+}
+
+/* Outputs from the state after the step. u_max_eff (the model's bound
+ * times the learned authority) is what the levels are scaled by when the
+ * command is reported. */
+static void guid_out_fill(const fsw_guid_state_t *s, fsw_real_t omega, fsw_real_t u_max_eff, fsw_guid_out_t *out)
+{
+    out->sin1 = s->sin1;
+    out->sin2 = s->sin2;
+    out->alpha1_rad = fsw_guid_alpha_of_level(&s->cfg, s->sin1);
+    out->alpha2_rad = fsw_guid_alpha_of_level(&s->cfg, s->sin2);
+    out->alpha_rad = (s->cfg.sat_index == 2u) ? out->alpha2_rad : out->alpha1_rad;
+    out->u_req_m_s2 = s->u_req_m_s2;
+    out->u_cmd_m_s2 = -u_max_eff * (s->sin2 - s->sin1);
+    out->u_max_m_s2 = u_max_eff;
+    out->gain = s->rls_k;
+    out->gain_updates = s->gain_updates;
+    out->c1_m = s->c1_m;
+    out->c1_raw_m = s->c1_raw_m;
+    out->mean_valid = s->mean_valid;
+    out->omega_rad_s = omega;
+    out->saturated = s->saturated;
+    out->active = s->active;
+    out->faults = s->saturated ? (uint32_t)FSW_FAULT_GUID_SAT : 0u;
+}
+
 fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_guid_out_t *out)
 {
     fsw_real_t omega, v, u_max, u_max_eff;
@@ -396,26 +447,7 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
         return FSW_ERR_NULL;
     }
     if (s->magic != GUID_MAGIC) {
-        fsw_guid_config_t dflt;
-        (void)fsw_guid_config_default(&dflt, 1u);
-        out->sin1 = FSW_C(1.0);
-        out->sin2 = FSW_C(1.0);
-        out->alpha1_rad = FSW_C(0.5) * FSW_PI;
-        out->alpha2_rad = out->alpha1_rad;
-        out->alpha_rad = out->alpha1_rad;
-        out->u_req_m_s2 = FSW_C(0.0);
-        out->u_cmd_m_s2 = FSW_C(0.0);
-        out->u_max_m_s2 = FSW_C(0.0);
-        out->gain = FSW_C(1.0);
-        out->gain_updates = 0u;
-        out->c1_m = FSW_C(0.0);
-        out->c1_raw_m = FSW_C(0.0);
-        out->mean_valid = false;
-        out->omega_rad_s = FSW_C(0.0);
-        out->saturated = false;
-        out->updated = false;
-        out->active = false;
-        out->faults = FSW_FAULT_CONFIG;
+        guid_out_unconfigured(out);
         return FSW_ERR_CONFIG;
     }
 
@@ -476,22 +508,6 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
         s->have_k = true;
     }
 
-    out->sin1 = s->sin1;
-    out->sin2 = s->sin2;
-    out->alpha1_rad = fsw_guid_alpha_of_level(&s->cfg, s->sin1);
-    out->alpha2_rad = fsw_guid_alpha_of_level(&s->cfg, s->sin2);
-    out->alpha_rad = (s->cfg.sat_index == 2u) ? out->alpha2_rad : out->alpha1_rad;
-    out->u_req_m_s2 = s->u_req_m_s2;
-    out->u_cmd_m_s2 = -u_max_eff * (s->sin2 - s->sin1);
-    out->u_max_m_s2 = u_max_eff;
-    out->gain = s->rls_k;
-    out->gain_updates = s->gain_updates;
-    out->c1_m = s->c1_m;
-    out->c1_raw_m = s->c1_raw_m;
-    out->mean_valid = s->mean_valid;
-    out->omega_rad_s = omega;
-    out->saturated = s->saturated;
-    out->active = s->active;
-    out->faults = s->saturated ? (uint32_t)FSW_FAULT_GUID_SAT : 0u;
+    guid_out_fill(s, omega, u_max_eff, out);
     return FSW_OK;
 }
