@@ -196,6 +196,142 @@ fsw_status_t fsw_pd_nearest_target(fsw_real_t alpha_rad, const fsw_quat_t *q_bod
     return FSW_OK;
 }
 
+/* Alpha, its error against the target's and the axis n_b (body) that
+ * raises it, plus the centripetal term (A n_orb').Omega of alpha'':
+ * alpha'' = n_b.Omega' + (A n_orb').Omega couples the free rates into alpha
+ * away from 0 and 90 deg, so the law cancels it with the known part. */
+static void alpha_geometry(const fsw_mat3_t *a, const fsw_quat_t *qt, const fsw_vec3_t *om, fsw_real_t *e,
+                           fsw_vec3_t *n_b, fsw_real_t *kin)
+{
+    fsw_vec3_t zb, n_orb;
+    fsw_real_t cx, sx, sgn, alpha, alpha_t;
+
+    zb = fsw_vec3(a->m[2][0], a->m[2][1], a->m[2][2]);
+    cx = zb.v[0];
+    sgn = (cx < FSW_C(0.0)) ? -FSW_C(1.0) : FSW_C(1.0);
+    sx = fsw_sqrt(zb.v[1] * zb.v[1] + zb.v[2] * zb.v[2]);
+    alpha = fsw_atan2(sx, fsw_fabs(cx));
+    if (!fsw_guid_alpha_of_attitude(qt, &alpha_t)) {
+        alpha_t = FSW_C(0.5) * FSW_PI;
+    }
+    /* x_orb x zb / |.|, signed for the folded end: turning about it raises alpha. */
+    if (sx > FSW_C(1e-3)) {
+        n_orb = fsw_vec3(FSW_C(0.0), -sgn * zb.v[2] / sx, sgn * zb.v[1] / sx);
+    } else {
+        n_orb = fsw_vec3(FSW_C(0.0), -sgn, FSW_C(0.0));
+    }
+    *n_b = fsw_mat3_mul_vec(a, &n_orb);
+    *e = alpha - alpha_t;
+    *kin = FSW_C(0.0);
+    if (sx > FSW_C(1e-3)) {
+        const fsw_vec3_t w_orb = fsw_mat3_tmul_vec(a, om);
+        const fsw_vec3_t zd = fsw_vec3_cross(&w_orb, &zb);
+        const fsw_real_t sd = (zb.v[1] * zd.v[1] + zb.v[2] * zd.v[2]) / sx;
+        fsw_vec3_t nd = fsw_vec3(FSW_C(0.0), -sgn * zd.v[2] / sx - n_orb.v[1] * sd / sx,
+                                 sgn * zd.v[1] / sx - n_orb.v[2] * sd / sx);
+        *kin = fsw_vec3_dot(&nd, &w_orb);
+    }
+}
+
+/* Known part f of Omega' (Euler in the orbital frame): gravity gradient,
+ * gyroscopic and transport terms, so that the servo sees only the unknown;
+ * ff_Nm = -J f is the torque that cancels it (telemetry). Both stay zero
+ * without a plausible orbit rate. */
+static void alpha_known_accel(const fsw_pd_config_t *c, const fsw_mat3_t *a, const fsw_vec3_t *om,
+                              fsw_real_t omega0_rad_s, fsw_vec3_t *f, fsw_vec3_t *ff_Nm)
+{
+    int i;
+    *f = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    *ff_Nm = *f;
+    if (fsw_isfinite(omega0_rad_s) && omega0_rad_s > FSW_C(0.0) && omega0_rad_s < FSW_C(0.1)) {
+        const fsw_real_t w0 = omega0_rad_s;
+        fsw_vec3_t e2, e3, je3, w, jw, t1, t2;
+        for (i = 0; i < 3; ++i) {
+            e2.v[i] = a->m[i][1];
+            e3.v[i] = a->m[i][2];
+            je3.v[i] = c->inertia_kg_m2.v[i] * e3.v[i];
+        }
+        w = fsw_vec3_scale(&e2, w0);
+        w = fsw_vec3_add(om, &w);
+        for (i = 0; i < 3; ++i) {
+            jw.v[i] = c->inertia_kg_m2.v[i] * w.v[i];
+        }
+        t1 = fsw_vec3_cross(&e3, &je3);
+        *f = fsw_vec3_scale(&t1, FSW_C(3.0) * w0 * w0);
+        t1 = fsw_vec3_cross(&w, &jw);
+        *f = fsw_vec3_sub(f, &t1);
+        t2 = fsw_vec3_cross(&e2, om);
+        for (i = 0; i < 3; ++i) {
+            f->v[i] = f->v[i] / c->inertia_kg_m2.v[i] - w0 * t2.v[i];
+        }
+        for (i = 0; i < 3; ++i) {
+            ff_Nm->v[i] = -c->inertia_kg_m2.v[i] * f->v[i];
+        }
+    }
+}
+
+/* Integral acceleration of the alpha servo; *e_int_new is the candidate
+ * integral, committed by the caller only when the torquers are not at
+ * their limit. */
+static fsw_real_t alpha_integral(const fsw_pd_state_t *s, fsw_real_t e, fsw_real_t wn2, fsw_real_t *e_int_new)
+{
+    const fsw_pd_config_t *c = &s->cfg;
+    fsw_real_t j_min, a_i = FSW_C(0.0);
+    int i;
+    *e_int_new = s->e_int_rad_s;
+    if (c->alpha_ti_s > FSW_C(0.0)) {
+        j_min = c->inertia_kg_m2.v[0];
+        for (i = 1; i < 3; ++i) {
+            j_min = (c->inertia_kg_m2.v[i] < j_min) ? c->inertia_kg_m2.v[i] : j_min;
+        }
+        if (fsw_fabs(e) < c->i_err_max_rad) {
+            /* Anti-windup: the integral acceleration stays within i_max / J_min. */
+            const fsw_real_t lim = c->i_max_Nm * c->alpha_ti_s / (j_min * wn2);
+            *e_int_new = fsw_clamp(*e_int_new + e * c->dt_s, -lim, lim);
+        }
+        a_i = wn2 * *e_int_new / c->alpha_ti_s;
+    }
+    return a_i;
+}
+
+/* tau = tau_d + Q^-1 (mu b + nu g): the torque closest to tau_d (rate
+ * damping on every axis) in the metric Q = diag(1, 1, q_roll) with
+ * b.tau = 0 and g.tau = a_n (softened by eps near b || g). q_roll > 1
+ * keeps the alpha channel's corrections off the roll axis, which only
+ * the weak damping would otherwise hold. */
+static void alpha_torque(const fsw_pd_config_t *c, const fsw_vec3_t *b_body_T, fsw_real_t bb, const fsw_vec3_t *om,
+                         const fsw_vec3_t *g, fsw_real_t a_n, fsw_vec3_t *tau_Nm)
+{
+    fsw_vec3_t bhat, tmp, td, qb_, qg, w_err;
+
+    bhat = fsw_vec3_scale(b_body_T, FSW_C(1.0) / fsw_sqrt(bb));
+    w_err = *om;
+    w_err.v[2] -= c->alpha_roll_rate_rad_s;
+    td = fsw_vec3_scale(&w_err, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
+    td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * w_err.v[2];
+    qb_ = bhat;
+    qg = *g;
+    qb_.v[2] /= c->alpha_q_roll;
+    qg.v[2] /= c->alpha_q_roll;
+    {
+        const fsw_real_t m11 = fsw_vec3_dot(&bhat, &qb_);
+        const fsw_real_t m12 = fsw_vec3_dot(&bhat, &qg);
+        const fsw_real_t m22 = fsw_vec3_dot(g, &qg) * (FSW_C(1.0) + c->alpha_eps);
+        const fsw_real_t r1 = -fsw_vec3_dot(&bhat, &td);
+        const fsw_real_t r2 = a_n - fsw_vec3_dot(g, &td);
+        const fsw_real_t det = m11 * m22 - m12 * m12;
+        fsw_real_t mu = FSW_C(0.0), nu = FSW_C(0.0);
+        if (det > FSW_C(0.0)) {
+            mu = (r1 * m22 - m12 * r2) / det;
+            nu = (m11 * r2 - m12 * r1) / det;
+        }
+        tmp = fsw_vec3_scale(&qb_, mu);
+        *tau_Nm = fsw_vec3_add(&td, &tmp);
+        tmp = fsw_vec3_scale(&qg, nu);
+        *tau_Nm = fsw_vec3_add(tau_Nm, &tmp);
+    }
+}
+
 /* Law 1 (alpha priority, docs/fsw-pd.md). Drag depends only on alpha, so one
  * angular acceleration matters: about n, the axis that turns the long axis
  * away from the flow line (alpha' = n.Omega). A torque tau across B gives it
@@ -210,120 +346,21 @@ static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_
     const fsw_pd_config_t *c = &s->cfg;
     const fsw_mat3_t a = fsw_quat_to_dcm(qb);
     const fsw_vec3_t *om = &in->rate_body_orb_rad_s;
-    fsw_vec3_t zb, n_orb, n_b, g, f, bhat, tmp, td, qb_, qg, w_err;
-    fsw_real_t cx, sx, sgn, alpha, alpha_t, e, a_n, wn2, j_min, a_i, kin;
+    fsw_vec3_t n_b, g, f;
+    fsw_real_t e, a_n, wn2, a_i, kin;
     int i;
 
-    zb = fsw_vec3(a.m[2][0], a.m[2][1], a.m[2][2]);
-    cx = zb.v[0];
-    sgn = (cx < FSW_C(0.0)) ? -FSW_C(1.0) : FSW_C(1.0);
-    sx = fsw_sqrt(zb.v[1] * zb.v[1] + zb.v[2] * zb.v[2]);
-    alpha = fsw_atan2(sx, fsw_fabs(cx));
-    if (!fsw_guid_alpha_of_attitude(qt, &alpha_t)) {
-        alpha_t = FSW_C(0.5) * FSW_PI;
-    }
-    /* x_orb x zb / |.|, signed for the folded end: turning about it raises alpha. */
-    if (sx > FSW_C(1e-3)) {
-        n_orb = fsw_vec3(FSW_C(0.0), -sgn * zb.v[2] / sx, sgn * zb.v[1] / sx);
-    } else {
-        n_orb = fsw_vec3(FSW_C(0.0), -sgn, FSW_C(0.0));
-    }
-    n_b = fsw_mat3_mul_vec(&a, &n_orb);
-    e = alpha - alpha_t;
-    /* alpha'' = n_b.Omega' + (A n_orb').Omega: the second (centripetal) term
-     * couples the free rates into alpha away from 0 and 90 deg. */
-    kin = FSW_C(0.0);
-    if (sx > FSW_C(1e-3)) {
-        const fsw_vec3_t w_orb = fsw_mat3_tmul_vec(&a, om);
-        const fsw_vec3_t zd = fsw_vec3_cross(&w_orb, &zb);
-        const fsw_real_t sd = (zb.v[1] * zd.v[1] + zb.v[2] * zd.v[2]) / sx;
-        fsw_vec3_t nd = fsw_vec3(FSW_C(0.0), -sgn * zd.v[2] / sx - n_orb.v[1] * sd / sx,
-                                 sgn * zd.v[1] / sx - n_orb.v[2] * sd / sx);
-        kin = fsw_vec3_dot(&nd, &w_orb);
-    }
-
-    /* Known part of Omega' (Euler in the orbital frame): gravity gradient,
-     * gyroscopic and transport terms, so that the servo sees only the unknown. */
-    f = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
-    *ff_Nm = f;
-    if (fsw_isfinite(in->omega0_rad_s) && in->omega0_rad_s > FSW_C(0.0) && in->omega0_rad_s < FSW_C(0.1)) {
-        const fsw_real_t w0 = in->omega0_rad_s;
-        fsw_vec3_t e2, e3, je3, w, jw, t1, t2;
-        for (i = 0; i < 3; ++i) {
-            e2.v[i] = a.m[i][1];
-            e3.v[i] = a.m[i][2];
-            je3.v[i] = c->inertia_kg_m2.v[i] * e3.v[i];
-        }
-        w = fsw_vec3_scale(&e2, w0);
-        w = fsw_vec3_add(om, &w);
-        for (i = 0; i < 3; ++i) {
-            jw.v[i] = c->inertia_kg_m2.v[i] * w.v[i];
-        }
-        t1 = fsw_vec3_cross(&e3, &je3);
-        f = fsw_vec3_scale(&t1, FSW_C(3.0) * w0 * w0);
-        t1 = fsw_vec3_cross(&w, &jw);
-        f = fsw_vec3_sub(&f, &t1);
-        t2 = fsw_vec3_cross(&e2, om);
-        for (i = 0; i < 3; ++i) {
-            f.v[i] = f.v[i] / c->inertia_kg_m2.v[i] - w0 * t2.v[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            ff_Nm->v[i] = -c->inertia_kg_m2.v[i] * f.v[i];
-        }
-    }
-
+    alpha_geometry(&a, qt, om, &e, &n_b, &kin);
+    alpha_known_accel(c, &a, om, in->omega0_rad_s, &f, ff_Nm);
     wn2 = c->alpha_wn_rad_s * c->alpha_wn_rad_s;
-    a_i = FSW_C(0.0);
-    *e_int_new = s->e_int_rad_s;
-    if (c->alpha_ti_s > FSW_C(0.0)) {
-        j_min = c->inertia_kg_m2.v[0];
-        for (i = 1; i < 3; ++i) {
-            j_min = (c->inertia_kg_m2.v[i] < j_min) ? c->inertia_kg_m2.v[i] : j_min;
-        }
-        if (fsw_fabs(e) < c->i_err_max_rad) {
-            /* Anti-windup: the integral acceleration stays within i_max / J_min. */
-            const fsw_real_t lim = c->i_max_Nm * c->alpha_ti_s / (j_min * wn2);
-            *e_int_new = fsw_clamp(*e_int_new + e * c->dt_s, -lim, lim);
-        }
-        a_i = wn2 * *e_int_new / c->alpha_ti_s;
-    }
+    a_i = alpha_integral(s, e, wn2, e_int_new);
     a_n = -wn2 * e - FSW_C(2.0) * c->alpha_zeta * c->alpha_wn_rad_s * fsw_vec3_dot(&n_b, om)
         - fsw_vec3_dot(&n_b, &f) - kin - a_i;
     for (i = 0; i < 3; ++i) {
         g.v[i] = n_b.v[i] / c->inertia_kg_m2.v[i];
         i_Nm->v[i] = -a_i * c->inertia_kg_m2.v[i] * n_b.v[i];
     }
-    /* tau = tau_d + Q^-1 (mu b + nu g): the torque closest to tau_d (rate
-     * damping on every axis) in the metric Q = diag(1, 1, q_roll) with
-     * b.tau = 0 and g.tau = a_n (softened by eps near b || g). q_roll > 1
-     * keeps the alpha channel's corrections off the roll axis, which only
-     * the weak damping would otherwise hold. */
-    bhat = fsw_vec3_scale(&in->b_body_T, FSW_C(1.0) / fsw_sqrt(bb));
-    w_err = *om;
-    w_err.v[2] -= c->alpha_roll_rate_rad_s;
-    td = fsw_vec3_scale(&w_err, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
-    td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * w_err.v[2];
-    qb_ = bhat;
-    qg = g;
-    qb_.v[2] /= c->alpha_q_roll;
-    qg.v[2] /= c->alpha_q_roll;
-    {
-        const fsw_real_t m11 = fsw_vec3_dot(&bhat, &qb_);
-        const fsw_real_t m12 = fsw_vec3_dot(&bhat, &qg);
-        const fsw_real_t m22 = fsw_vec3_dot(&g, &qg) * (FSW_C(1.0) + c->alpha_eps);
-        const fsw_real_t r1 = -fsw_vec3_dot(&bhat, &td);
-        const fsw_real_t r2 = a_n - fsw_vec3_dot(&g, &td);
-        const fsw_real_t det = m11 * m22 - m12 * m12;
-        fsw_real_t mu = FSW_C(0.0), nu = FSW_C(0.0);
-        if (det > FSW_C(0.0)) {
-            mu = (r1 * m22 - m12 * r2) / det;
-            nu = (m11 * r2 - m12 * r1) / det;
-        }
-        tmp = fsw_vec3_scale(&qb_, mu);
-        *tau_Nm = fsw_vec3_add(&td, &tmp);
-        tmp = fsw_vec3_scale(&qg, nu);
-        *tau_Nm = fsw_vec3_add(tau_Nm, &tmp);
-    }
+    alpha_torque(c, &in->b_body_T, bb, om, &g, a_n, tau_Nm);
 }
 
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out)
