@@ -363,14 +363,55 @@ static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_
     alpha_torque(c, &in->b_body_T, bb, om, &g, a_n, tau_Nm);
 }
 
+/* Law 0, the paper's PD (12) on the S vector, with its integral. Returns
+ * whether the integral may be committed; *z_new is the candidate. */
+static bool s_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_quat_t *qt, fsw_real_t bb,
+                  fsw_pd_out_t *out, fsw_vec3_t *z_new, fsw_vec3_t *m)
+{
+    fsw_vec3_t t_des, tmp;
+    fsw_real_t scale;
+    bool integrate;
+    int i;
+
+    /* Integral of S, only near the target (a guidance step would otherwise
+     * wind it up) and clamped so that its torque at b_ref stays within i_max. */
+    *z_new = s->s_int_s;
+    integrate = s->cfg.k_i > FSW_C(0.0) && out->att_err_rad < s->cfg.i_err_max_rad;
+    if (integrate) {
+        const fsw_real_t lim = s->cfg.i_max_Nm / (s->cfg.k_i * s->cfg.b_ref_T * s->cfg.b_ref_T);
+        for (i = 0; i < 3; ++i) {
+            z_new->v[i] = fsw_clamp(z_new->v[i] + out->s_vec.v[i] * s->cfg.dt_s, -lim, lim);
+        }
+    }
+
+    /* (12): m = -B x (k_w Omega + k_a S [+ k_i int S]) [x b_ref^2/|B|^2]. */
+    t_des = fsw_vec3_scale(&in->rate_body_orb_rad_s, s->cfg.k_w);
+    tmp = fsw_vec3_scale(&out->s_vec, s->cfg.k_a);
+    t_des = fsw_vec3_add(&t_des, &tmp);
+    tmp = fsw_vec3_scale(z_new, s->cfg.k_i);
+    t_des = fsw_vec3_add(&t_des, &tmp);
+    scale = (s->cfg.norm != 0u) ? -(s->cfg.b_ref_T * s->cfg.b_ref_T) / bb : -FSW_C(1.0);
+    *m = fsw_vec3_cross(&in->b_body_T, &t_des);
+    *m = fsw_vec3_scale(m, scale);
+    if (s->cfg.gg_ff != 0u && fsw_isfinite(in->omega0_rad_s) && in->omega0_rad_s > FSW_C(0.0)
+        && in->omega0_rad_s < FSW_C(0.1)) {
+        /* m x B = M - (M.b) b for m = B x M / |B|^2: the part of the hold
+         * torque across B is applied exactly; the part along B cannot be. */
+        out->ff_torque_Nm = fsw_pd_hold_torque(qt, in->omega0_rad_s, &s->cfg.inertia_kg_m2);
+        tmp = fsw_vec3_cross(&in->b_body_T, &out->ff_torque_Nm);
+        tmp = fsw_vec3_scale(&tmp, FSW_C(1.0) / bb);
+        *m = fsw_vec3_add(m, &tmp);
+    }
+    return integrate;
+}
+
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out)
 {
     fsw_quat_t qb, qt;
     fsw_mat3_t a;
-    fsw_vec3_t t_des, z_new, m, tmp;
-    fsw_real_t bb, scale, e_new;
+    fsw_vec3_t z_new, m;
+    fsw_real_t bb, e_new;
     bool integrate;
-    int i;
 
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
@@ -420,35 +461,7 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
         integrate = s->cfg.alpha_ti_s > FSW_C(0.0);
         z_new = s->s_int_s;
     } else {
-        /* Integral of S, only near the target (a guidance step would otherwise
-         * wind it up) and clamped so that its torque at b_ref stays within i_max. */
-        z_new = s->s_int_s;
-        integrate = s->cfg.k_i > FSW_C(0.0) && out->att_err_rad < s->cfg.i_err_max_rad;
-        if (integrate) {
-            const fsw_real_t lim = s->cfg.i_max_Nm / (s->cfg.k_i * s->cfg.b_ref_T * s->cfg.b_ref_T);
-            for (i = 0; i < 3; ++i) {
-                z_new.v[i] = fsw_clamp(z_new.v[i] + out->s_vec.v[i] * s->cfg.dt_s, -lim, lim);
-            }
-        }
-
-        /* (12): m = -B x (k_w Omega + k_a S [+ k_i int S]) [x b_ref^2/|B|^2]. */
-        t_des = fsw_vec3_scale(&in->rate_body_orb_rad_s, s->cfg.k_w);
-        tmp = fsw_vec3_scale(&out->s_vec, s->cfg.k_a);
-        t_des = fsw_vec3_add(&t_des, &tmp);
-        tmp = fsw_vec3_scale(&z_new, s->cfg.k_i);
-        t_des = fsw_vec3_add(&t_des, &tmp);
-        scale = (s->cfg.norm != 0u) ? -(s->cfg.b_ref_T * s->cfg.b_ref_T) / bb : -FSW_C(1.0);
-        m = fsw_vec3_cross(&in->b_body_T, &t_des);
-        m = fsw_vec3_scale(&m, scale);
-        if (s->cfg.gg_ff != 0u && fsw_isfinite(in->omega0_rad_s) && in->omega0_rad_s > FSW_C(0.0)
-            && in->omega0_rad_s < FSW_C(0.1)) {
-            /* m x B = M - (M.b) b for m = B x M / |B|^2: the part of the hold
-             * torque across B is applied exactly; the part along B cannot be. */
-            out->ff_torque_Nm = fsw_pd_hold_torque(&qt, in->omega0_rad_s, &s->cfg.inertia_kg_m2);
-            tmp = fsw_vec3_cross(&in->b_body_T, &out->ff_torque_Nm);
-            tmp = fsw_vec3_scale(&tmp, FSW_C(1.0) / bb);
-            m = fsw_vec3_add(&m, &tmp);
-        }
+        integrate = s_law(s, in, &qt, bb, out, &z_new, &m);
     }
     if (!fsw_vec3_isfinite(&m)) {
         /* Only an absurd (finite) rate or field gets here: the product
