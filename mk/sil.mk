@@ -6,7 +6,9 @@
 #   make sil-real   the same pair in the real environment (sil/scenarios/real.toml, 24 h) -> out/real/
 #   make sil-vcan   the same over real SocketCAN vcan0 (inside the qemu VM of scripts/vm when
 #                   this kernel has no vcan), SIL_VCAN_HOURS simulated hours -> out/paper-vcan/
-#   make sil-mc     Monte Carlo over launch-error seeds (SIL_MC_RUNS runs) -> out/paper-mc/
+#   make sil-mc     Monte Carlo campaign sil/campaigns/paper_launch.toml (paper.toml over launch-error
+#                   seeds) on an embedded dask LocalCluster -> out/paper-mc/ (runs.parquet, report.md);
+#                   SIL_MC_RUNS=N for another run count (default: the campaign's 20), rerun to resume
 #   make test-sil   pytest tests/py/test_sil_*.py (includes short closed-loop runs on both transports)
 SIL_SCENARIO   ?= sil/scenarios/paper.toml
 SIL_OUT        ?= out/paper
@@ -17,9 +19,10 @@ SIL_ARGS       ?=
 SIL_VCAN_OUT   ?= out/paper-vcan
 SIL_VCAN_HOURS ?= 12
 SIL_VCAN_TIMEOUT ?= 7200
-SIL_MC_RUNS    ?= 20
+SIL_MC_CAMPAIGN ?= sil/campaigns/paper_launch.toml
+SIL_MC_RUNS    ?=
 SIL_MC_OUT     ?= out/paper-mc
-SIL_MC_HOURS   ?= 12
+SIL_MC_ARGS    ?=
 
 # vcan runs need a kernel with vcan0: scripts/vm/with-vcan.sh runs it here if this kernel
 # has one, else inside the qemu VM (the repo is read-only there; the numba cache of the
@@ -55,7 +58,8 @@ sil-vcan: setup $(SIL_DEPS)
 	@echo "figures: $(abspath $(SIL_VCAN_OUT))/fig*.png   summary: $(abspath $(SIL_VCAN_OUT))/summary.json"
 
 sil-mc: setup $(SIL_DEPS)
-	$(PY) -m sil mc $(SIL_SCENARIO) --runs $(SIL_MC_RUNS) --hours $(SIL_MC_HOURS) --out $(SIL_MC_OUT)
+	$(PY) -m sil mc $(SIL_MC_CAMPAIGN) --out $(SIL_MC_OUT) $(if $(SIL_MC_RUNS),--runs $(SIL_MC_RUNS)) $(SIL_MC_ARGS)
+	@echo "table: $(abspath $(SIL_MC_OUT))/runs.parquet   report: $(abspath $(SIL_MC_OUT))/report.md"
 
 test-sil: $(VENV_STAMP) $(SIL_DEPS)
 	$(PYTEST) -q -rs tests/py/test_sil_*.py

@@ -2,7 +2,8 @@
 
     python -m sil run SCENARIO --out DIR [--transport vcan|inproc|auto] [--hours H] [--seed S]
     python -m sil plot DIR
-    python -m sil mc SCENARIO --runs N --out DIR [--jobs J] [--hours H]
+    python -m sil mc CAMPAIGN.toml --out DIR [--scheduler tcp://HOST:8786 | --workers N] [--runs N]
+    python -m sil mc SCENARIO.toml --runs N --out DIR   (a seed sweep: seeds [run] seed + 0..N-1)
     python -m sil bench [SCENARIO] [--repeat N]     (timing: harness overhead + full runs)
     python -m sil faults SCENARIO --out DIR [--seeds N] (fault campaign, sil/faultcampaign.py)
 
@@ -49,6 +50,16 @@ def _positive_int(s: str) -> int:
     return v
 
 
+def _non_negative_int(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {s!r}")
+    return v
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m sil", description="magdrag software-in-the-loop harness")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -70,16 +81,27 @@ def _parser() -> argparse.ArgumentParser:
                         "--set fsw.pd_law=0; repeatable; recorded in summary.json")
     pl = sub.add_parser("plot", help="redraw the figures of a results folder from its files")
     pl.add_argument("dir", type=Path)
-    m = sub.add_parser("mc", help="Monte Carlo over launch-error seeds (inproc, parallel processes)")
-    m.add_argument("scenario", type=Path)
-    m.add_argument("--runs", type=_positive_int, required=True)
-    m.add_argument("--out", type=Path, required=True)
-    m.add_argument("--jobs", type=_positive_int, help="parallel processes (default: CPU count)")
-    m.add_argument("--hours", type=_positive_float, help="override [run] duration_h")
-    m.add_argument("--seed", type=_seed, help="first seed (default: [run] seed)")
+    m = sub.add_parser("mc", help="Monte Carlo campaign on dask.distributed (a campaign file, or a scenario "
+                                   "file as a seed sweep; docs/sil.md)")
+    m.add_argument("campaign", type=Path, help="campaign TOML ([campaign], [axes.KEY]) or a scenario TOML")
+    m.add_argument("--out", type=Path, required=True,
+                   help="results folder: created, or resumed when it holds the same campaign")
+    m.add_argument("--runs", type=_positive_int,
+                   help="number of runs (required with a scenario file; overrides [campaign] runs)")
+    m.add_argument("--scheduler", metavar="tcp://HOST:8786", help="an existing dask scheduler "
+                   "(default: an embedded LocalCluster)")
+    m.add_argument("--workers", "--jobs", dest="workers", type=_positive_int,
+                   help="worker processes of the embedded LocalCluster (default: one per core)")
+    m.add_argument("--hours", type=_positive_float, help="override [run] duration_h of every run")
+    m.add_argument("--seed", type=_seed, help="first seed of a scenario seed sweep (default: [run] seed)")
     m.add_argument("--attitude-source", choices=("truth", "ekf"), help="override [run] attitude_source")
     m.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
-                   help="override one scenario value (TOML syntax); repeatable")
+                   help="override one scenario value of every run (TOML syntax); repeatable")
+    m.add_argument("--force", action="store_true", help="clear --out first if it holds other results")
+    m.add_argument("--retry-failed", action="store_true", help="on resume, rerun the runs that failed too")
+    m.add_argument("--keep-runs", action="store_true", help="keep every run's folder under DIR/runs/")
+    m.add_argument("--keep-worst", type=_non_negative_int, default=5, metavar="N",
+                   help="keep the timeseries of the N worst runs (and of every failed run); default 5")
     m.add_argument("--no-progress", action="store_true")
     b = sub.add_parser("bench", help="time the harness: its own per-cycle cost (null plant and transport) "
                                      "and REPEAT full runs of a scenario")
@@ -193,6 +215,48 @@ def _print_summary(s: dict[str, Any], out: Path) -> None:
     print(f"results: {out.resolve()}/ (summary.json, timeseries.csv, figures *.png)")
 
 
+def _mc(args: argparse.Namespace) -> int:
+    from sil import campaign as C  # noqa: PLC0415
+    from sil import mc  # noqa: PLC0415
+    try:
+        if args.scheduler is not None and args.workers is not None:
+            raise C.CampaignError("--workers sizes the embedded LocalCluster; with --scheduler the cluster "
+                                  "has the workers started on it (give one of the two)")
+        camp = C.load(args.campaign)
+        if camp.seed_sweep:
+            if args.runs is None:
+                raise C.CampaignError(f"{args.campaign}: a scenario file (no [campaign] table) is a seed sweep: "
+                                      "give --runs N")
+            camp = C.seed_sweep(camp, args.runs, args.seed)
+        elif args.seed is not None:
+            raise C.CampaignError(f"{args.campaign}: --seed is for a scenario seed sweep; a campaign file sets "
+                                  "[campaign] first_seed (or an axis run.seed)")
+        camp = camp.with_overrides(runs=None if camp.seed_sweep else args.runs, hours=args.hours,
+                                   attitude_source=args.attitude_source, sets=args.set)
+        res = mc.run_campaign(camp, args.out, scheduler=args.scheduler, workers=args.workers, force=args.force,
+                              retry_failed=args.retry_failed, keep_runs=args.keep_runs,
+                              keep_worst=args.keep_worst, progress=not args.no_progress)
+    except C.CampaignError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    _ignore_further_interrupts()
+    s = res.summary
+    ch = s.get("converged_h")
+    print(f"{s['campaign']}: {s['finished']}/{s['runs']} runs finished, {s['ok']} ok, {s['failed']} failed, "
+          f"{s['converged']} converged" + (f" (converged_h p50 {ch['p50']:.2f} h, p95 {ch['p95']:.2f} h)" if ch else ""))
+    inv = s["last_invocation"]
+    if inv.get("new_runs"):
+        print(f"this invocation: {inv['new_runs']} runs in {inv['wall_s']:.1f} s on {inv['workers']} workers "
+              f"({inv['runs_per_hour']:.0f} runs/h)")
+    print(f"results: {args.out.resolve()}/ (runs.parquet, mc_summary.json, report.md)")
+    if res.interrupted or s["partial"]:
+        print("error: interrupted: the table holds the finished runs (partial); rerun the same command to resume"
+              if res.interrupted else "error: partial: some runs have no row (a stopped worker); rerun to resume",
+              file=sys.stderr)
+        return 130 if res.interrupted else 1
+    return 0 if s["failed"] == 0 else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] == "faults":                  # the fault campaign has its own parser
@@ -214,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
             for p in plots.draw_all(args.dir):
                 print(p)
             return 0
+        if args.cmd == "mc":
+            return _mc(args)
         try:
             scn = S.load(args.scenario, sets=args.set).with_overrides(
                 hours=args.hours, seed=args.seed, attitude_source=args.attitude_source)
@@ -241,13 +307,6 @@ def main(argv: list[str] | None = None) -> int:
                 return 2
             _print_summary(res.summary, args.out)
             return 0
-        if args.cmd == "mc":
-            from sil import mc  # noqa: PLC0415
-            agg = mc.run_mc(scn, args.runs, args.out, jobs=args.jobs, progress=not args.no_progress)
-            print((args.out / "mc_table.md").read_text(encoding="utf-8"))
-            print(f"results: {args.out.resolve()}/ (mc_summary.json, mc_runs.csv, mc_table.md, "
-                  f"mc_convergence_hist.png, runs/)")
-            return 0 if agg["failed"] == 0 else 1
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130

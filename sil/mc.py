@@ -1,177 +1,494 @@
-"""Monte Carlo over launch-error seeds: N closed-loop runs in parallel processes (inproc).
+"""Monte Carlo campaigns on dask.distributed: one closed-loop run (inproc) per task.
 
-Run i uses seed = scenario seed + i, which redraws the launch errors (16) and every
-other random input of the plant (noise, disturbances). Each run gets its own results
-folder DIR/runs/seed_<seed>/ (summary.json, timeseries.csv, CAN log; no figures); the
-aggregate goes to DIR/mc_summary.json, DIR/mc_runs.csv, DIR/mc_table.md and
-DIR/mc_convergence_hist.png.
+    python -m sil mc CAMPAIGN.toml --out DIR [--scheduler tcp://HOST:8786 | --workers N]
+
+The client (this process) derives every run's inputs from the campaign file (sil/campaign.py),
+checks them all, then submits one task per unfinished run to an embedded LocalCluster (one
+process per core, one thread each: the runs are CPU-bound) or to an existing scheduler. A worker
+runs the scenario in a temporary folder and returns its row (the flattened summary.json), and the
+timeseries / run folder when asked; the client alone writes DIR:
+
+    DIR/campaign.json        what decides every run (campaign identity): a rerun compares it
+    DIR/campaign.toml, DIR/scenario.toml   the files verbatim
+    DIR/rows/run_NNNNNN.json one file per finished run (tmp + rename: complete or absent)
+    DIR/runs.parquet         the table: one row per run, sorted by run id (pyarrow)
+    DIR/mc_summary.json      the statistics
+    DIR/report.md, DIR/fig_*.png   the report
+    DIR/timeseries/run_NNNNNN.csv.gz   the worst --keep-worst runs and every failed run
+    DIR/runs/run_NNNNNN/     whole run folders (--keep-runs)
+
+A rerun with the same --out skips the runs that have a row (resume). A worker that dies is
+replaced by its Nanny and the scheduler gives its run to another worker (up to
+distributed.scheduler.allowed-failures times, then the run is a failed row); a row is keyed by the
+run id and written once. A run that fails is a row with status failed and its error. Ctrl-C or
+SIGTERM stops the campaign: the rows written so far are kept and the table, summary and report are
+written from them, marked partial.
 """
 from __future__ import annotations
 
+import gzip
+import hashlib
+import json
+import logging
 import math
-import multiprocessing
 import os
+import shutil
+import socket
+import tempfile
 import time
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sil import campaign as C
+from sil import outdir
 from sil import results as R
-from sil.scenario import Scenario
 
-RUN_FIELDS = ("seed", "status", "C1_initial_m", "C1_final_m", "converged_h", "bound_h", "C1_true_initial_m",
-              "drift_final_m_per_orbit",
-              "alpha1_err_p50_deg", "alpha1_err_p95_deg", "alpha2_err_p50_deg", "alpha2_err_p95_deg",
-              "att1_est_p50_deg", "att1_est_p95_deg", "att2_est_p50_deg", "att2_est_p95_deg",
-              "wall_s", "error")
+STATE_FILE = "campaign.json"
+ROWS_DIR = "rows"
+TS_DIR = "timeseries"
+RUNS_DIR = "runs"
+TABLE = "runs.parquet"
+SUMMARY = "mc_summary.json"
+FORMAT = 1
+
+# summary.json keys that are not per-run results (descriptions, host, files) or that are already
+# columns (the axis values): left out of the table. realtime_factor varies with the machine like
+# wall_s; wall_s stays (last column), realtime_factor is wall_s's reciprocal times sim_hours.
+_NOT_METRICS = ("metrics_definition", "metrics_from", "model_error", "environment", "host", "can_log", "faults",
+                "overrides", "incomplete_metrics", "scenario_file", "missed_tick_policy", "realtime_factor",
+                "seed", "status", "error", "wall_s")
+FIRST_COLUMNS = ("run_id", "seed", "status", "error")
 
 
-def _one(scn: Scenario, seed: int, out_dir: Path) -> dict[str, Any]:
-    """Worker: one run; never raises (a failed run is a row with status failed)."""
-    from sil import runner  # noqa: PLC0415
-    s = scn.with_overrides(seed=seed)
+class RunInterrupted(RuntimeError):
+    """The worker running it was stopped (SIGINT/SIGTERM): not a result; dask retries it elsewhere."""
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    lib_sha256: str | None       # the client's flight library: a worker with another one refuses
+    timeseries: bool             # return timeseries.csv (gzip) of an ok run (--keep-worst > 0)
+    keep_run: bool               # return every file of the run folder (--keep-runs)
+
+
+# ------------------------------------------------------------------ on the worker
+def lib_sha256() -> str | None:
+    from sil.transport import INPROC_LIB  # noqa: PLC0415
     try:
-        # the campaign owns its run folders: a rerun replaces them
-        return runner.run(s, out_dir, "inproc", progress=False, figures=False, force=True).summary
-    except runner.RunFailed as e:
-        summ = R.read_json(out_dir / "summary.json") if (out_dir / "summary.json").exists() else {}
-        summ.update({"seed": seed, "status": "failed", "error": str(e)})
-        return summ
-    except Exception as e:  # noqa: BLE001  (setup errors: report as a failed row, keep the campaign going)
-        return {"seed": seed, "status": "failed", "error": f"{type(e).__name__}: {e}"}
+        return hashlib.sha256(INPROC_LIB.read_bytes()).hexdigest()
+    except OSError:
+        return None
 
 
-def run_row(summary: dict[str, Any]) -> dict[str, Any]:
-    """One row of the campaign table from a run summary."""
-    def get(*keys: str) -> Any:
-        d: Any = summary
-        for k in keys:
-            if not isinstance(d, dict) or k not in d:
-                return None
-            d = d[k]
-        return d
-    return {"seed": summary.get("seed"), "status": summary.get("status", "failed"),
-            "C1_initial_m": get("C1_m", "initial"), "C1_final_m": get("C1_m", "final"),
-            "converged_h": summary.get("converged_h"), "bound_h": summary.get("bound_h"),
-            "C1_true_initial_m": get("C1_true_m", "initial"),
-            "drift_final_m_per_orbit": get("drift", "final_m_per_orbit"),
-            "alpha1_err_p50_deg": get("alpha_error_deg", "sat1", "p50"),
-            "alpha1_err_p95_deg": get("alpha_error_deg", "sat1", "p95"),
-            "alpha2_err_p50_deg": get("alpha_error_deg", "sat2", "p50"),
-            "alpha2_err_p95_deg": get("alpha_error_deg", "sat2", "p95"),
-            "att1_est_p50_deg": get("attitude_est_error_deg", "sat1", "p50"),
-            "att1_est_p95_deg": get("attitude_est_error_deg", "sat1", "p95"),
-            "att2_est_p50_deg": get("attitude_est_error_deg", "sat2", "p50"),
-            "att2_est_p95_deg": get("attitude_est_error_deg", "sat2", "p95"),
-            "wall_s": summary.get("wall_s"), "error": summary.get("error")}
-
-
-def aggregate(rows: Sequence[dict[str, Any]], sim_hours: float) -> dict[str, Any]:
-    """Campaign statistics: success = run completed and converged_h is not null."""
-    n = len(rows)
-    ok = [r for r in rows if r["status"] == "ok"]
-    conv = np.array([r["converged_h"] for r in ok if r["converged_h"] is not None], float)
-    out: dict[str, Any] = {
-        "runs": n, "completed": len(ok), "failed": n - len(ok), "converged": int(conv.size),
-        "success_rate": conv.size / n if n else None, "sim_hours": sim_hours,
-        "failed_seeds": [r["seed"] for r in rows if r["status"] != "ok"],
-        "not_converged_seeds": [r["seed"] for r in ok if r["converged_h"] is None],
-    }
-    if conv.size:
-        q = np.percentile(conv, [5, 50, 95])
-        out["converged_h"] = {"min": float(conv.min()), "p5": float(q[0]), "p50": float(q[1]),
-                              "p95": float(q[2]), "max": float(conv.max()), "mean": float(conv.mean())}
-    else:
-        out["converged_h"] = None
-    for key in ("alpha1_err_p95_deg", "alpha2_err_p95_deg", "C1_initial_m"):
-        v = np.array([r[key] for r in ok if r[key] is not None], float)
-        out[f"{key}_median"] = float(np.median(np.abs(v) if key.startswith("C1") else v)) if v.size else None
+def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Scalar leaves of a nested dict as 'a.b.c' keys (lists are left out)."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(flatten(v, key + "."))
+        elif v is None or isinstance(v, (bool, int, float, str)):
+            out[key] = v
     return out
 
 
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.3g}" if math.isfinite(v) else "-"
-    return str(v)
+def make_row(spec: C.RunSpec, summary: Mapping[str, Any]) -> dict[str, Any]:
+    """One row of the table: run id, seed, status, error, the axis values, --set items, metrics, wall_s."""
+    row: dict[str, Any] = {"run_id": spec.run_id, "seed": spec.seed,
+                           "status": summary.get("status", "failed"), "error": summary.get("error")}
+    for k, v in spec.values.items():
+        row[k] = json.dumps(v) if isinstance(v, (list, tuple)) else v
+    row["overrides"] = json.dumps(list(spec.sets))
+    metrics = {k: v for k, v in flatten(summary).items() if k.split(".")[0] not in _NOT_METRICS}
+    row.update({k: metrics[k] for k in sorted(metrics)})
+    row["wall_s"] = summary.get("wall_s")
+    return R._jsonable(row)  # noqa: SLF001  (NaN -> None, as in summary.json)
 
 
-def table_markdown(rows: Sequence[dict[str, Any]], agg: dict[str, Any]) -> str:
-    cols = [c for c in RUN_FIELDS if c != "error"
-            and not (c.startswith("att") and all(r[c] is None for r in rows))]   # EKF columns: EKF runs only
-    cols = [c for c in cols if not all(r.get(c) is None for r in rows) or c in ("converged_h", "seed", "status")]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in sorted(rows, key=lambda r: r["seed"] if r["seed"] is not None else -1):
-        lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")
-    c = agg["converged_h"]
-    lines += ["", f"runs {agg['runs']}, completed {agg['completed']}, converged {agg['converged']}, "
-                  f"success rate {_fmt(agg['success_rate'])} over {agg['sim_hours']:g} h"]
-    if c:
-        lines.append(f"convergence time [h]: min {c['min']:.2f}, p5 {c['p5']:.2f}, p50 {c['p50']:.2f}, "
-                     f"p95 {c['p95']:.2f}, max {c['max']:.2f}, mean {c['mean']:.2f}")
-    for r in rows:
-        if r["status"] != "ok":
-            lines.append(f"seed {r['seed']} failed: {r['error']}")
-    return "\n".join(lines) + "\n"
-
-
-def run_mc(scn: Scenario, runs: int, out_dir: Path, jobs: int | None = None,
-           progress: bool = True) -> dict[str, Any]:
-    if runs < 1:
-        raise ValueError(f"--runs must be >= 1, got {runs}")
-    jobs = jobs or os.cpu_count() or 1
-    if jobs < 1:
-        raise ValueError(f"--jobs must be >= 1, got {jobs}")
-    out_dir = Path(out_dir)
-    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
-    seeds = [scn.seed + i for i in range(runs)]
-    rows: list[dict[str, Any]] = []
+def execute(camp: C.Campaign, spec: C.RunSpec, opts: RunOptions) -> dict[str, Any]:
+    """Worker: one run in a temporary folder; a failed run is a row, never an exception (except a
+    stop of this worker, RunInterrupted, which is no result and is retried)."""
+    from sil import runner  # noqa: PLC0415
     t0 = time.perf_counter()
-    bar = None
-    if progress:
-        from tqdm import tqdm  # noqa: PLC0415
-        bar = tqdm(total=runs, desc="monte carlo", unit="run")
-    ctx = multiprocessing.get_context("spawn")   # clean workers: no inherited locks or loaded libraries
-    ex = ProcessPoolExecutor(max_workers=min(jobs, runs), mp_context=ctx)
-    try:
-        futs = {ex.submit(_one, scn, s, out_dir / "runs" / f"seed_{s}"): s for s in seeds}
-        for f in as_completed(futs):
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    mine = lib_sha256()
+    if opts.lib_sha256 is not None and mine != opts.lib_sha256:
+        summary: dict[str, Any] = {"status": "failed", "error": (
+            f"worker {worker}: its build/can/libfsw_inproc.so (sha256 {mine}) is not the client's "
+            f"({opts.lib_sha256}); build the same commit on every worker")}
+        return {"row": make_row(spec, summary), "summary": summary, "timeseries_gz": None, "files": None,
+                "worker": worker}
+    ts_gz: bytes | None = None
+    files: dict[str, bytes] | None = None
+    with tempfile.TemporaryDirectory(prefix="sil-mc-") as tmp:
+        out = Path(tmp) / "run"
+        try:
+            scn = C.scenario_of(camp, spec)
+            summary = runner.run(scn, out, "inproc", progress=False, figures=False, force=True).summary
+        except runner.RunFailed as e:
+            if "interrupted (Ctrl-C or SIGTERM)" in str(e):
+                raise RunInterrupted(f"run {spec.run_id} interrupted on {worker}") from None
+            summary = R.read_json(out / "summary.json") if (out / "summary.json").exists() else {}
+            summary["status"] = "failed"
+            summary.setdefault("error", str(e))
+            if summary.get("error") is None:
+                summary["error"] = str(e)
+        except Exception as e:  # noqa: BLE001  (setup errors: a failed row, the campaign goes on)
+            summary = {"status": "failed", "error": f"{type(e).__name__}: {e}"}
+        if summary.get("wall_s") is None:
+            summary["wall_s"] = time.perf_counter() - t0
+        failed = summary.get("status") != "ok"
+        if (opts.timeseries or failed) and (out / "timeseries.csv").exists():
+            ts_gz = gzip.compress((out / "timeseries.csv").read_bytes(), compresslevel=6, mtime=0)
+        if opts.keep_run and out.is_dir():
+            files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
+    return {"row": make_row(spec, summary), "summary": R._jsonable(summary),  # noqa: SLF001
+            "timeseries_gz": ts_gz, "files": files, "worker": worker}
+
+
+# ------------------------------------------------------------------ files of DIR
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    _atomic_write(path, (json.dumps(R._jsonable(obj), indent=1, allow_nan=False) + "\n").encode())  # noqa: SLF001
+
+
+def row_path(out: Path, run_id: int) -> Path:
+    return out / ROWS_DIR / f"run_{run_id:06d}.json"
+
+
+def ts_path(out: Path, run_id: int) -> Path:
+    return out / TS_DIR / f"run_{run_id:06d}.csv.gz"
+
+
+def _identity(camp: C.Campaign, lib: str | None) -> dict[str, Any]:
+    return {"format": FORMAT, **camp.identity(), "flight_library_sha256": lib}
+
+
+def prepare_out(out: Path, camp: C.Campaign, lib: str | None, force: bool) -> None:
+    """Create DIR, or check that it holds this campaign (resume); --force clears it first."""
+    if out.exists() and not out.is_dir():
+        raise C.CampaignError(f"{out}: exists and is not a folder (give --out a folder path)")
+    ident = _identity(camp, lib)
+    if out.is_dir() and any(out.iterdir()):
+        state = out / STATE_FILE
+        why = None
+        if not state.exists():
+            why = f"{out}: folder is not empty and holds no {STATE_FILE} (not a campaign folder)"
+        else:
             try:
-                summ = f.result()
-            except Exception as e:  # noqa: BLE001  (a worker process died)
-                summ = {"seed": futs[f], "status": "failed", "error": f"worker died: {type(e).__name__}: {e}"}
-            rows.append(run_row(summ))
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix_str(f"converged {sum(r['converged_h'] is not None for r in rows)}/{len(rows)}")
+                old = json.loads(state.read_text(encoding="utf-8"))["identity"]
+            except (OSError, ValueError, KeyError, TypeError) as e:
+                old, why = None, f"{out}/{STATE_FILE}: unreadable ({e})"
+            if old is not None and old != ident:
+                diff = sorted(k for k in set(old) | set(ident) if old.get(k) != ident.get(k))
+                why = (f"{out}: holds the results of a different campaign (differs: {', '.join(diff)}); "
+                       "a resume needs the same campaign, scenario, options and flight library")
+        if why is not None:
+            if not force:
+                raise C.CampaignError(f"{why}; choose another --out, or --force to clear it first")
+            try:
+                shutil.rmtree(out)
+            except OSError as e:
+                raise C.CampaignError(f"{out}: cannot clear it: {e.strerror or e}") from None
+    try:
+        for d in (out, out / ROWS_DIR, out / TS_DIR):
+            d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise C.CampaignError(f"{out}: cannot create the results folder: {e.strerror or e}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise C.CampaignError(f"{out}: not writable")
+    for p in list((out / ROWS_DIR).glob(".*.tmp-*")) + list(out.glob(".*.tmp-*")):   # a killed client's
+        p.unlink(missing_ok=True)
+    if not (out / STATE_FILE).exists():
+        _write_json(out / STATE_FILE, {"identity": ident, "campaign": camp.name,
+                                       "campaign_file": str(camp.path), "created_unix": time.time()})
+        if camp.text:
+            _atomic_write(out / "campaign.toml", camp.text.encode())
+        _atomic_write(out / "scenario.toml", camp.scenario_text.encode())
+
+
+def load_rows(out: Path) -> dict[int, dict[str, Any]]:
+    rows: dict[int, dict[str, Any]] = {}
+    for p in sorted((out / ROWS_DIR).glob("run_*.json")):
+        try:
+            rec = json.loads(p.read_text(encoding="utf-8"))
+            rows[int(rec["row"]["run_id"])] = rec
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise C.CampaignError(f"{p}: unreadable row file ({e}); delete it to rerun that run") from None
+    return rows
+
+
+# ------------------------------------------------------------------ the table
+def _column(values: list[Any]) -> Any:
+    import pyarrow as pa  # noqa: PLC0415
+    vals = [v for v in values if v is not None]
+    if not vals:
+        return pa.array(values, type=pa.null())
+    if all(isinstance(v, bool) for v in vals):
+        return pa.array(values, type=pa.bool_())
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+        return pa.array(values, type=pa.int64())
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+        return pa.array([None if v is None else float(v) for v in values], type=pa.float64())
+    return pa.array([None if v is None else (v if isinstance(v, str) else json.dumps(v)) for v in values],
+                    type=pa.string())
+
+
+def build_table(camp: C.Campaign, rows: Mapping[int, Mapping[str, Any]], partial: bool) -> Any:
+    """One row per finished run, sorted by run id; columns: run id, seed, status, error, axes, the rest."""
+    import pyarrow as pa  # noqa: PLC0415
+    recs = [rows[i]["row"] for i in sorted(rows)]
+    axes = C.axis_columns(camp)
+    rest = sorted({k for r in recs for k in r} - set(FIRST_COLUMNS) - set(axes) - {"overrides", "wall_s"})
+    cols = list(FIRST_COLUMNS) + axes + ["overrides"] + rest + ["wall_s"]
+    arrays = [_column([r.get(c) for r in recs]) for c in cols]
+    meta = {"campaign": camp.name, "runs": str(camp.runs), "partial": "true" if partial else "false",
+            "master_seed": str(camp.master_seed)}
+    return pa.Table.from_arrays(arrays, names=cols).replace_schema_metadata(meta)
+
+
+def write_table(path: Path, table: Any) -> None:
+    import pyarrow.parquet as pq  # noqa: PLC0415
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------ statistics
+def _pct(x: np.ndarray) -> dict[str, float] | None:
+    if not x.size:
+        return None
+    q = np.percentile(x, [5, 50, 95])
+    return {"min": float(x.min()), "p5": float(q[0]), "p50": float(q[1]), "p95": float(q[2]),
+            "max": float(x.max()), "mean": float(x.mean()), "n": int(x.size)}
+
+
+def badness(row: Mapping[str, Any]) -> tuple[int, float]:
+    """Worse = larger: a run that did not converge (by its final |C1_true|), then the latest convergence."""
+    conv = row.get("converged_h")
+    if conv is None:
+        c1 = row.get("C1_true_m.final", row.get("C1_m.final"))
+        return (1, abs(c1) if isinstance(c1, (int, float)) else math.inf)
+    return (0, float(conv))
+
+
+def worst(rows: Mapping[int, Mapping[str, Any]], n: int) -> list[int]:
+    ok = [i for i, r in rows.items() if r["row"]["status"] == "ok"]
+    ok.sort(key=lambda i: (tuple(-x for x in badness(rows[i]["row"])), i))
+    return ok[:n]
+
+
+def statistics(camp: C.Campaign, rows: Mapping[int, Mapping[str, Any]]) -> dict[str, Any]:
+    recs = [rows[i]["row"] for i in sorted(rows)]
+    n = len(recs)
+    ok = [r for r in recs if r["status"] == "ok"]
+    conv = [r for r in ok if r.get("converged_h") is not None]
+    ch = np.array([r["converged_h"] for r in conv], float)
+    bound = np.array([r["bound_h"] for r in ok if r.get("bound_h") is not None], float)
+    ratio = np.array([r["converged_h"] / r["bound_h"] for r in conv if r.get("bound_h")], float)
+    out: dict[str, Any] = {
+        "runs": camp.runs, "finished": n, "partial": n < camp.runs, "ok": len(ok), "failed": n - len(ok),
+        "converged": len(conv),
+        "converged_fraction": len(conv) / n if n else None,
+        "converged_fraction_of_ok": len(conv) / len(ok) if ok else None,
+        "converged_h": _pct(ch), "bound_h": _pct(bound), "converged_over_bound": _pct(ratio),
+    }
+    for key in ("alpha_error_deg.sat1.p95", "alpha_error_deg.sat2.p95", "attitude_est_error_deg.sat1.p95",
+                "attitude_est_error_deg.sat2.p95", "C1_true_m.initial", "C1_true_m.final", "wall_s"):
+        v = np.array([r[key] for r in ok if isinstance(r.get(key), (int, float))], float)
+        out[key] = _pct(np.abs(v) if key.startswith("C1") else v)
+    out["failures"] = [{"run_id": r["run_id"], "seed": r["seed"], "error": r["error"],
+                        "rerun": C.RunSpec(r["run_id"], r["seed"], {}, tuple(json.loads(r["overrides"])))
+                        .rerun_command(camp)} for r in recs if r["status"] != "ok"]
+    out["not_converged"] = [{"run_id": r["run_id"], "seed": r["seed"], "C1_true_final_m": r.get("C1_true_m.final")}
+                            for r in ok if r.get("converged_h") is None]
+    return out
+
+
+# ------------------------------------------------------------------ the campaign
+@dataclass
+class Outcome:
+    summary: dict[str, Any]
+    interrupted: bool
+    table_path: Path
+
+
+def _cluster(scheduler: str | None, workers: int | None, cluster_kwargs: Mapping[str, Any] | None) -> tuple[Any, Any]:
+    from distributed import Client, LocalCluster  # noqa: PLC0415
+    if scheduler is not None:
+        try:
+            return None, Client(scheduler, timeout="30s")
+        except (OSError, TimeoutError, ValueError) as e:
+            raise C.CampaignError(f"--scheduler {scheduler}: cannot connect: {e}") from None
+    n = workers or len(os.sched_getaffinity(0)) or 1
+    kw: dict[str, Any] = {"n_workers": n, "threads_per_worker": 1, "processes": True, "dashboard_address": None,
+                          "silence_logs": logging.ERROR}
+    kw.update(cluster_kwargs or {})
+    cluster = LocalCluster(**kw)
+    return cluster, Client(cluster)
+
+
+def _close(cluster: Any, client: Any) -> None:
+    for obj in (client, cluster):
+        if obj is None:
+            continue
+        try:
+            obj.close(timeout=20)
+        except (Exception, KeyboardInterrupt):  # noqa: BLE001  (shutting down after Ctrl-C: best effort)
+            pass
+
+
+def run_campaign(camp: C.Campaign, out: Path | str, *, scheduler: str | None = None, workers: int | None = None,
+                 force: bool = False, retry_failed: bool = False, keep_runs: bool = False, keep_worst: int = 0,
+                 progress: bool = True, retries: int = 2,
+                 execute_fn: Callable[[C.Campaign, C.RunSpec, RunOptions], dict[str, Any]] = execute,
+                 cluster_kwargs: Mapping[str, Any] | None = None) -> Outcome:
+    """Run (or resume) the campaign into out; CampaignError for bad input before anything runs."""
+    out = Path(out)
+    if keep_worst < 0:
+        raise C.CampaignError(f"--keep-worst must be >= 0, got {keep_worst}")
+    specs = C.validate_all(camp)
+    lib = lib_sha256()
+    prepare_out(out, camp, lib, force)
+    rows = load_rows(out)
+    todo = [s for s in specs if s.run_id not in rows or (retry_failed and rows[s.run_id]["row"]["status"] != "ok")]
+    opts = RunOptions(lib, keep_worst > 0, keep_runs)
+    kept = {int(p.name[4:10]) for p in (out / TS_DIR).glob("run_*.csv.gz")}
+    t0 = time.perf_counter()
+    interrupted = False
+    n_new = 0
+    info: dict[str, Any] = {"scheduler": scheduler or "LocalCluster", "workers": None}
+    in_range = {i: r for i, r in rows.items() if i < camp.runs}
+    bar = None
+    cluster = client = None
+    try:
+        if todo:
+            from distributed import as_completed  # noqa: PLC0415
+            from distributed.scheduler import KilledWorker  # noqa: PLC0415
+            cluster, client = _cluster(scheduler, workers, cluster_kwargs)
+            info["workers"] = len(client.scheduler_info().get("workers", {}))
+            if progress:
+                from tqdm import tqdm  # noqa: PLC0415
+                bar = tqdm(total=camp.runs, initial=len(in_range) - sum(1 for s in todo if s.run_id in in_range),
+                           desc=camp.name, unit="run", dynamic_ncols=True)
+            tag = hashlib.sha256(json.dumps(_identity(camp, lib), sort_keys=True).encode()).hexdigest()[:12]
+            futs = {}
+            for s in todo:
+                f = client.submit(execute_fn, camp, s, opts, key=f"sil-run-{tag}-{s.run_id:07d}", retries=retries)
+                futs[f.key] = (f, s)
+            for f in as_completed([f for f, _ in futs.values()]):
+                spec = futs[f.key][1]
+                try:
+                    res = f.result()
+                except KilledWorker as e:
+                    summ = {"status": "failed", "error": f"worker died running this run, every time it was "
+                                                         f"tried (dask KilledWorker: {e})"}
+                    res = {"row": make_row(spec, summ), "summary": summ, "timeseries_gz": None, "files": None}
+                except RunInterrupted:
+                    continue                       # no result: a later resume runs it
+                except Exception as e:  # noqa: BLE001  (the task itself raised after its retries)
+                    summ = {"status": "failed", "error": f"{type(e).__name__}: {e}"}
+                    res = {"row": make_row(spec, summ), "summary": summ, "timeseries_gz": None, "files": None}
+                f.release()
+                _store(out, spec, res, rows, kept, keep_worst)
+                n_new += 1
+                if bar is not None:
+                    done = [r for i, r in rows.items() if i < camp.runs]
+                    nf = sum(1 for r in done if r["row"]["status"] != "ok")
+                    bar.set_postfix_str(f"ok {len(done) - nf}, failed {nf}", refresh=False)
+                    bar.update(1)
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
-        ex.shutdown(wait=True, cancel_futures=True)
         if bar is not None:
             bar.close()
-    rows.sort(key=lambda r: r["seed"])
-    agg = aggregate(rows, scn.duration_s / 3600.0)
-    agg.update({"scenario": scn.name, "scenario_file": str(scn.path), "overrides": list(scn.overrides),
-                "seeds": seeds, "jobs": jobs,
-                "transport": "inproc", "attitude_source": scn.attitude_source,
-                "wall_s": time.perf_counter() - t0})
-    R.write_json(out_dir / "mc_summary.json", {"aggregate": agg, "runs": rows})
-    _write_rows_csv(out_dir / "mc_runs.csv", rows)
-    (out_dir / "mc_table.md").write_text(table_markdown(rows, agg), encoding="utf-8")
-    from sil import plots  # noqa: PLC0415
-    conv = np.array([np.nan if r["converged_h"] is None else r["converged_h"] for r in rows], float)
-    plots.mc_histogram(conv, runs, out_dir / "mc_convergence_hist.png",
-                       f"{scn.name}: convergence time over {runs} launch-error seeds ({agg['sim_hours']:g} h runs)")
-    return agg
+        _close(cluster, client)
+    wall = time.perf_counter() - t0
+    with outdir.deferred_interrupts():
+        summary = _finish(out, camp, rows, kept, keep_worst, interrupted,
+                          {**info, "new_runs": n_new, "wall_s": wall,
+                           "runs_per_hour": n_new / wall * 3600.0 if n_new and wall > 0 else None})
+    return Outcome(summary, interrupted, out / TABLE)
 
 
-def _write_rows_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    import csv  # noqa: PLC0415
-    with open(path, "w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=list(RUN_FIELDS))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r[k] is None else r[k]) for k in RUN_FIELDS})
+def _store(out: Path, spec: C.RunSpec, res: Mapping[str, Any], rows: dict[int, dict[str, Any]],
+           kept: set[int], keep_worst: int) -> None:
+    """Persist one finished run (the row last: a row on disk means everything of the run is in place)."""
+    i = spec.run_id
+    rec = json.loads(json.dumps({"row": res["row"], "summary": res.get("summary"), "worker": res.get("worker")},
+                                allow_nan=False))
+    row = rec["row"]
+    ts = res.get("timeseries_gz")
+    if ts is not None:
+        keep = row["status"] != "ok"
+        if not keep and keep_worst > 0:
+            cand = {j: rows[j] for j in kept if j in rows and rows[j]["row"]["status"] == "ok"}
+            cand[i] = rec
+            keep = i in worst(cand, keep_worst)
+            for j in set(cand) - set(worst(cand, keep_worst)) - {i}:
+                ts_path(out, j).unlink(missing_ok=True)
+                kept.discard(j)
+        if keep:
+            _atomic_write(ts_path(out, i), ts)
+            kept.add(i)
+    files = res.get("files")
+    if files:
+        dst = out / RUNS_DIR / f"run_{i:06d}"
+        work = dst.with_name(f".{dst.name}.tmp-{os.getpid()}")
+        shutil.rmtree(work, ignore_errors=True)
+        work.mkdir(parents=True)
+        for name, data in files.items():
+            (work / name).write_bytes(data)
+        shutil.rmtree(dst, ignore_errors=True)
+        os.replace(work, dst)
+    _write_json(row_path(out, i), rec)
+    rows[i] = rec
+
+
+def _finish(out: Path, camp: C.Campaign, rows: dict[int, dict[str, Any]], kept: set[int], keep_worst: int,
+            interrupted: bool, invocation: dict[str, Any]) -> dict[str, Any]:
+    in_range = {i: r for i, r in rows.items() if i < camp.runs}
+    partial = len(in_range) < camp.runs
+    write_table(out / TABLE, build_table(camp, in_range, partial))
+    want = set(worst(in_range, keep_worst)) | {i for i, r in in_range.items() if r["row"]["status"] != "ok"}
+    for j in sorted(kept - want):
+        if j in in_range:                              # a run outside --runs keeps its files
+            ts_path(out, j).unlink(missing_ok=True)
+            kept.discard(j)
+    stats = statistics(camp, in_range)
+    stats.update({"campaign": camp.name, "campaign_file": str(camp.path), "scenario": str(camp.scenario_path),
+                  "master_seed": camp.master_seed, "first_seed": camp.first_seed, "hours": camp.hours,
+                  "attitude_source": camp.attitude_source, "set": list(camp.sets),
+                  "axes": [{"key": a.key, "kind": a.kind, **a.params, **({"points": list(a.points)} if a.sweep else {})}
+                           for a in camp.axes],
+                  "interrupted": interrupted, "missing_run_ids": _ranges(sorted(set(range(camp.runs)) - set(in_range))),
+                  "rows_outside_runs": sorted(set(rows) - set(in_range)),
+                  "worst": worst(in_range, keep_worst), "timeseries_kept": sorted(kept & set(in_range)),
+                  "last_invocation": invocation})
+    _write_json(out / SUMMARY, stats)
+    from sil import mc_report  # noqa: PLC0415
+    mc_report.write(out, camp, in_range, stats)
+    return stats
+
+
+def _ranges(ids: Sequence[int]) -> list[str]:
+    """[0, 1, 2, 5] -> ['0-2', '5'] (a short list for a large campaign)."""
+    out: list[str] = []
+    for i in ids:
+        if out and isinstance(out[-1], list) and out[-1][1] == i - 1:
+            out[-1][1] = i
+        else:
+            out.append([i, i])  # type: ignore[arg-type]
+    return [f"{a}-{b}" if a != b else f"{a}" for a, b in out]  # type: ignore[misc]
