@@ -40,7 +40,7 @@ import math
 import tomllib
 import zlib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -111,7 +111,6 @@ class Campaign:
     description: str = ""
     text: str = ""                          # the campaign file verbatim ("" for a scenario seed sweep)
     seed_sweep: bool = False                # built from a scenario file (no [campaign] table)
-    spec_extra: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def sweep_axes(self) -> tuple[Axis, ...]:
@@ -129,13 +128,14 @@ class Campaign:
         return n
 
     def identity(self) -> dict[str, Any]:
-        """What decides every run's inputs (all but `runs`): a results folder records it, a resume compares it."""
+        """What decides every run's inputs (all but `runs`; the scenario by its content, not its path, so a
+        resume from another folder is the same campaign): a results folder records it, a resume compares it."""
         return {"scenario_sha256": hashlib.sha256(self.scenario_text.encode()).hexdigest(),
-                "scenario": str(self.scenario_path), "master_seed": self.master_seed,
+                "master_seed": self.master_seed,
                 "first_seed": self.first_seed, "hours": self.hours, "attitude_source": self.attitude_source,
                 "set": list(self.sets), "seed_sweep": self.seed_sweep,
                 "axes": [{"key": a.key, "kind": a.kind, "params": _plain(a.params), "points": _plain(a.points)}
-                         for a in sorted(self.axes, key=lambda a: a.key)], **self.spec_extra}
+                         for a in sorted(self.axes, key=lambda a: a.key)]}
 
     def with_overrides(self, runs: int | None = None, hours: float | None = None,
                        attitude_source: str | None = None, sets: Sequence[str] = ()) -> Campaign:

@@ -33,8 +33,10 @@ import logging
 import math
 import os
 import shutil
+import signal
 import socket
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -42,6 +44,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from distributed.diagnostics.plugin import WorkerPlugin
 
 from sil import campaign as C
 from sil import outdir
@@ -328,16 +331,39 @@ class Outcome:
 def _cluster(scheduler: str | None, workers: int | None, cluster_kwargs: Mapping[str, Any] | None) -> tuple[Any, Any]:
     from distributed import Client, LocalCluster  # noqa: PLC0415
     if scheduler is not None:
-        try:
-            return None, Client(scheduler, timeout="30s")
+        try:       # the connect timeout: distributed.comm.timeouts.connect (30 s)
+            return None, Client(scheduler)
         except (OSError, TimeoutError, ValueError) as e:
             raise C.CampaignError(f"--scheduler {scheduler}: cannot connect: {e}") from None
-    n = workers or len(os.sched_getaffinity(0)) or 1
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    n = workers or cores or 1
     kw: dict[str, Any] = {"n_workers": n, "threads_per_worker": 1, "processes": True, "dashboard_address": None,
                           "silence_logs": logging.ERROR}
     kw.update(cluster_kwargs or {})
-    cluster = LocalCluster(**kw)
-    return cluster, Client(cluster)
+    # The embedded workers leave Ctrl-C to this process, which shuts them down: a terminal's SIGINT
+    # reaches the whole process group. Ignored while they are spawned (a child keeps an ignored
+    # signal ignored), and by a plugin in those the Nanny restarts later.
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(**kw)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+    client = Client(cluster)
+    client.register_plugin(IgnoreSigint(), name="sil-ignore-sigint")
+    return cluster, client
+
+
+class IgnoreSigint(WorkerPlugin):
+    """Worker plugin of the embedded cluster: the worker process ignores SIGINT (the client handles it)."""
+
+    def setup(self, worker: Any) -> None:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def teardown(self, worker: Any) -> None:
+        pass
 
 
 def _close(cluster: Any, client: Any) -> None:

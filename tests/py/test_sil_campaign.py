@@ -189,17 +189,28 @@ def test_bad_command_lines_and_output_folders(tmp_path, capsys):
 def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
     from sil import cli
     _lib_or_skip()
+    import dask
     p = _write(tmp_path, CAMPAIGN)
-    assert cli.main(["mc", str(p), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9",
-                     "--no-progress"]) == 2
+    with dask.config.set({"distributed.comm.timeouts.connect": "2s"}):
+        assert cli.main(["mc", str(p), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9",
+                         "--no-progress"]) == 2
     assert "--scheduler tcp://127.0.0.1:9: cannot connect" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------ real campaigns
-def test_table_is_the_same_for_1_and_2_workers(reference, tmp_path):
+def test_table_is_the_same_for_1_and_2_workers(reference, tmp_path, capsys):
+    """The reference ran on an embedded LocalCluster of 2 workers; this on an existing cluster of 1
+    (`--scheduler`), through the command line."""
+    from distributed import LocalCluster
+    from sil import cli
     out = tmp_path / "out1"
-    res = mc.run_campaign(C.load(reference["camp"]), out, workers=1, progress=False)
-    assert res.summary["last_invocation"]["workers"] == 1 and reference["summary"]["last_invocation"]["workers"] == 2
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert cli.main(["mc", str(reference["camp"]), "--out", str(out), "--scheduler", cluster.scheduler_address,
+                         "--no-progress"]) == 0
+    assert f"this invocation: {RUNS} runs" in capsys.readouterr().out
+    res_summary = json.loads((out / mc.SUMMARY).read_text())
+    assert res_summary["last_invocation"]["workers"] == 1 and reference["summary"]["last_invocation"]["workers"] == 2
+    assert res_summary["last_invocation"]["scheduler"] == cluster.scheduler_address
     ref = reference["frame"]
     assert ref["run_id"] == list(range(RUNS)) and set(ref["status"]) == {"ok"}
     assert _frame(out / mc.TABLE) == ref
@@ -253,8 +264,10 @@ def test_ctrl_c_leaves_a_partial_campaign_and_a_rerun_resumes_it(reference, tmp_
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "sil", "mc", str(reference["camp"]), "--out", str(out), "--workers", "1",
            "--no-progress", "--keep-worst", "2"]
+    # SIGINT at its default in the child, as a shell gives a foreground command (an in-process cli.main
+    # of an earlier test leaves this process ignoring it, and an ignored signal is inherited)
     p = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+                         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and p.poll() is None:
         if len(list((out / mc.ROWS_DIR).glob("run_*.json"))) >= 2 if (out / mc.ROWS_DIR).exists() else False:
