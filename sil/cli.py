@@ -97,7 +97,7 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--attitude-source", choices=("truth", "ekf"), help="override [run] attitude_source")
     m.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                    help="override one scenario value of every run (TOML syntax); repeatable")
-    m.add_argument("--force", action="store_true", help="clear --out first if it holds other results")
+    m.add_argument("--force", action="store_true", help="clear --out first and start over (default: resume the campaign in it)")
     m.add_argument("--retry-failed", action="store_true", help="on resume, rerun the runs that failed too")
     m.add_argument("--keep-runs", action="store_true", help="keep every run's folder under DIR/runs/")
     m.add_argument("--keep-worst", type=_non_negative_int, default=5, metavar="N",

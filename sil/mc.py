@@ -180,7 +180,7 @@ def _identity(camp: C.Campaign, lib: str | None) -> dict[str, Any]:
 
 
 def prepare_out(out: Path, camp: C.Campaign, lib: str | None, force: bool) -> None:
-    """Create DIR, or check that it holds this campaign (resume); --force clears it first."""
+    """Create DIR, or check that it holds this campaign (resume); force clears it first (start over)."""
     if out.exists() and not out.is_dir():
         raise C.CampaignError(f"{out}: exists and is not a folder (give --out a folder path)")
     ident = _identity(camp, lib)
@@ -198,7 +198,7 @@ def prepare_out(out: Path, camp: C.Campaign, lib: str | None, force: bool) -> No
                 diff = sorted(k for k in set(old) | set(ident) if old.get(k) != ident.get(k))
                 why = (f"{out}: holds the results of a different campaign (differs: {', '.join(diff)}); "
                        "a resume needs the same campaign, scenario, options and flight library")
-        if why is not None:
+        if force or why is not None:
             if not force:
                 raise C.CampaignError(f"{why}; choose another --out, or --force to clear it first")
             try:
@@ -366,6 +366,28 @@ class IgnoreSigint(WorkerPlugin):
         pass
 
 
+def _preflight(client: Any, lib: str | None) -> int:
+    """The scheduler and every worker can import this project and run its flight library: else a clear
+    error now (exit 2), not a campaign of failed rows. Returns the number of workers."""
+    try:
+        client.run_on_scheduler(lib_sha256)
+    except Exception as e:  # noqa: BLE001  (whatever the scheduler raised: it cannot run our tasks)
+        raise C.CampaignError(f"the dask scheduler cannot import this project ({type(e).__name__}: "
+                              f"{str(e).splitlines()[0]}); start it from the repository checkout at the client's "
+                              "commit with PYTHONPATH=$PWD (docs/sil.md)") from None
+    try:
+        shas = client.run(lib_sha256)
+    except Exception as e:  # noqa: BLE001
+        raise C.CampaignError(f"a dask worker cannot import this project ({type(e).__name__}: "
+                              f"{str(e).splitlines()[0]}); start the workers from the repository checkout at the "
+                              "client's commit with PYTHONPATH=$PWD (docs/sil.md)") from None
+    bad = sorted(w for w, sha in shas.items() if lib is not None and sha != lib)
+    if bad:
+        raise C.CampaignError(f"worker(s) {', '.join(bad)}: build/can/libfsw_inproc.so differs from the client's "
+                              f"(sha256 {lib}) or is missing; build the same commit there (make can)")
+    return len(shas)
+
+
 def _close(cluster: Any, client: Any) -> None:
     for obj in (client, cluster):
         if obj is None:
@@ -404,7 +426,7 @@ def run_campaign(camp: C.Campaign, out: Path | str, *, scheduler: str | None = N
             from distributed import as_completed  # noqa: PLC0415
             from distributed.scheduler import KilledWorker  # noqa: PLC0415
             cluster, client = _cluster(scheduler, workers, cluster_kwargs)
-            info["workers"] = len(client.scheduler_info().get("workers", {}))
+            info["workers"] = _preflight(client, lib)
             if progress:
                 from tqdm import tqdm  # noqa: PLC0415
                 bar = tqdm(total=camp.runs, initial=len(in_range) - sum(1 for s in todo if s.run_id in in_range),

@@ -327,6 +327,12 @@ values = [300.0, -5.0]
     cmd = s["failures"][0]["rerun"]
     assert "--seed 8" in cmd and "--set fsw.guid_dT_s=-5.0" in cmd
     assert cmd in (out / "report.md").read_text()
+    # a rerun resumes (nothing to do); --force starts over
+    capsys.readouterr()
+    assert cli.main(["mc", str(p), "--out", str(out), "--workers", "1", "--no-progress", "--keep-worst", "0"]) == 1
+    assert "this invocation" not in capsys.readouterr().out
+    assert cli.main(["mc", str(p), "--out", str(out), "--workers", "1", "--no-progress", "--force"]) == 1
+    assert "this invocation: 2 runs" in capsys.readouterr().out
     # the command reproduces the failure alone
     import shlex
     argv = shlex.split(cmd)[3:]
