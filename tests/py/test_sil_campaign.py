@@ -45,6 +45,16 @@ high = 2e-10
 """
 
 
+@pytest.fixture(autouse=True)
+def _restore_signal_handlers():
+    """cli.main ignores SIGINT/SIGTERM once its results are written (as `sil run` does): give this pytest
+    process its handlers back, so that later tests and their children see Ctrl-C as usual."""
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for s, h in old.items():
+        signal.signal(s, h)
+
+
 def _lib_or_skip() -> None:
     from sil.transport import INPROC_LIB
     if not INPROC_LIB.exists():
