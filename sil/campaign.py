@@ -19,6 +19,8 @@
     values = [300.0, 600.0]
     [axes."plant.eject_sigma_m_s"]        # ... or a grid
     grid = { start = 0.01, stop = 0.03, num = 3 }
+    [axes."plant.msis_f107a_sfu"]         # a linked axis: run i takes the other axis's value
+    same_as = "plant.msis_f107_sfu"
 
 The values of run i are a function of (master_seed, i) alone: a sampled axis draws from
 numpy.random.default_rng([master_seed, i, crc32(key)]) (its own stream, so adding or reordering
@@ -51,7 +53,7 @@ from sil.tables import checked_table
 
 SET_TABLES = ("run", "metrics", "sensors", "plant", "model_error", "faults", "fsw", "fsw.sat1", "fsw.sat2")
 DISTS = ("uniform", "normal", "loguniform", "integers", "choice")
-_AXIS_KEYS = {"dist", "low", "high", "mean", "sigma", "values", "weights", "grid"}
+_AXIS_KEYS = {"dist", "low", "high", "mean", "sigma", "values", "weights", "grid", "same_as"}
 _CAMPAIGN_KEYS = ("name", "scenario", "runs", "master_seed", "first_seed", "hours", "attitude_source", "set",
                   "description")
 SEED_MAX = 2**63 - 1
@@ -64,7 +66,7 @@ class CampaignError(ValueError):
 @dataclass(frozen=True)
 class Axis:
     key: str                     # TABLE.KEY as for --set, or run.seed
-    kind: str                    # one of DISTS, or "values" / "grid" (sweeps)
+    kind: str                    # one of DISTS, or "values" / "grid" (sweeps), or "same_as" (linked)
     params: Mapping[str, Any]
     points: tuple[Any, ...] = ()   # sweeps: the values in order
 
@@ -117,8 +119,12 @@ class Campaign:
         return tuple(sorted((a for a in self.axes if a.sweep), key=lambda a: a.key))
 
     @property
+    def linked_axes(self) -> tuple[Axis, ...]:
+        return tuple(a for a in self.axes if a.kind == "same_as")
+
+    @property
     def sampled_axes(self) -> tuple[Axis, ...]:
-        return tuple(a for a in self.axes if not a.sweep)
+        return tuple(a for a in self.axes if not a.sweep and a.kind != "same_as")
 
     @property
     def grid_size(self) -> int:
@@ -245,7 +251,13 @@ def _flatten_axes(raw: Any, prefix: str, where: str) -> list[tuple[str, Mapping[
 def parse_axis(key: str, raw: Mapping[str, Any], where: str) -> Axis:
     w = f"{where}: [axes.\"{key}\"]"
     _check_key(key, w)
-    kinds = [k for k in ("dist", "values", "grid") if k in raw]
+    if "same_as" in raw:
+        checked_table(raw, w, ("same_as",), CampaignError)
+        if not isinstance(raw["same_as"], str) or raw["same_as"] == key:
+            raise CampaignError(f"{w} same_as: must name another axis (TABLE.KEY), got {raw['same_as']!r}")
+        return Axis(key, "same_as", {"axis": raw["same_as"]})
+    # dist = "choice" lists its values too: those are not a sweep
+    kinds = [k for k in ("dist", "values", "grid") if k in raw and not (k == "values" and raw.get("dist") == "choice")]
     if len(kinds) != 1 or (kinds == ["values"] and "dist" in raw):
         raise CampaignError(f"{w}: give exactly one of dist = \"{'|'.join(DISTS)}\", values = [...] (a sweep) "
                             f"or grid = {{start, stop, num}} (a sweep), got {', '.join(sorted(raw)) or 'nothing'}")
@@ -373,6 +385,11 @@ def load(path: str | Path) -> Campaign:
         if k in c and not isinstance(c[k], str):
             raise CampaignError(f"{w} {k}: must be a string, got {c[k]!r}")
     axes = tuple(parse_axis(k, v, str(path)) for k, v in _flatten_axes(doc.get("axes", {}), "", str(path)))
+    own = {a.key for a in axes if a.kind != "same_as"}
+    for a in axes:
+        if a.kind == "same_as" and a.params["axis"] not in own:
+            raise CampaignError(f"{path}: [axes.\"{a.key}\"] same_as: {a.params['axis']!r} is not a sampled or "
+                                f"swept axis of this campaign (axes: {', '.join(sorted(own)) or 'none'})")
     if first is not None and any(a.key == "run.seed" for a in axes):
         raise CampaignError(f"{w} first_seed: run.seed is also an axis; keep one of the two")
     camp = Campaign(path=path, name=c.get("name", path.stem), scenario_path=scn_path, scenario_text=scn_text,
@@ -419,6 +436,8 @@ def run_spec(camp: Campaign, i: int) -> RunSpec:
     for a in camp.sampled_axes:
         rng = np.random.default_rng([camp.master_seed, i, zlib.crc32(a.key.encode())])
         values[a.key] = a.draw(rng)
+    for a in camp.linked_axes:
+        values[a.key] = values[a.params["axis"]]
     values = {k: values[k] for k in sorted(values)}
     if "run.seed" in values:
         seed = values.pop("run.seed")

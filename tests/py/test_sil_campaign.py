@@ -120,6 +120,22 @@ def test_run_values_depend_on_master_seed_and_run_id_only(tmp_path):
     assert C.run_spec(other, 0).seed != forward[0].seed
 
 
+
+def test_a_linked_axis_takes_the_other_axis_value(tmp_path):
+    """same_as: e.g. the 81-day F10.7 average equal to the day's value, run for run; and dist = "choice"
+    (which lists values without being a sweep)."""
+    linked = CAMPAIGN + '\n[axes."plant.msis_f107a_sfu"]\nsame_as = "plant.density_kg_m3"\n' + \
+        '\n[axes."plant.epoch_utc"]\ndist = "choice"\nvalues = ["2026-03-01T00:00:00", "2029-12-01T06:00:00"]\n'
+    camp = C.load(_write(tmp_path, linked, "linked.toml"))
+    plain = C.load(_write(tmp_path, CAMPAIGN))
+    for i in range(RUNS):
+        v = C.run_spec(camp, i).values
+        assert v["plant.msis_f107a_sfu"] == v["plant.density_kg_m3"]
+        assert v["plant.epoch_utc"] in ("2026-03-01T00:00:00", "2029-12-01T06:00:00")   # a choice, not a sweep
+        # the link draws nothing: the other axes keep their values
+        assert {k: v[k] for k in C.run_spec(plain, i).values} == C.run_spec(plain, i).values
+
+
 def test_values_reach_the_scenario_exactly_and_the_rerun_command_rebuilds_it(tmp_path):
     from sil import cli
     from sil import scenario as S
@@ -164,6 +180,8 @@ def test_a_scenario_file_is_a_seed_sweep(tmp_path):
      "run 1 (run.record_interval_s = -1.0"),                        # the second run's value is refused
     ('[campaign]\nscenario = "S"\nruns = 2\nmaster_seed = 1\nfirst_seed = 3\n[axes."run.seed"]\nvalues = [1, 2]\n',
      "run.seed is also an axis"),
+    ('[campaign]\nscenario = "S"\nruns = 2\nmaster_seed = 1\n[axes."plant.mass_kg"]\nsame_as = "plant.nope"\n',
+     "same_as: 'plant.nope' is not a sampled or swept axis"),
     ('[campaign\n', "not valid TOML"),
     ('x = 1\n', "no [campaign] table"),
 ])
