@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from sil import scenario as S
-from sil.tables import checked_table
+from sil.tables import checked_table, read_toml
 
 SET_TABLES = ("run", "metrics", "sensors", "plant", "model_error", "faults", "fsw", "fsw.sat1", "fsw.sat2")
 DISTS = ("uniform", "normal", "loguniform", "integers", "choice")
@@ -331,14 +331,7 @@ def parse_axis(key: str, raw: Mapping[str, Any], where: str) -> Axis:
 def load(path: str | Path) -> Campaign:
     """A campaign file, or a scenario file (no [campaign] table) as a seed sweep of --runs runs."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise CampaignError(f"{path}: cannot read campaign file: {e.strerror or e}") from None
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise CampaignError(f"{path}: not valid TOML: {e}") from None
+    text, doc = read_toml(path, "campaign file", CampaignError)
     if "campaign" not in doc:
         if "run" in doc:                         # a scenario: a seed sweep
             return Campaign(path=path, name=path.stem, scenario_path=path, scenario_text=text, runs=1,

@@ -40,24 +40,22 @@ def _seed(s: str) -> int:
     return v
 
 
-def _positive_int(s: str) -> int:
+def _int_at_least(lo: int, s: str) -> int:
     try:
         v = int(s)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {s!r}")
+    if v < lo:
+        raise argparse.ArgumentTypeError(f"must be >= {lo}, got {s!r}")
     return v
+
+
+def _positive_int(s: str) -> int:
+    return _int_at_least(1, s)
 
 
 def _non_negative_int(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {s!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {s!r}")
-    return v
+    return _int_at_least(0, s)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -29,7 +29,7 @@ from typing import Any
 
 from sil import _fsw_abi as abi
 from sil.faults import FaultSpec, FaultSpecError, parse_faults
-from sil.tables import checked_table
+from sil.tables import checked_table, read_toml
 from sil.spacecraft import MODEL_ERROR_SPECS, MODEL_KEYS, ModelErrorError, parse_model_error
 
 ATTITUDE_SOURCES = {"truth": abi.FSW_ATT_SOURCE_TRUTH, "ekf": abi.FSW_ATT_SOURCE_EKF}   # fsw_att_source_t
@@ -378,14 +378,7 @@ def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True,
     plant_fields: mapping field -> default used to check [plant] (True: take them from
     sim.plant.PlantConfig; None/False: accept [plant] as is and let PlantConfig check it)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read scenario file: {e.strerror or e}") from None
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    text, doc = read_toml(path, "scenario file", ScenarioError)
     if sets:
         doc = apply_sets(doc, sets, str(path))
     scn = from_dict(doc, path, plant_fields)

@@ -1247,18 +1247,20 @@ static void test_structured_disturbance_states(void **st)
     cs.sigma0_dist2 = FSW_C(1e-6);
     assert_int_equal(fsw_ekf_config_check(&cs), FSW_OK);
     cfg_default(&cc);
-    scenario_truth(&sc, 5u, &tr);
-    tr.m_res[2] = 5e-3;
-    tr.aero_c[0] = 1e-7;
-    tr.aero_c[1] = 4e-7;
-    ctrl_init(&ctrl, sc.ctrl);
-    run_ekf(&tr, &cs, sc.cycles, 600, &ctrl, &rs);
-    scenario_truth(&sc, 5u, &tr);
-    tr.m_res[2] = 5e-3;
-    tr.aero_c[0] = 1e-7;
-    tr.aero_c[1] = 4e-7;
-    ctrl_init(&ctrl, sc.ctrl);
-    run_ekf(&tr, &cc, sc.cycles, 600, &ctrl, &rc);
+    {
+        /* the same truth for both filters */
+        const fsw_ekf_config_t *cfgs[2] = {&cs, &cc};
+        run_stats_t *stats[2] = {&rs, &rc};
+        int k;
+        for (k = 0; k < 2; ++k) {
+            scenario_truth(&sc, 5u, &tr);
+            tr.m_res[2] = 5e-3;
+            tr.aero_c[0] = 1e-7;
+            tr.aero_c[1] = 4e-7;
+            ctrl_init(&ctrl, sc.ctrl);
+            run_ekf(&tr, cfgs[k], sc.cycles, 600, &ctrl, stats[k]);
+        }
+    }
     print_message("residual dipole + aerodynamic torque: structured states CONVERGED at %d s, p50 %.2f p95 %.2f deg, "
                   "in 3 sigma %.3f, dipole error %.1f %%, aero error %.1f %%; constant-torque state: CONVERGED at %d s, "
                   "p50 %.2f p95 %.2f deg, in 3 sigma %.3f\n",
