@@ -378,7 +378,7 @@ def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True,
     plant_fields: mapping field -> default used to check [plant] (True: take them from
     sim.plant.PlantConfig; None/False: accept [plant] as is and let PlantConfig check it)."""
     path = Path(path)
-    text, doc = read_toml(path, "scenario file", ScenarioError)
+    _, doc = read_toml(path, "scenario file", ScenarioError)
     if sets:
         doc = apply_sets(doc, sets, str(path))
     scn = from_dict(doc, path, plant_fields)
