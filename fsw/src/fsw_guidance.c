@@ -391,8 +391,6 @@ fsw_real_t fsw_guid_alpha_of_level(const fsw_guid_config_t *cfg, fsw_real_t leve
  * configuration fault, so a caller that skipped init never flies garbage. */
 static void guid_out_unconfigured(fsw_guid_out_t *out)
 {
-    fsw_guid_config_t dflt;
-    (void)fsw_guid_config_default(&dflt, 1u);
     out->sin1 = FSW_C(1.0);
     out->sin2 = FSW_C(1.0);
     out->alpha1_rad = FSW_C(0.5) * FSW_PI;
