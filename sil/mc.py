@@ -351,16 +351,33 @@ def _cluster(scheduler: str | None, workers: int | None, cluster_kwargs: Mapping
         if main:
             signal.signal(signal.SIGINT, old)
     client = Client(cluster)
-    client.register_plugin(IgnoreSigint(), name="sil-ignore-sigint")
+    client.register_plugin(EmbeddedWorker(), name="sil-embedded-worker")
     return cluster, client
 
 
-class IgnoreSigint(WorkerPlugin):
-    """Worker plugin of the embedded cluster: the worker process ignores SIGINT (the client handles it)."""
+def _scheduler_gone(record: logging.LogRecord) -> bool:
+    """True for a worker's log record caused by its closed scheduler connection."""
+    from distributed.comm.core import CommClosedError  # noqa: PLC0415
+    exc = record.exc_info[1] if record.exc_info else None
+    while exc is not None:
+        if isinstance(exc, CommClosedError):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+class EmbeddedWorker(WorkerPlugin):
+    """Worker plugin of the embedded cluster, whose scheduler lives and dies with this process.
+
+    The worker ignores SIGINT (the client handles Ctrl-C and shuts the cluster down). A worker whose
+    heartbeat is in flight when that shutdown closes the scheduler logs the closed connection with a
+    traceback; in the embedded cluster that is the shutdown itself, not an error, so it is not printed.
+    """
 
     def setup(self, worker: Any) -> None:
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+        logging.getLogger("distributed.worker").addFilter(lambda r: not _scheduler_gone(r))
 
     def teardown(self, worker: Any) -> None:
         pass

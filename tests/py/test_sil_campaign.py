@@ -287,6 +287,44 @@ def test_a_worker_killed_mid_campaign_loses_no_run_and_counts_none_twice(referen
     assert row2["worker"].split(":")[1] != marker.read_text()     # finished by another worker process
 
 
+def _record(exc: BaseException | None) -> "logging.LogRecord":
+    import logging
+    info = (type(exc), exc, None) if exc is not None else None
+    return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, "heartbeat failed", None, info)
+
+
+def test_an_embedded_worker_does_not_print_its_closed_scheduler_but_prints_other_errors():
+    """A heartbeat in flight when the shutdown closes the embedded scheduler is logged by distributed
+    with a traceback (seen on a Ctrl-C under load); that record, and only that kind, is dropped."""
+    from distributed.comm.core import CommClosedError
+    try:
+        try:
+            raise OSError("Stream is closed")
+        except OSError as inner:
+            raise CommClosedError("in <TCP (closed) heartbeat_worker>") from inner
+    except CommClosedError as e:
+        closed = e
+    try:
+        try:
+            raise CommClosedError("closed")
+        except CommClosedError:
+            raise RuntimeError("retry gave up")         # the closed comm as the context, not the record's type
+    except RuntimeError as e:
+        wrapped = e
+    assert mc._scheduler_gone(_record(closed)) and mc._scheduler_gone(_record(wrapped))
+    assert not mc._scheduler_gone(_record(ValueError("a real worker error")))
+    assert not mc._scheduler_gone(_record(None))
+    import logging
+    log = logging.getLogger("distributed.worker")
+    before, sigint = list(log.filters), signal.getsignal(signal.SIGINT)
+    try:
+        mc.EmbeddedWorker().setup(None)
+        assert log.filter(_record(ValueError("x"))) and not log.filter(_record(closed))
+    finally:
+        log.filters[:] = before
+        signal.signal(signal.SIGINT, sigint)
+
+
 def test_ctrl_c_leaves_a_partial_campaign_and_a_rerun_resumes_it(reference, tmp_path):
     """SIGINT to the whole process group (a terminal's Ctrl-C) once 2 rows exist, then the same command."""
     out = tmp_path / "out"
