@@ -8,6 +8,7 @@
 #define FSW_BDOT_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 
 typedef struct {
     fsw_real_t gain_Am2_s_T;    /* k [A m^2 / (T/s)] */
@@ -54,5 +55,8 @@ fsw_status_t fsw_bdot_init(fsw_bdot_state_t *s, const fsw_bdot_config_t *cfg);
  * (classical B-dot and FSW_FAULT_CONFIG), FSW_ERR_CONFIG when not initialised (zero
  * dipole), FSW_ERR_NULL (nothing written). */
 fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdot_out_t *out);
+
+/* B-dot's keys (bdot_*; m_max_Am2 is the cycle's and copied in). */
+fsw_param_table_t fsw_bdot_params(void);
 
 #endif /* FSW_BDOT_H */

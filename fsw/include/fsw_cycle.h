@@ -20,6 +20,7 @@
 #include "fsw_field.h"
 #include "fsw_igrf.h"
 #include "fsw_ekf.h"
+#include "fsw_param.h"
 
 typedef enum {
     FSW_ATT_SOURCE_TRUTH = 0, /* attitude + rate frames (as from a star tracker) */
@@ -91,11 +92,12 @@ typedef struct {
     fsw_real_t ekf_roll_rate_rad_s;
     /* A box's faces for the guidance's drag law (0: the paper's law, guid.dS_m2): the end face
      * (across the long axis), the side the flow meets at roll 0 (the one across body y), the other
-     * side. fsw_cycle_init sets guid.area_cos_m2 = end and guid.area_sin_m2 = side, or the
-     * roll average 2/pi (side + side2) when the body rolls (the EKF source). */
+     * side. fsw_cycle_derive sets guid.area_cos_m2 = end and guid.area_sin_m2 = side, or the
+     * roll average 2/pi (side + side2) when the body rolls (the EKF source); all
+     * three 0: both areas 0 (fsw_cycle_derive). */
     fsw_real_t guid_area_end_m2, guid_area_side_m2, guid_area_side2_m2;
-    /* Modules. bdot.m_max_Am2, pd.m_max_Am2 and guid.sat_index are derived
-     * (from m_max_Am2 and node_id) by fsw_cycle_init. */
+    /* Modules, each with its own parameter table (fsw_param.h). Members that
+     * follow from the cycle's keys are written by fsw_cycle_derive. */
     fsw_magfilter_config_t mag;
     fsw_bdot_config_t bdot;
     fsw_pd_config_t pd;
@@ -103,7 +105,7 @@ typedef struct {
     fsw_modes_config_t modes;
     /* Magnetometer-only attitude (att_source = EKF). field.earth_rot_angle0_rad and
      * igrf.earth_rot_angle0_rad are derived from earth_rot_angle0_rad by
-     * fsw_cycle_init. field_model picks the EKF's model field: the inclined
+     * fsw_cycle_derive. field_model picks the EKF's model field: the inclined
      * dipole (fsw_field.h, the paper's) or IGRF to igrf.degree (fsw_igrf.h,
      * tracked once per igrf.interval_ms); docs/fsw-field.md has the accuracy
      * and cost of each. */
@@ -157,6 +159,18 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id);
  * and cfg unchanged. Cross-parameter rules (e.g. mag_b_min_T < mag_b_max_T)
  * are checked by fsw_cycle_init, so keys may be set in any order. */
 fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_real_t value);
+/* Writes the members that follow from the cycle's own keys, the one place
+ * they are computed: bdot.m_max_Am2 and pd.m_max_Am2 = m_max_Am2,
+ * pd.inertia_kg_m2 = ekf.inertia_kg_m2, pd.dt_s = dt_s, pd.alpha_roll_rate_rad_s
+ * = ekf_roll_rate_rad_s with the EKF source (else 0), guid.sat_index =
+ * node_id, guid.area_cos_m2 / area_sin_m2 from the guid_area_* faces, and
+ * field / igrf earth_rot_angle0_rad. config_default, config_set and init
+ * call it, so a config read back is always consistent. FSW_ERR_NULL. */
+fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *cfg);
+/* What fsw_cycle_init validates: every key within its range, the
+ * cross-parameter rules and every module's *_config_check (on a derived
+ * config). FSW_ERR_CONFIG, FSW_ERR_NULL. */
+fsw_status_t fsw_cycle_config_check(const fsw_cycle_config_t *cfg);
 /* Read one parameter by name (FSW_ERR_CONFIG for an unknown key). */
 fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key, fsw_real_t *value);
 /* Name of the index-th key, NULL past the last (to list or dump the config). */

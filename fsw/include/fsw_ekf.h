@@ -19,6 +19,7 @@
 #define FSW_EKF_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 #include "fsw_orbit.h"
 
 #define FSW_EKF_N 15
@@ -193,5 +194,8 @@ fsw_status_t fsw_ekf_get(const fsw_ekf_state_t *s, fsw_ekf_out_t *out);
 /* Cholesky test of P (true = symmetric positive definite); for tests and
  * for a ground command, not needed each cycle. */
 bool fsw_ekf_covariance_spd(const fsw_ekf_state_t *s);
+
+/* The EKF's keys (inertia_*, the one J of the EKF and the PD, and ekf_*). */
+fsw_param_table_t fsw_ekf_params(void);
 
 #endif /* FSW_EKF_H */

@@ -59,6 +59,7 @@
 #define FSW_GUIDANCE_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 #include "fsw_time.h"
 #include "fsw_constants.h"
 
@@ -186,5 +187,8 @@ fsw_quat_t fsw_guid_target_quat(fsw_real_t alpha_rad);
  * (the long axis is a line: both ends present the same area). Non-finite or
  * zero quaternion -> pi/2 and false. */
 bool fsw_guid_alpha_of_attitude(const fsw_quat_t *q_body_orb, fsw_real_t *alpha_rad);
+
+/* The guidance's keys (guid_*; sat_index and the box areas are derived by the cycle). */
+fsw_param_table_t fsw_guid_params(void);
 
 #endif /* FSW_GUIDANCE_H */

@@ -43,6 +43,7 @@
 #define FSW_IGRF_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 #include "fsw_time.h"
 #include "fsw_orbit.h"
 #include "fsw_igrf_table.h"
@@ -134,5 +135,8 @@ fsw_status_t fsw_igrf_track_orb(fsw_igrf_state_t *s, const fsw_orbit_frame_t *or
  * else FSW_ERR_INPUT and *r_out = r. */
 fsw_status_t fsw_igrf_predict(const fsw_vec3_t *r_eci_m, const fsw_vec3_t *v_eci_m_s, fsw_real_t tau_s,
                               fsw_vec3_t *r_out_m);
+
+/* The onboard IGRF's keys (igrf_*). */
+fsw_param_table_t fsw_igrf_params(void);
 
 #endif /* FSW_IGRF_H */

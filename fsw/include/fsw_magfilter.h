@@ -15,6 +15,7 @@
 #define FSW_MAGFILTER_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 #include "fsw_time.h"
 
 typedef struct {
@@ -74,5 +75,8 @@ fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s);
  * FSW_ERR_CONFIG: state not initialised, out zeroed and not valid. */
 fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in_t *in,
                                 fsw_magfilter_out_t *out);
+
+/* The magnetometer filter's keys (mag_*). */
+fsw_param_table_t fsw_magfilter_params(void);
 
 #endif /* FSW_MAGFILTER_H */

@@ -21,6 +21,7 @@
 #define FSW_MODES_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 #include "fsw_time.h"
 
 /* The modes; carried as uint8_t in the state and in the cycle's output. */
@@ -85,5 +86,8 @@ fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg)
  * condition not met): the mode never advances on bad numbers.
  * FSW_ERR_CONFIG when not initialised (mode SAFE). */
 fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
+
+/* The mode manager's keys (mode_*). */
+fsw_param_table_t fsw_modes_params(void);
 
 #endif /* FSW_MODES_H */

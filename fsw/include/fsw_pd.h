@@ -14,6 +14,7 @@
 #define FSW_PD_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 
 typedef struct {
     fsw_real_t k_w;            /* rate gain  [A m^2 / (T rad/s)] */
@@ -107,5 +108,8 @@ fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad
  * or zero quaternion or a NaN alpha; FSW_ERR_NULL. */
 fsw_status_t fsw_pd_nearest_target(fsw_real_t alpha_rad, const fsw_quat_t *q_body_orb,
                                    fsw_quat_t *q_target_orb);
+
+/* The PD law's keys (pd_*; its m_max, inertia and period are copied in by the cycle). */
+fsw_param_table_t fsw_pd_params(void);
 
 #endif /* FSW_PD_H */

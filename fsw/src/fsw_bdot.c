@@ -92,3 +92,17 @@ fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdo
     out->faults = faults | (out->saturated ? (uint32_t)FSW_FAULT_CTRL_SAT : 0u);
     return st;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_bdot_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("bdot_gain", fsw_bdot_config_t, gain_Am2_s_T, 0.0, 1e9)
+};
+
+fsw_param_table_t fsw_bdot_params(void)
+{
+    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
+    return t;
+}

@@ -1538,3 +1538,34 @@ bool fsw_ekf_covariance_spd(const fsw_ekf_state_t *s)
     }
     return true;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_ekf_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("inertia_x_kg_m2", fsw_ekf_config_t, inertia_kg_m2.v[0], 1e-5, 10.0),
+    FSW_PARAM_R("inertia_y_kg_m2", fsw_ekf_config_t, inertia_kg_m2.v[1], 1e-5, 10.0),
+    FSW_PARAM_R("inertia_z_kg_m2", fsw_ekf_config_t, inertia_kg_m2.v[2], 1e-5, 10.0),
+    FSW_PARAM_R("ekf_ctrl_duty", fsw_ekf_config_t, ctrl_duty, 1e-3, 1.0),
+    FSW_PARAM_R("ekf_mag_sigma_T", fsw_ekf_config_t, mag_sigma_T, 1e-9, 1e-5),
+    FSW_PARAM_R("ekf_q_torque_Nm2_s", fsw_ekf_config_t, q_torque_Nm2_s, 0.0, 1e-8),
+    FSW_PARAM_R("ekf_q_tau_Nm2_s", fsw_ekf_config_t, q_tau_Nm2_s, 0.0, 1e-8),
+    FSW_PARAM_R("ekf_q_bias_T2_s", fsw_ekf_config_t, q_bias_T2_s, 0.0, 1e-10),
+    FSW_PARAM_R("ekf_conv_sigma_rad", fsw_ekf_config_t, conv_sigma_rad, 1e-4, 1.0),
+    FSW_PARAM_U16("ekf_conv_updates", fsw_ekf_config_t, conv_updates, 1.0, 60000.0),
+    FSW_PARAM_R("ekf_gate_nis", fsw_ekf_config_t, gate_nis, 1.0, 1e4),
+    FSW_PARAM_U8("ekf_n_hyp", fsw_ekf_config_t, n_hyp, 1.0, 8.0),
+    FSW_PARAM_R("ekf_sigma0_tau_Nm", fsw_ekf_config_t, sigma0_tau_Nm, 1e-11, 1.0),
+    FSW_PARAM_U8("ekf_dist_model", fsw_ekf_config_t, dist_model, 0.0, 2.0),
+    FSW_PARAM_U8("ekf_dist2_model", fsw_ekf_config_t, dist2_model, 0.0, 3.0),
+    FSW_PARAM_R("ekf_sigma0_dist2", fsw_ekf_config_t, sigma0_dist2, 1e-11, 1.0),
+    FSW_PARAM_R("ekf_q_dist2", fsw_ekf_config_t, q_dist2, 0.0, 1e-10),
+    FSW_PARAM_R("ekf_use_sigma_rad", fsw_ekf_config_t, use_sigma_rad, 1e-4, 4.0)
+};
+
+fsw_param_table_t fsw_ekf_params(void)
+{
+    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
+    return t;
+}

@@ -509,3 +509,28 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     guid_out_fill(s, omega, u_max_eff, out);
     return FSW_OK;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_guid_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("guid_dT_s", fsw_guid_config_t, dT_s, 1.0, 1e6),
+    FSW_PARAM_R("guid_rho_kg_m3", fsw_guid_config_t, rho_kg_m3, 1e-16, 1e-6),
+    FSW_PARAM_R("guid_Ca", fsw_guid_config_t, Ca, 0.1, 10.0),
+    FSW_PARAM_R("guid_dS_m2", fsw_guid_config_t, dS_m2, 1e-4, 100.0),
+    FSW_PARAM_R("guid_mass_kg", fsw_guid_config_t, mass_kg, 0.1, 1e4),
+    FSW_PARAM_U8("guid_alloc", fsw_guid_config_t, alloc, 0.0, 2.0),
+    FSW_PARAM_U8("guid_mean_drift", fsw_guid_config_t, mean_drift, 0.0, 1.0),
+    FSW_PARAM_U8("guid_gain_learn", fsw_guid_config_t, gain_learn, 0.0, 1.0),
+    FSW_PARAM_R("guid_gain_min", fsw_guid_config_t, gain_min, 0.01, 1.0),
+    FSW_PARAM_R("guid_gain_max", fsw_guid_config_t, gain_max, 1.0, 100.0),
+    FSW_PARAM_R("guid_gain_memory_orbits", fsw_guid_config_t, gain_memory_orbits, 0.5, 1000.0),
+    FSW_PARAM_R("guid_r_nominal_m", fsw_guid_config_t, r_nominal_m, 6.0e6, 5.0e7)
+};
+
+fsw_param_table_t fsw_guid_params(void)
+{
+    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
+    return t;
+}

@@ -399,3 +399,20 @@ fsw_status_t fsw_igrf_track_orb(fsw_igrf_state_t *s, const fsw_orbit_frame_t *or
     *b_orb_T = fsw_mat3_mul_vec(&orbit->A_orb_eci, &b_eci);
     return FSW_OK;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_igrf_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM("igrf_degree", FSW_PARAM_U8, fsw_igrf_config_t, degree, FSW_C(1.0), (fsw_real_t)FSW_IGRF_DEGREE_MAX),
+    FSW_PARAM_U8("igrf_secular_variation", fsw_igrf_config_t, secular_variation, 0.0, 1.0),
+    FSW_PARAM("igrf_epoch_day", FSW_PARAM_U16, fsw_igrf_config_t, epoch_day, FSW_C(0.0), (fsw_real_t)FSW_IGRF_DAY_MAX),
+    FSW_PARAM("igrf_interval_ms", FSW_PARAM_U32, fsw_igrf_config_t, interval_ms, FSW_C(0.0), (fsw_real_t)FSW_IGRF_INTERVAL_MS_MAX)
+};
+
+fsw_param_table_t fsw_igrf_params(void)
+{
+    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
+    return t;
+}

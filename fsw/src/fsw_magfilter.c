@@ -225,3 +225,35 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
     out->faults = 0u;
     return FSW_OK;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_magfilter_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("mag_bias_x_T", fsw_magfilter_config_t, bias_T.v[0], -1e-3, 1e-3),
+    FSW_PARAM_R("mag_bias_y_T", fsw_magfilter_config_t, bias_T.v[1], -1e-3, 1e-3),
+    FSW_PARAM_R("mag_bias_z_T", fsw_magfilter_config_t, bias_T.v[2], -1e-3, 1e-3),
+    FSW_PARAM_R("mag_scale_xx", fsw_magfilter_config_t, scale.m[0][0], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_xy", fsw_magfilter_config_t, scale.m[0][1], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_xz", fsw_magfilter_config_t, scale.m[0][2], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_yx", fsw_magfilter_config_t, scale.m[1][0], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_yy", fsw_magfilter_config_t, scale.m[1][1], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_yz", fsw_magfilter_config_t, scale.m[1][2], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_zx", fsw_magfilter_config_t, scale.m[2][0], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_zy", fsw_magfilter_config_t, scale.m[2][1], -10.0, 10.0),
+    FSW_PARAM_R("mag_scale_zz", fsw_magfilter_config_t, scale.m[2][2], -10.0, 10.0),
+    FSW_PARAM_R("mag_b_min_T", fsw_magfilter_config_t, b_min_T, 1e-7, 1e-3),
+    FSW_PARAM_R("mag_b_max_T", fsw_magfilter_config_t, b_max_T, 1e-7, 1e-3),
+    FSW_PARAM_R("mag_tau_s", fsw_magfilter_config_t, tau_s, 0.0, 1000.0),
+    FSW_PARAM_R("mag_gap_max_s", fsw_magfilter_config_t, gap_max_s, 1e-3, 1e4),
+    FSW_PARAM_R("mag_spin_max_rad_s", fsw_magfilter_config_t, spin_max_rad_s, 0.0, 10.0),
+    FSW_PARAM_R("mag_noise_T", fsw_magfilter_config_t, noise_T, 0.0, 1e-4),
+    FSW_PARAM_U32("mag_spike_max_rejects", fsw_magfilter_config_t, spike_max_rejects, 1.0, 1000.0)
+};
+
+fsw_param_table_t fsw_magfilter_params(void)
+{
+    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
+    return t;
+}

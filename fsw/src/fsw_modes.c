@@ -184,3 +184,25 @@ fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_
     out->changed = changed;
     return st;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_modes_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("mode_rate_acq_enter_rad_s", fsw_modes_config_t, rate_acq_enter_rad_s, 0.0, 1.0),
+    FSW_PARAM_R("mode_rate_detumble_enter_rad_s", fsw_modes_config_t, rate_detumble_enter_rad_s, 0.0, 1.0),
+    FSW_PARAM_R("mode_acq_dwell_s", fsw_modes_config_t, acq_dwell_s, 0.0, 1e6),
+    FSW_PARAM_R("mode_detumble_dwell_s", fsw_modes_config_t, detumble_dwell_s, 0.0, 1e6),
+    FSW_PARAM_R("mode_err_form_enter_rad", fsw_modes_config_t, err_form_enter_rad, 0.0, 3.141592653589793),
+    FSW_PARAM_R("mode_err_form_exit_rad", fsw_modes_config_t, err_form_exit_rad, 0.0, 3.141592653589793),
+    FSW_PARAM_R("mode_form_dwell_s", fsw_modes_config_t, form_dwell_s, 0.0, 1e6),
+    FSW_PARAM_R("mode_form_exit_dwell_s", fsw_modes_config_t, form_exit_dwell_s, 0.0, 1e6),
+    FSW_PARAM_R("mode_fault_reset_s", fsw_modes_config_t, fault_reset_s, 0.0, 1e6)
+};
+
+fsw_param_table_t fsw_modes_params(void)
+{
+    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
+    return t;
+}

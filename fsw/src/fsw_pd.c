@@ -486,3 +486,33 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     }
     return FSW_OK;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_pd_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("pd_k_w", fsw_pd_config_t, k_w, 0.0, 1e10),
+    FSW_PARAM_R("pd_k_a", fsw_pd_config_t, k_a, 0.0, 1e9),
+    FSW_PARAM_U8("pd_norm", fsw_pd_config_t, norm, 0.0, 1.0),
+    FSW_PARAM_R("pd_b_ref_T", fsw_pd_config_t, b_ref_T, 1e-6, 1e-4),
+    FSW_PARAM_U8("pd_gg_ff", fsw_pd_config_t, gg_ff, 0.0, 1.0),
+    FSW_PARAM_R("pd_k_i", fsw_pd_config_t, k_i, 0.0, 1e9),
+    FSW_PARAM_R("pd_i_max_Nm", fsw_pd_config_t, i_max_Nm, 0.0, 1e-3),
+    FSW_PARAM_R("pd_i_err_max_rad", fsw_pd_config_t, i_err_max_rad, 0.0, 3.141592653589793),
+    FSW_PARAM_U8("pd_reduced", fsw_pd_config_t, reduced, 0.0, 1.0),
+    FSW_PARAM_U8("pd_law", fsw_pd_config_t, law, 0.0, 1.0),
+    FSW_PARAM_R("pd_alpha_wn_rad_s", fsw_pd_config_t, alpha_wn_rad_s, 1e-5, 1.0),
+    FSW_PARAM_R("pd_alpha_zeta", fsw_pd_config_t, alpha_zeta, 0.0, 10.0),
+    FSW_PARAM_R("pd_alpha_eps", fsw_pd_config_t, alpha_eps, 1e-4, 10.0),
+    FSW_PARAM_R("pd_alpha_ti_s", fsw_pd_config_t, alpha_ti_s, 0.0, 1e6),
+    FSW_PARAM_R("pd_alpha_q_roll", fsw_pd_config_t, alpha_q_roll, 0.01, 1e4),
+    FSW_PARAM_R("pd_alpha_k_roll", fsw_pd_config_t, alpha_k_roll, 0.0, 1e10),
+    FSW_PARAM_R("pd_alpha_k_w", fsw_pd_config_t, alpha_k_w, 0.0, 1e10)
+};
+
+fsw_param_table_t fsw_pd_params(void)
+{
+    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
+    return t;
+}
