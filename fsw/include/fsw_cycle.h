@@ -21,6 +21,7 @@
 #include "fsw_igrf.h"
 #include "fsw_ekf.h"
 #include "fsw_param.h"
+#include "fsw_target.h"
 
 typedef enum {
     FSW_ATT_SOURCE_TRUTH = 0, /* attitude + rate frames (as from a star tracker) */

@@ -180,13 +180,6 @@ bool fsw_guid_allocate(fsw_real_t u_m_s2, fsw_real_t u_max_m_s2, uint8_t alloc,
 /* alpha of a normalised drag level in [0, 1] (clamped): asin for the paper's law, the inverse
  * of the box's A(alpha) on [0, alpha_pk] otherwise (above). */
 fsw_real_t fsw_guid_alpha_of_level(const fsw_guid_config_t *cfg, fsw_real_t level);
-/* A_target_orb for alpha: x_t = y_orb, z_t = cos(a) x_orb + sin(a) z_orb,
- * y_t = z_t x x_t. alpha is clamped to [0, pi/2]; NaN gives pi/2. */
-fsw_quat_t fsw_guid_target_quat(fsw_real_t alpha_rad);
-/* alpha of any attitude: angle between body z and x_orb folded to [0, pi/2]
- * (the long axis is a line: both ends present the same area). Non-finite or
- * zero quaternion -> pi/2 and false. */
-bool fsw_guid_alpha_of_attitude(const fsw_quat_t *q_body_orb, fsw_real_t *alpha_rad);
 
 /* The guidance's keys (guid_*; sat_index and the box areas are derived by the cycle). */
 fsw_param_table_t fsw_guid_params(void);

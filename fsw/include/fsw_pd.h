@@ -29,7 +29,7 @@ typedef struct {
     fsw_real_t i_max_Nm;       /* anti-windup: |integral torque| per axis at b_ref */
     fsw_real_t i_err_max_rad;  /* integrate only while the error to the target is below this */
     fsw_real_t dt_s;           /* step period (integrator) */
-    uint8_t reduced;           /* 1: the caller flies fsw_pd_nearest_target (alpha only) */
+    uint8_t reduced;           /* 1: the caller flies fsw_target_nearest (alpha only) */
     /* law 1 (alpha priority): only the angle of the long axis to the flow is
      * servoed, through the one torque direction across B that turns it; the
      * remaining direction across B damps the free rates (docs/fsw-pd.md). */
@@ -97,17 +97,6 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
  * Zero at the Lagrange attitudes (principal axes on the orbital axes). */
 fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad_s,
                               const fsw_vec3_t *inertia_kg_m2);
-/* Reduced-attitude target: drag depends only on alpha (angle of body z to
- * x_orb), so the rotation about the long axis and the azimuth of the long axis
- * about x_orb are free. *q_target_orb is the attitude closest to q_body_orb
- * whose long axis makes alpha (clamped to [0, pi/2]) with the flow line: the
- * body turned about zb x z_t by the smallest angle, z_t = +-cos(a) x_orb +
- * sin(a) p (p the unit part of zb across x_orb, same sign of the x component
- * as zb; z_orb when zb is along x_orb). The error angle is then |alpha_body -
- * alpha|. FSW_ERR_INPUT (and the guidance target of alpha) for a non-finite
- * or zero quaternion or a NaN alpha; FSW_ERR_NULL. */
-fsw_status_t fsw_pd_nearest_target(fsw_real_t alpha_rad, const fsw_quat_t *q_body_orb,
-                                   fsw_quat_t *q_target_orb);
 
 /* The PD law's keys (pd_*; its m_max, inertia and period are copied in by the cycle). */
 fsw_param_table_t fsw_pd_params(void);

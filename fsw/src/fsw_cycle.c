@@ -101,7 +101,7 @@ static void safe_out(fsw_cycle_out_t *out, uint32_t faults)
     out->dipole_Am2 = zero3();
     out->mode = (uint8_t)FSW_MODE_SAFE;
     out->faults = faults;
-    out->q_target_orb = fsw_guid_target_quat(FSW_C(0.5) * FSW_PI);
+    out->q_target_orb = fsw_target_quat(FSW_C(0.5) * FSW_PI);
     out->q_est_orb = fsw_quat_identity();
     out->rate_est_rad_s = zero3();
     out->alpha_req_rad = FSW_C(0.5) * FSW_PI;
@@ -362,15 +362,12 @@ static fsw_real_t finite_or(fsw_real_t x, fsw_real_t fallback)
     return fsw_isfinite(x) ? x : fallback;
 }
 
-/* Target attitude for alpha: the guidance's (x_t = y_orb), or with pd_reduced
- * (implied by pd_law 1, which servoes alpha only) the member of the alpha
- * family nearest the attitude in use (docs/fsw-pd.md). */
+/* Target attitude for alpha (fsw_target.h): pd_reduced, implied by pd_law 1
+ * (which servoes alpha only), flies the nearest member of the alpha family. */
 static fsw_quat_t cycle_target(const fsw_cycle_state_t *s, fsw_real_t alpha_rad)
 {
-    fsw_quat_t q = fsw_guid_target_quat(alpha_rad);
-    if (s->cfg.pd.reduced != 0u || s->cfg.pd.law == 1u) {
-        (void)fsw_pd_nearest_target(alpha_rad, &s->q_body_orb, &q);
-    }
+    fsw_quat_t q;
+    (void)fsw_target_select(alpha_rad, s->cfg.pd.reduced != 0u || s->cfg.pd.law == 1u, &s->q_body_orb, &q);
     return q;
 }
 
@@ -440,7 +437,7 @@ static void fill_telemetry(const fsw_cycle_state_t *s, uint8_t mode, uint32_t fa
     out->q_est_orb = s->q_body_orb;
     out->rate_est_rad_s = s->rate_body_orb_rad_s;
     out->alpha_req_rad = finite_or(alpha_t, FSW_C(0.5) * FSW_PI);
-    out->alpha_est_rad = fsw_guid_alpha_of_attitude(&s->q_body_orb, &a) ? a : FSW_C(0.0);
+    out->alpha_est_rad = fsw_target_alpha_of_attitude(&s->q_body_orb, &a) ? a : FSW_C(0.0);
     out->c1_m = finite_or(go->c1_m, FSW_C(0.0));
     out->u_req_m_s2 = finite_or(go->u_req_m_s2, FSW_C(0.0));
     out->c1_raw_m = finite_or(go->c1_raw_m, FSW_C(0.0));

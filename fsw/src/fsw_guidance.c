@@ -161,44 +161,6 @@ bool fsw_guid_allocate(fsw_real_t u_m_s2, fsw_real_t u_max_m_s2, uint8_t alloc,
     return sat;
 }
 
-fsw_quat_t fsw_guid_target_quat(fsw_real_t alpha_rad)
-{
-    fsw_mat3_t a;
-    fsw_real_t c, s;
-    if (!(alpha_rad == alpha_rad)) {
-        alpha_rad = FSW_C(0.5) * FSW_PI;
-    }
-    alpha_rad = fsw_clamp(alpha_rad, FSW_C(0.0), FSW_C(0.5) * FSW_PI);
-    c = fsw_cos(alpha_rad);
-    s = fsw_sin(alpha_rad);
-    /* Rows of A_target_orb are the target axes in orbital coordinates. */
-    a.m[0][0] = FSW_C(0.0); a.m[0][1] = FSW_C(1.0); a.m[0][2] = FSW_C(0.0); /* x_t = y_orb */
-    a.m[1][0] = -s;         a.m[1][1] = FSW_C(0.0); a.m[1][2] = c;          /* y_t = z_t x x_t */
-    a.m[2][0] = c;          a.m[2][1] = FSW_C(0.0); a.m[2][2] = s;          /* z_t */
-    return fsw_dcm_to_quat(&a);
-}
-
-bool fsw_guid_alpha_of_attitude(const fsw_quat_t *q_body_orb, fsw_real_t *alpha_rad)
-{
-    fsw_quat_t q;
-    fsw_mat3_t a;
-    fsw_real_t perp;
-    if (alpha_rad == 0) {
-        return false;
-    }
-    if (q_body_orb == 0 || fsw_quat_normalize(q_body_orb, &q) != FSW_OK) {
-        *alpha_rad = FSW_C(0.5) * FSW_PI;
-        return false;
-    }
-    a = fsw_quat_to_dcm(&q);
-    /* Row 2 of A_body_orb is body z in orbital coordinates; atan2 of the
-     * components across and along the flow is accurate at both ends, where
-     * acos would lose half the digits. */
-    perp = fsw_sqrt(a.m[2][1] * a.m[2][1] + a.m[2][2] * a.m[2][2]);
-    *alpha_rad = fsw_atan2(perp, fsw_fabs(a.m[2][0]));
-    return true;
-}
-
 fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
 {
     fsw_status_t st;

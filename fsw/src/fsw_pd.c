@@ -2,7 +2,7 @@
 #include "fsw_pd.h"
 #include "fsw_math.h"
 #include "fsw_libm.h"
-#include "fsw_guidance.h"
+#include "fsw_target.h"
 
 #define PD_MAGIC 0x50445f43u /* "PD_C" */
 /* |B|^2 below this (B < 0.1 nT) leaves nothing to push against: the terms
@@ -137,65 +137,6 @@ fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad
     return fsw_vec3_sub(&g2, &g3);
 }
 
-fsw_status_t fsw_pd_nearest_target(fsw_real_t alpha_rad, const fsw_quat_t *q_body_orb,
-                                   fsw_quat_t *q_target_orb)
-{
-    fsw_quat_t qb;
-    fsw_mat3_t a, q, at;
-    fsw_vec3_t zb, p, zt, k;
-    fsw_real_t a_t, c, pn, ca, sa, cz;
-    int i, j;
-    if (q_body_orb == 0 || q_target_orb == 0) {
-        return FSW_ERR_NULL;
-    }
-    if (!fsw_isfinite(alpha_rad) || fsw_quat_normalize(q_body_orb, &qb) != FSW_OK) {
-        *q_target_orb = fsw_guid_target_quat(alpha_rad);
-        return FSW_ERR_INPUT;
-    }
-    a_t = fsw_clamp(alpha_rad, FSW_C(0.0), FSW_C(0.5) * FSW_PI);
-    a = fsw_quat_to_dcm(&qb);
-    /* Row 2 of A_body_orb: the long axis in orbital coordinates. */
-    zb = fsw_vec3(a.m[2][0], a.m[2][1], a.m[2][2]);
-    c = zb.v[0];
-    p = fsw_vec3(FSW_C(0.0), zb.v[1], zb.v[2]);
-    pn = fsw_vec3_norm(&p);
-    if (pn > FSW_C(1e-6)) {
-        p = fsw_vec3_scale(&p, FSW_C(1.0) / pn);
-    } else {
-        /* Long axis on the flow line: no azimuth, take the guidance's (radial). */
-        p = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(1.0));
-    }
-    ca = fsw_cos(a_t);
-    sa = fsw_sin(a_t);
-    zt = fsw_vec3(c < FSW_C(0.0) ? -ca : ca, sa * p.v[1], sa * p.v[2]);
-    /* Smallest rotation Q (orbital axes) with Q zb = zt: Rodrigues in the
-     * form I + K + K^2 / (1 + cos), well conditioned since the angle between
-     * zb and zt is at most 90 deg. */
-    k = fsw_vec3_cross(&zb, &zt);
-    cz = fsw_vec3_dot(&zb, &zt);
-    q = fsw_skew(&k);
-    {
-        const fsw_mat3_t k2 = fsw_mat3_mul(&q, &q);
-        const fsw_real_t f = FSW_C(1.0) / (FSW_C(1.0) + cz);
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < 3; ++j) {
-                q.m[i][j] += k2.m[i][j] * f + ((i == j) ? FSW_C(1.0) : FSW_C(0.0));
-            }
-        }
-    }
-    /* Every body axis turned by Q: rows of A_target_orb = Q rows of A_body_orb. */
-    {
-        const fsw_mat3_t qt = fsw_mat3_transpose(&q);
-        at = fsw_mat3_mul(&a, &qt);
-    }
-    qb = fsw_dcm_to_quat(&at);
-    if (fsw_quat_normalize(&qb, q_target_orb) != FSW_OK) {
-        *q_target_orb = fsw_guid_target_quat(a_t);
-        return FSW_ERR_NUMERIC;
-    }
-    return FSW_OK;
-}
-
 /* Alpha, its error against the target's and the axis n_b (body) that
  * raises it, plus the centripetal term (A n_orb').Omega of alpha'':
  * alpha'' = n_b.Omega' + (A n_orb').Omega couples the free rates into alpha
@@ -211,7 +152,7 @@ static void alpha_geometry(const fsw_mat3_t *a, const fsw_quat_t *qt, const fsw_
     sgn = (cx < FSW_C(0.0)) ? -FSW_C(1.0) : FSW_C(1.0);
     sx = fsw_sqrt(zb.v[1] * zb.v[1] + zb.v[2] * zb.v[2]);
     alpha = fsw_atan2(sx, fsw_fabs(cx));
-    if (!fsw_guid_alpha_of_attitude(qt, &alpha_t)) {
+    if (!fsw_target_alpha_of_attitude(qt, &alpha_t)) {
         alpha_t = FSW_C(0.5) * FSW_PI;
     }
     /* x_orb x zb / |.|, signed for the folded end: turning about it raises alpha. */

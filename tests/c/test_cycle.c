@@ -320,7 +320,7 @@ static void test_staleness_and_ages(void **st)
 {
     fsw_cycle_state_t s = make(1u);
     fsw_cycle_out_t o;
-    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
     const fsw_vec3_t rate = test_vec(0, 0, 0);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_cycle_in_t in;
@@ -384,7 +384,7 @@ static void test_attitude_hold_propagates(void **st)
      * last rate: after n missing frames it equals dq(Omega n dt) (x) q. */
     fsw_cycle_state_t s = make(1u);
     fsw_cycle_out_t o;
-    const fsw_quat_t q0 = fsw_guid_target_quat(FSW_C(1.2));
+    const fsw_quat_t q0 = fsw_target_quat(FSW_C(1.2));
     const fsw_vec3_t rate = test_vec(0.0, 0.002, 0.001);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_cycle_in_t in = nominal_in(0.0, &b, &q0, &rate);
@@ -431,7 +431,7 @@ static void test_mode_progression_truth_attitude(void **st)
      * 15 deg. The PD dipole is perpendicular to B. */
     fsw_cycle_state_t s = make(1u);
     fsw_cycle_out_t o;
-    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
     const fsw_vec3_t rate = test_vec(1e-4, 0, 0);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     int k, t_acq = -1, t_form = -1;
@@ -460,7 +460,7 @@ static void test_mode_progression_truth_attitude(void **st)
     assert_true(o.alpha_req_rad < 1.5707);
     {
         fsw_real_t a_est;
-        assert_true(fsw_guid_alpha_of_attitude(&o.q_est_orb, &a_est));
+        assert_true(fsw_target_alpha_of_attitude(&o.q_est_orb, &a_est));
         assert_close(o.alpha_est_rad, a_est, 0.0);
     }
 }
@@ -470,7 +470,7 @@ static void test_pair_of_nodes_agrees(void **st)
     /* Same inputs to node 1 and 2 in FORMATION: their alphas realise u through (1). */
     fsw_cycle_state_t s1 = make(1u), s2 = make(2u);
     fsw_cycle_out_t o1, o2;
-    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
     const fsw_vec3_t rate = test_vec(0, 0, 0);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_guid_config_t gc;
@@ -970,7 +970,7 @@ static void test_no_input_gives_nonfinite_output(void **st)
             if (valid_phase) {
                 const double a = 0.002 * k;
                 const fsw_vec3_t b = test_vec(20e-6 * cos(a), 20e-6 * sin(a), 15e-6);
-                const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+                const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
                 const fsw_vec3_t rate = test_vec(1e-4, 0, 0);
                 in = nominal_in((double)k, &b, &q, &rate);
                 if (test_rng_uniform(&r) < 0.002) {

@@ -4,6 +4,7 @@
  * convention: the frame turns at +w0 about +y. */
 #include "fsw_test.h"
 #include "fsw_guidance.h"
+#include "fsw_target.h"
 #include "fsw_libm.h"
 
 #define MU TEST_MU_M3_S2
@@ -436,22 +437,22 @@ static void test_target_quaternion(void **st)
     int k;
     for (k = 0; k <= 90; ++k) {
         const double a = k * TEST_DEG;
-        const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)a);
+        const fsw_quat_t q = fsw_target_quat((fsw_real_t)a);
         const fsw_mat3_t m = fsw_quat_to_dcm(&q);
         fsw_real_t back;
         assert_close(fsw_quat_norm(&q), 1.0, 4 * FSW_TEST_EPS);
         assert_vec_close(test_vec(m.m[0][0], m.m[0][1], m.m[0][2]), test_vec(0, 1, 0), 16 * FSW_TEST_EPS);
         assert_vec_close(test_vec(m.m[2][0], m.m[2][1], m.m[2][2]), test_vec(cos(a), 0, sin(a)), 16 * FSW_TEST_EPS);
         assert_vec_close(test_vec(m.m[1][0], m.m[1][1], m.m[1][2]), test_vec(-sin(a), 0, cos(a)), 16 * FSW_TEST_EPS);
-        assert_true(fsw_guid_alpha_of_attitude(&q, &back));
+        assert_true(fsw_target_alpha_of_attitude(&q, &back));
         assert_close(back, a, 16 * FSW_TEST_EPS);
     }
     {   /* clamped and NaN-safe */
-        const fsw_quat_t qn = fsw_guid_target_quat((fsw_real_t)test_nan());
-        const fsw_quat_t q90 = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
-        const fsw_quat_t qhi = fsw_guid_target_quat(FSW_C(3.0));
-        const fsw_quat_t qlo = fsw_guid_target_quat(-FSW_C(1.0));
-        const fsw_quat_t q0 = fsw_guid_target_quat(FSW_C(0.0));
+        const fsw_quat_t qn = fsw_target_quat((fsw_real_t)test_nan());
+        const fsw_quat_t q90 = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
+        const fsw_quat_t qhi = fsw_target_quat(FSW_C(3.0));
+        const fsw_quat_t qlo = fsw_target_quat(-FSW_C(1.0));
+        const fsw_quat_t q0 = fsw_target_quat(FSW_C(0.0));
         assert_quat_same_rotation(qn, q90, 4 * FSW_TEST_EPS);
         assert_quat_same_rotation(qhi, q90, 4 * FSW_TEST_EPS);
         assert_quat_same_rotation(qlo, q0, 4 * FSW_TEST_EPS);
@@ -477,24 +478,24 @@ static void test_alpha_of_any_attitude(void **st)
         const fsw_quat_t flip = fsw_quat_from_axis_angle(&yb, (fsw_real_t)TEST_PI);
         const fsw_quat_t q_spun = fsw_quat_mul(&q, &spin); /* A(q) A(spin): reference turned about x_orb */
         const fsw_quat_t q_flip = fsw_quat_mul(&flip, &q); /* body turned 180 deg about its y: z -> -z */
-        assert_true(fsw_guid_alpha_of_attitude(&q, &alpha));
+        assert_true(fsw_target_alpha_of_attitude(&q, &alpha));
         assert_true(alpha >= 0.0 && alpha <= (fsw_real_t)(0.5 * TEST_PI) * (1 + FSW_TEST_EPS));
         /* sqrt(1 - c^2) loses digits near c = 1: 1e-3 rad of margin there in float */
         assert_close(alpha, expect, 64 * FSW_TEST_EPS + (c > 0.999 ? sqrt(FSW_TEST_EPS) : 0.0));
-        assert_true(fsw_guid_alpha_of_attitude(&q_spun, &alpha2));
+        assert_true(fsw_target_alpha_of_attitude(&q_spun, &alpha2));
         assert_close(alpha2, alpha, 64 * FSW_TEST_EPS);
-        assert_true(fsw_guid_alpha_of_attitude(&q_flip, &alpha3));
+        assert_true(fsw_target_alpha_of_attitude(&q_flip, &alpha3));
         assert_close(alpha3, alpha, 64 * FSW_TEST_EPS);
     }
     {
         fsw_quat_t z = {FSW_C(0.0), FSW_C(0.0), FSW_C(0.0), FSW_C(0.0)};
         fsw_real_t a = FSW_C(-1.0);
-        assert_false(fsw_guid_alpha_of_attitude(&z, &a));
+        assert_false(fsw_target_alpha_of_attitude(&z, &a));
         assert_close(a, 0.5 * TEST_PI, 4 * FSW_TEST_EPS);
         z.w = (fsw_real_t)test_nan();
-        assert_false(fsw_guid_alpha_of_attitude(&z, &a));
-        assert_false(fsw_guid_alpha_of_attitude(NULL, &a));
-        assert_false(fsw_guid_alpha_of_attitude(&z, NULL));
+        assert_false(fsw_target_alpha_of_attitude(&z, &a));
+        assert_false(fsw_target_alpha_of_attitude(NULL, &a));
+        assert_false(fsw_target_alpha_of_attitude(&z, NULL));
     }
 }
 

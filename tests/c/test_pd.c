@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include "fsw_pd.h"
 #include "fsw_guidance.h"
+#include "fsw_target.h"
 
 /* The paper's law (12) with no extension (law 0). */
 static fsw_pd_config_t paper_config(void)
@@ -371,7 +372,7 @@ static void test_bad_inputs(void **st)
     good.b_body_T = test_vec(2e-5, -1e-5, 3e-5);
     good.b_valid = true;
     good.q_body_orb = fsw_quat_identity();
-    good.q_target_orb = fsw_guid_target_quat(FSW_C(0.3));
+    good.q_target_orb = fsw_target_quat(FSW_C(0.3));
     good.rate_body_orb_rad_s = test_vec(1e-3, 0, 0);
     good.att_valid = true;
     good.omega0_rad_s = FSW_C(1.148e-3);
@@ -491,7 +492,7 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
                               double rate0_deg_s, double orbits, const double dist_Nm[3], int alpha_only)
 {
     test_plant_t p;
-    const fsw_quat_t qt = fsw_guid_target_quat((fsw_real_t)alpha_rad);
+    const fsw_quat_t qt = fsw_target_quat((fsw_real_t)alpha_rad);
     const fsw_mat3_t at = fsw_quat_to_dcm(&qt);
     double AT[3][3], R[3][3], n[3], om[3];
     closed_loop_t out;
@@ -529,7 +530,7 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
         fsw_pd_out_t o;
         pd_in_from_plant(&p, &in);
         if (alpha_only) {
-            (void)fsw_pd_nearest_target((fsw_real_t)alpha_rad, &in.q_body_orb, &in.q_target_orb);
+            (void)fsw_target_nearest((fsw_real_t)alpha_rad, &in.q_body_orb, &in.q_target_orb);
         } else {
             in.q_target_orb = qt;
         }
@@ -739,7 +740,7 @@ static void test_hold_torque_keeps_body_fixed_in_orbit_frame(void **st)
         }
     }
     {
-        const fsw_quat_t q90 = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+        const fsw_quat_t q90 = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
         const fsw_vec3_t j3 = test_vec(p.J[0], p.J[1], p.J[2]);
         const fsw_vec3_t m = fsw_pd_hold_torque(&q90, (fsw_real_t)p.w0, &j3);
         assert_true(test_vnorm(&m) <= 16 * FSW_TEST_EPS * p.w0 * p.w0 * p.J[0]);
@@ -769,7 +770,7 @@ static void test_gg_feedforward_cancels_across_b(void **st)
         in.b_body_T = test_rng_vec(&r, 5e-5);
         in.b_valid = true;
         in.q_body_orb = test_rng_quat(&r);
-        in.q_target_orb = fsw_guid_target_quat((fsw_real_t)test_rng_range(&r, 0.0, 0.5 * TEST_PI));
+        in.q_target_orb = fsw_target_quat((fsw_real_t)test_rng_range(&r, 0.0, 0.5 * TEST_PI));
         in.rate_body_orb_rad_s = test_rng_vec(&r, 0.01);
         in.att_valid = true;
         in.omega0_rad_s = (fsw_real_t)w0;
@@ -791,7 +792,7 @@ static void test_gg_feedforward_cancels_across_b(void **st)
         in.b_body_T = test_vec(2e-5, -1e-5, 3e-5);
         in.b_valid = true;
         in.q_body_orb = fsw_quat_identity();
-        in.q_target_orb = fsw_guid_target_quat(FSW_C(0.5));
+        in.q_target_orb = fsw_target_quat(FSW_C(0.5));
         in.rate_body_orb_rad_s = test_vec(0, 0, 0);
         in.att_valid = true;
         in.omega0_rad_s = (fsw_real_t)test_nan();
@@ -866,7 +867,7 @@ static void test_nearest_target_keeps_alpha_and_is_nearest(void **st)
         fsw_quat_t qt;
         fsw_mat3_t ab, at;
         double ab_alpha, at_alpha, ang, pb, pt, cross_az;
-        assert_int_equal(fsw_pd_nearest_target((fsw_real_t)alpha, &qb, &qt), FSW_OK);
+        assert_int_equal(fsw_target_nearest((fsw_real_t)alpha, &qb, &qt), FSW_OK);
         assert_close(fsw_quat_norm(&qt), 1.0, 8 * FSW_TEST_EPS);
         ab = fsw_quat_to_dcm(&qb);
         at = fsw_quat_to_dcm(&qt);
@@ -888,9 +889,9 @@ static void test_nearest_target_keeps_alpha_and_is_nearest(void **st)
     /* on the flow line the azimuth is the guidance's (radial): the guidance target */
     {
         fsw_quat_t qt;
-        const fsw_quat_t q0 = fsw_guid_target_quat(FSW_C(0.0)), g = fsw_guid_target_quat(FSW_C(0.7));
+        const fsw_quat_t q0 = fsw_target_quat(FSW_C(0.0)), g = fsw_target_quat(FSW_C(0.7));
         fsw_mat3_t at, ag;
-        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.7), &q0, &qt), FSW_OK);
+        assert_int_equal(fsw_target_nearest(FSW_C(0.7), &q0, &qt), FSW_OK);
         at = fsw_quat_to_dcm(&qt);
         ag = fsw_quat_to_dcm(&g);
         assert_close(at.m[2][0], ag.m[2][0], 64 * FSW_TEST_EPS);
@@ -900,13 +901,13 @@ static void test_nearest_target_keeps_alpha_and_is_nearest(void **st)
     {
         fsw_quat_t qt, bad = fsw_quat_identity();
         const fsw_quat_t q = fsw_quat_identity();
-        assert_int_equal(fsw_pd_nearest_target((fsw_real_t)test_nan(), &q, &qt), FSW_ERR_INPUT);
+        assert_int_equal(fsw_target_nearest((fsw_real_t)test_nan(), &q, &qt), FSW_ERR_INPUT);
         assert_true(test_quat_finite(&qt));
         bad.x = (fsw_real_t)test_inf();
-        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.3), &bad, &qt), FSW_ERR_INPUT);
+        assert_int_equal(fsw_target_nearest(FSW_C(0.3), &bad, &qt), FSW_ERR_INPUT);
         assert_true(test_quat_finite(&qt));
-        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.3), NULL, &qt), FSW_ERR_NULL);
-        assert_int_equal(fsw_pd_nearest_target(FSW_C(0.3), &q, NULL), FSW_ERR_NULL);
+        assert_int_equal(fsw_target_nearest(FSW_C(0.3), NULL, &qt), FSW_ERR_NULL);
+        assert_int_equal(fsw_target_nearest(FSW_C(0.3), &q, NULL), FSW_ERR_NULL);
     }
 }
 
@@ -996,7 +997,7 @@ static void test_alpha_law_torque(void **st)
         in.b_valid = true;
         in.q_body_orb = test_rng_quat(&r);
         alpha_t = test_rng_range(&r, 0.0, 0.5 * TEST_PI);
-        in.q_target_orb = fsw_guid_target_quat((fsw_real_t)alpha_t);
+        in.q_target_orb = fsw_target_quat((fsw_real_t)alpha_t);
         in.rate_body_orb_rad_s = test_vec(0, 0, 0);
         in.att_valid = true;
         in.omega0_rad_s = FSW_C(0.0);
@@ -1221,7 +1222,7 @@ static void test_alpha_roll_rate_config(void **st)
         assert_int_equal(fsw_pd_init(&s1, &l1), FSW_OK);
         in.b_body_T = test_vec(2e-5, -1e-5, 1e-5);
         in.b_valid = true;
-        in.q_target_orb = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+        in.q_target_orb = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
         in.q_body_orb = in.q_target_orb;
         in.rate_body_orb_rad_s = test_vec(0, 0, 0);
         in.att_valid = true;
