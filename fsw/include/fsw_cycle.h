@@ -50,6 +50,7 @@ typedef struct {
     fsw_quat_t q_target_orb;      /* target attitude, A_target_orb */
     fsw_quat_t q_est_orb;         /* attitude in use, A_body_orb */
     fsw_vec3_t rate_est_rad_s;    /* Omega in use */
+    fsw_vec3_t rate_ref_rad_s;    /* motion reference held this cycle (fsw_cycle_motion_ref) */
     fsw_real_t alpha_req_rad;     /* this satellite's required angle to the airflow */
     fsw_real_t alpha_est_rad;     /* angle to the airflow of the attitude in use */
     fsw_real_t c1_m;              /* drift constant the guidance steers (the mean one when guid_mean_valid) */
@@ -162,12 +163,17 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id);
 fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_real_t value);
 /* Writes the members that follow from the cycle's own keys, the one place
  * they are computed: bdot.m_max_Am2 and pd.m_max_Am2 = m_max_Am2,
- * pd.inertia_kg_m2 = ekf.inertia_kg_m2, pd.dt_s = dt_s, pd.alpha_roll_rate_rad_s
- * = ekf_roll_rate_rad_s with the EKF source (else 0), guid.sat_index =
+ * pd.inertia_kg_m2 = ekf.inertia_kg_m2, pd.dt_s = dt_s, guid.sat_index =
  * node_id, guid.area_cos_m2 / area_sin_m2 from the guid_area_* faces, and
  * field / igrf earth_rot_angle0_rad. config_default, config_set and init
  * call it, so a config read back is always consistent. FSW_ERR_NULL. */
 fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *cfg);
+/* The motion reference: the body rate relative to the orbital frame that
+ * every controller holds instead of rest, (0, 0, ekf_roll_rate_rad_s) with
+ * the EKF source, else zero. fsw_cycle_step gives it to B-dot (spin
+ * reference), the PD law (rate reference) and the mode manager (rates are
+ * measured from it), and reports it in out->rate_ref_rad_s. Zero for NULL. */
+fsw_vec3_t fsw_cycle_motion_ref(const fsw_cycle_config_t *cfg);
 /* What fsw_cycle_init validates: every key within its range, the
  * cross-parameter rules and every module's *_config_check (on a derived
  * config). FSW_ERR_CONFIG, FSW_ERR_NULL. */

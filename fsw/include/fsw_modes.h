@@ -52,7 +52,8 @@ typedef struct {
     bool b_valid;
     bool dbdt_valid;
     bool att_valid;
-    fsw_real_t rate_norm_rad_s; /* |Omega| of the attitude in use */
+    fsw_real_t rate_norm_rad_s; /* |Omega - Omega_ref|: the rate of the attitude in use relative to the
+                                 * motion the controllers hold (the cycle's motion reference; rest = 0) */
     fsw_real_t att_err_rad;     /* error to the target of the current nominal mode */
 } fsw_modes_in_t;
 

@@ -41,9 +41,6 @@ typedef struct {
     fsw_real_t alpha_q_roll;   /* law 1: cost of roll torque relative to the other axes */
     fsw_real_t alpha_k_w;      /* law 1: rate damping across B on every axis [A m^2/(T rad/s)] at b_ref */
     fsw_real_t alpha_k_roll;   /* law 1: extra damping of the roll rate (about the long axis), same units */
-    fsw_real_t alpha_roll_rate_rad_s; /* law 1: roll rate (about the long axis, relative to the orbital
-                                       * frame) the damping holds instead of zero; drag does not depend
-                                       * on it, a magnetometer-only attitude filter needs it */
 } fsw_pd_config_t;
 
 typedef struct {
@@ -54,7 +51,16 @@ typedef struct {
     bool att_valid;
     fsw_quat_t q_target_orb;   /* A(q) = A_target_orb */
     fsw_real_t omega0_rad_s;   /* orbit rate (feed-forward); not finite or <= 0: no feed-forward */
+    /* law 1: the motion (body rate relative to the orbital frame, body axes)
+     * the rate damping holds instead of rest, e.g. a roll about the long axis
+     * that a magnetometer-only attitude filter needs; drag does not depend on
+     * it. Zero = rest. Law 0 does not use it. Not finite or |.| above
+     * FSW_PD_RATE_REF_MAX_RAD_S: rest, FSW_FAULT_CONFIG and FSW_ERR_INPUT. */
+    fsw_vec3_t rate_ref_rad_s;
 } fsw_pd_in_t;
+
+/* Largest accepted |rate_ref_rad_s|. */
+#define FSW_PD_RATE_REF_MAX_RAD_S FSW_C(0.1)
 
 typedef struct {
     fsw_vec3_t dipole_Am2;
@@ -86,7 +92,8 @@ fsw_vec3_t fsw_pd_s_vector(const fsw_mat3_t *a_body_target);
 /* A_body_target = A_body_orb A_target_orb^T from the two quaternions. */
 fsw_mat3_t fsw_pd_body_target_dcm(const fsw_quat_t *q_body_orb, const fsw_quat_t *q_target_orb);
 /* FSW_OK; FSW_ERR_INPUT with zero dipole when B or the attitude is not valid
- * or not finite (or a quaternion has zero norm); FSW_ERR_CONFIG when not
+ * or not finite (or a quaternion has zero norm), or with the command for a
+ * rest reference when rate_ref_rad_s is refused; FSW_ERR_CONFIG when not
  * initialised; FSW_ERR_NULL (nothing written). Quaternions are normalised
  * here, so a slightly non-unit input is harmless. */
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out);

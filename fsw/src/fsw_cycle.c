@@ -104,6 +104,7 @@ static void safe_out(fsw_cycle_out_t *out, uint32_t faults)
     out->q_target_orb = fsw_target_quat(FSW_C(0.5) * FSW_PI);
     out->q_est_orb = fsw_quat_identity();
     out->rate_est_rad_s = zero3();
+    out->rate_ref_rad_s = zero3();
     out->alpha_req_rad = FSW_C(0.5) * FSW_PI;
     out->alpha_est_rad = FSW_C(0.0);
     out->c1_m = FSW_C(0.0);
@@ -418,6 +419,7 @@ static fsw_vec3_t step_control(fsw_cycle_state_t *s, uint8_t mode, bool b_valid,
         pdi.att_valid = att_valid;
         pdi.q_target_orb = *q_target;
         pdi.omega0_rad_s = omega0_rad_s;
+        pdi.rate_ref_rad_s = *rate_ref;
         (void)fsw_pd_step(&s->pd, &pdi, &po);
         *faults |= po.faults;
         return po.dipole_Am2;
@@ -488,8 +490,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     att_valid = step_att(s, in, &faults);
     /* The motion every controller holds: the EKF source's roll (B-dot follows
      * it as a spin reference, law 1 as its roll reference), else rest. */
-    rate_ref = zero3();
-    rate_ref.v[2] = s->cfg.pd.alpha_roll_rate_rad_s;
+    rate_ref = fsw_cycle_motion_ref(&s->cfg);
 
     step_rel(s, in, &faults);
     rel_valid = fresh(s->rel_age, s->cfg.rel_age_max_cycles) && !s->rel_rejected;
@@ -543,5 +544,6 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     }
 
     fill_telemetry(s, mo.mode, faults, &q_target, alpha_t, &go, out);
+    out->rate_ref_rad_s = rate_ref;
     return FSW_OK;
 }

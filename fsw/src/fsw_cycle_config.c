@@ -4,6 +4,7 @@
 #include <stddef.h>
 #include "fsw_cycle.h"
 #include "fsw_libm.h"
+#include "fsw_math.h"
 #include "fsw_hw.h"
 
 /* ---- the registry ------------------------------------------------------- */
@@ -168,6 +169,15 @@ fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key
     return fsw_param_read(k.p, (const unsigned char *)cfg + k.base, value);
 }
 
+fsw_vec3_t fsw_cycle_motion_ref(const fsw_cycle_config_t *c)
+{
+    fsw_vec3_t ref = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    if (c != 0 && c->att_source == (uint8_t)FSW_ATT_SOURCE_EKF) {
+        ref.v[2] = c->ekf_roll_rate_rad_s;
+    }
+    return ref;
+}
+
 /* ---- defaults, derived members, the whole-config check ---------------- */
 
 fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *c)
@@ -179,11 +189,11 @@ fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *c)
     c->pd.m_max_Am2 = c->m_max_Am2;
     c->pd.inertia_kg_m2 = c->ekf.inertia_kg_m2;   /* one J for the EKF and the PD feed-forward */
     c->pd.dt_s = c->dt_s;
-    c->pd.alpha_roll_rate_rad_s = (c->att_source == (uint8_t)FSW_ATT_SOURCE_EKF) ? c->ekf_roll_rate_rad_s : FSW_C(0.0);
     c->guid.sat_index = c->node_id;
     if (c->guid_area_end_m2 > FSW_C(0.0)) {
         /* A rolling body shows the guidance the roll average of its two sides. */
-        const bool rolls = c->pd.alpha_roll_rate_rad_s != FSW_C(0.0);
+        const fsw_vec3_t ref = fsw_cycle_motion_ref(c);
+        const bool rolls = ref.v[2] != FSW_C(0.0);
         c->guid.area_cos_m2 = c->guid_area_end_m2;
         c->guid.area_sin_m2 = rolls ? (FSW_C(2.0) / FSW_PI) * (c->guid_area_side_m2 + c->guid_area_side2_m2)
                                     : c->guid_area_side_m2;

@@ -34,7 +34,6 @@ fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg)
     cfg->alpha_q_roll = FSW_C(1.0);
     cfg->alpha_k_w = FSW_C(2.48e5);
     cfg->alpha_k_roll = FSW_C(0.0);
-    cfg->alpha_roll_rate_rad_s = FSW_C(0.0);
     return FSW_OK;
 }
 
@@ -76,8 +75,7 @@ fsw_status_t fsw_pd_config_check(const fsw_pd_config_t *cfg)
         || !(cfg->alpha_ti_s >= FSW_C(0.0) && cfg->alpha_ti_s <= FSW_C(1e6))
         || !(cfg->alpha_q_roll >= FSW_C(0.01) && cfg->alpha_q_roll <= FSW_C(1e4))
         || !(cfg->alpha_k_w >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_w))
-        || !(cfg->alpha_k_roll >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_roll))
-        || !(cfg->alpha_roll_rate_rad_s >= FSW_C(-0.1) && cfg->alpha_roll_rate_rad_s <= FSW_C(0.1))) {
+        || !(cfg->alpha_k_roll >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_roll))) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;
@@ -241,13 +239,12 @@ static fsw_real_t alpha_integral(const fsw_pd_state_t *s, fsw_real_t e, fsw_real
  * keeps the alpha channel's corrections off the roll axis, which only
  * the weak damping would otherwise hold. */
 static void alpha_torque(const fsw_pd_config_t *c, const fsw_vec3_t *b_body_T, fsw_real_t bb, const fsw_vec3_t *om,
-                         const fsw_vec3_t *g, fsw_real_t a_n, fsw_vec3_t *tau_Nm)
+                         const fsw_vec3_t *om_ref, const fsw_vec3_t *g, fsw_real_t a_n, fsw_vec3_t *tau_Nm)
 {
     fsw_vec3_t bhat, tmp, td, qb_, qg, w_err;
 
     bhat = fsw_vec3_scale(b_body_T, FSW_C(1.0) / fsw_sqrt(bb));
-    w_err = *om;
-    w_err.v[2] -= c->alpha_roll_rate_rad_s;
+    w_err = fsw_vec3_sub(om, om_ref);
     td = fsw_vec3_scale(&w_err, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
     td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * w_err.v[2];
     qb_ = bhat;
@@ -280,9 +277,9 @@ static void alpha_torque(const fsw_pd_config_t *c, const fsw_vec3_t *b_body_T, f
  * along P g (P = I - b b^T), and exists whenever B is not along g, instead
  * of only on average over the field's sweep as for (12). The other direction
  * across B, h = b x g, does not touch alpha and damps the free rates. */
-static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_quat_t *qb,
-                      const fsw_quat_t *qt, fsw_real_t bb, fsw_real_t *e_int_new, fsw_vec3_t *tau_Nm,
-                      fsw_vec3_t *ff_Nm, fsw_vec3_t *i_Nm)
+static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_vec3_t *om_ref,
+                      const fsw_quat_t *qb, const fsw_quat_t *qt, fsw_real_t bb, fsw_real_t *e_int_new,
+                      fsw_vec3_t *tau_Nm, fsw_vec3_t *ff_Nm, fsw_vec3_t *i_Nm)
 {
     const fsw_pd_config_t *c = &s->cfg;
     const fsw_mat3_t a = fsw_quat_to_dcm(qb);
@@ -301,7 +298,7 @@ static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_
         g.v[i] = n_b.v[i] / c->inertia_kg_m2.v[i];
         i_Nm->v[i] = -a_i * c->inertia_kg_m2.v[i] * n_b.v[i];
     }
-    alpha_torque(c, &in->b_body_T, bb, om, &g, a_n, tau_Nm);
+    alpha_torque(c, &in->b_body_T, bb, om, om_ref, &g, a_n, tau_Nm);
 }
 
 /* Law 0, the paper's PD (12) on the S vector, with its integral. Returns
@@ -351,7 +348,9 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     fsw_quat_t qb, qt;
     fsw_mat3_t a;
     fsw_vec3_t z_new, m;
+    fsw_vec3_t om_ref;
     fsw_real_t bb, e_new;
+    fsw_status_t st = FSW_OK;
     bool integrate;
 
     if (s == 0 || in == 0 || out == 0) {
@@ -379,13 +378,20 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     if (out->faults != 0u) {
         return FSW_ERR_INPUT;
     }
+    om_ref = in->rate_ref_rad_s;
+    if (!fsw_vec3_isfinite(&om_ref) || !(fsw_vec3_norm(&om_ref) <= FSW_PD_RATE_REF_MAX_RAD_S)) {
+        /* A reference beyond any the config allows: hold rest instead. */
+        om_ref = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+        out->faults |= FSW_FAULT_CONFIG;
+        st = FSW_ERR_INPUT;
+    }
 
     a = fsw_pd_body_target_dcm(&qb, &qt);
     out->s_vec = fsw_pd_s_vector(&a);
     out->att_err_rad = fsw_quat_angle_between(&qb, &qt);
     bb = fsw_vec3_dot(&in->b_body_T, &in->b_body_T);
     if (bb < PD_BB_MIN_T2) {
-        return FSW_OK;
+        return st;
     }
     if (!fsw_isfinite(bb)) {
         /* An absurd (finite) field: |B|^2 overflowed, no direction to trust. */
@@ -396,7 +402,7 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     e_new = s->e_int_rad_s;
     if (s->cfg.law == 1u) {
         fsw_vec3_t tau;
-        alpha_law(s, in, &qb, &qt, bb, &e_new, &tau, &out->ff_torque_Nm, &out->i_torque_Nm);
+        alpha_law(s, in, &om_ref, &qb, &qt, bb, &e_new, &tau, &out->ff_torque_Nm, &out->i_torque_Nm);
         m = fsw_vec3_cross(&in->b_body_T, &tau);
         m = fsw_vec3_scale(&m, FSW_C(1.0) / bb);
         integrate = s->cfg.alpha_ti_s > FSW_C(0.0);
@@ -425,7 +431,7 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     if (s->cfg.law == 0u) {
         out->i_torque_Nm = fsw_vec3_scale(&s->s_int_s, s->cfg.k_i * s->cfg.b_ref_T * s->cfg.b_ref_T);
     }
-    return FSW_OK;
+    return st;
 }
 
 /* ---- parameter table (fsw_param.h) ------------------------------------ */

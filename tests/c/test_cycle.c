@@ -194,24 +194,34 @@ static void test_init_checks_cross_rules(void **st)
     }
 }
 
-/* The roll about the long axis is for the magnetometer-only filter: the cycle
- * hands it to the PD (and B-dot, modes) only with the EKF source. */
+/* The roll about the long axis is for the magnetometer-only filter: the cycle's
+ * motion reference (given to the PD, B-dot and the modes) is it only with the
+ * EKF source, and a step reports it. */
 static void test_roll_only_with_the_ekf_source(void **st)
 {
     fsw_cycle_config_t cfg;
     fsw_cycle_state_t s;
+    fsw_cycle_out_t o;
+    fsw_vec3_t ref;
     fsw_real_t v;
+    const fsw_cycle_in_t in = quiet_in(0.0);
     (void)st;
     (void)fsw_cycle_config_default(&cfg, 1u);
     assert_int_equal(fsw_cycle_config_get(&cfg, "ekf_roll_rate_rad_s", &v), FSW_OK);
     assert_close(v, 1.5 * 3.14159265358979323846 / 180.0, 1e-6);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
     assert_true(cfg.att_source == (uint8_t)FSW_ATT_SOURCE_TRUTH);
-    assert_true(s.cfg.pd.alpha_roll_rate_rad_s == FSW_C(0.0));
+    ref = fsw_cycle_motion_ref(&s.cfg);
+    assert_vec_close(ref, test_vec(0, 0, 0), 0.0);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_vec_close(o.rate_ref_rad_s, test_vec(0, 0, 0), 0.0);
     assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
     assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(-0.02)), FSW_OK);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
-    assert_true(s.cfg.pd.alpha_roll_rate_rad_s == FSW_C(-0.02));
+    ref = fsw_cycle_motion_ref(&s.cfg);
+    assert_true(ref.v[0] == FSW_C(0.0) && ref.v[1] == FSW_C(0.0) && ref.v[2] == FSW_C(-0.02));
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(memcmp(&o.rate_ref_rad_s, &ref, sizeof ref) == 0);
     /* beyond the key's range (0.05 rad/s): refused, config unchanged */
     assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(0.06)), FSW_ERR_CONFIG);
     assert_true(cfg.ekf_roll_rate_rad_s == FSW_C(-0.02));

@@ -175,6 +175,7 @@ static void test_torque_law(void **st)
         in.rate_body_orb_rad_s = test_rng_vec(&r, 0.01);
         in.att_valid = true;
         in.omega0_rad_s = FSW_C(1.148e-3);
+        in.rate_ref_rad_s = test_vec(0, 0, 0);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
         assert_false(o.saturated);
         bn = test_vnorm(&in.b_body_T);
@@ -219,6 +220,7 @@ static void test_saturation_keeps_direction(void **st)
         in.rate_body_orb_rad_s = test_rng_vec(&r, 0.5); /* up to ~30 deg/s: saturates */
         in.att_valid = true;
         in.omega0_rad_s = FSW_C(0.0);
+        in.rate_ref_rad_s = test_vec(0, 0, 0);
         assert_int_equal(fsw_pd_step(&unsat, &in, &ou), FSW_OK);
         assert_int_equal(fsw_pd_step(&sat, &in, &os), FSW_OK);
         for (i = 0; i < 3; ++i) {
@@ -263,6 +265,7 @@ static void pd_in_from_plant(const test_plant_t *p, fsw_pd_in_t *in)
     in->q_body_orb = tp_quat_of((const double(*)[3])p->A);
     in->att_valid = true;
     in->rate_body_orb_rad_s = test_vec(om[0], om[1], om[2]);
+    in->rate_ref_rad_s = test_vec(0, 0, 0);
 }
 
 static one_axis_t run_one_axis(int ax, double th0, double thd0, double b_T, double sign, int n_steps, int compare_linear)
@@ -376,6 +379,7 @@ static void test_bad_inputs(void **st)
     good.rate_body_orb_rad_s = test_vec(1e-3, 0, 0);
     good.att_valid = true;
     good.omega0_rad_s = FSW_C(1.148e-3);
+    good.rate_ref_rad_s = test_vec(0, 0, 0);
     assert_int_equal(fsw_pd_step(&s, &good, &o), FSW_OK);
 
 #define EXPECT_ZERO(mod, fault)                                                        \
@@ -481,7 +485,7 @@ typedef struct {
      * over the last orbit [rad/s] */
     double roll_last_mean, roll_last_min, roll_last_max;
     /* share of the last orbit with Omega_z within 0.15 deg/s of the law-1
-     * roll reference (cfg.alpha_roll_rate_rad_s) */
+     * roll reference (input rate_ref_rad_s) */
     double roll_last_frac_near_ref;
 } closed_loop_t;
 
@@ -489,7 +493,8 @@ typedef struct {
  * 340 km, 51.6 deg; start err0 away from the alpha target about a random
  * axis with a random relative rate; 1 Hz, dipole held. */
 static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
-                              double rate0_deg_s, double orbits, const double dist_Nm[3], int alpha_only)
+                              double rate0_deg_s, double orbits, const double dist_Nm[3], int alpha_only,
+                              double roll_ref_rad_s)
 {
     test_plant_t p;
     const fsw_quat_t qt = fsw_target_quat((fsw_real_t)alpha_rad);
@@ -529,6 +534,7 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
         fsw_pd_in_t in;
         fsw_pd_out_t o;
         pd_in_from_plant(&p, &in);
+        in.rate_ref_rad_s = test_vec(0, 0, roll_ref_rad_s);
         if (alpha_only) {
             (void)fsw_target_nearest((fsw_real_t)alpha_rad, &in.q_body_orb, &in.q_target_orb);
         } else {
@@ -553,7 +559,7 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
             out.roll_last_mean += om[2];
             out.roll_last_min = fmin(out.roll_last_min, om[2]);
             out.roll_last_max = fmax(out.roll_last_max, om[2]);
-            out.roll_last_frac_near_ref += (fabs(om[2] - (double)s->cfg.alpha_roll_rate_rad_s) < 0.15 * TEST_DEG);
+            out.roll_last_frac_near_ref += (fabs(om[2] - roll_ref_rad_s) < 0.15 * TEST_DEG);
             ++n_last;
         }
     }
@@ -566,7 +572,7 @@ static closed_loop_t run_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad
 static closed_loop_t run_closed_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
                                      double rate0_deg_s, double orbits, const double dist_Nm[3])
 {
-    return run_loop(s, r, alpha_rad, err0_deg, rate0_deg_s, orbits, dist_Nm, 0);
+    return run_loop(s, r, alpha_rad, err0_deg, rate0_deg_s, orbits, dist_Nm, 0, 0.0);
 }
 
 static void test_acquires_gravity_gradient_target(void **st)
@@ -774,6 +780,7 @@ static void test_gg_feedforward_cancels_across_b(void **st)
         in.rate_body_orb_rad_s = test_rng_vec(&r, 0.01);
         in.att_valid = true;
         in.omega0_rad_s = (fsw_real_t)w0;
+        in.rate_ref_rad_s = test_vec(0, 0, 0);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
         hold_torque_ref(&in.q_target_orb, w0, J, M);
         bn = test_vnorm(&in.b_body_T);
@@ -796,6 +803,7 @@ static void test_gg_feedforward_cancels_across_b(void **st)
         in.rate_body_orb_rad_s = test_vec(0, 0, 0);
         in.att_valid = true;
         in.omega0_rad_s = (fsw_real_t)test_nan();
+        in.rate_ref_rad_s = test_vec(0, 0, 0);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
         assert_vec_close(o.dipole_Am2, test_vec(0, 0, 0), 0.0);
     }
@@ -827,6 +835,7 @@ static void test_normalised_gains_invariant_to_field_scale(void **st)
         in.rate_body_orb_rad_s = test_rng_vec(&r, 0.002);
         in.att_valid = true;
         in.omega0_rad_s = FSW_C(1.148e-3);
+        in.rate_ref_rad_s = test_vec(0, 0, 0);
         in2 = in;
         in2.b_body_T = fsw_vec3_scale(&in.b_body_T, (fsw_real_t)f);
         assert_int_equal(fsw_pd_step(&sn, &in, &o1), FSW_OK);
@@ -934,6 +943,7 @@ static void test_integral_anti_windup(void **st)
     in.rate_body_orb_rad_s = test_vec(0, 0, 0);
     in.att_valid = true;
     in.omega0_rad_s = FSW_C(1.148e-3);
+    in.rate_ref_rad_s = test_vec(0, 0, 0);
     {
         /* first step: i_torque = k_i b_ref^2 S dt */
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
@@ -1001,6 +1011,7 @@ static void test_alpha_law_torque(void **st)
         in.rate_body_orb_rad_s = test_vec(0, 0, 0);
         in.att_valid = true;
         in.omega0_rad_s = FSW_C(0.0);
+        in.rate_ref_rad_s = test_vec(0, 0, 0);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
         bn = test_vnorm(&in.b_body_T);
         assert_close(test_vdot(&o.dipole_Am2, &in.b_body_T), 0.0, 64 * FSW_TEST_EPS * test_vnorm(&o.dipole_Am2) * bn + 1e-300);
@@ -1044,9 +1055,10 @@ static void test_alpha_law_torque(void **st)
 /* law 1 on the test plant: alpha error (not the full attitude error, which
  * this law leaves free) over the last orbit. */
 static closed_loop_t run_alpha_loop(fsw_pd_state_t *s, test_rng_t *r, double alpha_rad, double err0_deg,
-                                    double rate0_deg_s, double orbits, const double dist_Nm[3])
+                                    double rate0_deg_s, double orbits, const double dist_Nm[3],
+                                    double roll_ref_rad_s)
 {
-    return run_loop(s, r, alpha_rad, err0_deg, rate0_deg_s, orbits, dist_Nm, 1);
+    return run_loop(s, r, alpha_rad, err0_deg, rate0_deg_s, orbits, dist_Nm, 1, roll_ref_rad_s);
 }
 
 static void test_alpha_law_closed_loop(void **st)
@@ -1073,7 +1085,7 @@ static void test_alpha_law_closed_loop(void **st)
             double worst = 0.0, mean = 0.0;
             for (k = 0; k < 4; ++k) {
                 fsw_pd_state_t s = make_default();
-                const closed_loop_t c = run_alpha_loop(&s, &r, cases[a].alpha_deg * TEST_DEG, 20.0, 0.05, 3.0, dist);
+                const closed_loop_t c = run_alpha_loop(&s, &r, cases[a].alpha_deg * TEST_DEG, 20.0, 0.05, 3.0, dist, 0.0);
                 worst = fmax(worst, c.err_last_mean_deg);
                 mean += c.err_last_mean_deg / 4.0;
             }
@@ -1089,7 +1101,7 @@ static void test_alpha_law_closed_loop(void **st)
 
 static void test_alpha_law_roll_rate_reference(void **st)
 {
-    /* law 1 with alpha_roll_rate_rad_s = +-1.5 deg/s: the rate damping holds
+    /* law 1 with rate_ref_rad_s = (0, 0, +-1.5 deg/s): the rate damping holds
      * Omega_z (roll about the long axis, relative to the orbital frame) at
      * the reference instead of 0 while the alpha channel holds alpha; drag
      * sees only alpha, so the roll is free. Same runs as
@@ -1137,10 +1149,8 @@ static void test_alpha_law_roll_rate_reference(void **st)
                 closed_loop_t cl;
                 assert_int_equal(fsw_pd_config_default(&c), FSW_OK);
                 assert_true(c.law == 1u);
-                assert_close(c.alpha_roll_rate_rad_s, 0.0, 0.0);
-                c.alpha_roll_rate_rad_s = (fsw_real_t)ref;
                 assert_int_equal(fsw_pd_init(&s, &c), FSW_OK);
-                cl = run_alpha_loop(&s, &r, cases[a].alpha_deg * TEST_DEG, 20.0, 0.05, 3.0, dist);
+                cl = run_alpha_loop(&s, &r, cases[a].alpha_deg * TEST_DEG, 20.0, 0.05, 3.0, dist, ref);
                 worst = fmax(worst, cl.err_last_mean_deg);
                 rmean += cl.roll_last_mean / 4.0;
                 rmin = fmin(rmin, cl.roll_last_min);
@@ -1169,36 +1179,23 @@ static void test_alpha_law_roll_rate_reference(void **st)
     }
 }
 
-static void test_alpha_roll_rate_config(void **st)
+static void test_alpha_roll_rate_input(void **st)
 {
-    /* range [-0.1, 0.1] rad/s, NaN rejected; law 0 does not use it (bit
-     * identical output) */
-    fsw_pd_config_t c, d;
+    /* |rate_ref| up to FSW_PD_RATE_REF_MAX_RAD_S (0.1 rad/s) accepted; beyond,
+     * NaN or inf: rest held, FSW_FAULT_CONFIG, FSW_ERR_INPUT; law 0 does not
+     * use it (bit identical output) */
+    fsw_pd_config_t c;
     fsw_pd_state_t s0, s1;
+    (void)st;
     assert_int_equal(fsw_pd_config_default(&c), FSW_OK);
-    assert_close(c.alpha_roll_rate_rad_s, 0.0, 0.0);
-    d = c; d.alpha_roll_rate_rad_s = FSW_C(0.2);
-    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
-    assert_int_equal(fsw_pd_init(&s0, &d), FSW_ERR_CONFIG);
-    d = c; d.alpha_roll_rate_rad_s = -FSW_C(0.2);
-    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
-    d = c; d.alpha_roll_rate_rad_s = (fsw_real_t)test_nan();
-    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
-    d = c; d.alpha_roll_rate_rad_s = (fsw_real_t)test_inf();
-    assert_int_equal(fsw_pd_config_check(&d), FSW_ERR_CONFIG);
-    d = c; d.alpha_roll_rate_rad_s = FSW_C(0.1);
-    assert_int_equal(fsw_pd_config_check(&d), FSW_OK);
-    d = c; d.alpha_roll_rate_rad_s = -FSW_C(0.1);
-    assert_int_equal(fsw_pd_config_check(&d), FSW_OK);
     {
-        fsw_pd_config_t p0 = paper_config(), p1 = paper_config();
+        fsw_pd_config_t p0 = paper_config();
         test_rng_t r = test_rng(67);
         int k;
-        p1.alpha_roll_rate_rad_s = (fsw_real_t)(1.5 * TEST_DEG);
         assert_int_equal(fsw_pd_init(&s0, &p0), FSW_OK);
-        assert_int_equal(fsw_pd_init(&s1, &p1), FSW_OK);
+        assert_int_equal(fsw_pd_init(&s1, &p0), FSW_OK);
         for (k = 0; k < 100; ++k) {
-            fsw_pd_in_t in;
+            fsw_pd_in_t in, in1;
             fsw_pd_out_t o0, o1;
             in.b_body_T = test_rng_vec(&r, 5e-5);
             in.b_valid = true;
@@ -1207,19 +1204,22 @@ static void test_alpha_roll_rate_config(void **st)
             in.rate_body_orb_rad_s = test_rng_vec(&r, 0.01);
             in.att_valid = true;
             in.omega0_rad_s = FSW_C(1.148e-3);
+            in.rate_ref_rad_s = test_vec(0, 0, 0);
+            in1 = in;
+            in1.rate_ref_rad_s = test_vec(0, 0, 1.5 * TEST_DEG);
             assert_int_equal(fsw_pd_step(&s0, &in, &o0), FSW_OK);
-            assert_int_equal(fsw_pd_step(&s1, &in, &o1), FSW_OK);
+            assert_int_equal(fsw_pd_step(&s1, &in1, &o1), FSW_OK);
             assert_true(memcmp(&o0.dipole_Am2, &o1.dipole_Am2, sizeof o0.dipole_Am2) == 0);
         }
     }
-    /* law 1: the reference changes the command (it is used) */
+    /* law 1: the reference changes the command (it is used); a refused one is rest */
     {
-        fsw_pd_config_t l1 = c;
+        static const double bad[][3] = {{0, 0, 0.2}, {0, 0, -0.2}, {0.08, 0.08, 0}};
         fsw_pd_in_t in;
-        fsw_pd_out_t o0, o1;
-        l1.alpha_roll_rate_rad_s = (fsw_real_t)(1.5 * TEST_DEG);
+        fsw_pd_out_t o0, o1, o2;
+        size_t i;
         assert_int_equal(fsw_pd_init(&s0, &c), FSW_OK);
-        assert_int_equal(fsw_pd_init(&s1, &l1), FSW_OK);
+        assert_int_equal(fsw_pd_init(&s1, &c), FSW_OK);
         in.b_body_T = test_vec(2e-5, -1e-5, 1e-5);
         in.b_valid = true;
         in.q_target_orb = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
@@ -1227,13 +1227,28 @@ static void test_alpha_roll_rate_config(void **st)
         in.rate_body_orb_rad_s = test_vec(0, 0, 0);
         in.att_valid = true;
         in.omega0_rad_s = FSW_C(1.148e-3);
+        in.rate_ref_rad_s = test_vec(0, 0, 0);
         assert_int_equal(fsw_pd_step(&s0, &in, &o0), FSW_OK);
+        in.rate_ref_rad_s = test_vec(0, 0, 1.5 * TEST_DEG);
         assert_int_equal(fsw_pd_step(&s1, &in, &o1), FSW_OK);
         {
             /* the extra torque spins the body up about +z */
             const fsw_vec3_t t0 = fsw_vec3_cross(&o0.dipole_Am2, &in.b_body_T);
             const fsw_vec3_t t1 = fsw_vec3_cross(&o1.dipole_Am2, &in.b_body_T);
             assert_true((double)t1.v[2] - (double)t0.v[2] > 0.0);
+        }
+        in.rate_ref_rad_s = test_vec(0, 0, 0.1);
+        assert_int_equal(fsw_pd_step(&s1, &in, &o2), FSW_OK);
+        for (i = 0; i < sizeof bad / sizeof bad[0] + 2u; ++i) {
+            assert_int_equal(fsw_pd_init(&s1, &c), FSW_OK);
+            if (i < sizeof bad / sizeof bad[0]) {
+                in.rate_ref_rad_s = test_vec(bad[i][0], bad[i][1], bad[i][2]);
+            } else {
+                in.rate_ref_rad_s = test_vec(0, 0, (i == sizeof bad / sizeof bad[0]) ? test_nan() : test_inf());
+            }
+            assert_int_equal(fsw_pd_step(&s1, &in, &o2), FSW_ERR_INPUT);
+            assert_true((o2.faults & FSW_FAULT_CONFIG) != 0u);
+            assert_true(memcmp(&o0.dipole_Am2, &o2.dipole_Am2, sizeof o0.dipole_Am2) == 0);
         }
     }
 }
@@ -1260,7 +1275,7 @@ int main(void)
         cmocka_unit_test(test_alpha_law_torque),
         cmocka_unit_test(test_alpha_law_closed_loop),
         cmocka_unit_test(test_alpha_law_roll_rate_reference),
-        cmocka_unit_test(test_alpha_roll_rate_config),
+        cmocka_unit_test(test_alpha_roll_rate_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
