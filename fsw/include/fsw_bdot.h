@@ -57,6 +57,6 @@ fsw_status_t fsw_bdot_init(fsw_bdot_state_t *s, const fsw_bdot_config_t *cfg);
 fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdot_out_t *out);
 
 /* B-dot's keys (bdot_*; m_max_Am2 is the cycle's and copied in). */
-fsw_param_table_t fsw_bdot_params(void);
+extern const fsw_param_table_t fsw_bdot_params;
 
 #endif /* FSW_BDOT_H */

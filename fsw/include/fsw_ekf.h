@@ -196,6 +196,6 @@ fsw_status_t fsw_ekf_get(const fsw_ekf_state_t *s, fsw_ekf_out_t *out);
 bool fsw_ekf_covariance_spd(const fsw_ekf_state_t *s);
 
 /* The EKF's keys (inertia_*, the one J of the EKF and the PD, and ekf_*). */
-fsw_param_table_t fsw_ekf_params(void);
+extern const fsw_param_table_t fsw_ekf_params;
 
 #endif /* FSW_EKF_H */

@@ -182,6 +182,6 @@ bool fsw_guid_allocate(fsw_real_t u_m_s2, fsw_real_t u_max_m_s2, uint8_t alloc,
 fsw_real_t fsw_guid_alpha_of_level(const fsw_guid_config_t *cfg, fsw_real_t level);
 
 /* The guidance's keys (guid_*; sat_index and the box areas are derived by the cycle). */
-fsw_param_table_t fsw_guid_params(void);
+extern const fsw_param_table_t fsw_guid_params;
 
 #endif /* FSW_GUIDANCE_H */

@@ -137,6 +137,6 @@ fsw_status_t fsw_igrf_predict(const fsw_vec3_t *r_eci_m, const fsw_vec3_t *v_eci
                               fsw_vec3_t *r_out_m);
 
 /* The onboard IGRF's keys (igrf_*). */
-fsw_param_table_t fsw_igrf_params(void);
+extern const fsw_param_table_t fsw_igrf_params;
 
 #endif /* FSW_IGRF_H */

@@ -77,6 +77,6 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
                                 fsw_magfilter_out_t *out);
 
 /* The magnetometer filter's keys (mag_*). */
-fsw_param_table_t fsw_magfilter_params(void);
+extern const fsw_param_table_t fsw_magfilter_params;
 
 #endif /* FSW_MAGFILTER_H */

@@ -89,6 +89,6 @@ fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg)
 fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
 
 /* The mode manager's keys (mode_*). */
-fsw_param_table_t fsw_modes_params(void);
+extern const fsw_param_table_t fsw_modes_params;
 
 #endif /* FSW_MODES_H */

@@ -106,6 +106,6 @@ fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad
                               const fsw_vec3_t *inertia_kg_m2);
 
 /* The PD law's keys (pd_*; its m_max, inertia and period are copied in by the cycle). */
-fsw_param_table_t fsw_pd_params(void);
+extern const fsw_param_table_t fsw_pd_params;
 
 #endif /* FSW_PD_H */

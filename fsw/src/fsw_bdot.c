@@ -101,8 +101,4 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("bdot_gain", fsw_bdot_config_t, gain_Am2_s_T, 0.0, 1e9)
 };
 
-fsw_param_table_t fsw_bdot_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
-    return t;
-}
+const fsw_param_table_t fsw_bdot_params = FSW_PARAM_TABLE(PARAMS);

@@ -39,28 +39,24 @@ static const fsw_param_t CYCLE_PARAMS[] = {
     FSW_PARAM_U8("field_model", fsw_cycle_config_t, field_model, 0.0, 1.0)
 };
 
-static fsw_param_table_t cycle_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(CYCLE_PARAMS);
-    return t;
-}
+static const fsw_param_table_t cycle_params = FSW_PARAM_TABLE(CYCLE_PARAMS);
 
 /* Each module's table, placed at its config in fsw_cycle_config_t. Keys are
  * listed (fsw_cycle_config_key) in this order, each table in its own. */
 typedef struct {
-    fsw_param_table_t (*table)(void);
+    const fsw_param_table_t *table;
     size_t offset;
 } param_group_t;
 
 static const param_group_t GROUPS[] = {
-    { cycle_params, 0u },
-    { fsw_magfilter_params, offsetof(fsw_cycle_config_t, mag) },
-    { fsw_bdot_params, offsetof(fsw_cycle_config_t, bdot) },
-    { fsw_pd_params, offsetof(fsw_cycle_config_t, pd) },
-    { fsw_guid_params, offsetof(fsw_cycle_config_t, guid) },
-    { fsw_modes_params, offsetof(fsw_cycle_config_t, modes) },
-    { fsw_ekf_params, offsetof(fsw_cycle_config_t, ekf) },
-    { fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf) }
+    { &cycle_params, 0u },
+    { &fsw_magfilter_params, offsetof(fsw_cycle_config_t, mag) },
+    { &fsw_bdot_params, offsetof(fsw_cycle_config_t, bdot) },
+    { &fsw_pd_params, offsetof(fsw_cycle_config_t, pd) },
+    { &fsw_guid_params, offsetof(fsw_cycle_config_t, guid) },
+    { &fsw_modes_params, offsetof(fsw_cycle_config_t, modes) },
+    { &fsw_ekf_params, offsetof(fsw_cycle_config_t, ekf) },
+    { &fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf) }
 };
 
 #define N_GROUPS (sizeof(GROUPS) / sizeof(GROUPS[0]))
@@ -77,7 +73,7 @@ static key_ref_t find_key(const char *key)
     size_t g;
     uint32_t i;
     for (g = 0; g < N_GROUPS; ++g) {
-        const fsw_param_table_t t = GROUPS[g].table();
+        const fsw_param_table_t t = *GROUPS[g].table;
         for (i = 0u; i < t.n; ++i) {
             if (fsw_param_key_eq(t.rows[i].key, key)) {
                 r.p = &t.rows[i];
@@ -98,7 +94,7 @@ const char *fsw_cycle_config_key(uint32_t index)
 {
     size_t g;
     for (g = 0; g < N_GROUPS; ++g) {
-        const fsw_param_table_t t = GROUPS[g].table();
+        const fsw_param_table_t t = *GROUPS[g].table;
         if (index < t.n) {
             return t.rows[index].key;
         }
@@ -270,7 +266,7 @@ fsw_status_t fsw_cycle_config_check(const fsw_cycle_config_t *c)
     }
     /* Every key within its range (catches a struct filled by hand). */
     for (g = 0; g < N_GROUPS; ++g) {
-        const fsw_param_table_t t = GROUPS[g].table();
+        const fsw_param_table_t t = *GROUPS[g].table;
         const unsigned char *base = (const unsigned char *)c + GROUPS[g].offset;
         for (i = 0u; i < t.n; ++i) {
             if (fsw_param_read(&t.rows[i], base, &v) != FSW_OK || !(v >= t.rows[i].lo && v <= t.rows[i].hi)) {

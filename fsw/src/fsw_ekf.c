@@ -1564,8 +1564,4 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("ekf_use_sigma_rad", fsw_ekf_config_t, use_sigma_rad, 1e-4, 4.0)
 };
 
-fsw_param_table_t fsw_ekf_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
-    return t;
-}
+const fsw_param_table_t fsw_ekf_params = FSW_PARAM_TABLE(PARAMS);

@@ -491,8 +491,4 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("guid_r_nominal_m", fsw_guid_config_t, r_nominal_m, 6.0e6, 5.0e7)
 };
 
-fsw_param_table_t fsw_guid_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
-    return t;
-}
+const fsw_param_table_t fsw_guid_params = FSW_PARAM_TABLE(PARAMS);

@@ -411,8 +411,4 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM("igrf_interval_ms", FSW_PARAM_U32, fsw_igrf_config_t, interval_ms, FSW_C(0.0), (fsw_real_t)FSW_IGRF_INTERVAL_MS_MAX)
 };
 
-fsw_param_table_t fsw_igrf_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
-    return t;
-}
+const fsw_param_table_t fsw_igrf_params = FSW_PARAM_TABLE(PARAMS);

@@ -252,8 +252,4 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_U32("mag_spike_max_rejects", fsw_magfilter_config_t, spike_max_rejects, 1.0, 1000.0)
 };
 
-fsw_param_table_t fsw_magfilter_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
-    return t;
-}
+const fsw_param_table_t fsw_magfilter_params = FSW_PARAM_TABLE(PARAMS);

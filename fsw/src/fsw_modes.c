@@ -201,8 +201,4 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("mode_fault_reset_s", fsw_modes_config_t, fault_reset_s, 0.0, 1e6)
 };
 
-fsw_param_table_t fsw_modes_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
-    return t;
-}
+const fsw_param_table_t fsw_modes_params = FSW_PARAM_TABLE(PARAMS);

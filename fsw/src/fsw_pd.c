@@ -379,8 +379,9 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
         return FSW_ERR_INPUT;
     }
     om_ref = in->rate_ref_rad_s;
-    if (!fsw_vec3_isfinite(&om_ref) || !(fsw_vec3_norm(&om_ref) <= FSW_PD_RATE_REF_MAX_RAD_S)) {
-        /* A reference beyond any the config allows: hold rest instead. */
+    if (!(fsw_vec3_dot(&om_ref, &om_ref) <= FSW_PD_RATE_REF_MAX_RAD_S * FSW_PD_RATE_REF_MAX_RAD_S)) {
+        /* Beyond any reference the config allows, or not finite (NaN fails the
+         * test, inf and overflow exceed it): hold rest instead. */
         om_ref = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
         out->faults |= FSW_FAULT_CONFIG;
         st = FSW_ERR_INPUT;
@@ -458,8 +459,4 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("pd_alpha_k_w", fsw_pd_config_t, alpha_k_w, 0.0, 1e10)
 };
 
-fsw_param_table_t fsw_pd_params(void)
-{
-    const fsw_param_table_t t = FSW_PARAM_TABLE(PARAMS);
-    return t;
-}
+const fsw_param_table_t fsw_pd_params = FSW_PARAM_TABLE(PARAMS);

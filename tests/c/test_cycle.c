@@ -326,6 +326,32 @@ static void test_hard_actuator_limit(void **st)
     assert_true(faults & FSW_FAULT_ACT_LIMIT);
 }
 
+/* Every module status reaches the fault word: a module state that cannot
+ * run (here: corrupted, as by a bit flip) is FSW_FAULT_CONFIG, not a silent
+ * zero (docs/fsw-cycle.md, "Statuses and faults"). */
+static void test_module_status_is_a_fault(void **st)
+{
+    fsw_cycle_state_t s;
+    uint32_t faults;
+    (void)st;
+    /* B-dot runs in DETUMBLE */
+    s = make(1u);
+    (void)bdot_hard(&s, 0, 3, &faults);
+    assert_false(faults & FSW_FAULT_CONFIG);
+    s.bdot.magic = 0u;
+    (void)bdot_hard(&s, 3, 3, &faults);
+    assert_true(faults & FSW_FAULT_CONFIG);
+    /* the guidance and the mode manager run every cycle */
+    s = make(1u);
+    s.guid.magic = 0u;
+    (void)bdot_hard(&s, 0, 3, &faults);
+    assert_true(faults & FSW_FAULT_CONFIG);
+    s = make(1u);
+    s.modes.magic = 0u;
+    (void)bdot_hard(&s, 0, 3, &faults);
+    assert_true(faults & FSW_FAULT_CONFIG);
+}
+
 static void test_staleness_and_ages(void **st)
 {
     fsw_cycle_state_t s = make(1u);
@@ -1088,6 +1114,7 @@ int main(void)
         cmocka_unit_test(test_init_checks_cross_rules),
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_detumble_opposes_dbdt),
+        cmocka_unit_test(test_module_status_is_a_fault),
         cmocka_unit_test(test_staleness_and_ages),
         cmocka_unit_test(test_hard_actuator_limit),
         cmocka_unit_test(test_long_mission_time),
