@@ -15,6 +15,7 @@ signals up to 32 bits, unscaled unsigned counts up to 63 bits); anything else is
 from __future__ import annotations
 
 import math
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +36,19 @@ ID_BLOCK_MASK = 0x1FFFF000
 TYPE_SHIFT = 4
 TYPE_MASK = 0xFF
 NODE_MASK = 0x0F
-OMEGA_340KM_RAD_S = math.sqrt(3.986004418e14 / (6371.0e3 + 340.0e3) ** 3)
+
+
+def _constant(name: str) -> float:
+    """A numeric #define of fsw/include/fsw_constants.h: the constant has one home, the C header."""
+    text = (ROOT / "fsw" / "include" / "fsw_constants.h").read_text(encoding="ascii")
+    m = re.search(rf"^#define\s+{name}\s+([-+0-9.eE]+)\s*$", text, re.M)
+    if m is None:
+        raise SystemExit(f"gen.py: {name} not found in fsw/include/fsw_constants.h")
+    return float(m.group(1))
+
+
+OMEGA_340KM_RAD_S = math.sqrt(_constant("FSW_MU_EARTH_M3_S2_VALUE")
+                              / (_constant("FSW_R_EARTH_M_VALUE") + _constant("FSW_PAPER_ALTITUDE_M_VALUE")) ** 3)
 
 
 class DbcError(ValueError):

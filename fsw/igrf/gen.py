@@ -136,6 +136,8 @@ def gen_header(src: str) -> str:
 #define FSW_IGRF_TABLE_SPAN_DAYS {span_days()}u
 /* IGRF reference radius, m (a bare literal, typed where used). */
 #define FSW_IGRF_R_REF_M_VALUE {R_REF_KM * 1e3!r}
+/* Date of the table's day 0 (epoch_day 0 of fsw_igrf.h), YYYYMMDD. */
+#define FSW_IGRF_DAY0_YYYYMMDD_VALUE {EPOCH0:%Y%m%d}
 
 typedef struct {{
     fsw_real_t g_nT, h_nT;    /* Schmidt semi-normalised g_n^m, h_n^m at {EPOCH0.date()} */

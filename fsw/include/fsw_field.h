@@ -26,6 +26,12 @@
  * into the fixed-point rate at compile time. */
 #define FSW_FIELD_EARTH_RATE_RAD_S_VALUE 7.2921150e-5
 
+/* The onboard inclined dipole's defaults [nT]: IGRF-14 2025.0, degree 1 (the
+ * plant's sim/constants.py DIPOLE_*_T, held equal by tests/py/test_sim_constants.py). */
+#define FSW_FIELD_G10_NT_VALUE -29350.0
+#define FSW_FIELD_G11_NT_VALUE -1410.3
+#define FSW_FIELD_H11_NT_VALUE 4545.5
+
 typedef struct {
     fsw_real_t g10_nT;              /* IGRF-14, epoch 2025: -29350.0 */
     fsw_real_t g11_nT;              /* -1410.3 */

@@ -155,7 +155,7 @@ typedef struct {
     uint32_t magic;
 } fsw_guid_state_t;
 
-/* Table 1: rho 1e-11, Ca 2, dS 0.02, m 3; dT 3600 s; max-drag; r 6711 km. */
+/* Table 1: rho 1e-11, Ca 2, dS 0.02, m 3; dT 3600 s; max-drag; r = R_E + 340 km (fsw_constants.h). */
 fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index);
 fsw_status_t fsw_guid_config_check(const fsw_guid_config_t *cfg);
 fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg);

@@ -16,6 +16,8 @@
 #define FSW_IGRF_TABLE_SPAN_DAYS 1826u
 /* IGRF reference radius, m (a bare literal, typed where used). */
 #define FSW_IGRF_R_REF_M_VALUE 6371200.0
+/* Date of the table's day 0 (epoch_day 0 of fsw_igrf.h), YYYYMMDD. */
+#define FSW_IGRF_DAY0_YYYYMMDD_VALUE 20250101
 
 typedef struct {
     fsw_real_t g_nT, h_nT;    /* Schmidt semi-normalised g_n^m, h_n^m at 2025-01-01 */

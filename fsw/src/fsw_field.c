@@ -1,5 +1,6 @@
 /* Inclined-dipole field model; formulas and conventions in fsw_field.h. */
 #include "fsw_field.h"
+#include "fsw_igrf_table.h"
 #include "fsw_math.h"
 #include "fsw_libm.h"
 
@@ -22,10 +23,10 @@ fsw_status_t fsw_field_config_default(fsw_field_config_t *cfg)
     if (cfg == 0) {
         return FSW_ERR_NULL;
     }
-    cfg->g10_nT = FSW_C(-29350.0);
-    cfg->g11_nT = FSW_C(-1410.3);
-    cfg->h11_nT = FSW_C(4545.5);
-    cfg->r_ref_m = FSW_C(6371.2e3);
+    cfg->g10_nT = (fsw_real_t)FSW_FIELD_G10_NT_VALUE;
+    cfg->g11_nT = (fsw_real_t)FSW_FIELD_G11_NT_VALUE;
+    cfg->h11_nT = (fsw_real_t)FSW_FIELD_H11_NT_VALUE;
+    cfg->r_ref_m = (fsw_real_t)FSW_IGRF_R_REF_M_VALUE;
     cfg->earth_rot_angle0_rad = FSW_C(0.0);
     return FSW_OK;
 }

@@ -9,7 +9,7 @@
  * plus margin nothing flies; 5e7 m is beyond GEO, far outside this mission. */
 #define R_MIN_M FSW_C(6.0e6)
 #define R_MAX_M FSW_C(5.0e7)
-#define R_NOMINAL_M FSW_C(6.711e6) /* 6371 km + 340 km (Table 1) */
+#define R_NOMINAL_M ((fsw_real_t)(FSW_R_EARTH_M_VALUE + FSW_PAPER_ALTITUDE_M_VALUE)) /* Table 1: 340 km */
 
 fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index)
 {

@@ -18,6 +18,7 @@
 #include <float.h>
 #include <cmocka.h>
 #include "fsw_types.h"
+#include "fsw_constants.h"
 #include "fsw_math.h"
 #include "fsw_time.h"
 
@@ -213,7 +214,7 @@ typedef struct {
 } test_plant_t;
 
 #define TEST_MU_E_T_M3 7.812e15   /* paper: 7.812e6 km^3 kg s^-2 A^-1 */
-#define TEST_MU_M3_S2 3.986004418e14
+#define TEST_MU_M3_S2 FSW_MU_EARTH_M3_S2_VALUE
 
 static inline void tp_cross(const double a[3], const double b[3], double c[3])
 {

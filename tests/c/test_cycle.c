@@ -573,7 +573,7 @@ static ekf_run_t ekf_cycle_run_fields(int gap_from_s, int gap_periods, field_kin
     fsw_cycle_state_t s;
     fsw_cycle_out_t o;
     test_plant_t p;
-    const double r = 6.711e6, n = sqrt(3.986004418e14 / (r * r * r)), inc = 0.9006;
+    const double r = 6.711e6, n = sqrt(TEST_MU_M3_S2 / (r * r * r)), inc = 0.9006;
     const double zero[3] = {0.0, 0.0, 0.0};
     const double d2r = 0.017453292519943295;
     ekf_run_t res = {-1, 180.0, 0.0, 0, 0};

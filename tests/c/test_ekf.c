@@ -19,7 +19,7 @@
 #include "fsw_math.h"
 
 #define PI 3.14159265358979323846
-#define MU 3.986004418e14
+#define MU FSW_MU_EARTH_M3_S2_VALUE
 #define WE 7.2921150e-5
 #define DEG (PI / 180.0)
 

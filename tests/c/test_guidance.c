@@ -101,7 +101,7 @@ static void test_orbit_rates(void **st)
     assert_close(v, 7.69e3, 0.03e3);
     /* bad radii: nominal values and an error */
     assert_int_equal(fsw_guid_orbit_rates((fsw_real_t)test_nan(), &w, &v), FSW_ERR_INPUT);
-    assert_close(v, sqrt(MU / (double)FSW_C(6.711e6)), 4 * FSW_TEST_EPS * 8e3);
+    assert_close(v, sqrt(MU / (FSW_R_EARTH_M_VALUE + FSW_PAPER_ALTITUDE_M_VALUE)), 4 * FSW_TEST_EPS * 8e3);
     assert_int_equal(fsw_guid_orbit_rates(FSW_C(1.0), &w, &v), FSW_ERR_INPUT);
     assert_int_equal(fsw_guid_orbit_rates((fsw_real_t)test_inf(), &w, &v), FSW_ERR_INPUT);
     assert_true(isfinite((double)w) && isfinite((double)v));

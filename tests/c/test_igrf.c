@@ -18,7 +18,7 @@
 #define NMAX FSW_IGRF_DEGREE_MAX
 #define R_REF 6371.2e3
 #define WE 7.2921150e-5
-#define MU 3.986004418e14
+#define MU FSW_MU_EARTH_M3_S2_VALUE
 #define SPAN_DAYS 1826.0
 
 #ifdef FSW_REAL_DOUBLE

@@ -10,7 +10,7 @@
 #include "fsw_orbit.h"
 #include "fsw_math.h"
 
-#define MU 3.986004418e14
+#define MU FSW_MU_EARTH_M3_S2_VALUE
 #define RE 6378137.0
 #define PI 3.14159265358979323846
 

@@ -1,10 +1,12 @@
 #include "canned.h"
+#include "fsw_constants.h"
 #include "fsw_libm.h"
 #include "fsw_math.h"
 
-/* Paper Table 1 / (14): h = 340 km; mu_e = 7.812e6 km^3 kg s^-2 A^-1 = 7.812e15 m^3 T. */
+/* The image's canned test orbit: 340 km (Table 1) over the 6371 km mean radius, a test input
+ * like the C test plant's (the flight nominal is R_E + 340 km, fsw_constants.h); mu_e = 7.812e6
+ * km^3 kg s^-2 A^-1 = 7.812e15 m^3 T (14). */
 #define R_ORBIT_M FSW_C(6711000.0)
-#define MU_EARTH_M3_S2 FSW_C(3.986004418e14)
 #define MU_E_M3_T FSW_C(7.812e15)
 #define INCL_RAD FSW_C(0.9006)
 #define RATE0_RAD_S FSW_C(0.017453293)
@@ -12,7 +14,7 @@
 void canned_sample(uint32_t k, canned_sample_t *s)
 {
     const fsw_real_t t = (fsw_real_t)k * CANNED_DT_S;
-    const fsw_real_t w0 = fsw_sqrt(MU_EARTH_M3_S2 / (R_ORBIT_M * R_ORBIT_M * R_ORBIT_M));
+    const fsw_real_t w0 = fsw_sqrt(FSW_MU_EARTH_M3_S2 / (R_ORBIT_M * R_ORBIT_M * R_ORBIT_M));
     const fsw_real_t u = FSW_C(0.3) + w0 * t; /* argument of latitude */
     const fsw_real_t ci = fsw_cos(INCL_RAD), si = fsw_sin(INCL_RAD);
     const fsw_real_t cu = fsw_cos(u), su = fsw_sin(u);
