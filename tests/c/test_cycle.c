@@ -76,6 +76,59 @@ static void test_defaults_init(void **st)
     assert_int_equal(fsw_cycle_config_default(NULL, 1u), FSW_ERR_NULL);
 }
 
+/* The registry is the modules' own tables: every row of each module's table
+ * is a cycle key with the same range, and a value set by key lands in that
+ * module's config at the row's offset; fsw_cycle_derive changes nothing on a
+ * config that config_default or config_set built. */
+static void test_module_tables_compose(void **st)
+{
+    struct group { fsw_param_table_t t; size_t offset, size; };
+    fsw_cycle_config_t cfg, d;
+    const struct group g[] = {
+        {fsw_magfilter_params, offsetof(fsw_cycle_config_t, mag), sizeof(fsw_magfilter_config_t)},
+        {fsw_bdot_params, offsetof(fsw_cycle_config_t, bdot), sizeof(fsw_bdot_config_t)},
+        {fsw_pd_params, offsetof(fsw_cycle_config_t, pd), sizeof(fsw_pd_config_t)},
+        {fsw_guid_params, offsetof(fsw_cycle_config_t, guid), sizeof(fsw_guid_config_t)},
+        {fsw_modes_params, offsetof(fsw_cycle_config_t, modes), sizeof(fsw_modes_config_t)},
+        {fsw_ekf_params, offsetof(fsw_cycle_config_t, ekf), sizeof(fsw_ekf_config_t)},
+        {fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf), sizeof(fsw_igrf_config_t)}};
+    uint32_t i, n_keys = 0u, n_rows = 0u;
+    size_t k;
+    (void)st;
+    while (fsw_cycle_config_key(n_keys) != NULL) {
+        ++n_keys;
+    }
+    for (k = 0; k < sizeof g / sizeof g[0]; ++k) {
+        assert_true(g[k].t.n > 0u);
+        for (i = 0u; i < g[k].t.n; ++i) {
+            const fsw_param_t *p = &g[k].t.rows[i];
+            fsw_real_t lo, hi, v;
+            const size_t bytes = (p->type == (uint8_t)FSW_PARAM_U8) ? 1u
+                                 : (p->type == (uint8_t)FSW_PARAM_U16) ? 2u
+                                 : (p->type == (uint8_t)FSW_PARAM_U32) ? 4u : sizeof(fsw_real_t);
+            assert_true(p->offset + bytes <= g[k].size);
+            assert_int_equal(fsw_cycle_config_range(p->key, &lo, &hi), FSW_OK);
+            assert_true(lo == p->lo && hi == p->hi);
+            (void)fsw_cycle_config_default(&cfg, 1u);
+            assert_int_equal(fsw_cycle_config_set(&cfg, p->key, p->hi), FSW_OK);
+            assert_int_equal(fsw_param_read(p, (const unsigned char *)&cfg + g[k].offset, &v), FSW_OK);
+            assert_true(v == p->hi);
+            d = cfg;
+            assert_int_equal(fsw_cycle_derive(&d), FSW_OK);
+            assert_memory_equal(&d, &cfg, sizeof cfg);
+        }
+        n_rows += g[k].t.n;
+    }
+    /* the rest are the cycle's own keys (node_id .. field_model) */
+    assert_true(n_keys > n_rows);
+    assert_int_equal(n_keys - n_rows, 23);
+    (void)fsw_cycle_config_default(&cfg, 2u);
+    d = cfg;
+    assert_int_equal(fsw_cycle_derive(&d), FSW_OK);
+    assert_memory_equal(&d, &cfg, sizeof cfg);
+    assert_int_equal(fsw_cycle_derive(NULL), FSW_ERR_NULL);
+}
+
 static void test_config_keys(void **st)
 {
     /* keys the SIL and the docs rely on by name */
@@ -1111,6 +1164,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_init),
         cmocka_unit_test(test_config_keys),
+        cmocka_unit_test(test_module_tables_compose),
         cmocka_unit_test(test_init_checks_cross_rules),
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_detumble_opposes_dbdt),
