@@ -203,59 +203,65 @@ bool fsw_inputs_att_truth(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32
     return !s->att_rejected;
 }
 
-static void gnss_sample(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+/* One input's bookkeeping: a new plausible sample is accepted (age 0); a new
+ * implausible one is refused (the invalid fault; unusable until the next
+ * accepted one); otherwise the input ages. Past its age limit: the stale
+ * fault. Returns whether the input is usable: fresh and not refused. */
+static bool input_step(const fsw_cycle_state_t *s, bool is_new, bool plausible, uint32_t *age, bool *rejected,
+                       uint32_t age_max, uint32_t invalid_fault, uint32_t stale_fault, uint32_t *faults)
 {
-    if (in->gnss_new) {
-        const fsw_real_t r = fsw_vec3_norm(&in->r_eci_m);
-        const fsw_real_t v = fsw_vec3_norm(&in->v_eci_m_s);
-        if (fsw_vec3_isfinite(&in->r_eci_m) && fsw_vec3_isfinite(&in->v_eci_m_s)
-            && real_in(r, s->cfg.gnss_r_min_m, s->cfg.gnss_r_max_m)
-            && real_in(v, s->cfg.gnss_v_min_m_s, s->cfg.gnss_v_max_m_s)) {
-            s->r_eci_m = in->r_eci_m;
-            s->v_eci_m_s = in->v_eci_m_s;
-            s->gnss_age = 0u;
-            s->gnss_rejected = false;
-            return;
+    if (is_new && plausible) {
+        *age = 0u;
+        *rejected = false;
+    } else {
+        if (is_new) {
+            *rejected = true;
+            *faults |= invalid_fault;
         }
-        s->gnss_rejected = true;
-        *faults |= FSW_FAULT_GNSS_INVALID;
+        *age = age_next(s, *age);
     }
-    s->gnss_age = age_next(s, s->gnss_age);
+    if (!fresh(*age, age_max)) {
+        *faults |= stale_fault;
+        return false;
+    }
+    return !*rejected;
+}
+
+static bool gnss_plausible(const fsw_cycle_state_t *s, const fsw_cycle_in_t *in)
+{
+    const fsw_real_t r = fsw_vec3_norm(&in->r_eci_m);
+    const fsw_real_t v = fsw_vec3_norm(&in->v_eci_m_s);
+    return fsw_vec3_isfinite(&in->r_eci_m) && fsw_vec3_isfinite(&in->v_eci_m_s)
+           && real_in(r, s->cfg.gnss_r_min_m, s->cfg.gnss_r_max_m)
+           && real_in(v, s->cfg.gnss_v_min_m_s, s->cfg.gnss_v_max_m_s);
 }
 
 void fsw_inputs_gnss(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_inputs_valid_t *v, uint32_t *faults)
 {
-    gnss_sample(s, in, faults);
-    v->gnss_new = s->gnss_age == 0u && !s->gnss_rejected;
-    v->gnss = fresh(s->gnss_age, s->cfg.gnss_age_max_cycles) && !s->gnss_rejected;
-    if (!fresh(s->gnss_age, s->cfg.gnss_age_max_cycles)) {
-        *faults |= FSW_FAULT_GNSS_STALE;
+    const bool ok = in->gnss_new && gnss_plausible(s, in);
+    if (ok) {
+        s->r_eci_m = in->r_eci_m;
+        s->v_eci_m_s = in->v_eci_m_s;
     }
+    v->gnss = input_step(s, in->gnss_new, ok, &s->gnss_age, &s->gnss_rejected, s->cfg.gnss_age_max_cycles,
+                         FSW_FAULT_GNSS_INVALID, FSW_FAULT_GNSS_STALE, faults);
+    v->gnss_new = ok;
 }
 
-static void rel_sample(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, uint32_t *faults)
+static bool rel_plausible(const fsw_cycle_state_t *s, const fsw_cycle_in_t *in)
 {
-    if (in->rel_new) {
-        if (fsw_vec3_isfinite(&in->rel_pos_m) && fsw_vec3_isfinite(&in->rel_vel_m_s)
-            && fsw_vec3_norm(&in->rel_pos_m) <= s->cfg.rel_pos_max_m
-            && fsw_vec3_norm(&in->rel_vel_m_s) <= s->cfg.rel_vel_max_m_s) {
-            s->rel_pos_m = in->rel_pos_m;
-            s->rel_vel_m_s = in->rel_vel_m_s;
-            s->rel_age = 0u;
-            s->rel_rejected = false;
-            return;
-        }
-        s->rel_rejected = true;
-        *faults |= FSW_FAULT_REL_INVALID;
-    }
-    s->rel_age = age_next(s, s->rel_age);
+    return fsw_vec3_isfinite(&in->rel_pos_m) && fsw_vec3_isfinite(&in->rel_vel_m_s)
+           && fsw_vec3_norm(&in->rel_pos_m) <= s->cfg.rel_pos_max_m
+           && fsw_vec3_norm(&in->rel_vel_m_s) <= s->cfg.rel_vel_max_m_s;
 }
 
 void fsw_inputs_rel(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_inputs_valid_t *v, uint32_t *faults)
 {
-    rel_sample(s, in, faults);
-    v->rel = fresh(s->rel_age, s->cfg.rel_age_max_cycles) && !s->rel_rejected;
-    if (!fresh(s->rel_age, s->cfg.rel_age_max_cycles)) {
-        *faults |= FSW_FAULT_REL_STALE;
+    const bool ok = in->rel_new && rel_plausible(s, in);
+    if (ok) {
+        s->rel_pos_m = in->rel_pos_m;
+        s->rel_vel_m_s = in->rel_vel_m_s;
     }
+    v->rel = input_step(s, in->rel_new, ok, &s->rel_age, &s->rel_rejected, s->cfg.rel_age_max_cycles,
+                        FSW_FAULT_REL_INVALID, FSW_FAULT_REL_STALE, faults);
 }
