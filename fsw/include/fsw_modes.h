@@ -21,6 +21,7 @@
 #define FSW_MODES_H
 
 #include "fsw_types.h"
+#include "fsw_param.h"
 #include "fsw_time.h"
 
 /* The modes; carried as uint8_t in the state and in the cycle's output. */
@@ -51,7 +52,8 @@ typedef struct {
     bool b_valid;
     bool dbdt_valid;
     bool att_valid;
-    fsw_real_t rate_norm_rad_s; /* |Omega| of the attitude in use */
+    fsw_real_t rate_norm_rad_s; /* |Omega - Omega_ref|: the rate of the attitude in use relative to the
+                                 * motion the controllers hold (the cycle's motion reference; rest = 0) */
     fsw_real_t att_err_rad;     /* error to the target of the current nominal mode */
 } fsw_modes_in_t;
 
@@ -85,5 +87,8 @@ fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg)
  * condition not met): the mode never advances on bad numbers.
  * FSW_ERR_CONFIG when not initialised (mode SAFE). */
 fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
+
+/* The mode manager's keys (mode_*). */
+extern const fsw_param_table_t fsw_modes_params;
 
 #endif /* FSW_MODES_H */

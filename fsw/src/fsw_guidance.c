@@ -9,7 +9,7 @@
  * plus margin nothing flies; 5e7 m is beyond GEO, far outside this mission. */
 #define R_MIN_M FSW_C(6.0e6)
 #define R_MAX_M FSW_C(5.0e7)
-#define R_NOMINAL_M FSW_C(6.711e6) /* 6371 km + 340 km (Table 1) */
+#define R_NOMINAL_M ((fsw_real_t)(FSW_R_EARTH_M_VALUE + FSW_PAPER_ALTITUDE_M_VALUE)) /* Table 1: 340 km */
 
 fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index)
 {
@@ -159,44 +159,6 @@ bool fsw_guid_allocate(fsw_real_t u_m_s2, fsw_real_t u_max_m_s2, uint8_t alloc,
         break;
     }
     return sat;
-}
-
-fsw_quat_t fsw_guid_target_quat(fsw_real_t alpha_rad)
-{
-    fsw_mat3_t a;
-    fsw_real_t c, s;
-    if (!(alpha_rad == alpha_rad)) {
-        alpha_rad = FSW_C(0.5) * FSW_PI;
-    }
-    alpha_rad = fsw_clamp(alpha_rad, FSW_C(0.0), FSW_C(0.5) * FSW_PI);
-    c = fsw_cos(alpha_rad);
-    s = fsw_sin(alpha_rad);
-    /* Rows of A_target_orb are the target axes in orbital coordinates. */
-    a.m[0][0] = FSW_C(0.0); a.m[0][1] = FSW_C(1.0); a.m[0][2] = FSW_C(0.0); /* x_t = y_orb */
-    a.m[1][0] = -s;         a.m[1][1] = FSW_C(0.0); a.m[1][2] = c;          /* y_t = z_t x x_t */
-    a.m[2][0] = c;          a.m[2][1] = FSW_C(0.0); a.m[2][2] = s;          /* z_t */
-    return fsw_dcm_to_quat(&a);
-}
-
-bool fsw_guid_alpha_of_attitude(const fsw_quat_t *q_body_orb, fsw_real_t *alpha_rad)
-{
-    fsw_quat_t q;
-    fsw_mat3_t a;
-    fsw_real_t perp;
-    if (alpha_rad == 0) {
-        return false;
-    }
-    if (q_body_orb == 0 || fsw_quat_normalize(q_body_orb, &q) != FSW_OK) {
-        *alpha_rad = FSW_C(0.5) * FSW_PI;
-        return false;
-    }
-    a = fsw_quat_to_dcm(&q);
-    /* Row 2 of A_body_orb is body z in orbital coordinates; atan2 of the
-     * components across and along the flow is accurate at both ends, where
-     * acos would lose half the digits. */
-    perp = fsw_sqrt(a.m[2][1] * a.m[2][1] + a.m[2][2] * a.m[2][2]);
-    *alpha_rad = fsw_atan2(perp, fsw_fabs(a.m[2][0]));
-    return true;
 }
 
 fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
@@ -509,3 +471,24 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     guid_out_fill(s, omega, u_max_eff, out);
     return FSW_OK;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_guid_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("guid_dT_s", fsw_guid_config_t, dT_s, 1.0, 1e6),
+    FSW_PARAM_R("guid_rho_kg_m3", fsw_guid_config_t, rho_kg_m3, 1e-16, 1e-6),
+    FSW_PARAM_R("guid_Ca", fsw_guid_config_t, Ca, 0.1, 10.0),
+    FSW_PARAM_R("guid_dS_m2", fsw_guid_config_t, dS_m2, 1e-4, 100.0),
+    FSW_PARAM_R("guid_mass_kg", fsw_guid_config_t, mass_kg, 0.1, 1e4),
+    FSW_PARAM_U8("guid_alloc", fsw_guid_config_t, alloc, 0.0, 2.0),
+    FSW_PARAM_U8("guid_mean_drift", fsw_guid_config_t, mean_drift, 0.0, 1.0),
+    FSW_PARAM_U8("guid_gain_learn", fsw_guid_config_t, gain_learn, 0.0, 1.0),
+    FSW_PARAM_R("guid_gain_min", fsw_guid_config_t, gain_min, 0.01, 1.0),
+    FSW_PARAM_R("guid_gain_max", fsw_guid_config_t, gain_max, 1.0, 100.0),
+    FSW_PARAM_R("guid_gain_memory_orbits", fsw_guid_config_t, gain_memory_orbits, 0.5, 1000.0),
+    FSW_PARAM_R("guid_r_nominal_m", fsw_guid_config_t, r_nominal_m, 6.0e6, 5.0e7)
+};
+
+const fsw_param_table_t fsw_guid_params = FSW_PARAM_TABLE(PARAMS);

@@ -2,7 +2,7 @@
 #include "fsw_pd.h"
 #include "fsw_math.h"
 #include "fsw_libm.h"
-#include "fsw_guidance.h"
+#include "fsw_target.h"
 
 #define PD_MAGIC 0x50445f43u /* "PD_C" */
 /* |B|^2 below this (B < 0.1 nT) leaves nothing to push against: the terms
@@ -34,7 +34,6 @@ fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg)
     cfg->alpha_q_roll = FSW_C(1.0);
     cfg->alpha_k_w = FSW_C(2.48e5);
     cfg->alpha_k_roll = FSW_C(0.0);
-    cfg->alpha_roll_rate_rad_s = FSW_C(0.0);
     return FSW_OK;
 }
 
@@ -76,8 +75,7 @@ fsw_status_t fsw_pd_config_check(const fsw_pd_config_t *cfg)
         || !(cfg->alpha_ti_s >= FSW_C(0.0) && cfg->alpha_ti_s <= FSW_C(1e6))
         || !(cfg->alpha_q_roll >= FSW_C(0.01) && cfg->alpha_q_roll <= FSW_C(1e4))
         || !(cfg->alpha_k_w >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_w))
-        || !(cfg->alpha_k_roll >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_roll))
-        || !(cfg->alpha_roll_rate_rad_s >= FSW_C(-0.1) && cfg->alpha_roll_rate_rad_s <= FSW_C(0.1))) {
+        || !(cfg->alpha_k_roll >= FSW_C(0.0) && fsw_isfinite(cfg->alpha_k_roll))) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;
@@ -137,65 +135,6 @@ fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad
     return fsw_vec3_sub(&g2, &g3);
 }
 
-fsw_status_t fsw_pd_nearest_target(fsw_real_t alpha_rad, const fsw_quat_t *q_body_orb,
-                                   fsw_quat_t *q_target_orb)
-{
-    fsw_quat_t qb;
-    fsw_mat3_t a, q, at;
-    fsw_vec3_t zb, p, zt, k;
-    fsw_real_t a_t, c, pn, ca, sa, cz;
-    int i, j;
-    if (q_body_orb == 0 || q_target_orb == 0) {
-        return FSW_ERR_NULL;
-    }
-    if (!fsw_isfinite(alpha_rad) || fsw_quat_normalize(q_body_orb, &qb) != FSW_OK) {
-        *q_target_orb = fsw_guid_target_quat(alpha_rad);
-        return FSW_ERR_INPUT;
-    }
-    a_t = fsw_clamp(alpha_rad, FSW_C(0.0), FSW_C(0.5) * FSW_PI);
-    a = fsw_quat_to_dcm(&qb);
-    /* Row 2 of A_body_orb: the long axis in orbital coordinates. */
-    zb = fsw_vec3(a.m[2][0], a.m[2][1], a.m[2][2]);
-    c = zb.v[0];
-    p = fsw_vec3(FSW_C(0.0), zb.v[1], zb.v[2]);
-    pn = fsw_vec3_norm(&p);
-    if (pn > FSW_C(1e-6)) {
-        p = fsw_vec3_scale(&p, FSW_C(1.0) / pn);
-    } else {
-        /* Long axis on the flow line: no azimuth, take the guidance's (radial). */
-        p = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(1.0));
-    }
-    ca = fsw_cos(a_t);
-    sa = fsw_sin(a_t);
-    zt = fsw_vec3(c < FSW_C(0.0) ? -ca : ca, sa * p.v[1], sa * p.v[2]);
-    /* Smallest rotation Q (orbital axes) with Q zb = zt: Rodrigues in the
-     * form I + K + K^2 / (1 + cos), well conditioned since the angle between
-     * zb and zt is at most 90 deg. */
-    k = fsw_vec3_cross(&zb, &zt);
-    cz = fsw_vec3_dot(&zb, &zt);
-    q = fsw_skew(&k);
-    {
-        const fsw_mat3_t k2 = fsw_mat3_mul(&q, &q);
-        const fsw_real_t f = FSW_C(1.0) / (FSW_C(1.0) + cz);
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < 3; ++j) {
-                q.m[i][j] += k2.m[i][j] * f + ((i == j) ? FSW_C(1.0) : FSW_C(0.0));
-            }
-        }
-    }
-    /* Every body axis turned by Q: rows of A_target_orb = Q rows of A_body_orb. */
-    {
-        const fsw_mat3_t qt = fsw_mat3_transpose(&q);
-        at = fsw_mat3_mul(&a, &qt);
-    }
-    qb = fsw_dcm_to_quat(&at);
-    if (fsw_quat_normalize(&qb, q_target_orb) != FSW_OK) {
-        *q_target_orb = fsw_guid_target_quat(a_t);
-        return FSW_ERR_NUMERIC;
-    }
-    return FSW_OK;
-}
-
 /* Alpha, its error against the target's and the axis n_b (body) that
  * raises it, plus the centripetal term (A n_orb').Omega of alpha'':
  * alpha'' = n_b.Omega' + (A n_orb').Omega couples the free rates into alpha
@@ -211,7 +150,7 @@ static void alpha_geometry(const fsw_mat3_t *a, const fsw_quat_t *qt, const fsw_
     sgn = (cx < FSW_C(0.0)) ? -FSW_C(1.0) : FSW_C(1.0);
     sx = fsw_sqrt(zb.v[1] * zb.v[1] + zb.v[2] * zb.v[2]);
     alpha = fsw_atan2(sx, fsw_fabs(cx));
-    if (!fsw_guid_alpha_of_attitude(qt, &alpha_t)) {
+    if (!fsw_target_alpha_of_attitude(qt, &alpha_t)) {
         alpha_t = FSW_C(0.5) * FSW_PI;
     }
     /* x_orb x zb / |.|, signed for the folded end: turning about it raises alpha. */
@@ -300,13 +239,12 @@ static fsw_real_t alpha_integral(const fsw_pd_state_t *s, fsw_real_t e, fsw_real
  * keeps the alpha channel's corrections off the roll axis, which only
  * the weak damping would otherwise hold. */
 static void alpha_torque(const fsw_pd_config_t *c, const fsw_vec3_t *b_body_T, fsw_real_t bb, const fsw_vec3_t *om,
-                         const fsw_vec3_t *g, fsw_real_t a_n, fsw_vec3_t *tau_Nm)
+                         const fsw_vec3_t *om_ref, const fsw_vec3_t *g, fsw_real_t a_n, fsw_vec3_t *tau_Nm)
 {
     fsw_vec3_t bhat, tmp, td, qb_, qg, w_err;
 
     bhat = fsw_vec3_scale(b_body_T, FSW_C(1.0) / fsw_sqrt(bb));
-    w_err = *om;
-    w_err.v[2] -= c->alpha_roll_rate_rad_s;
+    w_err = fsw_vec3_sub(om, om_ref);
     td = fsw_vec3_scale(&w_err, -c->alpha_k_w * c->b_ref_T * c->b_ref_T);
     td.v[2] -= c->alpha_k_roll * c->b_ref_T * c->b_ref_T * w_err.v[2];
     qb_ = bhat;
@@ -339,9 +277,9 @@ static void alpha_torque(const fsw_pd_config_t *c, const fsw_vec3_t *b_body_T, f
  * along P g (P = I - b b^T), and exists whenever B is not along g, instead
  * of only on average over the field's sweep as for (12). The other direction
  * across B, h = b x g, does not touch alpha and damps the free rates. */
-static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_quat_t *qb,
-                      const fsw_quat_t *qt, fsw_real_t bb, fsw_real_t *e_int_new, fsw_vec3_t *tau_Nm,
-                      fsw_vec3_t *ff_Nm, fsw_vec3_t *i_Nm)
+static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_vec3_t *om_ref,
+                      const fsw_quat_t *qb, const fsw_quat_t *qt, fsw_real_t bb, fsw_real_t *e_int_new,
+                      fsw_vec3_t *tau_Nm, fsw_vec3_t *ff_Nm, fsw_vec3_t *i_Nm)
 {
     const fsw_pd_config_t *c = &s->cfg;
     const fsw_mat3_t a = fsw_quat_to_dcm(qb);
@@ -360,7 +298,7 @@ static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_
         g.v[i] = n_b.v[i] / c->inertia_kg_m2.v[i];
         i_Nm->v[i] = -a_i * c->inertia_kg_m2.v[i] * n_b.v[i];
     }
-    alpha_torque(c, &in->b_body_T, bb, om, &g, a_n, tau_Nm);
+    alpha_torque(c, &in->b_body_T, bb, om, om_ref, &g, a_n, tau_Nm);
 }
 
 /* Law 0, the paper's PD (12) on the S vector, with its integral. Returns
@@ -410,7 +348,9 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     fsw_quat_t qb, qt;
     fsw_mat3_t a;
     fsw_vec3_t z_new, m;
+    fsw_vec3_t om_ref;
     fsw_real_t bb, e_new;
+    fsw_status_t st = FSW_OK;
     bool integrate;
 
     if (s == 0 || in == 0 || out == 0) {
@@ -438,13 +378,21 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     if (out->faults != 0u) {
         return FSW_ERR_INPUT;
     }
+    om_ref = in->rate_ref_rad_s;
+    if (!(fsw_vec3_dot(&om_ref, &om_ref) <= FSW_PD_RATE_REF_MAX_RAD_S * FSW_PD_RATE_REF_MAX_RAD_S)) {
+        /* Beyond any reference the config allows, or not finite (NaN fails the
+         * test, inf and overflow exceed it): hold rest instead. */
+        om_ref = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+        out->faults |= FSW_FAULT_CONFIG;
+        st = FSW_ERR_INPUT;
+    }
 
     a = fsw_pd_body_target_dcm(&qb, &qt);
     out->s_vec = fsw_pd_s_vector(&a);
     out->att_err_rad = fsw_quat_angle_between(&qb, &qt);
     bb = fsw_vec3_dot(&in->b_body_T, &in->b_body_T);
     if (bb < PD_BB_MIN_T2) {
-        return FSW_OK;
+        return st;
     }
     if (!fsw_isfinite(bb)) {
         /* An absurd (finite) field: |B|^2 overflowed, no direction to trust. */
@@ -455,7 +403,7 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     e_new = s->e_int_rad_s;
     if (s->cfg.law == 1u) {
         fsw_vec3_t tau;
-        alpha_law(s, in, &qb, &qt, bb, &e_new, &tau, &out->ff_torque_Nm, &out->i_torque_Nm);
+        alpha_law(s, in, &om_ref, &qb, &qt, bb, &e_new, &tau, &out->ff_torque_Nm, &out->i_torque_Nm);
         m = fsw_vec3_cross(&in->b_body_T, &tau);
         m = fsw_vec3_scale(&m, FSW_C(1.0) / bb);
         integrate = s->cfg.alpha_ti_s > FSW_C(0.0);
@@ -484,5 +432,31 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     if (s->cfg.law == 0u) {
         out->i_torque_Nm = fsw_vec3_scale(&s->s_int_s, s->cfg.k_i * s->cfg.b_ref_T * s->cfg.b_ref_T);
     }
-    return FSW_OK;
+    return st;
 }
+
+/* ---- parameter table (fsw_param.h) ------------------------------------ */
+
+/* Ranges catch unit slips and nonsense; the finer rules are in
+ * fsw_pd_config_check. */
+static const fsw_param_t PARAMS[] = {
+    FSW_PARAM_R("pd_k_w", fsw_pd_config_t, k_w, 0.0, 1e10),
+    FSW_PARAM_R("pd_k_a", fsw_pd_config_t, k_a, 0.0, 1e9),
+    FSW_PARAM_U8("pd_norm", fsw_pd_config_t, norm, 0.0, 1.0),
+    FSW_PARAM_R("pd_b_ref_T", fsw_pd_config_t, b_ref_T, 1e-6, 1e-4),
+    FSW_PARAM_U8("pd_gg_ff", fsw_pd_config_t, gg_ff, 0.0, 1.0),
+    FSW_PARAM_R("pd_k_i", fsw_pd_config_t, k_i, 0.0, 1e9),
+    FSW_PARAM_R("pd_i_max_Nm", fsw_pd_config_t, i_max_Nm, 0.0, 1e-3),
+    FSW_PARAM_R("pd_i_err_max_rad", fsw_pd_config_t, i_err_max_rad, 0.0, 3.141592653589793),
+    FSW_PARAM_U8("pd_reduced", fsw_pd_config_t, reduced, 0.0, 1.0),
+    FSW_PARAM_U8("pd_law", fsw_pd_config_t, law, 0.0, 1.0),
+    FSW_PARAM_R("pd_alpha_wn_rad_s", fsw_pd_config_t, alpha_wn_rad_s, 1e-5, 1.0),
+    FSW_PARAM_R("pd_alpha_zeta", fsw_pd_config_t, alpha_zeta, 0.0, 10.0),
+    FSW_PARAM_R("pd_alpha_eps", fsw_pd_config_t, alpha_eps, 1e-4, 10.0),
+    FSW_PARAM_R("pd_alpha_ti_s", fsw_pd_config_t, alpha_ti_s, 0.0, 1e6),
+    FSW_PARAM_R("pd_alpha_q_roll", fsw_pd_config_t, alpha_q_roll, 0.01, 1e4),
+    FSW_PARAM_R("pd_alpha_k_roll", fsw_pd_config_t, alpha_k_roll, 0.0, 1e10),
+    FSW_PARAM_R("pd_alpha_k_w", fsw_pd_config_t, alpha_k_w, 0.0, 1e10)
+};
+
+const fsw_param_table_t fsw_pd_params = FSW_PARAM_TABLE(PARAMS);

@@ -76,6 +76,59 @@ static void test_defaults_init(void **st)
     assert_int_equal(fsw_cycle_config_default(NULL, 1u), FSW_ERR_NULL);
 }
 
+/* The registry is the modules' own tables: every row of each module's table
+ * is a cycle key with the same range, and a value set by key lands in that
+ * module's config at the row's offset; fsw_cycle_derive changes nothing on a
+ * config that config_default or config_set built. */
+static void test_module_tables_compose(void **st)
+{
+    struct group { fsw_param_table_t t; size_t offset, size; };
+    fsw_cycle_config_t cfg, d;
+    const struct group g[] = {
+        {fsw_magfilter_params, offsetof(fsw_cycle_config_t, mag), sizeof(fsw_magfilter_config_t)},
+        {fsw_bdot_params, offsetof(fsw_cycle_config_t, bdot), sizeof(fsw_bdot_config_t)},
+        {fsw_pd_params, offsetof(fsw_cycle_config_t, pd), sizeof(fsw_pd_config_t)},
+        {fsw_guid_params, offsetof(fsw_cycle_config_t, guid), sizeof(fsw_guid_config_t)},
+        {fsw_modes_params, offsetof(fsw_cycle_config_t, modes), sizeof(fsw_modes_config_t)},
+        {fsw_ekf_params, offsetof(fsw_cycle_config_t, ekf), sizeof(fsw_ekf_config_t)},
+        {fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf), sizeof(fsw_igrf_config_t)}};
+    uint32_t i, n_keys = 0u, n_rows = 0u;
+    size_t k;
+    (void)st;
+    while (fsw_cycle_config_key(n_keys) != NULL) {
+        ++n_keys;
+    }
+    for (k = 0; k < sizeof g / sizeof g[0]; ++k) {
+        assert_true(g[k].t.n > 0u);
+        for (i = 0u; i < g[k].t.n; ++i) {
+            const fsw_param_t *p = &g[k].t.rows[i];
+            fsw_real_t lo, hi, v;
+            const size_t bytes = (p->type == (uint8_t)FSW_PARAM_U8) ? 1u
+                                 : (p->type == (uint8_t)FSW_PARAM_U16) ? 2u
+                                 : (p->type == (uint8_t)FSW_PARAM_U32) ? 4u : sizeof(fsw_real_t);
+            assert_true(p->offset + bytes <= g[k].size);
+            assert_int_equal(fsw_cycle_config_range(p->key, &lo, &hi), FSW_OK);
+            assert_true(lo == p->lo && hi == p->hi);
+            (void)fsw_cycle_config_default(&cfg, 1u);
+            assert_int_equal(fsw_cycle_config_set(&cfg, p->key, p->hi), FSW_OK);
+            assert_int_equal(fsw_param_read(p, (const unsigned char *)&cfg + g[k].offset, &v), FSW_OK);
+            assert_true(v == p->hi);
+            d = cfg;
+            assert_int_equal(fsw_cycle_derive(&d), FSW_OK);
+            assert_memory_equal(&d, &cfg, sizeof cfg);
+        }
+        n_rows += g[k].t.n;
+    }
+    /* the rest are the cycle's own keys (node_id .. field_model) */
+    assert_true(n_keys > n_rows);
+    assert_int_equal(n_keys - n_rows, 23);
+    (void)fsw_cycle_config_default(&cfg, 2u);
+    d = cfg;
+    assert_int_equal(fsw_cycle_derive(&d), FSW_OK);
+    assert_memory_equal(&d, &cfg, sizeof cfg);
+    assert_int_equal(fsw_cycle_derive(NULL), FSW_ERR_NULL);
+}
+
 static void test_config_keys(void **st)
 {
     /* keys the SIL and the docs rely on by name */
@@ -194,24 +247,34 @@ static void test_init_checks_cross_rules(void **st)
     }
 }
 
-/* The roll about the long axis is for the magnetometer-only filter: the cycle
- * hands it to the PD (and B-dot, modes) only with the EKF source. */
+/* The roll about the long axis is for the magnetometer-only filter: the cycle's
+ * motion reference (given to the PD, B-dot and the modes) is it only with the
+ * EKF source, and a step reports it. */
 static void test_roll_only_with_the_ekf_source(void **st)
 {
     fsw_cycle_config_t cfg;
     fsw_cycle_state_t s;
+    fsw_cycle_out_t o;
+    fsw_vec3_t ref;
     fsw_real_t v;
+    const fsw_cycle_in_t in = quiet_in(0.0);
     (void)st;
     (void)fsw_cycle_config_default(&cfg, 1u);
     assert_int_equal(fsw_cycle_config_get(&cfg, "ekf_roll_rate_rad_s", &v), FSW_OK);
     assert_close(v, 1.5 * 3.14159265358979323846 / 180.0, 1e-6);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
     assert_true(cfg.att_source == (uint8_t)FSW_ATT_SOURCE_TRUTH);
-    assert_true(s.cfg.pd.alpha_roll_rate_rad_s == FSW_C(0.0));
+    ref = fsw_cycle_motion_ref(&s.cfg);
+    assert_vec_close(ref, test_vec(0, 0, 0), 0.0);
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_vec_close(o.rate_ref_rad_s, test_vec(0, 0, 0), 0.0);
     assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
     assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(-0.02)), FSW_OK);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
-    assert_true(s.cfg.pd.alpha_roll_rate_rad_s == FSW_C(-0.02));
+    ref = fsw_cycle_motion_ref(&s.cfg);
+    assert_true(ref.v[0] == FSW_C(0.0) && ref.v[1] == FSW_C(0.0) && ref.v[2] == FSW_C(-0.02));
+    assert_int_equal(fsw_cycle_step(&s, &in, &o), FSW_OK);
+    assert_true(memcmp(&o.rate_ref_rad_s, &ref, sizeof ref) == 0);
     /* beyond the key's range (0.05 rad/s): refused, config unchanged */
     assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(0.06)), FSW_ERR_CONFIG);
     assert_true(cfg.ekf_roll_rate_rad_s == FSW_C(-0.02));
@@ -316,11 +379,37 @@ static void test_hard_actuator_limit(void **st)
     assert_true(faults & FSW_FAULT_ACT_LIMIT);
 }
 
+/* Every module status reaches the fault word: a module state that cannot
+ * run (here: corrupted, as by a bit flip) is FSW_FAULT_CONFIG, not a silent
+ * zero (docs/fsw-cycle.md, "Statuses and faults"). */
+static void test_module_status_is_a_fault(void **st)
+{
+    fsw_cycle_state_t s;
+    uint32_t faults;
+    (void)st;
+    /* B-dot runs in DETUMBLE */
+    s = make(1u);
+    (void)bdot_hard(&s, 0, 3, &faults);
+    assert_false(faults & FSW_FAULT_CONFIG);
+    s.bdot.magic = 0u;
+    (void)bdot_hard(&s, 3, 3, &faults);
+    assert_true(faults & FSW_FAULT_CONFIG);
+    /* the guidance and the mode manager run every cycle */
+    s = make(1u);
+    s.guid.magic = 0u;
+    (void)bdot_hard(&s, 0, 3, &faults);
+    assert_true(faults & FSW_FAULT_CONFIG);
+    s = make(1u);
+    s.modes.magic = 0u;
+    (void)bdot_hard(&s, 0, 3, &faults);
+    assert_true(faults & FSW_FAULT_CONFIG);
+}
+
 static void test_staleness_and_ages(void **st)
 {
     fsw_cycle_state_t s = make(1u);
     fsw_cycle_out_t o;
-    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
     const fsw_vec3_t rate = test_vec(0, 0, 0);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_cycle_in_t in;
@@ -384,7 +473,7 @@ static void test_attitude_hold_propagates(void **st)
      * last rate: after n missing frames it equals dq(Omega n dt) (x) q. */
     fsw_cycle_state_t s = make(1u);
     fsw_cycle_out_t o;
-    const fsw_quat_t q0 = fsw_guid_target_quat(FSW_C(1.2));
+    const fsw_quat_t q0 = fsw_target_quat(FSW_C(1.2));
     const fsw_vec3_t rate = test_vec(0.0, 0.002, 0.001);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_cycle_in_t in = nominal_in(0.0, &b, &q0, &rate);
@@ -431,7 +520,7 @@ static void test_mode_progression_truth_attitude(void **st)
      * 15 deg. The PD dipole is perpendicular to B. */
     fsw_cycle_state_t s = make(1u);
     fsw_cycle_out_t o;
-    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
     const fsw_vec3_t rate = test_vec(1e-4, 0, 0);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     int k, t_acq = -1, t_form = -1;
@@ -460,7 +549,7 @@ static void test_mode_progression_truth_attitude(void **st)
     assert_true(o.alpha_req_rad < 1.5707);
     {
         fsw_real_t a_est;
-        assert_true(fsw_guid_alpha_of_attitude(&o.q_est_orb, &a_est));
+        assert_true(fsw_target_alpha_of_attitude(&o.q_est_orb, &a_est));
         assert_close(o.alpha_est_rad, a_est, 0.0);
     }
 }
@@ -470,7 +559,7 @@ static void test_pair_of_nodes_agrees(void **st)
     /* Same inputs to node 1 and 2 in FORMATION: their alphas realise u through (1). */
     fsw_cycle_state_t s1 = make(1u), s2 = make(2u);
     fsw_cycle_out_t o1, o2;
-    const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+    const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
     const fsw_vec3_t rate = test_vec(0, 0, 0);
     const fsw_vec3_t b = test_vec(20e-6, -10e-6, 25e-6);
     fsw_guid_config_t gc;
@@ -537,7 +626,7 @@ static ekf_run_t ekf_cycle_run_fields(int gap_from_s, int gap_periods, field_kin
     fsw_cycle_state_t s;
     fsw_cycle_out_t o;
     test_plant_t p;
-    const double r = 6.711e6, n = sqrt(3.986004418e14 / (r * r * r)), inc = 0.9006;
+    const double r = 6.711e6, n = sqrt(TEST_MU_M3_S2 / (r * r * r)), inc = 0.9006;
     const double zero[3] = {0.0, 0.0, 0.0};
     const double d2r = 0.017453292519943295;
     ekf_run_t res = {-1, 180.0, 0.0, 0, 0};
@@ -970,7 +1059,7 @@ static void test_no_input_gives_nonfinite_output(void **st)
             if (valid_phase) {
                 const double a = 0.002 * k;
                 const fsw_vec3_t b = test_vec(20e-6 * cos(a), 20e-6 * sin(a), 15e-6);
-                const fsw_quat_t q = fsw_guid_target_quat((fsw_real_t)(0.5 * TEST_PI));
+                const fsw_quat_t q = fsw_target_quat((fsw_real_t)(0.5 * TEST_PI));
                 const fsw_vec3_t rate = test_vec(1e-4, 0, 0);
                 in = nominal_in((double)k, &b, &q, &rate);
                 if (test_rng_uniform(&r) < 0.002) {
@@ -1075,9 +1164,11 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_init),
         cmocka_unit_test(test_config_keys),
+        cmocka_unit_test(test_module_tables_compose),
         cmocka_unit_test(test_init_checks_cross_rules),
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_detumble_opposes_dbdt),
+        cmocka_unit_test(test_module_status_is_a_fault),
         cmocka_unit_test(test_staleness_and_ages),
         cmocka_unit_test(test_hard_actuator_limit),
         cmocka_unit_test(test_long_mission_time),
