@@ -65,6 +65,8 @@ ATM_HELD = 0.0
 ATM_EXP = 1.0
 
 N_STATE = 13
+ROT_STEP_MAX_RAD = 0.2   # largest body rotation in one RK4 step of advance(), rad
+ROT_NSUB_MAX = 1000      # its step count per segment at most (200 rad/s at 1 s: no structure spins so)
 
 # columns of observe()'s env output
 ENV_RHO = 0
@@ -429,7 +431,8 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
 
     M_cmd is saturated per axis to +-P[P_M_MAX] into M_applied. The body's residual
     dipole P[P_RES_DIP] acts in both segments (it is permanent, not a torquer). Each
-    segment is split into equal RK4 steps no longer than max_step. Returns a status code.
+    segment is split into equal RK4 steps no longer than max_step, and more when a body turns by
+    more than ROT_STEP_MAX_RAD in one. Returns a status code.
     """
     n = X.shape[0]
     mmax = P[P_M_MAX]
@@ -456,6 +459,17 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
         if dur <= 0.0:
             continue
         nsub = int(math.ceil(dur / max_step - 1e-9))
+        # A fast tumble (a free body under a steady torque spins up without bound) needs shorter
+        # steps: RK4's error grows as (|omega| h)^4 and diverges near |omega| h ~ 3. The step count
+        # follows the fastest row's rate at the segment start, so |omega| h stays <= ROT_STEP_MAX_RAD
+        # (the accuracy of 0.2 rad/s at 1 s, docs/sim.md); below that rate nothing changes.
+        w2max = 0.0
+        for i in range(n):
+            w2 = X[i, 10] * X[i, 10] + X[i, 11] * X[i, 11] + X[i, 12] * X[i, 12]
+            if w2 > w2max:
+                w2max = w2
+        if w2max * dur * dur > ROT_STEP_MAX_RAD * ROT_STEP_MAX_RAD * nsub * nsub and math.isfinite(w2max):
+            nsub = min(int(math.ceil(math.sqrt(w2max) * dur / ROT_STEP_MAX_RAD)), ROT_NSUB_MAX)
         if nsub < 1:
             nsub = 1
         h = dur / nsub

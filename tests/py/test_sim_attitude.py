@@ -159,6 +159,28 @@ def test_axisymmetric_torque_free_matches_closed_form() -> None:
     np.testing.assert_allclose(w, [0.01 * math.cos(lam * T), 0.01 * math.sin(lam * T), 0.05], atol=1e-11)
 
 
+def test_a_fast_tumble_is_integrated_with_shorter_steps() -> None:
+    """A free body spun up to 3 rad/s (a steady torque does that in hours) stepped at 1 s: the plant
+    shortens its RK4 steps to |omega| h <= 0.2 rad (h = 1/15 s) and still matches the torque-free closed
+    form. Its phase error is RK4's truncation, N (lam h)^5 / 120 = 1.2e-3 rad after the 9,000 steps (lam h =
+    0.109): bound 3e-3 rad. At one 1 s step (|omega| h = 3) RK4 is at its stability limit: the state was lost."""
+    a, c3, w3, wp = 1.1e-2, 0.5e-2, 3.0, 0.3
+    cfg = _quiet_cfg(gravity_gradient=False, inertia_kg_m2=(a, a, c3), initial_rate_rad_s=(wp, 0.0, w3))
+    plant = FormationPlant(cfg, np.random.default_rng(4))
+    zero = np.zeros((2, 3))
+    T = 600.0
+    for _ in range(600):
+        plant.step(zero, 1.0)
+    lam = (c3 - a) / a * w3
+    w = plant.omega_body_rad_s[0]
+    assert np.all(np.isfinite(w))
+    # RK4's amplitude error: N (lam h)^6 / 144 = 1.1e-4 relative, 3.3e-5 rad/s (without the shorter
+    # steps the transverse rate decayed to 1e-26 rad/s)
+    assert abs(w[2] - w3) < 1e-9 and abs(math.hypot(w[0], w[1]) - wp) < 1e-4
+    phase_err = math.remainder(math.atan2(w[1], w[0]) - lam * T, 2 * math.pi)
+    assert abs(phase_err) < 3e-3, phase_err
+
+
 def test_gravity_gradient_pitch_libration_frequency() -> None:
     """Small pitch (about the orbit normal = body x) libration at w0 sqrt(3 (J_along - J_radial)/J_normal)."""
     cfg = _quiet_cfg(initial_q_body_orb=tuple(att.target_quaternion(math.pi / 2)))
