@@ -75,13 +75,14 @@ class FswCanMsg(enum.IntEnum):
     REL_VEL = 6
     ATT_Q = 7
     ATT_RATE = 8
-    TLM_STATUS = 9
-    TLM_GUID = 10
-    TLM_Q_TARGET = 11
-    TLM_Q_EST = 12
-    TLM_RATE = 13
-    TLM_GUID2 = 14
-    COUNT = 15
+    ISL_SLOT = 9
+    TLM_STATUS = 10
+    TLM_GUID = 11
+    TLM_Q_TARGET = 12
+    TLM_Q_EST = 13
+    TLM_RATE = 14
+    TLM_GUID2 = 15
+    COUNT = 16
 
 
 class FswCodecIdClass(enum.IntEnum):
@@ -121,13 +122,14 @@ FSW_CAN_MSG_REL_POS = 5
 FSW_CAN_MSG_REL_VEL = 6
 FSW_CAN_MSG_ATT_Q = 7
 FSW_CAN_MSG_ATT_RATE = 8
-FSW_CAN_MSG_TLM_STATUS = 9
-FSW_CAN_MSG_TLM_GUID = 10
-FSW_CAN_MSG_TLM_Q_TARGET = 11
-FSW_CAN_MSG_TLM_Q_EST = 12
-FSW_CAN_MSG_TLM_RATE = 13
-FSW_CAN_MSG_TLM_GUID2 = 14
-FSW_CAN_MSG_COUNT = 15
+FSW_CAN_MSG_ISL_SLOT = 9
+FSW_CAN_MSG_TLM_STATUS = 10
+FSW_CAN_MSG_TLM_GUID = 11
+FSW_CAN_MSG_TLM_Q_TARGET = 12
+FSW_CAN_MSG_TLM_Q_EST = 13
+FSW_CAN_MSG_TLM_RATE = 14
+FSW_CAN_MSG_TLM_GUID2 = 15
+FSW_CAN_MSG_COUNT = 16
 FSW_CODEC_ID_KNOWN = 0
 FSW_CODEC_ID_UNKNOWN_TYPE = 1
 FSW_CODEC_ID_FOREIGN = 2
@@ -197,6 +199,7 @@ FSW_CAN_TYPE_REL_POS = 35
 FSW_CAN_TYPE_REL_VEL = 36
 FSW_CAN_TYPE_ATT_Q = 37
 FSW_CAN_TYPE_ATT_RATE = 38
+FSW_CAN_TYPE_ISL_SLOT = 39
 FSW_CAN_TYPE_TLM_STATUS = 64
 FSW_CAN_TYPE_TLM_GUID = 65
 FSW_CAN_TYPE_TLM_Q_TARGET = 66
@@ -212,6 +215,7 @@ FSW_CAN_ID_REL_POS = 0x001AD230
 FSW_CAN_ID_REL_VEL = 0x001AD240
 FSW_CAN_ID_ATT_Q = 0x001AD250
 FSW_CAN_ID_ATT_RATE = 0x001AD260
+FSW_CAN_ID_ISL_SLOT = 0x001AD270
 FSW_CAN_ID_TLM_STATUS = 0x001AD400
 FSW_CAN_ID_TLM_GUID = 0x001AD410
 FSW_CAN_ID_TLM_Q_TARGET = 0x001AD420
@@ -223,6 +227,7 @@ FSW_CAN_TICK_T_MS_MAX = 1099511627775
 FSW_CAN_DIPOLE_COUNTER_MAX = 65535
 FSW_CAN_MAG_STATUS_MAX = 1
 FSW_CAN_MAG_COUNTER_MAX = 255
+FSW_CAN_ISL_SLOT_COUNTER_MAX = 255
 FSW_CAN_TLM_STATUS_COUNTER_MAX = 255
 FSW_CAN_TLM_STATUS_MODE_MAX = 3
 FSW_CAN_TLM_STATUS_EKF_STATUS_MAX = 15
@@ -461,6 +466,15 @@ class ATT_RATE:
     w_z_rad_s = 2
 
 
+class ISL_SLOT:
+    """ISL_SLOT (HARNESS -> FSW). Signals: dx_m, c1_m, age_s, counter."""
+    NAME = "ISL_SLOT"
+    dx_m = 0
+    c1_m = 1
+    age_s = 2
+    counter = 3
+
+
 class TLM_STATUS:
     """TLM_STATUS (FSW -> HARNESS). Signals: counter, mode, ekf_status, faults, alpha_req_rad, alpha_est_rad."""
     NAME = "TLM_STATUS"
@@ -531,6 +545,7 @@ SIGNALS = {
     "REL_VEL": ("rel_vx_m_s", "rel_vy_m_s", "rel_vz_m_s"),
     "ATT_Q": ("q_x", "q_y", "q_z", "q_w"),
     "ATT_RATE": ("w_x_rad_s", "w_y_rad_s", "w_z_rad_s"),
+    "ISL_SLOT": ("dx_m", "c1_m", "age_s", "counter"),
     "TLM_STATUS": ("counter", "mode", "ekf_status", "faults", "alpha_req_rad", "alpha_est_rad"),
     "TLM_GUID": ("counter", "c1_m", "u_req_m_s2", "ekf_sigma_att_rad"),
     "TLM_Q_TARGET": ("counter", "qt_x", "qt_y", "qt_z", "qt_w"),

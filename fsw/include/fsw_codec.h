@@ -46,13 +46,14 @@ typedef enum {
     FSW_CAN_MSG_REL_VEL = 6,
     FSW_CAN_MSG_ATT_Q = 7,
     FSW_CAN_MSG_ATT_RATE = 8,
-    FSW_CAN_MSG_TLM_STATUS = 9,
-    FSW_CAN_MSG_TLM_GUID = 10,
-    FSW_CAN_MSG_TLM_Q_TARGET = 11,
-    FSW_CAN_MSG_TLM_Q_EST = 12,
-    FSW_CAN_MSG_TLM_RATE = 13,
-    FSW_CAN_MSG_TLM_GUID2 = 14,
-    FSW_CAN_MSG_COUNT = 15
+    FSW_CAN_MSG_ISL_SLOT = 9,
+    FSW_CAN_MSG_TLM_STATUS = 10,
+    FSW_CAN_MSG_TLM_GUID = 11,
+    FSW_CAN_MSG_TLM_Q_TARGET = 12,
+    FSW_CAN_MSG_TLM_Q_EST = 13,
+    FSW_CAN_MSG_TLM_RATE = 14,
+    FSW_CAN_MSG_TLM_GUID2 = 15,
+    FSW_CAN_MSG_COUNT = 16
 } fsw_can_msg_t;
 
 #define FSW_CAN_TYPE_TICK          0x01u
@@ -64,6 +65,7 @@ typedef enum {
 #define FSW_CAN_TYPE_REL_VEL       0x24u
 #define FSW_CAN_TYPE_ATT_Q         0x25u
 #define FSW_CAN_TYPE_ATT_RATE      0x26u
+#define FSW_CAN_TYPE_ISL_SLOT      0x27u
 #define FSW_CAN_TYPE_TLM_STATUS    0x40u
 #define FSW_CAN_TYPE_TLM_GUID      0x41u
 #define FSW_CAN_TYPE_TLM_Q_TARGET  0x42u
@@ -81,6 +83,7 @@ typedef enum {
 #define FSW_CAN_ID_REL_VEL         0x001AD240u
 #define FSW_CAN_ID_ATT_Q           0x001AD250u
 #define FSW_CAN_ID_ATT_RATE        0x001AD260u
+#define FSW_CAN_ID_ISL_SLOT        0x001AD270u
 #define FSW_CAN_ID_TLM_STATUS      0x001AD400u
 #define FSW_CAN_ID_TLM_GUID        0x001AD410u
 #define FSW_CAN_ID_TLM_Q_TARGET    0x001AD420u
@@ -94,6 +97,7 @@ typedef enum {
 #define FSW_CAN_DIPOLE_COUNTER_MAX 65535u
 #define FSW_CAN_MAG_STATUS_MAX 1u
 #define FSW_CAN_MAG_COUNTER_MAX 255u
+#define FSW_CAN_ISL_SLOT_COUNTER_MAX 255u
 #define FSW_CAN_TLM_STATUS_COUNTER_MAX 255u
 #define FSW_CAN_TLM_STATUS_MODE_MAX 3u
 #define FSW_CAN_TLM_STATUS_EKF_STATUS_MAX 15u
@@ -190,6 +194,16 @@ typedef struct {
 } fsw_can_att_rate_t;
 fsw_status_t fsw_codec_pack_att_rate(const fsw_can_att_rate_t *m, uint8_t node_id, fsw_can_frame_t *f);
 fsw_status_t fsw_codec_unpack_att_rate(const fsw_can_frame_t *f, fsw_can_att_rate_t *m);
+
+/* ISL_SLOT (harness -> node). */
+typedef struct {
+    fsw_real_t dx_m;  /* m, LSB 0.015625, [-131071.984375, 131071.984375] */
+    fsw_real_t c1_m;  /* m, LSB 0.015625, [-8191.984375, 8191.984375] */
+    fsw_real_t age_s;  /* s, LSB 0.1, [0.0, 409.5] */
+    uint8_t counter;  /* [0, 255] */
+} fsw_can_isl_slot_t;
+fsw_status_t fsw_codec_pack_isl_slot(const fsw_can_isl_slot_t *m, uint8_t node_id, fsw_can_frame_t *f);
+fsw_status_t fsw_codec_unpack_isl_slot(const fsw_can_frame_t *f, fsw_can_isl_slot_t *m);
 
 /* TLM_STATUS (node -> harness). */
 typedef struct {

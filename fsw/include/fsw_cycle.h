@@ -20,6 +20,11 @@
 #include "fsw_field.h"
 #include "fsw_igrf.h"
 #include "fsw_ekf.h"
+#include "fsw_slots.h"
+
+/* Node ids 1..15: the 4-bit node field of the CAN identifiers (0 = broadcast). Ids 1 and 2 are
+ * the pair of the C1 guidance; ids above 2 need slot_mode = 1 (fsw_slots.h). */
+#define FSW_CYCLE_NODE_MAX 15u
 
 typedef enum {
     FSW_ATT_SOURCE_TRUTH = 0, /* attitude + rate frames (as from a star tracker) */
@@ -39,6 +44,10 @@ typedef struct {
     bool att_new;                 /* truth source only */
     fsw_quat_t q_body_orb;        /* A(q) = A_body_orb */
     fsw_vec3_t rate_body_orb_rad_s; /* Omega: body rate relative to the orbital frame, body axes */
+    bool isl_new;                 /* ISL_SLOT frame (swarm slot guidance, fsw_slots.h) */
+    fsw_real_t isl_dx_m;          /* own along-track offset from the formation reference */
+    fsw_real_t isl_c1_m;          /* own drift constant relative to the reference */
+    fsw_real_t isl_age_s;         /* age of that measurement when sent */
 } fsw_cycle_in_t;
 
 typedef struct {
@@ -67,7 +76,7 @@ typedef enum {
 } fsw_field_model_t;
 
 typedef struct {
-    uint8_t node_id;              /* 1 or 2: satellite 1 or 2 of the pair */
+    uint8_t node_id;              /* 1..FSW_CYCLE_NODE_MAX: 1 or 2 of the pair, any with slot_mode */
     uint8_t att_source;           /* fsw_att_source_t */
     fsw_real_t dt_s;              /* control period, a whole number of ms (period_ms of the state) */
     fsw_real_t m_max_Am2;         /* per-axis dipole limit, <= the hardware's (fsw_hw.h); copied into bdot and pd */
@@ -111,6 +120,7 @@ typedef struct {
     fsw_field_config_t field;
     fsw_igrf_config_t igrf;
     fsw_ekf_config_t ekf;
+    fsw_slots_config_t slots;     /* swarm slot guidance: its own slot_* keys (fsw_slots.h) */
 } fsw_cycle_config_t;
 
 typedef struct {
@@ -146,10 +156,11 @@ typedef struct {
     fsw_igrf_state_t igrf;        /* field_model = IGRF: the interpolation segment */
     fsw_vec3_t r_prop_m, v_prop_m_s;
     fsw_ekf_out_t ekf_out;        /* estimate of this cycle (telemetry) */
+    fsw_slots_state_t slots;
     uint32_t magic;
 } fsw_cycle_state_t;
 
-/* Defaults for satellite node_id (1 or 2; else FSW_ERR_CONFIG, cfg still
+/* Defaults for satellite node_id (1..FSW_CYCLE_NODE_MAX; else FSW_ERR_CONFIG, cfg still
  * filled with node_id 1). Every default is listed in docs/fsw-cycle.md. */
 fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id);
 /* Set one parameter by name. Unknown key, non-finite value, value outside

@@ -55,6 +55,7 @@ typedef struct {
     uint16_t have;                   /* one bit per sensor frame collected */
     uint8_t mag_counter;             /* counter and status of the collected MAG */
     uint8_t mag_status;
+    uint8_t isl_counter;             /* counter of the collected ISL_SLOT */
     bool have_tick;                  /* a tick has been run: last_counter is valid */
     uint32_t last_counter;           /* TICK counter, modulo FSW_CAN_TICK_COUNTER_MAX + 1 */
     uint32_t free_counter;           /* cycle number when self-paced (no TICK) */

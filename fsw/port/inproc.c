@@ -87,7 +87,7 @@ void *fsw_inproc_create(uint8_t node_id, uint32_t pacing, uint32_t n_keys, const
         return NULL;
     }
     if (fsw_cycle_config_default(&cfg, node_id) != FSW_OK) {
-        (void)snprintf(msg, sizeof(msg), "node id %u: fsw_cycle_config_default accepts only 1 or 2",
+        (void)snprintf(msg, sizeof(msg), "node id %u: fsw_cycle_config_default accepts only 1 .. 15",
                        (unsigned)node_id);
         set_err(err, errlen, msg);
         return NULL;
@@ -131,6 +131,13 @@ void *fsw_inproc_create(uint8_t node_id, uint32_t pacing, uint32_t n_keys, const
     port.send = port_send;
     port.recv = port_recv;
     st = fsw_node_init(&p->node, node_id, pacing == 0u ? FSW_NODE_LOCKSTEP : FSW_NODE_FREE_RUN, &cfg, &port);
+    if (st != FSW_OK && node_id > 2u && cfg.slots.enabled == 0u) {
+        (void)snprintf(msg, sizeof(msg), "node id %u: a satellite beyond the pair needs slot_mode = 1 "
+                       "(the C1 guidance is the pair's; fsw_slots.h)", (unsigned)node_id);
+        set_err(err, errlen, msg);
+        free(p);
+        return NULL;
+    }
     if (st != FSW_OK) {
         (void)snprintf(msg, sizeof(msg),
                        "fsw_node_init failed (status %d): fsw_cycle_init rejected the configuration "

@@ -73,6 +73,12 @@ static const codec_sig_t k_sig_att_rate[3] = {
     /* w_y_rad_s */ {16u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
     /* w_z_rad_s */ {32u, 16u, 0u, FSW_C(1.52587890625e-05), FSW_C(-32768.0), FSW_C(32768.0), INT64_C(-32767), INT64_C(32767)},
 };
+static const codec_sig_t k_sig_isl_slot[4] = {
+    /* dx_m */ {0u, 24u, 0u, FSW_C(0.015625), FSW_C(-8388608.0), FSW_C(8388608.0), INT64_C(-8388607), INT64_C(8388607)},
+    /* c1_m */ {24u, 20u, 0u, FSW_C(0.015625), FSW_C(-524288.0), FSW_C(524288.0), INT64_C(-524287), INT64_C(524287)},
+    /* age_s */ {44u, 12u, 0u, FSW_C(0.1), FSW_C(-1.0), FSW_C(4096.0), INT64_C(0), INT64_C(4095)},
+    /* counter */ {56u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
+};
 static const codec_sig_t k_sig_tlm_status[6] = {
     /* counter */ {0u, 8u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(256.0), INT64_C(0), INT64_C(255)},
     /* mode */ {8u, 2u, 1u, FSW_C(1.0), FSW_C(-1.0), FSW_C(4.0), INT64_C(0), INT64_C(3)},
@@ -126,6 +132,7 @@ static const codec_msg_t k_msg[FSW_CAN_MSG_COUNT] = {
     {FSW_CAN_ID_REL_VEL, 3u, 1u, k_sig_rel_vel},
     {FSW_CAN_ID_ATT_Q, 4u, 1u, k_sig_att_q},
     {FSW_CAN_ID_ATT_RATE, 3u, 1u, k_sig_att_rate},
+    {FSW_CAN_ID_ISL_SLOT, 4u, 1u, k_sig_isl_slot},
     {FSW_CAN_ID_TLM_STATUS, 6u, 0u, k_sig_tlm_status},
     {FSW_CAN_ID_TLM_GUID, 4u, 0u, k_sig_tlm_guid},
     {FSW_CAN_ID_TLM_Q_TARGET, 5u, 0u, k_sig_tlm_q_target},
@@ -634,6 +641,41 @@ fsw_status_t fsw_codec_unpack_att_rate(const fsw_can_frame_t *f, fsw_can_att_rat
     m->w_x_rad_s = v[0].real;
     m->w_y_rad_s = v[1].real;
     m->w_z_rad_s = v[2].real;
+    return st;
+}
+
+fsw_status_t fsw_codec_pack_isl_slot(const fsw_can_isl_slot_t *m, uint8_t node_id, fsw_can_frame_t *f)
+{
+    fsw_codec_value_t v[4];
+    if (m == NULL) {
+        return FSW_ERR_NULL;
+    }
+    v[0].real = m->dx_m;
+    v[0].uint = 0u;
+    v[1].real = m->c1_m;
+    v[1].uint = 0u;
+    v[2].real = m->age_s;
+    v[2].uint = 0u;
+    v[3].real = FSW_C(0.0);
+    v[3].uint = (uint64_t)m->counter;
+    return fsw_codec_pack(FSW_CAN_MSG_ISL_SLOT, v, node_id, f);
+}
+
+fsw_status_t fsw_codec_unpack_isl_slot(const fsw_can_frame_t *f, fsw_can_isl_slot_t *m)
+{
+    fsw_codec_value_t v[4];
+    fsw_status_t st;
+    if (m == NULL) {
+        return FSW_ERR_NULL;
+    }
+    st = fsw_codec_unpack(FSW_CAN_MSG_ISL_SLOT, f, v);
+    if (st == FSW_ERR_NULL) {
+        return st;
+    }
+    m->dx_m = v[0].real;
+    m->c1_m = v[1].real;
+    m->age_s = v[2].real;
+    m->counter = (uint8_t)v[3].uint;
     return st;
 }
 

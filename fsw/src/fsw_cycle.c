@@ -32,12 +32,13 @@ typedef struct {
  * (FSW_C pastes a suffix); these fail to compile if the module's change. */
 typedef char igrf_degree_range_matches[(FSW_IGRF_DEGREE_MAX == 13) ? 1 : -1];
 typedef char igrf_day_range_matches[(FSW_IGRF_DAY_MAX == 3652u) ? 1 : -1];
+typedef char node_range_matches[(FSW_CYCLE_NODE_MAX == 15u) ? 1 : -1];
 typedef char igrf_interval_range_matches[(FSW_IGRF_INTERVAL_MS_MAX == 300000u) ? 1 : -1];
 
 /* Ranges catch unit slips and nonsense; finer cross-checks live in each
  * module's *_config_check, run by fsw_cycle_init. */
 static const key_def_t KEYS[] = {
-    KU8("node_id", node_id, 1.0, 2.0),
+    KU8("node_id", node_id, 1.0, 15.0),
     KP("dt_s", dt_s, 0.01, 60.0),
     KU8("att_source", att_source, 0.0, 1.0),
     /* The limit of the coils themselves (fsw_hw.h) is the top of the range. */
@@ -167,7 +168,13 @@ static const key_def_t *find_key(const char *key)
 
 const char *fsw_cycle_config_key(uint32_t index)
 {
-    return (index < N_KEYS) ? KEYS[index].key : 0;
+    return (index < N_KEYS) ? KEYS[index].key : fsw_slots_config_key(index - (uint32_t)N_KEYS);
+}
+
+/* The pair guidance's satellite: the node for 1 and 2; a swarm node above 2 has none (slot mode). */
+static uint8_t guid_sat_index(uint8_t node_id)
+{
+    return (node_id <= 2u) ? node_id : 2u;
 }
 
 fsw_status_t fsw_cycle_config_range(const char *key, fsw_real_t *lo, fsw_real_t *hi)
@@ -175,6 +182,9 @@ fsw_status_t fsw_cycle_config_range(const char *key, fsw_real_t *lo, fsw_real_t 
     const key_def_t *k;
     if (key == 0 || lo == 0 || hi == 0) {
         return FSW_ERR_NULL;
+    }
+    if (fsw_slots_is_key(key)) {
+        return fsw_slots_config_range(key, lo, hi);
     }
     k = find_key(key);
     if (k == 0) {
@@ -191,6 +201,12 @@ const char *fsw_cycle_config_error(const char *key, fsw_real_t value)
     uint32_t ms;
     if (key == 0) {
         return "no key";
+    }
+    if (fsw_slots_is_key(key)) {
+        fsw_slots_config_t tmp;
+        (void)fsw_slots_config_default(&tmp);
+        return !fsw_isfinite(value) ? "not a finite number"
+               : (fsw_slots_config_set(&tmp, key, value) != FSW_OK) ? "outside the key's range or not an integer" : 0;
     }
     k = find_key(key);
     if (k == 0) {
@@ -222,6 +238,9 @@ fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_
     unsigned char *base;
     if (cfg == 0 || key == 0) {
         return FSW_ERR_NULL;
+    }
+    if (fsw_slots_is_key(key)) {
+        return fsw_slots_config_set(&cfg->slots, key, value);
     }
     k = find_key(key);
     if (k == 0 || !(value >= k->lo && value <= k->hi)) {
@@ -271,7 +290,7 @@ fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_
         cfg->bdot.m_max_Am2 = value;
         cfg->pd.m_max_Am2 = value;
     } else if (k->offset == offsetof(fsw_cycle_config_t, node_id)) {
-        cfg->guid.sat_index = cfg->node_id;
+        cfg->guid.sat_index = guid_sat_index(cfg->node_id);
     }
     return FSW_OK;
 }
@@ -282,6 +301,9 @@ fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key
     const unsigned char *base;
     if (cfg == 0 || key == 0 || value == 0) {
         return FSW_ERR_NULL;
+    }
+    if (fsw_slots_is_key(key)) {
+        return fsw_slots_config_get(&cfg->slots, key, value);
     }
     k = find_key(key);
     if (k == 0) {
@@ -316,7 +338,7 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     if (cfg == 0) {
         return FSW_ERR_NULL;
     }
-    if (node_id != 1u && node_id != 2u) {
+    if (node_id < 1u || node_id > FSW_CYCLE_NODE_MAX) {
         node_id = 1u;
         st = FSW_ERR_CONFIG;
     }
@@ -349,7 +371,8 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     (void)fsw_magfilter_config_default(&cfg->mag);
     (void)fsw_bdot_config_default(&cfg->bdot);
     (void)fsw_pd_config_default(&cfg->pd);
-    (void)fsw_guid_config_default(&cfg->guid, node_id);
+    (void)fsw_guid_config_default(&cfg->guid, guid_sat_index(node_id));
+    (void)fsw_slots_config_default(&cfg->slots);
     (void)fsw_modes_config_default(&cfg->modes);
     cfg->field_model = (uint8_t)FSW_FIELD_MODEL_DIPOLE;
     (void)fsw_field_config_default(&cfg->field);
@@ -410,7 +433,10 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     c.pd.inertia_kg_m2 = c.ekf.inertia_kg_m2;   /* one J for the EKF and the PD feed-forward */
     c.pd.dt_s = c.dt_s;
     c.pd.alpha_roll_rate_rad_s = (c.att_source == (uint8_t)FSW_ATT_SOURCE_EKF) ? c.ekf_roll_rate_rad_s : FSW_C(0.0);
-    c.guid.sat_index = c.node_id;
+    c.guid.sat_index = guid_sat_index(c.node_id);
+    if (c.node_id > 2u && c.slots.enabled == 0u) {
+        return FSW_ERR_CONFIG;              /* no pair guidance for a third satellite */
+    }
     if (c.guid_area_end_m2 > FSW_C(0.0)) {
         const bool rolls = c.pd.alpha_roll_rate_rad_s != FSW_C(0.0);
         c.guid.area_cos_m2 = c.guid_area_end_m2;
@@ -427,7 +453,8 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
         || fsw_modes_init(&s->modes, &c.modes) != FSW_OK
         || fsw_field_config_check(&c.field) != FSW_OK
         || fsw_igrf_init(&s->igrf, &c.igrf) != FSW_OK
-        || fsw_ekf_init(&s->ekf, &c.ekf) != FSW_OK) {
+        || fsw_ekf_init(&s->ekf, &c.ekf) != FSW_OK
+        || fsw_slots_init(&s->slots, &c.slots) != FSW_OK) {
         return FSW_ERR_CONFIG;
     }
     s->cfg = c;
@@ -850,6 +877,37 @@ static void fill_telemetry(const fsw_cycle_state_t *s, uint8_t mode, uint32_t fa
     }
 }
 
+/* Slot mode (fsw_slots.h): the swarm slot law takes the place of the pair's C1 law in *go: its
+ * alpha, and in telemetry c1_m = own C1 relative to the formation reference, c1_raw_m = the slot
+ * error, u_req = the commanded own acceleration relative to the reference; mean_valid = in hold,
+ * gain = the learned authority k. */
+static void step_slots(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, bool executing, fsw_guid_out_t *go)
+{
+    fsw_slots_in_t si;
+    fsw_slots_out_t so;
+    fsw_real_t omega = FSW_C(0.0), v = FSW_C(0.0);
+    (void)fsw_guid_orbit_rates(s->guid.r_m, &omega, &v);
+    si.t_ms = s->t_ms;
+    si.isl_new = in->isl_new;
+    si.dx_m = in->isl_dx_m;
+    si.c1_m = in->isl_c1_m;
+    si.age_s = in->isl_age_s;
+    si.omega_rad_s = omega;
+    si.u_max_m_s2 = fsw_guid_u_max(&s->cfg.guid, v);
+    si.executing = executing;
+    (void)fsw_slots_step(&s->slots, &si, &so);
+    go->alpha_rad = fsw_guid_alpha_of_level(&s->cfg.guid, so.level);
+    go->c1_m = so.c1_m;
+    go->c1_raw_m = so.err_m;
+    go->u_req_m_s2 = so.u_cmd_m_s2;
+    go->u_cmd_m_s2 = so.u_cmd_m_s2;
+    go->mean_valid = so.hold;
+    go->gain = so.k;
+    go->active = so.valid;
+    go->saturated = false;
+    go->faults = so.faults;      /* the pair's REL faults do not apply to a swarm node */
+}
+
 fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_cycle_out_t *out)
 {
     uint32_t faults = 0u;
@@ -890,8 +948,8 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
 
     step_rel(s, in, &faults);
     rel_valid = fresh(s->rel_age, s->cfg.rel_age_max_cycles) && !s->rel_rejected;
-    if (!fresh(s->rel_age, s->cfg.rel_age_max_cycles)) {
-        faults |= FSW_FAULT_REL_STALE;
+    if (!fresh(s->rel_age, s->cfg.rel_age_max_cycles) && s->cfg.slots.enabled == 0u) {
+        faults |= FSW_FAULT_REL_STALE;      /* a swarm node has no pair frames: fsw_slots judges its ISL */
     }
 
     /* Guidance runs in every mode so that C1 is always in telemetry and the
@@ -904,6 +962,9 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
     gi.r_valid = gnss_valid;
     gi.r_norm_m = fsw_vec3_norm(&s->r_eci_m);
     (void)fsw_guid_step(&s->guid, &gi, &go);
+    if (s->cfg.slots.enabled != 0u) {
+        step_slots(s, in, gi.executing, &go);
+    }
 
     /* The mode decision uses the error to the target of the current nominal mode. */
     alpha_t = (s->modes.nominal == (uint8_t)FSW_MODE_FORMATION) ? go.alpha_rad : s->cfg.alpha_acq_rad;

@@ -13,7 +13,8 @@ enum {
     HAVE_REL_POS = 1u << 3,
     HAVE_REL_VEL = 1u << 4,
     HAVE_ATT_Q = 1u << 5,
-    HAVE_ATT_RATE = 1u << 6
+    HAVE_ATT_RATE = 1u << 6,
+    HAVE_ISL = 1u << 7
 };
 
 #define MAG_STATUS_OK 0u
@@ -200,6 +201,15 @@ static void run_cycle(fsw_node_t *n, uint32_t counter, fsw_time_ms_t t_ms, bool 
     in.gnss_new = take_pair(n, HAVE_GNSS_POS, HAVE_GNSS_VEL);
     in.rel_new = take_pair(n, HAVE_REL_POS, HAVE_REL_VEL);
     in.att_new = take_pair(n, HAVE_ATT_Q, HAVE_ATT_RATE);
+    in.isl_new = false;
+    if ((n->have & HAVE_ISL) != 0u) {
+        if (check_mag_counter && n->isl_counter != (uint8_t)(counter & 0xFFu)) {
+            n->counters.stale_sensor++;     /* a late or replayed link frame: dropped */
+            n->pending_faults |= FSW_FAULT_CAN_COUNTER;
+        } else {
+            in.isl_new = true;
+        }
+    }
     n->have = 0u;
 
     n->counters.cycles++;
@@ -282,6 +292,18 @@ static fsw_status_t handle_sensor(fsw_node_t *n, fsw_can_msg_t msg, const fsw_ca
             n->mag_status = m.status;
             n->mag_counter = m.counter;
             collect(n, HAVE_MAG);
+        }
+        break;
+    }
+    case FSW_CAN_MSG_ISL_SLOT: {
+        fsw_can_isl_slot_t m;
+        st = fsw_codec_unpack_isl_slot(f, &m);
+        if (st == FSW_OK) {
+            n->in.isl_dx_m = m.dx_m;
+            n->in.isl_c1_m = m.c1_m;
+            n->in.isl_age_s = m.age_s;
+            n->isl_counter = m.counter;
+            collect(n, HAVE_ISL);
         }
         break;
     }

@@ -409,8 +409,11 @@ def test_config_errors_name_the_key(lib: FswLib) -> None:
         new_node(lib, dt_s=-1.0)
     with pytest.raises(TransportError, match="contradicts node id 1"):
         InprocNode(lib, 1, {"node_id": 2.0})
-    with pytest.raises(TransportError, match="only 1 or 2"):
+    with pytest.raises(TransportError, match="only 1 .. 15"):
+        new_node(lib, 16)
+    with pytest.raises(TransportError, match="needs slot_mode = 1"):
         new_node(lib, 3)
+    InprocNode(lib, 3, {"node_id": 3.0, "slot_mode": 1.0}).close()      # a swarm node
     n = InprocNode(lib, 2, {"node_id": 2.0, "dt_s": 0.5})
     rep = decode_reply(cycle(n, sensors(1, node=2) + [tick(1)]), node=2)
     assert rep["DIPOLE"]["counter"] == 1

@@ -1,0 +1,115 @@
+/* Slot guidance of a swarm (issue 16): each satellite steers its own
+ * along-track offset from the formation reference (the mean of the swarm)
+ * to a target slot with zero drift, by differential drag.
+ *
+ * Input: the ISL_SLOT frame of the inter-satellite link (fsw/can/magdrag.dbc):
+ *   dx_m   own along-track arc minus the reference's, at the measurement;
+ *   c1_m   own drift constant minus the reference's (C1 = (a - a_ref) / 2,
+ *          the HCW C1 = xdot/omega + 2 z of the pair), at the measurement;
+ *   age_s  how old the measurement was when the frame left the link.
+ * Linear model (HCW, along-track mean motion): with e = dx - target_m,
+ *   de/dt  = v = -3 omega c1          (secular drift: -6 pi c1 per orbit)
+ *   dc1/dt = u / omega                (u: own along-track acceleration minus the reference's)
+ * so e'' = -3 u: a double integrator with |e''| <= A = 3 auth_frac u_half,
+ * u_half = (level_max - level_min) u_max / 2 (own drag authority about a
+ * reference held at the mid level, the neutral; u_max = Ca rho V^2 dS / (2 m)
+ * of fsw_guidance.h; the level range keeps alpha where the attitude law holds
+ * it: near alpha = 0 the long axis along the flow is gravity-gradient unstable).
+ * Law (bang-bang with a switching rule): s = e + v |v| / (2 A) + tau_d v,
+ * e'' = -A clamp(s / lin_m, -1, 1); the linear band lin_m and the damping
+ * term tau_d = 2 sqrt(lin_m / A) make the small-signal loop critically
+ * damped instead of chattering on the switching curve. u = -e''/3 and the
+ * drag level is neutral - u / u_max (clamped to [level_min, level_max]); alpha
+ * follows from the guidance's drag law (fsw_guid_alpha_of_level).
+ * Maintenance (dead band, hysteresis): inside |e| < db_enter_m and
+ * |c1| < db_c1_m the satellite holds the neutral level (one constant attitude, no
+ * attitude activity) until |e| > db_exit_m or |c1| > 2 db_c1_m.
+ * Learned authority (slot_k_window_s > 0): what the commands realise
+ * relative to the reference is less than planned (the attitude law leaves
+ * FORMATION at times and then flies alpha = 90 deg; the reference's own drag
+ * moves with every satellite's command), so over each window the measured
+ * change of c1 is compared with the commanded one (integral of u / omega):
+ * k = dc1_measured / dc1_commanded, bounded to [k_min, 1.5], low-passed
+ * (gain 0.5), when the commanded change is at least 1 m (no update in the
+ * dead band); the switching rule then plans with k A (a smaller k brakes
+ * earlier) and the command is the wanted acceleration over k (so a bang is
+ * still the extreme level).
+ * Between frames the state is propagated on board (e += v dt, c1 += u dt /
+ * omega of its own command while executing). Fallback: a frame with a
+ * non-finite or out-of-range value is refused (FSW_FAULT_REL_INVALID); with
+ * no accepted measurement younger than isl_age_max_s the satellite flies
+ * the neutral level (the swarm's: it moves the reference least) and raises
+ * FSW_FAULT_REL_STALE. */
+#ifndef FSW_SLOTS_H
+#define FSW_SLOTS_H
+
+#include "fsw_types.h"
+#include "fsw_time.h"
+
+typedef struct {
+    uint8_t enabled;            /* slot_mode: 0 the pair's C1 guidance (default), 1 slot guidance */
+    fsw_real_t target_m;        /* slot_target_m: the slot's along-track offset from the reference */
+    fsw_real_t auth_frac;       /* slot_auth_frac: share of u_half the profile plans with (0.8) */
+    fsw_real_t lin_m;           /* slot_lin_m: linear band of the switching function (100 m) */
+    fsw_real_t db_enter_m;      /* slot_db_enter_m: hold entered inside this error (50 m) */
+    fsw_real_t db_exit_m;       /* slot_db_exit_m: hold left beyond this error (90 m) */
+    fsw_real_t db_c1_m;         /* slot_db_c1_m: hold entered below this |c1| (0.5 m: 9.4 m per orbit) */
+    fsw_real_t isl_age_max_s;   /* slot_isl_age_max_s: oldest usable measurement (600 s) */
+    fsw_real_t dx_max_m;        /* slot_dx_max_m: |dx| accepted (2e5 m) */
+    fsw_real_t c1_max_m;        /* slot_c1_max_m: |c1| accepted (1e4 m) */
+    fsw_real_t level_min;       /* slot_level_min: lowest drag level flown (0) */
+    fsw_real_t level_max;       /* slot_level_max: highest (1); neutral = the middle */
+    fsw_real_t k_window_s;      /* slot_k_window_s: window of the learned authority (5400 s; 0 = off) */
+    fsw_real_t k_min;           /* slot_k_min: lowest learned authority (0.2) */
+} fsw_slots_config_t;
+
+typedef struct {
+    fsw_time_ms_t t_ms;         /* mission time of this cycle */
+    bool isl_new;               /* an ISL_SLOT frame arrived this cycle */
+    fsw_real_t dx_m, c1_m, age_s;
+    fsw_real_t omega_rad_s;     /* own mean motion (fsw_guid_orbit_rates) */
+    fsw_real_t u_max_m_s2;      /* own drag authority, max - min along-track acceleration */
+    bool executing;             /* flying the commanded alpha (FORMATION) */
+} fsw_slots_in_t;
+
+typedef struct {
+    fsw_real_t level;           /* drag level in [0, 1] */
+    fsw_real_t u_cmd_m_s2;      /* own along-track acceleration relative to the reference */
+    fsw_real_t err_m;           /* e now (predicted), 0 while not valid */
+    fsw_real_t c1_m;            /* c1 now (predicted) */
+    bool valid;                 /* a usable measurement (not stale) */
+    bool hold;                  /* in the dead band */
+    fsw_real_t k;               /* learned authority (1 until learned or when off) */
+    uint32_t faults;            /* FSW_FAULT_REL_INVALID / FSW_FAULT_REL_STALE */
+} fsw_slots_out_t;
+
+typedef struct {
+    fsw_slots_config_t cfg;
+    bool have;                  /* a measurement accepted since init */
+    fsw_time_ms_t t_meas_ms;    /* mission time of that measurement */
+    fsw_time_ms_t t_last_ms;    /* time the state below refers to */
+    fsw_real_t e_m, c1_m;       /* propagated state */
+    fsw_real_t u_last_m_s2;     /* command of the last cycle */
+    bool hold;
+    fsw_real_t k;               /* learned authority */
+    bool win_have;              /* a window is open */
+    fsw_time_ms_t win_t0_ms;    /* its first measurement's time */
+    fsw_real_t win_c1_0_m;      /* and c1 */
+    fsw_real_t win_i_m;         /* commanded c1 change since (integral of u / omega) */
+    uint32_t magic;
+} fsw_slots_state_t;
+
+fsw_status_t fsw_slots_config_default(fsw_slots_config_t *cfg);
+fsw_status_t fsw_slots_config_check(const fsw_slots_config_t *cfg);
+/* Its own parameter table: the slot_* keys. FSW_ERR_CONFIG: unknown key or out of range. */
+fsw_status_t fsw_slots_config_set(fsw_slots_config_t *cfg, const char *key, fsw_real_t value);
+fsw_status_t fsw_slots_config_get(const fsw_slots_config_t *cfg, const char *key, fsw_real_t *value);
+fsw_status_t fsw_slots_config_range(const char *key, fsw_real_t *lo, fsw_real_t *hi);
+const char *fsw_slots_config_key(uint32_t index);   /* 0 past the last */
+bool fsw_slots_is_key(const char *key);
+fsw_status_t fsw_slots_init(fsw_slots_state_t *s, const fsw_slots_config_t *cfg);
+fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_slots_out_t *out);
+/* The law alone (tested against the closed-form bang-bang): e'' for (e, v) and A. */
+fsw_real_t fsw_slots_accel(fsw_real_t e_m, fsw_real_t v_m_s, fsw_real_t a_max_m_s2, fsw_real_t lin_m);
+
+#endif /* FSW_SLOTS_H */

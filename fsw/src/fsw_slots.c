@@ -1,0 +1,312 @@
+/* Slot guidance of a swarm (fsw_slots.h). */
+#include <stddef.h>
+#include "fsw_slots.h"
+#include "fsw_libm.h"
+
+#define SLOTS_MAGIC 0x534C4F54u /* "SLOT" */
+
+typedef struct {
+    const char *key;
+    size_t offset;
+    fsw_real_t lo, hi;
+    uint8_t is_u8;
+} slot_key_t;
+
+#define SK(name, field, lo, hi) { name, offsetof(fsw_slots_config_t, field), FSW_C(lo), FSW_C(hi), 0u }
+
+static const slot_key_t SLOT_KEYS[] = {
+    { "slot_mode", offsetof(fsw_slots_config_t, enabled), FSW_C(0.0), FSW_C(1.0), 1u },
+    SK("slot_target_m", target_m, -1e6, 1e6),
+    SK("slot_auth_frac", auth_frac, 0.05, 1.0),
+    SK("slot_lin_m", lin_m, 1.0, 1e5),
+    SK("slot_db_enter_m", db_enter_m, 0.0, 1e5),
+    SK("slot_db_exit_m", db_exit_m, 0.0, 1e5),
+    SK("slot_db_c1_m", db_c1_m, 0.0, 1e4),
+    SK("slot_isl_age_max_s", isl_age_max_s, 1.0, 1e6),
+    SK("slot_dx_max_m", dx_max_m, 1.0, 1e7),
+    SK("slot_c1_max_m", c1_max_m, 1.0, 1e6),
+    SK("slot_level_min", level_min, 0.0, 1.0),
+    SK("slot_level_max", level_max, 0.0, 1.0),
+    SK("slot_k_window_s", k_window_s, 0.0, 1e6),
+    SK("slot_k_min", k_min, 0.05, 1.0)
+};
+
+#define N_SLOT_KEYS (sizeof(SLOT_KEYS) / sizeof(SLOT_KEYS[0]))
+
+static bool same(const char *a, const char *b)
+{
+    while (*a != '\0' && *a == *b) {
+        ++a;
+        ++b;
+    }
+    return *a == *b;
+}
+
+static const slot_key_t *find(const char *key)
+{
+    size_t i;
+    for (i = 0; i < N_SLOT_KEYS; ++i) {
+        if (same(SLOT_KEYS[i].key, key)) {
+            return &SLOT_KEYS[i];
+        }
+    }
+    return 0;
+}
+
+static bool in_range(fsw_real_t x, fsw_real_t lo, fsw_real_t hi)
+{
+    return x >= lo && x <= hi; /* false for NaN */
+}
+
+static fsw_real_t clamp(fsw_real_t x, fsw_real_t lo, fsw_real_t hi)
+{
+    return (x < lo) ? lo : ((x > hi) ? hi : x);
+}
+
+fsw_status_t fsw_slots_config_default(fsw_slots_config_t *cfg)
+{
+    if (cfg == 0) {
+        return FSW_ERR_NULL;
+    }
+    cfg->enabled = 0u;
+    cfg->target_m = FSW_C(0.0);
+    cfg->auth_frac = FSW_C(0.8);
+    cfg->lin_m = FSW_C(100.0);
+    cfg->db_enter_m = FSW_C(50.0);
+    cfg->db_exit_m = FSW_C(90.0);
+    cfg->db_c1_m = FSW_C(0.5);
+    cfg->isl_age_max_s = FSW_C(600.0);
+    cfg->dx_max_m = FSW_C(2.0e5);
+    cfg->c1_max_m = FSW_C(1.0e4);
+    cfg->level_min = FSW_C(0.0);
+    cfg->level_max = FSW_C(1.0);
+    cfg->k_window_s = FSW_C(5400.0);
+    cfg->k_min = FSW_C(0.2);
+    return FSW_OK;
+}
+
+fsw_status_t fsw_slots_config_check(const fsw_slots_config_t *cfg)
+{
+    size_t i;
+    if (cfg == 0) {
+        return FSW_ERR_NULL;
+    }
+    for (i = 0; i < N_SLOT_KEYS; ++i) {
+        fsw_real_t v = FSW_C(0.0);
+        (void)fsw_slots_config_get(cfg, SLOT_KEYS[i].key, &v);
+        if (!in_range(v, SLOT_KEYS[i].lo, SLOT_KEYS[i].hi)) {
+            return FSW_ERR_CONFIG;
+        }
+    }
+    if (cfg->db_exit_m < cfg->db_enter_m || fsw_fabs(cfg->target_m) > cfg->dx_max_m
+        || !(cfg->level_max - cfg->level_min >= FSW_C(0.05))) {
+        return FSW_ERR_CONFIG;
+    }
+    return FSW_OK;
+}
+
+bool fsw_slots_is_key(const char *key)
+{
+    return key != 0 && find(key) != 0;
+}
+
+const char *fsw_slots_config_key(uint32_t index)
+{
+    return (index < N_SLOT_KEYS) ? SLOT_KEYS[index].key : 0;
+}
+
+fsw_status_t fsw_slots_config_range(const char *key, fsw_real_t *lo, fsw_real_t *hi)
+{
+    const slot_key_t *k;
+    if (key == 0 || lo == 0 || hi == 0) {
+        return FSW_ERR_NULL;
+    }
+    k = find(key);
+    if (k == 0) {
+        return FSW_ERR_CONFIG;
+    }
+    *lo = k->lo;
+    *hi = k->hi;
+    return FSW_OK;
+}
+
+fsw_status_t fsw_slots_config_set(fsw_slots_config_t *cfg, const char *key, fsw_real_t value)
+{
+    const slot_key_t *k;
+    unsigned char *base;
+    if (cfg == 0 || key == 0) {
+        return FSW_ERR_NULL;
+    }
+    k = find(key);
+    if (k == 0 || !in_range(value, k->lo, k->hi)) {
+        return FSW_ERR_CONFIG;
+    }
+    base = (unsigned char *)cfg + k->offset;
+    if (k->is_u8 != 0u) {
+        const uint8_t u = (uint8_t)value;
+        if ((fsw_real_t)u != value) {
+            return FSW_ERR_CONFIG;
+        }
+        *base = u;
+    } else {
+        *(fsw_real_t *)(void *)base = value;
+    }
+    return FSW_OK;
+}
+
+fsw_status_t fsw_slots_config_get(const fsw_slots_config_t *cfg, const char *key, fsw_real_t *value)
+{
+    const slot_key_t *k;
+    const unsigned char *base;
+    if (cfg == 0 || key == 0 || value == 0) {
+        return FSW_ERR_NULL;
+    }
+    k = find(key);
+    if (k == 0) {
+        return FSW_ERR_CONFIG;
+    }
+    base = (const unsigned char *)cfg + k->offset;
+    *value = (k->is_u8 != 0u) ? (fsw_real_t)*base : *(const fsw_real_t *)(const void *)base;
+    return FSW_OK;
+}
+
+fsw_status_t fsw_slots_init(fsw_slots_state_t *s, const fsw_slots_config_t *cfg)
+{
+    if (s == 0 || cfg == 0) {
+        return FSW_ERR_NULL;
+    }
+    s->magic = 0u;
+    if (fsw_slots_config_check(cfg) != FSW_OK) {
+        return FSW_ERR_CONFIG;
+    }
+    s->cfg = *cfg;
+    s->have = false;
+    s->t_meas_ms = 0u;
+    s->t_last_ms = 0u;
+    s->e_m = FSW_C(0.0);
+    s->c1_m = FSW_C(0.0);
+    s->u_last_m_s2 = FSW_C(0.0);
+    s->hold = false;
+    s->k = FSW_C(1.0);
+    s->win_have = false;
+    s->win_t0_ms = 0u;
+    s->win_c1_0_m = FSW_C(0.0);
+    s->win_i_m = FSW_C(0.0);
+    s->magic = SLOTS_MAGIC;
+    return FSW_OK;
+}
+
+fsw_real_t fsw_slots_accel(fsw_real_t e_m, fsw_real_t v_m_s, fsw_real_t a_max_m_s2, fsw_real_t lin_m)
+{
+    fsw_real_t tau_d, sw;
+    if (!(a_max_m_s2 > FSW_C(0.0)) || !(lin_m > FSW_C(0.0)) || !fsw_isfinite(e_m) || !fsw_isfinite(v_m_s)) {
+        return FSW_C(0.0);
+    }
+    tau_d = FSW_C(2.0) * fsw_sqrt(lin_m / a_max_m_s2);
+    sw = e_m + v_m_s * fsw_fabs(v_m_s) / (FSW_C(2.0) * a_max_m_s2) + tau_d * v_m_s;
+    return -a_max_m_s2 * clamp(sw / lin_m, FSW_C(-1.0), FSW_C(1.0));
+}
+
+/* The learned authority at an accepted measurement (c1 at t_meas): close the window when it is long
+ * enough, update k if the commands asked for a measurable change, open the next. */
+static void learn(fsw_slots_state_t *s, fsw_time_ms_t t_meas_ms, fsw_real_t c1_m)
+{
+    const fsw_slots_config_t *c = &s->cfg;
+    if (!(c->k_window_s > FSW_C(0.0))) {
+        return;
+    }
+    if (s->win_have && t_meas_ms > s->win_t0_ms && fsw_time_span_s(t_meas_ms - s->win_t0_ms) < c->k_window_s) {
+        return;
+    }
+    if (s->win_have && t_meas_ms > s->win_t0_ms && fsw_fabs(s->win_i_m) >= FSW_C(1.0)) {
+        const fsw_real_t k_new = clamp((c1_m - s->win_c1_0_m) / s->win_i_m, c->k_min, FSW_C(1.5));
+        s->k = clamp(s->k + FSW_C(0.5) * (k_new - s->k), c->k_min, FSW_C(1.5));
+    }
+    s->win_have = true;
+    s->win_t0_ms = t_meas_ms;
+    s->win_c1_0_m = c1_m;
+    s->win_i_m = FSW_C(0.0);
+}
+
+/* A fresh frame: accepted (state reset to it, propagated over its age) or refused. */
+static void take_frame(fsw_slots_state_t *s, const fsw_slots_in_t *in, uint32_t *faults)
+{
+    uint32_t age_ms = 0u;
+    const fsw_slots_config_t *c = &s->cfg;
+    if (!fsw_isfinite(in->dx_m) || !fsw_isfinite(in->c1_m) || !in_range(in->age_s, FSW_C(0.0), c->isl_age_max_s)
+        || fsw_fabs(in->dx_m) > c->dx_max_m || fsw_fabs(in->c1_m) > c->c1_max_m
+        || fsw_time_ms_of_s(in->age_s, &age_ms) != FSW_OK || (fsw_time_ms_t)age_ms > in->t_ms) {
+        *faults |= FSW_FAULT_REL_INVALID;
+        return;
+    }
+    s->have = true;
+    s->t_meas_ms = in->t_ms - (fsw_time_ms_t)age_ms;
+    s->e_m = (in->dx_m - c->target_m) - FSW_C(3.0) * in->omega_rad_s * in->c1_m * in->age_s;
+    s->c1_m = in->c1_m;
+    s->t_last_ms = in->t_ms;
+    learn(s, s->t_meas_ms, in->c1_m);
+}
+
+fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_slots_out_t *out)
+{
+    uint32_t faults = 0u;
+    fsw_real_t a_max, acc, v, u, neutral;
+    const fsw_slots_config_t *c;
+    if (s == 0 || in == 0 || out == 0) {
+        return FSW_ERR_NULL;
+    }
+    neutral = (s->magic == SLOTS_MAGIC) ? FSW_C(0.5) * (s->cfg.level_min + s->cfg.level_max) : FSW_C(0.5);
+    out->level = neutral;
+    out->u_cmd_m_s2 = FSW_C(0.0);
+    out->err_m = FSW_C(0.0);
+    out->c1_m = FSW_C(0.0);
+    out->valid = false;
+    out->hold = false;
+    out->k = (s->magic == SLOTS_MAGIC) ? s->k : FSW_C(1.0);
+    out->faults = 0u;
+    if (s->magic != SLOTS_MAGIC) {
+        return FSW_ERR_CONFIG;
+    }
+    c = &s->cfg;
+    /* propagate the last state to now: own command while executing, drift always */
+    if (s->have && in->t_ms > s->t_last_ms && fsw_isfinite(in->omega_rad_s) && in->omega_rad_s > FSW_C(0.0)) {
+        const fsw_real_t dt = fsw_time_span_s(in->t_ms - s->t_last_ms);
+        s->e_m += -FSW_C(3.0) * in->omega_rad_s * s->c1_m * dt;
+        if (in->executing) {
+            s->c1_m += s->k * s->u_last_m_s2 * dt / in->omega_rad_s;
+        }
+        s->win_i_m += s->u_last_m_s2 * dt / in->omega_rad_s;      /* commanded, executing or not */
+        s->t_last_ms = in->t_ms;
+    }
+    if (in->isl_new) {
+        take_frame(s, in, &faults);
+    }
+    s->u_last_m_s2 = FSW_C(0.0);
+    if (!s->have || fsw_time_span_s(in->t_ms - s->t_meas_ms) > c->isl_age_max_s
+        || !(in->omega_rad_s > FSW_C(0.0)) || !(in->u_max_m_s2 > FSW_C(0.0))) {
+        s->hold = false;
+        out->faults = faults | FSW_FAULT_REL_STALE;
+        return FSW_OK;                      /* the neutral level */
+    }
+    if (s->hold) {
+        s->hold = !(fsw_fabs(s->e_m) > c->db_exit_m || fsw_fabs(s->c1_m) > FSW_C(2.0) * c->db_c1_m);
+    } else {
+        s->hold = fsw_fabs(s->e_m) < c->db_enter_m && fsw_fabs(s->c1_m) < c->db_c1_m;
+    }
+    if (!s->hold) {
+        a_max = FSW_C(3.0) * s->k * c->auth_frac * FSW_C(0.5) * (c->level_max - c->level_min) * in->u_max_m_s2;
+        v = -FSW_C(3.0) * in->omega_rad_s * s->c1_m;
+        acc = fsw_slots_accel(s->e_m, v, a_max, c->lin_m);
+        u = -acc / (FSW_C(3.0) * s->k);     /* commanded: the realised is k times it */
+        out->level = clamp(neutral - u / in->u_max_m_s2, c->level_min, c->level_max);
+        s->u_last_m_s2 = (neutral - out->level) * in->u_max_m_s2;
+    }
+    out->u_cmd_m_s2 = s->u_last_m_s2;
+    out->err_m = s->e_m;
+    out->c1_m = s->c1_m;
+    out->valid = true;
+    out->hold = s->hold;
+    out->k = s->k;
+    out->faults = faults;
+    return FSW_OK;
+}
