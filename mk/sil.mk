@@ -9,6 +9,9 @@
 #   make sil-mc     Monte Carlo campaign sil/campaigns/paper_launch.toml (paper.toml over launch-error
 #                   seeds) on an embedded dask LocalCluster -> out/paper-mc/ (runs.parquet, report.md);
 #                   SIL_MC_RUNS=N for another run count (default: the campaign's 20), rerun to resume
+#   make sil-swarm  sil/scenarios/swarm12.toml (12 satellites into 5 km slots, docs/swarm.md) for
+#                   SIL_SWARM_HOURS simulated hours (default 6: a short look; 72 for the whole phasing)
+#                   in-process -> out/swarm12/
 #   make test-sil   pytest tests/py/test_sil_*.py (includes short closed-loop runs on both transports)
 SIL_SCENARIO   ?= sil/scenarios/paper.toml
 SIL_OUT        ?= out/paper
@@ -23,6 +26,9 @@ SIL_MC_CAMPAIGN ?= sil/campaigns/paper_launch.toml
 SIL_MC_RUNS    ?=
 SIL_MC_OUT     ?= out/paper-mc
 SIL_MC_ARGS    ?=
+SIL_SWARM_SCENARIO ?= sil/scenarios/swarm12.toml
+SIL_SWARM_OUT  ?= out/swarm12
+SIL_SWARM_HOURS ?= 6
 
 # vcan runs need a kernel with vcan0: scripts/vm/with-vcan.sh runs it here if this kernel
 # has one, else inside the qemu VM (the repo is read-only there; the numba cache of the
@@ -35,7 +41,7 @@ SIL_VM_TIMEOUT ?= 1800
 # program (vcan); their rules and names live in mk/can.mk.
 SIL_DEPS := $(CAN_INPROC) $(CAN_NODE)
 
-.PHONY: sil sil-truth sil-real sil-vcan sil-mc test-sil
+.PHONY: sil sil-truth sil-real sil-vcan sil-mc sil-swarm test-sil
 sil: setup $(SIL_DEPS)
 	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_OUT) --force --transport inproc $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_OUT))/fig*.png   summary: $(abspath $(SIL_OUT))/summary.json"
@@ -47,6 +53,10 @@ sil-truth: setup $(SIL_DEPS)
 sil-real: setup $(SIL_DEPS)
 	$(PY) -m sil run $(SIL_REAL_SCENARIO) --out $(SIL_REAL_OUT) --force --transport inproc $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_REAL_OUT))/fig*.png   summary: $(abspath $(SIL_REAL_OUT))/summary.json"
+
+sil-swarm: setup $(SIL_DEPS)
+	$(PY) -m sil run $(SIL_SWARM_SCENARIO) --out $(SIL_SWARM_OUT) --force --transport inproc --hours $(SIL_SWARM_HOURS) $(SIL_ARGS)
+	@echo "figures: $(abspath $(SIL_SWARM_OUT))/fig_swarm*.png   summary: $(abspath $(SIL_SWARM_OUT))/summary.json"
 
 sil-vcan: setup $(SIL_DEPS)
 	@mkdir -p $(SIL_VM_SHARE)

@@ -132,6 +132,23 @@ def _sigterm_to_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
+def _print_swarm(sw: dict[str, Any], f: Any) -> None:
+    """The swarm's lines: the plan, the time-optimal bound, when every satellite held its slot."""
+    p = sw["plan"]
+    col = p["collision_check"]
+    print(f"swarm of {sw['n_sats']}: slots {', '.join(f'{x / 1e3:+.1f}' for x in p['slots_m'])} km "
+          f"(order {p['order']}, {p['collision_swaps']} collision swaps; planned paths "
+          f"{'safe' if col['safe'] else 'NOT safe'}: closest {f(col['min_separation_m'], '.0f')} m)")
+    print(f"bound_h {f(sw['bound_h'])} h (closed-form bang-bang, farthest slot; min-time assignment "
+          f"{f(p['min_time_bound_h'])} h); all within {sw['slot_tol_m']:g} m and "
+          f"{sw['drift_tol_m_per_orbit']:g} m/orbit from {f(sw['all_reached_h'])} h "
+          f"(x{f(sw['ratio_to_bound'])} the bound); ISL frames {sw['isl']['frames_sent']} sent, "
+          f"{sw['isl']['frames_dropped']} in outages")
+    worst = max(sw["sats"].items(), key=lambda kv: abs(kv[1]["final_err_m"] or 0.0))
+    print(f"final: worst slot error {worst[0]} {f(worst[1]['final_err_m'], '+.1f')} m, "
+          f"max |drift| {f(max(abs(v['final_drift_m_per_orbit'] or 0.0) for v in sw['sats'].values()), '.2f')} m/orbit")
+
+
 def _print_summary(s: dict[str, Any], out: Path) -> None:
     c1 = s["C1_m"]
     a = s["alpha_error_deg"]
@@ -139,7 +156,9 @@ def _print_summary(s: dict[str, Any], out: Path) -> None:
         return "n/a" if v is None else format(v, fmt)
     print(f"transport {s['transport']}, attitude source {s['attitude_source']}, seed {s['seed']}, "
           f"{s['sim_hours']:.2f} h simulated in {s['wall_s']:.1f} s wall (x{f(s['realtime_factor'], '.0f')})")
-    if "C1_true_m" in s:
+    if "swarm" in s:
+        _print_swarm(s["swarm"], f)
+    elif "C1_true_m" in s:
         ct, d = s["C1_true_m"], s.get("drift") or {}
         print(f"true drift: C1_true {f(ct['initial'], '.3f')} m -> {f(ct['final'], '.3f')} m; converged "
               f"(|C1_true| < {s['C1_tol_m']:g} m) at {f(s['converged_h'])} h, physical bound {f(s.get('bound_h'))} h; "

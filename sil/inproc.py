@@ -105,6 +105,7 @@ class _DirectBus:
         self.m_mag, self.m_gpos, self.m_gvel = self.index["MAG"], self.index["GNSS_POS"], self.index["GNSS_VEL"]
         self.m_rpos, self.m_rvel = self.index["REL_POS"], self.index["REL_VEL"]
         self.m_attq, self.m_attw, self.m_tick = self.index["ATT_Q"], self.index["ATT_RATE"], self.index["TICK"]
+        self.m_isl = self.index["ISL_SLOT"]
         # InprocTransport._exchange_direct writes the values in _Frames.inputs' order (_Frames checks it)
 
     def outputs(self, counter: int, n_nodes: int) -> list[NodeOutputs | None]:
@@ -123,13 +124,13 @@ class _DirectBus:
 
     def plan(self, key: tuple[Any, ...]) -> tuple[int, bytes, bytes]:
         """(frame count, message indices, node ids) of a cycle sending the frames that key names:
-        per node (mag, gnss, rel, attitude), in the order of _Frames.inputs, then the TICK."""
+        per node (mag, gnss, rel, attitude, isl), in the order of _Frames.inputs, then the TICK."""
         msg: list[int] = []
         node: list[int] = []
-        for j in range(len(key) // 4):
-            mag, gnss, rel, att = key[4 * j:4 * j + 4]
+        for j in range(len(key) // 5):
+            mag, gnss, rel, att, isl = key[5 * j:5 * j + 5]
             mine = ([self.m_mag] * mag + [self.m_gpos, self.m_gvel] * gnss + [self.m_rpos, self.m_rvel] * rel
-                    + [self.m_attq, self.m_attw] * att)
+                    + [self.m_attq, self.m_attw] * att + [self.m_isl] * isl)
             msg += mine
             node += [j + 1] * len(mine)
         msg.append(self.m_tick)
@@ -294,7 +295,12 @@ class InprocTransport(Transport):
                     v[o:o + na] = a
                     v[o + na:o + na + nb] = b
                     o += na + nb
-            key += (mag, gnss, rel, att)
+            isl = inp.isl is not None
+            if isl:
+                v[o:o + 3] = _floats(inp.isl, 3, "isl")
+                v[o + 3] = counter & 0xFF
+                o += 4
+            key += (mag, gnss, rel, att, isl)
         v[o] = tick[0]
         v[o + 1] = tick[1]
         io = d.io

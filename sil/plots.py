@@ -7,6 +7,10 @@ fig7_alpha.png            required and actual angle to the airflow, both sats   
 fig8_dipole_sat2.png      dipole moment of satellite 2                              paper Fig. 8
 fig_att_est_error.png     per-axis attitude-estimation error with 3-sigma (EKF runs only)
 fig_environment.png       true density at each satellite and the differential acceleration available
+fig_swarm_slots.png       swarm runs: along-track offset of every satellite from the swarm mean, with its slot
+fig_swarm_drift.png       swarm runs: drift of each satellite relative to the mean (m per orbit)
+fig_swarm_modes.png       swarm runs: attitude mode of each satellite over time (a strip each)
+fig_swarm_pearls.png      swarm runs: the final "string of pearls" (along-track, radial) with the slots
 """
 from __future__ import annotations
 
@@ -25,6 +29,7 @@ FIGURES = ("fig4_free_motion.png", "fig5_controlled_xz.png", "fig6_c1.png", "fig
            "fig8_dipole_sat2.png")
 EKF_FIGURE = "fig_att_est_error.png"
 ENV_FIGURE = "fig_environment.png"
+SWARM_FIGURES = ("fig_swarm_slots.png", "fig_swarm_drift.png", "fig_swarm_modes.png", "fig_swarm_pearls.png")
 
 
 def _has(ts: dict[str, np.ndarray], name: str) -> bool:
@@ -164,7 +169,75 @@ def draw_all(out_dir: Path) -> list[Path]:
         fig.suptitle(_title(summary, "EKF attitude error (estimate vs truth, body axes)"), fontsize=9)
         fig.tight_layout()
         written.append(_save(fig, out_dir / EKF_FIGURE))
+    if _has(ts, "dx1_m"):
+        written += draw_swarm(out_dir, ts, summary)
     return written
+
+
+def draw_swarm(out_dir: Path, ts: dict[str, np.ndarray], summary: dict[str, Any]) -> list[Path]:
+    """The swarm's four figures (module docstring)."""
+    n = R.n_sats_of(ts)
+    t_h = ts["t_s"] / 3600.0
+    sw = summary.get("swarm", {})
+    out: list[Path] = []
+    colours = plt.get_cmap("tab20")(np.linspace(0, 1, max(n, 2)))
+    fig, ax = plt.subplots(figsize=(9, 5.5))
+    for i in range(1, n + 1):
+        ax.plot(t_h, ts[f"dx{i}_m"] / 1e3, lw=0.8, color=colours[i - 1], label=f"sat {i}")
+        ax.axhline(np.nanmax(ts[f"slot{i}_m"]) / 1e3, color=colours[i - 1], lw=0.5, ls=":")
+    if sw.get("bound_h") is not None:
+        ax.axvline(sw["bound_h"], color="k", ls="--", lw=0.8, label=f"bound_h {sw['bound_h']:.1f} h")
+    if sw.get("all_reached_h") is not None:
+        ax.axvline(sw["all_reached_h"], color="g", ls="--", lw=0.8, label=f"all in slot {sw['all_reached_h']:.1f} h")
+    ax.set_xlabel("t [h]")
+    ax.set_ylabel("along-track offset from the swarm mean [km]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    ax.set_title(_title(summary, "Along-track offsets (truth) and slots (dotted)"), fontsize=9)
+    fig.tight_layout()
+    out.append(_save(fig, out_dir / SWARM_FIGURES[0]))
+
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for i in range(1, n + 1):
+        ax.plot(t_h, -6.0 * np.pi * ts[f"c1s{i}_m"], lw=0.7, color=colours[i - 1], label=f"sat {i}")
+    tol = sw.get("drift_tol_m_per_orbit")
+    if tol is not None:
+        ax.axhspan(-tol, tol, color="g", alpha=0.15, label=f"+-{tol:g} m/orbit")
+    ax.set_xlabel("t [h]")
+    ax.set_ylabel("drift relative to the mean [m per orbit]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    ax.set_title(_title(summary, "Drift of each satellite (-6 pi C1, truth)"), fontsize=9)
+    fig.tight_layout()
+    out.append(_save(fig, out_dir / SWARM_FIGURES[1]))
+
+    fig, ax = plt.subplots(figsize=(9, 0.35 * n + 1.5))
+    modes = np.vstack([ts[f"mode{i}"] for i in range(1, n + 1)])
+    im = ax.imshow(modes, aspect="auto", interpolation="nearest", cmap="viridis", vmin=0, vmax=3,
+                   extent=(t_h[0], t_h[-1], n + 0.5, 0.5))
+    cb = fig.colorbar(im, ax=ax, ticks=[0, 1, 2, 3])
+    cb.ax.set_yticklabels(["SAFE", "DETUMBLE", "ACQUIRE", "FORMATION"], fontsize=7)
+    ax.set_yticks(range(1, n + 1))
+    ax.set_xlabel("t [h]")
+    ax.set_ylabel("satellite")
+    ax.set_title(_title(summary, "Attitude mode of each satellite"), fontsize=9)
+    fig.tight_layout()
+    out.append(_save(fig, out_dir / SWARM_FIGURES[2]))
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    last = np.flatnonzero(np.isfinite(ts["dx1_m"]))[-1]
+    for i in range(1, n + 1):
+        ax.plot(ts[f"slot{i}_m"][last] / 1e3, 0.0, "|", color="k", ms=14)
+        ax.plot(ts[f"dx{i}_m"][last] / 1e3, 2.0 * ts[f"c1s{i}_m"][last], "o", color=colours[i - 1], ms=8)
+        ax.annotate(str(i), (ts[f"dx{i}_m"][last] / 1e3, 2.0 * ts[f"c1s{i}_m"][last]), fontsize=7,
+                    xytext=(0, 7), textcoords="offset points", ha="center")
+    ax.set_xlabel("along-track offset from the swarm mean [km]")
+    ax.set_ylabel("mean radial offset 2 C1 [m]")
+    ax.grid(True, alpha=0.3)
+    ax.set_title(_title(summary, f"String of pearls at t = {t_h[last]:.1f} h (slots: bars)"), fontsize=9)
+    fig.tight_layout()
+    out.append(_save(fig, out_dir / SWARM_FIGURES[3]))
+    return out
 
 
 def mc_histogram(conv_h: np.ndarray, n_runs: int, path: Path, title: str) -> Path:

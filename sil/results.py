@@ -48,6 +48,31 @@ COLUMNS: tuple[str, ...] = (
     c.format(i=i) for i in (1, 2) for c in _GUID2)
 COL: dict[str, int] = {c: j for j, c in enumerate(COLUMNS)}
 
+# Satellites 3..N of a swarm: their own blocks after every pair column (so the pair's file is as it
+# was), then each satellite's swarm state (truth) and its slot.
+_EXTRA_SAT = ("alpha{i}_req_deg", "alpha{i}_deg", "m{i}x_Am2", "m{i}y_Am2", "m{i}z_Am2") + _PER_SAT + (
+    "r{i}_eci_x_m", "r{i}_eci_y_m", "r{i}_eci_z_m", "v{i}_eci_x_m_s", "v{i}_eci_y_m_s", "v{i}_eci_z_m_s",
+    "rho{i}_kg_m3") + _GUID2
+_SWARM = ("dx{i}_m", "c1s{i}_m", "slot{i}_m")   # truth: along-track arc and C1 minus the swarm mean's; target
+
+
+def columns(n_sats: int = 2, swarm: bool = False) -> tuple[str, ...]:
+    """The record's columns for n_sats satellites; the pair without a swarm is COLUMNS exactly."""
+    if n_sats < 2:
+        raise ValueError(f"n_sats: at least 2, got {n_sats}")
+    cols = COLUMNS + tuple(c.format(i=i) for i in range(3, n_sats + 1) for c in _EXTRA_SAT)
+    if swarm:
+        cols += tuple(c.format(i=i) for i in range(1, n_sats + 1) for c in _SWARM)
+    return cols
+
+
+def n_sats_of(ts: Mapping[str, Any]) -> int:
+    """How many satellites a record (dict of columns) holds."""
+    n = 2
+    while f"mode{n + 1}" in ts:
+        n += 1
+    return n
+
 DRIFT_WINDOW_ORBITS = 3       # drift.final_m_per_orbit: measured over the last 3 orbits of the record
 METRICS_DEFINITION = {
     "converged_h": "first time after which |C1_true| < C1_tol_m for the rest of the record, C1_true = -drift / "
@@ -385,20 +410,21 @@ def summarise(ts: Mapping[str, np.ndarray], meta: Mapping[str, Any], *, c1_tol_m
     summary["metrics_definition"] = dict(METRICS_DEFINITION) if dm else {
         "converged_h": "first time after which |C1_m| < C1_tol_m for the rest of the record (no truth states)"}
     alpha, form = {}, {}
-    for i in (1, 2):
+    sats = range(1, n_sats_of(ts) + 1)
+    for i in sats:
         alpha[f"sat{i}"], tf = alpha_error(ts, i, alpha_settle_s, formation_mode)
         form[f"sat{i}"] = None if tf is None else tf / 3600.0
     summary["alpha_error_deg"] = alpha
     summary["formation_mode_from_h"] = form
     point = {}
-    for i in (1, 2):
+    for i in sats:
         fh = alpha[f"sat{i}"]["from_h"]
         point[f"sat{i}"] = pstats(ts[f"point_err{i}_deg"][t >= (math.inf if fh is None else fh * 3600.0)])
     summary["pointing_error_deg"] = point
     if meta.get("attitude_source") == "ekf":
         summary["attitude_est_error_deg"] = {
-            f"sat{i}": att_est_error(ts, i, att_est_tol_deg, ekf_converged_status) for i in (1, 2)}
-        conv_ekf = [summary["attitude_est_error_deg"][f"sat{i}"]["converged_h_flag"] for i in (1, 2)]
+            f"sat{i}": att_est_error(ts, i, att_est_tol_deg, ekf_converged_status) for i in sats}
+        conv_ekf = [summary["attitude_est_error_deg"][f"sat{i}"]["converged_h_flag"] for i in sats]
         summary["ekf_converged_h"] = None if None in conv_ekf else max(conv_ekf)
     summary["trajectory"] = bounded_metrics(ts, orbit_s)
     summary["metrics_from"] = (f"decimated record (timeseries.csv, every {meta.get('record_interval_s')} s "

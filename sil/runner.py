@@ -138,6 +138,10 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
     plant_cfg, plant = plant_factory(scn)
     derived = spacecraft.onboard_config(plant_cfg, scn.model_error)
     node_cfgs = scn.node_configs(derived)
+    n_sat = len(node_cfgs)
+    swarm_plan = link = None
+    if scn.swarm is not None:
+        swarm_plan, link = _swarm_setup(scn, plant_cfg, plant, node_cfgs)
     if derived:                                # a real plant config: its epoch dates the onboard IGRF
         for c in node_cfgs:
             spacecraft.check_onboard_field(c, plant_cfg.epoch_utc, f"{scn.path}: [fsw]")
@@ -149,14 +153,15 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
     dt = scn.control_period_s
     rec_every = scn.record_every
     n_rows = (n - 1) // rec_every + 2                 # every rec_every-th cycle + the final state
-    rec = R.Record(n_rows)
-    C = R.COL
-    misses = [0, 0]
-    consec = [0, 0]
+    columns = R.columns(n_sat, scn.swarm is not None)
+    rec = R.Record(n_rows, columns)
+    C = R.COL if columns == R.COLUMNS else {c: j for j, c in enumerate(columns)}
+    misses = [0] * n_sat
+    consec = [0] * n_sat
     max_consec = scn.max_consecutive_misses
     truth_src = scn.attitude_source == "truth"
     control = scn.control
-    dip = np.zeros((2, 3))
+    dip = np.zeros((n_sat, 3))
     log_path = work / "can.log"
     error: str | None = None
     t_wall0 = time.perf_counter()
@@ -169,9 +174,10 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
     inputs = [NodeInputs(mag_body_T=s0.mag_body_T[i], mag_new=True, r_eci_m=s0.r_eci_m[i],
                          v_eci_m_s=s0.v_eci_m_s[i], gnss_new=True, rel_pos_m=s0.rel_pos_m,
                          rel_vel_m_s=s0.rel_vel_m_s, rel_new=True, q_body_orb=None,
-                         rate_body_orb_rad_s=None) for i in range(2)]
+                         rate_body_orb_rad_s=None) for i in range(n_sat)]
     deadline = None if wall_timeout_s is None else time.monotonic() + wall_timeout_s
-    inj = FaultInjector(scn.faults, scn.seed, 2, dt) if scn.faults.active else None
+    inj = FaultInjector(scn.faults, scn.seed, n_sat, dt) if scn.faults.active else None
+    slots = None if swarm_plan is None else swarm_plan.slots_m
     tr = None
     try:
         with transport_factory(kind, node_cfgs, log_path, **({} if scn.can_log else {"log_frames": False})) as tr:
@@ -184,7 +190,8 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
             sensors = plant.sensors
             step = plant.step
             mag_every, gnss_every, rel_every = scn.mag_every, scn.gnss_every, scn.rel_every
-            in1, in2 = inputs
+            node_inputs = list(enumerate(inputs))
+            pair_rel = link is None             # a swarm node's relative state is its ISL_SLOT frame
             s = s0
             for k in range(n):
                 t = k * dt
@@ -196,7 +203,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                 mv = s.mag_valid
                 gv = getattr(s, "gnss_valid", None)          # None: the plant has no GNSS outages
                 rel_ok = rel_new and getattr(s, "rel_valid", True)
-                for i, inp in ((0, in1), (1, in2)):
+                for i, inp in node_inputs:
                     inp.mag_body_T = s.mag_body_T[i]
                     inp.mag_new = mag_new and bool(mv[i])
                     inp.r_eci_m = s.r_eci_m[i]
@@ -204,14 +211,16 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                     inp.gnss_new = gnss_new and (gv is None or bool(gv[i]))
                     inp.rel_pos_m = s.rel_pos_m
                     inp.rel_vel_m_s = s.rel_vel_m_s
-                    inp.rel_new = rel_ok
+                    inp.rel_new = rel_ok and pair_rel
                     if truth_src:
                         inp.q_body_orb = s.q_body_orb[i]
                         inp.rate_body_orb_rad_s = s.rate_body_orb_rad_s[i]
+                if link is not None:
+                    _swarm_link(link, plant, k, t, inputs)
                 if inj is not None:
                     inj.sensors(t, inputs)
                 outs = exchange(k, t, inputs)
-                for i in (0, 1):
+                for i in range(n_sat):
                     o = outs[i]
                     if o is None:
                         dip[i] = 0.0
@@ -229,7 +238,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                 if inj is not None:
                     inj.actuators(t, dip)              # what faulty torquers make of the commands
                 if k % rec_every == 0:
-                    _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses)
+                    _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses, slots)
                     rec.commit()
                 if bar is not None and k % PROGRESS_EVERY == 0 and k:
                     el = time.perf_counter() - t_wall0
@@ -241,7 +250,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                                     f"t = {t:.0f} s of {scn.duration_s:.0f} s")
                 step(dip, dt)
             k = n
-            _record_row(rec.next_row(), C, n * dt, plant.truth(), None, None, misses)
+            _record_row(rec.next_row(), C, n * dt, plant.truth(), None, None, misses, slots)
             rec.commit()
             stats = dict(tr.stats())
             if bar is not None:
@@ -268,9 +277,10 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
 
     # Everything below goes to the work folder, with interrupts deferred until it is complete and in place.
     with outdir.deferred_interrupts():
-        summary = _write_results(work, scn, plant_cfg, node_cfgs, rec, C, omega, error, free_motion, n_rows,
+        summary = _write_results(work, scn, plant_cfg, node_cfgs, rec, C, omega, error,
+                                 free_motion if link is None else None, n_rows,
                                  log_path, stats, compress_log, tr_name, wall_s, k * dt, misses,
-                                 ekf_converged_status, figures, inj)
+                                 ekf_converged_status, figures, inj, swarm_plan, link)
         outdir.commit(work, out_dir)
     if error is not None:
         raise RunFailed(f"{error}; partial results in {out_dir}")
@@ -289,18 +299,18 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
                    free_motion: Callable[[Any, Scenario, int], np.ndarray] | None, n_rows: int, log_path: Path,
                    stats: dict[str, Any], compress_log: bool, tr_name: str, wall_s: float, sim_s: float,
                    misses: list[int], ekf_converged_status: int, figures: bool,
-                   inj: FaultInjector | None) -> dict[str, Any]:
+                   inj: FaultInjector | None, swarm_plan: Any = None, link: Any = None) -> dict[str, Any]:
     # the CAN log's gzip (zlib runs without the GIL) beside the derived columns, the CSVs and free motion
     with ThreadPoolExecutor(1, thread_name_prefix="gzip-can-log") as pool:
         log_job = pool.submit(_finish_log, log_path, stats, compress_log)
         table = rec.table()
         # one orbital period for every "per orbit" figure: the launch orbit's (as orbit_s of the summary)
         _derive_columns(table, C, j2=bool(getattr(plant_cfg, "j2", False)), orbit_s=2 * math.pi / omega)
-        R.write_csv(work / "timeseries.csv", table, R.COLUMNS)
+        R.write_csv(work / "timeseries.csv", table, rec.columns)
         if error is None and free_motion is not None:
             R.write_csv(work / "free_motion.csv", free_motion(plant_cfg, scn, n_rows), R.FREE_COLUMNS)
         log_info = log_job.result()
-    ts = {c: table[:, j] for j, c in enumerate(R.COLUMNS)}
+    ts = {c: table[:, j] for j, c in enumerate(rec.columns)}
     meta = _meta(scn, tr_name, wall_s, sim_s, stats, misses, node_cfgs, error, log_info)
     rho = table[:, [C["rho1_kg_m3"], C["rho2_kg_m3"]]]
     rho = rho[np.isfinite(rho)]
@@ -312,6 +322,14 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
     summary = R.summarise(ts, meta, c1_tol_m=scn.c1_tol_m, alpha_settle_s=scn.alpha_settle_s,
                           att_est_tol_deg=scn.att_est_tol_deg, formation_mode=FSW_MODE_FORMATION,
                           ekf_converged_status=ekf_converged_status, orbit_s=2 * math.pi / omega)
+    if swarm_plan is not None:
+        from sil import swarm as SW  # noqa: PLC0415
+        summary["swarm"] = {"spec": scn.swarm.record() if scn.swarm is not None else None,
+                            "plan": _plan_record(swarm_plan),
+                            "isl": {"frames_sent": link.sent, "frames_dropped": link.dropped},
+                            **SW.swarm_metrics(ts, len(node_cfgs), scn.swarm, 2 * math.pi / omega,
+                                               swarm_plan.bound_s)}
+        summary["bound_h"] = summary["swarm"]["bound_h"]
     summary["partial"] = error is not None
     summary["incomplete_metrics"] = list(PARTIAL_METRICS) if error is not None else []
     R.write_json(work / "summary.json", summary)
@@ -323,7 +341,7 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
 
 
 def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: Any, dip: Any,
-                misses: list[int]) -> None:
+                misses: list[int], slots: np.ndarray | None = None) -> None:
     row[C["t_s"]] = t
     row[C["x_m"]:C["x_m"] + 3] = tru.rel_pos_m
     row[C["vx_m_s"]:C["vx_m_s"] + 3] = tru.rel_vel_m_s
@@ -331,21 +349,31 @@ def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: An
     a = tru.alpha_rad
     row[C["alpha1_deg"]] = a[0] * RAD2DEG
     row[C["alpha2_deg"]] = a[1] * RAD2DEG
+    n = len(misses)
     if dip is not None:
-        row[C["m1x_Am2"]:C["m1x_Am2"] + 3] = dip[0]
-        row[C["m2x_Am2"]:C["m2x_Am2"] + 3] = dip[1]
+        for i in range(n):
+            row[C[f"m{i + 1}x_Am2"]:C[f"m{i + 1}x_Am2"] + 3] = dip[i]
     r = getattr(tru, "r_eci_m", None)            # absent: a stand-in plant of the harness tests
     if r is not None:
         v = tru.v_eci_m_s
-        row[C["r1_eci_x_m"]:C["r1_eci_x_m"] + 3] = r[0]
-        row[C["v1_eci_x_m_s"]:C["v1_eci_x_m_s"] + 3] = v[0]
-        row[C["r2_eci_x_m"]:C["r2_eci_x_m"] + 3] = r[1]
-        row[C["v2_eci_x_m_s"]:C["v2_eci_x_m_s"] + 3] = v[1]
-        row[C["rho1_kg_m3"]] = tru.density_kg_m3[0]
-        row[C["rho2_kg_m3"]] = tru.density_kg_m3[1]
+        for i in range(n):
+            s = i + 1
+            row[C[f"r{s}_eci_x_m"]:C[f"r{s}_eci_x_m"] + 3] = r[i]
+            row[C[f"v{s}_eci_x_m_s"]:C[f"v{s}_eci_x_m_s"] + 3] = v[i]
+            row[C[f"rho{s}_kg_m3"]] = tru.density_kg_m3[i]
         row[C["u_avail_m_s2"]] = tru.u_avail_m_s2
+        if slots is not None:
+            from sim.swarm import along_track_state  # noqa: PLC0415
+            dx, c1 = along_track_state(r, v)
+            for i in range(n):
+                row[C[f"dx{i + 1}_m"]] = dx[i]
+                row[C[f"c1s{i + 1}_m"]] = c1[i]
+                row[C[f"slot{i + 1}_m"]] = slots[i]
+    a = tru.alpha_rad
+    for i in range(2, n):
+        row[C[f"alpha{i + 1}_deg"]] = a[i] * RAD2DEG
     q, w = tru.q_body_orb, tru.rate_body_orb_rad_s
-    for i in (0, 1):
+    for i in range(n):
         s = i + 1
         row[C[f"q{s}_x"]:C[f"q{s}_x"] + 4] = q[i]
         row[C[f"w{s}_x_rad_s"]:C[f"w{s}_x_rad_s"] + 3] = w[i]
@@ -382,7 +410,10 @@ def _derive_columns(table: np.ndarray, C: dict[str, int], j2: bool = False, orbi
         table[ok, C["C1_curv_m"]] = d.c1_curvilinear_m
         table[ok, C["drift_m_orbit"]] = d.drift_m_per_orbit
         table[ok, C["C1_true_m"]] = d.c1_equivalent_m
-    for s in (1, 2):
+    n = 2
+    while f"q{n + 1}_x" in C:
+        n += 1
+    for s in range(1, n + 1):
         q = table[:, C[f"q{s}_x"]:C[f"q{s}_x"] + 4]
         qe = table[:, C[f"q{s}_est_x"]:C[f"q{s}_est_x"] + 4]
         qt = table[:, C[f"q{s}_tgt_x"]:C[f"q{s}_tgt_x"] + 4]
@@ -391,6 +422,51 @@ def _derive_columns(table: np.ndarray, C: dict[str, int], j2: bool = False, orbi
             table[:, C[f"att_err{s}_x_deg"]:C[f"att_err{s}_x_deg"] + 3] = e
             table[:, C[f"att_err{s}_deg"]] = np.linalg.norm(e, axis=1)
             table[:, C[f"point_err{s}_deg"]] = R.quat_angle(q, qt) * RAD2DEG
+
+
+def _swarm_setup(scn: Scenario, plant_cfg: Any, plant: Any, node_cfgs: list[dict[str, float]]) -> tuple[Any, Any]:
+    """Slot assignment from the initial (deployment) state, each node's slot_mode/slot_target_m, the link."""
+    from sil import swarm as SW  # noqa: PLC0415
+    from sim import swarm as S  # noqa: PLC0415
+    from sim.plant import drag_area_extremes_m2  # noqa: PLC0415
+    assert scn.swarm is not None
+    r, v = plant.r_eci_m, plant.v_eci_m_s
+    dx, c1 = S.along_track_state(r, v)
+    omega = float(np.linalg.norm(np.cross(r[0], v[0])) / np.dot(r[0], r[0]))
+    tru = plant.truth()
+    lo, hi = drag_area_extremes_m2(plant_cfg)
+    u_half = S.own_half_authority_m_s2(float(np.mean(tru.density_kg_m3)), float(np.mean(tru.airspeed_m_s)), lo, hi,
+                                       plant_cfg.mass_kg)
+    if not u_half > 0.0:
+        raise RunFailed(f"{scn.path}: [swarm] needs drag authority (drag, differential_drag, density > 0)")
+    c0 = node_cfgs[0]          # what the flight law plans with (fsw_slots.h defaults where [fsw] is silent)
+    flown = c0.get("slot_auth_frac", 0.8) * (c0.get("slot_level_max", 1.0) - c0.get("slot_level_min", 0.0))
+    p = SW.plan(scn.swarm, dx, -3.0 * omega * c1, 3.0 * u_half, omega, a_flown_m_s2=3.0 * u_half * flown)
+    for cfg, slot in zip(node_cfgs, p.slots_m):
+        cfg["slot_mode"] = 1.0
+        cfg["slot_target_m"] = float(slot)
+    return p, SW.IslLink(scn.swarm, len(node_cfgs), scn.control_period_s, scn.seed)
+
+
+def _swarm_link(link: Any, plant: Any, k: int, t: float, inputs: list[Any]) -> None:
+    """Measure the truth when the link will need it; hand each node its ISL_SLOT of this cycle."""
+    if link.due_measure(k):
+        from sim.swarm import along_track_state  # noqa: PLC0415
+        link.measure(k, *along_track_state(plant.r_eci_m, plant.v_eci_m_s))
+    fr = link.frames(k, t)
+    for i, inp in enumerate(inputs):
+        inp.isl = None if fr is None else fr[i]
+
+
+def _plan_record(p: Any) -> dict[str, Any]:
+    return {"slots_m": p.slots_m, "times_h": p.times_s / 3600.0, "a_max_m_s2": p.a_max_m_s2,
+            "bound_h": p.bound_s / 3600.0, "order": p.order, "collision_check": p.collision,
+            "min_time_bound_h": p.unconstrained_bound_s / 3600.0, "collision_swaps": p.swaps,
+            "a_flown_m_s2": p.a_flown_m_s2, "flown_bang_bang_h": p.flown_s / 3600.0,
+            "bound_definition": "closed-form bang-bang time of the satellite with the farthest slot (in time), "
+                                "HCW along-track model e'' = -3 u with |u| <= u_half = half of one satellite's "
+                                "drag authority at the initial density (about a reference at mid drag), from "
+                                "the initial state relative to the swarm mean"}
 
 
 def _progress_bar(scn: Scenario, enabled: bool) -> Any:
@@ -445,7 +521,7 @@ def _meta(scn: Scenario, tr_name: str, wall_s: float, sim_s: float, stats: dict[
         "wall_s": wall_s,
         "realtime_factor": sim_s / wall_s if wall_s > 0 else None,
         "frames": frames,
-        "missed_ticks_per_node": {"sat1": misses[0], "sat2": misses[1]},
+        "missed_ticks_per_node": {f"sat{i + 1}": m for i, m in enumerate(misses)},
         "missed_tick_policy": "zero dipole for that cycle",
         "can_log": log_info,
         "host": {"python": platform.python_version(), "machine": platform.machine(), "cpus": os.cpu_count()},

@@ -29,6 +29,7 @@ from typing import Any
 
 from sil import _fsw_abi as abi
 from sil.faults import FaultSpec, FaultSpecError, parse_faults
+from sil.swarm import MAX_SATS, SwarmError, SwarmSpec, parse_swarm
 from sil.tables import checked_table, read_toml
 from sil.spacecraft import MODEL_ERROR_SPECS, MODEL_KEYS, ModelErrorError, parse_model_error
 
@@ -137,8 +138,13 @@ class Scenario:
     model_error: Mapping[str, Any] = field(default_factory=dict)   # [model_error], every key (spacecraft.py)
     faults: FaultSpec = field(default_factory=lambda: parse_faults({}, "[faults]"))
     fsw_common: Mapping[str, float] = field(default_factory=dict)
-    fsw_per_node: tuple[Mapping[str, float], Mapping[str, float]] = ({}, {})
+    fsw_per_node: tuple[Mapping[str, float], ...] = ({}, {})
     overrides: tuple[str, ...] = ()          # --set TABLE.KEY=VALUE items applied to the file
+    swarm: SwarmSpec | None = None           # [swarm]: slot guidance of N satellites (sil/swarm.py)
+
+    @property
+    def n_sats(self) -> int:
+        return int(self.plant.get("n_sats", 2))
 
     @property
     def n_cycles(self) -> int:
@@ -175,14 +181,14 @@ class Scenario:
         return dict(self.plant)
 
     def node_configs(self, derived: Mapping[str, float] | None = None) -> list[dict[str, float]]:
-        """Config key -> value for node 1 and node 2.
+        """Config key -> value for nodes 1..n_sats.
 
         Order of precedence (last wins): `derived` (the spacecraft model's values,
         sil.spacecraft.onboard_config: the truth of [plant] with [model_error] applied), then
         [fsw], then [fsw.satN] (which cannot hold the spacecraft model's keys), then the
         harness keys node_id, dt_s, att_source from [run]."""
         out = []
-        for i in range(2):
+        for i in range(self.n_sats):
             cfg: dict[str, float] = dict(derived or {})
             cfg.update(self.fsw_common)
             cfg.update(self.fsw_per_node[i])
@@ -344,7 +350,7 @@ def plant_field_defaults() -> dict[str, Any] | None:
 def apply_sets(doc: dict[str, Any], sets: list[str] | tuple[str, ...], where: str) -> dict[str, Any]:
     """Apply `TABLE.KEY=VALUE` overrides (VALUE in TOML syntax: 1e-11, true, "ekf", [1, 2, 3]).
 
-    TABLE is run, metrics, sensors, plant, fsw, fsw.sat1 or fsw.sat2; the result is validated
+    TABLE is run, metrics, sensors, plant, swarm, fsw or fsw.satN (N = 1..15); the result is validated
     like the file itself, so a bad key or value is reported with the same messages."""
     import copy  # noqa: PLC0415
     doc = copy.deepcopy(doc)
@@ -354,9 +360,10 @@ def apply_sets(doc: dict[str, Any], sets: list[str] | tuple[str, ...], where: st
             raise ScenarioError(f"{where} --set {item!r}: expected TABLE.KEY=VALUE, e.g. plant.density_kg_m3=2e-11")
         *tables, key = lhs.strip().split(".")
         table = ".".join(tables)
-        if table not in ("run", "metrics", "sensors", "plant", "model_error", "faults", "fsw", "fsw.sat1", "fsw.sat2"):
+        if table not in ("run", "metrics", "sensors", "plant", "model_error", "faults", "swarm", "fsw") + tuple(
+                f"fsw.sat{i}" for i in range(1, MAX_SATS + 1)):
             raise ScenarioError(f"{where} --set {item!r}: unknown table [{table}]; allowed: run, metrics, "
-                                "sensors, plant, model_error, faults, fsw, fsw.sat1, fsw.sat2")
+                                f"sensors, plant, model_error, faults, swarm, fsw, fsw.sat1 .. fsw.sat{MAX_SATS}")
         try:
             value = tomllib.loads(f"v = {rhs.strip()}")["v"]
         except tomllib.TOMLDecodeError:
@@ -388,7 +395,7 @@ def load(path: str | Path, plant_fields: Mapping[str, Any] | None | bool = True,
 def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
               plant_fields: Mapping[str, Any] | None | bool = True) -> Scenario:
     path = Path(path)
-    known = {"run", "metrics", "sensors", "plant", "model_error", "faults", "fsw"}
+    known = {"run", "metrics", "sensors", "plant", "model_error", "faults", "fsw", "swarm"}
     unknown = sorted(set(doc) - known)
     if unknown:
         raise ScenarioError(f"{path}: unknown table(s)/key(s) {', '.join(unknown)}; allowed tables: "
@@ -429,13 +436,30 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         raise ScenarioError(f"{path}: [fsw] must be a table, got {type(fsw_raw).__name__}")
     common_raw = {k: v for k, v in fsw_raw.items() if not isinstance(v, dict)}
     subs = {k: v for k, v in fsw_raw.items() if isinstance(v, dict)}
-    bad_subs = sorted(set(subs) - {"sat1", "sat2"})
+    n_sats = plant.get("n_sats", 2)
+    if isinstance(n_sats, bool) or not isinstance(n_sats, int) or not 2 <= n_sats <= MAX_SATS:
+        raise ScenarioError(f"{path}: [plant] n_sats: an integer 2..{MAX_SATS} (CAN node ids 1..{MAX_SATS}: the "
+                            f"identifiers' 4-bit node field, 0 = broadcast), got {n_sats!r}")
+    if n_sats > 2 and doc.get("swarm") is None:
+        raise ScenarioError(f"{path}: [plant] n_sats = {n_sats}: more than a pair needs a [swarm] table "
+                            "(slot guidance; the C1 guidance is the pair's)")
+    allowed = {f"sat{i}" for i in range(1, n_sats + 1)}
+    bad_subs = sorted(set(subs) - allowed)
     if bad_subs:
         raise ScenarioError(f"{path}: [fsw] unknown sub-table(s) {', '.join('fsw.' + b for b in bad_subs)}; "
-                            "allowed: [fsw.sat1], [fsw.sat2]")
+                            f"allowed: [fsw.sat1] .. [fsw.sat{n_sats}] ([plant] n_sats = {n_sats})")
     common = _fsw_values(common_raw, f"{path}: [fsw]")
-    per = (_fsw_values(subs.get("sat1", {}), f"{path}: [fsw.sat1]"),
-           _fsw_values(subs.get("sat2", {}), f"{path}: [fsw.sat2]"))
+    per = tuple(_fsw_values(subs.get(f"sat{i}", {}), f"{path}: [fsw.sat{i}]") for i in range(1, n_sats + 1))
+    try:
+        swarm = parse_swarm(doc.get("swarm"), f"{path}: [swarm]", n_sats, dt)
+    except SwarmError as e:
+        raise ScenarioError(str(e)) from None
+    if swarm is not None:
+        for i, p in enumerate(({},) + per):
+            bad = sorted(k for k in (common if i == 0 else p) if k in ("slot_mode", "slot_target_m"))
+            if bad:
+                raise ScenarioError(f"{path}: [fsw{'' if i == 0 else f'.sat{i}'}] {', '.join(bad)}: set by the "
+                                    "harness from [swarm] (the slot assignment)")
 
     return Scenario(
         path=path, name=run["name"], description=run["description"], seed=run["seed"],
@@ -444,7 +468,7 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         control=run["control"], can_log=run["can_log"], c1_tol_m=met["C1_tol_m"], alpha_settle_s=met["alpha_settle_h"] * 3600.0,
         att_est_tol_deg=met["att_est_tol_deg"], mag_every=every["mag"], gnss_every=every["gnss"],
         rel_every=every["rel"], plant=plant, model_error=model_error, faults=faults, fsw_common=common,
-        fsw_per_node=per)
+        fsw_per_node=per, swarm=swarm)
 
 
 def reference() -> str:

@@ -72,6 +72,7 @@ class NodeInputs:
     rel_new: bool
     q_body_orb: np.ndarray | None = None            # (4,) x, y, z, w; None = no attitude frames
     rate_body_orb_rad_s: np.ndarray | None = None   # (3,) Omega, body axes; None = no attitude frames
+    isl: tuple[float, float, float] | None = None   # ISL_SLOT (dx_m, c1_m, age_s) of a swarm node; None = no frame
 
 
 @dataclass
@@ -119,7 +120,8 @@ class _Frames:
     # The signals inputs() (and the in-library bus, sil/inproc.py) fill, in this order: a DBC that
     # moves or renames one is refused here rather than sent wrong.
     INPUT_LAYOUT = (("MAG", ("b_x_T", "b_y_T", "b_z_T", "status", "counter")), ("TICK", ("counter", "t_ms")),
-                    ("GNSS_POS", 3), ("GNSS_VEL", 3), ("REL_POS", 3), ("REL_VEL", 3), ("ATT_Q", 4), ("ATT_RATE", 3))
+                    ("GNSS_POS", 3), ("GNSS_VEL", 3), ("REL_POS", 3), ("REL_VEL", 3), ("ATT_Q", 4), ("ATT_RATE", 3),
+                    ("ISL_SLOT", ("dx_m", "c1_m", "age_s", "counter")))
 
     def __init__(self, defs: CanDefs) -> None:
         m = defs.messages
@@ -131,6 +133,7 @@ class _Frames:
         self.mag, self.gpos, self.gvel = m["MAG"], m["GNSS_POS"], m["GNSS_VEL"]
         self.rpos, self.rvel, self.attq, self.attw = m["REL_POS"], m["REL_VEL"], m["ATT_Q"], m["ATT_RATE"]
         self.tick = m["TICK"]
+        self.isl = m["ISL_SLOT"]
         self.tick_counter_mod = self.tick.signals[abi.TICK.counter].raw_max + 1   # TICK.counter wraps (2^24)
         self.tick_t_max_ms = self.tick.signals[abi.TICK.t_ms].raw_max
         self.reply = [m[n] for n in REPLY_TYPES]
@@ -164,6 +167,8 @@ class _Frames:
                 raise ValueError("q_body_orb and rate_body_orb_rad_s go together: give both or neither")
             self._enc(self.attq, node, _floats(inp.q_body_orb, 4, "q_body_orb"), out)
             self._enc(self.attw, node, _floats(inp.rate_body_orb_rad_s, 3, "rate_body_orb_rad_s"), out)
+        if inp.isl is not None:
+            self._enc(self.isl, node, _floats(inp.isl, 3, "isl") + [counter & 0xFF], out)
 
     def dipole_id(self, node: int) -> int:
         """A node's highest-priority reply identifier (what a babbling node floods)."""
