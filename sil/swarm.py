@@ -346,17 +346,37 @@ class IslLink:
         return out
 
 
+def orbit_mean(t_s: np.ndarray, x: np.ndarray, orbit_s: float) -> np.ndarray:
+    """Trailing mean of x over one orbital period (NaN until a period is in): the slot position is a
+    mean along-track position; the once-per-orbit swing of the relative eccentricity is not."""
+    t = np.asarray(t_s, float)
+    x = np.asarray(x, float)
+    out = np.full(x.shape, np.nan)
+    if t.size < 3:
+        return out
+    dt = float(np.median(np.diff(t)))
+    w = int(round(orbit_s / dt))
+    if w < 1 or x.size <= w:
+        return out
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    out[w:] = (c[w + 1:] - c[1:-w]) / w
+    return out
+
+
 def swarm_metrics(ts: Mapping[str, np.ndarray], n: int, spec: SwarmSpec, orbit_s: float,
                   bound_s: float) -> dict[str, Any]:
-    """Per satellite: the first time after which it stays within slot_tol_m of its slot with
-    |drift| < drift_tol (drift = -6 pi c1 per orbit, truth), final error and drift; the last one's time
-    against bound_h."""
+    """Per satellite: the first time after which it stays within slot_tol_m of its slot (the orbit mean
+    of its along-track offset, orbit_mean) with |drift| < drift_tol (drift = -6 pi c1 per orbit, truth),
+    the final mean error, drift and once-per-orbit swing; the last one's time against bound_h."""
     from sil.results import converged_time  # noqa: PLC0415
     t = ts["t_s"]
     sats: dict[str, Any] = {}
     reached = []
     for i in range(1, n + 1):
-        err = ts[f"dx{i}_m"] - ts[f"slot{i}_m"]
+        fin_rows = np.isfinite(ts[f"dx{i}_m"])
+        err = np.full(t.shape, np.nan)
+        err[fin_rows] = orbit_mean(t[fin_rows], ts[f"dx{i}_m"][fin_rows], orbit_s) - ts[f"slot{i}_m"][fin_rows]
+        swing = ts[f"dx{i}_m"] - ts[f"slot{i}_m"] - err
         drift = -6.0 * math.pi * ts[f"c1s{i}_m"]
         ok = (np.abs(err) < spec.slot_tol_m) & (np.abs(drift) < spec.drift_tol_m_per_orbit)
         tc = converged_time(t, np.where(ok, 0.0, 1.0), 0.5)
@@ -366,10 +386,16 @@ def swarm_metrics(ts: Mapping[str, np.ndarray], n: int, spec: SwarmSpec, orbit_s
                            "final_err_m": float(err[fin][-1]) if fin.any() else None,
                            "final_drift_m_per_orbit": float(drift[fin][-1]) if fin.any() else None,
                            "max_abs_err_after_reached_m": (float(np.nanmax(np.abs(err[t >= tc])))
-                                                           if tc is not None else None)}
+                                                           if tc is not None else None),
+                           "swing_last_orbit_m": (float(np.nanmax(np.abs(swing[t >= t[-1] - orbit_s])))
+                                                  if fin.any() else None)}
         reached.append(tc)
     last = None if any(r is None for r in reached) else max(reached) / 3600.0   # type: ignore[type-var]
     return {"n_sats": n, "sats": sats, "all_reached_h": last, "bound_h": bound_s / 3600.0,
             "ratio_to_bound": None if last is None or bound_s <= 0 else last / (bound_s / 3600.0),
             "slot_tol_m": spec.slot_tol_m, "drift_tol_m_per_orbit": spec.drift_tol_m_per_orbit,
-            "orbit_s": orbit_s}
+            "orbit_s": orbit_s,
+            "definition": "reached_h: first time after which the orbit mean of the along-track offset from "
+                          "the swarm mean (trailing one-orbit average of dxN_m) stays within slot_tol_m of "
+                          "the slot and |-6 pi c1sN_m| < drift_tol_m_per_orbit for the rest of the run; "
+                          "swing: the once-per-orbit along-track oscillation about that mean"}

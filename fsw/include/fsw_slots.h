@@ -34,6 +34,13 @@
  * dead band); the switching rule then plans with k A (a smaller k brakes
  * earlier) and the command is the wanted acceleration over k (so a bang is
  * still the extreme level).
+ * Mean along-track error: the instantaneous dx swings once per orbit with
+ * the relative eccentricity (hundreds of metres once the commands have
+ * pumped it), which is no slot error; chasing it makes the bangs follow the
+ * orbit. The law steers the orbit average instead: q = e - D, with D the
+ * drift integrated on board (D' = -3 omega c1), is averaged in 60 s buckets
+ * over the last orbital period (2 pi / omega) and e_mean = mean(q) + D; until
+ * a full period of buckets is in (after boot or a gap) the instantaneous e.
  * Between frames the state is propagated on board (e += v dt, c1 += u dt /
  * omega of its own command while executing). Fallback: a frame with a
  * non-finite or out-of-range value is refused (FSW_FAULT_REL_INVALID); with
@@ -45,6 +52,10 @@
 
 #include "fsw_types.h"
 #include "fsw_time.h"
+
+/* Mean-error buckets: 60 s each, up to 128 (an orbital period up to 2 h 8 min). */
+#define FSW_SLOTS_BUCKET_MS 60000u
+#define FSW_SLOTS_BUCKETS 128u
 
 typedef struct {
     uint8_t enabled;            /* slot_mode: 0 the pair's C1 guidance (default), 1 slot guidance */
@@ -75,7 +86,9 @@ typedef struct {
 typedef struct {
     fsw_real_t level;           /* drag level in [0, 1] */
     fsw_real_t u_cmd_m_s2;      /* own along-track acceleration relative to the reference */
-    fsw_real_t err_m;           /* e now (predicted), 0 while not valid */
+    fsw_real_t err_m;           /* e the law steers (the orbit mean when mean_valid), 0 while not valid */
+    fsw_real_t err_raw_m;       /* instantaneous e now (predicted) */
+    bool mean_valid;            /* err_m is the orbit mean */
     fsw_real_t c1_m;            /* c1 now (predicted) */
     bool valid;                 /* a usable measurement (not stale) */
     bool hold;                  /* in the dead band */
@@ -96,6 +109,15 @@ typedef struct {
     fsw_time_ms_t win_t0_ms;    /* its first measurement's time */
     fsw_real_t win_c1_0_m;      /* and c1 */
     fsw_real_t win_i_m;         /* commanded c1 change since (integral of u / omega) */
+    /* orbit mean of e (above) */
+    fsw_real_t drift_int_m;     /* D: integral of -3 omega c1 dt since init */
+    bool have_bucket;
+    fsw_time_ms_t bucket_k;     /* t_ms / FSW_SLOTS_BUCKET_MS of the bucket being filled */
+    fsw_real_t cur_sum;         /* sum of e - D over it */
+    uint16_t cur_n;
+    uint16_t head, filled;
+    fsw_real_t ring_sum[FSW_SLOTS_BUCKETS];
+    uint16_t ring_n[FSW_SLOTS_BUCKETS];
     uint32_t magic;
 } fsw_slots_state_t;
 

@@ -172,6 +172,7 @@ fsw_status_t fsw_slots_config_get(const fsw_slots_config_t *cfg, const char *key
 
 fsw_status_t fsw_slots_init(fsw_slots_state_t *s, const fsw_slots_config_t *cfg)
 {
+    uint32_t i;
     if (s == 0 || cfg == 0) {
         return FSW_ERR_NULL;
     }
@@ -192,6 +193,17 @@ fsw_status_t fsw_slots_init(fsw_slots_state_t *s, const fsw_slots_config_t *cfg)
     s->win_t0_ms = 0u;
     s->win_c1_0_m = FSW_C(0.0);
     s->win_i_m = FSW_C(0.0);
+    s->drift_int_m = FSW_C(0.0);
+    s->have_bucket = false;
+    s->bucket_k = 0u;
+    s->cur_sum = FSW_C(0.0);
+    s->cur_n = 0u;
+    s->head = 0u;
+    s->filled = 0u;
+    for (i = 0u; i < FSW_SLOTS_BUCKETS; ++i) {
+        s->ring_sum[i] = FSW_C(0.0);
+        s->ring_n[i] = 0u;
+    }
     s->magic = SLOTS_MAGIC;
     return FSW_OK;
 }
@@ -228,6 +240,57 @@ static void learn(fsw_slots_state_t *s, fsw_time_ms_t t_meas_ms, fsw_real_t c1_m
     s->win_i_m = FSW_C(0.0);
 }
 
+/* One sample of q = e - D into the 60 s buckets; a gap of more than one bucket restarts the window. */
+static void mean_push(fsw_slots_state_t *s, fsw_time_ms_t t_ms)
+{
+    const fsw_time_ms_t k = t_ms / FSW_SLOTS_BUCKET_MS;
+    if (s->have_bucket && k != s->bucket_k) {
+        if (k == s->bucket_k + 1u && s->cur_n > 0u) {
+            s->ring_sum[s->head] = s->cur_sum;
+            s->ring_n[s->head] = s->cur_n;
+            s->head = (uint16_t)((s->head + 1u) % FSW_SLOTS_BUCKETS);
+            if (s->filled < FSW_SLOTS_BUCKETS) {
+                ++s->filled;
+            }
+        } else {
+            s->filled = 0u;                 /* a gap: the window starts again */
+        }
+        s->cur_sum = FSW_C(0.0);
+        s->cur_n = 0u;
+    }
+    s->have_bucket = true;
+    s->bucket_k = k;
+    s->cur_sum += s->e_m - s->drift_int_m;
+    if (s->cur_n < 0xFFFFu) {
+        ++s->cur_n;
+    }
+}
+
+/* The orbit mean of e from the last period's buckets (false until a full period is in). */
+static bool mean_error(const fsw_slots_state_t *s, fsw_real_t omega_rad_s, fsw_real_t *e_mean_m)
+{
+    fsw_real_t sum = FSW_C(0.0);
+    uint32_t n = 0u, j, need;
+    const fsw_real_t period_s = FSW_C(2.0) * FSW_PI / omega_rad_s;
+    if (!(period_s > FSW_C(60.0)) || !(period_s < FSW_C(60.0) * (fsw_real_t)FSW_SLOTS_BUCKETS)) {
+        return false;
+    }
+    need = (uint32_t)(period_s / FSW_C(60.0) + FSW_C(0.5));
+    if (s->filled < need) {
+        return false;
+    }
+    for (j = 0u; j < need; ++j) {
+        const uint32_t idx = (s->head + FSW_SLOTS_BUCKETS - 1u - j) % FSW_SLOTS_BUCKETS;
+        sum += s->ring_sum[idx];
+        n += s->ring_n[idx];
+    }
+    if (n == 0u) {
+        return false;
+    }
+    *e_mean_m = sum / (fsw_real_t)n + s->drift_int_m;
+    return true;
+}
+
 /* A fresh frame: accepted (state reset to it, propagated over its age) or refused. */
 static void take_frame(fsw_slots_state_t *s, const fsw_slots_in_t *in, uint32_t *faults)
 {
@@ -250,7 +313,8 @@ static void take_frame(fsw_slots_state_t *s, const fsw_slots_in_t *in, uint32_t 
 fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_slots_out_t *out)
 {
     uint32_t faults = 0u;
-    fsw_real_t a_max, acc, v, u, neutral;
+    fsw_real_t a_max, acc, v, u, neutral, e;
+    bool mean_ok;
     const fsw_slots_config_t *c;
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
@@ -259,6 +323,8 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
     out->level = neutral;
     out->u_cmd_m_s2 = FSW_C(0.0);
     out->err_m = FSW_C(0.0);
+    out->err_raw_m = FSW_C(0.0);
+    out->mean_valid = false;
     out->c1_m = FSW_C(0.0);
     out->valid = false;
     out->hold = false;
@@ -272,6 +338,7 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
     if (s->have && in->t_ms > s->t_last_ms && fsw_isfinite(in->omega_rad_s) && in->omega_rad_s > FSW_C(0.0)) {
         const fsw_real_t dt = fsw_time_span_s(in->t_ms - s->t_last_ms);
         s->e_m += -FSW_C(3.0) * in->omega_rad_s * s->c1_m * dt;
+        s->drift_int_m += -FSW_C(3.0) * in->omega_rad_s * s->c1_m * dt;
         if (in->executing) {
             s->c1_m += s->k * s->u_last_m_s2 * dt / in->omega_rad_s;
         }
@@ -288,21 +355,26 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
         out->faults = faults | FSW_FAULT_REL_STALE;
         return FSW_OK;                      /* the neutral level */
     }
+    mean_push(s, in->t_ms);
+    e = s->e_m;
+    mean_ok = mean_error(s, in->omega_rad_s, &e);
     if (s->hold) {
-        s->hold = !(fsw_fabs(s->e_m) > c->db_exit_m || fsw_fabs(s->c1_m) > FSW_C(2.0) * c->db_c1_m);
+        s->hold = !(fsw_fabs(e) > c->db_exit_m || fsw_fabs(s->c1_m) > FSW_C(2.0) * c->db_c1_m);
     } else {
-        s->hold = fsw_fabs(s->e_m) < c->db_enter_m && fsw_fabs(s->c1_m) < c->db_c1_m;
+        s->hold = fsw_fabs(e) < c->db_enter_m && fsw_fabs(s->c1_m) < c->db_c1_m;
     }
     if (!s->hold) {
         a_max = FSW_C(3.0) * s->k * c->auth_frac * FSW_C(0.5) * (c->level_max - c->level_min) * in->u_max_m_s2;
         v = -FSW_C(3.0) * in->omega_rad_s * s->c1_m;
-        acc = fsw_slots_accel(s->e_m, v, a_max, c->lin_m);
+        acc = fsw_slots_accel(e, v, a_max, c->lin_m);
         u = -acc / (FSW_C(3.0) * s->k);     /* commanded: the realised is k times it */
         out->level = clamp(neutral - u / in->u_max_m_s2, c->level_min, c->level_max);
         s->u_last_m_s2 = (neutral - out->level) * in->u_max_m_s2;
     }
     out->u_cmd_m_s2 = s->u_last_m_s2;
-    out->err_m = s->e_m;
+    out->err_m = e;
+    out->err_raw_m = s->e_m;
+    out->mean_valid = mean_ok;
     out->c1_m = s->c1_m;
     out->valid = true;
     out->hold = s->hold;

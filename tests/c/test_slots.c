@@ -166,6 +166,44 @@ static void test_learned_authority(void **st)
     assert_true(over_plain > 2.0 * over_learned);
 }
 
+/* The orbit mean: frames carrying a 300 m once-per-orbit swing on top of a steady drift; after one
+ * period of buckets the steered error is the secular part (within a few metres), not the swing. */
+static void test_orbit_mean_error(void **st)
+{
+    fsw_slots_config_t c;
+    fsw_slots_state_t s;
+    fsw_slots_out_t o;
+    const double w = 1.148e-3, c1 = 0.2;
+    double t, worst = 0.0;
+    (void)st;
+    (void)fsw_slots_config_default(&c);
+    c.enabled = 1u;
+    c.k_window_s = FSW_C(0.0);
+    assert_int_equal(fsw_slots_init(&s, &c), FSW_OK);
+    for (t = 1.0; t < 4.0 * 5473.0; t += 1.0) {
+        fsw_slots_in_t in;
+        const double e_sec = 2000.0 - 3.0 * w * c1 * t;
+        in.t_ms = test_ms(t);
+        in.isl_new = fmod(t, 10.0) == 0.0;
+        in.dx_m = (fsw_real_t)(e_sec + 300.0 * sin(w * t));
+        in.c1_m = (fsw_real_t)c1;
+        in.age_s = FSW_C(0.0);
+        in.omega_rad_s = (fsw_real_t)w;
+        in.u_max_m_s2 = FSW_C(3.9e-6);
+        in.executing = false;               /* no commanded change: c1 stays */
+        assert_int_equal(fsw_slots_step(&s, &in, &o), FSW_OK);
+        if (t > 1.2 * 5473.0) {
+            assert_true(o.mean_valid);
+            if (fabs((double)o.err_m - e_sec) > worst) {
+                worst = fabs((double)o.err_m - e_sec);
+            }
+        } else if (t < 5400.0) {
+            assert_false(o.mean_valid);
+        }
+    }
+    assert_true(worst < 10.0);              /* 300 m of swing gone: what is left is the buckets' edges */
+}
+
 static void test_config(void **st)
 {
     fsw_slots_config_t c;
@@ -203,6 +241,7 @@ int main(void)
         cmocka_unit_test(test_profile_vs_closed_form),
         cmocka_unit_test(test_deadband_stale_and_bad_frames),
         cmocka_unit_test(test_learned_authority),
+        cmocka_unit_test(test_orbit_mean_error),
         cmocka_unit_test(test_config),
     };
     return cmocka_run_group_tests_name("slots (" FSW_TEST_VARIANT ")", tests, NULL, NULL);

@@ -197,3 +197,15 @@ def test_swarm_frames_identical_on_the_in_library_bus_and_python_can(tmp_path):
     assert (a / "timeseries.csv").read_bytes() == (b / "timeseries.csv").read_bytes()
     import gzip
     assert gzip.open(a / "can.log.gz").read() == gzip.open(b / "can.log.gz").read()
+
+
+def test_orbit_mean_removes_the_swing():
+    """The slot metric's trailing one-orbit mean: a 200 m once-per-orbit swing is gone; a steady drift
+    is seen half an orbit late (the trailing window)."""
+    T = 5400.0
+    t = np.arange(0.0, 5 * T, 10.0)
+    x = 1000.0 + 0.01 * t + 200.0 * np.sin(2 * np.pi * t / T)
+    m = SW.orbit_mean(t, x, T)
+    assert np.all(np.isnan(m[:540])) and np.all(np.isfinite(m[540:]))
+    want = 1000.0 + 0.01 * (t - T / 2 + 5.0)
+    assert np.max(np.abs(m[540:] - want[540:])) < 0.5
