@@ -430,6 +430,9 @@ def _swarm_setup(scn: Scenario, plant_cfg: Any, plant: Any, node_cfgs: list[dict
     from sim import swarm as S  # noqa: PLC0415
     from sim.plant import drag_area_extremes_m2  # noqa: PLC0415
     assert scn.swarm is not None
+    if not hasattr(plant, "r_eci_m"):
+        raise RunFailed(f"{scn.path}: [swarm] needs a plant with ECI states (sim.plant.FormationPlant), "
+                        f"got {type(plant).__name__}")
     r, v = plant.r_eci_m, plant.v_eci_m_s
     dx, c1 = S.along_track_state(r, v)
     omega = float(np.linalg.norm(np.cross(r[0], v[0])) / np.dot(r[0], r[0]))

@@ -426,8 +426,10 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
         model_error = parse_model_error(doc.get("model_error"), f"{path}: [model_error]")
     except ModelErrorError as e:
         raise ScenarioError(str(e)) from None
+    n_sats_raw = plant.get("n_sats", 2)
     try:
-        faults = parse_faults(doc.get("faults"), f"{path}: [faults]")
+        faults = parse_faults(doc.get("faults"), f"{path}: [faults]",
+                              n_sats_raw if isinstance(n_sats_raw, int) and 2 <= n_sats_raw <= MAX_SATS else 2)
     except FaultSpecError as e:
         raise ScenarioError(str(e)) from None
 

@@ -87,3 +87,16 @@ def test_node_killed_9_mid_run_leaves_a_partial_folder(tmp_path):
     assert s["status"] == "failed" and s["partial"] is True and "node 2" in s["error"]
     assert (out / "timeseries.csv").exists() and (out / "can.log.gz").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
+
+
+def test_swarm_of_four_nodes_on_vcan_equals_inproc(tmp_path):
+    """Issue 16: N = 4 fsw_node processes on vcan0 (node ids 1..4, ISL_SLOT frames) give the record of
+    the in-process transport bit for bit (~3 min under emulation for 0.05 h)."""
+    scn = S.load(ROOT / "sil" / "scenarios" / "swarm12.toml",
+                 sets=["plant.n_sats=4", 'run.attitude_source="truth"', "run.can_log=true"]).with_overrides(hours=0.05)
+    out = {kind: runner.run(scn, tmp_path / kind, kind, progress=False, figures=False).out_dir
+           for kind in ("inproc", "vcan")}
+    assert (out["inproc"] / "timeseries.csv").read_bytes() == (out["vcan"] / "timeseries.csv").read_bytes()
+    sa, sb = (json.loads((out[k] / "summary.json").read_text()) for k in ("inproc", "vcan"))
+    assert sb["transport"] == "vcan" and sb["frames"]["missed_ticks"] == 0 and sb["frames"]["bad"] == 0
+    assert sa["swarm"]["isl"] == sb["swarm"]["isl"] and sb["swarm"]["isl"]["frames_sent"] == 4 * 17
