@@ -278,6 +278,21 @@ static fsw_status_t handle_tick(fsw_node_t *n, const fsw_can_frame_t *f)
     return FSW_OK;
 }
 
+/* ISL_SLOT (swarm slot guidance): the link's relative state of this satellite. */
+static fsw_status_t take_isl(fsw_node_t *n, const fsw_can_frame_t *f)
+{
+    fsw_can_isl_slot_t m;
+    const fsw_status_t st = fsw_codec_unpack_isl_slot(f, &m);
+    if (st == FSW_OK) {
+        n->in.isl_dx_m = m.dx_m;
+        n->in.isl_c1_m = m.c1_m;
+        n->in.isl_age_s = m.age_s;
+        n->isl_counter = m.counter;
+        collect(n, HAVE_ISL);
+    }
+    return st;
+}
+
 static fsw_status_t handle_sensor(fsw_node_t *n, fsw_can_msg_t msg, const fsw_can_frame_t *f)
 {
     fsw_status_t st = FSW_OK;
@@ -295,18 +310,9 @@ static fsw_status_t handle_sensor(fsw_node_t *n, fsw_can_msg_t msg, const fsw_ca
         }
         break;
     }
-    case FSW_CAN_MSG_ISL_SLOT: {
-        fsw_can_isl_slot_t m;
-        st = fsw_codec_unpack_isl_slot(f, &m);
-        if (st == FSW_OK) {
-            n->in.isl_dx_m = m.dx_m;
-            n->in.isl_c1_m = m.c1_m;
-            n->in.isl_age_s = m.age_s;
-            n->isl_counter = m.counter;
-            collect(n, HAVE_ISL);
-        }
+    case FSW_CAN_MSG_ISL_SLOT:
+        st = take_isl(n, f);
         break;
-    }
     case FSW_CAN_MSG_GNSS_POS: {
         fsw_can_gnss_pos_t m;
         st = fsw_codec_unpack_gnss_pos(f, &m);

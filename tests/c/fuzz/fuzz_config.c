@@ -1,8 +1,8 @@
 /* libFuzzer target: the node program's config file parser
  * (fsw/app/config_file.c) and fsw_cycle_config_set / fsw_cycle_init behind it.
  *
- * Input: byte 0 the node id given on the command line (0..3: 1 and 2 are
- * valid), the rest the file's text, read through fmemopen.
+ * Input: byte 0 the node id given on the command line (0..16: 1..15 are
+ * valid, FSW_CYCLE_NODE_MAX), the rest the file's text, read through fmemopen.
  * Invariants: the parser returns 0 or -1; on -1 the message is a non-empty,
  * terminated string naming the file; on 0 every key is within its range
  * (m_max_Am2 within the torquer's hard limit), node_id is the given one, and
@@ -22,7 +22,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 2u) {
         return 0;   /* fmemopen needs a buffer */
     }
-    node_id = data[0] % 4u;
+    node_id = data[0] % (FSW_CYCLE_NODE_MAX + 2u);
     fp = fmemopen((void *)(uintptr_t)(data + 1), size - 1u, "r");
     FUZZ_CHECK(fp != NULL);
     memset(err, 'x', sizeof err);
@@ -31,10 +31,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     FUZZ_CHECK(rc == 0 || rc == -1);
     if (rc != 0) {
         FUZZ_CHECK(memchr(err, '\0', sizeof err) != NULL && err[0] != '\0');
-        FUZZ_CHECK(node_id < 1u || node_id > 2u || strncmp(err, "fuzz.cfg", 8) == 0);
+        FUZZ_CHECK(node_id < 1u || node_id > FSW_CYCLE_NODE_MAX || strncmp(err, "fuzz.cfg", 8) == 0);
         return 0;
     }
-    FUZZ_CHECK(node_id == 1u || node_id == 2u);
+    FUZZ_CHECK(node_id >= 1u && node_id <= FSW_CYCLE_NODE_MAX);
     FUZZ_CHECK(cfg.node_id == node_id);
     FUZZ_CHECK(cfg.m_max_Am2 > FSW_C(0.0) && cfg.m_max_Am2 <= FSW_HW_TORQUER_MAX_AM2);
     {
