@@ -45,6 +45,7 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
         || fsw_modes_init(&s->modes, &c.modes) != FSW_OK
         || fsw_igrf_init(&s->igrf, &c.igrf) != FSW_OK
         || fsw_ekf_init(&s->ekf, &c.ekf) != FSW_OK
+        || fsw_slots_init(&s->slots, &c.slots) != FSW_OK
         || fsw_time_ms_of_s_exact(c.dt_s, &s->period_ms) != FSW_OK
         || fsw_time_ms_of_s(c.ekf.dt_max_s, &s->ekf_step_max_ms) != FSW_OK || s->ekf_step_max_ms == 0u) {
         return FSW_ERR_CONFIG;
@@ -88,9 +89,43 @@ static fsw_real_t finite_or(fsw_real_t x, fsw_real_t fallback)
     return fsw_isfinite(x) ? x : fallback;
 }
 
+/* Slot mode (fsw_slots.h): the swarm slot law takes the place of the pair's C1 law in *go: its
+ * alpha, and in telemetry c1_m = own C1 relative to the formation reference, c1_raw_m = the slot
+ * error, u_req = the commanded own acceleration relative to the reference; mean_valid = in hold,
+ * gain = the learned authority k. The pair's REL faults do not apply to a swarm node: its own are. */
+static void step_slots(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, bool executing, fsw_guid_out_t *go,
+                       uint32_t *faults)
+{
+    fsw_slots_in_t si;
+    fsw_slots_out_t so;
+    fsw_real_t omega = FSW_C(0.0), v = FSW_C(0.0);
+    /* the guidance keeps its radius in range (nominal until GNSS); beyond it the nominal is used */
+    *faults |= fsw_cycle_fault_of(fsw_guid_orbit_rates(s->guid.r_m, &omega, &v), FSW_FAULT_GNSS_INVALID);
+    si.t_ms = s->t_ms;
+    si.isl_new = in->isl_new;
+    si.dx_m = in->isl_dx_m;
+    si.c1_m = in->isl_c1_m;
+    si.age_s = in->isl_age_s;
+    si.omega_rad_s = omega;
+    si.u_max_m_s2 = fsw_guid_u_max(&s->cfg.guid, v);
+    si.executing = executing;
+    *faults |= fsw_cycle_fault_of(fsw_slots_step(&s->slots, &si, &so), FSW_FAULT_CONFIG);
+    go->alpha_rad = fsw_guid_alpha_of_level(&s->cfg.guid, so.level);
+    go->c1_m = so.c1_m;
+    go->c1_raw_m = so.err_m;
+    go->u_req_m_s2 = so.u_cmd_m_s2;
+    go->u_cmd_m_s2 = so.u_cmd_m_s2;
+    go->mean_valid = so.hold;
+    go->gain = so.k;
+    go->active = so.valid;
+    go->saturated = false;
+    go->faults = so.faults;
+}
+
 /* Guidance runs in every mode so that C1 is always in telemetry and the
  * interval boundaries stay aligned. */
-static void step_guidance(fsw_cycle_state_t *s, const fsw_inputs_valid_t *v, fsw_guid_out_t *go, uint32_t *faults)
+static void step_guidance(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, const fsw_inputs_valid_t *v,
+                          fsw_guid_out_t *go, uint32_t *faults)
 {
     fsw_guid_in_t gi;
     gi.t_ms = s->t_ms;
@@ -101,6 +136,9 @@ static void step_guidance(fsw_cycle_state_t *s, const fsw_inputs_valid_t *v, fsw
     gi.r_valid = v->gnss;
     gi.r_norm_m = fsw_vec3_norm(&s->r_eci_m);
     *faults |= fsw_cycle_fault_of(fsw_guid_step(&s->guid, &gi, go), FSW_FAULT_CONFIG);
+    if (s->cfg.slots.enabled != 0u) {
+        step_slots(s, in, gi.executing, go, faults);
+    }
 }
 
 /* Target attitude of a nominal mode (fsw_target.h): alpha_acq unless
@@ -258,7 +296,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
      * it as a spin reference, law 1 as its roll reference), else rest. */
     rate_ref = fsw_cycle_motion_ref(&s->cfg);
 
-    step_guidance(s, &v, &go, &faults);
+    step_guidance(s, in, &v, &go, &faults);
     step_modes(s, &v, att_valid, &rate_ref, &go, &mo, &q_target, &alpha_t, &faults);
     out->dipole_Am2 = step_control(s, mo.mode, &v, att_valid, &rate_ref, &q_target, go.omega_rad_s, &faults);
     faults |= go.faults;

@@ -12,8 +12,12 @@
 /* The cycle's own keys: what no single module owns (the satellite, the
  * period, the torquer limit, the input plausibility, the EKF source's roll,
  * the box faces the guidance's areas are derived from, the field selector). */
+/* The node_id row's range is FSW_CYCLE_NODE_MAX (FSW_C pastes a suffix, so
+ * the literal is written out): this fails to compile if they part. */
+typedef char node_range_matches[(FSW_CYCLE_NODE_MAX == 15u) ? 1 : -1];
+
 static const fsw_param_t CYCLE_PARAMS[] = {
-    FSW_PARAM_U8("node_id", fsw_cycle_config_t, node_id, 1.0, 2.0),
+    FSW_PARAM_U8("node_id", fsw_cycle_config_t, node_id, 1.0, 15.0),
     FSW_PARAM_P("dt_s", fsw_cycle_config_t, dt_s, 0.01, 60.0),
     FSW_PARAM_U8("att_source", fsw_cycle_config_t, att_source, 0.0, 1.0),
     /* The limit of the coils themselves (fsw_hw.h) is the top of the range. */
@@ -56,7 +60,8 @@ static const param_group_t GROUPS[] = {
     { &fsw_guid_params, offsetof(fsw_cycle_config_t, guid) },
     { &fsw_modes_params, offsetof(fsw_cycle_config_t, modes) },
     { &fsw_ekf_params, offsetof(fsw_cycle_config_t, ekf) },
-    { &fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf) }
+    { &fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf) },
+    { &fsw_slots_params, offsetof(fsw_cycle_config_t, slots) }
 };
 
 #define N_GROUPS (sizeof(GROUPS) / sizeof(GROUPS[0]))
@@ -176,6 +181,13 @@ fsw_vec3_t fsw_cycle_motion_ref(const fsw_cycle_config_t *c)
 
 /* ---- defaults, derived members, the whole-config check ---------------- */
 
+/* The pair guidance's satellite: the node for 1 and 2; a swarm node above 2
+ * has none (it flies slot_mode, fsw_slots.h). */
+static uint8_t guid_sat_index(uint8_t node_id)
+{
+    return (node_id <= 2u) ? node_id : 2u;
+}
+
 fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *c)
 {
     if (c == 0) {
@@ -185,7 +197,7 @@ fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *c)
     c->pd.m_max_Am2 = c->m_max_Am2;
     c->pd.inertia_kg_m2 = c->ekf.inertia_kg_m2;   /* one J for the EKF and the PD feed-forward */
     c->pd.dt_s = c->dt_s;
-    c->guid.sat_index = c->node_id;
+    c->guid.sat_index = guid_sat_index(c->node_id);
     if (c->guid_area_end_m2 > FSW_C(0.0)) {
         /* A rolling body shows the guidance the roll average of its two sides. */
         const fsw_vec3_t ref = fsw_cycle_motion_ref(c);
@@ -214,7 +226,7 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     if (cfg == 0) {
         return FSW_ERR_NULL;
     }
-    if (node_id != 1u && node_id != 2u) {
+    if (node_id < 1u || node_id > FSW_CYCLE_NODE_MAX) {
         node_id = 1u;
         st = FSW_ERR_CONFIG;
     }
@@ -248,7 +260,8 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     st = first_error(st, fsw_magfilter_config_default(&cfg->mag));
     st = first_error(st, fsw_bdot_config_default(&cfg->bdot));
     st = first_error(st, fsw_pd_config_default(&cfg->pd));
-    st = first_error(st, fsw_guid_config_default(&cfg->guid, node_id));
+    st = first_error(st, fsw_guid_config_default(&cfg->guid, guid_sat_index(node_id)));
+    st = first_error(st, fsw_slots_config_default(&cfg->slots));
     st = first_error(st, fsw_modes_config_default(&cfg->modes));
     st = first_error(st, fsw_field_config_default(&cfg->field));
     st = first_error(st, fsw_igrf_config_default(&cfg->igrf));
@@ -280,6 +293,9 @@ fsw_status_t fsw_cycle_config_check(const fsw_cycle_config_t *c)
     if (!(c->gnss_r_min_m < c->gnss_r_max_m) || !(c->gnss_v_min_m_s < c->gnss_v_max_m_s)) {
         return FSW_ERR_CONFIG;
     }
+    if (c->node_id > 2u && c->slots.enabled == 0u) {
+        return FSW_ERR_CONFIG;              /* no pair guidance for a third satellite */
+    }
     /* The EKF predicts one period per cycle: a period beyond its longest step
      * would be refused every cycle and the filter never propagated. */
     if (c->att_source == (uint8_t)FSW_ATT_SOURCE_EKF && !(c->dt_s <= c->ekf.dt_max_s)) {
@@ -289,7 +305,8 @@ fsw_status_t fsw_cycle_config_check(const fsw_cycle_config_t *c)
     if (fsw_magfilter_config_check(&c->mag) != FSW_OK || fsw_bdot_config_check(&c->bdot) != FSW_OK
         || fsw_pd_config_check(&c->pd) != FSW_OK || fsw_guid_config_check(&c->guid) != FSW_OK
         || fsw_modes_config_check(&c->modes) != FSW_OK || fsw_field_config_check(&c->field) != FSW_OK
-        || fsw_igrf_config_check(&c->igrf) != FSW_OK || fsw_ekf_config_check(&c->ekf) != FSW_OK) {
+        || fsw_igrf_config_check(&c->igrf) != FSW_OK || fsw_ekf_config_check(&c->ekf) != FSW_OK
+        || fsw_slots_config_check(&c->slots) != FSW_OK) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;

@@ -262,6 +262,7 @@ void fsw_inputs_rel(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_inputs_v
         s->rel_pos_m = in->rel_pos_m;
         s->rel_vel_m_s = in->rel_vel_m_s;
     }
+    /* a swarm node has no pair frames: fsw_slots judges its ISL instead */
     v->rel = input_step(s, in->rel_new, ok, &s->rel_age, &s->rel_rejected, s->cfg.rel_age_max_cycles,
-                        FSW_FAULT_REL_INVALID, FSW_FAULT_REL_STALE, faults);
+                        FSW_FAULT_REL_INVALID, (s->cfg.slots.enabled != 0u) ? 0u : FSW_FAULT_REL_STALE, faults);
 }
