@@ -66,7 +66,7 @@ ATM_EXP = 1.0
 
 N_STATE = 13
 ROT_STEP_MAX_RAD = 0.2   # largest body rotation in one RK4 step of advance(), rad
-ROT_NSUB_MAX = 1000      # its step count per segment at most (200 rad/s at 1 s: no structure spins so)
+ROT_NSUB_MAX = 1000      # at most this many times the max_step count (200 rad/s at 1 s: no structure spins so)
 
 # columns of observe()'s env output
 ENV_RHO = 0
@@ -469,7 +469,7 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
             if w2 > w2max:
                 w2max = w2
         if w2max * dur * dur > ROT_STEP_MAX_RAD * ROT_STEP_MAX_RAD * nsub * nsub and math.isfinite(w2max):
-            nsub = min(int(math.ceil(math.sqrt(w2max) * dur / ROT_STEP_MAX_RAD)), ROT_NSUB_MAX)
+            nsub = max(nsub, min(int(math.ceil(math.sqrt(w2max) * dur / ROT_STEP_MAX_RAD)), nsub * ROT_NSUB_MAX))
         if nsub < 1:
             nsub = 1
         h = dur / nsub
