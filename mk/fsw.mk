@@ -1,6 +1,6 @@
 # Flight library (fsw/src) for the host, and its cmocka unit tests (tests/c).
-# Three host variants: float (default scalar), double, and float with
-# AddressSanitizer + UBSan. Every test_*.c in tests/c is one test program.
+# Four host variants: float (default scalar), double, float with
+# AddressSanitizer + UBSan, and the fixed-point control path (-DFSW_FIXED). Every test_*.c in tests/c is one test program.
 FSW_WARN := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
 # FSW_INC and FSW_HDR (the flight headers and this satellite's fsw_hw.h) are set in the
 # Makefile, before any fragment's rules need them.
@@ -29,13 +29,15 @@ endef
 CC ?= cc
 $(eval $(call fsw_variant,host,-O2 -g))
 $(eval $(call fsw_variant,host-double,-O2 -g -DFSW_REAL_DOUBLE))
+# The fixed-point build of the high-rate path (docs/fixed-point.md): the same tests hold for it.
+$(eval $(call fsw_variant,host-fixed,-O2 -g -DFSW_FIXED))
 # The sanitizer list goes through a variable: a comma inside $(call ...) would split the argument.
 FSW_ASAN_FLAGS := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 $(eval $(call fsw_variant,asan,$(FSW_ASAN_FLAGS)))
 
 -include $(wildcard $(BUILD)/*/obj/*.d)
 
-.PHONY: fsw test-c test-c-asan test-c-double
+.PHONY: fsw test-c test-c-asan test-c-double test-c-fixed
 fsw: $(host_LIB) $(host-double_LIB)
 
 # cmocka prints its summary on stderr; 2>&1 keeps it in logs.
@@ -49,5 +51,7 @@ test-c-double: $(host-double_TESTS)
 	$(call run_c_tests,$(host-double_TESTS))
 test-c-asan: $(asan_TESTS)
 	$(call run_c_tests,$(asan_TESTS))
+test-c-fixed: $(host-fixed_TESTS)
+	$(call run_c_tests,$(host-fixed_TESTS))
 
-TEST_TARGETS += test-c test-c-double test-c-asan
+TEST_TARGETS += test-c test-c-double test-c-asan test-c-fixed

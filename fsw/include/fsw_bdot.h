@@ -8,6 +8,7 @@
 #define FSW_BDOT_H
 
 #include "fsw_types.h"
+#include "fsw_fix.h"
 
 typedef struct {
     fsw_real_t gain_Am2_s_T;    /* k [A m^2 / (T/s)] */
@@ -42,6 +43,10 @@ typedef struct {
     uint32_t magic;
 } fsw_bdot_state_t;
 
+/* The fixed-point law reads cfg each step: m_max and spin_max in Q24, the
+ * gain as the float's own significand and exponent. */
+#define FSW_BDOT_Q_LIMIT FSW_C(128.0) /* m_max_Am2, spin_max_rad_s: the end of Q24 */
+
 /* k = 3e4 A m^2 s/T, m_max = 0.3 A m^2 (docs/fsw-bdot.md derives k),
  * spin_max 0.1 rad/s. */
 fsw_status_t fsw_bdot_config_default(fsw_bdot_config_t *cfg);
@@ -54,5 +59,13 @@ fsw_status_t fsw_bdot_init(fsw_bdot_state_t *s, const fsw_bdot_config_t *cfg);
  * (classical B-dot and FSW_FAULT_CONFIG), FSW_ERR_CONFIG when not initialised (zero
  * dipole), FSW_ERR_NULL (nothing written). */
 fsw_status_t fsw_bdot_step(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdot_out_t *out);
+/* The same law in fixed point (docs/fixed-point.md), same contract; what
+ * fsw_bdot_step runs in the -DFSW_FIXED build, whose init also refuses
+ * m_max or spin_max >= FSW_BDOT_Q_LIMIT, and a gain k > 0 with
+ * k FSW_Q_FIELD_RANGE < m_max (FSW_ERR_CONFIG): dB/dt saturates at the end of
+ * Q40, which must then saturate the command too (the step refuses such a
+ * gain as uninitialised). A saturated axis carries exactly +-m_max_Am2, as in
+ * the float law. */
+fsw_status_t fsw_bdot_step_fix(fsw_bdot_state_t *s, const fsw_bdot_in_t *in, fsw_bdot_out_t *out);
 
 #endif /* FSW_BDOT_H */

@@ -14,6 +14,8 @@ static inline fsw_real_t fsw_atan2(fsw_real_t y, fsw_real_t x) { return atan2(y,
 static inline fsw_real_t fsw_asin(fsw_real_t x) { return asin(x); }
 static inline fsw_real_t fsw_acos(fsw_real_t x) { return acos(x); }
 static inline fsw_real_t fsw_fabs(fsw_real_t x) { return fabs(x); }
+static inline fsw_real_t fsw_ldexp(fsw_real_t x, int e) { return ldexp(x, e); }
+static inline fsw_real_t fsw_frexp(fsw_real_t x, int *e) { return frexp(x, e); }
 #else
 static inline fsw_real_t fsw_sqrt(fsw_real_t x) { return sqrtf(x); }
 static inline fsw_real_t fsw_sin(fsw_real_t x) { return sinf(x); }
@@ -22,6 +24,8 @@ static inline fsw_real_t fsw_atan2(fsw_real_t y, fsw_real_t x) { return atan2f(y
 static inline fsw_real_t fsw_asin(fsw_real_t x) { return asinf(x); }
 static inline fsw_real_t fsw_acos(fsw_real_t x) { return acosf(x); }
 static inline fsw_real_t fsw_fabs(fsw_real_t x) { return fabsf(x); }
+static inline fsw_real_t fsw_ldexp(fsw_real_t x, int e) { return ldexpf(x, e); }
+static inline fsw_real_t fsw_frexp(fsw_real_t x, int *e) { return frexpf(x, e); }
 #endif
 
 /* isfinite is a type-generic macro in C99: no promotion. */

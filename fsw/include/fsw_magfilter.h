@@ -16,6 +16,7 @@
 
 #include "fsw_types.h"
 #include "fsw_time.h"
+#include "fsw_fix.h"
 
 typedef struct {
     fsw_vec3_t bias_T;          /* subtracted first (hard iron + sensor offset) */
@@ -43,8 +44,33 @@ typedef struct {
     uint32_t faults;            /* FSW_FAULT_MAG_INVALID when this sample was rejected */
 } fsw_magfilter_out_t;
 
+/* The fixed-point step's configuration (set by init in every build) and its
+ * history (docs/fixed-point.md): Q40 field, Q28 calibration, integer ms. */
+typedef struct {
+    bool ok;                    /* the configuration fits the formats */
+    fsw_qvec3_t bias;
+    fsw_q_t scale[3][3];
+    uint64_t b_min2, b_max2;    /* squared |B| bounds, Q80 */
+    uint32_t tau_ms, gap_max_ms;
+    fsw_q_t spin_per_ms;        /* spin_max_rad_s / 1000, Q40 */
+    fsw_q_t noise6;             /* JUMP_NOISE_SIGMAS noise_T, Q40 */
+    fsw_qvec3_t b_cal_ref, b_filt, dbdt;
+    uint32_t n_ref;             /* |b_cal_ref|, Q40 */
+    uint32_t coef_dt_ms;        /* the dt the two coefficients are for; 0: none yet */
+    fsw_q_t a;                  /* dt / (tau + dt), Q30 */
+    uint32_t inv_dt;            /* 1000 / dt_ms [1/s] in Q(inv_sh), normalised to [2^29, 2^30) */
+    int inv_sh;
+} fsw_magfilter_q_t;
+
+/* The fixed-point build accepts only what its formats hold: |bias| and
+ * b_max below FSW_MAGFILTER_Q_B_MAX_T, |scale| entries below 8, gap_max
+ * <= 60 s, spin_max < 1.9 rad/s, tau < 4.29e6 s. */
+#define FSW_MAGFILTER_Q_B_MAX_T FSW_C(1.95e-3) /* below FSW_Q_FIELD_RANGE */
+#define FSW_MAGFILTER_Q_GAP_MAX_MS 60000u
+
 typedef struct {
     fsw_magfilter_config_t cfg;
+    fsw_magfilter_q_t q;
     bool have_ref;              /* last accepted sample is a usable reference (jump test, low-pass state) */
     bool chain;                 /* the previous sample was accepted: the next accepted one yields dB/dt */
     fsw_time_ms_t t_ref_ms;     /* time of the last accepted sample */
@@ -74,5 +100,13 @@ fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s);
  * FSW_ERR_CONFIG: state not initialised, out zeroed and not valid. */
 fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in_t *in,
                                 fsw_magfilter_out_t *out);
+/* The same step in fixed point (docs/fixed-point.md), same contract; what
+ * fsw_magfilter_step runs in the -DFSW_FIXED build. FSW_ERR_CONFIG (as
+ * uninitialised) when the configuration does not fit the formats; raw axes
+ * beyond +-1.95 mT are rejected as out of range. */
+fsw_status_t fsw_magfilter_step_fix(fsw_magfilter_state_t *s, const fsw_magfilter_in_t *in,
+                                    fsw_magfilter_out_t *out);
+/* Fills s->q from s->cfg (init calls it); false when it does not fit. */
+bool fsw_magfilter_q_config(fsw_magfilter_state_t *s);
 
 #endif /* FSW_MAGFILTER_H */

@@ -22,6 +22,7 @@
 
 #include "fsw_types.h"
 #include "fsw_time.h"
+#include "fsw_fix.h"
 
 /* The modes; carried as uint8_t in the state and in the cycle's output. */
 typedef enum {
@@ -64,8 +65,14 @@ typedef struct {
 /* Timers count integer milliseconds of mission time (a float timer adding
  * 10 ms steps drifts by percent past a few hours); the dwells are the config's
  * seconds rounded to the millisecond at init. */
+/* The thresholds of the fixed-point step, Q24 rad/s and rad (set by init). */
+typedef struct {
+    fsw_q_t rate_acq_enter, rate_detumble_enter, err_form_enter, err_form_exit;
+} fsw_modes_q_t;
+
 typedef struct {
     fsw_modes_config_t cfg;
+    fsw_modes_q_t q;
     uint32_t acq_dwell_ms, detumble_dwell_ms, form_dwell_ms, form_exit_dwell_ms, fault_reset_ms;
     uint8_t nominal;
     uint32_t t_cond_ms;        /* time the current advance condition has held */
@@ -85,5 +92,8 @@ fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg)
  * condition not met): the mode never advances on bad numbers.
  * FSW_ERR_CONFIG when not initialised (mode SAFE). */
 fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
+/* The same step with the rate and error tests in Q24 (docs/fixed-point.md);
+ * what fsw_modes_step runs in the -DFSW_FIXED build. */
+fsw_status_t fsw_modes_step_fix(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
 
 #endif /* FSW_MODES_H */

@@ -97,9 +97,17 @@ fsw_status_t fsw_magfilter_init(fsw_magfilter_state_t *s, const fsw_magfilter_co
         return st;
     }
     s->cfg = *cfg;
-    s->magic = MAGFILTER_MAGIC;
     s->b_cal_ref_T = zero3();
     s->b_filt_T = zero3();
+    s->magic = MAGFILTER_MAGIC;
+#ifdef FSW_FIXED
+    if (!fsw_magfilter_q_config(s)) {
+        s->magic = 0u;
+        return FSW_ERR_CONFIG;
+    }
+#else
+    (void)fsw_magfilter_q_config(s);
+#endif
     return fsw_magfilter_reset(s);
 }
 
@@ -113,6 +121,7 @@ fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s)
     s->t_ref_ms = 0u;
     s->dbdt_T_s = zero3();
     s->spike_count = 0u;
+    s->q.dbdt.v[0] = s->q.dbdt.v[1] = s->q.dbdt.v[2] = 0;
     return FSW_OK;
 }
 
@@ -137,6 +146,9 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
     fsw_real_t n, dt = FSW_C(0.0);
     bool continue_ref;
 
+#ifdef FSW_FIXED
+    return fsw_magfilter_step_fix(s, in, out);
+#endif
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
     }
@@ -221,6 +233,208 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
     out->b_cal_T = b_cal;
     out->b_filt_T = s->b_filt_T;
     out->dbdt_T_s = s->dbdt_T_s;
+    out->b_valid = true;
+    out->faults = 0u;
+    return FSW_OK;
+}
+
+/* ---- Fixed point (fsw_fix.h, docs/fixed-point.md) ------------------------ */
+
+bool fsw_magfilter_q_config(fsw_magfilter_state_t *s)
+{
+    const fsw_magfilter_config_t *c = &s->cfg;
+    fsw_magfilter_q_t *q = &s->q;
+    fsw_q_t bmin, bmax;
+    int i, j;
+    bool ok = fsw_qvec3_from_real(&c->bias_T, FSW_Q_FIELD, &q->bias) == FSW_OK;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            ok = ok && fsw_q_from_real(c->scale.m[i][j], FSW_Q_CAL, &q->scale[i][j]) == FSW_OK;
+        }
+    }
+    ok = ok && c->b_max_T <= FSW_MAGFILTER_Q_B_MAX_T
+        && fsw_q_from_real(c->b_min_T, FSW_Q_FIELD, &bmin) == FSW_OK
+        && fsw_q_from_real(c->b_max_T, FSW_Q_FIELD, &bmax) == FSW_OK
+        && fsw_time_ms_of_s(c->tau_s, &q->tau_ms) == FSW_OK
+        && fsw_time_ms_of_s(c->gap_max_s, &q->gap_max_ms) == FSW_OK
+        && q->gap_max_ms <= FSW_MAGFILTER_Q_GAP_MAX_MS
+        && fsw_q_from_real(c->spin_max_rad_s * FSW_C(1e-3), FSW_Q_FIELD, &q->spin_per_ms) == FSW_OK
+        && fsw_q_from_real(JUMP_NOISE_SIGMAS * c->noise_T, FSW_Q_FIELD, &q->noise6) == FSW_OK
+        && q->tau_ms <= UINT32_MAX - FSW_MAGFILTER_Q_GAP_MAX_MS;
+    if (ok) {
+        q->b_min2 = (uint64_t)((int64_t)bmin * bmin);
+        q->b_max2 = (uint64_t)((int64_t)bmax * bmax);
+    }
+    for (i = 0; i < 3; ++i) {
+        q->b_cal_ref.v[i] = 0;
+        q->b_filt.v[i] = 0;
+        q->dbdt.v[i] = 0;
+    }
+    q->n_ref = 0u;
+    q->coef_dt_ms = 0u;
+    q->a = 0;
+    q->inv_dt = 0u;
+    q->inv_sh = 1;
+    q->ok = ok;
+    return ok;
+}
+
+static fsw_status_t reject_fix(fsw_magfilter_state_t *s, fsw_magfilter_out_t *out)
+{
+    s->chain = false;
+    s->q.dbdt.v[0] = s->q.dbdt.v[1] = s->q.dbdt.v[2] = 0;
+    out->b_cal_T = fsw_qvec3_to_real(&s->q.b_cal_ref, FSW_Q_FIELD);
+    out->b_filt_T = fsw_qvec3_to_real(&s->q.b_filt, FSW_Q_FIELD);
+    out->dbdt_T_s = zero3();
+    out->b_valid = false;
+    out->dbdt_valid = false;
+    out->faults = FSW_FAULT_MAG_INVALID;
+    return FSW_ERR_INPUT;
+}
+
+/* b_cal = scale (raw - bias); false when a component leaves Q40 (then |b_cal|
+ * is above any accepted b_max). |d| < 2^31, |scale| < 2^31: each product
+ * < 2^62, each term after the shift < 2^34, the sum < 2^36. */
+static bool calibrate_fix(const fsw_magfilter_q_t *q, const fsw_qvec3_t *raw, fsw_qvec3_t *b_cal)
+{
+    fsw_qvec3_t d;
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        d.v[i] = fsw_q_sub(raw->v[i], q->bias.v[i]);
+    }
+    for (i = 0; i < 3; ++i) {
+        int64_t acc = 0;
+        for (j = 0; j < 3; ++j) {
+            acc += fsw_q_mul(q->scale[i][j], d.v[j], FSW_Q_CAL);
+        }
+        if (acc > (int64_t)FSW_Q_MAX || acc < (int64_t)FSW_Q_MIN) {
+            return false;
+        }
+        b_cal->v[i] = (fsw_q_t)acc;
+    }
+    return true;
+}
+
+/* The jump test of the float step with |B| from the 2^-15 square root: true
+ * when the jump is beyond the limit. Both fields are below 2^31 (b_max), so
+ * a jump component is below 2^32; halved, its squared norm fits 64 unsigned
+ * bits and is compared with the halved limit (2 pT resolution). */
+static bool jump_fix(const fsw_magfilter_q_t *q, const fsw_qvec3_t *b_cal, uint32_t n, uint32_t dt_ms)
+{
+    fsw_qvec3_t half;
+    const uint32_t bmax = (n > q->n_ref) ? n : q->n_ref;
+    /* dt_ms <= 60000; spin_max dt [rad] in Q24: < 1.9e-3 x 60000 = 114, below 2^31; bmax < 2^31 */
+    const int64_t spin_dt = fsw_q_rshift(fsw_q_smull(q->spin_per_ms, (int32_t)dt_ms), FSW_Q_FIELD - FSW_Q_RATE);
+    const int64_t limit = fsw_q_rshift(fsw_q_smull((int32_t)spin_dt, (int32_t)bmax), FSW_Q_RATE) + q->noise6;
+    int i;
+    for (i = 0; i < 3; ++i) {
+        half.v[i] = (fsw_q_t)fsw_q_rshift((int64_t)b_cal->v[i] - q->b_cal_ref.v[i], 1);
+    }
+    /* A halved limit of 2^32 or more is above any halved jump (< sqrt(3) 2^31). */
+    return limit / 2 < ((int64_t)1 << 32)
+        && fsw_q_norm2(&half) > (uint64_t)(limit / 2) * (uint64_t)(limit / 2);
+}
+
+/* Low-pass and derivative over dt_ms (> 0): the two coefficients are
+ * divisions, redone only when dt changes (the cycle's period is fixed). */
+static bool lowpass_fix(fsw_magfilter_state_t *s, const fsw_qvec3_t *b_cal, uint32_t dt_ms)
+{
+    fsw_magfilter_q_t *q = &s->q;
+    fsw_qvec3_t prev = q->b_filt;
+    int i;
+    if (dt_ms != q->coef_dt_ms) {
+        const uint64_t den = (uint64_t)q->tau_ms + dt_ms;
+        q->a = (fsw_q_t)((((uint64_t)dt_ms << FSW_Q_COEF) + den / 2u) / den);
+        /* 1000 2^40 / dt_ms < 2^50, then kept to 30 bits: 2^-29 relative at any dt */
+        uint64_t inv = (((uint64_t)FSW_TIME_MS_PER_S << 40) + dt_ms / 2u) / dt_ms;
+        int sh = 40;
+        while (inv >= ((uint64_t)1 << 30)) {
+            inv = (inv + 1u) >> 1;
+            --sh;
+        }
+        q->inv_dt = (uint32_t)inv;
+        q->inv_sh = sh;
+        q->coef_dt_ms = dt_ms;
+    }
+    for (i = 0; i < 3; ++i) {
+        /* a <= 2^30 and |b_cal - b_filt| < 2^32: the product < 2^62; the
+         * step alone may not fit 32 bits, the updated value (between the two) does. */
+        q->b_filt.v[i] = (fsw_q_t)(prev.v[i]
+                                   + fsw_q_rshift((int64_t)q->a * ((int64_t)b_cal->v[i] - prev.v[i]), FSW_Q_COEF));
+    }
+    if (!s->chain) {
+        q->dbdt.v[0] = q->dbdt.v[1] = q->dbdt.v[2] = 0;
+        return false;
+    }
+    for (i = 0; i < 3; ++i) {
+        /* |db| < 2^32, inv_dt < 2^30, inv_sh in [19, 35] for dt in [1, 60000] ms */
+        q->dbdt.v[i] = fsw_q_sat64(fsw_q_rshift(((int64_t)q->b_filt.v[i] - prev.v[i]) * (int64_t)q->inv_dt, q->inv_sh));
+    }
+    return true;
+}
+
+fsw_status_t fsw_magfilter_step_fix(fsw_magfilter_state_t *s, const fsw_magfilter_in_t *in,
+                                    fsw_magfilter_out_t *out)
+{
+    fsw_magfilter_q_t *q;
+    fsw_qvec3_t raw, b_cal;
+    uint64_t n2;
+    uint32_t n, dt_ms = 0u;
+    bool continue_ref = false;
+
+    if (s == 0 || in == 0 || out == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (s->magic != MAGFILTER_MAGIC || !s->q.ok) {
+        out->b_cal_T = zero3();
+        out->b_filt_T = zero3();
+        out->dbdt_T_s = zero3();
+        out->b_valid = false;
+        out->dbdt_valid = false;
+        out->faults = FSW_FAULT_MAG_INVALID;
+        return FSW_ERR_CONFIG;
+    }
+    q = &s->q;
+    if (fsw_qvec3_from_real(&in->b_raw_T, FSW_Q_FIELD, &raw) != FSW_OK || !calibrate_fix(q, &raw, &b_cal)) {
+        return reject_fix(s, out);
+    }
+    n2 = fsw_q_norm2(&b_cal);
+    if (n2 < q->b_min2 || n2 > q->b_max2) {
+        return reject_fix(s, out);
+    }
+    if (s->have_ref) {
+        if (in->t_ms <= s->t_ref_ms) {
+            return reject_fix(s, out);
+        }
+        continue_ref = (in->t_ms - s->t_ref_ms) <= q->gap_max_ms;
+        dt_ms = continue_ref ? (uint32_t)(in->t_ms - s->t_ref_ms) : 0u;
+    }
+    n = fsw_q_isqrt64(n2);
+    if (continue_ref && q->spin_per_ms > 0 && jump_fix(q, &b_cal, n, dt_ms)) {
+        ++s->spike_count;
+        if (s->spike_count >= s->cfg.spike_max_rejects) {
+            s->have_ref = false;
+            s->spike_count = 0u;
+        }
+        return reject_fix(s, out);
+    }
+    s->spike_count = 0u;
+    if (!continue_ref) {
+        q->b_filt = b_cal;
+        q->dbdt.v[0] = q->dbdt.v[1] = q->dbdt.v[2] = 0;
+        out->dbdt_valid = false;
+    } else {
+        out->dbdt_valid = lowpass_fix(s, &b_cal, dt_ms);
+    }
+    s->have_ref = true;
+    s->chain = true;
+    s->t_ref_ms = in->t_ms;
+    q->b_cal_ref = b_cal;
+    q->n_ref = n;
+
+    out->b_cal_T = fsw_qvec3_to_real(&b_cal, FSW_Q_FIELD);
+    out->b_filt_T = fsw_qvec3_to_real(&q->b_filt, FSW_Q_FIELD);
+    out->dbdt_T_s = fsw_qvec3_to_real(&q->dbdt, FSW_Q_FIELD);
     out->b_valid = true;
     out->faults = 0u;
     return FSW_OK;

@@ -7,6 +7,8 @@
 /* Timers saturate (49.7 days, above any dwell): never wrap. */
 #define T_CAP_MS 0xFFFFFFFFu
 
+static void modes_q_config(fsw_modes_state_t *s);
+
 fsw_status_t fsw_modes_config_default(fsw_modes_config_t *cfg)
 {
     if (cfg == 0) {
@@ -78,6 +80,7 @@ fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg)
     s->t_cond_ms = 0u;
     s->t_rate_ms = 0u;
     s->t_fault_ms = 0u;
+    modes_q_config(s);
     s->magic = MODES_MAGIC;
     return FSW_OK;
 }
@@ -97,26 +100,49 @@ static void set_nominal(fsw_modes_state_t *s, uint8_t m, bool *changed)
     s->t_rate_ms = 0u;
 }
 
-fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out)
-{
-    const fsw_modes_config_t *c;
-    fsw_status_t st = FSW_OK;
-    uint32_t dt;
-    bool rate_ok, err_ok, changed = false;
+/* The threshold tests of one step, evaluated by the float or the fixed-point
+ * front end; the ladder below sees only these. */
+typedef struct {
+    bool rate_ok, err_ok;      /* finite and >= 0 */
+    bool rate_hi;              /* rate > rate_detumble_enter */
+    bool rate_lo;              /* rate < rate_acq_enter */
+    bool err_lo;               /* error < err_form_enter */
+    bool err_hi;               /* error > err_form_exit */
+} modes_cond_t;
 
-    if (s == 0 || in == 0 || out == 0) {
-        return FSW_ERR_NULL;
+static void advance(fsw_modes_state_t *s, const modes_cond_t *k, uint32_t dt, bool *changed)
+{
+    switch (s->nominal) {
+    case FSW_MODE_DETUMBLE:
+        s->t_cond_ms = (k->rate_ok && k->rate_lo) ? tick(s->t_cond_ms, dt) : 0u;
+        if (s->t_cond_ms >= s->acq_dwell_ms && k->rate_ok && k->rate_lo) {
+            set_nominal(s, (uint8_t)FSW_MODE_ACQUIRE, changed);
+        }
+        break;
+    case FSW_MODE_ACQUIRE:
+        s->t_cond_ms = (k->err_ok && k->err_lo) ? tick(s->t_cond_ms, dt) : 0u;
+        if (s->t_cond_ms >= s->form_dwell_ms && k->err_ok && k->err_lo) {
+            set_nominal(s, (uint8_t)FSW_MODE_FORMATION, changed);
+        }
+        break;
+    case FSW_MODE_FORMATION:
+        s->t_cond_ms = (k->err_ok && k->err_hi) ? tick(s->t_cond_ms, dt) : 0u;
+        if (s->t_cond_ms >= s->form_exit_dwell_ms && k->err_ok && k->err_hi) {
+            set_nominal(s, (uint8_t)FSW_MODE_ACQUIRE, changed);
+        }
+        break;
+    default:
+        /* Unreachable (init sets DETUMBLE); recover to the safe start. */
+        set_nominal(s, (uint8_t)FSW_MODE_DETUMBLE, changed);
+        break;
     }
-    if (s->magic != MODES_MAGIC) {
-        out->mode = (uint8_t)FSW_MODE_SAFE;
-        out->nominal = (uint8_t)FSW_MODE_SAFE;
-        out->changed = false;
-        return FSW_ERR_CONFIG;
-    }
-    c = &s->cfg;
-    dt = in->dt_ms;
-    rate_ok = nonneg(in->rate_norm_rad_s);
-    err_ok = nonneg(in->att_err_rad);
+}
+
+static fsw_status_t ladder(fsw_modes_state_t *s, const fsw_modes_in_t *in, modes_cond_t k, fsw_modes_out_t *out)
+{
+    fsw_status_t st = FSW_OK;
+    const uint32_t dt = in->dt_ms;
+    bool changed = false;
 
     if (!in->b_valid || !in->att_valid) {
         s->t_cond_ms = 0u;
@@ -127,48 +153,21 @@ fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_
         }
     } else {
         s->t_fault_ms = 0u;
-        if (!rate_ok || !err_ok) {
+        if (!k.rate_ok || !k.err_ok) {
             /* A bad number blocks every advance, not only its own test. */
             st = FSW_ERR_INPUT;
-            rate_ok = false;
-            err_ok = false;
+            k.rate_ok = false;
+            k.err_ok = false;
         }
         if (s->nominal != (uint8_t)FSW_MODE_DETUMBLE) {
             /* Losing control shows first as a rate: back to B-dot. */
-            s->t_rate_ms = (rate_ok && in->rate_norm_rad_s > c->rate_detumble_enter_rad_s)
-                              ? tick(s->t_rate_ms, dt) : 0u;
+            s->t_rate_ms = (k.rate_ok && k.rate_hi) ? tick(s->t_rate_ms, dt) : 0u;
             if (s->t_rate_ms >= s->detumble_dwell_ms && s->t_rate_ms > 0u) {
                 set_nominal(s, (uint8_t)FSW_MODE_DETUMBLE, &changed);
             }
         }
         if (!changed) {
-            switch (s->nominal) {
-            case FSW_MODE_DETUMBLE:
-                s->t_cond_ms = (rate_ok && in->rate_norm_rad_s < c->rate_acq_enter_rad_s)
-                                  ? tick(s->t_cond_ms, dt) : 0u;
-                if (s->t_cond_ms >= s->acq_dwell_ms && rate_ok && in->rate_norm_rad_s < c->rate_acq_enter_rad_s) {
-                    set_nominal(s, (uint8_t)FSW_MODE_ACQUIRE, &changed);
-                }
-                break;
-            case FSW_MODE_ACQUIRE:
-                s->t_cond_ms = (err_ok && in->att_err_rad < c->err_form_enter_rad)
-                                  ? tick(s->t_cond_ms, dt) : 0u;
-                if (s->t_cond_ms >= s->form_dwell_ms && err_ok && in->att_err_rad < c->err_form_enter_rad) {
-                    set_nominal(s, (uint8_t)FSW_MODE_FORMATION, &changed);
-                }
-                break;
-            case FSW_MODE_FORMATION:
-                s->t_cond_ms = (err_ok && in->att_err_rad > c->err_form_exit_rad)
-                                  ? tick(s->t_cond_ms, dt) : 0u;
-                if (s->t_cond_ms >= s->form_exit_dwell_ms && err_ok && in->att_err_rad > c->err_form_exit_rad) {
-                    set_nominal(s, (uint8_t)FSW_MODE_ACQUIRE, &changed);
-                }
-                break;
-            default:
-                /* Unreachable (init sets DETUMBLE); recover to the safe start. */
-                set_nominal(s, (uint8_t)FSW_MODE_DETUMBLE, &changed);
-                break;
-            }
+            advance(s, &k, dt, &changed);
         }
     }
 
@@ -183,4 +182,70 @@ fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_
     out->nominal = s->nominal;
     out->changed = changed;
     return st;
+}
+
+static bool modes_ready(fsw_modes_state_t *s, fsw_modes_out_t *out)
+{
+    if (s->magic != MODES_MAGIC) {
+        out->mode = (uint8_t)FSW_MODE_SAFE;
+        out->nominal = (uint8_t)FSW_MODE_SAFE;
+        out->changed = false;
+        return false;
+    }
+    return true;
+}
+
+fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out)
+{
+    const fsw_modes_config_t *c;
+    modes_cond_t k;
+#ifdef FSW_FIXED
+    return fsw_modes_step_fix(s, in, out);
+#endif
+    if (s == 0 || in == 0 || out == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (!modes_ready(s, out)) {
+        return FSW_ERR_CONFIG;
+    }
+    c = &s->cfg;
+    k.rate_ok = nonneg(in->rate_norm_rad_s);
+    k.err_ok = nonneg(in->att_err_rad);
+    k.rate_hi = in->rate_norm_rad_s > c->rate_detumble_enter_rad_s;
+    k.rate_lo = in->rate_norm_rad_s < c->rate_acq_enter_rad_s;
+    k.err_lo = in->att_err_rad < c->err_form_enter_rad;
+    k.err_hi = in->att_err_rad > c->err_form_exit_rad;
+    return ladder(s, in, k, out);
+}
+
+/* ---- Fixed point (fsw_fix.h, docs/fixed-point.md) ------------------------ */
+
+/* The thresholds in Q24 (init, every build): all are below 128 rad/s or pi. */
+static void modes_q_config(fsw_modes_state_t *s)
+{
+    const fsw_modes_config_t *c = &s->cfg;
+    (void)fsw_q_from_real(c->rate_acq_enter_rad_s, FSW_Q_RATE, &s->q.rate_acq_enter);
+    (void)fsw_q_from_real(c->rate_detumble_enter_rad_s, FSW_Q_RATE, &s->q.rate_detumble_enter);
+    (void)fsw_q_from_real(c->err_form_enter_rad, FSW_Q_RATE, &s->q.err_form_enter);
+    (void)fsw_q_from_real(c->err_form_exit_rad, FSW_Q_RATE, &s->q.err_form_exit);
+}
+
+fsw_status_t fsw_modes_step_fix(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out)
+{
+    modes_cond_t k;
+    fsw_q_t rate, err;
+    if (s == 0 || in == 0 || out == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (!modes_ready(s, out)) {
+        return FSW_ERR_CONFIG;
+    }
+    /* A finite rate beyond Q24 saturates, still above every threshold. */
+    k.rate_ok = fsw_q_nonneg(in->rate_norm_rad_s, FSW_Q_RATE, &rate);
+    k.err_ok = fsw_q_nonneg(in->att_err_rad, FSW_Q_RATE, &err);
+    k.rate_hi = rate > s->q.rate_detumble_enter;
+    k.rate_lo = rate < s->q.rate_acq_enter;
+    k.err_lo = err < s->q.err_form_enter;
+    k.err_hi = err > s->q.err_form_exit;
+    return ladder(s, in, k, out);
 }

@@ -29,6 +29,17 @@
 #define FSW_TEST_VARIANT "float"
 #endif
 
+/* The fixed-point build (-DFSW_FIXED, docs/fixed-point.md) rounds each value
+ * it converts to its Q format: FSW_TEST_QHALF(f) is that rounding, half an LSB
+ * of Qf, in the fixed build and 0 in the others, so that a tolerance states
+ * both builds' claims in one expression. */
+#ifdef FSW_FIXED
+#define FSW_TEST_FIXED 1
+#else
+#define FSW_TEST_FIXED 0
+#endif
+#define FSW_TEST_QHALF(f) (FSW_TEST_FIXED ? ldexp(0.5, -(f)) : 0.0)
+
 /* Mission time of t_s seconds (t_s >= 0), the nearest whole ms. */
 static inline fsw_time_ms_t test_ms(double t_s)
 {

@@ -47,7 +47,11 @@ static void test_opposes_dbdt_and_bounded(void **st)
         in.dbdt_T_s = test_rng_vec(&r, scale);
         in.dbdt_valid = true;
         assert_int_equal(fsw_bdot_step(&s, &in, &o), FSW_OK);
-        assert_true(test_vdot(&o.dipole_Am2, &in.dbdt_T_s) < 0.0);
+        /* In fixed point a command below half the dipole LSB rounds to 0 (then
+         * it opposes nothing); every larger one opposes dB/dt. */
+        if (!(FSW_TEST_FIXED && 3e4 * test_vnorm(&in.dbdt_T_s) < 2.0 * FSW_TEST_QHALF(FSW_Q_DIPOLE))) {
+            assert_true(test_vdot(&o.dipole_Am2, &in.dbdt_T_s) < 0.0);
+        }
         for (i = 0; i < 3; ++i) {
             assert_true(fabs((double)o.dipole_Am2.v[i]) <= 0.3 * (1 + FSW_TEST_EPS));
             assert_true((double)o.dipole_Am2.v[i] * in.dbdt_T_s.v[i] <= 0.0);
@@ -55,9 +59,12 @@ static void test_opposes_dbdt_and_bounded(void **st)
         if (o.saturated) {
             assert_true(o.faults & FSW_FAULT_CTRL_SAT);
         } else {
-            /* linear region: exactly -k dB/dt (one multiply: 1 eps) */
+            /* linear region: exactly -k dB/dt (one multiply: 1 eps; in fixed
+             * point the rounding of dB/dt to Q40, times k, and of m to Q24) */
             for (i = 0; i < 3; ++i) {
-                assert_close(o.dipole_Am2.v[i], -3e4 * in.dbdt_T_s.v[i], 2 * FSW_TEST_EPS * 3e4 * fabs((double)in.dbdt_T_s.v[i]));
+                assert_close(o.dipole_Am2.v[i], -3e4 * in.dbdt_T_s.v[i],
+                             2 * FSW_TEST_EPS * 3e4 * fabs((double)in.dbdt_T_s.v[i])
+                                 + 3e4 * FSW_TEST_QHALF(FSW_Q_FIELD) + FSW_TEST_QHALF(FSW_Q_DIPOLE));
             }
             assert_int_equal(o.faults, 0);
         }
@@ -74,7 +81,8 @@ static void test_saturation_per_axis(void **st)
     assert_int_equal(fsw_bdot_step(&s, &in, &o), FSW_OK);
     assert_true(o.saturated);
     assert_close(o.dipole_Am2.v[0], -0.3, 0.3 * FSW_TEST_EPS);
-    assert_close(o.dipole_Am2.v[1], 3e4 * 2e-7, 4 * FSW_TEST_EPS * 6e-3);
+    assert_close(o.dipole_Am2.v[1], 3e4 * 2e-7,
+                 4 * FSW_TEST_EPS * 6e-3 + 3e4 * FSW_TEST_QHALF(FSW_Q_FIELD) + FSW_TEST_QHALF(FSW_Q_DIPOLE));
     assert_close(o.dipole_Am2.v[2], 0.3, 0.3 * FSW_TEST_EPS);
 }
 
@@ -376,7 +384,13 @@ static void test_spin_ref_linear_region(void **st)
         }
         for (i = 0; i < 3; ++i) {
             const double want = -3e4 * ((double)in.dbdt_T_s.v[i] + sb[i]);
-            assert_close(o.dipole_Am2.v[i], want, 4 * FSW_TEST_EPS * 3e4 * (fabs((double)in.dbdt_T_s.v[i]) + mag[i]));
+            /* fixed point: dB/dt, spin and B rounded to Q40/Q24/Q40 (the spin's
+             * error times |B| <= 1.5e-4 T), w x B to Q40, m to Q24 */
+            assert_close(o.dipole_Am2.v[i], want,
+                         4 * FSW_TEST_EPS * 3e4 * (fabs((double)in.dbdt_T_s.v[i]) + mag[i])
+                             + 3e4 * (2.0 * FSW_TEST_QHALF(FSW_Q_FIELD) + 2.0 * FSW_TEST_QHALF(FSW_Q_RATE) * 1.5e-4
+                                      + 2.0 * 0.05 * FSW_TEST_QHALF(FSW_Q_FIELD))
+                             + FSW_TEST_QHALF(FSW_Q_DIPOLE));
         }
     }
     /* the torque it makes in a field fixed in the reference frame (dB/dt =
@@ -409,8 +423,15 @@ static void test_spin_ref_linear_region(void **st)
         tp_cross(md, bd, tq);
         /* rounding: the dipole is good to ~8 eps of k |B| (|w| + |s|) per axis */
         scale = 3e4 * bb * (test_vnorm(&w) + test_vnorm(&sr));
-        for (i = 0; i < 3; ++i) {
-            assert_close(tq[i], 3e4 * (bb * dw[i] - dwb * bd[i]), 32 * FSW_TEST_EPS * scale);
+        {
+            /* fixed point: the per-axis dipole error of the linear-region
+             * test above, twice (two terms of m x B) times |B| */
+            const double dm = 3e4 * (2.0 * FSW_TEST_QHALF(FSW_Q_FIELD) + 2.0 * FSW_TEST_QHALF(FSW_Q_RATE) * test_vnorm(&b)
+                                     + 2.0 * test_vnorm(&sr) * FSW_TEST_QHALF(FSW_Q_FIELD))
+                            + FSW_TEST_QHALF(FSW_Q_DIPOLE);
+            for (i = 0; i < 3; ++i) {
+                assert_close(tq[i], 3e4 * (bb * dw[i] - dwb * bd[i]), 32 * FSW_TEST_EPS * scale + 2.0 * dm * test_vnorm(&b));
+            }
         }
         ++n_checked;
     }

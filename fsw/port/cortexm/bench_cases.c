@@ -74,6 +74,13 @@ static fsw_magfilter_config_t mf_cfg;
 static fsw_magfilter_state_t mf_st;
 static fsw_magfilter_in_t mf_in;
 static fsw_magfilter_out_t mf_out;
+/* The warm-up runs the step the row measures: the float and the fixed-point
+ * steps keep their histories in different fields. */
+static bool mf_fix;
+static void mf_step(void)
+{
+    (void)(mf_fix ? fsw_magfilter_step_fix(&mf_st, &mf_in, &mf_out) : fsw_magfilter_step(&mf_st, &mf_in, &mf_out));
+}
 
 static void mf_sample(uint32_t k)
 {
@@ -94,7 +101,7 @@ static void setup_mf_nominal(void)
     setup_mf_first();
     for (k = 0u; k < 4u; ++k) {
         mf_sample(k);
-        (void)fsw_magfilter_step(&mf_st, &mf_in, &mf_out);
+        mf_step();
     }
     mf_sample(4u);
 }
@@ -116,12 +123,24 @@ static void setup_mf_spike(void)
     mf_in.b_raw_T = fsw_vec3_scale(&mf_in.b_raw_T, FSW_C(-1.0));
 }
 static void run_mf(void) { (void)fsw_magfilter_step(&mf_st, &mf_in, &mf_out); }
+/* The fixed-point step on the same input sets (docs/fixed-point.md). */
+static void run_mf_fix(void) { (void)fsw_magfilter_step_fix(&mf_st, &mf_in, &mf_out); }
+static void setup_mf_first_fix(void) { mf_fix = true; setup_mf_first(); }
+static void setup_mf_nominal_fix(void) { mf_fix = true; setup_mf_nominal(); }
+static void setup_mf_nan_fix(void) { mf_fix = true; setup_mf_nan(); }
+static void setup_mf_range_fix(void) { mf_fix = true; setup_mf_range(); }
+static void setup_mf_spike_fix(void) { mf_fix = true; setup_mf_spike(); }
 #define MAGFILTER_ROWS \
     ROW("magfilter", "fsw_magfilter_step", "first", setup_mf_first, run_mf), \
     ROW("magfilter", "fsw_magfilter_step", "nominal", setup_mf_nominal, run_mf), \
     ROW("magfilter", "fsw_magfilter_step", "nan", setup_mf_nan, run_mf), \
     ROW("magfilter", "fsw_magfilter_step", "saturated", setup_mf_range, run_mf), \
-    ROW("magfilter", "fsw_magfilter_step", "spike", setup_mf_spike, run_mf),
+    ROW("magfilter", "fsw_magfilter_step", "spike", setup_mf_spike, run_mf), \
+    ROW("magfilter.fix", "fsw_magfilter_step_fix", "first", setup_mf_first_fix, run_mf_fix), \
+    ROW("magfilter.fix", "fsw_magfilter_step_fix", "nominal", setup_mf_nominal_fix, run_mf_fix), \
+    ROW("magfilter.fix", "fsw_magfilter_step_fix", "nan", setup_mf_nan_fix, run_mf_fix), \
+    ROW("magfilter.fix", "fsw_magfilter_step_fix", "saturated", setup_mf_range_fix, run_mf_fix), \
+    ROW("magfilter.fix", "fsw_magfilter_step_fix", "spike", setup_mf_spike_fix, run_mf_fix),
 #else
 #define MAGFILTER_ROWS
 #endif
@@ -159,11 +178,16 @@ static void setup_bd_saturated(void)
     bd_in.dbdt_T_s = fsw_vec3(FSW_C(3.0e-5), FSW_C(-3.0e-5), FSW_C(3.0e-5));
 }
 static void run_bd(void) { (void)fsw_bdot_step(&bd_st, &bd_in, &bd_out); }
+static void run_bd_fix(void) { (void)fsw_bdot_step_fix(&bd_st, &bd_in, &bd_out); }
 #define BDOT_ROWS \
     ROW("bdot", "fsw_bdot_step", "nominal", setup_bd_nominal, run_bd), \
     ROW("bdot", "fsw_bdot_step", "invalid", setup_bd_invalid, run_bd), \
     ROW("bdot", "fsw_bdot_step", "nan", setup_bd_nan, run_bd), \
-    ROW("bdot", "fsw_bdot_step", "saturated", setup_bd_saturated, run_bd),
+    ROW("bdot", "fsw_bdot_step", "saturated", setup_bd_saturated, run_bd), \
+    ROW("bdot.fix", "fsw_bdot_step_fix", "nominal", setup_bd_nominal, run_bd_fix), \
+    ROW("bdot.fix", "fsw_bdot_step_fix", "invalid", setup_bd_invalid, run_bd_fix), \
+    ROW("bdot.fix", "fsw_bdot_step_fix", "nan", setup_bd_nan, run_bd_fix), \
+    ROW("bdot.fix", "fsw_bdot_step_fix", "saturated", setup_bd_saturated, run_bd_fix),
 #else
 #define BDOT_ROWS
 #endif
@@ -525,10 +549,14 @@ static void setup_md_fault(void)
     md_in.rate_norm_rad_s = (fsw_real_t)NAN;
 }
 static void run_md(void) { (void)fsw_modes_step(&md_st, &md_in, &md_out); }
+static void run_md_fix(void) { (void)fsw_modes_step_fix(&md_st, &md_in, &md_out); }
 #define MODES_ROWS \
     ROW("modes", "fsw_modes_step", "first", setup_md_first, run_md), \
     ROW("modes", "fsw_modes_step", "transition", setup_md_transition, run_md), \
-    ROW("modes", "fsw_modes_step", "fault", setup_md_fault, run_md),
+    ROW("modes", "fsw_modes_step", "fault", setup_md_fault, run_md), \
+    ROW("modes.fix", "fsw_modes_step_fix", "first", setup_md_first, run_md_fix), \
+    ROW("modes.fix", "fsw_modes_step_fix", "transition", setup_md_transition, run_md_fix), \
+    ROW("modes.fix", "fsw_modes_step_fix", "fault", setup_md_fault, run_md_fix),
 #else
 #define MODES_ROWS
 #endif
