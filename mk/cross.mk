@@ -3,10 +3,15 @@
 #
 #   make cross          build/cross/libfsw.a, magdrag.elf (one flight cycle on canned
 #                       inputs), bench.elf (step-function benchmarks) + symbol checks
+#   make cross TARGET=m0plus|m3|m0plus-fixed
+#                       the same for an FPU-less Cortex-M0+ or M3 (soft-float), or the
+#                       M0+ with the fixed-point control path (-DFSW_FIXED), in
+#                       build/cross/<target>/; TARGET=m4f (the default) is build/cross/
 #   make cross-run      run magdrag.elf under qemu-system-arm -M mps2-an386 (semihosting)
 #   make cross-variants the library for Cortex-M0+ soft-float and in -DFSW_REAL_DOUBLE
-#   make timing         build/timing.json + the generated table in docs/timing.md
-#   make test-timing    hold build/timing.json to tests/timing_budgets.json
+#   make timing         every target: build/timing.json (m4f), build/timing-<target>.json,
+#                       and the generated tables in docs/timing.md
+#   make test-timing    hold each target's measurement to tests/timing_budgets.json
 #
 # Another toolchain or CPU is one variable away, e.g.
 #   make cross-lib CPU_FLAGS='-mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16' CROSS_DIR=build/cross/m7
@@ -14,14 +19,26 @@
 #        CROSS_FORBID=double CROSS_DIR=build/cross/rv32
 # (the image and the benchmarks need the Cortex-M startup in fsw/port/cortexm).
 CROSS_COMPILE ?= arm-none-eabi-
-CPU_FLAGS     ?= -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
-CROSS_DIR     ?= $(BUILD)/cross
+# The on-board computers: CPU flags, build folder, symbol check and C defines of
+# each TARGET. The M0+ and M3 have no FPU: every float operation is a libgcc call.
+CROSS_TARGETS := m4f m3 m0plus m0plus-fixed
+TARGET        ?= m4f
+ifeq ($(filter $(TARGET),$(CROSS_TARGETS)),)
+$(error TARGET=$(TARGET): one of $(CROSS_TARGETS))
+endif
+cross_cpu_m4f          := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+cross_cpu_m3           := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
+cross_cpu_m0plus       := -mcpu=cortex-m0plus -mthumb -mfloat-abi=soft
+cross_cpu_m0plus-fixed := $(cross_cpu_m0plus)
+cross_defs_m0plus-fixed := -DFSW_FIXED
+CPU_FLAGS     ?= $(cross_cpu_$(TARGET))
+CROSS_DIR     ?= $(if $(filter m4f,$(TARGET)),$(BUILD)/cross,$(BUILD)/cross/$(TARGET))
 CROSS_OPT     ?= -O2
-CROSS_DEFS    ?=
+CROSS_DEFS    ?= $(cross_defs_$(TARGET))
 # What the symbol check forbids: hard = double AND soft-float helpers (an FPU
 # target must do every float operation in hardware), double = double helpers
 # only (soft-float CPUs), none (the -DFSW_REAL_DOUBLE build).
-CROSS_FORBID  ?= hard
+CROSS_FORBID  ?= $(if $(filter m4f,$(TARGET)),hard,double)
 # Largest single stack frame the compiler may emit (-Wstack-usage, an error
 # with -Werror); the whole-path budgets are in tests/timing_budgets.json.
 CROSS_FRAME_MAX ?= 2048
@@ -125,27 +142,37 @@ cross-run: cross $(CROSS_NOFPU)
 	scripts/timing/qemu_run.sh --expect 93 $(QEMU_ARM) $(CROSS_NOFPU)
 
 cross-m0plus:
-	$(MAKE) --no-print-directory cross-lib CROSS_DIR=$(BUILD)/cross/cortex-m0plus \
-	  CPU_FLAGS='-mcpu=cortex-m0plus -mthumb -mfloat-abi=soft' CROSS_FORBID=double
+	$(MAKE) --no-print-directory cross TARGET=m0plus
 # Doubles take twice the bytes, so the per-frame limit is doubled too.
 cross-double:
 	$(MAKE) --no-print-directory cross-lib CROSS_DIR=$(BUILD)/cross/double \
 	  CROSS_DEFS=-DFSW_REAL_DOUBLE CROSS_FORBID=none CROSS_FRAME_MAX=$$(( 2 * $(CROSS_FRAME_MAX) ))
 cross-variants: cross-m0plus cross-double
 
-# Timing: instruction counts from the unicorn Cortex-M4 model, cross-checked
-# against QEMU's single-step trace on one kernel, stack from -fstack-usage over
-# the call graph, flash/RAM from size.
-TIMING_JSON   := $(BUILD)/timing.json
+# Timing: instruction counts from unicorn's model of the target's CPU, cross-checked
+# against QEMU's single-step trace, stack from -fstack-usage over the call graph,
+# flash/RAM from size. timing-one / test-timing-one do one TARGET; timing and
+# test-timing do every target, then the comparison table across them.
+timing_json    = $(BUILD)/timing$(if $(filter m4f,$(1)),,-$(1)).json
+TIMING_JSON   := $(call timing_json,$(TARGET))
+TIMING_JSONS  := $(foreach t,$(CROSS_TARGETS),$(call timing_json,$(t)))
 TIMING_BUDGET := tests/timing_budgets.json
 TIMING_PY     := $(wildcard scripts/timing/*.py)
 $(TIMING_JSON): $(CROSS_ELF) $(CROSS_BENCH) $(CROSS_DIR)/lib.checked $(CROSS_DIR)/magdrag.checked \
     $(CROSS_DIR)/bench.checked $(TIMING_PY) $(VENV_STAMP) | cross-toolchain
-	$(PY) scripts/timing/measure.py --cross-dir $(CROSS_DIR) --qemu $(QEMU_ARM) --cross-compile $(CROSS_COMPILE) --out $@
-timing: $(TIMING_JSON)
-	$(PY) scripts/timing/report.py $(TIMING_JSON) --budgets $(TIMING_BUDGET) --doc docs/timing.md
-test-timing: $(TIMING_JSON)
-	$(PY) scripts/timing/report.py $(TIMING_JSON) --budgets $(TIMING_BUDGET) --check
+	$(PY) scripts/timing/measure.py --cross-dir $(CROSS_DIR) --target $(TARGET) --qemu $(QEMU_ARM) \
+	  --cross-compile $(CROSS_COMPILE) --out $@
+.PHONY: timing-one test-timing-one
+timing-one: $(TIMING_JSON)
+	$(PY) scripts/timing/report.py $(TIMING_JSON) --target $(TARGET) --budgets $(TIMING_BUDGET) --doc docs/timing.md
+test-timing-one: $(TIMING_JSON)
+	$(PY) scripts/timing/report.py $(TIMING_JSON) --target $(TARGET) --budgets $(TIMING_BUDGET) --check
+timing:
+	@set -e; for t in $(CROSS_TARGETS); do $(MAKE) --no-print-directory timing-one TARGET=$$t; done
+	$(PY) scripts/timing/report.py --compare $(TIMING_JSONS) --budgets $(TIMING_BUDGET) --doc docs/timing.md
+test-timing:
+	@set -e; for t in $(CROSS_TARGETS); do $(MAKE) --no-print-directory test-timing-one TARGET=$$t; done
+	$(PY) scripts/timing/report.py --compare $(TIMING_JSONS) --budgets $(TIMING_BUDGET) --check
 test-cross: cross-run cross-variants
 
 TEST_TARGETS += test-cross test-timing

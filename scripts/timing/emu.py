@@ -1,4 +1,4 @@
-"""Instruction counting on a Cortex-M4 model: unicorn (primary) and QEMU (cross-check).
+"""Instruction counting on a Cortex-M model: unicorn (primary) and QEMU (cross-check).
 
 Both run the same bench.elf from its reset vector and count, for every case i,
 the instructions executed after the first instruction of ``bench_begin`` and
@@ -30,10 +30,19 @@ from elf32 import Elf32
 FLASH_BASE, FLASH_SIZE = 0x00000000, 4 << 20
 RAM_BASE, RAM_SIZE = 0x20000000, 4 << 20
 PPB_BASE, PPB_SIZE = 0xE0000000, 1 << 20  # System Control Space (CPACR, CFSR)
-MAX_INSNS = 50_000_000  # bound on one run; a hung image fails instead of spinning
+MAX_INSNS = 4_000_000_000  # bound on one run; a hung image fails instead of spinning (the M0+ soft-float setups need ~1e9)
 
 SYS_WRITE0, SYS_EXIT, SYS_EXIT_EXTENDED = 0x04, 0x18, 0x20
 ADP_APPLICATION_EXIT = 0x20026
+
+
+# The targets (mk/cross.mk TARGET): unicorn's CPU model, and the QEMU board and CPU of the
+# cross-check. QEMU has no Cortex-M0+ board with this memory map; the M0+ image (ARMv6-M, a
+# subset of ARMv7-M) runs on the AN385's Cortex-M3 executing the same instruction stream.
+UNICORN_CPU = {"m4f": "UC_CPU_ARM_CORTEX_M4", "m3": "UC_CPU_ARM_CORTEX_M3", "m0plus": "UC_CPU_ARM_CORTEX_M0",
+               "m0plus-fixed": "UC_CPU_ARM_CORTEX_M0"}
+QEMU_BOARD = {"m4f": ("mps2-an386", "cortex-m4"), "m3": ("mps2-an385", "cortex-m3"),
+              "m0plus": ("mps2-an385", "cortex-m3"), "m0plus-fixed": ("mps2-an385", "cortex-m3")}
 
 
 class EmuError(RuntimeError):
@@ -97,7 +106,7 @@ def it_blocks(elf: Elf32) -> dict[int, tuple[int, ...]]:
     return blocks
 
 
-def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = True) -> BenchRun:
+def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = True, cpu: str = "m4f") -> BenchRun:
     """Runs the image from reset on unicorn's Cortex-M4 model. it_correction=False gives
     unicorn's raw hook count (condition-failed IT-block instructions missing)."""
     from unicorn import Uc, UcError, UC_ARCH_ARM, UC_MODE_THUMB, UC_MODE_MCLASS, UC_HOOK_CODE
@@ -105,7 +114,7 @@ def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = Tru
 
     elf = Elf32(elf_path)
     uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
-    uc.ctl_set_cpu_model(A.UC_CPU_ARM_CORTEX_M4)
+    uc.ctl_set_cpu_model(getattr(A, UNICORN_CPU[cpu]))
     uc.mem_map(FLASH_BASE, FLASH_SIZE)
     uc.mem_map(RAM_BASE, RAM_SIZE)
     uc.mem_map(PPB_BASE, PPB_SIZE)
@@ -121,7 +130,7 @@ def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = Tru
     out: list[str] = []
     counts: dict[int, int] = {}
     profiles: dict[int, Counter] = {}
-    st = {"case": -1, "n": 0, "exit": None, "pcs": None, "it": 0}
+    st = {"case": -1, "n": 0, "exit": None, "pcs": None, "it": 0, "first": False, "h": None}
     its = it_blocks(elf) if it_correction else {}
     pend: deque[int] = deque()
 
@@ -154,48 +163,67 @@ def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = Tru
         uc.reg_write(A.UC_ARM_REG_R0, 0)
         uc.reg_write(A.UC_ARM_REG_PC, uc.reg_read(A.UC_ARM_REG_LR))
 
-    def hook(_uc, addr: int, _size: int, _user) -> None:
-        if st["case"] >= 0:
-            if addr == a_end:
-                counts[st["case"]] = st["n"]
-                if st["pcs"] is not None:
-                    profiles[st["case"]] = st["pcs"]
-                st["case"] = -1
-                pend.clear()
-            else:
-                if pend:
-                    while pend and pend[0] != addr:
-                        pend.popleft()  # failed its condition: counted at the IT
-                    if pend:
-                        pend.popleft()  # in the block and executed: counted at the IT
-                        if st["pcs"] is not None:  # profile: move it to its own address
-                            st["pcs"][addr] += 1
-                            st["pcs"][st["it"]] -= 1
-                        return
-                blk = its.get(addr)
-                k = 1 + (len(blk) if blk else 0)
-                if blk:
-                    pend.extend(blk)
-                    st["it"] = addr
-                st["n"] += k
-                if st["pcs"] is not None:
-                    st["pcs"][addr] += k
+    def count(_uc, addr: int, _size: int, _user) -> None:
+        if st["case"] < 0:
+            return
+        if st["first"]:
+            # A hook added inside a hook may or may not see the instruction that added it:
+            # that instruction (bench_begin's first) is outside the window either way.
+            st["first"] = False
+            if addr == a_begin:
                 return
-        if addr == a_begin:
-            st["case"] = uc.reg_read(A.UC_ARM_REG_R0)
-            st["n"] = 0
-            st["pcs"] = Counter() if profile else None
-        elif addr == a_semi:
+        if addr == a_end:
+            counts[st["case"]] = st["n"]
+            if st["pcs"] is not None:
+                profiles[st["case"]] = st["pcs"]
+            st["case"] = -1
+            pend.clear()
+            uc.hook_del(st["h"])
+            return
+        if pend:
+            while pend and pend[0] != addr:
+                pend.popleft()  # failed its condition: counted at the IT
+            if pend:
+                pend.popleft()  # in the block and executed: counted at the IT
+                if st["pcs"] is not None:  # profile: move it to its own address
+                    st["pcs"][addr] += 1
+                    st["pcs"][st["it"]] -= 1
+                return
+        blk = its.get(addr)
+        k = 1 + (len(blk) if blk else 0)
+        if blk:
+            pend.extend(blk)
+            st["it"] = addr
+        st["n"] += k
+        if st["pcs"] is not None:
+            st["pcs"][addr] += k
+
+    def begin(_uc, addr: int, _size: int, _user) -> None:
+        # The per-instruction hook exists only inside a window: the setups (warm-ups of
+        # hundreds of cycles, soft-float on the M0+) run at the emulator's own speed.
+        if addr != a_begin or st["case"] >= 0:
+            return
+        st["case"] = uc.reg_read(A.UC_ARM_REG_R0)
+        st["n"] = 0
+        st["pcs"] = Counter() if profile else None
+        st["first"] = True
+        st["h"] = uc.hook_add(UC_HOOK_CODE, count)
+
+    def semi(_uc, addr: int, _size: int, _user) -> None:
+        if addr == a_semi:
             semihost()
 
-    uc.hook_add(UC_HOOK_CODE, hook)
+    if a_begin >= 0:
+        uc.hook_add(UC_HOOK_CODE, begin, begin=a_begin, end=a_begin)
+    uc.hook_add(UC_HOOK_CODE, semi, begin=a_semi, end=a_semi)
     try:
         uc.emu_start(reset | 1, 0xFFFFFFFF, count=MAX_INSNS)
     except UcError as e:
         pc = uc.reg_read(A.UC_ARM_REG_PC)
         raise EmuError(f"unicorn: {elf_path}: {e} at pc={pc:#x} ({elf.func_at(pc)})") from None
     if st["exit"] is None:
-        raise EmuError(f"unicorn: {elf_path} did not exit within {MAX_INSNS} instructions")
+        raise EmuError(f"unicorn: {elf_path} did not exit within {MAX_INSNS} instructions; its output so far:\n"
+                       + "".join(out)[-2000:])
     run_funcs: dict[int, str] = {}
     if "bench_cases" in elf.symbols:
         n = int.from_bytes(uc.mem_read(elf.addr("bench_n_cases"), 4), "little")
@@ -223,15 +251,18 @@ def by_function(elf: Elf32, pcs: Counter) -> Counter:
 TRACE_RE = re.compile(rb"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/")
 
 
-QEMU_BASE = ["-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-monitor", "none", "-serial", "none",
-             "-semihosting-config", "enable=on,target=native"]
+def qemu_base(cpu: str = "m4f") -> list[str]:
+    board, qcpu = QEMU_BOARD[cpu]
+    return ["-M", board, "-cpu", qcpu, "-nographic", "-monitor", "none", "-serial", "none",
+            "-semihosting-config", "enable=on,target=native"]
 
 
-def run_qemu_plain(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: float = 60.0) -> tuple[int, str]:
+def run_qemu_plain(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: float = 300.0,
+                   cpu: str = "m4f") -> tuple[int, str]:
     """(exit status, semihosting output) of one run of the image on QEMU."""
     try:
         # QEMU writes the semihosting console to stderr.
-        p = subprocess.run([qemu, *QEMU_BASE, "-kernel", str(elf_path)], stdout=subprocess.PIPE,
+        p = subprocess.run([qemu, *qemu_base(cpu), "-kernel", str(elf_path)], stdout=subprocess.PIPE,
                            stderr=subprocess.STDOUT, timeout=timeout_s, text=True)
     except FileNotFoundError:
         raise EmuError(f"qemu: {qemu} not found (scripts/setup.sh apt installs qemu-system-arm)") from None
@@ -240,15 +271,16 @@ def run_qemu_plain(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: flo
     return p.returncode, p.stdout
 
 
-def run_qemu(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: float = 120.0) -> BenchRun:
-    """Runs the image on QEMU mps2-an386, one instruction per translation block, and counts
-    the windows from the execution trace (streamed through a FIFO, never stored)."""
+def run_qemu(elf_path: Path, qemu: str = "qemu-system-arm", timeout_s: float = 1800.0, cpu: str = "m4f") -> BenchRun:
+    """Runs the image on QEMU (mps2-an386 for the M4F, mps2-an385 otherwise), one instruction per
+    translation block, and counts the windows from the execution trace (streamed through a FIFO,
+    never stored)."""
     elf = Elf32(elf_path)
     a_begin, a_end = elf.addr("bench_begin"), elf.addr("bench_end")
     with tempfile.TemporaryDirectory() as tmp:
         fifo = Path(tmp) / "trace"
         os.mkfifo(fifo)
-        cmd = [qemu, *QEMU_BASE, "-singlestep", "-d", "exec,nochain", "-D", str(fifo), "-kernel", str(elf_path)]
+        cmd = [qemu, *qemu_base(cpu), "-singlestep", "-d", "exec,nochain", "-D", str(fifo), "-kernel", str(elf_path)]
         try:
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         except FileNotFoundError:
@@ -305,9 +337,10 @@ def main() -> int:
     ap.add_argument("--no-it-correction", action="store_true",
                     help="unicorn's raw count (misses condition-failed IT-block instructions)")
     ap.add_argument("--qemu", metavar="QEMU", help="also count on QEMU (e.g. qemu-system-arm) and compare")
+    ap.add_argument("--target", choices=sorted(UNICORN_CPU), default="m4f", help="the CPU the image was built for")
     a = ap.parse_args()
-    r = run_unicorn(a.elf, it_correction=not a.no_it_correction)
-    q = run_qemu(a.elf, a.qemu) if a.qemu else None
+    r = run_unicorn(a.elf, it_correction=not a.no_it_correction, cpu=a.target)
+    q = run_qemu(a.elf, a.qemu, cpu=a.target) if a.qemu else None
     for c in r.cases():
         line = f"{c['index']:3d} {c['name']:<20} {c['variant']:<20} unicorn {c['instructions']}"
         if q is not None:

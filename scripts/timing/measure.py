@@ -113,10 +113,14 @@ def archive_objects(lib: Path, size_tool: str) -> dict[str, dict[str, int]]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cross-dir", type=Path, default=Path("build/cross"))
+    ap.add_argument("--target", choices=sorted(emu.UNICORN_CPU), default="m4f",
+                    help="the CPU the images were built for (mk/cross.mk TARGET)")
     ap.add_argument("--qemu", default="qemu-system-arm")
     ap.add_argument("--cross-compile", default="arm-none-eabi-")
     ap.add_argument("--out", type=Path, default=Path("build/timing.json"))
     ap.add_argument("--no-qemu-crosscheck", action="store_true", help="skip the QEMU trace (faster; not for CI)")
+    ap.add_argument("--qemu-crosscheck", action="store_true",
+                    help="trace on QEMU also for the soft-float targets (their setups run ~1e9 instructions: hours)")
     args = ap.parse_args()
     d: Path = args.cross_dir
     bench, image = d / "bench.elf", d / "magdrag.elf"
@@ -128,7 +132,7 @@ def main() -> int:
     t0 = time.monotonic()
 
     # 1. Instruction counts (unicorn, with profile).
-    uc = emu.run_unicorn(bench, profile=True)
+    uc = emu.run_unicorn(bench, profile=True, cpu=args.target)
     if uc.exit_code != 0:
         print(f"measure: bench.elf exited with {uc.exit_code} on unicorn:\n{uc.output}", file=sys.stderr)
         return 1
@@ -142,8 +146,12 @@ def main() -> int:
     crosscheck: dict = {"emulators": ["unicorn " + _unicorn_version(), tool_version([args.qemu, "--version"])]}
     if args.no_qemu_crosscheck:
         crosscheck["status"] = "skipped (--no-qemu-crosscheck)"
+    elif args.target != "m4f" and not args.qemu_crosscheck:
+        # The counter is the same code for every CPU model and is cross-checked on the M4F; the
+        # soft-float setups (warm-ups of hundreds of cycles) are too long for a per-instruction trace.
+        crosscheck["status"] = "skipped (soft-float target: --qemu-crosscheck traces it)"
     else:
-        q = emu.run_qemu(bench, args.qemu)
+        q = emu.run_qemu(bench, args.qemu, cpu=args.target)
         diffs = [f"case {i} ({c['name']} {c['variant']}): unicorn {uc.counts.get(i)} qemu {q.counts.get(i)}"
                  for i, c in enumerate(cases) if q.counts.get(i) != uc.counts.get(i)]
         crosscheck.update({"cases": len(cases), "mismatches": diffs, "qemu_exit": q.exit_code,
@@ -209,12 +217,13 @@ def main() -> int:
     resolved_img = resolve_indirect(gi)
     img_stack, img_path = gi.worst("Reset_Handler")
     mem = memory(image, args.cross_compile + "size")
-    # An exception on top of the deepest path stacks 26 words (basic frame + FP context, 8-byte aligned).
-    exc_frame = 26 * 4 + 4
+    # An exception on top of the deepest path stacks 26 words with the FP context (8 without),
+    # plus 4 B of 8-byte alignment.
+    exc_frame = (26 if args.target == "m4f" else 8) * 4 + 4
     if img_stack + exc_frame > mem["stack_reserved_B"]:
         problems.append(f"magdrag.elf: worst stack path {img_stack} B + exception frame {exc_frame} B exceeds "
                         f"the reserved {mem['stack_reserved_B']} B")
-    rc, out = emu.run_qemu_plain(image, args.qemu)
+    rc, out = emu.run_qemu_plain(image, args.qemu, cpu=args.target)
     if rc != 0:
         problems.append(f"magdrag.elf exits with {rc} on QEMU:\n{out}")
 
@@ -222,7 +231,8 @@ def main() -> int:
     lib_dis = subprocess.run([objdump, "-d", str(d / "libfsw.a")], capture_output=True, text=True, check=True).stdout
     vsqrt = len(re.findall(r"\tvsqrt\.f32\t", lib_dis))
     result = {
-        "generated_by": "make timing (scripts/timing/measure.py --cross-dir " + str(d) + ")",
+        "generated_by": "make timing (scripts/timing/measure.py --cross-dir " + str(d) + " --target " + args.target + ")",
+        "target": args.target,
         "toolchain": tool_version([args.cross_compile + "gcc", "--version"]),
         "cpu_flags": _cpu_flags(d, args.cross_compile),
         "modules_built": modules_built,

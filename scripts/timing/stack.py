@@ -39,6 +39,7 @@ class Func:
     frame_asm: int = 0                # from the disassembly
     calls: set[str] = field(default_factory=set)
     indirect: bool = False
+    last: tuple[str, str] | None = None  # the previous instruction (jump-table idiom)
     obj: str = ""
 
     @property
@@ -87,6 +88,16 @@ def _sp_decrement(mnem: str, ops: str) -> int:
     if base == "str" and re.search(r"\[sp, #-(\d+)\]!", ops):
         return int(re.search(r"\[sp, #-(\d+)\]!", ops).group(1))
     return 0
+
+
+def _is_jump_table(prev: tuple[str, str] | None, mnem: str, ops: str) -> bool:
+    """A switch on ARMv6-M: `ldr rN, [rT, rI]` (an entry of a table of addresses) then
+    `mov pc, rN`. A jump inside the function, not a call: the frame does not change."""
+    m = re.fullmatch(r"pc,\s*(r\d+)", ops)
+    if mnem.split(".")[0] != "mov" or m is None or prev is None:
+        return False
+    pm = re.fullmatch(r"(r\d+),\s*\[r\d+,\s*r\d+\]", prev[1])
+    return prev[0].split(".")[0] == "ldr" and pm is not None and pm.group(1) == m.group(1)
 
 
 def _is_indirect(mnem: str, ops: str) -> bool:
@@ -148,7 +159,8 @@ def analyse(elf: Path, map_path: Path, su_files: list[Path], objdump: str = "arm
             continue
         mnem, ops = m.group(2), m.group(3).split("@")[0].strip()
         cur.frame_asm += _sp_decrement(mnem, ops)
-        if _is_indirect(mnem, ops):
+        prev, cur.last = cur.last, (mnem, ops)
+        if _is_indirect(mnem, ops) and not _is_jump_table(prev, mnem, ops):
             cur.indirect = True
             continue
         base = mnem.split(".")[0]
