@@ -3,7 +3,8 @@
 #   make can-gen     regenerate fsw_codec.h/.c and docs/icd.md from fsw/can/magdrag.dbc
 #   make abi-gen     regenerate sil/_fsw_abi.py (enums, fault bits, structs, ctypes signatures, signals
 #                    by name) from the flight headers, fsw/port/fsw_inproc.h and the DBC
-#   make can         build/can/fsw_node, build/can/libfsw_inproc.so (+ _double), codec test libraries
+#   make can         build/can/fsw_node, build/can/libfsw_inproc.so (+ _double, + _fixed: the
+#                    -DFSW_FIXED control path, docs/fixed-point.md), codec test libraries
 #   make test-can    generated files up to date (codec, sil/_fsw_abi.py), codec vs cantools, node fault handling (inproc),
 #                    transport API (pytest tests/py/test_can_*.py, the vcan ones skip without vcan0)
 #   make test-vcan   the vcan tests inside the qemu VM of scripts/vm (real SocketCAN vcan0): node
@@ -22,10 +23,12 @@ CAN_PORT_WARN = -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Wconversion -Wshadow -
 CAN_OPT      := -O2 -g -fPIC
 CAN_OBJ      := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj/%.o,$(CAN_SRC))
 CAN_OBJ_D    := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj-double/%.o,$(CAN_SRC))
+CAN_OBJ_Q    := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj-fixed/%.o,$(CAN_SRC))
 CAN_APP_SRC  := $(sort $(wildcard fsw/app/*.c))
 CAN_NODE     := $(CAN_DIR)/fsw_node
 CAN_INPROC   := $(CAN_DIR)/libfsw_inproc.so
 CAN_INPROC_D := $(CAN_DIR)/libfsw_inproc_double.so
+CAN_INPROC_Q := $(CAN_DIR)/libfsw_inproc_fixed.so
 CAN_CODEC    := $(CAN_DIR)/libfsw_codec.so
 CAN_CODEC_D  := $(CAN_DIR)/libfsw_codec_double.so
 CAN_GEN      := fsw/can/gen.py
@@ -34,7 +37,7 @@ ABI_GEN      := fsw/abi/gen.py
 CAN_VM_TIMEOUT ?= 900
 
 .PHONY: can can-gen abi-gen test-can test-vcan bench-can can-baremetal-check
-can: $(CAN_NODE) $(CAN_INPROC) $(CAN_INPROC_D) $(CAN_CODEC) $(CAN_CODEC_D)
+can: $(CAN_NODE) $(CAN_INPROC) $(CAN_INPROC_D) $(CAN_INPROC_Q) $(CAN_CODEC) $(CAN_CODEC_D)
 
 can-gen: $(VENV_STAMP)
 	$(PY) $(CAN_GEN) --write
@@ -47,6 +50,8 @@ $(CAN_DIR)/obj/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj
 	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
 $(CAN_DIR)/obj-double/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj-double
 	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
+$(CAN_DIR)/obj-fixed/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj-fixed
+	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_FIXED -MMD -c $< -o $@
 $(CAN_DIR)/port/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port
 	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
 $(CAN_DIR)/port-double/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port-double
@@ -62,10 +67,12 @@ $(CAN_INPROC): $(CAN_OBJ) $(CAN_DIR)/port/inproc.o
 	$(CC) -shared $^ -lm -o $@
 $(CAN_INPROC_D): $(CAN_OBJ_D) $(CAN_DIR)/port-double/inproc.o
 	$(CC) -shared $^ -lm -o $@
+$(CAN_INPROC_Q): $(CAN_OBJ_Q) $(CAN_DIR)/port/inproc.o
+	$(CC) -shared $^ -lm -o $@
 $(CAN_NODE): $(patsubst fsw/app/%.c,$(CAN_DIR)/app/%.o,$(CAN_APP_SRC)) $(CAN_DIR)/port/socketcan.o $(CAN_OBJ)
 	$(CC) $^ -lm -o $@
 
-$(CAN_DIR)/obj $(CAN_DIR)/obj-double $(CAN_DIR)/port $(CAN_DIR)/port-double $(CAN_DIR)/app:
+$(CAN_DIR)/obj $(CAN_DIR)/obj-double $(CAN_DIR)/obj-fixed $(CAN_DIR)/port $(CAN_DIR)/port-double $(CAN_DIR)/app:
 	mkdir -p $@
 
 -include $(wildcard $(CAN_DIR)/*/*.d)

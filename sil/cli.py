@@ -72,6 +72,10 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=_seed, help="override [run] seed")
     r.add_argument("--attitude-source", choices=("truth", "ekf"), help="override [run] attitude_source")
     r.add_argument("--no-control", action="store_true", help="apply zero dipole (uncontrolled reference run)")
+    r.add_argument("--fsw-build", choices=("float", "double", "fixed"), default="float",
+                   help="the flight library the inproc transports load: float (default), double, or fixed "
+                        "(-DFSW_FIXED: the fixed-point control path, docs/fixed-point.md); recorded in "
+                        "summary.json's transport")
     r.add_argument("--timeout", type=_positive_float, metavar="S", help="fail the run after S s of wall time")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures (python -m sil plot DIR later)")
@@ -120,6 +124,17 @@ def _bench(args: argparse.Namespace) -> int:
 
     scn = S.load(args.scenario).with_overrides(hours=args.hours)
     return bench.main(scn, args.scenario.stem, args.out, args.transport, args.repeat)
+
+
+def _build_factory(args: argparse.Namespace) -> Any:
+    """The transport factory that loads the --fsw-build library (inproc transports only)."""
+    from sil import runner  # noqa: PLC0415
+
+    def factory(kind: str, node_configs: list[dict[str, float]], log_path: Path, **opts: Any) -> Any:
+        if kind not in ("inproc", "inproc-bus"):
+            raise ValueError(f"--fsw-build {args.fsw_build} needs an inproc transport, not {kind!r}")
+        return runner.default_transport_factory(kind, node_configs, log_path, precision=args.fsw_build, **opts)
+    return factory
 
 
 def _ignore_further_interrupts() -> None:
@@ -237,8 +252,10 @@ def main(argv: list[str] | None = None) -> int:
                 scn = scn.with_overrides(control=False)
             try:
                 try:
+                    extra = {} if args.fsw_build == "float" else {"transport_factory": _build_factory(args)}
                     res = runner.run(scn, args.out, args.transport, progress=not args.no_progress,
-                                     wall_timeout_s=args.timeout, figures=not args.no_figures, force=args.force)
+                                     wall_timeout_s=args.timeout, figures=not args.no_figures, force=args.force,
+                                     **extra)
                 finally:
                     _ignore_further_interrupts()   # the results are in place: only printing is left
             except OutDirError as e:

@@ -26,7 +26,7 @@ from can.interfaces.virtual import VirtualBus
 
 from sil import _fsw_abi as abi
 from sil.fswlib import FRAME_SIZE, FRAME_STRUCT, FswLib, InprocNode
-from sil.transport import (BABBLE_FRAMES_PER_CYCLE, INPROC_LIB, INPROC_LIB_DOUBLE, REPLY_TYPES, NodeInputs,
+from sil.transport import (BABBLE_FRAMES_PER_CYCLE, INPROC_LIB, INPROC_LIB_DOUBLE, INPROC_LIB_FIXED, REPLY_TYPES, NodeInputs,
                            NodeOutputs, Transport, TransportError, _Collector, _floats, _Frames, accepts)
 
 # the frame pairs of a node's inputs: (values of the first, of the second, their NodeInputs fields)
@@ -192,17 +192,18 @@ class InprocTransport(Transport):
     def __init__(self, node_configs: list[dict[str, float]], log_path: Path | str, *,
                  lib: Path | str | None = None, precision: str = "float", log_frames: bool = True,
                  bus: str = "direct") -> None:
-        if precision not in ("float", "double"):
-            raise TransportError(f"precision must be 'float' or 'double', got {precision!r}")
+        libs = {"float": INPROC_LIB, "double": INPROC_LIB_DOUBLE, "fixed": INPROC_LIB_FIXED}
+        if precision not in libs:
+            raise TransportError(f"precision must be one of {', '.join(libs)}, got {precision!r}")
         if bus not in INPROC_BUSES:
             raise TransportError(f"bus must be one of {', '.join(INPROC_BUSES)}, got {bus!r}")
-        self.name = "inproc" if bus == "direct" else "inproc-bus"
+        self.name = ("inproc" if bus == "direct" else "inproc-bus") + ("" if precision == "float" else f" ({precision})")
         super().__init__(node_configs, log_path, "inproc0", log_frames)
         self._nodes: list[InprocNode] = []
         self._bus_h = self._bus_n = None
         self._direct: _DirectBus | None = None
         try:
-            self.lib = FswLib(lib if lib is not None else (INPROC_LIB if precision == "float" else INPROC_LIB_DOUBLE))
+            self.lib = FswLib(lib if lib is not None else libs[precision])
             self._nodes = [InprocNode(self.lib, i + 1, c) for i, c in enumerate(self.node_configs)]
             if bus == "direct":
                 self._direct = _DirectBus(self.lib, self._frames, self._log_channel)

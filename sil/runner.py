@@ -82,9 +82,9 @@ def default_plant_factory(scn: Scenario) -> tuple[Any, Any]:
 
 
 def default_transport_factory(kind: str, node_configs: list[dict[str, float]], log_path: Path,
-                              log_frames: bool = True) -> Any:
+                              log_frames: bool = True, **opts: Any) -> Any:
     from sil.transport import open_transport  # noqa: PLC0415
-    return open_transport(kind, node_configs, log_path, log_frames=log_frames)
+    return open_transport(kind, node_configs, log_path, log_frames=log_frames, **opts)
 
 
 def _node_inputs_cls() -> Any:

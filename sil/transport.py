@@ -48,6 +48,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BUILD_CAN = ROOT / "build" / "can"
 INPROC_LIB = BUILD_CAN / "libfsw_inproc.so"
 INPROC_LIB_DOUBLE = BUILD_CAN / "libfsw_inproc_double.so"
+INPROC_LIB_FIXED = BUILD_CAN / "libfsw_inproc_fixed.so"   # -DFSW_FIXED (docs/fixed-point.md)
 NODE_EXE = BUILD_CAN / "fsw_node"
 
 # a node's answer to a TICK, in the order it sends it (fsw/src/fsw_node.c)
@@ -364,7 +365,7 @@ class _NoLog:
 def open_transport(kind: str, node_configs: list[dict[str, float]], log_path: Path, **opts: Any) -> Transport:
     """kind "vcan" | "inproc" | "inproc-bus" (inproc over python-can's virtual bus: bus="python-can");
     node_configs[i] = config key -> value of node i+1 (for vcan written to its --config file). opts: inproc:
-    lib=PATH, precision="float"|"double", bus="direct"|"python-can"; vcan: iface="vcan0", node_exe=PATH,
+    lib=PATH, precision="float"|"double"|"fixed" (the -DFSW_FIXED build), bus="direct"|"python-can"; vcan: iface="vcan0", node_exe=PATH,
     reply_timeout_s=2.0, start_timeout_s=60.0, stop_timeout_s=10.0; both: log_frames=True (the candump log)."""
     if kind in ("inproc", "inproc-bus"):
         from sil.inproc import InprocTransport  # noqa: PLC0415  (sil.inproc imports this module)
@@ -386,4 +387,4 @@ def open_transport(kind: str, node_configs: list[dict[str, float]], log_path: Pa
 
 
 __all__ = ["NodeInputs", "NodeOutputs", "NodeDied", "Transport", "TransportError", "open_transport", "accepts",
-           "REPLY_TYPES", "BUILD_CAN", "INPROC_LIB", "INPROC_LIB_DOUBLE", "NODE_EXE"]
+           "REPLY_TYPES", "BUILD_CAN", "INPROC_LIB", "INPROC_LIB_DOUBLE", "INPROC_LIB_FIXED", "NODE_EXE"]

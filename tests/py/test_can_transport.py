@@ -23,7 +23,9 @@ def run(tmp: Path, name: str, n: int = 40, **opts) -> tuple[list, dict, Path]:
     seq = synthetic_inputs(n, np.random.default_rng(3))
     log = tmp / f"{name}.log"
     with open_transport("inproc", CFG, log, **opts) as tr:
-        assert tr.name == "inproc"
+        # the library's build other than float is part of the name (summary.json's transport)
+        p = opts.get("precision", "float")
+        assert tr.name == "inproc" + ("" if p == "float" else f" ({p})")
         outs = [tr.exchange(k, t, ins) for k, t, ins in seq]
         st = tr.stats()
     return outs, st, log

@@ -1,0 +1,56 @@
+"""The fixed-point build of the flight code (-DFSW_FIXED, build/can/libfsw_inproc_fixed.so;
+docs/fixed-point.md) in the closed loop: paper.toml from the (1, 1, 1) deg/s tumble with the true
+attitude, both satellites detumbled (first ACQUIRE) within 10 % of the float build's time. The
+12 h EKF comparison over seeds 1-5 is in docs/fixed-point.md (too long for every run)."""
+from __future__ import annotations
+
+import functools
+import json
+from pathlib import Path
+
+import pytest
+
+from sil import results as R
+from sil import runner
+from sil import scenario as S
+from sil.transport import INPROC_LIB, INPROC_LIB_FIXED
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "sil" / "scenarios" / "paper.toml"
+pytestmark = pytest.mark.skipif(not (INPROC_LIB.exists() and INPROC_LIB_FIXED.exists()),
+                                reason="build/can/libfsw_inproc{,_fixed}.so not built (make can)")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("fixed")
+    scn = S.load(PAPER).with_overrides(hours=1.5, attitude_source="truth")
+    out = {}
+    for build in ("float", "fixed"):
+        factory = functools.partial(runner.default_transport_factory, precision=build)
+        out[build] = runner.run(scn, base / build, "inproc", progress=False, figures=False,
+                                transport_factory=factory).out_dir
+    return out
+
+
+def _first_acquire_s(d: Path) -> dict[str, float]:
+    ts = R.read_csv(d / "timeseries.csv")
+    out = {}
+    for sat in ("1", "2"):
+        mode = ts[f"mode{sat}"]
+        k = next(i for i, m in enumerate(mode) if m >= 2)
+        out[sat] = float(ts["t_s"][k])
+    return out
+
+
+def test_fixed_build_runs_the_loop(runs):
+    s = json.loads((runs["fixed"] / "summary.json").read_text())
+    assert s["status"] == "ok" and s["transport"] == "inproc (fixed)" and s["frames"]["missed_ticks"] == 0
+    f = json.loads((runs["float"] / "summary.json").read_text())
+    assert f["transport"] == "inproc"
+
+
+def test_detumble_time_within_10_percent(runs):
+    t_float, t_fixed = _first_acquire_s(runs["float"]), _first_acquire_s(runs["fixed"])
+    for sat in ("1", "2"):
+        assert abs(t_fixed[sat] - t_float[sat]) <= 0.1 * t_float[sat], (sat, t_float, t_fixed)
