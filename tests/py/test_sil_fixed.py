@@ -1,6 +1,7 @@
 """The fixed-point build of the flight code (-DFSW_FIXED, build/can/libfsw_inproc_fixed.so;
 docs/fixed-point.md) in the closed loop: paper.toml from the (1, 1, 1) deg/s tumble with the true
-attitude, both satellites detumbled (first ACQUIRE) within 10 % of the float build's time. The
+attitude and the flight defaults' mode rates, both satellites detumbled by B-dot (first ACQUIRE)
+within 10 % of the float build's time. The
 12 h EKF comparison over seeds 1-5 is in docs/fixed-point.md (too long for every run)."""
 from __future__ import annotations
 
@@ -24,7 +25,10 @@ pytestmark = pytest.mark.skipif(not (INPROC_LIB.exists() and INPROC_LIB_FIXED.ex
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("fixed")
-    scn = S.load(PAPER).with_overrides(hours=1.5, attitude_source="truth")
+    # the flight defaults' ACQUIRE entry (0.5 deg/s), so that B-dot does the detumble: paper.toml
+    # acquires from 3 deg/s, which the Table 1 tumble (1.7 deg/s) is below from the start
+    scn = S.load(PAPER, sets=["fsw.mode_rate_acq_enter_rad_s=0.008727", "fsw.mode_rate_detumble_enter_rad_s=0.02618"]
+                 ).with_overrides(hours=1.5, attitude_source="truth")
     out = {}
     for build in ("float", "fixed"):
         factory = functools.partial(runner.default_transport_factory, precision=build)
