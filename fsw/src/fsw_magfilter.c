@@ -125,6 +125,18 @@ fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s)
     return FSW_OK;
 }
 
+/* A state that init did not accept: no field, the fault, FSW_ERR_CONFIG. */
+static fsw_status_t unconfigured(fsw_magfilter_out_t *out)
+{
+    out->b_cal_T = zero3();
+    out->b_filt_T = zero3();
+    out->dbdt_T_s = zero3();
+    out->b_valid = false;
+    out->dbdt_valid = false;
+    out->faults = FSW_FAULT_MAG_INVALID;
+    return FSW_ERR_CONFIG;
+}
+
 static fsw_status_t reject(fsw_magfilter_state_t *s, fsw_magfilter_out_t *out)
 {
     s->chain = false;
@@ -153,13 +165,7 @@ fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in
         return FSW_ERR_NULL;
     }
     if (s->magic != MAGFILTER_MAGIC) {
-        out->b_cal_T = zero3();
-        out->b_filt_T = zero3();
-        out->dbdt_T_s = zero3();
-        out->b_valid = false;
-        out->dbdt_valid = false;
-        out->faults = FSW_FAULT_MAG_INVALID;
-        return FSW_ERR_CONFIG;
+        return unconfigured(out);
     }
     c = &s->cfg;
 
@@ -414,13 +420,7 @@ fsw_status_t fsw_magfilter_step_fix(fsw_magfilter_state_t *s, const fsw_magfilte
         return FSW_ERR_NULL;
     }
     if (s->magic != MAGFILTER_MAGIC || !s->q.ok) {
-        out->b_cal_T = zero3();
-        out->b_filt_T = zero3();
-        out->dbdt_T_s = zero3();
-        out->b_valid = false;
-        out->dbdt_valid = false;
-        out->faults = FSW_FAULT_MAG_INVALID;
-        return FSW_ERR_CONFIG;
+        return unconfigured(out);
     }
     q = &s->q;
     if (fsw_qvec3_from_real(&in->b_raw_T, FSW_Q_FIELD, &raw) != FSW_OK || !calibrate_fix(q, &raw, &b_cal)) {

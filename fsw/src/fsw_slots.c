@@ -2,6 +2,7 @@
 #include <stddef.h>
 #include "fsw_slots.h"
 #include "fsw_libm.h"
+#include "fsw_math.h"
 
 #define SLOTS_MAGIC 0x534C4F54u /* "SLOT" */
 
@@ -31,11 +32,6 @@ const fsw_param_table_t fsw_slots_params = FSW_PARAM_TABLE(PARAMS);
 static bool in_range(fsw_real_t x, fsw_real_t lo, fsw_real_t hi)
 {
     return x >= lo && x <= hi; /* false for NaN */
-}
-
-static fsw_real_t clamp(fsw_real_t x, fsw_real_t lo, fsw_real_t hi)
-{
-    return (x < lo) ? lo : ((x > hi) ? hi : x);
 }
 
 fsw_status_t fsw_slots_config_default(fsw_slots_config_t *cfg)
@@ -126,7 +122,7 @@ fsw_real_t fsw_slots_accel(fsw_real_t e_m, fsw_real_t v_m_s, fsw_real_t a_max_m_
     }
     tau_d = FSW_C(2.0) * fsw_sqrt(lin_m / a_max_m_s2);
     sw = e_m + v_m_s * fsw_fabs(v_m_s) / (FSW_C(2.0) * a_max_m_s2) + tau_d * v_m_s;
-    return -a_max_m_s2 * clamp(sw / lin_m, FSW_C(-1.0), FSW_C(1.0));
+    return -a_max_m_s2 * fsw_clamp(sw / lin_m, FSW_C(-1.0), FSW_C(1.0));
 }
 
 /* The learned authority at an accepted measurement (c1 at t_meas): close the window when it is long
@@ -141,8 +137,8 @@ static void learn(fsw_slots_state_t *s, fsw_time_ms_t t_meas_ms, fsw_real_t c1_m
         return;
     }
     if (s->win_have && t_meas_ms > s->win_t0_ms && fsw_fabs(s->win_i_m) >= FSW_C(1.0)) {
-        const fsw_real_t k_new = clamp((c1_m - s->win_c1_0_m) / s->win_i_m, c->k_min, FSW_C(1.5));
-        s->k = clamp(s->k + FSW_C(0.5) * (k_new - s->k), c->k_min, FSW_C(1.5));
+        const fsw_real_t k_new = fsw_clamp((c1_m - s->win_c1_0_m) / s->win_i_m, c->k_min, FSW_C(1.5));
+        s->k = fsw_clamp(s->k + FSW_C(0.5) * (k_new - s->k), c->k_min, FSW_C(1.5));
     }
     s->win_have = true;
     s->win_t0_ms = t_meas_ms;
@@ -278,7 +274,7 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
         v = -FSW_C(3.0) * in->omega_rad_s * s->c1_m;
         acc = fsw_slots_accel(e, v, a_max, c->lin_m);
         u = -acc / (FSW_C(3.0) * s->k);     /* commanded: the realised is k times it */
-        out->level = clamp(neutral - u / in->u_max_m_s2, c->level_min, c->level_max);
+        out->level = fsw_clamp(neutral - u / in->u_max_m_s2, c->level_min, c->level_max);
         s->u_last_m_s2 = (neutral - out->level) * in->u_max_m_s2;
     }
     out->u_cmd_m_s2 = s->u_last_m_s2;
