@@ -40,7 +40,9 @@ $(VENV_STAMP): requirements.txt
 venv: $(VENV_STAMP)
 setup: setup-apt venv
 
-include $(sort $(wildcard mk/*.mk))
+# mk/objects.mk first: the object rule template every other fragment calls.
+include mk/objects.mk
+include $(filter-out mk/objects.mk,$(sort $(wildcard mk/*.mk)))
 
 test: setup
 	@set -e; for t in $(TEST_TARGETS); do echo "==> $$t"; $(MAKE) --no-print-directory $$t; done

@@ -13,17 +13,18 @@
 #   make bench-can   per-cycle cost and frame round trip of each transport (inproc here, vcan in the VM)
 #
 # One object set, compiled once with -fPIC, goes into both the shared object and the node
-# program, so inproc and vcan run bit-identical flight code.
-# (mk/fsw.mk is included after this file: its variables are used only in recipes.)
+# program, so inproc and vcan run bit-identical flight code. The flight objects come from the
+# object rule of mk/objects.mk (float, double, fixed).
 CAN_DIR      := $(BUILD)/can
-CAN_SRC      := $(sort $(wildcard fsw/src/*.c))
 CAN_HDR       = $(FSW_HDR)
-CAN_WARN      = $(FSW_WARN)
 CAN_PORT_WARN = -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Wconversion -Wshadow -Werror
 CAN_OPT      := -O2 -g -fPIC
-CAN_OBJ      := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj/%.o,$(CAN_SRC))
-CAN_OBJ_D    := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj-double/%.o,$(CAN_SRC))
-CAN_OBJ_Q    := $(patsubst fsw/src/%.c,$(CAN_DIR)/obj-fixed/%.o,$(CAN_SRC))
+$(eval $(call fsw_objects,can,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -MMD,$(CAN_DIR)/obj,$(FSW_SRC)))
+$(eval $(call fsw_objects,can-double,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD,$(CAN_DIR)/obj-double,$(FSW_SRC)))
+$(eval $(call fsw_objects,can-fixed,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_FIXED -MMD,$(CAN_DIR)/obj-fixed,$(FSW_SRC)))
+CAN_OBJ      := $(can_OBJ)
+CAN_OBJ_D    := $(can-double_OBJ)
+CAN_OBJ_Q    := $(can-fixed_OBJ)
 CAN_APP_SRC  := $(sort $(wildcard fsw/app/*.c))
 CAN_NODE     := $(CAN_DIR)/fsw_node
 CAN_INPROC   := $(CAN_DIR)/libfsw_inproc.so
@@ -46,12 +47,6 @@ can-gen: $(VENV_STAMP)
 abi-gen: $(VENV_STAMP)
 	$(PY) $(ABI_GEN) --write
 
-$(CAN_DIR)/obj/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj
-	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
-$(CAN_DIR)/obj-double/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj-double
-	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
-$(CAN_DIR)/obj-fixed/%.o: fsw/src/%.c $(CAN_HDR) | $(CAN_DIR)/obj-fixed
-	$(CC) $(CAN_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_FIXED -MMD -c $< -o $@
 $(CAN_DIR)/port/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port
 	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
 $(CAN_DIR)/port-double/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port-double
@@ -72,10 +67,10 @@ $(CAN_INPROC_Q): $(CAN_OBJ_Q) $(CAN_DIR)/port/inproc.o
 $(CAN_NODE): $(patsubst fsw/app/%.c,$(CAN_DIR)/app/%.o,$(CAN_APP_SRC)) $(CAN_DIR)/port/socketcan.o $(CAN_OBJ)
 	$(CC) $^ -lm -o $@
 
-$(CAN_DIR)/obj $(CAN_DIR)/obj-double $(CAN_DIR)/obj-fixed $(CAN_DIR)/port $(CAN_DIR)/port-double $(CAN_DIR)/app:
+$(CAN_DIR)/port $(CAN_DIR)/port-double $(CAN_DIR)/app:
 	mkdir -p $@
 
--include $(wildcard $(CAN_DIR)/*/*.d)
+-include $(wildcard $(CAN_DIR)/port/*.d $(CAN_DIR)/port-double/*.d $(CAN_DIR)/app/*.d)
 
 # The bare-metal seam is flight code: the flight warning set, host float/double and, when the
 # cross compiler is installed, Cortex-M4F (mk/cross.mk's CPU flags).

@@ -46,9 +46,8 @@ CROSS_FRAME_MAX ?= 2048
 CROSS_STACK_BYTES ?= 8192
 QEMU_ARM ?= qemu-system-arm
 
-# Short build lines ("  CC  build/cross/obj/x.o"); make V=1 prints the full commands.
-cross_say = $(if $(filter 1,$(V)),,@echo "  $(1)	$@";)
-
+# Short build lines ("  CC  build/cross/obj/x.o", fsw_say of mk/objects.mk); make V=1 prints the
+# full commands.
 CROSS_CC      = $(CROSS_COMPILE)gcc
 CROSS_AR      = $(CROSS_COMPILE)ar
 CROSS_NM      = $(CROSS_COMPILE)nm
@@ -58,7 +57,7 @@ CROSS_OBJDUMP = $(CROSS_COMPILE)objdump
 # -fno-math-errno: sqrtf becomes the single VSQRT.F32 instruction instead of a
 # libm call that may set errno (checked below). -ffunction-sections +
 # --gc-sections keep unused library functions out of the image.
-# FSW_WARN (mk/fsw.mk) is the flight warning set; expanded when used.
+# FSW_WARN (mk/objects.mk) is the flight warning set.
 CROSS_CFLAGS = $(FSW_WARN) $(CPU_FLAGS) $(CROSS_OPT) -g $(CROSS_DEFS) \
     -ffunction-sections -fdata-sections -fno-common -fno-math-errno \
     -fstack-usage -Wstack-usage=$(CROSS_FRAME_MAX) $(FSW_INC)
@@ -70,8 +69,7 @@ CROSS_LIBS   := -Wl,--start-group -lm -lc -lgcc -Wl,--end-group
 
 # CROSS_EXCLUDE drops modules (file names, e.g. fsw_ekf.c) from the cross build.
 CROSS_EXCLUDE ?=
-CROSS_SRC    := $(filter-out $(addprefix fsw/src/,$(CROSS_EXCLUDE)),$(sort $(wildcard fsw/src/*.c)))
-CROSS_OBJ    := $(patsubst fsw/src/%.c,$(CROSS_DIR)/obj/%.o,$(CROSS_SRC))
+CROSS_SRC    := $(filter-out $(addprefix fsw/src/,$(CROSS_EXCLUDE)),$(FSW_SRC))
 CROSS_LIB    := $(CROSS_DIR)/libfsw.a
 # Modules present now (fsw/src/fsw_X.c with fsw/include/fsw_X.h) -> -DFSW_HAVE_X,
 # so the image and the benchmark table pick up each module as it lands.
@@ -104,19 +102,21 @@ cross-toolchain:
 	elif ! command -v $(CROSS_CC) >/dev/null 2>&1; then \
 	  echo "cross: $(CROSS_CC) not found on PATH (CROSS_COMPILE=$(CROSS_COMPILE))" >&2; exit 1; fi
 
-$(CROSS_DIR)/obj/%.o: fsw/src/%.c $(FSW_HDR) | cross-toolchain $(CROSS_DIR)/obj
-	$(call cross_say,CC)$(CROSS_CC) $(CROSS_CFLAGS) -MMD -c $< -o $@
+# The library's objects: the object rule of mk/objects.mk. Compiler and flags stay variables
+# until the rule runs (a command line may set CROSS_COMPILE, CPU_FLAGS, ...).
+$(eval $(call fsw_objects,cross,$$(CROSS_CC),$$(CROSS_CFLAGS) -MMD,$(CROSS_DIR)/obj,$(CROSS_SRC),cross-toolchain,CC))
+CROSS_OBJ    := $(cross_OBJ)
 $(CROSS_DIR)/port/%.o: $(CROSS_PORT)/%.c $(wildcard fsw/include/*.h $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
-	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@
+	$(call fsw_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@
 $(CROSS_DIR)/port/can_baremetal.o: fsw/port/can_baremetal.c $(wildcard fsw/port/*.h fsw/include/*.h) | cross-toolchain $(CROSS_DIR)/port
-	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DFSW_BM_CAN_HAVE_DRIVER -MMD -c $< -o $@
+	$(call fsw_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DFSW_BM_CAN_HAVE_DRIVER -MMD -c $< -o $@
 $(CROSS_LIB): $(CROSS_OBJ)
-	$(call cross_say,AR)rm -f $@ && $(CROSS_AR) rcs $@ $^
+	$(call fsw_say,AR)rm -f $@ && $(CROSS_AR) rcs $@ $^
 $(CROSS_ELF): $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LDS)
-	$(call cross_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+	$(call fsw_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
 $(CROSS_BENCH): $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LDS)
-	$(call cross_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
-$(CROSS_DIR)/obj $(CROSS_DIR)/port:
+	$(call fsw_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) -Wl,-Map=$@.map $(CROSS_BENCH_OBJ) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+$(CROSS_DIR)/port:
 	mkdir -p $@
 
 # Build-failing checks (scripts/timing/check_syms.sh says what and why).
@@ -125,7 +125,7 @@ $(CROSS_DIR)/lib.checked: $(CROSS_LIB) $(CROSS_CHECK)
 $(CROSS_DIR)/%.checked: $(CROSS_DIR)/%.elf $(CROSS_CHECK)
 	@NM=$(CROSS_NM) $(CROSS_CHECK) image $(CROSS_FORBID) $< && touch $@
 
--include $(wildcard $(CROSS_DIR)/obj/*.d $(CROSS_DIR)/port/*.d)
+-include $(wildcard $(CROSS_DIR)/port/*.d)
 
 # The image under QEMU with semihosting: exit status 0 only if the cycle
 # outputs passed the image's own checks (fsw/port/cortexm/main.c). Negative
@@ -134,9 +134,9 @@ $(CROSS_DIR)/%.checked: $(CROSS_DIR)/%.elf $(CROSS_CHECK)
 # enable and not on an emulator that ignores it.
 CROSS_NOFPU := $(CROSS_DIR)/magdrag-nofpu.elf
 $(CROSS_DIR)/port/startup-nofpu.o: $(CROSS_PORT)/startup.c $(wildcard $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
-	$(call cross_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DPORT_NO_FPU_ENABLE -c $< -o $@
+	$(call fsw_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DPORT_NO_FPU_ENABLE -c $< -o $@
 $(CROSS_NOFPU): $(CROSS_DIR)/port/startup-nofpu.o $(filter-out %/startup.o,$(CROSS_IMAGE_OBJ)) $(CROSS_LIB) $(CROSS_LDS)
-	$(call cross_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) $(filter %.o,$^) $(CROSS_LIB) $(CROSS_LIBS) -o $@
+	$(call fsw_say,LD)$(CROSS_CC) $(CROSS_LDFLAGS) $(filter %.o,$^) $(CROSS_LIB) $(CROSS_LIBS) -o $@
 cross-run: cross $(CROSS_NOFPU)
 	scripts/timing/qemu_run.sh $(QEMU_ARM) $(CROSS_ELF)
 	scripts/timing/qemu_run.sh --expect 93 $(QEMU_ARM) $(CROSS_NOFPU)

@@ -1,10 +1,8 @@
 # Flight library (fsw/src) for the host, and its cmocka unit tests (tests/c).
 # Four host variants: float (default scalar), double, float with
 # AddressSanitizer + UBSan, and the fixed-point control path (-DFSW_FIXED). Every test_*.c in tests/c is one test program.
-FSW_WARN := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
-# FSW_INC and FSW_HDR (the flight headers and this satellite's fsw_hw.h) are set in the
-# Makefile, before any fragment's rules need them.
-FSW_SRC  := $(sort $(wildcard fsw/src/*.c))
+# FSW_WARN, FSW_SRC and the object rule (fsw_objects) are in mk/objects.mk; FSW_INC and FSW_HDR
+# (the flight headers and this satellite's fsw_hw.h) in the Makefile.
 FSW_TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 # Tests may include helpers under tests/c/ (e.g. tests/c/fsw_test.h).
 FSW_TEST_CFLAGS := -std=c99 -Wall -Wextra -Werror -Wno-unused-parameter -Itests/c $(FSW_INC)
@@ -12,17 +10,15 @@ FSW_TEST_CFLAGS := -std=c99 -Wall -Wextra -Werror -Wno-unused-parameter -Itests/
 define fsw_variant
 # $(1) = variant name, $(2) = extra CFLAGS
 $(1)_DIR := $(BUILD)/$(1)
-$(1)_OBJ := $$(patsubst fsw/src/%.c,$$($(1)_DIR)/obj/%.o,$(FSW_SRC))
+$(call fsw_objects,$(1),$$(CC),$(FSW_WARN) $(FSW_INC) $(2) -MMD,$(BUILD)/$(1)/obj,$(FSW_SRC))
 $(1)_LIB := $$($(1)_DIR)/libfsw.a
 $(1)_TESTS := $$(patsubst tests/c/%.c,$$($(1)_DIR)/tests/%,$(FSW_TEST_SRC))
 
-$$($(1)_DIR)/obj/%.o: fsw/src/%.c $$(FSW_HDR) | $$($(1)_DIR)/obj
-	$$(CC) $(FSW_WARN) $(FSW_INC) $(2) -MMD -c $$< -o $$@
 $$($(1)_LIB): $$($(1)_OBJ)
 	rm -f $$@ && $$(AR) rcs $$@ $$^
 $$($(1)_DIR)/tests/%: tests/c/%.c $$($(1)_LIB) $$(wildcard tests/c/*.h) | $$($(1)_DIR)/tests
 	$$(CC) $(FSW_TEST_CFLAGS) $(2) $$< $$($(1)_LIB) -lcmocka -lm -o $$@
-$$($(1)_DIR)/obj $$($(1)_DIR)/tests:
+$$($(1)_DIR)/tests:
 	mkdir -p $$@
 endef
 
@@ -34,8 +30,6 @@ $(eval $(call fsw_variant,host-fixed,-O2 -g -DFSW_FIXED))
 # The sanitizer list goes through a variable: a comma inside $(call ...) would split the argument.
 FSW_ASAN_FLAGS := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 $(eval $(call fsw_variant,asan,$(FSW_ASAN_FLAGS)))
-
--include $(wildcard $(BUILD)/*/obj/*.d)
 
 .PHONY: fsw test-c test-c-asan test-c-double test-c-fixed
 fsw: $(host_LIB) $(host-double_LIB)

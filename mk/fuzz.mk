@@ -23,8 +23,10 @@ FUZZ_MAX_LEN_cycle  := 2304
 FUZZ_MAX_LEN_config := 2048
 FUZZ_SAN      := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 FUZZ_CFLAGS   := -g -O2 $(FUZZ_SAN) $(FSW_INC)
-FUZZ_LIB_SRC  := $(sort $(wildcard fsw/src/*.c))
-FUZZ_LIB_OBJ  := $(patsubst fsw/src/%.c,$(FUZZ_DIR)/obj/%.o,$(FUZZ_LIB_SRC)) $(FUZZ_DIR)/obj/config_file.o
+# The flight objects come from the object rule of mk/objects.mk; the node program's config
+# parser (a fuzz target) is the one object of fsw/app.
+$(eval $(call fsw_objects,fuzz,$$(FUZZ_CC),$(FSW_WARN) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(FUZZ_DIR)/obj,$(FSW_SRC),fuzz-toolchain))
+FUZZ_LIB_OBJ  := $(fuzz_OBJ) $(FUZZ_DIR)/obj/config_file.o
 FUZZ_BINS     := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_TARGETS))
 
 .PHONY: fuzz test-fuzz fuzz-build fuzz-toolchain
@@ -36,15 +38,11 @@ fuzz-toolchain:
 	@if [ "$(FUZZ_CC)" = clang ]; then scripts/setup.sh apt; \
 	elif ! command -v $(FUZZ_CC) >/dev/null 2>&1; then echo "fuzz: $(FUZZ_CC) not found" >&2; exit 1; fi
 
-$(FUZZ_DIR)/obj/%.o: fsw/src/%.c $(FSW_HDR) | fuzz-toolchain $(FUZZ_DIR)/obj
-	$(FUZZ_CC) $(FSW_WARN) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
 $(FUZZ_DIR)/obj/config_file.o: fsw/app/config_file.c fsw/app/config_file.h $(FSW_HDR) | fuzz-toolchain $(FUZZ_DIR)/obj
 	$(FUZZ_CC) $(CAN_PORT_WARN) $(FUZZ_CFLAGS) -Ifsw/app -fsanitize=fuzzer-no-link -c $< -o $@
 $(FUZZ_DIR)/fuzz_%: tests/c/fuzz/fuzz_%.c tests/c/fuzz/fuzz_util.h $(FUZZ_LIB_OBJ) | fuzz-toolchain
 	$(FUZZ_CC) -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Werror $(FUZZ_CFLAGS) -Ifsw/app -fsanitize=fuzzer \
 	  $< $(FUZZ_LIB_OBJ) -lm -o $@
-$(FUZZ_DIR)/obj:
-	mkdir -p $@
 
 # Per target: test-fuzz-<t> (smoke) and fuzz-<t> (long). Smoke: a fresh scratch corpus first
 # (libFuzzer writes new inputs into the first directory), the committed seeds second, so the tree
