@@ -116,7 +116,19 @@ typedef struct {
     uint32_t counter;  /* [0, 16777215] */
     uint64_t t_ms;  /* [0, 1099511627775] */
 } fsw_can_tick_t;
+/** @brief Packs TICK for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_tick(const fsw_can_tick_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks TICK from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not TICK: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_tick(const fsw_can_frame_t *f, fsw_can_tick_t *m);
 
 /* DIPOLE (node -> harness). */
@@ -126,7 +138,19 @@ typedef struct {
     fsw_real_t m_z_Am2;  /* A.m2, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
     uint16_t counter;  /* [0, 65535] */
 } fsw_can_dipole_t;
+/** @brief Packs DIPOLE for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node sending it, 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_dipole(const fsw_can_dipole_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks DIPOLE from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not DIPOLE: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_dipole(const fsw_can_frame_t *f, fsw_can_dipole_t *m);
 
 /* MAG (harness -> node). */
@@ -137,7 +161,19 @@ typedef struct {
     uint8_t status;  /* [0, 1] */
     uint8_t counter;  /* [0, 255] */
 } fsw_can_mag_t;
+/** @brief Packs MAG for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_mag(const fsw_can_mag_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks MAG from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not MAG: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_mag(const fsw_can_frame_t *f, fsw_can_mag_t *m);
 
 /* GNSS_POS (harness -> node). */
@@ -146,7 +182,19 @@ typedef struct {
     fsw_real_t r_y_m;  /* m, LSB 8.0, [-8388600.0, 8388600.0] */
     fsw_real_t r_z_m;  /* m, LSB 8.0, [-8388600.0, 8388600.0] */
 } fsw_can_gnss_pos_t;
+/** @brief Packs GNSS_POS for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_gnss_pos(const fsw_can_gnss_pos_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks GNSS_POS from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not GNSS_POS: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_gnss_pos(const fsw_can_frame_t *f, fsw_can_gnss_pos_t *m);
 
 /* GNSS_VEL (harness -> node). */
@@ -155,7 +203,19 @@ typedef struct {
     fsw_real_t v_y_m_s;  /* m/s, LSB 0.0078125, [-8191.9921875, 8191.9921875] */
     fsw_real_t v_z_m_s;  /* m/s, LSB 0.0078125, [-8191.9921875, 8191.9921875] */
 } fsw_can_gnss_vel_t;
+/** @brief Packs GNSS_VEL for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_gnss_vel(const fsw_can_gnss_vel_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks GNSS_VEL from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not GNSS_VEL: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_gnss_vel(const fsw_can_frame_t *f, fsw_can_gnss_vel_t *m);
 
 /* REL_POS (harness -> node). */
@@ -164,7 +224,19 @@ typedef struct {
     fsw_real_t rel_y_m;  /* m, LSB 0.015625, [-16383.984375, 16383.984375] */
     fsw_real_t rel_z_m;  /* m, LSB 0.015625, [-16383.984375, 16383.984375] */
 } fsw_can_rel_pos_t;
+/** @brief Packs REL_POS for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_rel_pos(const fsw_can_rel_pos_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks REL_POS from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not REL_POS: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_rel_pos(const fsw_can_frame_t *f, fsw_can_rel_pos_t *m);
 
 /* REL_VEL (harness -> node). */
@@ -173,7 +245,19 @@ typedef struct {
     fsw_real_t rel_vy_m_s;  /* m/s, LSB 1.52587890625e-05, [-15.999984741210938, 15.999984741210938] */
     fsw_real_t rel_vz_m_s;  /* m/s, LSB 1.52587890625e-05, [-15.999984741210938, 15.999984741210938] */
 } fsw_can_rel_vel_t;
+/** @brief Packs REL_VEL for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_rel_vel(const fsw_can_rel_vel_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks REL_VEL from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not REL_VEL: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_rel_vel(const fsw_can_frame_t *f, fsw_can_rel_vel_t *m);
 
 /* ATT_Q (harness -> node). */
@@ -183,7 +267,19 @@ typedef struct {
     fsw_real_t q_z;  /* LSB 3.051850947599719e-05, [-1.0, 1.0] */
     fsw_real_t q_w;  /* LSB 3.051850947599719e-05, [-1.0, 1.0] */
 } fsw_can_att_q_t;
+/** @brief Packs ATT_Q for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_att_q(const fsw_can_att_q_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks ATT_Q from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not ATT_Q: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_att_q(const fsw_can_frame_t *f, fsw_can_att_q_t *m);
 
 /* ATT_RATE (harness -> node). */
@@ -192,7 +288,19 @@ typedef struct {
     fsw_real_t w_y_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
     fsw_real_t w_z_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
 } fsw_can_att_rate_t;
+/** @brief Packs ATT_RATE for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_att_rate(const fsw_can_att_rate_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks ATT_RATE from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not ATT_RATE: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_att_rate(const fsw_can_frame_t *f, fsw_can_att_rate_t *m);
 
 /* ISL_SLOT (harness -> node). */
@@ -202,7 +310,19 @@ typedef struct {
     fsw_real_t age_s;  /* s, LSB 0.1, [0.0, 409.5] */
     uint8_t counter;  /* [0, 255] */
 } fsw_can_isl_slot_t;
+/** @brief Packs ISL_SLOT for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node it is for (0: every node), 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_isl_slot(const fsw_can_isl_slot_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks ISL_SLOT from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not ISL_SLOT: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_isl_slot(const fsw_can_frame_t *f, fsw_can_isl_slot_t *m);
 
 /* TLM_STATUS (node -> harness). */
@@ -214,7 +334,19 @@ typedef struct {
     fsw_real_t alpha_req_rad;  /* rad, LSB 3.0517578125e-05, [0.0, 1.999969482421875] */
     fsw_real_t alpha_est_rad;  /* rad, LSB 3.0517578125e-05, [0.0, 1.999969482421875] */
 } fsw_can_tlm_status_t;
+/** @brief Packs TLM_STATUS for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node sending it, 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_tlm_status(const fsw_can_tlm_status_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks TLM_STATUS from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not TLM_STATUS: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_tlm_status(const fsw_can_frame_t *f, fsw_can_tlm_status_t *m);
 
 /* TLM_GUID (node -> harness). */
@@ -224,7 +356,19 @@ typedef struct {
     fsw_real_t u_req_m_s2;  /* m/s2, LSB 3.725290298461914e-09, [-0.0019531212747097015, 0.0019531212747097015] */
     fsw_real_t ekf_sigma_att_rad;  /* rad, LSB 0.001953125, [0.0, 7.998046875] */
 } fsw_can_tlm_guid_t;
+/** @brief Packs TLM_GUID for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node sending it, 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_tlm_guid(const fsw_can_tlm_guid_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks TLM_GUID from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not TLM_GUID: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_tlm_guid(const fsw_can_frame_t *f, fsw_can_tlm_guid_t *m);
 
 /* TLM_Q_TARGET (node -> harness). */
@@ -235,7 +379,19 @@ typedef struct {
     fsw_real_t qt_z;  /* LSB 0.00012208521548040532, [-1.0, 1.0] */
     fsw_real_t qt_w;  /* LSB 0.00012208521548040532, [-1.0, 1.0] */
 } fsw_can_tlm_q_target_t;
+/** @brief Packs TLM_Q_TARGET for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node sending it, 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_tlm_q_target(const fsw_can_tlm_q_target_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks TLM_Q_TARGET from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not TLM_Q_TARGET: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_tlm_q_target(const fsw_can_frame_t *f, fsw_can_tlm_q_target_t *m);
 
 /* TLM_Q_EST (node -> harness). */
@@ -246,7 +402,19 @@ typedef struct {
     fsw_real_t qe_z;  /* LSB 0.00012208521548040532, [-1.0, 1.0] */
     fsw_real_t qe_w;  /* LSB 0.00012208521548040532, [-1.0, 1.0] */
 } fsw_can_tlm_q_est_t;
+/** @brief Packs TLM_Q_EST for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node sending it, 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_tlm_q_est(const fsw_can_tlm_q_est_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks TLM_Q_EST from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not TLM_Q_EST: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_tlm_q_est(const fsw_can_frame_t *f, fsw_can_tlm_q_est_t *m);
 
 /* TLM_RATE (node -> harness). */
@@ -257,7 +425,19 @@ typedef struct {
     fsw_real_t we_z_rad_s;  /* rad/s, LSB 1.52587890625e-05, [-0.4999847412109375, 0.4999847412109375] */
     uint8_t act_limit_count;  /* [0, 255] */
 } fsw_can_tlm_rate_t;
+/** @brief Packs TLM_RATE for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node sending it, 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_tlm_rate(const fsw_can_tlm_rate_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks TLM_RATE from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not TLM_RATE: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_tlm_rate(const fsw_can_frame_t *f, fsw_can_tlm_rate_t *m);
 
 /* TLM_GUID2 (node -> harness). */
@@ -268,7 +448,19 @@ typedef struct {
     uint16_t gain_updates;  /* [0, 32767] */
     uint8_t mean_valid;  /* [0, 1] */
 } fsw_can_tlm_guid2_t;
+/** @brief Packs TLM_GUID2 for node_id (fsw_codec_pack with the members in DBC order).
+ * @param[in]  m        the signal values, in the units and ranges above.
+ * @param[in]  node_id  the node sending it, 0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame: 29-bit id, dlc 8, caller-owned; zeroed on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a value outside its range or NaN, clamped; frame
+ *         complete); FSW_ERR_INPUT (node_id out of range); FSW_ERR_NULL (m or f NULL). */
 fsw_status_t fsw_codec_pack_tlm_guid2(const fsw_can_tlm_guid2_t *m, uint8_t node_id, fsw_can_frame_t *f);
+/** @brief Unpacks TLM_GUID2 from any node (fsw_codec_unpack into the members).
+ * @param[in]  f  the received frame, caller-owned.
+ * @param[out] m  the signal values; all zero on FSW_ERR_INPUT.
+ * @return FSW_OK; FSW_ERR_RANGE (a raw value outside its range, clamped);
+ *         FSW_ERR_INPUT (not TLM_GUID2: id, 29-bit flag, remote or error frame, dlc != 8);
+ *         FSW_ERR_NULL (f or m NULL, nothing written). */
 fsw_status_t fsw_codec_unpack_tlm_guid2(const fsw_can_frame_t *f, fsw_can_tlm_guid2_t *m);
 
 /* Table-driven core behind the typed functions, also the seam the Python tests
@@ -288,23 +480,44 @@ typedef enum {
     FSW_CODEC_ID_FOREIGN = 2       /* 11-bit id, or outside our block */
 } fsw_codec_id_class_t;
 
-/* Identifier of msg for node_id (0 if msg or node_id is out of range). */
+/** @brief Identifier of msg for node_id (0 if msg or node_id is out of range).
+ * @param[in] msg      the message, an fsw_can_msg_t below FSW_CAN_MSG_COUNT.
+ * @param[in] node_id  0..FSW_CAN_NODE_MAX.
+ * @return the 29-bit identifier, or 0 when an argument is out of range. */
 uint32_t fsw_codec_id(fsw_can_msg_t msg, uint8_t node_id);
-/* Classifies a frame's identifier; *msg is set when KNOWN. */
+/** @brief Classifies a frame's identifier; *msg is set when KNOWN.
+ * @param[in]  f    the frame; NULL is FOREIGN.
+ * @param[out] msg  the message when KNOWN, else untouched; may be NULL.
+ * @return FSW_CODEC_ID_KNOWN, FSW_CODEC_ID_UNKNOWN_TYPE (our block, no such type) or
+ *         FSW_CODEC_ID_FOREIGN (11-bit, error frame, other block, NULL). */
 fsw_codec_id_class_t fsw_codec_classify(const fsw_can_frame_t *f, fsw_can_msg_t *msg);
-/* Number of signals of msg (0 if out of range). */
+/** @brief Number of signals of msg (0 if out of range).
+ * @param[in] msg  the message.
+ * @return 1..FSW_CODEC_MAX_SIGNALS, or 0. */
 uint8_t fsw_codec_signal_count(fsw_can_msg_t msg);
-/* sizeof(fsw_real_t): lets a foreign-function binding (ctypes) check the build it loaded. */
+/** @brief sizeof(fsw_real_t): lets a foreign-function binding (ctypes) check the build it loaded.
+ * @return 4 (float build) or 8 (-DFSW_REAL_DOUBLE). */
 uint8_t fsw_codec_real_bytes(void);
-/* True if msg is sent by the harness (an input of the node). */
+/** @brief True if msg is sent by the harness (an input of the node).
+ * @param[in] msg  the message; out of range is false.
+ * @return true for a harness -> node message. */
 bool fsw_codec_from_harness(fsw_can_msg_t msg);
-/* FSW_OK, FSW_ERR_RANGE (some value clamped; frame complete), FSW_ERR_NULL,
- * FSW_ERR_INPUT (msg or node_id out of range; *f zeroed). */
+/** @brief Packs msg from one value per signal, in DBC order.
+ * @param[in]  msg      the message, below FSW_CAN_MSG_COUNT.
+ * @param[in]  values   fsw_codec_signal_count(msg) values, caller-owned.
+ * @param[in]  node_id  0..FSW_CAN_NODE_MAX.
+ * @param[out] f        the frame, caller-owned.
+ * @return FSW_OK, FSW_ERR_RANGE (some value clamped; frame complete), FSW_ERR_NULL,
+ *         FSW_ERR_INPUT (msg or node_id out of range; *f zeroed). */
 fsw_status_t fsw_codec_pack(fsw_can_msg_t msg, const fsw_codec_value_t *values, uint8_t node_id,
                             fsw_can_frame_t *f);
-/* FSW_OK, FSW_ERR_RANGE (some raw value clamped to its range), FSW_ERR_NULL,
- * FSW_ERR_INPUT (not this message: id, 29-bit flag, remote frame or dlc != 8;
- * values zeroed). */
+/** @brief Unpacks a frame of msg into one value per signal, in DBC order.
+ * @param[in]  msg     the message expected, below FSW_CAN_MSG_COUNT.
+ * @param[in]  f       the received frame, caller-owned.
+ * @param[out] values  room for fsw_codec_signal_count(msg) values, caller-owned.
+ * @return FSW_OK, FSW_ERR_RANGE (some raw value clamped to its range), FSW_ERR_NULL,
+ *         FSW_ERR_INPUT (msg out of range, nothing written; or not this message: id,
+ *         29-bit flag, remote frame or dlc != 8; values zeroed). */
 fsw_status_t fsw_codec_unpack(fsw_can_msg_t msg, const fsw_can_frame_t *f, fsw_codec_value_t *values);
 
 #endif /* FSW_CODEC_H */

@@ -164,49 +164,87 @@ typedef struct {
     uint32_t magic;
 } fsw_cycle_state_t;
 
-/* Defaults for satellite node_id (1..FSW_CYCLE_NODE_MAX; else FSW_ERR_CONFIG, cfg still
- * filled with node_id 1). Every default is listed in docs/fsw-cycle.md. */
+/** @brief Defaults for satellite node_id (1..FSW_CYCLE_NODE_MAX; else FSW_ERR_CONFIG, cfg still
+ * filled with node_id 1). Every default is listed in docs/fsw-cycle.md.
+ * @param[out] cfg      the config to fill (every module's part, derived members
+ *                      included), caller-owned.
+ * @param[in]  node_id  the satellite's node id, 1..FSW_CYCLE_NODE_MAX.
+ * @return FSW_OK; FSW_ERR_CONFIG (defaults for node 1 written) for node_id out of
+ *         range; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id);
-/* Set one parameter by name. Unknown key, non-finite value, value outside
+/** @brief Set one parameter by name. Unknown key, non-finite value, value outside
  * the key's range, or a non-integer for an integer key -> FSW_ERR_CONFIG
  * and cfg unchanged. Cross-parameter rules (e.g. mag_b_min_T < mag_b_max_T)
- * are checked by fsw_cycle_init, so keys may be set in any order. */
+ * are checked by fsw_cycle_init, so keys may be set in any order.
+ * @param[in,out] cfg    the config; the key's member is written, then fsw_cycle_derive.
+ * @param[in]     key    NUL-terminated key name (docs/fsw-cycle.md), caller-owned.
+ * @param[in]     value  the value in the key's unit, within its range.
+ * @return FSW_OK; FSW_ERR_CONFIG (cfg unchanged) as above; FSW_ERR_NULL when cfg
+ *         or key is NULL. */
 fsw_status_t fsw_cycle_config_set(fsw_cycle_config_t *cfg, const char *key, fsw_real_t value);
-/* Writes the members that follow from the cycle's own keys, the one place
+/** @brief Writes the members that follow from the cycle's own keys, the one place
  * they are computed: bdot.m_max_Am2 and pd.m_max_Am2 = m_max_Am2,
  * pd.inertia_kg_m2 = ekf.inertia_kg_m2, pd.dt_s = dt_s, guid.sat_index =
  * node_id, guid.area_cos_m2 / area_sin_m2 from the guid_area_* faces, and
  * field / igrf earth_rot_angle0_rad. config_default, config_set and init
- * call it, so a config read back is always consistent. FSW_ERR_NULL. */
+ * call it, so a config read back is always consistent.
+ * @param[in,out] cfg  the config; only the derived members are written.
+ * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *cfg);
-/* The motion reference: the body rate relative to the orbital frame that
+/** @brief The motion reference: the body rate relative to the orbital frame that
  * every controller holds instead of rest, (0, 0, ekf_roll_rate_rad_s) with
  * the EKF source, else zero. fsw_cycle_step gives it to B-dot (spin
  * reference), the PD law (rate reference) and the mode manager (rates are
- * measured from it), and reports it in out->rate_ref_rad_s. Zero for NULL. */
+ * measured from it), and reports it in out->rate_ref_rad_s.
+ * @param[in] cfg  the config; NULL gives zero.
+ * @return the reference rate [rad/s], body axes. */
 fsw_vec3_t fsw_cycle_motion_ref(const fsw_cycle_config_t *cfg);
-/* What fsw_cycle_init validates: every key within its range, the
+/** @brief What fsw_cycle_init validates: every key within its range, the
  * cross-parameter rules and every module's *_config_check (on a derived
- * config). FSW_ERR_CONFIG, FSW_ERR_NULL. */
+ * config).
+ * @param[in] cfg  the config to check, derived (fsw_cycle_derive); not modified.
+ * @return FSW_OK; FSW_ERR_CONFIG for any rule broken; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_cycle_config_check(const fsw_cycle_config_t *cfg);
-/* Read one parameter by name (FSW_ERR_CONFIG for an unknown key). */
+/** @brief Read one parameter by name (FSW_ERR_CONFIG for an unknown key).
+ * @param[in]  cfg    the config.
+ * @param[in]  key    NUL-terminated key name, caller-owned.
+ * @param[out] value  the member as fsw_real_t; caller-owned.
+ * @return FSW_OK; FSW_ERR_CONFIG for an unknown key; FSW_ERR_NULL when a pointer is NULL. */
 fsw_status_t fsw_cycle_config_get(const fsw_cycle_config_t *cfg, const char *key, fsw_real_t *value);
-/* Name of the index-th key, NULL past the last (to list or dump the config). */
+/** @brief Name of the index-th key, NULL past the last (to list or dump the config).
+ * @param[in] index  0-based key index, any value.
+ * @return a static string (never freed), or NULL past the last key. */
 const char *fsw_cycle_config_key(uint32_t index);
-/* The accepted range of a key, inclusive (FSW_ERR_CONFIG for an unknown key). */
+/** @brief The accepted range of a key, inclusive (FSW_ERR_CONFIG for an unknown key).
+ * @param[in]  key  NUL-terminated key name, caller-owned.
+ * @param[out] lo   lowest accepted value, in the key's unit; caller-owned.
+ * @param[out] hi   highest accepted value; caller-owned.
+ * @return FSW_OK; FSW_ERR_CONFIG for an unknown key; FSW_ERR_NULL when a pointer is NULL. */
 fsw_status_t fsw_cycle_config_range(const char *key, fsw_real_t *lo, fsw_real_t *hi);
-/* Why fsw_cycle_config_set would refuse key = value, as a fixed sentence
+/** @brief Why fsw_cycle_config_set would refuse key = value, as a fixed sentence
  * ("unknown key", "outside the key's range", "above the torquer's hard limit
- * ..."), or NULL when it would accept it. For error messages. */
+ * ..."), or NULL when it would accept it. For error messages.
+ * @param[in] key    NUL-terminated key name; NULL gives "no key".
+ * @param[in] value  the candidate value, in the key's unit.
+ * @return NULL when accepted, else a static string (never freed). */
 const char *fsw_cycle_config_error(const char *key, fsw_real_t value);
-/* Validates the whole config (every module's check) and starts in nominal
+/** @brief Validates the whole config (every module's check) and starts in nominal
  * DETUMBLE with no input history. FSW_ERR_CONFIG leaves s unusable (step
- * then commands zero dipole). */
+ * then commands zero dipole).
+ * @param[out] s    the cycle state, caller-owned (every module's state inside).
+ * @param[in]  cfg  the config, copied and derived, checked as fsw_cycle_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (s unusable); FSW_ERR_NULL when s or cfg is NULL
+ *         (nothing written). */
 fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg);
-/* One control cycle. Always writes a complete, finite *out (unless a pointer
+/** @brief One control cycle. Always writes a complete, finite *out (unless a pointer
  * is NULL: FSW_ERR_NULL, nothing written); input problems are reported in
  * out->faults with the fallback applied, and the return is FSW_OK.
- * FSW_ERR_CONFIG: s not initialised (zero dipole, mode SAFE). */
+ * @param[in,out] s    the cycle state, initialised by fsw_cycle_init.
+ * @param[in]     in   this cycle's mission time and sensor inputs (fsw_cycle_in_t),
+ *                     any values (each one validated).
+ * @param[out]    out  dipole [A m^2] within m_max_Am2, mode, estimate, telemetry, faults.
+ * @return FSW_OK (input faults in out->faults); FSW_ERR_CONFIG when s is not
+ *         initialised (zero dipole, mode SAFE); FSW_ERR_NULL when a pointer is NULL. */
 fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_cycle_out_t *out);
 
 #endif /* FSW_CYCLE_H */

@@ -155,30 +155,71 @@ typedef struct {
     uint32_t magic;
 } fsw_guid_state_t;
 
-/* Table 1: rho 1e-11, Ca 2, dS 0.02, m 3; dT 3600 s; max-drag; r = R_E + 340 km (fsw_constants.h). */
+/** @brief Table 1: rho 1e-11, Ca 2, dS 0.02, m 3; dT 3600 s; max-drag; r = R_E + 340 km (fsw_constants.h).
+ * @param[out] cfg        the config to fill, caller-owned.
+ * @param[in]  sat_index  which satellite of the pair, 1 or 2 (written as given).
+ * @return FSW_OK; FSW_ERR_CONFIG (cfg still filled) when sat_index is not 1 or 2;
+ *         FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_guid_config_default(fsw_guid_config_t *cfg, uint8_t sat_index);
+/** @brief sat_index 1 or 2, allocation and switches in their sets, every real
+ * member finite and within its range (fsw_guidance.c's rules).
+ * @param[in] cfg  the config to check.
+ * @return FSW_OK; FSW_ERR_CONFIG for a member out of range; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_guid_config_check(const fsw_guid_config_t *cfg);
+/** @brief Initialises the guidance with no relative state yet (inactive).
+ * @param[out] s    the state, caller-owned; holds a copy of cfg.
+ * @param[in]  cfg  the config, checked with fsw_guid_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (s marked uninitialised) when cfg fails its
+ *         check; FSW_ERR_NULL when s or cfg is NULL (nothing written). */
 fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg);
-/* FSW_OK; FSW_ERR_CONFIG not initialised; FSW_ERR_NULL. */
+/** @brief One guidance step: the relative state in, each satellite's drag angle out.
+ * @param[in,out] s    the state, initialised by fsw_guid_init.
+ * @param[in]     in   this cycle's relative state, orbit and time.
+ * @param[out]    out  the commanded drag angles and what they were derived from.
+ * @return FSW_OK; FSW_ERR_CONFIG not initialised; FSW_ERR_NULL. */
 fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_guid_out_t *out);
 
 /* Pure pieces, each tested on its own. */
-/* omega and V of a circular orbit of radius r. FSW_ERR_INPUT if r is not
- * finite or below 6.0e6 m / above 5.0e7 m (outputs then for r_nominal of the default). */
+/** @brief omega and V of a circular orbit of radius r. FSW_ERR_INPUT if r is not
+ * finite or below 6.0e6 m / above 5.0e7 m (outputs then for r_nominal of the default).
+ * @param[in]  r_m          orbit radius [m], in [6.0e6, 5.0e7].
+ * @param[out] omega_rad_s  mean motion sqrt(mu / r^3) [rad/s]; caller-owned.
+ * @param[out] v_m_s        circular speed sqrt(mu / r) [m/s]; caller-owned.
+ * @return FSW_OK; FSW_ERR_INPUT (outputs for the nominal radius) for r out of
+ *         range; FSW_ERR_NULL when an output is NULL (nothing written). */
 fsw_status_t fsw_guid_orbit_rates(fsw_real_t r_m, fsw_real_t *omega_rad_s, fsw_real_t *v_m_s);
-/* C1 = xdot/omega + 2 z in curvilinear coordinates about satellite 1's orbit radius r_m: the
+/** @brief C1 = xdot/omega + 2 z in curvilinear coordinates about satellite 1's orbit radius r_m: the
  * along-track arc r atan2(x, r + z) and the radius difference |r2| - r (the straight-line form
- * misses the curvature by ~x^2/r). Equals xdot/omega + 2 z to O(separation/r). */
+ * misses the curvature by ~x^2/r). Equals xdot/omega + 2 z to O(separation/r).
+ * @param[in] rel_pos_m    satellite 2 relative to 1, orbital axes [m], not NULL (not checked).
+ * @param[in] rel_vel_m_s  its velocity, orbital axes [m/s], not NULL (not checked).
+ * @param[in] omega_rad_s  mean motion [rad/s], > 0 (not checked).
+ * @param[in] r_m          satellite 1's orbit radius [m], > 0 (not checked).
+ * @return C1 [m] (not finite when an input is not). */
 fsw_real_t fsw_guid_c1(const fsw_vec3_t *rel_pos_m, const fsw_vec3_t *rel_vel_m_s, fsw_real_t omega_rad_s,
                        fsw_real_t r_m);
-/* Ca rho V^2 dS / (2 m). */
+/** @brief Ca rho V^2 dS / (2 m).
+ * @param[in] cfg    the guidance config (checked), not NULL (not checked); with
+ *                   box areas (area_cos_m2 > 0) dS is the box's A_max - A(0).
+ * @param[in] v_m_s  airflow speed [m/s].
+ * @return the drag authority u_max [m/s^2]. */
 fsw_real_t fsw_guid_u_max(const fsw_guid_config_t *cfg, fsw_real_t v_m_s);
-/* sin a1, sin a2 in [0, 1] with -u_max (sin2 - sin1) = clip(u). Returns true if
- * |u| > u_max (saturated). u NaN or u_max not > 0: the u = 0 allocation and true. */
+/** @brief sin a1, sin a2 in [0, 1] with -u_max (sin2 - sin1) = clip(u). Returns true if
+ * |u| > u_max (saturated). u NaN or u_max not > 0: the u = 0 allocation and true.
+ * @param[in]  u_m_s2      wanted relative acceleration [m/s^2].
+ * @param[in]  u_max_m_s2  the authority [m/s^2], > 0 and finite.
+ * @param[in]  alloc       the allocation rule, an FSW_GUID_ALLOC_* value.
+ * @param[out] sin1        sin alpha of satellite 1, in [0, 1]; caller-owned.
+ * @param[out] sin2        sin alpha of satellite 2, in [0, 1]; caller-owned.
+ * @return true when saturated or the inputs were unusable (also when an output is
+ *         NULL, with nothing written), false otherwise. */
 bool fsw_guid_allocate(fsw_real_t u_m_s2, fsw_real_t u_max_m_s2, uint8_t alloc,
                        fsw_real_t *sin1, fsw_real_t *sin2);
-/* alpha of a normalised drag level in [0, 1] (clamped): asin for the paper's law, the inverse
- * of the box's A(alpha) on [0, alpha_pk] otherwise (above). */
+/** @brief alpha of a normalised drag level in [0, 1] (clamped): asin for the paper's law, the inverse
+ * of the box's A(alpha) on [0, alpha_pk] otherwise (above).
+ * @param[in] cfg    the guidance config; NULL or no box areas means the paper's law.
+ * @param[in] level  drag level, valid in [0, 1] (clamped).
+ * @return alpha [rad], in [0, pi/2] (the paper's law) or [0, alpha_pk] (the box). */
 fsw_real_t fsw_guid_alpha_of_level(const fsw_guid_config_t *cfg, fsw_real_t level);
 
 /* The guidance's keys (guid_*; sat_index and the box areas are derived by the cycle). */

@@ -77,62 +77,102 @@ typedef struct {
     uint32_t magic;
 } fsw_igrf_state_t;
 
-/* degree 13, secular_variation 1, epoch_day 0 (2025-01-01), interval_ms
- * 10000 (ten 1 s cycles), theta0 0. */
+/** @brief degree 13, secular_variation 1, epoch_day 0 (2025-01-01), interval_ms
+ * 10000 (ten 1 s cycles), theta0 0.
+ * @param[out] cfg  the config to fill, caller-owned.
+ * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_igrf_config_default(fsw_igrf_config_t *cfg);
-/* FSW_OK when degree is in 1..FSW_IGRF_DEGREE_MAX, secular_variation 0 or 1,
+/** @brief FSW_OK when degree is in 1..FSW_IGRF_DEGREE_MAX, secular_variation 0 or 1,
  * epoch_day <= FSW_IGRF_DAY_MAX, interval_ms <= FSW_IGRF_INTERVAL_MS_MAX and
- * theta0 finite with |theta0| <= 1000 rad; else FSW_ERR_CONFIG. */
+ * theta0 finite with |theta0| <= 1000 rad; else FSW_ERR_CONFIG.
+ * @param[in] cfg  the config to check.
+ * @return FSW_OK; FSW_ERR_CONFIG for a rule above; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_igrf_config_check(const fsw_igrf_config_t *cfg);
 
-/* Coefficient date of mission time t_ms (days since 2025-01-01, capped at
- * FSW_IGRF_DAY_MAX). cfg must have passed fsw_igrf_config_check. */
+/** @brief Coefficient date of mission time t_ms (days since 2025-01-01, capped at
+ * FSW_IGRF_DAY_MAX). cfg must have passed fsw_igrf_config_check.
+ * @param[in] cfg   the checked config, not NULL (not checked).
+ * @param[in] t_ms  mission time [ms], any value.
+ * @return the day, 0..FSW_IGRF_DAY_MAX (epoch_day alone without secular variation). */
 uint32_t fsw_igrf_day(const fsw_igrf_config_t *cfg, fsw_time_ms_t t_ms);
 
-/* Field at the Earth-fixed position r_ecef_m, at the coefficients of mission
+/** @brief Field at the Earth-fixed position r_ecef_m, at the coefficients of mission
  * time t_ms, Earth-fixed components, tesla. |r| must be finite and in
  * [FSW_ORBIT_R_MIN_M, FSW_ORBIT_R_MAX_M]: else FSW_ERR_INPUT; a bad config
- * FSW_ERR_CONFIG; on any error *b_ecef_T = (0, 0, 0). */
+ * FSW_ERR_CONFIG; on any error *b_ecef_T = (0, 0, 0).
+ * @param[in]  cfg       the config, checked here.
+ * @param[in]  r_ecef_m  Earth-fixed position [m], finite, |r| in the orbit limits.
+ * @param[in]  t_ms      mission time [ms] of the coefficients.
+ * @param[out] b_ecef_T  the field [T], Earth-fixed axes; caller-owned.
+ * @return FSW_OK; FSW_ERR_INPUT or FSW_ERR_CONFIG as above (zero field);
+ *         FSW_ERR_NULL when a pointer is NULL (nothing written). */
 fsw_status_t fsw_igrf_ecef(const fsw_igrf_config_t *cfg, const fsw_vec3_t *r_ecef_m, fsw_time_ms_t t_ms,
                            fsw_vec3_t *b_ecef_T);
 
-/* Field at the ECI position r_eci_m at mission time t_ms (Earth angle and
- * coefficients of t_ms), ECI components, tesla. Errors as fsw_igrf_ecef. */
+/** @brief Field at the ECI position r_eci_m at mission time t_ms (Earth angle and
+ * coefficients of t_ms), ECI components, tesla. Errors as fsw_igrf_ecef.
+ * @param[in]  cfg      the config, checked here.
+ * @param[in]  r_eci_m  ECI position [m], finite, |r| in the orbit limits.
+ * @param[in]  t_ms     mission time [ms].
+ * @param[out] b_eci_T  the field [T], ECI axes; caller-owned.
+ * @return as fsw_igrf_ecef. */
 fsw_status_t fsw_igrf_eci_at(const fsw_igrf_config_t *cfg, const fsw_vec3_t *r_eci_m, fsw_time_ms_t t_ms,
                              fsw_vec3_t *b_eci_T);
 
-/* Validates cfg (FSW_ERR_CONFIG: s unusable, every track call then fails
- * with FSW_ERR_CONFIG and a zero field) and starts with no segment. */
+/** @brief Validates cfg (FSW_ERR_CONFIG: s unusable, every track call then fails
+ * with FSW_ERR_CONFIG and a zero field) and starts with no segment.
+ * @param[out] s    the state, caller-owned; holds a copy of cfg.
+ * @param[in]  cfg  the config, checked with fsw_igrf_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (s unusable); FSW_ERR_NULL when s or cfg is NULL
+ *         (nothing written). */
 fsw_status_t fsw_igrf_init(fsw_igrf_state_t *s, const fsw_igrf_config_t *cfg);
-/* Drops the segment: the next fsw_igrf_track evaluates both ends afresh
- * (e.g. after a GNSS fix moved the carried orbit). */
+/** @brief Drops the segment: the next fsw_igrf_track evaluates both ends afresh
+ * (e.g. after a GNSS fix moved the carried orbit).
+ * @param[in,out] s  the state, initialised by fsw_igrf_init.
+ * @return FSW_OK; FSW_ERR_CONFIG when s is not initialised; FSW_ERR_NULL when s is NULL. */
 fsw_status_t fsw_igrf_reset(fsw_igrf_state_t *s);
 
-/* The field at (r, v) ECI at mission time t_ms, interpolated (ECI, tesla):
+/** @brief The field at (r, v) ECI at mission time t_ms, interpolated (ECI, tesla):
  *  - t in [t0, t0 + interval): from the segment, no synthesis (one, for its
  *    end, on the first call after the segment started);
  *  - t in [t0 + interval, t0 + 2 interval): the next segment starts where
  *    this one ended; one synthesis, at the position predicted for its end;
  *  - no segment, t before it or later: a new one starts at (r, t), one
  *    synthesis, and the output is the model itself.
- * interval_ms = 0: fsw_igrf_eci_at on every call. r as fsw_igrf_ecef; v
- * finite with |v| in [FSW_ORBIT_V_MIN_M_S, FSW_ORBIT_V_MAX_M_S]; t_ms <=
- * FSW_TIME_MS_MAX. Otherwise FSW_ERR_INPUT, *b_eci_T = (0, 0, 0) and the
- * state unchanged. If the predicted end leaves the accepted radii (only an
- * orbit grazing 6000 km can), the segment holds its start value. */
+ * interval_ms = 0: fsw_igrf_eci_at on every call. If the predicted end leaves the
+ * accepted radii (only an orbit grazing 6000 km can), the segment holds its start value.
+ * @param[in,out] s          the state, initialised by fsw_igrf_init.
+ * @param[in]     r_eci_m    ECI position [m], as for fsw_igrf_ecef.
+ * @param[in]     v_eci_m_s  ECI velocity [m/s], finite, |v| in
+ *                           [FSW_ORBIT_V_MIN_M_S, FSW_ORBIT_V_MAX_M_S].
+ * @param[in]     t_ms       mission time [ms], <= FSW_TIME_MS_MAX.
+ * @param[out]    b_eci_T    the field [T], ECI axes; caller-owned.
+ * @return FSW_OK; FSW_ERR_INPUT (zero field, state unchanged) for r, v or t out of
+ *         range; FSW_ERR_CONFIG (zero field) when s is not initialised;
+ *         FSW_ERR_NULL when a pointer is NULL (nothing written). */
 fsw_status_t fsw_igrf_track(fsw_igrf_state_t *s, const fsw_vec3_t *r_eci_m, const fsw_vec3_t *v_eci_m_s,
                             fsw_time_ms_t t_ms, fsw_vec3_t *b_eci_T);
 
-/* fsw_igrf_track at the orbit frame's position, turned into that frame:
+/** @brief fsw_igrf_track at the orbit frame's position, turned into that frame:
  * b_orb = A_orb_eci b_eci (the EKF's model field). Errors as fsw_igrf_track,
- * *b_orb_T = (0, 0, 0). */
+ * *b_orb_T = (0, 0, 0).
+ * @param[in,out] s          the state, initialised by fsw_igrf_init.
+ * @param[in]     orbit      the orbital frame (its r_eci_m and A_orb_eci).
+ * @param[in]     v_eci_m_s  ECI velocity [m/s] of the same fix.
+ * @param[in]     t_ms       mission time [ms].
+ * @param[out]    b_orb_T    the field [T], orbital axes; caller-owned.
+ * @return as fsw_igrf_track. */
 fsw_status_t fsw_igrf_track_orb(fsw_igrf_state_t *s, const fsw_orbit_frame_t *orbit, const fsw_vec3_t *v_eci_m_s,
                                 fsw_time_ms_t t_ms, fsw_vec3_t *b_orb_T);
 
-/* The two-body position after tau_s seconds from (r, v), by the Lagrange
+/** @brief The two-body position after tau_s seconds from (r, v), by the Lagrange
  * f, g series to tau^4 (used by fsw_igrf_track for the end of a segment).
- * Inputs as fsw_igrf_track, tau_s in [0, FSW_IGRF_INTERVAL_MS_MAX / 1000]:
- * else FSW_ERR_INPUT and *r_out = r. */
+ * @param[in]  r_eci_m    ECI position [m], as for fsw_igrf_track.
+ * @param[in]  v_eci_m_s  ECI velocity [m/s], as for fsw_igrf_track.
+ * @param[in]  tau_s      time ahead [s], in [0, FSW_IGRF_INTERVAL_MS_MAX / 1000].
+ * @param[out] r_out_m    the predicted position [m]; r on FSW_ERR_INPUT; caller-owned.
+ * @return FSW_OK; FSW_ERR_INPUT (*r_out = r) for inputs out of range; FSW_ERR_NULL
+ *         when a pointer is NULL (nothing written). */
 fsw_status_t fsw_igrf_predict(const fsw_vec3_t *r_eci_m, const fsw_vec3_t *v_eci_m_s, fsw_real_t tau_s,
                               fsw_vec3_t *r_out_m);
 

@@ -82,32 +82,54 @@ typedef struct {
     uint32_t magic;             /* set by init: step refuses an uninitialised state */
 } fsw_magfilter_state_t;
 
-/* Identity calibration, |B| in [5, 80] uT, tau 2 s, gap 5 s, spin 0.5 rad/s,
- * noise 300 nT (Table 1), 3 consecutive spikes. */
+/** @brief Identity calibration, |B| in [5, 80] uT, tau 2 s, gap 5 s, spin 0.5 rad/s,
+ * noise 300 nT (Table 1), 3 consecutive spikes.
+ * @param[out] cfg  the config to fill, caller-owned.
+ * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_magfilter_config_default(fsw_magfilter_config_t *cfg);
-/* FSW_OK or FSW_ERR_CONFIG (non-finite, b_min <= 0, b_max <= b_min, tau < 0,
- * gap <= 0, spin < 0, noise < 0, singular or non-finite scale). */
+/** @brief FSW_OK or FSW_ERR_CONFIG (non-finite, b_min <= 0, b_max <= b_min, tau < 0,
+ * gap <= 0, spin < 0, noise < 0, singular or non-finite scale).
+ * @param[in] cfg  the config to check.
+ * @return FSW_OK; FSW_ERR_CONFIG for a rule above; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_magfilter_config_check(const fsw_magfilter_config_t *cfg);
+/** @brief Initialises the filter with an empty history (fsw_magfilter_reset).
+ * @param[out] s    the state, caller-owned; holds a copy of cfg and its fixed-point form.
+ * @param[in]  cfg  the config, checked with fsw_magfilter_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (s marked uninitialised) when cfg fails its
+ *         check or, in the -DFSW_FIXED build, does not fit the fixed-point
+ *         formats; FSW_ERR_NULL when s or cfg is NULL (nothing written). */
 fsw_status_t fsw_magfilter_init(fsw_magfilter_state_t *s, const fsw_magfilter_config_t *cfg);
-/* Forget the history (next accepted sample re-seeds the low-pass). The
- * cycle calls this when the magnetometer goes stale. */
+/** @brief Forget the history (next accepted sample re-seeds the low-pass). The
+ * cycle calls this when the magnetometer goes stale.
+ * @param[in,out] s  the state; its configuration is kept.
+ * @return FSW_OK; FSW_ERR_NULL when s is NULL. */
 fsw_status_t fsw_magfilter_reset(fsw_magfilter_state_t *s);
-/* Process one new sample. Returns FSW_OK when accepted (dB/dt may still be
- * not valid: see out->dbdt_valid). FSW_ERR_INPUT when rejected (non-finite,
- * out of range, jump, or t_ms not after the last accepted sample): b_valid and
- * dbdt_valid false, dbdt zero, b_cal/b_filt hold the last accepted values
- * (zero if none), and the next accepted sample cannot yield dB/dt (two
- * consecutive accepted samples are needed). FSW_ERR_NULL: nothing written.
- * FSW_ERR_CONFIG: state not initialised, out zeroed and not valid. */
+/** @brief Process one new sample.
+ * @param[in,out] s    the state, initialised by fsw_magfilter_init.
+ * @param[in]     in   the sample: mission time [ms] and raw body-axis field [T].
+ * @param[out]    out  calibrated and filtered field [T], dB/dt [T/s], validity and faults.
+ * @return FSW_OK when accepted (dB/dt may still be not valid: see out->dbdt_valid).
+ *         FSW_ERR_INPUT when rejected (non-finite, out of range, jump, or t_ms not
+ *         after the last accepted sample): b_valid and dbdt_valid false, dbdt zero,
+ *         b_cal/b_filt hold the last accepted values (zero if none), and the next
+ *         accepted sample cannot yield dB/dt (two consecutive accepted samples are
+ *         needed). FSW_ERR_NULL: nothing written. FSW_ERR_CONFIG: state not
+ *         initialised, out zeroed and not valid. */
 fsw_status_t fsw_magfilter_step(fsw_magfilter_state_t *s, const fsw_magfilter_in_t *in,
                                 fsw_magfilter_out_t *out);
-/* The same step in fixed point (docs/fixed-point.md), same contract; what
+/** @brief The same step in fixed point (docs/fixed-point.md), same contract; what
  * fsw_magfilter_step runs in the -DFSW_FIXED build. FSW_ERR_CONFIG (as
  * uninitialised) when the configuration does not fit the formats; raw axes
- * beyond +-1.95 mT are rejected as out of range. */
+ * beyond +-1.95 mT are rejected as out of range.
+ * @param[in,out] s    the state, initialised by fsw_magfilter_init.
+ * @param[in]     in   as for fsw_magfilter_step.
+ * @param[out]    out  as for fsw_magfilter_step.
+ * @return as fsw_magfilter_step. */
 fsw_status_t fsw_magfilter_step_fix(fsw_magfilter_state_t *s, const fsw_magfilter_in_t *in,
                                     fsw_magfilter_out_t *out);
-/* Fills s->q from s->cfg (init calls it); false when it does not fit. */
+/** @brief Fills s->q from s->cfg (init calls it); false when it does not fit.
+ * @param[in,out] s  the state, its cfg set, not NULL (not checked); s->q is written.
+ * @return true when every member fits its fixed-point format (s->q.ok). */
 bool fsw_magfilter_q_config(fsw_magfilter_state_t *s);
 
 /* The magnetometer filter's keys (mag_*). */

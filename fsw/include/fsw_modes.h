@@ -83,19 +83,39 @@ typedef struct {
     uint32_t magic;
 } fsw_modes_state_t;
 
+/** @brief Fills the defaults (the values in the comments of fsw_modes_config_t).
+ * @param[out] cfg  the config to fill, caller-owned.
+ * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_modes_config_default(fsw_modes_config_t *cfg);
-/* Everything finite and >= 0, times <= FSW_MODES_TIME_MAX_S; rate_acq_enter <
+/** @brief Everything finite and >= 0, times <= FSW_MODES_TIME_MAX_S; rate_acq_enter <
  * rate_detumble_enter and err_form_enter < err_form_exit (the hysteresis),
- * error thresholds <= pi. */
+ * error thresholds <= pi.
+ * @param[in] cfg  the config to check.
+ * @return FSW_OK; FSW_ERR_CONFIG when a rule above fails; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_modes_config_check(const fsw_modes_config_t *cfg);
-/* Starts in nominal DETUMBLE (after separation rates are unknown). */
+/** @brief Starts in nominal DETUMBLE (after separation rates are unknown).
+ * @param[out] s    the state, caller-owned; holds a copy of cfg, the dwells in ms,
+ *                  zero timers and the Q24 thresholds.
+ * @param[in]  cfg  the config, checked with fsw_modes_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (s marked uninitialised) when cfg fails its
+ *         check; FSW_ERR_NULL when s or cfg is NULL (nothing written). */
 fsw_status_t fsw_modes_init(fsw_modes_state_t *s, const fsw_modes_config_t *cfg);
-/* FSW_OK; FSW_ERR_INPUT when rate or error is not finite (treated as a
- * condition not met): the mode never advances on bad numbers.
- * FSW_ERR_CONFIG when not initialised (mode SAFE). */
+/** @brief One step of the mode manager: timers advance by in->dt_ms, then the
+ * nominal and the effective mode are decided (file comment).
+ * @param[in,out] s    the state, initialised by fsw_modes_init.
+ * @param[in]     in   this step's validity flags, rate [rad/s], error [rad], dt_ms.
+ * @param[out]    out  effective and nominal mode, and whether the nominal changed.
+ * @return FSW_OK; FSW_ERR_INPUT when, with B and attitude valid, rate or error is
+ *         not finite or negative (treated as a condition not met): the mode never advances on bad numbers;
+ *         FSW_ERR_CONFIG when not initialised (mode and nominal SAFE);
+ *         FSW_ERR_NULL when a pointer is NULL (nothing written). */
 fsw_status_t fsw_modes_step(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
-/* The same step with the rate and error tests in Q24 (docs/fixed-point.md);
- * what fsw_modes_step runs in the -DFSW_FIXED build. */
+/** @brief The same step with the rate and error tests in Q24 (docs/fixed-point.md);
+ * what fsw_modes_step runs in the -DFSW_FIXED build.
+ * @param[in,out] s    the state, initialised by fsw_modes_init.
+ * @param[in]     in   as for fsw_modes_step.
+ * @param[out]    out  as for fsw_modes_step.
+ * @return as fsw_modes_step. */
 fsw_status_t fsw_modes_step_fix(fsw_modes_state_t *s, const fsw_modes_in_t *in, fsw_modes_out_t *out);
 
 /* The mode manager's keys (mode_*). */

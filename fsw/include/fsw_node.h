@@ -64,23 +64,48 @@ typedef struct {
     fsw_cycle_out_t last_out;        /* outputs of the last cycle run */
 } fsw_node_t;
 
-/* node_id must be 1..15 and equal cfg->node_id; the cycle is initialised
- * from cfg (its FSW_ERR_CONFIG is returned). port's send and recv must be set.
- * On error n is left unusable: fsw_node_handle then only counts frames. */
+/** @brief Initialises a node: node_id must be 1..15 and equal cfg->node_id; the
+ * cycle is initialised from cfg (its FSW_ERR_CONFIG is returned). port's send
+ * and recv must be set. On error n is left unusable: fsw_node_handle then only
+ * counts frames.
+ * @param[out] n        the node, caller-owned storage (zeroed first once n, cfg and
+ *                      port are non-NULL).
+ * @param[in]  node_id  our id on the bus, 1..15, equal to cfg->node_id.
+ * @param[in]  pacing   FSW_NODE_LOCKSTEP or FSW_NODE_FREE_RUN.
+ * @param[in]  cfg      the flight cycle's configuration, copied (fsw_cycle_init).
+ * @param[in]  port     the CAN port, copied; its send and recv must be set, its
+ *                      ctx must outlive the node.
+ * @return FSW_OK; FSW_ERR_NULL when n, cfg or port is NULL (nothing written) or
+ *         send or recv is not set; FSW_ERR_CONFIG for node_id or pacing out of
+ *         range; fsw_cycle_init's error (FSW_ERR_CONFIG) for cfg. */
 fsw_status_t fsw_node_init(fsw_node_t *n, uint8_t node_id, fsw_node_pacing_t pacing,
                            const fsw_cycle_config_t *cfg, const fsw_can_port_t *port);
 
-/* Handles one received frame. In lockstep a new TICK runs the cycle and sends
- * the reply before returning. FSW_OK: used or ignored by design;
- * FSW_ERR_INPUT: a faulty frame (dropped, counted); FSW_ERR_NULL. */
+/** @brief Handles one received frame. In lockstep a new TICK runs the cycle and sends
+ * the reply before returning.
+ * @param[in,out] n  the node (initialised; an unusable one only counts the frame).
+ * @param[in]     f  the received frame, caller-owned, read only during the call.
+ * @return FSW_OK: used or ignored by design (another node's, foreign, a TICK when
+ *         free-running); FSW_ERR_INPUT: a faulty frame (unknown type, wrong length
+ *         or RTR, value out of range, duplicate TICK), dropped and counted;
+ *         FSW_ERR_NULL when n or f is NULL. */
 fsw_status_t fsw_node_handle(fsw_node_t *n, const fsw_can_frame_t *f);
 
-/* Takes up to max_frames frames from the port and handles each; returns how
- * many were taken (fewer when the port ran dry or failed). */
+/** @brief Takes up to max_frames frames from the port and handles each; returns how
+ * many were taken (fewer when the port ran dry or failed).
+ * @param[in,out] n           the node; NULL (or no recv) takes nothing.
+ * @param[in]     max_frames  most frames to take, any value.
+ * @return the number of frames taken, 0..max_frames. */
 uint32_t fsw_node_poll(fsw_node_t *n, uint32_t max_frames);
 
-/* Free-running: one cycle now at mission time t_ms with what was collected,
- * reply numbered by the node's own cycle counter. FSW_ERR_INPUT in lockstep. */
+/** @brief Free-running: one cycle now at mission time t_ms with what was collected,
+ * reply numbered by the node's own cycle counter. FSW_ERR_INPUT in lockstep.
+ * @param[in,out] n     the node, initialised with FSW_NODE_FREE_RUN.
+ * @param[in]     t_ms  mission time of the cycle [ms] (the cycle checks it:
+ *                      FSW_FAULT_TIME when refused).
+ * @return FSW_OK once the cycle ran and the reply was offered to the port (a
+ *         cycle error is counted in cycle_errors, not returned); FSW_ERR_INPUT
+ *         for a lockstep or uninitialised node; FSW_ERR_NULL when n is NULL. */
 fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms);
 
 /* Frames a free-running node takes from the port at its deadline before it
@@ -91,12 +116,23 @@ fsw_status_t fsw_node_run_cycle(fsw_node_t *n, fsw_time_ms_t t_ms);
 #define FSW_NODE_REPLY_FRAMES 7u
 #define FSW_NODE_FREE_RUN_POLL_MAX 32u
 
-/* Free-running, at the deadline: takes at most max_frames pending frames,
- * then runs the cycle at t_ms (fsw_node_run_cycle). Returns its status. */
+/** @brief Free-running, at the deadline: takes at most max_frames pending frames,
+ * then runs the cycle at t_ms (fsw_node_run_cycle). Returns its status.
+ * @param[in,out] n           the node, initialised with FSW_NODE_FREE_RUN.
+ * @param[in]     t_ms        mission time of the cycle [ms].
+ * @param[in]     max_frames  most frames to take first (FSW_NODE_FREE_RUN_POLL_MAX).
+ * @return fsw_node_run_cycle's status; FSW_ERR_INPUT (nothing taken) for a
+ *         lockstep or uninitialised node; FSW_ERR_NULL when n is NULL. */
 fsw_status_t fsw_node_free_run_step(fsw_node_t *n, fsw_time_ms_t t_ms, uint32_t max_frames);
 
-/* Name / value of the index-th counter (NULL / 0 past the last). */
+/** @brief Name of the index-th counter, in the order of fsw_node_counters_t.
+ * @param[in] index  0 .. FSW_NODE_N_COUNTERS - 1.
+ * @return a static string (never freed), or NULL past the last. */
 const char *fsw_node_counter_name(uint32_t index);
+/** @brief Value of the index-th counter.
+ * @param[in] c      the counters, caller-owned; NULL gives 0.
+ * @param[in] index  0 .. FSW_NODE_N_COUNTERS - 1.
+ * @return the counter, or 0 past the last or for NULL. */
 uint32_t fsw_node_counter_value(const fsw_node_counters_t *c, uint32_t index);
 
 #endif /* FSW_NODE_H */

@@ -43,15 +43,34 @@ typedef struct {
 #define FSW_PARAM_U32(name, st, member, lo, hi) FSW_PARAM(name, FSW_PARAM_U32, st, member, FSW_C(lo), FSW_C(hi))
 #define FSW_PARAM_TABLE(rows) { rows, (uint32_t)(sizeof(rows) / sizeof(rows[0])) }
 
-/* Exact, case-sensitive key match (no libc: the flight build has none). */
+/** @brief Exact, case-sensitive key match (no libc: the flight build has none).
+ * @param[in] a  NUL-terminated key, caller-owned; NULL gives false.
+ * @param[in] b  NUL-terminated key, caller-owned; NULL gives false.
+ * @return true when both are non-NULL and equal character for character. */
 bool fsw_param_key_eq(const char *a, const char *b);
-/* Why value cannot be written to p, as a fixed sentence ("outside the key's
- * range", "not an integer", ...), or NULL when it can. */
+/** @brief Why value cannot be written to p, as a fixed sentence ("outside the key's
+ * range", "not an integer", ...), or NULL when it can.
+ * @param[in] p      the key's row; NULL gives "unknown key".
+ * @param[in] value  the candidate value, in the key's unit.
+ * @return NULL when value is finite, within [p->lo, p->hi], a whole number of
+ *         milliseconds for FSW_PARAM_PERIOD and an integer for the integer types;
+ *         otherwise a static string (never freed) saying which test failed. */
 const char *fsw_param_error(const fsw_param_t *p, fsw_real_t value);
-/* Writes value into the member of p in the struct at base: FSW_ERR_CONFIG
- * (nothing written) when fsw_param_error would refuse it, FSW_ERR_NULL. */
+/** @brief Writes value into the member of p in the struct at base: FSW_ERR_CONFIG
+ * (nothing written) when fsw_param_error would refuse it, FSW_ERR_NULL.
+ * @param[in]     p      the key's row, not NULL.
+ * @param[in,out] base   the owning module's config struct (the one p->offset is
+ *                       in), caller-owned; only the member is written.
+ * @param[in]     value  the value in the key's unit, accepted by fsw_param_error.
+ * @return FSW_OK; FSW_ERR_CONFIG (nothing written) when fsw_param_error refuses
+ *         value or p->type is unknown; FSW_ERR_NULL when p or base is NULL. */
 fsw_status_t fsw_param_write(const fsw_param_t *p, void *base, fsw_real_t value);
-/* Reads the member of p from the struct at base as fsw_real_t. */
+/** @brief Reads the member of p from the struct at base as fsw_real_t.
+ * @param[in]  p      the key's row, not NULL.
+ * @param[in]  base   the owning module's config struct, caller-owned, not NULL.
+ * @param[out] value  the member converted to fsw_real_t; caller-owned.
+ * @return FSW_OK; FSW_ERR_CONFIG (nothing written) for an unknown p->type;
+ *         FSW_ERR_NULL when a pointer is NULL. */
 fsw_status_t fsw_param_read(const fsw_param_t *p, const void *base, fsw_real_t *value);
 
 #endif /* FSW_PARAM_H */

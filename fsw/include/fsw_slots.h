@@ -122,13 +122,40 @@ typedef struct {
     uint32_t magic;
 } fsw_slots_state_t;
 
+/** @brief Fills the defaults (in the comments of fsw_slots_config_t; slot guidance off).
+ * @param[out] cfg  the config to fill, caller-owned.
+ * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_slots_config_default(fsw_slots_config_t *cfg);
+/** @brief Every key within its range of fsw_slots_params, db_exit_m >= db_enter_m,
+ * |target_m| <= dx_max_m and level_max - level_min >= 0.05.
+ * @param[in] cfg  the config to check.
+ * @return FSW_OK; FSW_ERR_CONFIG for a rule above; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_slots_config_check(const fsw_slots_config_t *cfg);
 /* Its parameter table: the slot_* keys (fsw_param.h), joined by the cycle's registry. */
 extern const fsw_param_table_t fsw_slots_params;
+/** @brief Initialises the slot guidance with no measurement, k = 1 and empty mean buckets.
+ * @param[out] s    the state, caller-owned; holds a copy of cfg.
+ * @param[in]  cfg  the config, checked with fsw_slots_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (s marked uninitialised) when cfg fails its
+ *         check; FSW_ERR_NULL when s or cfg is NULL (nothing written). */
 fsw_status_t fsw_slots_init(fsw_slots_state_t *s, const fsw_slots_config_t *cfg);
+/** @brief One guidance step at in->t_ms: propagates the state, takes a new ISL_SLOT
+ * measurement, and commands the drag level (file comment).
+ * @param[in,out] s    the state, initialised by fsw_slots_init.
+ * @param[in]     in   this cycle's time [ms], ISL values [m, m, s], mean motion
+ *                     [rad/s], drag authority [m/s^2], executing flag.
+ * @param[out]    out  drag level in [level_min, level_max], command, errors, faults.
+ * @return FSW_OK, also for a refused frame (FSW_FAULT_REL_INVALID) and for a stale
+ *         or missing measurement (neutral level, FSW_FAULT_REL_STALE);
+ *         FSW_ERR_CONFIG when not initialised (level 0.5, not valid);
+ *         FSW_ERR_NULL when a pointer is NULL (nothing written). */
 fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_slots_out_t *out);
-/* The law alone (tested against the closed-form bang-bang): e'' for (e, v) and A. */
+/** @brief The law alone (tested against the closed-form bang-bang): e'' for (e, v) and A.
+ * @param[in] e_m         along-track error [m], finite.
+ * @param[in] v_m_s       its rate [m/s], finite.
+ * @param[in] a_max_m_s2  the authority A [m/s^2], > 0.
+ * @param[in] lin_m       linear band of the switching function [m], > 0.
+ * @return e'' [m/s^2] in [-A, A]; 0 when an argument is outside its range. */
 fsw_real_t fsw_slots_accel(fsw_real_t e_m, fsw_real_t v_m_s, fsw_real_t a_max_m_s2, fsw_real_t lin_m);
 
 #endif /* FSW_SLOTS_H */

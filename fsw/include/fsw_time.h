@@ -24,18 +24,28 @@ typedef uint64_t fsw_time_ms_t;
  * TICK.t_ms; test_codec holds the two equal). */
 #define FSW_TIME_MS_MAX UINT64_C(0xFFFFFFFFFF)
 
-/* A span in seconds: (fsw_real_t)span_ms / 1000, correctly rounded below
+/** @brief A span in seconds: (fsw_real_t)span_ms / 1000, correctly rounded below
  * 2^24 ms (4.66 h) and within 2 float roundings above. No 64-bit integer to
- * float conversion (a library call on the Cortex-M4F). */
+ * float conversion (a library call on the Cortex-M4F).
+ * @param[in] span_ms  the span [ms], any value (2^64 - 1 ms gives 1.8e16 s).
+ * @return span_ms / 1000 [s]. */
 fsw_real_t fsw_time_span_s(fsw_time_ms_t span_ms);
 
-/* The whole number of ms nearest to s seconds. FSW_ERR_INPUT (and *ms = 0)
- * for NaN, negative or s >= 4.29e6 s (no uint32_t). */
+/** @brief The whole number of ms nearest to s seconds. FSW_ERR_INPUT (and *ms = 0)
+ * for NaN, negative or s >= 4.29e6 s (no uint32_t).
+ * @param[in]  s   time [s], valid in [0, 4.29e6) (s * 1000 below 4294967040).
+ * @param[out] ms  the rounded milliseconds, or 0 on FSW_ERR_INPUT; caller-owned.
+ * @return FSW_OK; FSW_ERR_INPUT for NaN, negative or too large s (*ms = 0);
+ *         FSW_ERR_NULL when ms is NULL. */
 fsw_status_t fsw_time_ms_of_s(fsw_real_t s, uint32_t *ms);
 
-/* Like fsw_time_ms_of_s, but also FSW_ERR_INPUT unless s is a whole number of
+/** @brief Like fsw_time_ms_of_s, but also FSW_ERR_INPUT unless s is a whole number of
  * milliseconds (within 0.01 ms: float resolution at 60 s is 0.004 ms). For
- * the control period, whose multiples must be exact. */
+ * the control period, whose multiples must be exact.
+ * @param[in]  s   time [s], a whole number of ms in [0, 4.29e6).
+ * @param[out] ms  the milliseconds, or 0 on FSW_ERR_INPUT; caller-owned.
+ * @return FSW_OK; FSW_ERR_INPUT (*ms = 0) when s is out of range or more than
+ *         0.01 ms from a whole millisecond; FSW_ERR_NULL when ms is NULL. */
 fsw_status_t fsw_time_ms_of_s_exact(fsw_real_t s, uint32_t *ms);
 
 #endif /* FSW_TIME_H */
