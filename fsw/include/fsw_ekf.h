@@ -147,52 +147,85 @@ typedef struct {
     fsw_real_t nis_avg;
 } fsw_ekf_out_t;
 
-/* Defaults for the paper's 3U CubeSat (Table 1) at 1 s period. */
+/** @brief Defaults for the paper's 3U CubeSat (Table 1) at 1 s period.
+ * @param[out] cfg  the config to fill, caller-owned.
+ * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_ekf_config_default(fsw_ekf_config_t *cfg);
-/* FSW_ERR_CONFIG if any member is non-finite or outside its range. */
+/** @brief FSW_ERR_CONFIG if any member is non-finite or outside its range.
+ * @param[in] cfg  the config to check.
+ * @return FSW_OK; FSW_ERR_CONFIG for a member out of range; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_ekf_config_check(const fsw_ekf_config_t *cfg);
 
-/* Copies cfg, status INITIALISING, unseeded (the next valid update seeds the
- * attitude from the measured field). Bad config -> FSW_ERR_CONFIG, status OFF. */
+/** @brief Copies cfg, status INITIALISING, unseeded (the next valid update seeds the
+ * attitude from the measured field). Bad config -> FSW_ERR_CONFIG, status OFF.
+ * @param[out] s    the filter state, caller-owned.
+ * @param[in]  cfg  the config, checked with fsw_ekf_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (status OFF: every later call returns
+ *         FSW_ERR_NOT_READY); FSW_ERR_NULL when s or cfg is NULL (nothing written). */
 fsw_status_t fsw_ekf_init(fsw_ekf_state_t *s, const fsw_ekf_config_t *cfg);
 
-/* Warm start from a known estimate (e.g. a stored estimate after a reboot,
+/** @brief Warm start from a known estimate (e.g. a stored estimate after a reboot,
  * or a star-tracker attitude): q_body_orb, absolute body rate omega_rad_s,
  * isotropic 1-sigma attitude and rate; bias and torque restart at 0 with
  * their sigma0. Status INITIALISING: the estimate still has to pass the
- * trial and the convergence test. Bad values -> FSW_ERR_INPUT, state kept. */
+ * trial and the convergence test. Bad values -> FSW_ERR_INPUT, state kept.
+ * @param[in,out] s                 the filter state, initialised.
+ * @param[in]     q_body_orb        attitude, finite with norm in [0.9, 1.1] (normalised here).
+ * @param[in]     omega_rad_s       absolute body rate [rad/s], finite, |.| <= rate_max_rad_s.
+ * @param[in]     sigma_att_rad     1-sigma attitude [rad], in [1e-5, 2].
+ * @param[in]     sigma_rate_rad_s  1-sigma rate [rad/s], in [1e-7, 0.5].
+ * @return FSW_OK; FSW_ERR_INPUT (state kept) for a value out of range;
+ *         FSW_ERR_NOT_READY when the status is OFF; FSW_ERR_NULL when a pointer is NULL. */
 fsw_status_t fsw_ekf_seed(fsw_ekf_state_t *s, const fsw_quat_t *q_body_orb, const fsw_vec3_t *omega_rad_s,
                           fsw_real_t sigma_att_rad, fsw_real_t sigma_rate_rad_s);
 
-/* Measurement update with the magnetometer sample taken with the torquers off
+/** @brief Measurement update with the magnetometer sample taken with the torquers off
  * (raw, calibrated but not low-passed: a lag would be read as attitude) and
  * the model field at the same instant in the orbital frame (fsw_field_orb).
- * faults (may be NULL) gets FSW_FAULT_MAG_INVALID (sample NaN/inf/|B| out of
- * range), FSW_FAULT_EKF_OUTLIER (gated), FSW_FAULT_EKF_DIVERGED (reset) OR-ed in.
- * Returns FSW_OK (accepted or gated: the NIS test is normal operation),
- * FSW_ERR_INPUT (rejected: state untouched), FSW_ERR_NOT_READY (status OFF),
- * FSW_ERR_NUMERIC (divergence reset). */
+ * @param[in,out] s              the filter state, initialised.
+ * @param[in]     b_meas_body_T  measured field [T], body axes; NULL, non-finite or
+ *                               |B| out of the config's range is rejected.
+ * @param[in]     b_model_orb_T  model field [T], orbital axes; same checks.
+ * @param[in,out] faults         may be NULL; gets FSW_FAULT_MAG_INVALID (sample NaN/inf/|B|
+ *                               out of range), FSW_FAULT_EKF_OUTLIER (gated),
+ *                               FSW_FAULT_EKF_DIVERGED (reset) OR-ed in.
+ * @return FSW_OK (accepted or gated: the NIS test is normal operation),
+ *         FSW_ERR_INPUT (rejected: state untouched), FSW_ERR_NOT_READY (status OFF),
+ *         FSW_ERR_NUMERIC (divergence reset), FSW_ERR_NULL (s NULL). */
 fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T, const fsw_vec3_t *b_model_orb_T,
                             uint32_t *faults);
 
-/* Propagates over dt_s (1e-6 <= dt_s <= dt_max_s, sub-steps of <= 1 s) with
- * the dipole commanded for this period (the saturated command the torquers
- * get; NaN components count as 0, beyond dipole_max_Am2 is clipped) and the
- * orbit frame of this cycle (NULL or invalid -> the last valid w0, n^2,
- * FSW_ERR_INPUT but propagated). Before the first seed it only stores the
- * orbit rates and returns FSW_ERR_NOT_READY. Bad dt -> FSW_ERR_INPUT, nothing
- * propagated. A non-finite or out-of-envelope state, or (after the trial) an
- * attitude covariance trace above 3 div_sigma^2, resets the filter
- * (FSW_ERR_NUMERIC, FSW_FAULT_EKF_DIVERGED). */
+/** @brief Propagates over dt_s (1e-6 <= dt_s <= dt_max_s, sub-steps of <= 1 s) with
+ * the dipole commanded for this period and the orbit frame of this cycle.
+ * Before the first seed it only stores the orbit rates. A non-finite or
+ * out-of-envelope state, or (after the trial) an attitude covariance trace
+ * above 3 div_sigma^2, resets the filter.
+ * @param[in,out] s           the filter state, initialised.
+ * @param[in]     dipole_Am2  the saturated command the torquers get [A m^2]; NaN
+ *                            components count as 0, beyond dipole_max_Am2 is clipped;
+ *                            NULL: no control torque.
+ * @param[in]     orbit       the orbit frame of this cycle; NULL or invalid: the last
+ *                            valid w0, n^2 (FSW_ERR_INPUT but propagated).
+ * @param[in]     dt_s        step [s], in [1e-6, dt_max_s].
+ * @param[in,out] faults      may be NULL; gets FSW_FAULT_EKF_DIVERGED on a reset.
+ * @return FSW_OK; FSW_ERR_INPUT for a bad dt (nothing propagated) or a bad orbit
+ *         (propagated with the last rates); FSW_ERR_NOT_READY before the first seed
+ *         or when the status is OFF; FSW_ERR_NUMERIC (reset, FSW_FAULT_EKF_DIVERGED);
+ *         FSW_ERR_NULL when s is NULL. */
 fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, const fsw_orbit_frame_t *orbit,
                              fsw_real_t dt_s, uint32_t *faults);
 
-/* Estimate and covariance summary. FSW_ERR_NOT_READY (and a zeroed *out with
- * identity q and the status) while unseeded. */
+/** @brief Estimate and covariance summary.
+ * @param[in]  s    the filter state.
+ * @param[out] out  the estimate; while unseeded zeroed with identity q and the status.
+ * @return FSW_OK; FSW_ERR_NOT_READY (zeroed *out with identity q and the status)
+ *         while unseeded; FSW_ERR_NULL when s or out is NULL. */
 fsw_status_t fsw_ekf_get(const fsw_ekf_state_t *s, fsw_ekf_out_t *out);
 
-/* Cholesky test of P (true = symmetric positive definite); for tests and
- * for a ground command, not needed each cycle. */
+/** @brief Cholesky test of P (true = symmetric positive definite); for tests and
+ * for a ground command, not needed each cycle.
+ * @param[in] s  the filter state; NULL gives false.
+ * @return true when P is symmetric positive definite. */
 bool fsw_ekf_covariance_spd(const fsw_ekf_state_t *s);
 
 /* The EKF's keys (inertia_*, the one J of the EKF and the PD, and ekf_*). */

@@ -40,14 +40,20 @@ typedef struct { fsw_q_t v[3]; } fsw_qvec3_t;
 #define FSW_Q_MAX INT32_MAX
 #define FSW_Q_MIN (-INT32_MAX) /* symmetric: negation never overflows */
 
+/** @brief A 64-bit intermediate saturated to the Q range [FSW_Q_MIN, FSW_Q_MAX].
+ * @param[in] x  any 64-bit value.
+ * @return x clamped to [-(2^31 - 1), 2^31 - 1]. */
 static inline fsw_q_t fsw_q_sat64(int64_t x)
 {
     return (x > (int64_t)FSW_Q_MAX) ? FSW_Q_MAX : (x < (int64_t)FSW_Q_MIN) ? FSW_Q_MIN : (fsw_q_t)x;
 }
 
-/* a b, exactly. ARMv6-M has no 32 x 32 -> 64 multiply and GCC calls
+/** @brief a b, exactly. ARMv6-M has no 32 x 32 -> 64 multiply and GCC calls
  * libgcc's 64 x 64 one for it; four 16 x 16 -> 32 products cost about half.
- * |a|, |b| <= 2^31: the middle sum < 2^32, the product <= 2^62. */
+ * |a|, |b| <= 2^31: the middle sum < 2^32, the product <= 2^62.
+ * @param[in] a  factor, any int32_t.
+ * @param[in] b  factor, any int32_t.
+ * @return the exact product a b. */
 static inline int64_t fsw_q_smull16(int32_t a, int32_t b)
 {
     const uint32_t ua = (a < 0) ? 0u - (uint32_t)a : (uint32_t)a;
@@ -57,6 +63,11 @@ static inline int64_t fsw_q_smull16(int32_t a, int32_t b)
     return ((a < 0) != (b < 0)) ? -(int64_t)p : (int64_t)p;
 }
 
+/** @brief a b exactly in 64 bits: fsw_q_smull16 on ARMv6-M, the compiler's
+ * multiply elsewhere.
+ * @param[in] a  factor, any int32_t.
+ * @param[in] b  factor, any int32_t.
+ * @return the exact product a b. */
 static inline int64_t fsw_q_smull(int32_t a, int32_t b)
 {
 #if defined(__ARM_ARCH_6M__)
@@ -66,8 +77,11 @@ static inline int64_t fsw_q_smull(int32_t a, int32_t b)
 #endif
 }
 
-/* x 2^-n rounded to nearest (ties away from zero), 1 <= n <= 62, |x| < 2^62:
- * on magnitudes, so that no negative number is shifted. */
+/** @brief x 2^-n rounded to nearest (ties away from zero), 1 <= n <= 62, |x| < 2^62:
+ * on magnitudes, so that no negative number is shifted.
+ * @param[in] x  value, |x| < 2^62.
+ * @param[in] n  shift, 1..62.
+ * @return round(x 2^-n). */
 static inline int64_t fsw_q_rshift(int64_t x, int n)
 {
     const uint64_t half = (uint64_t)1 << (n - 1);
@@ -77,22 +91,38 @@ static inline int64_t fsw_q_rshift(int64_t x, int n)
     return -(int64_t)(((uint64_t)(-x) + half) >> n);
 }
 
-/* a b 2^-n; |a|, |b| <= 2^31 - 1 so |a b| < 2^62. */
+/** @brief a b 2^-n; |a|, |b| <= 2^31 - 1 so |a b| < 2^62.
+ * @param[in] a  Q value.
+ * @param[in] b  Q value.
+ * @param[in] n  fraction bits to drop, 1..62 (the formats' f of a plus that of b
+ *               minus the result's).
+ * @return round(a b 2^-n), in 64 bits (not saturated: the caller does that). */
 static inline int64_t fsw_q_mul(fsw_q_t a, fsw_q_t b, int n)
 {
     return fsw_q_rshift(fsw_q_smull(a, b), n);
 }
 
+/** @brief Saturating sum a + b in one Q format.
+ * @param[in] a  Q value.
+ * @param[in] b  Q value, same format.
+ * @return a + b, saturated to [FSW_Q_MIN, FSW_Q_MAX]. */
 static inline fsw_q_t fsw_q_add(fsw_q_t a, fsw_q_t b)
 {
     return fsw_q_sat64((int64_t)a + (int64_t)b);
 }
 
+/** @brief Saturating difference a - b in one Q format.
+ * @param[in] a  Q value.
+ * @param[in] b  Q value, same format.
+ * @return a - b, saturated to [FSW_Q_MIN, FSW_Q_MAX]. */
 static inline fsw_q_t fsw_q_sub(fsw_q_t a, fsw_q_t b)
 {
     return fsw_q_sat64((int64_t)a - (int64_t)b);
 }
 
+/** @brief Squared norm of a Q vector, exactly.
+ * @param[in] a  the vector (format Qf), not NULL (not checked).
+ * @return |a|^2 in Q(2f), unsigned 64 bits (each square < 2^62). */
 static inline uint64_t fsw_q_norm2(const fsw_qvec3_t *a)
 {
     /* Each square < 2^62: the sum of three fits 64 unsigned bits. */
@@ -100,7 +130,9 @@ static inline uint64_t fsw_q_norm2(const fsw_qvec3_t *a)
          + (uint64_t)fsw_q_smull(a->v[2], a->v[2]);
 }
 
-/* Number of significant bits of x (0 for 0), by halving: five steps. */
+/** @brief Number of significant bits of x (0 for 0), by halving: five steps.
+ * @param[in] x  any value.
+ * @return 0..32. */
 static inline int fsw_q_bitlen32(uint32_t x)
 {
     int n = 0;
@@ -112,8 +144,10 @@ static inline int fsw_q_bitlen32(uint32_t x)
     return n + (int)x;
 }
 
-/* floor(sqrt(x)) of a 32-bit value, bit by bit from its leading bit (no
- * divide: the M0+ has none). */
+/** @brief floor(sqrt(x)) of a 32-bit value, bit by bit from its leading bit (no
+ * divide: the M0+ has none).
+ * @param[in] x  any value.
+ * @return floor(sqrt(x)), 0..65535. */
 static inline uint32_t fsw_q_isqrt32(uint32_t x)
 {
     uint32_t r = 0u, bit;
@@ -133,16 +167,22 @@ static inline uint32_t fsw_q_isqrt32(uint32_t x)
     return r;
 }
 
-/* sqrt(x) within a relative 2^-15 below (never above): x is shifted right by
- * the even count that makes it fit 32 bits, which keeps its 31 leading bits. */
+/** @brief sqrt(x) within a relative 2^-15 below (never above): x is shifted right by
+ * the even count that makes it fit 32 bits, which keeps its 31 leading bits.
+ * @param[in] x  any value.
+ * @return an integer square root of x, at most sqrt(x) and within 2^-15 of it. */
 static inline uint32_t fsw_q_isqrt64(uint64_t x)
 {
     const int s = (fsw_q_bitlen32((uint32_t)(x >> 32)) + 1) & ~1;
     return fsw_q_isqrt32((uint32_t)(x >> s)) << (s / 2);
 }
 
-/* x 2^f to Qf. FSW_OK; FSW_ERR_RANGE when |x 2^f| does not fit (saturated
- * with the sign of x); FSW_ERR_INPUT for NaN and inf (*q = 0). */
+/** @brief x 2^f to Qf (rounded to nearest; subnormal floats give 0).
+ * @param[in]  x  value in the quantity's unit, any (NaN and inf refused).
+ * @param[in]  f  fraction bits of the format, one of the FSW_Q_* formats.
+ * @param[out] q  the Q value, not NULL (not checked).
+ * @return FSW_OK; FSW_ERR_RANGE when |x 2^f| does not fit (saturated with the sign
+ *         of x); FSW_ERR_INPUT for NaN and inf (*q = 0). */
 static inline fsw_status_t fsw_q_from_real(fsw_real_t x, int f, fsw_q_t *q)
 {
 #ifdef FSW_REAL_DOUBLE
@@ -191,9 +231,13 @@ static inline fsw_status_t fsw_q_from_real(fsw_real_t x, int f, fsw_q_t *q)
 #endif
 }
 
-/* Finite x as mant 2^e2 with |mant| < 2^24 (a float's own significand and
+/** @brief Finite x as mant 2^e2 with |mant| < 2^24 (a float's own significand and
  * exponent): a gain carried this way keeps every bit of the float's. 0 gives
- * mant 0. FSW_ERR_INPUT for NaN and inf (mant 0, e2 0). */
+ * mant 0.
+ * @param[in]  x     any value (NaN and inf refused).
+ * @param[out] mant  the signed significand, |mant| < 2^24; not NULL (not checked).
+ * @param[out] e2    the exponent with x = mant 2^e2; not NULL (not checked).
+ * @return FSW_OK; FSW_ERR_INPUT for NaN and inf (mant 0, e2 0). */
 static inline fsw_status_t fsw_q_decode(fsw_real_t x, fsw_q_t *mant, int *e2)
 {
 #ifdef FSW_REAL_DOUBLE
@@ -225,8 +269,12 @@ static inline fsw_status_t fsw_q_decode(fsw_real_t x, fsw_q_t *mant, int *e2)
 #endif
 }
 
-/* The float test x >= 0 && finite (true for -0), and x in Qf (saturated)
- * when it holds: a negative x that rounds to 0 must still fail. */
+/** @brief The float test x >= 0 && finite (true for -0), and x in Qf (saturated)
+ * when it holds: a negative x that rounds to 0 must still fail.
+ * @param[in]  x  value, any.
+ * @param[in]  f  fraction bits of the format.
+ * @param[out] q  x in Qf as fsw_q_from_real writes it; not NULL (not checked).
+ * @return true when x is finite and >= 0. */
 static inline bool fsw_q_nonneg(fsw_real_t x, int f, fsw_q_t *q)
 {
     const fsw_status_t st = fsw_q_from_real(x, f, q);
@@ -239,10 +287,13 @@ static inline bool fsw_q_nonneg(fsw_real_t x, int f, fsw_q_t *q)
 #endif
 }
 
-/* Qf (q != 0) to float, assembled from its bits: the significand rounded to
+/** @brief Qf (q != 0) to float, assembled from its bits: the significand rounded to
  * 24 bits, to nearest with ties to even (what the integer-to-float conversion
  * does, so the result is the same float), and the exponent with 2^-f applied.
- * No soft-float call. 0 < f < 100. */
+ * No soft-float call.
+ * @param[in] q  Q value, not 0.
+ * @param[in] f  fraction bits, 0 < f < 100.
+ * @return q 2^-f as a float. */
 static inline float fsw_q_to_float_bits(fsw_q_t q, int f)
 {
     float x;
@@ -270,9 +321,12 @@ static inline float fsw_q_to_float_bits(fsw_q_t q, int f)
     return x;
 }
 
-/* Qf to fsw_real_t. With an FPU the integer conversion is one instruction and
+/** @brief Qf to fsw_real_t. With an FPU the integer conversion is one instruction and
  * 2^-f goes to the exponent (exact); without one (an Arm CPU without __ARM_FP)
- * the same float from its bits. */
+ * the same float from its bits.
+ * @param[in] q  Q value, any.
+ * @param[in] f  fraction bits, 0 < f < 100.
+ * @return q 2^-f (0 for q = 0). */
 static inline fsw_real_t fsw_q_to_real(fsw_q_t q, int f)
 {
 #ifdef FSW_REAL_DOUBLE
@@ -295,8 +349,12 @@ static inline fsw_real_t fsw_q_to_real(fsw_q_t q, int f)
 #endif
 }
 
-/* A vector: FSW_ERR_INPUT if any component is non-finite (all zero), else
- * FSW_ERR_RANGE if any saturated, else FSW_OK. */
+/** @brief A vector to Qf, component by component (fsw_q_from_real).
+ * @param[in]  x  the vector, not NULL (not checked).
+ * @param[in]  f  fraction bits of the format.
+ * @param[out] q  the Q vector, not NULL (not checked).
+ * @return FSW_ERR_INPUT if any component is non-finite (all zero), else
+ *         FSW_ERR_RANGE if any saturated, else FSW_OK. */
 static inline fsw_status_t fsw_qvec3_from_real(const fsw_vec3_t *x, int f, fsw_qvec3_t *q)
 {
     fsw_status_t st = FSW_OK;
@@ -314,6 +372,10 @@ static inline fsw_status_t fsw_qvec3_from_real(const fsw_vec3_t *x, int f, fsw_q
     return st;
 }
 
+/** @brief A Q vector to fsw_real_t, component by component (fsw_q_to_real).
+ * @param[in] q  the Q vector, not NULL (not checked).
+ * @param[in] f  fraction bits of the format.
+ * @return q 2^-f. */
 static inline fsw_vec3_t fsw_qvec3_to_real(const fsw_qvec3_t *q, int f)
 {
     fsw_vec3_t x;

@@ -79,29 +79,57 @@ typedef struct {
     uint32_t magic;
 } fsw_pd_state_t;
 
-/* k_w = 6.2e4, k_a = 24, m_max = 0.3. In orbit units (B0 = mu_e/r^3 =
+/** @brief k_w = 6.2e4, k_a = 24, m_max = 0.3. In orbit units (B0 = mu_e/r^3 =
  * 25.8 uT, w0 = 1.148e-3 rad/s, J_x = 1.2e-2) k_a B0^2/(J_x w0^2) = 1.0 and
  * k_w B0^2/(J_x w0) = 3.0: the averaged loop has omega_n ~ 1.8 w0 and is
  * overdamped. Larger gains break the averaging that makes (12) work and
- * fail in closed loop (docs/fsw-pd.md has the sweep and the command). */
+ * fail in closed loop (docs/fsw-pd.md has the sweep and the command).
+ * @param[out] cfg  the config to fill, caller-owned.
+ * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg);
+/** @brief Gains >= 0 and finite, m_max > 0, the switches 0 or 1, b_ref in
+ * (1e-7, 1e-3) T, inertia > 0, dt > 0, and the integrator and law-1 parameters
+ * in their ranges (fsw_pd.c).
+ * @param[in] cfg  the config to check.
+ * @return FSW_OK; FSW_ERR_CONFIG for a member out of range; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_pd_config_check(const fsw_pd_config_t *cfg);
+/** @brief Initialises the law with a copy of cfg and a zero integrator.
+ * @param[out] s    the state, caller-owned.
+ * @param[in]  cfg  the config, checked with fsw_pd_config_check.
+ * @return FSW_OK; FSW_ERR_CONFIG (s marked uninitialised) when cfg fails its
+ *         check; FSW_ERR_NULL when s or cfg is NULL (nothing written). */
 fsw_status_t fsw_pd_init(fsw_pd_state_t *s, const fsw_pd_config_t *cfg);
-/* S of (12) for A = A_body_target. */
+/** @brief S of (12) for A = A_body_target.
+ * @param[in] a_body_target  the rotation from target to body, not NULL (not checked).
+ * @return S = (a23 - a32, a31 - a13, a12 - a21) (dimensionless; 2 theta for small theta). */
 fsw_vec3_t fsw_pd_s_vector(const fsw_mat3_t *a_body_target);
-/* A_body_target = A_body_orb A_target_orb^T from the two quaternions. */
+/** @brief A_body_target = A_body_orb A_target_orb^T from the two quaternions.
+ * @param[in] q_body_orb    attitude, unit (not checked), not NULL (not checked).
+ * @param[in] q_target_orb  target, unit (not checked), not NULL (not checked).
+ * @return A_body_target. */
 fsw_mat3_t fsw_pd_body_target_dcm(const fsw_quat_t *q_body_orb, const fsw_quat_t *q_target_orb);
-/* FSW_OK; FSW_ERR_INPUT with zero dipole when B or the attitude is not valid
- * or not finite (or a quaternion has zero norm), or with the command for a
- * rest reference when rate_ref_rad_s is refused; FSW_ERR_CONFIG when not
- * initialised; FSW_ERR_NULL (nothing written). Quaternions are normalised
- * here, so a slightly non-unit input is harmless. */
+/** @brief One command of the PD law (12) (or law 1), perpendicular to B and
+ * saturated to m_max by uniform scaling. Quaternions are normalised here, so a
+ * slightly non-unit input is harmless.
+ * @param[in,out] s    the state (integrators), initialised by fsw_pd_init.
+ * @param[in]     in   field [T], attitude and target quaternions, rate [rad/s],
+ *                     orbit rate, rate reference (law 1), validity flags.
+ * @param[out]    out  dipole [A m^2], S, error angle [rad], feed-forward and integral
+ *                     torques [N m], saturation flag, faults.
+ * @return FSW_OK; FSW_ERR_INPUT with zero dipole when B or the attitude is not valid
+ *         or not finite (or a quaternion has zero norm), or with the command for a
+ *         rest reference when rate_ref_rad_s is refused; FSW_ERR_CONFIG when not
+ *         initialised; FSW_ERR_NULL (nothing written). */
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out);
-/* Control torque (body axes of the attitude q_att_orb) that keeps a body with
+/** @brief Control torque (body axes of the attitude q_att_orb) that keeps a body with
  * principal inertia J fixed in the orbital frame against gravity gradient (13)
  * and the gyroscopic torque of the frame's rotation:
  *   M = w0^2 (e2 x J e2 - 3 e3 x J e3),  e2, e3 = y_orb, z_orb in body axes.
- * Zero at the Lagrange attitudes (principal axes on the orbital axes). */
+ * Zero at the Lagrange attitudes (principal axes on the orbital axes).
+ * @param[in] q_att_orb      attitude, unit (not checked), not NULL (not checked).
+ * @param[in] omega0_rad_s   orbital rate [rad/s].
+ * @param[in] inertia_kg_m2  principal inertia [kg m^2], not NULL (not checked).
+ * @return M [N m], body axes. */
 fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad_s,
                               const fsw_vec3_t *inertia_kg_m2);
 
