@@ -23,39 +23,76 @@ import numpy as np
 from numba import njit, prange
 
 # ---- parameter vector layout (float64 array P) -------------------------------
-P_MU = 0
-P_RE = 1
-P_J2 = 2
-P_USE_J2 = 3
-P_OMEGA_E = 4
-P_THETA0 = 5
-P_FIELD = 6           # FIELD_DIPOLE or FIELD_SH
-P_GX = 7              # dipole Gauss vector (g11, h11, g10) in ECEF, T
-P_GY = 8
-P_GZ = 9
-P_RREF = 10           # field reference radius, m
-P_DRAG_ON = 11
-P_DIFF_DRAG = 12      # 1: area S0 + dS sin(alpha); 0: S0 for every satellite
-P_COROT = 13          # 1: airflow relative to an atmosphere co-rotating with the Earth
-P_CA = 14
-P_S0 = 15
-P_DS = 16
-P_MASS = 17
-P_ATM = 18            # ATM_HELD (density per row from RHO) or ATM_EXP
-P_RHO_REF = 19
-P_H_REF = 20
-P_H_SCALE = 21
-P_GG_ON = 22
-P_M_MAX = 23
-P_J = 24              # 9 entries, row-major
-P_JINV = 33           # 9 entries, row-major
-P_DRAG_MODEL = 42     # DRAG_PAPER or DRAG_FACET
-P_CDA = 43            # 6 entries: Cd x area of the faces +x, -x, +y, -y, +z, -z (facet model), m^2
-P_HALF = 49           # 3 entries: half edge lengths of the box, body x, y, z, m
-P_COM = 52            # 3 entries: centre of mass minus geometric centre, body axes, m
-P_AERO_TQ = 55        # 1: aerodynamic torque about the centre of mass in the attitude dynamics
-P_RES_DIP = 56        # 3 entries: residual (permanent) magnetic dipole of the body, A m^2
-P_SIZE = 59
+# The one table of the kernel's parameters, in order: (name, entries, meaning). The offsets
+# P_<name> and P_SIZE follow from it once, at import, as plain module-level ints: numba
+# freezes such globals into the compiled code as constants, so P[P_MU] costs what P[0] did.
+# The plant fills P by name through pack_params (sim/plant.py kernel_params), never by index.
+PARAM_LAYOUT: tuple[tuple[str, int, str], ...] = (
+    ("MU", 1, "gravitational parameter of the Earth, m^3/s^2"),
+    ("RE", 1, "equatorial radius of the Earth (J2, exponential atmosphere), m"),
+    ("J2", 1, "J2 zonal coefficient"),
+    ("USE_J2", 1, "1: J2 in the gravity"),
+    ("OMEGA_E", 1, "Earth rotation rate, rad/s"),
+    ("THETA0", 1, "ECEF -> ECI angle at t = 0, rad"),
+    ("FIELD", 1, "FIELD_DIPOLE or FIELD_SH"),
+    ("G", 3, "dipole Gauss vector (g11, h11, g10) in ECEF, T"),
+    ("RREF", 1, "field reference radius, m"),
+    ("DRAG_ON", 1, "1: drag force in the orbit"),
+    ("DIFF_DRAG", 1, "1: area S0 + dS sin(alpha); 0: S0 for every satellite"),
+    ("COROT", 1, "1: airflow relative to an atmosphere co-rotating with the Earth"),
+    ("CA", 1, "drag coefficient of the paper's law (1)"),
+    ("S0", 1, "smallest area of the paper's law, m^2"),
+    ("DS", 1, "area added broadside in the paper's law, m^2"),
+    ("MASS", 1, "mass, kg"),
+    ("ATM", 1, "ATM_HELD (density per row from RHO) or ATM_EXP"),
+    ("RHO_REF", 1, "exponential atmosphere: density at H_REF, kg/m^3"),
+    ("H_REF", 1, "exponential atmosphere: reference altitude, m"),
+    ("H_SCALE", 1, "exponential atmosphere: scale height, m"),
+    ("GG_ON", 1, "1: gravity-gradient torque"),
+    ("M_MAX", 1, "torquer saturation per axis, A m^2"),
+    ("J", 9, "inertia tensor, row-major, kg m^2"),
+    ("JINV", 9, "its inverse, row-major"),
+    ("DRAG_MODEL", 1, "DRAG_PAPER or DRAG_FACET"),
+    ("CDA", 6, "Cd x area of the faces +x, -x, +y, -y, +z, -z (facet model), m^2"),
+    ("HALF", 3, "half edge lengths of the box, body x, y, z, m"),
+    ("COM", 3, "centre of mass minus geometric centre, body axes, m"),
+    ("AERO_TQ", 1, "1: aerodynamic torque about the centre of mass in the attitude dynamics"),
+    ("RES_DIP", 3, "residual (permanent) magnetic dipole of the body, A m^2"),
+)
+
+
+def _layout_offsets(layout: tuple[tuple[str, int, str], ...]) -> tuple[dict[str, int], int]:
+    offsets: dict[str, int] = {}
+    at = 0
+    for name, size, _ in layout:
+        if name in offsets or size < 1:
+            raise ValueError(f"PARAM_LAYOUT: {name!r} repeated or of size {size}")
+        offsets[name] = at
+        at += size
+    return offsets, at
+
+
+PARAM_OFFSETS, P_SIZE = _layout_offsets(PARAM_LAYOUT)
+PARAM_SIZES = {name: size for name, size, _ in PARAM_LAYOUT}
+globals().update({f"P_{name}": off for name, off in PARAM_OFFSETS.items()})
+
+
+def pack_params(values: dict[str, object], partial: bool = False) -> np.ndarray:
+    """The kernel's P from {name: value} (names of PARAM_LAYOUT, values of its sizes).
+
+    Every name must be given unless partial (then the missing entries are 0): a parameter
+    added to the layout and forgotten by a caller fails here rather than reading 0."""
+    unknown = sorted(set(values) - set(PARAM_OFFSETS))
+    missing = [] if partial else [name for name in PARAM_OFFSETS if name not in values]
+    if unknown or missing:
+        raise ValueError(f"kernel parameters: unknown {unknown}, missing {missing}")
+    P = np.zeros(P_SIZE)
+    for name, v in values.items():
+        a = np.asarray(v, dtype=np.float64).ravel()
+        if a.size != PARAM_SIZES[name]:
+            raise ValueError(f"kernel parameter {name}: expected {PARAM_SIZES[name]} values, got {a.size}")
+        P[PARAM_OFFSETS[name]:PARAM_OFFSETS[name] + a.size] = a
+    return P
 
 FIELD_DIPOLE = 0.0
 FIELD_SH = 1.0
@@ -233,9 +270,9 @@ def dipole_field_eci(rx, ry, rz, c, s, P):
 
     c, s = cos, sin of the Earth rotation angle theta(t) (computed once per stage time).
     """
-    gx = c * P[P_GX] - s * P[P_GY]
-    gy = s * P[P_GX] + c * P[P_GY]
-    gz = P[P_GZ]
+    gx = c * P[P_G] - s * P[P_G + 1]
+    gy = s * P[P_G] + c * P[P_G + 1]
+    gz = P[P_G + 2]
     r2 = rx * rx + ry * ry + rz * rz
     r = math.sqrt(r2)
     a = P[P_RREF]

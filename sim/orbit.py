@@ -116,15 +116,9 @@ def propagate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, dt_s: float, n_steps: in
     X[:, 0:3] = r
     X[:, 3:6] = v
     X[:, 9] = 1.0
-    P = np.zeros(k.P_SIZE)
-    P[k.P_MU] = c.MU_EARTH_M3_S2
-    P[k.P_RE] = c.R_EARTH_M
-    P[k.P_J2] = c.J2_EARTH
-    P[k.P_USE_J2] = 1.0 if j2 else 0.0
-    P[k.P_RREF] = c.IGRF_R_REF_M
-    P[k.P_MASS] = 1.0
-    P[k.P_J:k.P_J + 9] = np.eye(3).ravel()
-    P[k.P_JINV:k.P_JINV + 9] = np.eye(3).ravel()
+    # only gravity: no drag, field or torque (the attitude rows stay at rest)
+    P = k.pack_params({"MU": c.MU_EARTH_M3_S2, "RE": c.R_EARTH_M, "J2": c.J2_EARTH, "USE_J2": 1.0 if j2 else 0.0,
+                       "RREF": c.IGRF_R_REF_M, "MASS": 1.0, "J": np.eye(3), "JINV": np.eye(3)}, partial=True)
     zeros = np.zeros((r.shape[0], 3))
     gh = np.zeros((2, 2))
     k.propagate(X, 0.0, float(dt_s), int(n_steps), zeros, zeros, np.zeros(r.shape[0]), P, gh, gh)

@@ -343,53 +343,39 @@ def inertia_tensor(cfg: PlantConfig) -> Array:
 
 
 def kernel_params(cfg: PlantConfig) -> tuple[Array, Array, Array]:
-    """(P, G, H) arrays of the compiled kernel for this configuration."""
-    P = np.zeros(k.P_SIZE)
-    P[k.P_MU] = c.MU_EARTH_M3_S2
-    P[k.P_RE] = c.R_EARTH_M
-    P[k.P_J2] = c.J2_EARTH
-    P[k.P_USE_J2] = float(cfg.j2)
-    P[k.P_OMEGA_E] = c.OMEGA_EARTH_RAD_S
-    P[k.P_THETA0] = cfg.theta0_rad
-    P[k.P_RREF] = c.IGRF_R_REF_M
+    """(P, G, H) arrays of the compiled kernel for this configuration (P by name: _kernels.PARAM_LAYOUT)."""
     G = H = np.zeros((2, 2))
     if cfg.field_model == "igrf":
-        P[k.P_FIELD] = k.FIELD_SH
         G, H = fld.igrf_coefficients(cfg.epoch_utc, cfg.igrf_degree).kernel_arrays()
+        g = np.zeros(3)
+    elif cfg.field_model == "inclined_dipole":
+        g = fld.DIPOLE_G_ECEF_T
     else:
-        P[k.P_FIELD] = k.FIELD_DIPOLE
-        g = (fld.DIPOLE_G_ECEF_T if cfg.field_model == "inclined_dipole"
-             else np.array([0.0, 0.0, -cfg.direct_dipole_mu_e_T_m3 / c.IGRF_R_REF_M ** 3]))
-        P[k.P_GX:k.P_GZ + 1] = g
-    P[k.P_DRAG_ON] = float(cfg.drag)
-    P[k.P_DIFF_DRAG] = float(cfg.differential_drag)
-    P[k.P_COROT] = float(cfg.corotating_atmosphere)
-    P[k.P_CA] = cfg.drag_coeff
-    P[k.P_S0] = cfg.area_min_m2
-    P[k.P_DS] = cfg.area_delta_m2
-    P[k.P_MASS] = cfg.mass_kg
-    P[k.P_ATM] = k.ATM_EXP if cfg.atmosphere == "exponential" else k.ATM_HELD
-    P[k.P_RHO_REF] = cfg.density_kg_m3
-    P[k.P_H_REF] = cfg.density_ref_alt_m
-    P[k.P_H_SCALE] = cfg.scale_height_m
-    P[k.P_GG_ON] = float(cfg.gravity_gradient)
-    P[k.P_M_MAX] = cfg.m_max_Am2
+        g = np.array([0.0, 0.0, -cfg.direct_dipole_mu_e_T_m3 / c.IGRF_R_REF_M ** 3])
     J = inertia_tensor(cfg)
-    P[k.P_J:k.P_J + 9] = J.ravel()
-    P[k.P_JINV:k.P_JINV + 9] = np.linalg.inv(J).ravel()
     facet = cfg.drag_model == "facet"
     com = np.asarray(cfg.com_offset_m, dtype=float)
+    s0 = cfg.area_min_m2
     if facet and not cfg.differential_drag:
         # the same drag for every attitude (Fig. 4's reference): the box's end-on drag area
         facet = False
-        P[k.P_S0] = drag.box_cda_extremes(cfg.box_size_m, face_drag_coeffs(cfg))[0] / cfg.drag_coeff
-    P[k.P_DRAG_MODEL] = k.DRAG_FACET if facet else k.DRAG_PAPER
-    P[k.P_CDA:k.P_CDA + 6] = drag.box_face_cda(cfg.box_size_m, face_drag_coeffs(cfg))
-    P[k.P_HALF:k.P_HALF + 3] = 0.5 * np.asarray(cfg.box_size_m, dtype=float)
-    P[k.P_COM:k.P_COM + 3] = com
-    # the paper's law pushes at the box centre: no torque unless the centre of mass is elsewhere
-    P[k.P_AERO_TQ] = float(cfg.aero_torque and cfg.drag and (facet or bool(np.any(com != 0.0))))
-    P[k.P_RES_DIP:k.P_RES_DIP + 3] = cfg.residual_dipole_Am2
+        s0 = drag.box_cda_extremes(cfg.box_size_m, face_drag_coeffs(cfg))[0] / cfg.drag_coeff
+    P = k.pack_params({
+        "MU": c.MU_EARTH_M3_S2, "RE": c.R_EARTH_M, "J2": c.J2_EARTH, "USE_J2": float(cfg.j2),
+        "OMEGA_E": c.OMEGA_EARTH_RAD_S, "THETA0": cfg.theta0_rad,
+        "FIELD": k.FIELD_SH if cfg.field_model == "igrf" else k.FIELD_DIPOLE, "G": g, "RREF": c.IGRF_R_REF_M,
+        "DRAG_ON": float(cfg.drag), "DIFF_DRAG": float(cfg.differential_drag),
+        "COROT": float(cfg.corotating_atmosphere), "CA": cfg.drag_coeff, "S0": s0, "DS": cfg.area_delta_m2,
+        "MASS": cfg.mass_kg, "ATM": k.ATM_EXP if cfg.atmosphere == "exponential" else k.ATM_HELD,
+        "RHO_REF": cfg.density_kg_m3, "H_REF": cfg.density_ref_alt_m, "H_SCALE": cfg.scale_height_m,
+        "GG_ON": float(cfg.gravity_gradient), "M_MAX": cfg.m_max_Am2, "J": J, "JINV": np.linalg.inv(J),
+        "DRAG_MODEL": k.DRAG_FACET if facet else k.DRAG_PAPER,
+        "CDA": drag.box_face_cda(cfg.box_size_m, face_drag_coeffs(cfg)),
+        "HALF": 0.5 * np.asarray(cfg.box_size_m, dtype=float), "COM": com,
+        # the paper's law pushes at the box centre: no torque unless the centre of mass is elsewhere
+        "AERO_TQ": float(cfg.aero_torque and cfg.drag and (facet or bool(np.any(com != 0.0)))),
+        "RES_DIP": cfg.residual_dipole_Am2,
+    })
     return P, G, H
 
 

@@ -121,6 +121,26 @@ def test_full_inertia_tensor_is_accepted() -> None:
                                   np.diag([1.2e-2, 1.1e-2, 0.5e-2]).ravel())
 
 
+def test_kernel_parameter_layout_is_contiguous_and_filled_by_name() -> None:
+    offsets = [k.PARAM_OFFSETS[name] for name, _, _ in k.PARAM_LAYOUT]
+    sizes = [size for _, size, _ in k.PARAM_LAYOUT]
+    assert offsets == list(np.cumsum([0] + sizes[:-1])) and k.P_SIZE == sum(sizes)
+    for name, off in k.PARAM_OFFSETS.items():
+        assert getattr(k, f"P_{name}") == off
+    from sim.plant import kernel_params
+    P = kernel_params(PlantConfig(mass_kg=7.5, residual_dipole_Am2=(0.1, -0.2, 0.3)))[0]
+    assert P[k.P_MASS] == 7.5 and P.shape == (k.P_SIZE,)
+    np.testing.assert_array_equal(P[k.P_RES_DIP:k.P_RES_DIP + 3], [0.1, -0.2, 0.3])
+    full = {name: np.zeros(size) for name, size, _ in k.PARAM_LAYOUT}
+    del full["MASS"]
+    with pytest.raises(ValueError, match="missing \\['MASS'\\]"):
+        k.pack_params(full)
+    with pytest.raises(ValueError, match="unknown \\['MAS'\\]"):
+        k.pack_params({"MAS": 1.0}, partial=True)
+    with pytest.raises(ValueError, match="COM: expected 3"):
+        k.pack_params({"COM": (0.0, 0.0)}, partial=True)
+
+
 def test_free_relative_motion_is_the_same_launch_without_differential_drag() -> None:
     cfg = PlantConfig()
     t, pos, vel = free_relative_motion(cfg, 7, np.arange(0.0, 5500.0, 100.0))
