@@ -4,9 +4,10 @@ Why numba: the closed loop calls sensors() + step(1 s) 43,200 times per 12 h run
 The same RK4 step written as vectorised numpy over two satellites costs about
 0.6 ms (python -m sim.bench.numpy_rk4_bench), four times the per-step budget,
 because every numpy call on a (2, 3) array costs ~1 us of overhead. Compiled,
-the whole step costs a few microseconds. The equations here are the same as the
-numpy reference functions in orbit.py, field.py, drag.py and attitude.py;
-tests/py/test_sim_kernel.py checks the two against each other.
+the whole step costs a few microseconds. These kernels are the plant's only copy of its
+dynamics (orbit, attitude, drag, field); sim/ calls them for analysis too (orbit.gravity_accel,
+field.dipole, ...). The tests compare them with independent numpy closed forms
+(tests/py/reference_dynamics.py), ppigrf, and Basilisk-derived vectors.
 
 All kernel code lives in this one module on purpose: numba's on-disk cache
 (cache=True) is invalidated per source file, so a kernel split over several
@@ -357,6 +358,21 @@ def field_eci(rx, ry, rz, c, s, P, G, H):
         bex, bey, bez = sh_field_ecef(c * rx + s * ry, -s * rx + c * ry, rz, G, H, P[P_RREF])
         return c * bex - s * bey, s * bex + c * bey, bez
     return dipole_field_eci(rx, ry, rz, c, s, P)
+
+
+@njit(cache=True)
+def field_rows(R, T, P, G, H, out):
+    """Field (ECI) of P's model at positions R (n, 3) and times T (n,): the plant's evaluation, for analysis."""
+    for i in range(R.shape[0]):
+        c, s = earth_angle(T[i], P)
+        out[i, 0], out[i, 1], out[i, 2] = field_eci(R[i, 0], R[i, 1], R[i, 2], c, s, P, G, H)
+
+
+@njit(cache=True)
+def gravity_rows(R, P, out):
+    """gravity_accel of every row of R (n, 3)."""
+    for i in range(R.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = gravity_accel(R[i, 0], R[i, 1], R[i, 2], P)
 
 
 @njit(cache=True)

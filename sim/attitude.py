@@ -1,11 +1,12 @@
-"""Attitude kinematics and dynamics (paper (6), (7), (10), (13)), numpy reference API.
+"""Quaternion and rotation helpers (set-up, analysis, metrics) and the disturbance torque.
 
 Conventions (interfaces.md, identical to fsw_math.c):
 - quaternion q = [x, y, z, w], scalar last; A(q) = (w^2 - |v|^2) I + 2 v v^T - 2 w [v x]
   maps reference coordinates into body coordinates (A_body_ref);
 - Shuster/Markley product: A(p (x) q) = A(p) A(q);
 - kinematics (10) with the body rate relative to the reference frame in body axes.
-The plant integrates these equations in the compiled kernel (sim/_kernels.py).
+The attitude dynamics ((6), (7), (10), (13)) exist once, in the compiled kernel
+(sim/_kernels.py deriv); tests/py/reference_dynamics.py holds their numpy closed forms for the tests.
 """
 from __future__ import annotations
 
@@ -90,57 +91,10 @@ def skew(v: ArrayLike) -> Array:
                      np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
 
 
-def paper_w(v: ArrayLike) -> Array:
-    """The paper's skew matrix W_v of (9)."""
-    return -skew(v)
-
-
 def quat_from_axis_angle(axis: ArrayLike, angle_rad: ArrayLike) -> Array:
     axis = np.asarray(axis, dtype=float)
     ang = np.asarray(angle_rad, dtype=float)[..., None]
     return np.concatenate([axis * np.sin(0.5 * ang), np.cos(0.5 * ang)], axis=-1)
-
-
-def quat_derivative(q: ArrayLike, omega_rad_s: ArrayLike) -> Array:
-    """(10): qdot = 1/2 (q0 Omega + W_Omega q), q0dot = -1/2 q . Omega."""
-    q = np.asarray(q, dtype=float)
-    w = np.asarray(omega_rad_s, dtype=float)
-    qv, q0 = q[..., :3], q[..., 3:4]
-    wq = np.einsum("...ij,...j->...i", paper_w(w), qv)
-    return np.concatenate([0.5 * (q0 * w + wq), -0.5 * np.sum(qv * w, axis=-1, keepdims=True)], axis=-1)
-
-
-def euler_rhs(omega_rad_s: ArrayLike, inertia_kg_m2: ArrayLike, torque_Nm: ArrayLike) -> Array:
-    """(7): J omega_dot + omega x J omega = M, solved for omega_dot."""
-    w = np.asarray(omega_rad_s, dtype=float)
-    J = inertia_matrix(inertia_kg_m2)
-    h = np.einsum("ij,...j->...i", J, w)
-    return np.einsum("ij,...j->...i", np.linalg.inv(J), np.asarray(torque_Nm, dtype=float) - np.cross(w, h))
-
-
-def inertia_matrix(inertia_kg_m2: ArrayLike) -> Array:
-    """(3,) principal moments or a full (3, 3) tensor -> (3, 3)."""
-    j = np.asarray(inertia_kg_m2, dtype=float)
-    return np.diag(j) if j.shape == (3,) else j
-
-
-def gravity_gradient_torque(q_body_orb: ArrayLike, inertia_kg_m2: ArrayLike, omega0_rad_s: float) -> Array:
-    """(13): M_gr = 3 w0^2 (A e3) x J (A e3), e3 = radial unit vector in the orbital frame."""
-    a = quat_to_dcm(q_body_orb)
-    e = a[..., :, 2]
-    J = inertia_matrix(inertia_kg_m2)
-    return 3.0 * omega0_rad_s ** 2 * np.cross(e, np.einsum("ij,...j->...i", J, e))
-
-
-def control_torque(dipole_Am2: ArrayLike, b_body_T: ArrayLike) -> Array:
-    """M_ctrl = m x B."""
-    return np.cross(np.asarray(dipole_Am2, dtype=float), np.asarray(b_body_T, dtype=float))
-
-
-def absolute_rate(rate_body_orb_rad_s: ArrayLike, q_body_orb: ArrayLike, omega0_rad_s: float) -> Array:
-    """(6): omega = Omega + A (0, w0, 0) for a circular orbit."""
-    a = quat_to_dcm(q_body_orb)
-    return np.asarray(rate_body_orb_rad_s, dtype=float) + omega0_rad_s * a[..., :, 1]
 
 
 def target_quaternion(alpha_rad: ArrayLike) -> Array:
@@ -152,12 +106,6 @@ def target_quaternion(alpha_rad: ArrayLike) -> Array:
     y = np.cross(z, x)
     # rows of A_target_orb are the target axes in orbital coordinates
     return dcm_to_quat(np.stack([x, y, z], -2))
-
-
-def alpha_from_quat(q_body_orb: ArrayLike) -> Array:
-    """Angle between the airflow (from +x_orb) and the body long axis, in [0, pi/2]."""
-    a = quat_to_dcm(q_body_orb)
-    return np.arccos(np.clip(np.abs(a[..., 2, 0]), 0.0, 1.0))
 
 
 def random_quaternion(rng: np.random.Generator, size: int) -> Array:

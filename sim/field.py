@@ -4,9 +4,9 @@ Frames: ECI (z = Earth axis); ECEF turns with the Earth, ECEF -> ECI is a
 rotation by theta(t) = theta0 + 7.2921150e-5 t about z (interfaces.md).
 All fields in tesla.
 
-- direct dipole (14): dipole antiparallel to the rotation axis, analytic form in
-  the orbital frame; as a plant truth model it is the same vector formula as the
-  inclined dipole with g = (0, 0, -mu_e / a^3).
+- direct dipole (14): dipole antiparallel to the rotation axis (the paper gives its
+  analytic form in the orbital frame); as a plant truth model it is the same vector
+  formula as the inclined dipole with g = (0, 0, -mu_e / a^3).
 - inclined dipole (default truth and the on-board model): IGRF-14 2025 degree-1
   coefficients g10, g11, h11 of interfaces.md, B = (a^3/r^5)(3 (g.r) r - r^2 g),
   g = (g11, h11, g10) in ECEF, a = 6371.2 km. (This is the paper's
@@ -16,6 +16,8 @@ All fields in tesla.
   refreshes them every minute; the field changes by < 0.5 nT per day at 340 km),
   evaluated by the compiled spherical-harmonic synthesis in sim/_kernels.py; ppigrf's
   own evaluator (igrf_gc) is the reference it is tested against.
+The dipole functions here evaluate the plant's compiled field (sim/_kernels.py field_eci), so that
+analysis and plant use one formula.
 """
 from __future__ import annotations
 
@@ -57,34 +59,33 @@ def ecef_to_eci(v_ecef: ArrayLike, t_s: ArrayLike, theta0_rad: float = 0.0) -> A
     return np.einsum("...ij,...j->...i", R, np.asarray(v_ecef, dtype=float))
 
 
-def dipole(r_m: ArrayLike, g_T: ArrayLike, r_ref_m: float = c.IGRF_R_REF_M) -> Array:
-    """B = (a^3/r^5) (3 (g.r) r - r^2 g), r and g in the same frame."""
+def _dipole_rows(r_m: ArrayLike, t_s: ArrayLike, g_T: ArrayLike, theta0_rad: float, omega_rad_s: float) -> Array:
+    """The kernel's dipole (field_eci) at each position, g turned by theta0 + omega t about z."""
     r = np.asarray(r_m, dtype=float)
-    g = np.asarray(g_T, dtype=float)
-    r2 = np.sum(r * r, axis=-1, keepdims=True)
-    gr = np.sum(g * r, axis=-1, keepdims=True)
-    return r_ref_m ** 3 * (3.0 * gr * r - r2 * g) / r2 ** 2.5
+    rows = np.ascontiguousarray(r.reshape(-1, 3))
+    t = np.ascontiguousarray(np.broadcast_to(np.asarray(t_s, dtype=float), r.shape[:-1]).reshape(-1))
+    P = k.pack_params({"FIELD": k.FIELD_DIPOLE, "G": g_T, "RREF": c.IGRF_R_REF_M, "THETA0": theta0_rad,
+                       "OMEGA_E": omega_rad_s}, partial=True)
+    gh = np.zeros((2, 2))
+    out = np.empty_like(rows)
+    k.field_rows(rows, t, P, gh, gh, out)
+    return out.reshape(r.shape)
+
+
+def dipole(r_m: ArrayLike, g_T: ArrayLike) -> Array:
+    """B = (a^3/r^5) (3 (g.r) r - r^2 g), r and g in the same frame, a = IGRF_R_REF_M."""
+    return _dipole_rows(r_m, 0.0, g_T, 0.0, 0.0)
 
 
 def inclined_dipole_eci(r_eci_m: ArrayLike, t_s: ArrayLike, theta0_rad: float = 0.0,
                         g_ecef_T: ArrayLike = DIPOLE_G_ECEF_T) -> Array:
-    """Inclined (tilted, centred) dipole with the Earth rotating, ECI."""
-    g_eci = ecef_to_eci(np.broadcast_to(np.asarray(g_ecef_T, dtype=float), np.shape(r_eci_m)), t_s, theta0_rad)
-    return dipole(r_eci_m, g_eci)
+    """Inclined (tilted, centred) dipole with the Earth rotating, ECI (the plant's own evaluation)."""
+    return _dipole_rows(r_eci_m, t_s, g_ecef_T, theta0_rad, c.OMEGA_EARTH_RAD_S)
 
 
 def direct_dipole_eci(r_eci_m: ArrayLike, mu_e_T_m3: float = c.PAPER_MU_E_T_M3) -> Array:
     """Direct (axial) dipole in ECI: g = (0, 0, -mu_e / a^3)."""
     return dipole(r_eci_m, np.array([0.0, 0.0, -mu_e_T_m3 / c.IGRF_R_REF_M ** 3]))
-
-
-def direct_dipole_orb(arg_lat_rad: ArrayLike, inclination_rad: float, radius_m: ArrayLike,
-                      mu_e_T_m3: float = c.PAPER_MU_E_T_M3) -> Array:
-    """(14): B_orb = mu_e/r^3 (cos u sin i, cos i, -2 sin u sin i), orbital frame."""
-    u = np.asarray(arg_lat_rad, dtype=float)
-    b0 = mu_e_T_m3 / np.asarray(radius_m, dtype=float) ** 3
-    si, ci = np.sin(inclination_rad), np.cos(inclination_rad)
-    return np.stack([b0 * np.cos(u) * si, b0 * ci * np.ones_like(u), -2.0 * b0 * np.sin(u) * si], -1)
 
 
 # ---------------------------------------------------------------- IGRF ----

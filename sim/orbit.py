@@ -95,17 +95,19 @@ def relative_to_eci(r1: ArrayLike, v1: ArrayLike, rel_pos_m: ArrayLike, rel_vel_
     return r2, v2
 
 
-def gravity_accel(r_eci_m: ArrayLike, j2: bool = False, mu: float = c.MU_EARTH_M3_S2,
-                  r_earth_m: float = c.R_EARTH_M, j2_coeff: float = c.J2_EARTH) -> Array:
-    """-mu r / r^3 plus, optionally, the J2 zonal term (Earth axis = ECI z)."""
+def _gravity_params(j2: bool) -> Array:
+    """Kernel parameters of gravity alone: no drag, field or torque (attitude rows stay at rest)."""
+    return k.pack_params({"MU": c.MU_EARTH_M3_S2, "RE": c.R_EARTH_M, "J2": c.J2_EARTH, "USE_J2": 1.0 if j2 else 0.0,
+                          "RREF": c.IGRF_R_REF_M, "MASS": 1.0, "J": np.eye(3), "JINV": np.eye(3)}, partial=True)
+
+
+def gravity_accel(r_eci_m: ArrayLike, j2: bool = False) -> Array:
+    """The plant's gravity (kernel gravity_accel): -mu r / r^3 plus, optionally, J2 (Earth axis = ECI z)."""
     r = np.asarray(r_eci_m, dtype=float)
-    rn = np.linalg.norm(r, axis=-1, keepdims=True)
-    a = -mu * r / rn ** 3
-    if j2:
-        z2 = 5.0 * (r[..., 2:3] / rn) ** 2
-        f = -1.5 * j2_coeff * mu * r_earth_m ** 2 / rn ** 5
-        a = a + f * r * np.concatenate([1.0 - z2, 1.0 - z2, 3.0 - z2], axis=-1)
-    return a
+    rows = np.ascontiguousarray(r.reshape(-1, 3))
+    out = np.empty_like(rows)
+    k.gravity_rows(rows, _gravity_params(j2), out)
+    return out.reshape(r.shape)
 
 
 def propagate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, dt_s: float, n_steps: int, j2: bool = False) -> tuple[Array, Array]:
@@ -116,9 +118,7 @@ def propagate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, dt_s: float, n_steps: in
     X[:, 0:3] = r
     X[:, 3:6] = v
     X[:, 9] = 1.0
-    # only gravity: no drag, field or torque (the attitude rows stay at rest)
-    P = k.pack_params({"MU": c.MU_EARTH_M3_S2, "RE": c.R_EARTH_M, "J2": c.J2_EARTH, "USE_J2": 1.0 if j2 else 0.0,
-                       "RREF": c.IGRF_R_REF_M, "MASS": 1.0, "J": np.eye(3), "JINV": np.eye(3)}, partial=True)
+    P = _gravity_params(j2)
     zeros = np.zeros((r.shape[0], 3))
     gh = np.zeros((2, 2))
     k.propagate(X, 0.0, float(dt_s), int(n_steps), zeros, zeros, np.zeros(r.shape[0]), P, gh, gh)

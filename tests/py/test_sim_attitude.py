@@ -14,6 +14,7 @@ from sim import _kernels as k
 from sim import attitude as att
 from sim import orbit
 from sim.plant import FormationPlant, PlantConfig
+import reference_dynamics as rd
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -48,7 +49,7 @@ def test_dcm_formula_and_shuster_product() -> None:
 def test_kinematics_give_adot_equal_minus_omega_cross_a() -> None:
     rng = np.random.default_rng(1)
     for q, w in zip(_rand_q(rng, 20), rng.standard_normal((20, 3))):
-        qd = att.quat_derivative(q, w)
+        qd = rd.quat_derivative(q, w)
         h = 1e-6
         adot = (att.quat_to_dcm(q + h * qd) - att.quat_to_dcm(q - h * qd)) / (2 * h)
         np.testing.assert_allclose(adot, -att.skew(w) @ att.quat_to_dcm(q), atol=1e-8)
@@ -94,7 +95,7 @@ def test_numpy_conventions_match_fsw_math_c(fsw_math: ctypes.CDLL) -> None:
         r = fsw_math.fsw_quat_mul(ctypes.byref(cp), ctypes.byref(cq))
         np.testing.assert_allclose([r.x, r.y, r.z, r.w], att.quat_mul(p, q), atol=1e-15)
         d = fsw_math.fsw_quat_derivative(ctypes.byref(cq), ctypes.byref(_Vec((ctypes.c_double * 3)(*w))))
-        np.testing.assert_allclose([d.x, d.y, d.z, d.w], att.quat_derivative(q, w), atol=1e-15)
+        np.testing.assert_allclose([d.x, d.y, d.z, d.w], rd.quat_derivative(q, w), atol=1e-15)
         a = att.quat_to_dcm(q)
         cm = _Mat(((ctypes.c_double * 3) * 3)(*[(ctypes.c_double * 3)(*row) for row in a]))
         e = fsw_math.fsw_dcm_to_quat(ctypes.byref(cm))
@@ -106,7 +107,7 @@ def test_target_quaternion_is_the_interface_frame() -> None:
         a = att.quat_to_dcm(att.target_quaternion(alpha))
         np.testing.assert_allclose(a[2], [math.cos(alpha), 0, math.sin(alpha)], atol=1e-15)   # z_t in orb
         np.testing.assert_allclose(a[0], [0, 1, 0], atol=1e-15)                               # x_t = y_orb
-        assert att.alpha_from_quat(att.target_quaternion(alpha)) == pytest.approx(alpha, abs=1e-7)
+        assert rd.alpha_from_quat(att.target_quaternion(alpha)) == pytest.approx(alpha, abs=1e-7)
 
 
 def _quiet_cfg(**kw: object) -> PlantConfig:
@@ -222,7 +223,7 @@ def test_gravity_gradient_torque_formula_13() -> None:
     d = np.empty(13)
     k.deriv(*k.earth_angle(0.0, plant._P), X[0], np.zeros(3), np.zeros(3), 0.0, plant._P, plant._G, plant._H, d)
     w0 = orbit.mean_motion(np.linalg.norm(r[0]))
-    expected = att.gravity_gradient_torque(q[0], J, w0) / J
+    expected = rd.gravity_gradient_torque(q[0], J, w0) / J
     np.testing.assert_allclose(d[10:13], expected, rtol=1e-9, atol=1e-20)
 
 

@@ -10,6 +10,7 @@ from sim import atmosphere, drag, field, hcw, orbit
 from sim import attitude as att
 from sim import constants as c
 from sim.plant import FormationPlant, PlantConfig
+import reference_dynamics as rd
 
 
 def _pair_at_attitudes(alpha1: float, alpha2: float, **kw: object) -> FormationPlant:
@@ -28,12 +29,12 @@ def _pair_at_attitudes(alpha1: float, alpha2: float, **kw: object) -> FormationP
 
 
 def test_drag_force_1_and_differential_acceleration() -> None:
-    f0 = drag.drag_force(0.0, 1e-11, 7700.0)
-    f90 = drag.drag_force(math.pi / 2, 1e-11, 7700.0)
+    f0 = rd.drag_force(0.0, 1e-11, 7700.0)
+    f90 = rd.drag_force(math.pi / 2, 1e-11, 7700.0)
     assert f0 == pytest.approx(-0.5 * 2 * 1e-11 * 7700 ** 2 * 0.01)
     assert f90 == pytest.approx(-0.5 * 2 * 1e-11 * 7700 ** 2 * 0.03)
-    assert drag.differential_accel(0.0, math.pi / 2, 1e-11, 7700.0) == pytest.approx((f90 - f0) / 3.0)
-    assert drag.max_differential_accel(1e-11, 7700.0) == pytest.approx((f0 - f90) / 3.0)
+    assert rd.differential_accel(0.0, math.pi / 2, 1e-11, 7700.0) == pytest.approx((f90 - f0) / 3.0)
+    assert rd.max_differential_accel(1e-11, 7700.0) == pytest.approx((f0 - f90) / 3.0)
 
 
 def test_plant_drag_sign_relative_acceleration_of_sat2() -> None:
@@ -44,10 +45,10 @@ def test_plant_drag_sign_relative_acceleration_of_sat2() -> None:
     np.testing.assert_allclose(tr.alpha_rad, [a1, a2], atol=1e-9)
     V = np.linalg.norm(plant.v_eci_m_s, axis=1)
     for i, a in enumerate((a1, a2)):
-        assert tr.drag_accel_m_s2[i] == pytest.approx(drag.drag_force(a, 1e-11, V[i]) / 3.0, rel=1e-12)
+        assert tr.drag_accel_m_s2[i] == pytest.approx(rd.drag_force(a, 1e-11, V[i]) / 3.0, rel=1e-12)
     u = tr.drag_accel_m_s2[1] - tr.drag_accel_m_s2[0]
     assert u < 0.0    # sat 2 presents more area: it is slowed relative to sat 1
-    assert u == pytest.approx(float(drag.differential_accel(a1, a2, 1e-11, V[0])), rel=1e-5)
+    assert u == pytest.approx(float(rd.differential_accel(a1, a2, 1e-11, V[0])), rel=1e-5)
 
 
 def test_plant_differential_drag_moves_the_pair_as_hcw_constant_u() -> None:
@@ -63,7 +64,7 @@ def test_plant_differential_drag_moves_the_pair_as_hcw_constant_u() -> None:
         out.append(np.concatenate([tr.rel_pos_m, tr.rel_vel_m_s]))
         np.testing.assert_allclose(tr.alpha_rad, [a1, a2], atol=1e-5)    # drag decay: frame speeds up slightly
     V = math.sqrt(c.MU_EARTH_M3_S2 / (c.R_EARTH_M + 340e3))
-    u = float(drag.differential_accel(a1, a2, 1e-11, V))
+    u = float(rd.differential_accel(a1, a2, 1e-11, V))
     w0 = float(orbit.mean_motion(c.R_EARTH_M + 340e3))
     hp, hv = hcw.constant_u(np.zeros(3), np.zeros(3), w0, u, [1500.0])
     diff = out[0] - out[1]
@@ -79,7 +80,7 @@ def test_exponential_atmosphere_in_the_plant() -> None:
     assert atmosphere.exponential(340e3) == pytest.approx(1e-11)
     assert atmosphere.exponential(340e3 + 53.3e3) == pytest.approx(1e-11 / math.e)
     V = np.linalg.norm(plant.v_eci_m_s, axis=1)
-    np.testing.assert_allclose(plant.truth().drag_accel_m_s2, drag.drag_force(0.0, rho, V) / 3.0, rtol=1e-12)
+    np.testing.assert_allclose(plant.truth().drag_accel_m_s2, rd.drag_force(0.0, rho, V) / 3.0, rtol=1e-12)
 
 
 def test_corotating_atmosphere_changes_airflow() -> None:
@@ -88,7 +89,7 @@ def test_corotating_atmosphere_changes_airflow() -> None:
     r, v = plant.r_eci_m, plant.v_eci_m_s
     v_rel = v - np.cross([0.0, 0.0, c.OMEGA_EARTH_RAD_S], r)
     z_b = np.einsum("nji,nj->ni", att.quat_to_dcm(plant.q_body_eci), np.tile([0.0, 0, 1], (2, 1)))
-    a = drag.drag_accel_eci(v_rel, z_b, np.full(2, 1e-11))
+    a = rd.drag_accel_eci(v_rel, z_b, np.full(2, 1e-11))
     x_orb = orbit.orbital_frame_dcm(r, v)[:, 0]
     np.testing.assert_allclose(plant.truth().drag_accel_m_s2, np.sum(a * x_orb, axis=1), rtol=1e-12)
     assert np.all(np.linalg.norm(v_rel, axis=1) < np.linalg.norm(v, axis=1))
@@ -133,6 +134,6 @@ def test_plant_with_nrlmsis_interpolates_between_evaluations() -> None:
     tr = plant.truth()
     assert np.all(np.abs(tr.density_kg_m3 / ref.density(plant.r_eci_m, plant.t_s) - 1.0) < 1e-3)
     V = np.linalg.norm(plant.v_eci_m_s, axis=1)
-    np.testing.assert_allclose(tr.drag_accel_m_s2, drag.drag_force(tr.alpha_rad, tr.density_kg_m3, V) / 3.0,
+    np.testing.assert_allclose(tr.drag_accel_m_s2, rd.drag_force(tr.alpha_rad, tr.density_kg_m3, V) / 3.0,
                                rtol=1e-5)
     assert field.parse_epoch(cfg.epoch_utc).year == 2025

@@ -13,6 +13,7 @@ from sim import atmosphere, drag, drift, field, orbit
 from sim import attitude as att
 from sim import constants as c
 from sim.plant import FormationPlant, PlantConfig, available_differential_accel, drag_area_extremes_m2
+import reference_dynamics as rd
 
 BOX = (0.10, 0.10, 0.34)
 A_END, A_SIDE = 0.10 * 0.10, 0.10 * 0.34
@@ -53,14 +54,14 @@ def test_facet_each_face_alone_closed_form(axis: int) -> None:
     """Flow along one face normal: only that plate is lit; drag area Cd_i A_i, force along -u, no torque
     about the box centre, and the torque about an offset centre of mass is -(com x F)."""
     cd = (1.8, 2.0, 2.1, 2.2, 2.3, 2.4)
-    n = drag.FACE_NORMALS[axis]
-    F, T, cda = drag.facet_drag(7700.0 * n, RHO, BOX, cd)
+    n = rd.FACE_NORMALS[axis]
+    F, T, cda = rd.facet_drag(7700.0 * n, RHO, BOX, cd)
     area = drag.box_face_areas(BOX)[axis]
     assert cda == pytest.approx(cd[axis] * area, rel=1e-15)
     np.testing.assert_allclose(F, -0.5 * RHO * 7700.0 ** 2 * cd[axis] * area * n, rtol=1e-14)
     np.testing.assert_allclose(T, 0.0, atol=1e-25)        # centroid on the line of action
     com = np.array([0.003, -0.002, 0.01])
-    _, Tc, _ = drag.facet_drag(7700.0 * n, RHO, BOX, cd, com)
+    _, Tc, _ = rd.facet_drag(7700.0 * n, RHO, BOX, cd, com)
     np.testing.assert_allclose(Tc, -np.cross(com, F), rtol=1e-12, atol=1e-22)
     # the kernel of the plant gives the same drag area for that attitude (the other satellite is a copy)
     plant = _plant_with_flow([n, n], facet_drag_coeff=cd, com_offset_m=tuple(com))
@@ -73,9 +74,9 @@ def test_facet_box_at_alpha_0_and_90_roll_0_and_45() -> None:
     cases = {(0.0, 0.0): A_END, (90.0, 0.0): A_SIDE, (90.0, 45.0): math.sqrt(2.0) * A_SIDE}
     for (a, p), area in cases.items():
         u = _flow(math.radians(a), math.radians(p))
-        _, _, cda = drag.facet_drag(7700.0 * u, RHO, BOX, 2.0)
+        _, _, cda = rd.facet_drag(7700.0 * u, RHO, BOX, 2.0)
         assert cda == pytest.approx(2.0 * area, rel=1e-12)
-        assert float(drag.box_area_alpha_roll(math.radians(a), math.radians(p), BOX)) == pytest.approx(area, rel=1e-12)
+        assert float(rd.box_area_alpha_roll(math.radians(a), math.radians(p), BOX)) == pytest.approx(area, rel=1e-12)
     plant = _plant_with_flow([_flow(math.radians(90), 0.0), _flow(math.radians(90), math.radians(45))])
     tr = plant.truth()
     np.testing.assert_allclose(tr.drag_area_m2, [2 * A_SIDE, 2 * math.sqrt(2) * A_SIDE], rtol=1e-9)
@@ -83,14 +84,14 @@ def test_facet_box_at_alpha_0_and_90_roll_0_and_45() -> None:
     # what (1) hides: the area peaks below alpha = 90 deg (tan alpha* = |roll-projected side| / end)
     alpha = np.radians(np.linspace(0, 90, 9001))
     for p, expect in ((0.0, math.atan(A_SIDE / A_END)), (45.0, math.atan(math.sqrt(2) * A_SIDE / A_END))):
-        peak = alpha[np.argmax(drag.box_area_alpha_roll(alpha, math.radians(p), BOX))]
+        peak = alpha[np.argmax(rd.box_area_alpha_roll(alpha, math.radians(p), BOX))]
         assert peak == pytest.approx(expect, abs=2e-4)
     assert math.degrees(math.atan(math.sqrt(2) * A_SIDE / A_END)) == pytest.approx(78.2, abs=0.1)
 
 
 def test_facet_kernel_matches_the_plate_by_plate_reference() -> None:
     """Random attitudes, per-face coefficients and a centre-of-mass offset: the compiled model (one
-    formula for the whole box) equals drag.facet_drag (a sum over the six plates) in force and torque."""
+    formula for the whole box) equals rd.facet_drag (a sum over the six plates) in force and torque."""
     rng = np.random.default_rng(5)
     cd = (2.0, 2.2, 1.9, 2.1, 2.4, 1.7)
     com = (0.004, -0.003, 0.012)
@@ -102,7 +103,7 @@ def test_facet_kernel_matches_the_plate_by_plate_reference() -> None:
         Aoe = orbit.orbital_frame_dcm(tr.r_eci_m, tr.v_eci_m_s)
         for i in range(2):
             v_body = A_bo[i] @ Aoe[i] @ tr.v_eci_m_s[i]
-            F, T, cda = drag.facet_drag(v_body, RHO, BOX, cd, com)
+            F, T, cda = rd.facet_drag(v_body, RHO, BOX, cd, com)
             assert tr.drag_area_m2[i] == pytest.approx(cda, rel=1e-12)
             np.testing.assert_allclose(tr.aero_torque_Nm[i], T, rtol=1e-9, atol=1e-22)
             a_orb_x = (A_bo[i].T @ F)[0] / 3.0
@@ -159,7 +160,7 @@ def test_box_drag_area_extremes_closed_form_and_sampled() -> None:
     cda = drag.box_face_cda(BOX, cd)
     assert lo == pytest.approx(cda.min())
     dirs = np.random.default_rng(3).standard_normal((20000, 3))
-    sampled = [drag.facet_drag(7700.0 * d, RHO, BOX, cd)[2] for d in dirs]
+    sampled = [rd.facet_drag(7700.0 * d, RHO, BOX, cd)[2] for d in dirs]
     assert max(sampled) <= hi * (1 + 1e-12) and max(sampled) > 0.995 * hi
     assert min(sampled) >= lo * (1 - 1e-12)
     # the default box at Cd = 2: broadside at roll 45 deg, 0.098 m^2 (x1.64 the paper's Ca (S0 + dS))

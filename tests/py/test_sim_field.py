@@ -10,6 +10,7 @@ from sim import attitude as att
 from sim import constants as c
 from sim import field, orbit
 from sim.plant import FormationPlant, PlantConfig
+import reference_dynamics as rd
 
 R340 = c.R_EARTH_M + 340e3
 EPOCH = "2025-01-01T00:00:00"
@@ -99,7 +100,7 @@ def test_direct_dipole_formula_14_matches_vector_form() -> None:
     r, v = orbit.circular_state(340e3, inc, 1.1, u)
     b_eci = field.direct_dipole_eci(r)
     b_orb = np.einsum("nij,nj->ni", orbit.orbital_frame_dcm(r, v), b_eci)
-    np.testing.assert_allclose(b_orb, field.direct_dipole_orb(u, inc, R340), atol=1e-15)
+    np.testing.assert_allclose(b_orb, rd.direct_dipole_orb(u, inc, R340), atol=1e-15)
     # field points north at the equator (u = 0: B = B0 (sin i, cos i, 0) in orb = +z_eci)
     np.testing.assert_allclose(b_eci[0] / np.linalg.norm(b_eci[0]), [0, 0, 1], atol=1e-12)
 

@@ -10,6 +10,7 @@ from sim import attitude as att
 from sim import constants as c
 from sim import hcw, orbit
 from sim.plant import FormationPlant, PlantConfig
+import reference_dynamics as rd
 
 W0 = float(orbit.mean_motion(c.R_EARTH_M + 340e3))
 
@@ -53,10 +54,12 @@ def test_j2_acceleration_is_gradient_of_the_j2_potential() -> None:
     r = np.array([3.1e6, -4.2e6, 4.4e6])
     h = 1.0
     grad = np.array([(potential(r + h * e) - potential(r - h * e)) / (2 * h) for e in np.eye(3)])
-    np.testing.assert_allclose(orbit.gravity_accel(r, j2=True), grad, rtol=1e-7)
-    # the kernel's J2 agrees with the numpy one
+    np.testing.assert_allclose(orbit.gravity_accel(r, j2=True), grad, rtol=1e-7)     # the kernel
+    np.testing.assert_allclose(rd.gravity_accel(r, j2=True), grad, rtol=1e-7)        # the numpy reference
+    np.testing.assert_allclose(orbit.gravity_accel(r, j2=True), rd.gravity_accel(r, j2=True), rtol=1e-14)
+    # the kernel's propagation integrates that acceleration
     rr, vv = orbit.propagate(r, np.array([0.0, 0.0, 0.0]), 1e-3, 1, j2=True)
-    np.testing.assert_allclose(vv / 1e-3, orbit.gravity_accel(r, j2=True), rtol=1e-6)
+    np.testing.assert_allclose(vv / 1e-3, rd.gravity_accel(r, j2=True), rtol=1e-6)
 
 
 @pytest.mark.parametrize("j2", [False, True])

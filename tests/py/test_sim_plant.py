@@ -11,6 +11,7 @@ from sim import atmosphere, drag, field, orbit
 from sim import attitude as att
 from sim import constants as c
 from sim.plant import FormationPlant, PlantConfig, SensorSample, TruthSample, free_relative_motion
+import reference_dynamics as rd
 
 
 def _run(seed: int, steps: int = 120, **kw: object) -> list[np.ndarray]:
@@ -178,14 +179,14 @@ def test_kernel_derivative_matches_the_numpy_models() -> None:
     A = att.quat_to_dcm(q)
     v_rel = v - np.cross([0, 0, c.OMEGA_EARTH_RAD_S], r)
     rho = atmosphere.exponential(np.linalg.norm(r) - c.R_EARTH_M)
-    a = orbit.gravity_accel(r, j2=True) + drag.drag_accel_eci(v_rel, A[2], np.array(rho))
+    a = rd.gravity_accel(r, j2=True) + rd.drag_accel_eci(v_rel, A[2], np.array(rho))
     b_b = A @ field.igrf_eci(r, t, field.igrf_coefficients(cfg.epoch_utc), 0.3)
     u = A @ r / np.linalg.norm(r)
     torque = 3 * c.MU_EARTH_M3_S2 / np.linalg.norm(r) ** 3 * np.cross(u, J @ u) + np.cross(m, b_b) + tau
     np.testing.assert_allclose(d[0:3], v, rtol=1e-15)
     np.testing.assert_allclose(d[3:6], a, rtol=1e-12)
-    np.testing.assert_allclose(d[6:10], att.quat_derivative(q, w), atol=1e-17)
-    np.testing.assert_allclose(d[10:13], att.euler_rhs(w, J, torque), rtol=1e-9)
+    np.testing.assert_allclose(d[6:10], rd.quat_derivative(q, w), atol=1e-17)
+    np.testing.assert_allclose(d[10:13], rd.euler_rhs(w, J, torque), rtol=1e-9)
 
 
 def test_parallel_batch_kernel_is_bit_identical_to_serial() -> None:
