@@ -15,6 +15,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sim import _kernels as k
 from sim import constants as c
 
 Array = NDArray[np.float64]
@@ -57,29 +58,12 @@ def quat_to_dcm(q: ArrayLike) -> Array:
 
 
 def dcm_to_quat(a: ArrayLike) -> Array:
-    """Inverse of quat_to_dcm (Shepperd), w >= 0, shape (..., 4)."""
+    """Inverse of quat_to_dcm (Shepperd, the kernel's dcm_quat), w >= 0, shape (..., 4)."""
     a = np.asarray(a, dtype=float)
-    shp = a.shape[:-2]
-    a = a.reshape(-1, 3, 3)
-    out = np.empty((a.shape[0], 4))
-    tr = np.trace(a, axis1=1, axis2=2)
-    diag = np.stack([a[:, 0, 0], a[:, 1, 1], a[:, 2, 2], tr], axis=1)
-    k = np.argmax(diag, axis=1)
-    for i in range(a.shape[0]):
-        m = a[i]
-        if k[i] == 3:
-            s = 2.0 * np.sqrt(1.0 + tr[i])
-            out[i] = [(m[1, 2] - m[2, 1]) / s, (m[2, 0] - m[0, 2]) / s, (m[0, 1] - m[1, 0]) / s, 0.25 * s]
-        elif k[i] == 0:
-            s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-            out[i] = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] - m[2, 1]) / s]
-        elif k[i] == 1:
-            s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-            out[i] = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[2, 0] - m[0, 2]) / s]
-        else:
-            s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-            out[i] = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[0, 1] - m[1, 0]) / s]
-    return quat_normalize(out).reshape(shp + (4,))
+    rows = np.ascontiguousarray(a.reshape(-1, 3, 3))
+    out = np.empty((rows.shape[0], 4))
+    k.dcm_quat_rows(rows, out)
+    return out.reshape(a.shape[:-2] + (4,))
 
 
 def skew(v: ArrayLike) -> Array:
