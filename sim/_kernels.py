@@ -628,6 +628,15 @@ def orbital_frame(rx, ry, rz, vx, vy, vz):
 
 
 @njit(cache=True)
+def orbital_frame_rows(R, V, out):
+    """A_orb_eci (rows x, y, z of orbital_frame) of every state (R, V) (n, 3) into out (n, 3, 3)."""
+    for i in range(R.shape[0]):
+        f = orbital_frame(R[i, 0], R[i, 1], R[i, 2], V[i, 0], V[i, 1], V[i, 2])
+        for j in range(9):
+            out[i, j // 3, j % 3] = f[j]
+
+
+@njit(cache=True)
 def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel_pos, rel_vel, c1, env):
     """Truth quantities of every row; relative state of rows 1.. with respect to row 0.
 

@@ -42,14 +42,11 @@ def circular_state(altitude_m: float, inclination_rad: float, raan_rad: float = 
 
 
 def orbital_frame_dcm(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike) -> Array:
-    """A_orb_eci (rows x, y, z of the orbital frame in ECI), shape (..., 3, 3)."""
-    r = np.asarray(r_eci_m, dtype=float)
-    v = np.asarray(v_eci_m_s, dtype=float)
-    z = r / np.linalg.norm(r, axis=-1, keepdims=True)
-    h = np.cross(r, v)
-    y = h / np.linalg.norm(h, axis=-1, keepdims=True)
-    x = np.cross(y, z)
-    return np.stack([x, y, z], axis=-2)
+    """A_orb_eci (rows x, y, z of the orbital frame in ECI), shape (..., 3, 3) (the kernel's orbital_frame)."""
+    r, v = np.broadcast_arrays(np.asarray(r_eci_m, dtype=float), np.asarray(v_eci_m_s, dtype=float))
+    out = np.empty((r.size // 3, 3, 3))
+    k.orbital_frame_rows(np.ascontiguousarray(r.reshape(-1, 3)), np.ascontiguousarray(v.reshape(-1, 3)), out)
+    return out.reshape(r.shape[:-1] + (3, 3))
 
 
 def orbital_frame_rate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, a_eci_m_s2: ArrayLike | None = None) -> Array:
