@@ -396,19 +396,10 @@ def gravity_rows(R, P, out):
 @njit(cache=True)
 def deriv(cth, sth, x, m, tau, rho_row, P, G, H, d):
     """d = dx/dt for one state row (see module docstring); cth, sth = cos, sin theta(t)."""
-    rx = x[0]
-    ry = x[1]
-    rz = x[2]
-    vx = x[3]
-    vy = x[4]
-    vz = x[5]
-    qx = x[6]
-    qy = x[7]
-    qz = x[8]
-    qw = x[9]
-    wx = x[10]
-    wy = x[11]
-    wz = x[12]
+    rx, ry, rz = x[0], x[1], x[2]
+    vx, vy, vz = x[3], x[4], x[5]
+    qx, qy, qz, qw = x[6], x[7], x[8], x[9]
+    wx, wy, wz = x[10], x[11], x[12]
     a00, a01, a02, a10, a11, a12, a20, a21, a22 = quat_dcm(qx, qy, qz, qw)
     ax, ay, az = gravity_accel(rx, ry, rz, P)
     atx = 0.0
@@ -477,6 +468,19 @@ def _stage_angles(t, h, P, cs):
 
 
 @njit(cache=True)
+def _block_angles(t0, h, b0, nb, P, cs):
+    """_stage_angles of the steps b0 .. b0 + nb - 1 of length h from t0 into cs[0 .. nb - 1]."""
+    for k in range(nb):
+        _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
+
+
+@njit(cache=True)
+def _rk4_scratch():
+    """Work rows k1, k2, k3, k4 and the stage state of _rk4_row."""
+    return np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE)
+
+
+@njit(cache=True)
 def _rk4_row(cs, h, x, m, tau, rho_row, P, G, H, k1, k2, k3, k4, xt):
     """One RK4 step; cs = (cos, sin) of theta at t, t + h/2, t + h (shared by all rows)."""
     deriv(cs[0], cs[1], x, m, tau, rho_row, P, G, H, k1)
@@ -513,11 +517,7 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
             if not math.isfinite(c):
                 return ERR_DIPOLE_NONFINITE
             M_applied[i, j] = min(max(c, -mmax), mmax)
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    xt = np.empty(N_STATE)
+    k1, k2, k3, k4, xt = _rk4_scratch()
     res = P[P_RES_DIP:P_RES_DIP + 3]
     m_off = np.empty(3)
     m_on = np.empty(3)
@@ -573,16 +573,11 @@ def propagate(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
     in registers/L1), with the Earth-rotation angles of the block computed once for all rows.
     """
     n = X.shape[0]
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    xt = np.empty(N_STATE)
+    k1, k2, k3, k4, xt = _rk4_scratch()
     cs = np.empty((min(nsteps, _BLOCK), 6))
     for b0 in range(0, nsteps, _BLOCK):
         nb = min(_BLOCK, nsteps - b0)
-        for k in range(nb):
-            _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
+        _block_angles(t0, h, b0, nb, P, cs)
         for i in range(n):
             for k in range(nb):
                 _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
@@ -595,14 +590,9 @@ def propagate_batch(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
     cs = np.empty((min(nsteps, _BLOCK), 6))
     for b0 in range(0, nsteps, _BLOCK):
         nb = min(_BLOCK, nsteps - b0)
-        for k in range(nb):
-            _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
+        _block_angles(t0, h, b0, nb, P, cs)
         for i in prange(n):
-            k1 = np.empty(N_STATE)
-            k2 = np.empty(N_STATE)
-            k3 = np.empty(N_STATE)
-            k4 = np.empty(N_STATE)
-            xt = np.empty(N_STATE)
+            k1, k2, k3, k4, xt = _rk4_scratch()
             for k in range(nb):
                 _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
 
@@ -611,19 +601,11 @@ def propagate_batch(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
 def orbital_frame(rx, ry, rz, vx, vy, vz):
     """Rows x, y, z of the orbital frame in ECI (interfaces.md) and |h|, |r|."""
     r = math.sqrt(rx * rx + ry * ry + rz * rz)
-    zx = rx / r
-    zy = ry / r
-    zz = rz / r
-    hx = ry * vz - rz * vy
-    hy = rz * vx - rx * vz
-    hz = rx * vy - ry * vx
+    zx, zy, zz = rx / r, ry / r, rz / r
+    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
     hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-    yx = hx / hn
-    yy = hy / hn
-    yz = hz / hn
-    xx = yy * zz - yz * zy
-    xy = yz * zx - yx * zz
-    xz = yx * zy - yy * zx
+    yx, yy, yz = hx / hn, hy / hn, hz / hn
+    xx, xy, xz = yy * zz - yz * zy, yz * zx - yx * zz, yx * zy - yy * zx
     return xx, xy, xz, yx, yy, yz, zx, zy, zz, hn, r
 
 

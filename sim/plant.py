@@ -533,22 +533,11 @@ class FormationPlant:
         self._sv_next_s = self.t_s + 60.0
 
     # ------------------------------------------------------------ extras
-    @property
-    def r_eci_m(self) -> Array:
-        return self._X[:, 0:3].copy()
-
-    @property
-    def v_eci_m_s(self) -> Array:
-        return self._X[:, 3:6].copy()
-
-    @property
-    def q_body_eci(self) -> Array:
-        return self._X[:, 6:10].copy()
-
-    @property
-    def omega_body_rad_s(self) -> Array:
-        """Absolute angular velocity, body axes."""
-        return self._X[:, 10:13].copy()
+    # copies of the state's columns (_kernels module docstring: the state row)
+    r_eci_m = property(lambda self: self._X[:, 0:3].copy(), doc="(n, 3) true position, ECI, m")
+    v_eci_m_s = property(lambda self: self._X[:, 3:6].copy(), doc="(n, 3) true velocity, ECI, m/s")
+    q_body_eci = property(lambda self: self._X[:, 6:10].copy(), doc="(n, 4) q_body_eci (x, y, z, w)")
+    omega_body_rad_s = property(lambda self: self._X[:, 10:13].copy(), doc="(n, 3) absolute rate, body axes, rad/s")
 
     @property
     def mag_bias_T(self) -> Array:
