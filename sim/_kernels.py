@@ -169,15 +169,6 @@ def dcm_quat(a00, a01, a02, a10, a11, a12, a20, a21, a22):
 
 
 @njit(cache=True)
-def quat_dcm_rows(Q, out):
-    """quat_dcm of every row of Q (n, 4) into out (n, 3, 3)."""
-    for i in range(Q.shape[0]):
-        a = quat_dcm(Q[i, 0], Q[i, 1], Q[i, 2], Q[i, 3])
-        for j in range(9):
-            out[i, j // 3, j % 3] = a[j]
-
-
-@njit(cache=True)
 def dcm_quat_rows(A, out):
     """dcm_quat of every matrix of A (n, 3, 3) into out (n, 4)."""
     for i in range(A.shape[0]):

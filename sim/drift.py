@@ -1,7 +1,7 @@
 """True secular along-track drift of satellite 2 relative to satellite 1.
 
 Why this module: the HCW drift constant C1 = x'/w + 2 z (sim.hcw.c1) taken from the
-straight-line relative state (sim.orbit.relative_state) is only the linearised drift.
+straight-line relative state (the plant's truth rel_pos / rel_vel) is only the linearised drift.
 It misses the orbit's curvature (two satellites on the same circular orbit a chord x
 apart have straight-line z = -x^2/(2 r), so C1 = -x^2/r, about -1 m at 2.6 km), and
 under J2 the osculating state carries short-period terms (kilometres in the osculating

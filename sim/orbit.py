@@ -68,21 +68,9 @@ def orbital_frame_rate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, a_eci_m_s2: Arr
     return w
 
 
-def relative_state(r1: ArrayLike, v1: ArrayLike, r2: ArrayLike, v2: ArrayLike,
-                   a1: ArrayLike | None = None) -> tuple[Array, Array]:
-    """Satellite 2 minus satellite 1 in satellite 1's orbital frame; rates seen in that rotating frame."""
-    A = orbital_frame_dcm(r1, v1)
-    w = orbital_frame_rate(r1, v1, a1)
-    dr = np.asarray(r2, dtype=float) - np.asarray(r1, dtype=float)
-    dv = np.asarray(v2, dtype=float) - np.asarray(v1, dtype=float)
-    rho = np.einsum("...ij,...j->...i", A, dr)
-    rho_dot = np.einsum("...ij,...j->...i", A, dv) - np.cross(w, rho)
-    return rho, rho_dot
-
-
 def relative_to_eci(r1: ArrayLike, v1: ArrayLike, rel_pos_m: ArrayLike, rel_vel_m_s: ArrayLike,
                     a1: ArrayLike | None = None) -> tuple[Array, Array]:
-    """Inverse of relative_state: ECI state of satellite 2."""
+    """ECI state of satellite 2 from its relative state (the inverse of the kernel's observe rel_pos / rel_vel)."""
     A = orbital_frame_dcm(r1, v1)
     w = orbital_frame_rate(r1, v1, a1)
     rho = np.asarray(rel_pos_m, dtype=float)

@@ -7,7 +7,7 @@ sim/ or sil/ imports this module: the plant has one implementation of its dynami
 - attitude: kinematics (10), Euler's equations (7), gravity-gradient torque (13), m x B;
 - drag: the paper's law (1) along-track and in vector form, and the facet (box) drag plate by
   plate, as Basilisk's facetDragDynamicEffector sums its plates;
-- orbit: two-body + J2 acceleration;
+- orbit: two-body + J2 acceleration, the relative state in sat 1's rotating orbital frame;
 - field: the direct dipole (14) in the orbital frame.
 """
 from __future__ import annotations
@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sim import constants as c
+from sim import orbit
 from sim.attitude import quat_to_dcm, skew
 
 Array = NDArray[np.float64]
@@ -165,3 +166,16 @@ def direct_dipole_orb(arg_lat_rad: ArrayLike, inclination_rad: float, radius_m: 
     b0 = mu_e_T_m3 / np.asarray(radius_m, dtype=float) ** 3
     si, ci = np.sin(inclination_rad), np.cos(inclination_rad)
     return np.stack([b0 * np.cos(u) * si, b0 * ci * np.ones_like(u), -2.0 * b0 * np.sin(u) * si], -1)
+
+
+def relative_state(r1: ArrayLike, v1: ArrayLike, r2: ArrayLike, v2: ArrayLike,
+                   a1: ArrayLike | None = None) -> tuple[Array, Array]:
+    """Satellite 2 minus satellite 1 in satellite 1's orbital frame; rates seen in that rotating frame
+    (the kernel's observe rel_pos / rel_vel, in numpy)."""
+    A = orbit.orbital_frame_dcm(r1, v1)
+    w = orbit.orbital_frame_rate(r1, v1, a1)
+    dr = np.asarray(r2, dtype=float) - np.asarray(r1, dtype=float)
+    dv = np.asarray(v2, dtype=float) - np.asarray(v1, dtype=float)
+    rho = np.einsum("...ij,...j->...i", A, dr)
+    rho_dot = np.einsum("...ij,...j->...i", A, dv) - np.cross(w, rho)
+    return rho, rho_dot

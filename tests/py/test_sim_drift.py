@@ -12,6 +12,7 @@ import pytest
 
 from sim import constants as c
 from sim import drift, hcw, orbit
+import reference_dynamics as rd
 
 MU = c.MU_EARTH_M3_S2
 INC = math.radians(51.6)
@@ -93,7 +94,7 @@ def test_same_circular_orbit_curvilinear_z_zero_and_straight_line_c1_off_by_curv
     assert abs(pos[1]) < 1e-8
     assert np.all(np.abs(vel) < 1e-10)
     assert abs(float(drift.c1_curvilinear(pos, vel, W0))) < 1e-8
-    rho, rho_dot = orbit.relative_state(r1, v1, r2, v2)
+    rho, rho_dot = rd.relative_state(r1, v1, r2, v2)
     c1_line = float(hcw.c1(rho, rho_dot, W0))
     assert c1_line == pytest.approx(2 * R0 * (math.cos(2600.0 / R0) - 1.0), abs=1e-8)
     assert c1_line == pytest.approx(-1.0062, abs=1e-4)

@@ -8,6 +8,7 @@ import numpy as np
 
 from sim import drift, orbit
 from sim.plant import FormationPlant, PlantConfig
+import reference_dynamics as rd
 
 
 def _free_pair(cfg: PlantConfig, seed: int = 4) -> FormationPlant:
@@ -42,7 +43,7 @@ def test_perfect_launch_under_j2_has_no_secular_drift() -> None:
     r0, v0 = orbit.circular_state(340e3, math.radians(51.6), 0.0, 0.0)
     e = np.array([0.5, 0.0, 0.0])
     r1, v1 = orbit.propagate(rl, vl + orbit.orbital_frame_dcm(rl, vl).T @ e, 1.0, 10, j2=True)
-    _, rel_v = orbit.relative_state(r1, v1, r0, v0 + orbit.orbital_frame_dcm(r0, v0).T @ e)
+    _, rel_v = rd.relative_state(r1, v1, r0, v0 + orbit.orbital_frame_dcm(r0, v0).T @ e)
     assert abs(rel_v[2] - v_kep[2]) > 0.1                    # the spurious ~0.12 m/s radial velocity
 
 

@@ -83,7 +83,7 @@ def test_relative_velocity_is_the_rotating_frame_derivative(j2: bool) -> None:
     np.testing.assert_allclose(tr.rel_vel_m_s, (pos_p - pos_m) / (2 * h), atol=2e-7)
     # kernel and numpy reference agree (numpy given the same acceleration of satellite 1)
     a1 = orbit.gravity_accel(r1, j2=j2)
-    p_np, v_np = orbit.relative_state(r1, v1, r2, v2, a1)
+    p_np, v_np = rd.relative_state(r1, v1, r2, v2, a1)
     np.testing.assert_allclose(tr.rel_pos_m, p_np, atol=1e-8)
     np.testing.assert_allclose(tr.rel_vel_m_s, v_np, atol=1e-11)
     # and the inverse map round-trips

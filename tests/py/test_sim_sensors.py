@@ -10,6 +10,7 @@ from sim import attitude as att
 from sim import launch, orbit
 from sim.plant import FormationPlant, PlantConfig
 from sim.sensors import Magnetometer, saturate_per_axis
+import reference_dynamics as rd
 
 
 def _mag(n: int, seed: int, **kw: float) -> Magnetometer:
@@ -114,7 +115,7 @@ def test_plant_initial_orbits_follow_the_launch_sequence() -> None:
     np.testing.assert_allclose(plant.r_eci_m[1], rl, atol=1e-9)
     np.testing.assert_allclose(plant.v_eci_m_s[1], vl + A.T @ dv[1], atol=1e-12)
     # satellite 1 relative to the launcher: ~10 s of free flight from zero offset with dV1
-    p, v = orbit.relative_state(rl, vl, plant.r_eci_m[0], plant.v_eci_m_s[0])
+    p, v = rd.relative_state(rl, vl, plant.r_eci_m[0], plant.v_eci_m_s[0])
     w0 = plant.omega0_rad_s
     from sim import hcw
     hp, hv = hcw.free(np.zeros(3), dv[0], w0, [10.0])
