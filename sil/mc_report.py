@@ -35,6 +35,14 @@ def _vals(recs: list[Mapping[str, Any]], key: str) -> np.ndarray:
                      else np.nan for r in recs], float)
 
 
+def _axis(ax: Any, xlabel: str, ylabel: str) -> None:
+    """Labels, grid and a small legend of one axis."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+
+
 def _save(fig: Any, path: Path) -> str:
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=110)
@@ -77,10 +85,7 @@ def figures(out: Path, camp: C.Campaign, recs: list[Mapping[str, Any]]) -> list[
     ax.plot(c10[~m], np.full((~m).sum(), hours), "x", color="C3", label=f"not converged (at {hours:g} h)")
     mb = np.isfinite(bound)
     ax.plot(c10[mb], bound[mb], ".", color="0.5", ms=3, label="bound_h")
-    ax.set_xlabel("|C1_true(0)| [m]")
-    ax.set_ylabel("converged_h [h]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    _axis(ax, "|C1_true(0)| [m]", "converged_h [h]")
     ax.set_title(f"{camp.name}: convergence time vs initial drift", fontsize=9)
     fig.tight_layout()
     names.append(_save(fig, out / FIG_C1))
@@ -117,10 +122,7 @@ def figures(out: Path, camp: C.Campaign, recs: list[Mapping[str, Any]]) -> list[
                 v = v[np.isfinite(v)]
                 if v.size:
                     ax.hist(v, bins=max(5, min(30, v.size // 2)), alpha=0.6, label=f"sat {s} ({v.size} runs)")
-            ax.set_xlabel(lab)
-            ax.set_ylabel("runs")
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=7)
+            _axis(ax, lab, "runs")
         fig.suptitle(f"{camp.name}: per-run error percentiles", fontsize=9)
         fig.tight_layout()
         names.append(_save(fig, out / FIG_ERR))

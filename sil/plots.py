@@ -42,6 +42,19 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
+def _finish(fig: Any, ax: Any, path: Path, xlabel: str, ylabel: str, title: str,
+            legend: dict[str, Any] | None = None) -> Path:
+    """Label, grid, (legend) and title one axis; lay the figure out and save it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    if legend is not None:
+        ax.legend(**legend)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def _title(summary: dict[str, Any], what: str) -> str:
     return (f"{what}\n{summary.get('scenario', '?')} seed {summary.get('seed', '?')}, "
             f"{summary.get('transport', '?')}, attitude {summary.get('attitude_source', '?')}")
@@ -97,13 +110,8 @@ def draw_all(out_dir: Path) -> list[Path]:
     bound = summary.get("bound_h")
     if bound is not None:
         ax.axvline(bound, color="k", ls=":", lw=0.8, label=f"physical bound {bound:.2f} h")
-    ax.set_xlabel("t [h]")
-    ax.set_ylabel("C1 [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(_title(summary, "Relative drift C1 = xdot/omega + 2z"), fontsize=9)
-    fig.tight_layout()
-    written.append(_save(fig, out_dir / FIGURES[2]))
+    written.append(_finish(fig, ax, out_dir / FIGURES[2], "t [h]", "C1 [m]",
+                           _title(summary, "Relative drift C1 = xdot/omega + 2z"), {"fontsize": 8}))
 
     fig, axs = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for s, ax in zip((1, 2), axs):
@@ -124,13 +132,8 @@ def draw_all(out_dir: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(8, 4))
     for c, name in zip("xyz", ("m2x_Am2", "m2y_Am2", "m2z_Am2")):
         ax.plot(t_h, ts[name], lw=0.5, label=f"m{c}")
-    ax.set_xlabel("t [h]")
-    ax.set_ylabel("dipole [A m^2]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(_title(summary, "Magnetorquer dipole, satellite 2"), fontsize=9)
-    fig.tight_layout()
-    written.append(_save(fig, out_dir / FIGURES[4]))
+    written.append(_finish(fig, ax, out_dir / FIGURES[4], "t [h]", "dipole [A m^2]",
+                           _title(summary, "Magnetorquer dipole, satellite 2"), {"fontsize": 8}))
 
     if _has(ts, "rho1_kg_m3"):
         fig, axs = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
@@ -189,13 +192,9 @@ def draw_swarm(out_dir: Path, ts: dict[str, np.ndarray], summary: dict[str, Any]
         ax.axvline(sw["bound_h"], color="k", ls="--", lw=0.8, label=f"bound_h {sw['bound_h']:.1f} h")
     if sw.get("all_reached_h") is not None:
         ax.axvline(sw["all_reached_h"], color="g", ls="--", lw=0.8, label=f"all in slot {sw['all_reached_h']:.1f} h")
-    ax.set_xlabel("t [h]")
-    ax.set_ylabel("along-track offset from the swarm mean [km]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="upper left")
-    ax.set_title(_title(summary, "Along-track offsets (truth) and slots (dotted)"), fontsize=9)
-    fig.tight_layout()
-    out.append(_save(fig, out_dir / SWARM_FIGURES[0]))
+    out.append(_finish(fig, ax, out_dir / SWARM_FIGURES[0], "t [h]", "along-track offset from the swarm mean [km]",
+                       _title(summary, "Along-track offsets (truth) and slots (dotted)"),
+                       {"fontsize": 7, "ncol": 2, "loc": "upper left"}))
 
     fig, ax = plt.subplots(figsize=(9, 4.5))
     for i in range(1, n + 1):
@@ -203,13 +202,9 @@ def draw_swarm(out_dir: Path, ts: dict[str, np.ndarray], summary: dict[str, Any]
     tol = sw.get("drift_tol_m_per_orbit")
     if tol is not None:
         ax.axhspan(-tol, tol, color="g", alpha=0.15, label=f"+-{tol:g} m/orbit")
-    ax.set_xlabel("t [h]")
-    ax.set_ylabel("drift relative to the mean [m per orbit]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="upper right")
-    ax.set_title(_title(summary, "Drift of each satellite (-6 pi C1, truth)"), fontsize=9)
-    fig.tight_layout()
-    out.append(_save(fig, out_dir / SWARM_FIGURES[1]))
+    out.append(_finish(fig, ax, out_dir / SWARM_FIGURES[1], "t [h]", "drift relative to the mean [m per orbit]",
+                       _title(summary, "Drift of each satellite (-6 pi C1, truth)"),
+                       {"fontsize": 7, "ncol": 2, "loc": "upper right"}))
 
     fig, ax = plt.subplots(figsize=(9, 0.35 * n + 1.5))
     modes = np.vstack([ts[f"mode{i}"] for i in range(1, n + 1)])
@@ -231,12 +226,9 @@ def draw_swarm(out_dir: Path, ts: dict[str, np.ndarray], summary: dict[str, Any]
         ax.plot(ts[f"dx{i}_m"][last] / 1e3, 2.0 * ts[f"c1s{i}_m"][last], "o", color=colours[i - 1], ms=8)
         ax.annotate(str(i), (ts[f"dx{i}_m"][last] / 1e3, 2.0 * ts[f"c1s{i}_m"][last]), fontsize=7,
                     xytext=(0, 7), textcoords="offset points", ha="center")
-    ax.set_xlabel("along-track offset from the swarm mean [km]")
-    ax.set_ylabel("mean radial offset 2 C1 [m]")
-    ax.grid(True, alpha=0.3)
-    ax.set_title(_title(summary, f"String of pearls at t = {t_h[last]:.1f} h (slots: bars)"), fontsize=9)
-    fig.tight_layout()
-    out.append(_save(fig, out_dir / SWARM_FIGURES[3]))
+    out.append(_finish(fig, ax, out_dir / SWARM_FIGURES[3], "along-track offset from the swarm mean [km]",
+                       "mean radial offset 2 C1 [m]",
+                       _title(summary, f"String of pearls at t = {t_h[last]:.1f} h (slots: bars)")))
     return out
 
 
@@ -245,9 +237,4 @@ def mc_histogram(conv_h: np.ndarray, n_runs: int, path: Path, title: str) -> Pat
     ok = conv_h[np.isfinite(conv_h)]
     if ok.size:
         ax.hist(ok, bins=max(5, min(30, ok.size // 2)), color="C0", edgecolor="k")
-    ax.set_xlabel("convergence time [h]")
-    ax.set_ylabel("runs")
-    ax.set_title(f"{title}\n{ok.size}/{n_runs} runs converged", fontsize=9)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _finish(fig, ax, path, "convergence time [h]", "runs", f"{title}\n{ok.size}/{n_runs} runs converged")
