@@ -601,6 +601,24 @@ def orbital_frame(rx, ry, rz, vx, vy, vz):
 
 
 @njit(cache=True)
+def frame_rate(hn, r, yx, yy, yz, ax, ay, az):
+    """The orbital frame's rate (0, h/r^2, r a_n/h) in its own axes: returns (w_y, w_z).
+
+    hn = |r x v|, r = |r|, y = the orbit normal (orbital_frame), a = the acceleration (a_n = a . y)."""
+    an = ax * yx + ay * yy + az * yz
+    return hn / (r * r), r * an / hn
+
+
+@njit(cache=True)
+def frame_rate_rows(R, V, A, out):
+    """(0, w_y, w_z) of frame_rate for every state (R, V, acceleration A) (n, 3) into out (n, 3)."""
+    for i in range(R.shape[0]):
+        f = orbital_frame(R[i, 0], R[i, 1], R[i, 2], V[i, 0], V[i, 1], V[i, 2])
+        out[i, 0] = 0.0
+        out[i, 1], out[i, 2] = frame_rate(f[9], f[10], f[3], f[4], f[5], A[i, 0], A[i, 1], A[i, 2])
+
+
+@njit(cache=True)
 def orbital_frame_rows(R, V, out):
     """A_orb_eci (rows x, y, z of orbital_frame) of every state (R, V) (n, 3) into out (n, 3, 3)."""
     for i in range(R.shape[0]):
@@ -653,9 +671,7 @@ def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel
         az += daz
         alpha[i] = math.atan2(sa, ca)
         drag_x[i] = dax * xx + day * xy + daz * xz
-        an = ax * yx + ay * yy + az * yz
-        w_y = hn / (r * r)
-        w_z = r * an / hn
+        w_y, w_z = frame_rate(hn, r, yx, yy, yz, ax, ay, az)
         ox0[i] = w_y
         oz0[i] = w_z
         # A_body_orb[i][j] = (row i of A_body_eci) . (row j of A_orb_eci)

@@ -50,22 +50,17 @@ def orbital_frame_dcm(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike) -> Array:
 
 
 def orbital_frame_rate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, a_eci_m_s2: ArrayLike | None = None) -> Array:
-    """Angular velocity of the orbital frame in orbital axes: (0, h/r^2, r a_n/h).
+    """Angular velocity of the orbital frame in orbital axes: (0, h/r^2, r a_n/h) (the kernel's frame_rate).
 
-    a_n = acceleration along the orbit normal (zero for two-body motion); the
+    a_n = acceleration along the orbit normal (zero for two-body motion, and when a is None); the
     frame turns at +h/r^2 (= +w0 on a circular orbit) about +y.
     """
-    r = np.asarray(r_eci_m, dtype=float)
-    v = np.asarray(v_eci_m_s, dtype=float)
-    h = np.cross(r, v)
-    hn = np.linalg.norm(h, axis=-1)
-    rn = np.linalg.norm(r, axis=-1)
-    w = np.zeros(r.shape)
-    w[..., 1] = hn / rn ** 2
-    if a_eci_m_s2 is not None:
-        an = np.sum(np.asarray(a_eci_m_s2, dtype=float) * h, axis=-1) / hn
-        w[..., 2] = rn * an / hn
-    return w
+    r, v = np.broadcast_arrays(np.asarray(r_eci_m, dtype=float), np.asarray(v_eci_m_s, dtype=float))
+    a = np.zeros(r.shape) if a_eci_m_s2 is None else np.broadcast_to(np.asarray(a_eci_m_s2, dtype=float), r.shape)
+    out = np.empty((r.size // 3, 3))
+    k.frame_rate_rows(np.ascontiguousarray(r.reshape(-1, 3)), np.ascontiguousarray(v.reshape(-1, 3)),
+                      np.ascontiguousarray(a.reshape(-1, 3)), out)
+    return out.reshape(r.shape)
 
 
 def relative_to_eci(r1: ArrayLike, v1: ArrayLike, rel_pos_m: ArrayLike, rel_vel_m_s: ArrayLike,
