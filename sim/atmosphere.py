@@ -4,7 +4,7 @@
 - exponential: rho = rho_ref exp(-(h - h_ref)/H) with h = |r| - R_E (spherical
   Earth); defaults rho_ref = 1e-11 at h_ref = 340 km and H = 53.3 km (the scale
   height of the exponential table of Vallado, "Fundamentals of Astrodynamics",
-  for 300-350 km). Evaluated inside the compiled kernel at every RK4 stage.
+  for 300-350 km). Evaluated only inside the compiled kernel (density), at every RK4 stage.
 - nrlmsis: NRLMSIS 2.x (2.1 default, 2.0) through pymsis with F10.7, F10.7a and Ap
   passed explicitly (pymsis would otherwise look up historical indices, possibly over
   the network). Geodetic position from ECEF (WGS-84), date = epoch + t, so the
@@ -23,11 +23,6 @@ from sim import constants as c
 from sim import field
 
 Array = NDArray[np.float64]
-
-
-def exponential(altitude_m: ArrayLike, rho_ref_kg_m3: float = c.PAPER_DENSITY_KG_M3,
-                h_ref_m: float = c.PAPER_ALTITUDE_M, scale_height_m: float = 53.3e3) -> Array:
-    return rho_ref_kg_m3 * np.exp(-(np.asarray(altitude_m, dtype=float) - h_ref_m) / scale_height_m)
 
 
 def ecef_to_geodetic(r_ecef_m: ArrayLike) -> tuple[Array, Array, Array]:

@@ -5,7 +5,7 @@ kernel, vectorised with numpy, so that tests can compare the kernel against it. 
 sim/ or sil/ imports this module: the plant has one implementation of its dynamics, the kernel.
 
 - attitude: kinematics (10), Euler's equations (7), gravity-gradient torque (13), m x B;
-- drag: the paper's law (1) along-track and in vector form, and the facet (box) drag plate by
+- drag: the exponential atmosphere, the paper's law (1) along-track and in vector form, and the facet (box) drag plate by
   plate, as Basilisk's facetDragDynamicEffector sums its plates;
 - orbit: two-body + J2 acceleration, the relative state in sat 1's rotating orbital frame;
 - field: the direct dipole (14) in the orbital frame.
@@ -97,6 +97,12 @@ def drag_accel_eci(v_rel_eci_m_s: ArrayLike, z_body_eci: ArrayLike, rho_kg_m3: A
     ca_ = np.clip(np.abs(np.sum(z * v, axis=-1, keepdims=True)) / spd, 0.0, 1.0)
     area = area_min_m2 + area_delta_m2 * np.sqrt(1.0 - ca_ ** 2)
     return -0.5 * ca * np.asarray(rho_kg_m3, dtype=float)[..., None] * area * spd * v / mass_kg
+
+
+def exponential_density(altitude_m: ArrayLike, rho_ref_kg_m3: float = c.PAPER_DENSITY_KG_M3,
+                        h_ref_m: float = c.PAPER_ALTITUDE_M, scale_height_m: float = 53.3e3) -> Array:
+    """rho = rho_ref exp(-(h - h_ref) / H), h = |r| - R_E (the exponential atmosphere)."""
+    return rho_ref_kg_m3 * np.exp(-(np.asarray(altitude_m, dtype=float) - h_ref_m) / scale_height_m)
 
 
 # Faces in the order of PlantConfig.facet_drag_coeff: +x, -x, +y, -y, +z, -z (outward normals).

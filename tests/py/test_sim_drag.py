@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sim import atmosphere, drag, field, hcw, orbit
+from sim import atmosphere, field, hcw, orbit
 from sim import attitude as att
 from sim import constants as c
 from sim.plant import FormationPlant, PlantConfig
@@ -76,9 +76,9 @@ def test_plant_differential_drag_moves_the_pair_as_hcw_constant_u() -> None:
 def test_exponential_atmosphere_in_the_plant() -> None:
     plant = _pair_at_attitudes(0.0, 0.0, atmosphere="exponential")
     r = np.linalg.norm(plant.r_eci_m, axis=1)
-    rho = atmosphere.exponential(r - c.R_EARTH_M)
-    assert atmosphere.exponential(340e3) == pytest.approx(1e-11)
-    assert atmosphere.exponential(340e3 + 53.3e3) == pytest.approx(1e-11 / math.e)
+    rho = rd.exponential_density(r - c.R_EARTH_M)
+    assert rd.exponential_density(340e3) == pytest.approx(1e-11)
+    assert rd.exponential_density(340e3 + 53.3e3) == pytest.approx(1e-11 / math.e)
     V = np.linalg.norm(plant.v_eci_m_s, axis=1)
     np.testing.assert_allclose(plant.truth().drag_accel_m_s2, rd.drag_force(0.0, rho, V) / 3.0, rtol=1e-12)
 

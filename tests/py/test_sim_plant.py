@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sim import _kernels as k
-from sim import atmosphere, drag, field, orbit
+from sim import field
 from sim import attitude as att
 from sim import constants as c
 from sim.plant import FormationPlant, PlantConfig, SensorSample, TruthSample, free_relative_motion
@@ -178,7 +178,7 @@ def test_kernel_derivative_matches_the_numpy_models() -> None:
     J = np.diag(cfg.inertia_kg_m2)
     A = att.quat_to_dcm(q)
     v_rel = v - np.cross([0, 0, c.OMEGA_EARTH_RAD_S], r)
-    rho = atmosphere.exponential(np.linalg.norm(r) - c.R_EARTH_M)
+    rho = rd.exponential_density(np.linalg.norm(r) - c.R_EARTH_M)
     a = rd.gravity_accel(r, j2=True) + rd.drag_accel_eci(v_rel, A[2], np.array(rho))
     b_b = A @ field.igrf_eci(r, t, field.igrf_coefficients(cfg.epoch_utc), 0.3)
     u = A @ r / np.linalg.norm(r)
