@@ -4,9 +4,10 @@ Why numba: the closed loop calls sensors() + step(1 s) 43,200 times per 12 h run
 The same RK4 step written as vectorised numpy over two satellites costs about
 0.6 ms (python -m sim.bench.numpy_rk4_bench), four times the per-step budget,
 because every numpy call on a (2, 3) array costs ~1 us of overhead. Compiled,
-the whole step costs a few microseconds. The equations here are the same as the
-numpy reference functions in orbit.py, field.py, drag.py and attitude.py;
-tests/py/test_sim_kernel.py checks the two against each other.
+the whole step costs a few microseconds. These kernels are the plant's only copy of its
+dynamics (orbit, attitude, drag, field); sim/ calls them for analysis too (orbit.gravity_accel,
+field.dipole, ...). The tests compare them with independent numpy closed forms
+(tests/py/reference_dynamics.py), ppigrf, and Basilisk-derived vectors.
 
 All kernel code lives in this one module on purpose: numba's on-disk cache
 (cache=True) is invalidated per source file, so a kernel split over several
@@ -23,39 +24,76 @@ import numpy as np
 from numba import njit, prange
 
 # ---- parameter vector layout (float64 array P) -------------------------------
-P_MU = 0
-P_RE = 1
-P_J2 = 2
-P_USE_J2 = 3
-P_OMEGA_E = 4
-P_THETA0 = 5
-P_FIELD = 6           # FIELD_DIPOLE or FIELD_SH
-P_GX = 7              # dipole Gauss vector (g11, h11, g10) in ECEF, T
-P_GY = 8
-P_GZ = 9
-P_RREF = 10           # field reference radius, m
-P_DRAG_ON = 11
-P_DIFF_DRAG = 12      # 1: area S0 + dS sin(alpha); 0: S0 for every satellite
-P_COROT = 13          # 1: airflow relative to an atmosphere co-rotating with the Earth
-P_CA = 14
-P_S0 = 15
-P_DS = 16
-P_MASS = 17
-P_ATM = 18            # ATM_HELD (density per row from RHO) or ATM_EXP
-P_RHO_REF = 19
-P_H_REF = 20
-P_H_SCALE = 21
-P_GG_ON = 22
-P_M_MAX = 23
-P_J = 24              # 9 entries, row-major
-P_JINV = 33           # 9 entries, row-major
-P_DRAG_MODEL = 42     # DRAG_PAPER or DRAG_FACET
-P_CDA = 43            # 6 entries: Cd x area of the faces +x, -x, +y, -y, +z, -z (facet model), m^2
-P_HALF = 49           # 3 entries: half edge lengths of the box, body x, y, z, m
-P_COM = 52            # 3 entries: centre of mass minus geometric centre, body axes, m
-P_AERO_TQ = 55        # 1: aerodynamic torque about the centre of mass in the attitude dynamics
-P_RES_DIP = 56        # 3 entries: residual (permanent) magnetic dipole of the body, A m^2
-P_SIZE = 59
+# The one table of the kernel's parameters, in order: (name, entries, meaning). The offsets
+# P_<name> and P_SIZE follow from it once, at import, as plain module-level ints: numba
+# freezes such globals into the compiled code as constants, so P[P_MU] costs what P[0] did.
+# The plant fills P by name through pack_params (sim/plant.py kernel_params), never by index.
+PARAM_LAYOUT: tuple[tuple[str, int, str], ...] = (
+    ("MU", 1, "gravitational parameter of the Earth, m^3/s^2"),
+    ("RE", 1, "equatorial radius of the Earth (J2, exponential atmosphere), m"),
+    ("J2", 1, "J2 zonal coefficient"),
+    ("USE_J2", 1, "1: J2 in the gravity"),
+    ("OMEGA_E", 1, "Earth rotation rate, rad/s"),
+    ("THETA0", 1, "ECEF -> ECI angle at t = 0, rad"),
+    ("FIELD", 1, "FIELD_DIPOLE or FIELD_SH"),
+    ("G", 3, "dipole Gauss vector (g11, h11, g10) in ECEF, T"),
+    ("RREF", 1, "field reference radius, m"),
+    ("DRAG_ON", 1, "1: drag force in the orbit"),
+    ("DIFF_DRAG", 1, "1: area S0 + dS sin(alpha); 0: S0 for every satellite"),
+    ("COROT", 1, "1: airflow relative to an atmosphere co-rotating with the Earth"),
+    ("CA", 1, "drag coefficient of the paper's law (1)"),
+    ("S0", 1, "smallest area of the paper's law, m^2"),
+    ("DS", 1, "area added broadside in the paper's law, m^2"),
+    ("MASS", 1, "mass, kg"),
+    ("ATM", 1, "ATM_HELD (density per row from RHO) or ATM_EXP"),
+    ("RHO_REF", 1, "exponential atmosphere: density at H_REF, kg/m^3"),
+    ("H_REF", 1, "exponential atmosphere: reference altitude, m"),
+    ("H_SCALE", 1, "exponential atmosphere: scale height, m"),
+    ("GG_ON", 1, "1: gravity-gradient torque"),
+    ("M_MAX", 1, "torquer saturation per axis, A m^2"),
+    ("J", 9, "inertia tensor, row-major, kg m^2"),
+    ("JINV", 9, "its inverse, row-major"),
+    ("DRAG_MODEL", 1, "DRAG_PAPER or DRAG_FACET"),
+    ("CDA", 6, "Cd x area of the faces +x, -x, +y, -y, +z, -z (facet model), m^2"),
+    ("HALF", 3, "half edge lengths of the box, body x, y, z, m"),
+    ("COM", 3, "centre of mass minus geometric centre, body axes, m"),
+    ("AERO_TQ", 1, "1: aerodynamic torque about the centre of mass in the attitude dynamics"),
+    ("RES_DIP", 3, "residual (permanent) magnetic dipole of the body, A m^2"),
+)
+
+
+def _layout_offsets(layout: tuple[tuple[str, int, str], ...]) -> tuple[dict[str, int], int]:
+    offsets: dict[str, int] = {}
+    at = 0
+    for name, size, _ in layout:
+        if name in offsets or size < 1:
+            raise ValueError(f"PARAM_LAYOUT: {name!r} repeated or of size {size}")
+        offsets[name] = at
+        at += size
+    return offsets, at
+
+
+PARAM_OFFSETS, P_SIZE = _layout_offsets(PARAM_LAYOUT)
+PARAM_SIZES = {name: size for name, size, _ in PARAM_LAYOUT}
+globals().update({f"P_{name}": off for name, off in PARAM_OFFSETS.items()})
+
+
+def pack_params(values: dict[str, object], partial: bool = False) -> np.ndarray:
+    """The kernel's P from {name: value} (names of PARAM_LAYOUT, values of its sizes).
+
+    Every name must be given unless partial (then the missing entries are 0): a parameter
+    added to the layout and forgotten by a caller fails here rather than reading 0."""
+    unknown = sorted(set(values) - set(PARAM_OFFSETS))
+    missing = [] if partial else [name for name in PARAM_OFFSETS if name not in values]
+    if unknown or missing:
+        raise ValueError(f"kernel parameters: unknown {unknown}, missing {missing}")
+    P = np.zeros(P_SIZE)
+    for name, v in values.items():
+        a = np.asarray(v, dtype=np.float64).ravel()
+        if a.size != PARAM_SIZES[name]:
+            raise ValueError(f"kernel parameter {name}: expected {PARAM_SIZES[name]} values, got {a.size}")
+        P[PARAM_OFFSETS[name]:PARAM_OFFSETS[name] + a.size] = a
+    return P
 
 FIELD_DIPOLE = 0.0
 FIELD_SH = 1.0
@@ -128,6 +166,15 @@ def dcm_quat(a00, a01, a02, a10, a11, a12, a20, a21, a22):
     if qw < 0.0:
         n = -n
     return qx / n, qy / n, qz / n, qw / n
+
+
+@njit(cache=True)
+def dcm_quat_rows(A, out):
+    """dcm_quat of every matrix of A (n, 3, 3) into out (n, 4)."""
+    for i in range(A.shape[0]):
+        m = A[i]
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = dcm_quat(m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2],
+                                                              m[2, 0], m[2, 1], m[2, 2])
 
 
 @njit(cache=True)
@@ -233,9 +280,9 @@ def dipole_field_eci(rx, ry, rz, c, s, P):
 
     c, s = cos, sin of the Earth rotation angle theta(t) (computed once per stage time).
     """
-    gx = c * P[P_GX] - s * P[P_GY]
-    gy = s * P[P_GX] + c * P[P_GY]
-    gz = P[P_GZ]
+    gx = c * P[P_G] - s * P[P_G + 1]
+    gy = s * P[P_G] + c * P[P_G + 1]
+    gz = P[P_G + 2]
     r2 = rx * rx + ry * ry + rz * rz
     r = math.sqrt(r2)
     a = P[P_RREF]
@@ -323,21 +370,27 @@ def field_eci(rx, ry, rz, c, s, P, G, H):
 
 
 @njit(cache=True)
+def field_rows(R, T, P, G, H, out):
+    """Field (ECI) of P's model at positions R (n, 3) and times T (n,): the plant's evaluation, for analysis."""
+    for i in range(R.shape[0]):
+        c, s = earth_angle(T[i], P)
+        out[i, 0], out[i, 1], out[i, 2] = field_eci(R[i, 0], R[i, 1], R[i, 2], c, s, P, G, H)
+
+
+@njit(cache=True)
+def gravity_rows(R, P, out):
+    """gravity_accel of every row of R (n, 3)."""
+    for i in range(R.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = gravity_accel(R[i, 0], R[i, 1], R[i, 2], P)
+
+
+@njit(cache=True)
 def deriv(cth, sth, x, m, tau, rho_row, P, G, H, d):
     """d = dx/dt for one state row (see module docstring); cth, sth = cos, sin theta(t)."""
-    rx = x[0]
-    ry = x[1]
-    rz = x[2]
-    vx = x[3]
-    vy = x[4]
-    vz = x[5]
-    qx = x[6]
-    qy = x[7]
-    qz = x[8]
-    qw = x[9]
-    wx = x[10]
-    wy = x[11]
-    wz = x[12]
+    rx, ry, rz = x[0], x[1], x[2]
+    vx, vy, vz = x[3], x[4], x[5]
+    qx, qy, qz, qw = x[6], x[7], x[8], x[9]
+    wx, wy, wz = x[10], x[11], x[12]
     a00, a01, a02, a10, a11, a12, a20, a21, a22 = quat_dcm(qx, qy, qz, qw)
     ax, ay, az = gravity_accel(rx, ry, rz, P)
     atx = 0.0
@@ -406,6 +459,19 @@ def _stage_angles(t, h, P, cs):
 
 
 @njit(cache=True)
+def _block_angles(t0, h, b0, nb, P, cs):
+    """_stage_angles of the steps b0 .. b0 + nb - 1 of length h from t0 into cs[0 .. nb - 1]."""
+    for k in range(nb):
+        _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
+
+
+@njit(cache=True)
+def _rk4_scratch():
+    """Work rows k1, k2, k3, k4 and the stage state of _rk4_row."""
+    return np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE)
+
+
+@njit(cache=True)
 def _rk4_row(cs, h, x, m, tau, rho_row, P, G, H, k1, k2, k3, k4, xt):
     """One RK4 step; cs = (cos, sin) of theta at t, t + h/2, t + h (shared by all rows)."""
     deriv(cs[0], cs[1], x, m, tau, rho_row, P, G, H, k1)
@@ -442,11 +508,7 @@ def advance(X, t, dt_off, dt_on, max_step, M_cmd, M_applied, TAU, RHO, P, G, H):
             if not math.isfinite(c):
                 return ERR_DIPOLE_NONFINITE
             M_applied[i, j] = min(max(c, -mmax), mmax)
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    xt = np.empty(N_STATE)
+    k1, k2, k3, k4, xt = _rk4_scratch()
     res = P[P_RES_DIP:P_RES_DIP + 3]
     m_off = np.empty(3)
     m_on = np.empty(3)
@@ -502,16 +564,11 @@ def propagate(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
     in registers/L1), with the Earth-rotation angles of the block computed once for all rows.
     """
     n = X.shape[0]
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    xt = np.empty(N_STATE)
+    k1, k2, k3, k4, xt = _rk4_scratch()
     cs = np.empty((min(nsteps, _BLOCK), 6))
     for b0 in range(0, nsteps, _BLOCK):
         nb = min(_BLOCK, nsteps - b0)
-        for k in range(nb):
-            _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
+        _block_angles(t0, h, b0, nb, P, cs)
         for i in range(n):
             for k in range(nb):
                 _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
@@ -524,14 +581,9 @@ def propagate_batch(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
     cs = np.empty((min(nsteps, _BLOCK), 6))
     for b0 in range(0, nsteps, _BLOCK):
         nb = min(_BLOCK, nsteps - b0)
-        for k in range(nb):
-            _stage_angles(t0 + (b0 + k) * h, h, P, cs[k])
+        _block_angles(t0, h, b0, nb, P, cs)
         for i in prange(n):
-            k1 = np.empty(N_STATE)
-            k2 = np.empty(N_STATE)
-            k3 = np.empty(N_STATE)
-            k4 = np.empty(N_STATE)
-            xt = np.empty(N_STATE)
+            k1, k2, k3, k4, xt = _rk4_scratch()
             for k in range(nb):
                 _rk4_row(cs[k], h, X[i], M[i], TAU[i], RHO[i], P, G, H, k1, k2, k3, k4, xt)
 
@@ -540,20 +592,39 @@ def propagate_batch(X, t0, h, nsteps, M, TAU, RHO, P, G, H):
 def orbital_frame(rx, ry, rz, vx, vy, vz):
     """Rows x, y, z of the orbital frame in ECI (interfaces.md) and |h|, |r|."""
     r = math.sqrt(rx * rx + ry * ry + rz * rz)
-    zx = rx / r
-    zy = ry / r
-    zz = rz / r
-    hx = ry * vz - rz * vy
-    hy = rz * vx - rx * vz
-    hz = rx * vy - ry * vx
+    zx, zy, zz = rx / r, ry / r, rz / r
+    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
     hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-    yx = hx / hn
-    yy = hy / hn
-    yz = hz / hn
-    xx = yy * zz - yz * zy
-    xy = yz * zx - yx * zz
-    xz = yx * zy - yy * zx
+    yx, yy, yz = hx / hn, hy / hn, hz / hn
+    xx, xy, xz = yy * zz - yz * zy, yz * zx - yx * zz, yx * zy - yy * zx
     return xx, xy, xz, yx, yy, yz, zx, zy, zz, hn, r
+
+
+@njit(cache=True)
+def frame_rate(hn, r, yx, yy, yz, ax, ay, az):
+    """The orbital frame's rate (0, h/r^2, r a_n/h) in its own axes: returns (w_y, w_z).
+
+    hn = |r x v|, r = |r|, y = the orbit normal (orbital_frame), a = the acceleration (a_n = a . y)."""
+    an = ax * yx + ay * yy + az * yz
+    return hn / (r * r), r * an / hn
+
+
+@njit(cache=True)
+def frame_rate_rows(R, V, A, out):
+    """(0, w_y, w_z) of frame_rate for every state (R, V, acceleration A) (n, 3) into out (n, 3)."""
+    for i in range(R.shape[0]):
+        f = orbital_frame(R[i, 0], R[i, 1], R[i, 2], V[i, 0], V[i, 1], V[i, 2])
+        out[i, 0] = 0.0
+        out[i, 1], out[i, 2] = frame_rate(f[9], f[10], f[3], f[4], f[5], A[i, 0], A[i, 1], A[i, 2])
+
+
+@njit(cache=True)
+def orbital_frame_rows(R, V, out):
+    """A_orb_eci (rows x, y, z of orbital_frame) of every state (R, V) (n, 3) into out (n, 3, 3)."""
+    for i in range(R.shape[0]):
+        f = orbital_frame(R[i, 0], R[i, 1], R[i, 2], V[i, 0], V[i, 1], V[i, 2])
+        for j in range(9):
+            out[i, j // 3, j % 3] = f[j]
 
 
 @njit(cache=True)
@@ -600,9 +671,7 @@ def observe(X, t, RHO, P, G, H, q_bo, rate_bo, b_body, b_eci, alpha, drag_x, rel
         az += daz
         alpha[i] = math.atan2(sa, ca)
         drag_x[i] = dax * xx + day * xy + daz * xz
-        an = ax * yx + ay * yy + az * yz
-        w_y = hn / (r * r)
-        w_z = r * an / hn
+        w_y, w_z = frame_rate(hn, r, yx, yy, yz, ax, ay, az)
         ox0[i] = w_y
         oz0[i] = w_z
         # A_body_orb[i][j] = (row i of A_body_eci) . (row j of A_orb_eci)

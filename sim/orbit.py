@@ -42,50 +42,30 @@ def circular_state(altitude_m: float, inclination_rad: float, raan_rad: float = 
 
 
 def orbital_frame_dcm(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike) -> Array:
-    """A_orb_eci (rows x, y, z of the orbital frame in ECI), shape (..., 3, 3)."""
-    r = np.asarray(r_eci_m, dtype=float)
-    v = np.asarray(v_eci_m_s, dtype=float)
-    z = r / np.linalg.norm(r, axis=-1, keepdims=True)
-    h = np.cross(r, v)
-    y = h / np.linalg.norm(h, axis=-1, keepdims=True)
-    x = np.cross(y, z)
-    return np.stack([x, y, z], axis=-2)
+    """A_orb_eci (rows x, y, z of the orbital frame in ECI), shape (..., 3, 3) (the kernel's orbital_frame)."""
+    r, v = np.broadcast_arrays(np.asarray(r_eci_m, dtype=float), np.asarray(v_eci_m_s, dtype=float))
+    out = np.empty((r.size // 3, 3, 3))
+    k.orbital_frame_rows(np.ascontiguousarray(r.reshape(-1, 3)), np.ascontiguousarray(v.reshape(-1, 3)), out)
+    return out.reshape(r.shape[:-1] + (3, 3))
 
 
 def orbital_frame_rate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, a_eci_m_s2: ArrayLike | None = None) -> Array:
-    """Angular velocity of the orbital frame in orbital axes: (0, h/r^2, r a_n/h).
+    """Angular velocity of the orbital frame in orbital axes: (0, h/r^2, r a_n/h) (the kernel's frame_rate).
 
-    a_n = acceleration along the orbit normal (zero for two-body motion); the
+    a_n = acceleration along the orbit normal (zero for two-body motion, and when a is None); the
     frame turns at +h/r^2 (= +w0 on a circular orbit) about +y.
     """
-    r = np.asarray(r_eci_m, dtype=float)
-    v = np.asarray(v_eci_m_s, dtype=float)
-    h = np.cross(r, v)
-    hn = np.linalg.norm(h, axis=-1)
-    rn = np.linalg.norm(r, axis=-1)
-    w = np.zeros(r.shape)
-    w[..., 1] = hn / rn ** 2
-    if a_eci_m_s2 is not None:
-        an = np.sum(np.asarray(a_eci_m_s2, dtype=float) * h, axis=-1) / hn
-        w[..., 2] = rn * an / hn
-    return w
-
-
-def relative_state(r1: ArrayLike, v1: ArrayLike, r2: ArrayLike, v2: ArrayLike,
-                   a1: ArrayLike | None = None) -> tuple[Array, Array]:
-    """Satellite 2 minus satellite 1 in satellite 1's orbital frame; rates seen in that rotating frame."""
-    A = orbital_frame_dcm(r1, v1)
-    w = orbital_frame_rate(r1, v1, a1)
-    dr = np.asarray(r2, dtype=float) - np.asarray(r1, dtype=float)
-    dv = np.asarray(v2, dtype=float) - np.asarray(v1, dtype=float)
-    rho = np.einsum("...ij,...j->...i", A, dr)
-    rho_dot = np.einsum("...ij,...j->...i", A, dv) - np.cross(w, rho)
-    return rho, rho_dot
+    r, v = np.broadcast_arrays(np.asarray(r_eci_m, dtype=float), np.asarray(v_eci_m_s, dtype=float))
+    a = np.zeros(r.shape) if a_eci_m_s2 is None else np.broadcast_to(np.asarray(a_eci_m_s2, dtype=float), r.shape)
+    out = np.empty((r.size // 3, 3))
+    k.frame_rate_rows(np.ascontiguousarray(r.reshape(-1, 3)), np.ascontiguousarray(v.reshape(-1, 3)),
+                      np.ascontiguousarray(a.reshape(-1, 3)), out)
+    return out.reshape(r.shape)
 
 
 def relative_to_eci(r1: ArrayLike, v1: ArrayLike, rel_pos_m: ArrayLike, rel_vel_m_s: ArrayLike,
                     a1: ArrayLike | None = None) -> tuple[Array, Array]:
-    """Inverse of relative_state: ECI state of satellite 2."""
+    """ECI state of satellite 2 from its relative state (the inverse of the kernel's observe rel_pos / rel_vel)."""
     A = orbital_frame_dcm(r1, v1)
     w = orbital_frame_rate(r1, v1, a1)
     rho = np.asarray(rel_pos_m, dtype=float)
@@ -95,17 +75,19 @@ def relative_to_eci(r1: ArrayLike, v1: ArrayLike, rel_pos_m: ArrayLike, rel_vel_
     return r2, v2
 
 
-def gravity_accel(r_eci_m: ArrayLike, j2: bool = False, mu: float = c.MU_EARTH_M3_S2,
-                  r_earth_m: float = c.R_EARTH_M, j2_coeff: float = c.J2_EARTH) -> Array:
-    """-mu r / r^3 plus, optionally, the J2 zonal term (Earth axis = ECI z)."""
+def _gravity_params(j2: bool) -> Array:
+    """Kernel parameters of gravity alone: no drag, field or torque (attitude rows stay at rest)."""
+    return k.pack_params({"MU": c.MU_EARTH_M3_S2, "RE": c.R_EARTH_M, "J2": c.J2_EARTH, "USE_J2": 1.0 if j2 else 0.0,
+                          "RREF": c.IGRF_R_REF_M, "MASS": 1.0, "J": np.eye(3), "JINV": np.eye(3)}, partial=True)
+
+
+def gravity_accel(r_eci_m: ArrayLike, j2: bool = False) -> Array:
+    """The plant's gravity (kernel gravity_accel): -mu r / r^3 plus, optionally, J2 (Earth axis = ECI z)."""
     r = np.asarray(r_eci_m, dtype=float)
-    rn = np.linalg.norm(r, axis=-1, keepdims=True)
-    a = -mu * r / rn ** 3
-    if j2:
-        z2 = 5.0 * (r[..., 2:3] / rn) ** 2
-        f = -1.5 * j2_coeff * mu * r_earth_m ** 2 / rn ** 5
-        a = a + f * r * np.concatenate([1.0 - z2, 1.0 - z2, 3.0 - z2], axis=-1)
-    return a
+    rows = np.ascontiguousarray(r.reshape(-1, 3))
+    out = np.empty_like(rows)
+    k.gravity_rows(rows, _gravity_params(j2), out)
+    return out.reshape(r.shape)
 
 
 def propagate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, dt_s: float, n_steps: int, j2: bool = False) -> tuple[Array, Array]:
@@ -116,15 +98,7 @@ def propagate(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, dt_s: float, n_steps: in
     X[:, 0:3] = r
     X[:, 3:6] = v
     X[:, 9] = 1.0
-    P = np.zeros(k.P_SIZE)
-    P[k.P_MU] = c.MU_EARTH_M3_S2
-    P[k.P_RE] = c.R_EARTH_M
-    P[k.P_J2] = c.J2_EARTH
-    P[k.P_USE_J2] = 1.0 if j2 else 0.0
-    P[k.P_RREF] = c.IGRF_R_REF_M
-    P[k.P_MASS] = 1.0
-    P[k.P_J:k.P_J + 9] = np.eye(3).ravel()
-    P[k.P_JINV:k.P_JINV + 9] = np.eye(3).ravel()
+    P = _gravity_params(j2)
     zeros = np.zeros((r.shape[0], 3))
     gh = np.zeros((2, 2))
     k.propagate(X, 0.0, float(dt_s), int(n_steps), zeros, zeros, np.zeros(r.shape[0]), P, gh, gh)

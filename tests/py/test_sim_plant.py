@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from sim import _kernels as k
-from sim import atmosphere, drag, field, orbit
+from sim import field
 from sim import attitude as att
 from sim import constants as c
 from sim.plant import FormationPlant, PlantConfig, SensorSample, TruthSample, free_relative_motion
+import reference_dynamics as rd
 
 
 def _run(seed: int, steps: int = 120, **kw: object) -> list[np.ndarray]:
@@ -121,6 +122,26 @@ def test_full_inertia_tensor_is_accepted() -> None:
                                   np.diag([1.2e-2, 1.1e-2, 0.5e-2]).ravel())
 
 
+def test_kernel_parameter_layout_is_contiguous_and_filled_by_name() -> None:
+    offsets = [k.PARAM_OFFSETS[name] for name, _, _ in k.PARAM_LAYOUT]
+    sizes = [size for _, size, _ in k.PARAM_LAYOUT]
+    assert offsets == list(np.cumsum([0] + sizes[:-1])) and k.P_SIZE == sum(sizes)
+    for name, off in k.PARAM_OFFSETS.items():
+        assert getattr(k, f"P_{name}") == off
+    from sim.plant import kernel_params
+    P = kernel_params(PlantConfig(mass_kg=7.5, residual_dipole_Am2=(0.1, -0.2, 0.3)))[0]
+    assert P[k.P_MASS] == 7.5 and P.shape == (k.P_SIZE,)
+    np.testing.assert_array_equal(P[k.P_RES_DIP:k.P_RES_DIP + 3], [0.1, -0.2, 0.3])
+    full = {name: np.zeros(size) for name, size, _ in k.PARAM_LAYOUT}
+    del full["MASS"]
+    with pytest.raises(ValueError, match="missing \\['MASS'\\]"):
+        k.pack_params(full)
+    with pytest.raises(ValueError, match="unknown \\['MAS'\\]"):
+        k.pack_params({"MAS": 1.0}, partial=True)
+    with pytest.raises(ValueError, match="COM: expected 3"):
+        k.pack_params({"COM": (0.0, 0.0)}, partial=True)
+
+
 def test_free_relative_motion_is_the_same_launch_without_differential_drag() -> None:
     cfg = PlantConfig()
     t, pos, vel = free_relative_motion(cfg, 7, np.arange(0.0, 5500.0, 100.0))
@@ -157,15 +178,15 @@ def test_kernel_derivative_matches_the_numpy_models() -> None:
     J = np.diag(cfg.inertia_kg_m2)
     A = att.quat_to_dcm(q)
     v_rel = v - np.cross([0, 0, c.OMEGA_EARTH_RAD_S], r)
-    rho = atmosphere.exponential(np.linalg.norm(r) - c.R_EARTH_M)
-    a = orbit.gravity_accel(r, j2=True) + drag.drag_accel_eci(v_rel, A[2], np.array(rho))
+    rho = rd.exponential_density(np.linalg.norm(r) - c.R_EARTH_M)
+    a = rd.gravity_accel(r, j2=True) + rd.drag_accel_eci(v_rel, A[2], np.array(rho))
     b_b = A @ field.igrf_eci(r, t, field.igrf_coefficients(cfg.epoch_utc), 0.3)
     u = A @ r / np.linalg.norm(r)
     torque = 3 * c.MU_EARTH_M3_S2 / np.linalg.norm(r) ** 3 * np.cross(u, J @ u) + np.cross(m, b_b) + tau
     np.testing.assert_allclose(d[0:3], v, rtol=1e-15)
     np.testing.assert_allclose(d[3:6], a, rtol=1e-12)
-    np.testing.assert_allclose(d[6:10], att.quat_derivative(q, w), atol=1e-17)
-    np.testing.assert_allclose(d[10:13], att.euler_rhs(w, J, torque), rtol=1e-9)
+    np.testing.assert_allclose(d[6:10], rd.quat_derivative(q, w), atol=1e-17)
+    np.testing.assert_allclose(d[10:13], rd.euler_rhs(w, J, torque), rtol=1e-9)
 
 
 def test_parallel_batch_kernel_is_bit_identical_to_serial() -> None:
