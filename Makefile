@@ -15,7 +15,8 @@ VENV_STAMP := $(VENV)/.requirements.stamp
 # compile-time fact of the port. Another satellite is another FSW_HW_DIR.
 FSW_HW_DIR ?= fsw/port/hw
 FSW_INC    := -Ifsw/include -I$(FSW_HW_DIR)
-FSW_HDR    := $(wildcard fsw/include/*.h $(FSW_HW_DIR)/*.h)
+# fsw/src/*.h: private headers shared by the files of one module (e.g. fsw_ekf_internal.h).
+FSW_HDR    := $(wildcard fsw/include/*.h fsw/src/*.h $(FSW_HW_DIR)/*.h)
 
 # Each fragment appends its test targets here, in the order it is included.
 TEST_TARGETS :=
