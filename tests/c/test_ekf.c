@@ -935,12 +935,12 @@ static void test_predict_control_torque_and_duty(void **st)
  * the perturbation scales; a missing second-order term shows at >= 5e-4
  * (this test found two: the turning of the held control field with the
  * body, 1.7e-3, and of its bias error, 5.3e-4). */
-static double fd_jacobian_worst(uint8_t dist1, uint8_t dist2, const fsw_vec3_t *p1, const fsw_vec3_t *p2,
-                                double sc_p1, double sc_p2)
+/* w0: orbital rate (rad/s), n^2 = w0^2 (the gravity-gradient strength). */
+static double fd_jacobian_worst_at(uint8_t dist1, uint8_t dist2, const fsw_vec3_t *p1, const fsw_vec3_t *p2,
+                                   double sc_p1, double sc_p2, double w0)
 {
     fsw_ekf_config_t c;
     fsw_ekf_state_t base, s1;
-    const double a = 6378137.0 + 340e3, w0 = sqrt(MU / (a * a * a));
     const double q0[4] = {0.3, -0.5, 0.2, 0.78}, w[3] = {0.02, -0.012, 0.015};
     const double sc[NX] = {1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-4, 0.1, 0.1, 0.1, sc_p1, sc_p1, sc_p1, sc_p2, sc_p2, sc_p2};
     fsw_vec3_t m = fsw_vec3(FSW_C(0.2), FSW_C(-0.1), FSW_C(0.15));
@@ -1052,6 +1052,14 @@ static double fd_jacobian_worst(uint8_t dist1, uint8_t dist2, const fsw_vec3_t *
     return worst;
 }
 
+/* At the paper's 340 km orbit. */
+static double fd_jacobian_worst(uint8_t dist1, uint8_t dist2, const fsw_vec3_t *p1, const fsw_vec3_t *p2,
+                                double sc_p1, double sc_p2)
+{
+    const double a = 6378137.0 + 340e3;
+    return fd_jacobian_worst_at(dist1, dist2, p1, p2, sc_p1, sc_p2, sqrt(MU / (a * a * a)));
+}
+
 static void test_covariance_propagation_matches_fd_jacobian(void **st)
 {
     const fsw_vec3_t tau = fsw_vec3(FSW_C(0.1), FSW_C(-0.05), FSW_C(0.2));
@@ -1077,6 +1085,26 @@ static void test_disturbance_models_match_fd_jacobian(void **st)
                 TOL_FD);
     assert_true(fd_jacobian_worst((uint8_t)FSW_EKF_DIST_DIPOLE, (uint8_t)FSW_EKF_DIST_CONST, &dip, &tau, 1.0, 0.1) <
                 TOL_FD);
+}
+
+/* At the paper's orbit the gravity-gradient blocks of Phi (3 n^2 ~ 4e-6 s^-2) stay below TOL_FD, so a wrong
+ * term there would pass the oracle: the same comparison in an orbit with n^2 = 8e-5 s^-2 (w0 = 8.9e-3 rad/s,
+ * within the filter's accepted range) makes those terms 70 times larger, and the faster orbital rate turns
+ * the field and the flow axis faster in body axes (the Fwp' terms of the dipole and aerodynamic models). */
+static void test_gravity_gradient_matches_fd_jacobian(void **st)
+{
+    const fsw_vec3_t dip = fsw_vec3(FSW_C(3.0), FSW_C(-2.0), FSW_C(5.0));   /* mA m^2 */
+    const fsw_vec3_t aero = fsw_vec3(FSW_C(0.4), FSW_C(-0.3), FSW_C(0.6));  /* uN m */
+    const fsw_vec3_t tau = fsw_vec3(FSW_C(0.1), FSW_C(-0.05), FSW_C(0.2));
+    const fsw_vec3_t zero = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    const double w0 = sqrt(8e-5);
+    (void)st;
+    assert_true(fd_jacobian_worst_at((uint8_t)FSW_EKF_DIST_CONST, (uint8_t)FSW_EKF_DIST_NONE, &tau, &zero, 0.1, 0.1,
+                                     w0) < TOL_FD);
+    assert_true(fd_jacobian_worst_at((uint8_t)FSW_EKF_DIST_AERO, (uint8_t)FSW_EKF_DIST_CONST, &aero, &tau, 0.1, 0.1,
+                                     w0) < TOL_FD);
+    assert_true(fd_jacobian_worst_at((uint8_t)FSW_EKF_DIST_DIPOLE, (uint8_t)FSW_EKF_DIST_AERO, &dip, &aero, 1.0, 0.1,
+                                     w0) < TOL_FD);
 }
 
 /* ------------------------------------------------ convergence scenarios */
@@ -1757,6 +1785,7 @@ int main(void)
         cmocka_unit_test(test_predict_control_torque_and_duty),
         cmocka_unit_test(test_covariance_propagation_matches_fd_jacobian),
         cmocka_unit_test(test_disturbance_models_match_fd_jacobian),
+        cmocka_unit_test(test_gravity_gradient_matches_fd_jacobian),
         cmocka_unit_test(test_structured_disturbance_states),
         cmocka_unit_test(test_predict_bad_inputs),
         cmocka_unit_test(test_bad_measurements_rejected_state_untouched),
