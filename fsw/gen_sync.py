@@ -1,4 +1,4 @@
-"""The one write-or-check step of the flight code's generators (fsw/can/gen.py, fsw/igrf/gen.py).
+"""The one write-or-check step of the flight code's generators (fsw/can/gen.py, fsw/igrf/gen.py, fsw/ekf/gen.py).
 
 Each generator computes its files' text; this brings the tree in line (--write) or reports what
 differs (--check) in the same words, so `make test` names the stale file and the command that

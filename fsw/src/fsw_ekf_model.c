@@ -91,256 +91,9 @@ void fsw_ekf_state_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
     }
 }
 
-/* r = a b (3x3), by pointer: no struct copies in the per-cycle path. */
-static void m3_mul(const fsw_mat3_t *a, const fsw_mat3_t *b, fsw_mat3_t *r)
-{
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            r->m[i][j] = a->m[i][0] * b->m[0][j] + a->m[i][1] * b->m[1][j] + a->m[i][2] * b->m[2][j];
-        }
-    }
-}
-
-/* r = [a x][b x] = b a^T - (a . b) I, without forming the skew matrices. */
-static void cross_cross(const fsw_vec3_t *a, const fsw_vec3_t *b, fsw_mat3_t *r)
-{
-    const fsw_real_t d = a->v[0] * b->v[0] + a->v[1] * b->v[1] + a->v[2] * b->v[2];
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            r->m[i][j] = b->v[i] * a->v[j] - ((i == j) ? d : FSW_C(0.0));
-        }
-    }
-}
-
-/* The blocks of the error-state dynamics F at the start of a sub-step
- * (see fsw_ekf_cov_step):
- *   Ftt = -[w x];  Fww = J^-1 ([J w x] - [w x] J);  Fwb = -J^-1 [m x]
- *   Fwt = J^-1 3 n^2 ([c x] J - [J c x]) [c x]  (gravity gradient, c = A e3)
- *         - J^-1 [p_aero x][x_flow x]           (the aerodynamic model's torque turns with dtheta:
- *                                                x_flow_true = x_flow + [x_flow x] dtheta)
- *   Fwp[k] = J^-1 d tau / d p_k of disturbance state k. */
 #if (FSW_EKF_N % 4) != 3
 #error "propagate_cov's column passes assume N = 4 k + 3"
 #endif
-
-typedef struct {
-    fsw_mat3_t Ftt, Fww, Fwb, Fwt;
-    fsw_mat3_t Fwp[2];
-    fsw_mat3_t Fwpd[2];   /* d Fwp / dt: the body-axes field or flow axis turns at -Omega */
-    uint8_t model[2];
-} ekf_jac_t;
-
-static void jac_blocks(const ekf_model_t *md, const fsw_mat3_t *A, const fsw_vec3_t *w, ekf_jac_t *F)
-{
-    const fsw_real_t k3 = FSW_C(3.0) * md->n2;
-    fsw_mat3_t t1, t2;
-    fsw_vec3_t cz, jc, jw;
-    int i, j;
-
-    for (i = 0; i < 3; ++i) {
-        cz.v[i] = A->m[i][2];
-    }
-    jc = hadamard(&md->J, &cz);
-    jw = hadamard(&md->J, w);
-    F->Ftt.m[0][0] = F->Ftt.m[1][1] = F->Ftt.m[2][2] = FSW_C(0.0);
-    F->Ftt.m[0][1] = w->v[2];
-    F->Ftt.m[0][2] = -w->v[1];
-    F->Ftt.m[1][0] = -w->v[2];
-    F->Ftt.m[1][2] = w->v[0];
-    F->Ftt.m[2][0] = w->v[1];
-    F->Ftt.m[2][1] = -w->v[0];
-    t1 = fsw_skew(&jw);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            F->Fww.m[i][j] = md->Jinv.v[i] * (t1.m[i][j] + F->Ftt.m[i][j] * md->J.v[j]);
-        }
-    }
-    t1 = fsw_skew(&md->m_Am2);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            F->Fwb.m[i][j] = -md->Jinv_u.v[i] * t1.m[i][j];
-        }
-    }
-    t1 = fsw_skew(&cz);
-    t2 = fsw_skew(&jc);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            t2.m[i][j] = t1.m[i][j] * md->J.v[j] - t2.m[i][j];
-        }
-    }
-    m3_mul(&t2, &t1, &F->Fwt);
-    for (i = 0; i < 3; ++i) {
-        const fsw_real_t g = k3 * md->Jinv.v[i];
-        for (j = 0; j < 3; ++j) {
-            F->Fwt.m[i][j] *= g;
-        }
-    }
-    if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO || md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
-        fsw_vec3_t xf;
-        for (i = 0; i < 3; ++i) {
-            xf.v[i] = A->m[i][0];
-        }
-        cross_cross(&md->aero_uNm, &xf, &t2);
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < 3; ++j) {
-                F->Fwt.m[i][j] -= md->Jinv_u.v[i] * t2.m[i][j];
-            }
-        }
-    }
-}
-
-/* Fwp of one disturbance state: the constant model's J^-1 (uN m), the dipole's
- * -J^-1 [B x] / 1000 (mA m^2, B in body axes), the aerodynamic one's
- * J^-1 [x_flow x] (uN m); zero for NONE. Both vectors are fixed in orbital
- * axes, so in body axes they turn as u' = u x Omega, and so does Fwp (Fwpd). */
-static void jac_dist(const ekf_model_t *md, const fsw_mat3_t *A, const fsw_vec3_t *w, uint8_t model, fsw_mat3_t *Fwp,
-                     fsw_mat3_t *Fwpd)
-{
-    fsw_mat3_t t1;
-    fsw_vec3_t u, om, ud;
-    fsw_real_t g = FSW_C(1.0);
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        Fwp->m[i][0] = Fwp->m[i][1] = Fwp->m[i][2] = FSW_C(0.0);
-        Fwpd->m[i][0] = Fwpd->m[i][1] = Fwpd->m[i][2] = FSW_C(0.0);
-    }
-    if (model == (uint8_t)FSW_EKF_DIST_CONST) {
-        for (i = 0; i < 3; ++i) {
-            Fwp->m[i][i] = md->Jinv_u.v[i];
-        }
-        return;
-    }
-    if (model == (uint8_t)FSW_EKF_DIST_DIPOLE) {
-        u = fsw_mat3_mul_vec(A, &md->b_orb_uT);
-        g = -UNM_PER_MAM2_UT;
-    } else if (model == (uint8_t)FSW_EKF_DIST_AERO) {
-        for (i = 0; i < 3; ++i) {
-            u.v[i] = A->m[i][0];
-        }
-    } else {
-        return;
-    }
-    for (i = 0; i < 3; ++i) {
-        om.v[i] = w->v[i] - md->omega0 * A->m[i][1];
-    }
-    ud = fsw_vec3_cross(&u, &om);
-    t1 = fsw_skew(&u);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            Fwp->m[i][j] = g * md->Jinv_u.v[i] * t1.m[i][j];
-        }
-    }
-    t1 = fsw_skew(&ud);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            Fwpd->m[i][j] = g * md->Jinv_u.v[i] * t1.m[i][j];
-        }
-    }
-}
-
-/* The first 6 rows of Phi = I + F h + (F h)^2 / 2 (the bias and disturbance
- * rows are the identity). */
-static void transition_rows(const ekf_model_t *md, const fsw_mat3_t *A, const fsw_vec3_t *w, const ekf_jac_t *F,
-                            fsw_real_t h, fsw_real_t D[6][N])
-{
-    const fsw_real_t hh = FSW_C(0.5) * h * h;
-    fsw_mat3_t t1, t2;
-    int i, j, k;
-    /* Attitude rows. Ftt^2 = [w x]^2 = w w^T - |w|^2 I. */
-    {
-        const fsw_real_t w2 = w->v[0] * w->v[0] + w->v[1] * w->v[1] + w->v[2] * w->v[2];
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < 3; ++j) {
-                const fsw_real_t id = (i == j) ? FSW_C(1.0) : FSW_C(0.0);
-                const fsw_real_t f2 = w->v[i] * w->v[j] - id * w2;
-                D[i][IA + j] = id + h * F->Ftt.m[i][j] + hh * (f2 + F->Fwt.m[i][j]);
-                D[i][IW + j] = h * id + hh * (F->Ftt.m[i][j] + F->Fww.m[i][j]);
-                D[i][IB + j] = hh * F->Fwb.m[i][j];
-            }
-        }
-    }
-    /* Rate rows. */
-    m3_mul(&F->Fwt, &F->Ftt, &t1);
-    m3_mul(&F->Fww, &F->Fwt, &t2);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            D[3 + i][IA + j] = h * F->Fwt.m[i][j] + hh * (t1.m[i][j] + t2.m[i][j]);
-        }
-    }
-    /* Within the step the control field in body axes turns with the body
-     * (it is held in orbital axes), so a rate error d omega turns it by
-     * d omega t away from the true field and the torque error grows as
-     * J^-1 [m x][B x] d omega t: h^2/2 J^-1 [m x][B x] in the rate block.
-     * At the start of the step the body-axes field is the measurement, so
-     * there is no first-order term in dtheta. */
-    {
-        const fsw_vec3_t bb = fsw_mat3_mul_vec(A, &md->b_orb_uT);
-        m3_mul(&F->Fww, &F->Fww, &t1);
-        cross_cross(&md->m_Am2, &bb, &t2);
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < 3; ++j) {
-                t1.m[i][j] += md->Jinv_u.v[i] * t2.m[i][j];
-            }
-        }
-    }
-    /* The bias error of the control field is frozen in orbital axes at the
-     * update and turns in body axes at -Omega: + h^2/2 J^-1 [m x][Omega x]. */
-    {
-        fsw_mat3_t t3;
-        fsw_vec3_t om;
-        for (i = 0; i < 3; ++i) {
-            om.v[i] = w->v[i] - md->omega0 * A->m[i][1];
-        }
-        cross_cross(&md->m_Am2, &om, &t3);
-        m3_mul(&F->Fww, &F->Fwb, &t2);
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < 3; ++j) {
-                t2.m[i][j] += md->Jinv_u.v[i] * t3.m[i][j];
-            }
-        }
-    }
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            const fsw_real_t id = (i == j) ? FSW_C(1.0) : FSW_C(0.0);
-            D[3 + i][IW + j] = id + h * F->Fww.m[i][j] + hh * (F->Fwt.m[i][j] + t1.m[i][j]);
-            D[3 + i][IB + j] = h * F->Fwb.m[i][j] + hh * t2.m[i][j];
-        }
-    }
-    /* Disturbance columns: h^2/2 Fwp in the attitude rows, h Fwp + h^2/2 (Fww Fwp + Fwp') in the rate rows
-     * (the constant model's Fwp = J^-1 is diagonal and written out so). */
-    for (k = 0; k < 2; ++k) {
-        const int ix = (k == 0) ? IT : IX2;
-        const fsw_mat3_t *Fwp = &F->Fwp[k];
-        if (F->model[k] == (uint8_t)FSW_EKF_DIST_CONST) {
-            for (i = 0; i < 3; ++i) {
-                for (j = 0; j < 3; ++j) {
-                    const fsw_real_t id = (i == j) ? FSW_C(1.0) : FSW_C(0.0);
-                    D[i][ix + j] = hh * id * md->Jinv_u.v[i];
-                    D[3 + i][ix + j] = (h * id + hh * F->Fww.m[i][j]) * md->Jinv_u.v[j];
-                }
-            }
-            continue;
-        }
-        if (F->model[k] == (uint8_t)FSW_EKF_DIST_NONE) {
-            for (i = 0; i < 3; ++i) {
-                for (j = 0; j < 3; ++j) {
-                    D[i][ix + j] = FSW_C(0.0);
-                    D[3 + i][ix + j] = FSW_C(0.0);
-                }
-            }
-            continue;
-        }
-        m3_mul(&F->Fww, Fwp, &t1);
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < 3; ++j) {
-                D[i][ix + j] = hh * Fwp->m[i][j];
-                D[3 + i][ix + j] = h * Fwp->m[i][j] + hh * (t1.m[i][j] + F->Fwpd[k].m[i][j]);
-            }
-        }
-    }
-}
 
 /* P_xx <- D P D^T, P_xy <- (D P)_y, P_yy unchanged (x = att, rate; y = bias,
  * disturbances). T = D P (6 x N): rows i and i + 3 and four columns per pass,
@@ -423,7 +176,7 @@ static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N])
  * dtheta' = d omega (h^3/3, h^2/2, h); bias and disturbance random walks; a
  * disturbance walk also feeds the rate through Fwp (first two terms of its
  * integral: Fwp Q Fwp^T h^3/3 and Fwp Q h^2/2). */
-static void process_noise(fsw_ekf_state_t *s, const ekf_model_t *md, const ekf_jac_t *F, fsw_real_t h)
+static void process_noise(fsw_ekf_state_t *s, const ekf_model_t *md, const fsw_mat3_t Fwp[2], fsw_real_t h)
 {
     const fsw_ekf_config_t *c = &s->cfg;
     const fsw_real_t hh = FSW_C(0.5) * h * h;
@@ -437,7 +190,7 @@ static void process_noise(fsw_ekf_state_t *s, const ekf_model_t *md, const ekf_j
         s->P[IA + i][IA + i] += c->q_att_rad2_s * h + qw * h3;
         s->P[IA + i][IW + i] += qw * hh;
         s->P[IW + i][IA + i] += qw * hh;
-        if (F->model[0] == (uint8_t)FSW_EKF_DIST_CONST) {
+        if (md->dist[0] == (uint8_t)FSW_EKF_DIST_CONST) {
             s->P[IW + i][IW + i] += qw * h + qt * md->Jinv_u.v[i] * md->Jinv_u.v[i] * h3;
             s->P[IW + i][IT + i] += qt * md->Jinv_u.v[i] * hh;
             s->P[IT + i][IW + i] += qt * md->Jinv_u.v[i] * hh;
@@ -451,43 +204,37 @@ static void process_noise(fsw_ekf_state_t *s, const ekf_model_t *md, const ekf_j
     for (n = 0; n < 2; ++n) {
         const int ix = (n == 0) ? IT : IX2;
         const fsw_real_t q = (n == 0) ? c->q_tau_Nm2_s * (dist_unit(c) * dist_unit(c)) : q2;
-        if ((n == 0 && F->model[0] == (uint8_t)FSW_EKF_DIST_CONST) || F->model[n] == (uint8_t)FSW_EKF_DIST_NONE ||
+        if ((n == 0 && md->dist[0] == (uint8_t)FSW_EKF_DIST_CONST) || md->dist[n] == (uint8_t)FSW_EKF_DIST_NONE ||
             !(q > FSW_C(0.0))) {
             continue;
         }
         for (i = 0; i < 3; ++i) {
             for (j = 0; j < 3; ++j) {
-                const fsw_real_t fq = F->Fwp[n].m[i][j] * q;
+                const fsw_real_t fq = Fwp[n].m[i][j] * q;
                 s->P[IW + i][ix + j] += fq * hh;
                 s->P[ix + j][IW + i] += fq * hh;
                 for (k = 0; k < 3; ++k) {
-                    s->P[IW + i][IW + k] += fq * F->Fwp[n].m[k][j] * h3;
+                    s->P[IW + i][IW + k] += fq * Fwp[n].m[k][j] * h3;
                 }
             }
         }
     }
 }
 
-/* P <- Phi P Phi^T + Q over one sub-step h, Phi = I + F h + (F h)^2 / 2 from
+/* P <- Phi P Phi^T + Q over one sub-step h, Phi = I + F h + (F^2 + G) h^2 / 2 from
  * the state at the start of the step, with
  *   F = [ -[w x]   I     0     0     0   ]   rows: dtheta
  *       [  Fwt    Fww   Fwb  Fwp1  Fwp2  ]         d omega
  *       [   0      0     0     0     0   ]         d bias, d p1, d p2
- * (blocks: jac_blocks, jac_dist). */
+ * (its first 6 rows: fsw_ekf_transition, generated by fsw/ekf/gen.py). */
 void fsw_ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
 {
     const fsw_mat3_t A = fsw_quat_to_dcm(&s->q_body_orb);
-    ekf_jac_t F;
+    fsw_mat3_t Fwp[2];
     fsw_real_t D[6][N];
-    int k;
-    jac_blocks(md, &A, &s->omega_rad_s, &F);
-    for (k = 0; k < 2; ++k) {
-        F.model[k] = md->dist[k];
-        jac_dist(md, &A, &s->omega_rad_s, md->dist[k], &F.Fwp[k], &F.Fwpd[k]);
-    }
-    transition_rows(md, &A, &s->omega_rad_s, &F, h, D);
+    fsw_ekf_transition(md, &A, &s->omega_rad_s, h, D, Fwp);
     propagate_cov(s->P, D);
-    process_noise(s, md, &F, h);
+    process_noise(s, md, Fwp, h);
     floor_diag(s->P);
 }
 
