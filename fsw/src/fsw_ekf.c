@@ -175,13 +175,14 @@ static void predicted_measurement(const fsw_ekf_state_t *s, const fsw_vec3_t *bm
     }
 }
 
-/* U = P H^T and S = H U + R. H is sparse (two skew entries and one bias 1
- * per row), so both are formed from Bx without building H. */
-static void innovation_cov(const fsw_ekf_state_t *s, const fsw_mat3_t *Bx, fsw_real_t r, fsw_real_t U[N][3],
+/* U = P H^T (rows of the n active states) and S = H U + R. H is sparse (two
+ * skew entries and one bias 1 per row), so both are formed from Bx without
+ * building H. */
+static void innovation_cov(const fsw_ekf_state_t *s, const fsw_mat3_t *Bx, fsw_real_t r, int n, fsw_real_t U[N][3],
                            fsw_mat3_t *S)
 {
     int i, j, a;
-    for (i = 0; i < N; ++i) {
+    for (i = 0; i < n; ++i) {
         const fsw_real_t p0 = s->P[i][IA], p1 = s->P[i][IA + 1], p2 = s->P[i][IA + 2];
         for (a = 0; a < 3; ++a) {
             U[i][a] = p0 * Bx->m[a][0] + p1 * Bx->m[a][1] + p2 * Bx->m[a][2] + s->P[i][IB + a];
@@ -235,8 +236,9 @@ static fsw_status_t update_gated(fsw_ekf_state_t *s, fsw_real_t nis, const fsw_v
  * uncertain the gain is underweighted (Lear): Sg = (1 + beta) H P H^T + R,
  * which keeps the EKF from collapsing its covariance on a linearisation far
  * from the truth. L holds the factor of S on entry and is refactored for Sg
- * only when beta > 0. False when that factor fails. */
-static bool update_gain(const fsw_ekf_state_t *s, const fsw_mat3_t *S, fsw_real_t r, fsw_mat3_t *L,
+ * only when beta > 0. False when that factor fails. K has the n active rows;
+ * an inactive state gets dx = 0 (its gain is exactly zero). */
+static bool update_gain(const fsw_ekf_state_t *s, const fsw_mat3_t *S, fsw_real_t r, fsw_mat3_t *L, int n,
                         fsw_real_t U[N][3], const fsw_vec3_t *z, fsw_real_t K[N][3], fsw_real_t dx[N])
 {
     const fsw_ekf_config_t *c = &s->cfg;
@@ -253,7 +255,10 @@ static bool update_gain(const fsw_ekf_state_t *s, const fsw_mat3_t *S, fsw_real_
             return false;
         }
     }
-    for (i = 0; i < N; ++i) {
+    for (i = n; i < N; ++i) {
+        dx[i] = FSW_C(0.0);
+    }
+    for (i = 0; i < n; ++i) {
         fsw_real_t v[3];
         v[0] = U[i][0];
         v[1] = U[i][1];
@@ -272,20 +277,21 @@ static bool update_gain(const fsw_ekf_state_t *s, const fsw_mat3_t *S, fsw_real_
  *   P+ = (I - K H) P (I - K H)^T + K R K^T = P - K U^T - U K^T + K S K^T
  *      = P - K W^T - U K^T,   W = U - K S   (so P+_ij = P_ij - (K_i, U_i) . (W_j, K_j)),
  * evaluated on the upper triangle and mirrored, so P stays exactly
- * symmetric, in one pass over P. */
-static void joseph_update(fsw_real_t P[N][N], fsw_real_t U[N][3], fsw_real_t K[N][3], const fsw_mat3_t *S)
+ * symmetric, in one pass over the n active states (an inactive one has
+ * K = U = 0: its rows of P would not change). */
+static void joseph_update(fsw_real_t P[N][N], fsw_real_t U[N][3], fsw_real_t K[N][3], const fsw_mat3_t *S, int n)
 {
     fsw_real_t Z[N][6];
     int i, j, a;
     /* Z_j = (W_j, K_j) packed so the inner loop reads one contiguous row */
-    for (i = 0; i < N; ++i) {
+    for (i = 0; i < n; ++i) {
         for (a = 0; a < 3; ++a) {
             Z[i][a] = U[i][a] - (K[i][0] * S->m[0][a] + K[i][1] * S->m[1][a] + K[i][2] * S->m[2][a]);
             Z[i][3 + a] = K[i][a];
         }
     }
     /* Two rows per pass share each Z_j load. */
-    for (i = 0; i + 1 < N; i += 2) {
+    for (i = 0; i + 1 < n; i += 2) {
         fsw_real_t *ra = P[i], *rb = P[i + 1];
         const fsw_real_t *za = Z[i], *zb = Z[i + 1];
         const fsw_real_t ka0 = K[i][0], ka1 = K[i][1], ka2 = K[i][2];
@@ -296,7 +302,7 @@ static void joseph_update(fsw_real_t P[N][N], fsw_real_t U[N][3], fsw_real_t K[N
         ra[i + 1] -= ((ka0 * zb[0] + ka1 * zb[1]) + ka2 * zb[2]) + ((ua0 * zb[3] + ua1 * zb[4]) + ua2 * zb[5]);
         rb[i] = ra[i + 1];
         rb[i + 1] -= ((kb0 * zb[0] + kb1 * zb[1]) + kb2 * zb[2]) + ((ub0 * zb[3] + ub1 * zb[4]) + ub2 * zb[5]);
-        for (j = i + 2; j < N; ++j) {
+        for (j = i + 2; j < n; ++j) {
             const fsw_real_t *zj = Z[j];
             const fsw_real_t z0 = zj[0], z1 = zj[1], z2 = zj[2], z3 = zj[3], z4 = zj[4], z5 = zj[5];
             const fsw_real_t va = ra[j] - (((ka0 * z0 + ka1 * z1) + ka2 * z2) + ((ua0 * z3 + ua1 * z4) + ua2 * z5));
@@ -307,10 +313,10 @@ static void joseph_update(fsw_real_t P[N][N], fsw_real_t U[N][3], fsw_real_t K[N
             P[j][i + 1] = vb;
         }
     }
-    if ((N % 2) != 0) { /* the last row's diagonal: its off-diagonal entries were written above */
-        const fsw_real_t *za = Z[N - 1];
-        P[N - 1][N - 1] -= ((K[N - 1][0] * za[0] + K[N - 1][1] * za[1]) + K[N - 1][2] * za[2]) +
-                           ((U[N - 1][0] * za[3] + U[N - 1][1] * za[4]) + U[N - 1][2] * za[5]);
+    if ((n % 2) != 0) { /* the last row's diagonal: its off-diagonal entries were written above */
+        const fsw_real_t *za = Z[n - 1];
+        P[n - 1][n - 1] -= ((K[n - 1][0] * za[0] + K[n - 1][1] * za[1]) + K[n - 1][2] * za[2]) +
+                           ((U[n - 1][0] * za[3] + U[n - 1][1] * za[4]) + U[n - 1][2] * za[5]);
     }
     floor_diag(P);
 }
@@ -343,7 +349,7 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
     fsw_vec3_t bm, bo, z, bcorr;
     fsw_real_t dx[N], U[N][3], K[N][3];
     fsw_real_t r, nis;
-    int i;
+    int i, n;
 
     if (s == 0) {
         return FSW_ERR_NULL;
@@ -363,9 +369,10 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
         return FSW_OK;
     }
 
+    n = fsw_ekf_active_states(c);
     predicted_measurement(s, &bm, &bo, &z, &Bx);
     r = (c->mag_sigma_T * UT_PER_T) * (c->mag_sigma_T * UT_PER_T);
-    innovation_cov(s, &Bx, r, U, &S);
+    innovation_cov(s, &Bx, r, n, U, &S);
     if (!innovation_nis(&S, &z, &L, &nis)) {
         fsw_ekf_divergence(s, faults);
         return FSW_ERR_NUMERIC;
@@ -374,11 +381,11 @@ fsw_status_t fsw_ekf_update(fsw_ekf_state_t *s, const fsw_vec3_t *b_meas_body_T,
         return update_gated(s, nis, &bo, faults);
     }
     s->consecutive_rejects = 0;
-    if (!update_gain(s, &S, r, &L, U, &z, K, dx)) {
+    if (!update_gain(s, &S, r, &L, n, U, &z, K, dx)) {
         fsw_ekf_divergence(s, faults);
         return FSW_ERR_NUMERIC;
     }
-    joseph_update(s->P, U, K, &S);
+    joseph_update(s->P, U, K, &S, n);
     inject_error_state(s, dx);
     s->n_updates++;
     s->sigma_att_max_rad = fsw_ekf_att_sigma_max(s);

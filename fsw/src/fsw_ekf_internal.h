@@ -86,6 +86,14 @@ static inline void floor_diag(fsw_real_t P[N][N])
     }
 }
 
+/* States the filter carries: 12, or 15 with a second disturbance state. A NONE state's
+ * rows of P are zero off the diagonal from every seed on (its columns of the transition
+ * matrix and of the measurement Jacobian are zero), so predict and update leave it out. */
+static inline int fsw_ekf_active_states(const fsw_ekf_config_t *c)
+{
+    return (c->dist2_model == (uint8_t)FSW_EKF_DIST_NONE) ? IX2 : N;
+}
+
 /* --------------------------------------------------------------- model (fsw_ekf_model.c) */
 
 typedef struct {

@@ -91,25 +91,30 @@ void fsw_ekf_state_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
     }
 }
 
-#if (FSW_EKF_N % 4) != 3
-#error "propagate_cov's column passes assume N = 4 k + 3"
+#if FSW_EKF_N != 15
+#error "propagate_cov's column passes assume N = 15 states, of which the last 3 may be inactive"
 #endif
+/* (a negative array size stops the build if the second disturbance state is not states 12..14) */
+typedef char ekf_dist2_is_last[(FSW_EKF_IX_DIST2 == 12) ? 1 : -1];
 
 /* P_xx <- D P D^T, P_xy <- (D P)_y, P_yy unchanged (x = att, rate; y = bias,
- * disturbances). T = D P (6 x N): rows i and i + 3 and four columns per pass,
- * so each P element loaded serves two multiply-adds and the eight accumulators
- * stay in FPU registers (about 3 instructions per multiply-add on the M4F at
- * -O2); the last N mod 4 columns in a second pass. Structural zeros of D are
+ * disturbances), over the first n = 12 or 15 states (fsw_ekf_active_states: an
+ * inactive second disturbance state has zero columns in D and zero cross
+ * covariances, so leaving it out changes no bit). T = D P (6 x n): rows i and
+ * i + 3 and four columns per pass, so each P element loaded serves two
+ * multiply-adds and the eight accumulators stay in FPU registers (about 3
+ * instructions per multiply-add on the M4F at -O2); the last n mod 4 = 3
+ * columns of 15 in a second pass. The few structural zeros of D are
  * multiplied anyway: cheaper than a second loop shape. */
-static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N])
+static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N], int n)
 {
     fsw_real_t T[6][N];
     int i, j, k, j0;
     for (i = 0; i < 3; ++i) {
-        for (j0 = 0; j0 + 4 <= N; j0 += 4) {
+        for (j0 = 0; j0 + 4 <= n; j0 += 4) {
             fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0), a3 = FSW_C(0.0);
             fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0), b3 = FSW_C(0.0);
-            for (k = 0; k < N; ++k) {
+            for (k = 0; k < n; ++k) {
                 const fsw_real_t da = D[i][k], db = D[i + 3][k];
                 const fsw_real_t *p = &P[k][j0];
                 const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2], p3 = p[3];
@@ -131,10 +136,10 @@ static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N])
             T[i + 3][j0 + 2] = b2;
             T[i + 3][j0 + 3] = b3;
         }
-        { /* the last N mod 4 = 3 columns in one pass */
+        if (j0 < n) { /* the last 3 columns of 15 in one pass */
             fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0);
             fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0);
-            for (k = 0; k < N; ++k) {
+            for (k = 0; k < n; ++k) {
                 const fsw_real_t da = D[i][k], db = D[i + 3][k];
                 const fsw_real_t *p = &P[k][j0];
                 const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2];
@@ -157,15 +162,18 @@ static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N])
         const fsw_real_t *t = T[i];
         for (j = i; j < 6; ++j) {
             const fsw_real_t *d = D[j];
-            /* written out: a fixed-length dot product the compiler keeps in registers */
-            const fsw_real_t v = ((t[0] * d[0] + t[1] * d[1]) + (t[2] * d[2] + t[3] * d[3])) +
-                                 ((t[4] * d[4] + t[5] * d[5]) + (t[6] * d[6] + t[7] * d[7])) +
-                                 ((t[8] * d[8] + t[9] * d[9]) + (t[10] * d[10] + t[11] * d[11])) +
-                                 ((t[12] * d[12] + t[13] * d[13]) + t[14] * d[14]);
+            /* written out: a fixed-length dot product the compiler keeps in registers; the
+             * last three terms are a separate group, so n = 12 sums exactly as n = 15 with zeros */
+            fsw_real_t v = ((t[0] * d[0] + t[1] * d[1]) + (t[2] * d[2] + t[3] * d[3])) +
+                           ((t[4] * d[4] + t[5] * d[5]) + (t[6] * d[6] + t[7] * d[7])) +
+                           ((t[8] * d[8] + t[9] * d[9]) + (t[10] * d[10] + t[11] * d[11]));
+            if (n > IX2) {
+                v = v + ((t[12] * d[12] + t[13] * d[13]) + t[14] * d[14]);
+            }
             P[i][j] = v;
             P[j][i] = v;
         }
-        for (j = 6; j < N; ++j) {
+        for (j = 6; j < n; ++j) {
             P[i][j] = t[j];
             P[j][i] = t[j];
         }
@@ -233,7 +241,7 @@ void fsw_ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
     fsw_mat3_t Fwp[2];
     fsw_real_t D[6][N];
     fsw_ekf_transition(md, &A, &s->omega_rad_s, h, D, Fwp);
-    propagate_cov(s->P, D);
+    propagate_cov(s->P, D, fsw_ekf_active_states(&s->cfg));
     process_noise(s, md, Fwp, h);
     floor_diag(s->P);
 }

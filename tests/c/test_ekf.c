@@ -1378,6 +1378,24 @@ static int est_equal(const fsw_ekf_state_t *a, const fsw_ekf_state_t *b)
  * deg/s, 2 % outliers, 1 % NaN/inf samples, 5 % dropped samples:
  * after every call P is exactly symmetric and Cholesky-positive-definite,
  * and the state stays finite. */
+/* The default second disturbance state (NONE) stays out of P: zero off its diagonal and zero itself, which
+ * is what lets predict and update leave its three states out of the matrix work. */
+static bool inactive_dist2_decoupled(const fsw_ekf_state_t *s)
+{
+    int i, j;
+    for (i = FSW_EKF_IX_DIST2; i < FSW_EKF_N; ++i) {
+        for (j = 0; j < FSW_EKF_N; ++j) {
+            if (j != i && (s->P[i][j] != FSW_C(0.0) || s->P[j][i] != FSW_C(0.0))) {
+                return false;
+            }
+        }
+        if (s->dist2.v[i - FSW_EKF_IX_DIST2] != FSW_C(0.0)) {
+            return false;
+        }
+    }
+    return true;
+}
+
 static void test_covariance_spd_over_long_random_runs(void **st)
 {
     fsw_ekf_config_t c;
@@ -1385,6 +1403,7 @@ static void test_covariance_spd_over_long_random_runs(void **st)
     uint32_t injected = 0, counted = 0;
     (void)st;
     cfg_default(&c);
+    assert_int_equal(c.dist2_model, FSW_EKF_DIST_NONE);
     for (seed = 1; seed <= 3; ++seed) {
         truth_t tr;
         ctrl_t ctrl;
@@ -1441,6 +1460,7 @@ static void test_covariance_spd_over_long_random_runs(void **st)
             if (s->seeded) {
                 assert_true(fsw_ekf_covariance_spd(s));
                 assert_true(fsw_quat_isfinite(&s->q_body_orb) && fsw_vec3_isfinite(&s->omega_rad_s));
+                assert_true(inactive_dist2_decoupled(s));
                 n_checks++;
             }
             truth_step(&tr, m, 1.0);
