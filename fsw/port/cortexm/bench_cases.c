@@ -566,13 +566,13 @@ static void run_md_fix(void) { (void)fsw_modes_step_fix(&md_st, &md_in, &md_out)
 #include "fsw_ekf.h"
 #include "fsw_field.h"
 static fsw_ekf_config_t ek_cfg;
-static fsw_ekf_state_t ek_st, ek_warm_st;
+static fsw_ekf_state_t ek_st, ek_warm_st[2];
 static fsw_field_config_t ek_fcfg;
 static fsw_orbit_frame_t ek_frame;
 static fsw_vec3_t ek_meas, ek_model, ek_dipole;
 static fsw_real_t ek_dt;
 static uint32_t ek_faults;
-static bool ek_warm;
+static bool ek_warm[2];
 /* Seeded and running for EK_WARM cycles (uncounted), like the cycle recipe:
  * update with the torquers off, then predict over the period. */
 #define EK_WARM 30u
@@ -588,34 +588,47 @@ static void ek_inputs(uint32_t k)
     ek_dipole = fsw_vec3(FSW_C(0.05), FSW_C(-0.1), FSW_C(0.02));
     ek_dt = CANNED_DT_S;
 }
-static void setup_ek_seed(void)
+/* full: the 15-state filter of sil/scenarios/real.toml (residual dipole + aerodynamic disturbance
+ * states); otherwise the default, whose second disturbance state is NONE (12 states carried). */
+static void ek_seed_cfg(bool full)
 {
     (void)fsw_ekf_config_default(&ek_cfg);
+    if (full) {
+        ek_cfg.dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
+        ek_cfg.sigma0_tau_Nm = FSW_C(1e-2);
+        ek_cfg.q_tau_Nm2_s = FSW_C(0.0);
+        ek_cfg.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
+        ek_cfg.sigma0_dist2 = FSW_C(1e-6);
+        ek_cfg.q_dist2 = FSW_C(1e-18);
+    }
     (void)fsw_field_config_default(&ek_fcfg);
     (void)fsw_ekf_init(&ek_st, &ek_cfg);
     ek_inputs(0u);
 }
-static void ek_warmup(void)
+static void setup_ek_seed(void) { ek_seed_cfg(false); }
+static void ek_warmup(bool full)
 {
     uint32_t k;
-    if (ek_warm) {
+    if (ek_warm[full]) {
         return;
     }
-    setup_ek_seed();
+    ek_seed_cfg(full);
     for (k = 0u; k < EK_WARM; ++k) {
         ek_inputs(k);
         (void)fsw_ekf_update(&ek_st, &ek_meas, &ek_model, &ek_faults);
         (void)fsw_ekf_predict(&ek_st, &ek_dipole, &ek_frame, ek_dt, &ek_faults);
     }
-    ek_warm_st = ek_st;
-    ek_warm = true;
+    ek_warm_st[full] = ek_st;
+    ek_warm[full] = true;
 }
-static void setup_ek_update(void)
+static void ek_update_cfg(bool full)
 {
-    ek_warmup();
-    ek_st = ek_warm_st;
+    ek_warmup(full);
+    ek_st = ek_warm_st[full];
     ek_inputs(EK_WARM);
 }
+static void setup_ek_update(void) { ek_update_cfg(false); }
+static void setup_ek_update15(void) { ek_update_cfg(true); }
 /* A sample 20 uT off: the chi-square gate rejects it. */
 static void setup_ek_outlier(void)
 {
@@ -638,6 +651,11 @@ static void setup_ek_predict(void)
     setup_ek_update();
     (void)fsw_ekf_update(&ek_st, &ek_meas, &ek_model, &ek_faults);
 }
+static void setup_ek_predict15(void)
+{
+    setup_ek_update15();
+    (void)fsw_ekf_update(&ek_st, &ek_meas, &ek_model, &ek_faults);
+}
 /* The torquers saturated and a NaN dipole component (counts as 0). */
 static void setup_ek_predict_sat(void)
 {
@@ -651,9 +669,11 @@ static void run_ek_predict(void) { (void)fsw_ekf_predict(&ek_st, &ek_dipole, &ek
     ROW("ekf.update", "fsw_ekf_update", "nominal", setup_ek_update, run_ek_update), \
     ROW("ekf.update", "fsw_ekf_update", "outlier", setup_ek_outlier, run_ek_update), \
     ROW("ekf.update", "fsw_ekf_update", "nan", setup_ek_nan, run_ek_update), \
+    ROW("ekf.update", "fsw_ekf_update", "15-state", setup_ek_update15, run_ek_update), \
     ROW("ekf.predict", "fsw_ekf_predict", "after-seed", setup_ek_predict_first, run_ek_predict), \
     ROW("ekf.predict", "fsw_ekf_predict", "nominal", setup_ek_predict, run_ek_predict), \
-    ROW("ekf.predict", "fsw_ekf_predict", "saturated", setup_ek_predict_sat, run_ek_predict),
+    ROW("ekf.predict", "fsw_ekf_predict", "saturated", setup_ek_predict_sat, run_ek_predict), \
+    ROW("ekf.predict", "fsw_ekf_predict", "15-state", setup_ek_predict15, run_ek_predict),
 #else
 #define EKF_ROWS
 #endif
