@@ -1,0 +1,310 @@
+/* EKF process model: the reference-state integration, the error-state
+ * Jacobian blocks, the transition matrix and the covariance propagation with
+ * its process noise (docs/fsw-ekf.md, "Dynamics"). */
+#include "fsw_ekf_internal.h"
+
+/* A control field older than this (no update for that long) is not used for
+ * m x B: the field turns ~0.13 deg/s in the orbital frame. */
+#define B_CTRL_MAX_AGE_S FSW_C(30.0)
+
+static fsw_vec3_t hadamard(const fsw_vec3_t *a, const fsw_vec3_t *b)
+{
+    return fsw_vec3(a->v[0] * b->v[0], a->v[1] * b->v[1], a->v[2] * b->v[2]);
+}
+
+/* Right-hand side of (10) and (7): Omega = omega - A (0, w0, 0) (6);
+ * J omega' = m x (A b_orb) + tau + 3 n^2 c x J c - omega x J omega, c = A e3 (13).
+ * m x B and tau come in uN m (B in uT). */
+static void ekf_deriv(const ekf_model_t *md, const fsw_quat_t *q, const fsw_vec3_t *w, fsw_quat_t *dq,
+                      fsw_vec3_t *dw)
+{
+    const fsw_mat3_t A = fsw_quat_to_dcm(q);
+    fsw_vec3_t om, c, jc, jw, b, m, t;
+    int i;
+    for (i = 0; i < 3; ++i) {
+        c.v[i] = A.m[i][2];
+        om.v[i] = w->v[i] - md->omega0 * A.m[i][1];
+    }
+    *dq = fsw_quat_derivative(q, &om);
+    b = fsw_mat3_mul_vec(&A, &md->b_orb_uT);
+    m = fsw_vec3_cross(&md->m_Am2, &b);
+    if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO || md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
+        /* x_flow x p with x_flow = A e1 (first column) */
+        fsw_vec3_t xf;
+        for (i = 0; i < 3; ++i) {
+            xf.v[i] = A.m[i][0];
+        }
+        t = fsw_vec3_cross(&xf, &md->aero_uNm);
+        m = fsw_vec3_add(&m, &t);
+    }
+    jc = hadamard(&md->J, &c);
+    jw = hadamard(&md->J, w);
+    t = fsw_vec3_cross(&c, &jc);
+    jc = fsw_vec3_cross(w, &jw);
+    for (i = 0; i < 3; ++i) {
+        dw->v[i] = (m.v[i] + md->tau_uNm.v[i]) * md->Jinv_u.v[i] +
+                   (FSW_C(3.0) * md->n2 * t.v[i] - jc.v[i]) * md->Jinv.v[i];
+    }
+}
+
+static fsw_quat_t quat_axpy(const fsw_quat_t *q, fsw_real_t a, const fsw_quat_t *d)
+{
+    fsw_quat_t r;
+    r.x = q->x + a * d->x;
+    r.y = q->y + a * d->y;
+    r.z = q->z + a * d->z;
+    r.w = q->w + a * d->w;
+    return r;
+}
+
+void fsw_ekf_state_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
+{
+    const fsw_real_t h2 = FSW_C(0.5) * h, h6 = h / FSW_C(6.0);
+    const fsw_quat_t q0 = s->q_body_orb;
+    const fsw_vec3_t w0 = s->omega_rad_s;
+    fsw_quat_t k1q, k2q, k3q, k4q, qt;
+    fsw_vec3_t k1w, k2w, k3w, k4w, wt;
+    int i;
+    ekf_deriv(md, &q0, &w0, &k1q, &k1w);
+    qt = quat_axpy(&q0, h2, &k1q);
+    for (i = 0; i < 3; ++i) {
+        wt.v[i] = w0.v[i] + h2 * k1w.v[i];
+    }
+    ekf_deriv(md, &qt, &wt, &k2q, &k2w);
+    qt = quat_axpy(&q0, h2, &k2q);
+    for (i = 0; i < 3; ++i) {
+        wt.v[i] = w0.v[i] + h2 * k2w.v[i];
+    }
+    ekf_deriv(md, &qt, &wt, &k3q, &k3w);
+    qt = quat_axpy(&q0, h, &k3q);
+    for (i = 0; i < 3; ++i) {
+        wt.v[i] = w0.v[i] + h * k3w.v[i];
+    }
+    ekf_deriv(md, &qt, &wt, &k4q, &k4w);
+    qt.x = q0.x + h6 * (k1q.x + FSW_C(2.0) * (k2q.x + k3q.x) + k4q.x);
+    qt.y = q0.y + h6 * (k1q.y + FSW_C(2.0) * (k2q.y + k3q.y) + k4q.y);
+    qt.z = q0.z + h6 * (k1q.z + FSW_C(2.0) * (k2q.z + k3q.z) + k4q.z);
+    qt.w = q0.w + h6 * (k1q.w + FSW_C(2.0) * (k2q.w + k3q.w) + k4q.w);
+    (void)fsw_quat_normalize(&qt, &s->q_body_orb);
+    for (i = 0; i < 3; ++i) {
+        s->omega_rad_s.v[i] = w0.v[i] + h6 * (k1w.v[i] + FSW_C(2.0) * (k2w.v[i] + k3w.v[i]) + k4w.v[i]);
+    }
+}
+
+#if FSW_EKF_N != 15
+#error "propagate_cov's column passes assume N = 15 states, of which the last 3 may be inactive"
+#endif
+/* (a negative array size stops the build if the second disturbance state is not states 12..14) */
+typedef char ekf_dist2_is_last[(FSW_EKF_IX_DIST2 == 12) ? 1 : -1];
+
+/* P_xx <- D P D^T, P_xy <- (D P)_y, P_yy unchanged (x = att, rate; y = bias,
+ * disturbances), over the first n = 12 or 15 states (fsw_ekf_active_states: an
+ * inactive second disturbance state has zero columns in D and zero cross
+ * covariances, so leaving it out changes no bit). T = D P (6 x n): rows i and
+ * i + 3 and four columns per pass, so each P element loaded serves two
+ * multiply-adds and the eight accumulators stay in FPU registers (about 3
+ * instructions per multiply-add on the M4F at -O2); the last n mod 4 = 3
+ * columns of 15 in a second pass. The few structural zeros of D are
+ * multiplied anyway: cheaper than a second loop shape. */
+static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N], int n)
+{
+    fsw_real_t T[6][N];
+    int i, j, k, j0;
+    for (i = 0; i < 3; ++i) {
+        for (j0 = 0; j0 + 4 <= n; j0 += 4) {
+            fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0), a3 = FSW_C(0.0);
+            fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0), b3 = FSW_C(0.0);
+            for (k = 0; k < n; ++k) {
+                const fsw_real_t da = D[i][k], db = D[i + 3][k];
+                const fsw_real_t *p = &P[k][j0];
+                const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2], p3 = p[3];
+                a0 += da * p0;
+                a1 += da * p1;
+                a2 += da * p2;
+                a3 += da * p3;
+                b0 += db * p0;
+                b1 += db * p1;
+                b2 += db * p2;
+                b3 += db * p3;
+            }
+            T[i][j0] = a0;
+            T[i][j0 + 1] = a1;
+            T[i][j0 + 2] = a2;
+            T[i][j0 + 3] = a3;
+            T[i + 3][j0] = b0;
+            T[i + 3][j0 + 1] = b1;
+            T[i + 3][j0 + 2] = b2;
+            T[i + 3][j0 + 3] = b3;
+        }
+        if (j0 < n) { /* the last 3 columns of 15 in one pass */
+            fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0);
+            fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0);
+            for (k = 0; k < n; ++k) {
+                const fsw_real_t da = D[i][k], db = D[i + 3][k];
+                const fsw_real_t *p = &P[k][j0];
+                const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2];
+                a0 += da * p0;
+                a1 += da * p1;
+                a2 += da * p2;
+                b0 += db * p0;
+                b1 += db * p1;
+                b2 += db * p2;
+            }
+            T[i][j0] = a0;
+            T[i][j0 + 1] = a1;
+            T[i][j0 + 2] = a2;
+            T[i + 3][j0] = b0;
+            T[i + 3][j0 + 1] = b1;
+            T[i + 3][j0 + 2] = b2;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        const fsw_real_t *t = T[i];
+        for (j = i; j < 6; ++j) {
+            const fsw_real_t *d = D[j];
+            /* written out: a fixed-length dot product the compiler keeps in registers; the
+             * last three terms are a separate group, so n = 12 sums exactly as n = 15 with zeros */
+            fsw_real_t v = ((t[0] * d[0] + t[1] * d[1]) + (t[2] * d[2] + t[3] * d[3])) +
+                           ((t[4] * d[4] + t[5] * d[5]) + (t[6] * d[6] + t[7] * d[7])) +
+                           ((t[8] * d[8] + t[9] * d[9]) + (t[10] * d[10] + t[11] * d[11]));
+            if (n > IX2) {
+                v = v + ((t[12] * d[12] + t[13] * d[13]) + t[14] * d[14]);
+            }
+            P[i][j] = v;
+            P[j][i] = v;
+        }
+        for (j = 6; j < n; ++j) {
+            P[i][j] = t[j];
+            P[j][i] = t[j];
+        }
+    }
+}
+
+/* Q: white torque noise q_w = q_torque / J^2 integrated through
+ * dtheta' = d omega (h^3/3, h^2/2, h); bias and disturbance random walks; a
+ * disturbance walk also feeds the rate through Fwp (first two terms of its
+ * integral: Fwp Q Fwp^T h^3/3 and Fwp Q h^2/2). */
+static void process_noise(fsw_ekf_state_t *s, const ekf_model_t *md, const fsw_mat3_t Fwp[2], fsw_real_t h)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    const fsw_real_t hh = FSW_C(0.5) * h * h;
+    const fsw_real_t h3 = h * h * h / FSW_C(3.0);
+    const fsw_real_t u2 = model_unit(c->dist2_model);
+    const fsw_real_t q2 = c->q_dist2 * (u2 * u2);
+    int i, j, k, n;
+    for (i = 0; i < 3; ++i) {
+        const fsw_real_t qw = c->q_torque_Nm2_s * md->Jinv.v[i] * md->Jinv.v[i];
+        const fsw_real_t qt = c->q_tau_Nm2_s * (dist_unit(c) * dist_unit(c));
+        s->P[IA + i][IA + i] += c->q_att_rad2_s * h + qw * h3;
+        s->P[IA + i][IW + i] += qw * hh;
+        s->P[IW + i][IA + i] += qw * hh;
+        if (md->dist[0] == (uint8_t)FSW_EKF_DIST_CONST) {
+            s->P[IW + i][IW + i] += qw * h + qt * md->Jinv_u.v[i] * md->Jinv_u.v[i] * h3;
+            s->P[IW + i][IT + i] += qt * md->Jinv_u.v[i] * hh;
+            s->P[IT + i][IW + i] += qt * md->Jinv_u.v[i] * hh;
+        } else {
+            s->P[IW + i][IW + i] += qw * h;
+        }
+        s->P[IB + i][IB + i] += c->q_bias_T2_s * (UT_PER_T * UT_PER_T) * h;
+        s->P[IT + i][IT + i] += qt * h;
+        s->P[IX2 + i][IX2 + i] += q2 * h;
+    }
+    for (n = 0; n < 2; ++n) {
+        const int ix = (n == 0) ? IT : IX2;
+        const fsw_real_t q = (n == 0) ? c->q_tau_Nm2_s * (dist_unit(c) * dist_unit(c)) : q2;
+        if ((n == 0 && md->dist[0] == (uint8_t)FSW_EKF_DIST_CONST) || md->dist[n] == (uint8_t)FSW_EKF_DIST_NONE ||
+            !(q > FSW_C(0.0))) {
+            continue;
+        }
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                const fsw_real_t fq = Fwp[n].m[i][j] * q;
+                s->P[IW + i][ix + j] += fq * hh;
+                s->P[ix + j][IW + i] += fq * hh;
+                for (k = 0; k < 3; ++k) {
+                    s->P[IW + i][IW + k] += fq * Fwp[n].m[k][j] * h3;
+                }
+            }
+        }
+    }
+}
+
+/* P <- Phi P Phi^T + Q over one sub-step h, Phi = I + F h + (F^2 + G) h^2 / 2 from
+ * the state at the start of the step, with
+ *   F = [ -[w x]   I     0     0     0   ]   rows: dtheta
+ *       [  Fwt    Fww   Fwb  Fwp1  Fwp2  ]         d omega
+ *       [   0      0     0     0     0   ]         d bias, d p1, d p2
+ * (its first 6 rows: fsw_ekf_transition, generated by fsw/ekf/gen.py). */
+void fsw_ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
+{
+    const fsw_mat3_t A = fsw_quat_to_dcm(&s->q_body_orb);
+    fsw_mat3_t Fwp[2];
+    fsw_real_t D[6][N];
+    fsw_ekf_transition(md, &A, &s->omega_rad_s, h, D, Fwp);
+    propagate_cov(s->P, D, fsw_ekf_active_states(&s->cfg));
+    process_noise(s, md, Fwp, h);
+    floor_diag(s->P);
+}
+
+/* The model the sub-steps share for one period, built once so the
+ * sub-steps do not redo it. The commanded dipole and a residual-dipole state
+ * only act through a control field no older than B_CTRL_MAX_AGE_S (m x B);
+ * the constant and aerodynamic states are summed per kind. False when the
+ * commanded dipole was not finite: it is still used, clamped (NaN -> 0), so
+ * the period is propagated and the caller reports the input. */
+bool fsw_ekf_model_build(const fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, fsw_real_t dt_s,
+                            ekf_model_t *md)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    bool dip, ok = true;
+    int i;
+
+    md->J = c->inertia_kg_m2;
+    for (i = 0; i < 3; ++i) {
+        md->Jinv.v[i] = FSW_C(1.0) / md->J.v[i];
+        md->Jinv_u.v[i] = T_PER_UT * md->Jinv.v[i];
+    }
+    md->dist[0] = c->dist_model;
+    md->dist[1] = c->dist2_model;
+    md->m_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    md->b_orb_uT = md->m_Am2;
+    md->tau_uNm = md->m_Am2;
+    md->aero_uNm = md->m_Am2;
+    dip = md->dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE || md->dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE;
+    if ((dipole_Am2 != 0 || dip) && s->b_ctrl_valid && s->b_ctrl_age_s <= B_CTRL_MAX_AGE_S + dt_s) {
+        if (dipole_Am2 != 0) {
+            for (i = 0; i < 3; ++i) {
+                /* fsw_clamp maps NaN to 0, the same as the actuator driver does. */
+                md->m_Am2.v[i] = c->ctrl_duty * fsw_clamp(dipole_Am2->v[i], -c->dipole_max_Am2, c->dipole_max_Am2);
+            }
+            if (!fsw_vec3_isfinite(dipole_Am2)) {
+                ok = false;
+            }
+        }
+        /* a residual dipole acts all period long, next to the duty-weighted command */
+        for (i = 0; i < 3; ++i) {
+            if (md->dist[0] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+                md->m_Am2.v[i] += s->tau_uNm.v[i] / MAM2_PER_AM2;
+            }
+            if (md->dist[1] == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+                md->m_Am2.v[i] += s->dist2.v[i] / MAM2_PER_AM2;
+            }
+        }
+        md->b_orb_uT = s->b_ctrl_orb_uT;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (md->dist[0] == (uint8_t)FSW_EKF_DIST_CONST) {
+            md->tau_uNm.v[i] = s->tau_uNm.v[i];
+        } else if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO) {
+            md->aero_uNm.v[i] = s->tau_uNm.v[i];
+        }
+        if (md->dist[1] == (uint8_t)FSW_EKF_DIST_CONST) {
+            md->tau_uNm.v[i] += s->dist2.v[i];
+        } else if (md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
+            md->aero_uNm.v[i] += s->dist2.v[i];
+        }
+    }
+    md->omega0 = s->omega0_rad_s;
+    md->n2 = s->n2_rad2_s2;
+    return ok;
+}
