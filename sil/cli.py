@@ -162,6 +162,10 @@ def _print_swarm(sw: dict[str, Any], f: Any) -> None:
     worst = max(sw["sats"].items(), key=lambda kv: abs(kv[1]["final_err_m"] or 0.0))
     print(f"final: worst slot error {worst[0]} {f(worst[1]['final_err_m'], '+.1f')} m, "
           f"max |drift| {f(max(abs(v['final_drift_m_per_orbit'] or 0.0) for v in sw['sats'].values()), '.2f')} m/orbit")
+    ca = sw.get("closest_approach")
+    if ca is not None:
+        print(f"closest approach (truth, every {f(ca['sample_interval_s'], 'g')} s of record): "
+              f"{ca['distance_m']:.1f} m, sats {ca['pair'][0]} and {ca['pair'][1]} at {ca['t_h']:.2f} h")
 
 
 def _print_summary(s: dict[str, Any], out: Path) -> None:

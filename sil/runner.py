@@ -178,6 +178,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
     deadline = None if wall_timeout_s is None else time.monotonic() + wall_timeout_s
     inj = FaultInjector(scn.faults, scn.seed, n_sat, dt) if scn.faults.active else None
     slots = None if swarm_plan is None else swarm_plan.slots_m
+    j2 = bool(getattr(getattr(plant, "cfg", None), "j2", False))   # the along-track state's model (sim.swarm)
     tr = None
     try:
         with transport_factory(kind, node_cfgs, log_path, **({} if scn.can_log else {"log_frames": False})) as tr:
@@ -238,7 +239,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                 if inj is not None:
                     inj.actuators(t, dip)              # what faulty torquers make of the commands
                 if k % rec_every == 0:
-                    _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses, slots)
+                    _record_row(rec.next_row(), C, t, plant.truth(), outs, dip, misses, slots, j2)
                     rec.commit()
                 if bar is not None and k % PROGRESS_EVERY == 0 and k:
                     el = time.perf_counter() - t_wall0
@@ -250,7 +251,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                                     f"t = {t:.0f} s of {scn.duration_s:.0f} s")
                 step(dip, dt)
             k = n
-            _record_row(rec.next_row(), C, n * dt, plant.truth(), None, None, misses, slots)
+            _record_row(rec.next_row(), C, n * dt, plant.truth(), None, None, misses, slots, j2)
             rec.commit()
             stats = dict(tr.stats())
             if bar is not None:
@@ -341,7 +342,7 @@ def _write_results(work: Path, scn: Scenario, plant_cfg: Any, node_cfgs: list[di
 
 
 def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: Any, dip: Any,
-                misses: list[int], slots: np.ndarray | None = None) -> None:
+                misses: list[int], slots: np.ndarray | None = None, j2: bool = False) -> None:
     row[C["t_s"]] = t
     row[C["x_m"]:C["x_m"] + 3] = tru.rel_pos_m
     row[C["vx_m_s"]:C["vx_m_s"] + 3] = tru.rel_vel_m_s
@@ -364,7 +365,7 @@ def _record_row(row: np.ndarray, C: dict[str, int], t: float, tru: Any, outs: An
         row[C["u_avail_m_s2"]] = tru.u_avail_m_s2
         if slots is not None:
             from sim.swarm import along_track_state  # noqa: PLC0415
-            dx, c1 = along_track_state(r, v)
+            dx, c1 = along_track_state(r, v, j2)
             for i in range(n):
                 row[C[f"dx{i + 1}_m"]] = dx[i]
                 row[C[f"c1s{i + 1}_m"]] = c1[i]
@@ -434,7 +435,7 @@ def _swarm_setup(scn: Scenario, plant_cfg: Any, plant: Any, node_cfgs: list[dict
         raise RunFailed(f"{scn.path}: [swarm] needs a plant with ECI states (sim.plant.FormationPlant), "
                         f"got {type(plant).__name__}")
     r, v = plant.r_eci_m, plant.v_eci_m_s
-    dx, c1 = S.along_track_state(r, v)
+    dx, c1 = S.along_track_state(r, v, bool(plant_cfg.j2))
     omega = float(np.linalg.norm(np.cross(r[0], v[0])) / np.dot(r[0], r[0]))
     tru = plant.truth()
     lo, hi = drag_area_extremes_m2(plant_cfg)
@@ -455,7 +456,7 @@ def _swarm_link(link: Any, plant: Any, k: int, t: float, inputs: list[Any]) -> N
     """Measure the truth when the link will need it; hand each node its ISL_SLOT of this cycle."""
     if link.due_measure(k):
         from sim.swarm import along_track_state  # noqa: PLC0415
-        link.measure(k, *along_track_state(plant.r_eci_m, plant.v_eci_m_s))
+        link.measure(k, *along_track_state(plant.r_eci_m, plant.v_eci_m_s, bool(plant.cfg.j2)))
     fr = link.frames(k, t)
     for i, inp in enumerate(inputs):
         inp.isl = None if fr is None else fr[i]

@@ -363,6 +363,29 @@ def orbit_mean(t_s: np.ndarray, x: np.ndarray, orbit_s: float) -> np.ndarray:
     return out
 
 
+def closest_approach(ts: Mapping[str, np.ndarray], n: int) -> dict[str, Any] | None:
+    """The smallest true distance between any two satellites over the recorded rows (ECI positions
+    r{i}_eci_*): the collision check plans along-track centres, which ignores each satellite's
+    relative ellipse (0.5 m/s of ejection is ~870 m of along-track swing), so the truth is reported
+    beside it. Sampled at the record interval: a lower distance between two rows is possible."""
+    cols = [[f"r{i}_eci_{a}_m" for a in "xyz"] for i in range(1, n + 1)]
+    if any(k not in ts for c in cols for k in c):
+        return None
+    R = np.stack([np.column_stack([ts[k] for k in c]) for c in cols], axis=1)    # (rows, n, 3)
+    ok = np.all(np.isfinite(R), axis=(1, 2))
+    if not ok.any():
+        return None
+    R = R[ok]
+    i, j = np.triu_indices(n, 1)
+    d = np.linalg.norm(R[:, i] - R[:, j], axis=2)                                   # (rows, pairs)
+    row, pair = np.unravel_index(int(np.argmin(d)), d.shape)
+    t = np.asarray(ts["t_s"])[ok]
+    return {"distance_m": float(d[row, pair]), "pair": [int(i[pair]) + 1, int(j[pair]) + 1],
+            "t_h": float(t[row]) / 3600.0,
+            "sample_interval_s": float(np.median(np.diff(t))) if t.size > 1 else None,
+            "definition": "min over recorded rows and pairs of |r_i - r_j| (truth, ECI)"}
+
+
 def swarm_metrics(ts: Mapping[str, np.ndarray], n: int, spec: SwarmSpec, orbit_s: float,
                   bound_s: float) -> dict[str, Any]:
     """Per satellite: the first time after which it stays within slot_tol_m of its slot (the orbit mean
@@ -392,6 +415,7 @@ def swarm_metrics(ts: Mapping[str, np.ndarray], n: int, spec: SwarmSpec, orbit_s
         reached.append(tc)
     last = None if any(r is None for r in reached) else max(reached) / 3600.0   # type: ignore[type-var]
     return {"n_sats": n, "sats": sats, "all_reached_h": last, "bound_h": bound_s / 3600.0,
+            "closest_approach": closest_approach(ts, n),
             "ratio_to_bound": None if last is None or bound_s <= 0 else last / (bound_s / 3600.0),
             "slot_tol_m": spec.slot_tol_m, "drift_tol_m_per_orbit": spec.drift_tol_m_per_orbit,
             "orbit_s": orbit_s,

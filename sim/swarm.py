@@ -20,15 +20,23 @@ from sim import constants as c
 Array = NDArray[np.float64]
 
 
-def along_track_state(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike) -> tuple[Array, Array]:
+def along_track_state(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, j2: bool = False) -> tuple[Array, Array]:
     """(dx_m, c1_m), shape (n,), of every satellite relative to the swarm mean (module docstring).
 
-    The arc is the angle from satellite 1 in satellite 1's orbital plane times the mean radius;
-    C1 from the osculating semi-major axis (vis-viva)."""
+    j2=False (a Keplerian world): the arc is the angle from satellite 1 in satellite 1's orbital
+    plane times the mean radius; C1 from the osculating semi-major axis (vis-viva).
+    j2=True: both from mean elements (sim.drift.mean_elements, first-order Brouwer), because under
+    J2 the osculating semi-major axis swings with twice the argument of latitude, and the
+    difference of that swing over a 5 km spacing is tens of metres of C1 (hundreds of metres of
+    drift per orbit) that no control can or should remove. The arc is a_mean (d lam + cos i d raan)
+    from satellite 1, the along-track angle of sim.drift; C1 is the HCW C1 of the secular drift
+    rate, c1 = -(rate - mean rate) / (3 n), which is (a - a_mean) / 2 without J2."""
     r = np.asarray(r_eci_m, dtype=float)
     v = np.asarray(v_eci_m_s, dtype=float)
     if r.ndim != 2 or r.shape[1] != 3 or v.shape != r.shape or r.shape[0] < 2:
         raise ValueError(f"r_eci_m, v_eci_m_s: expected two (n >= 2, 3) arrays, got {r.shape} and {v.shape}")
+    if j2:
+        return _mean_along_track_state(r, v)
     rn = np.linalg.norm(r, axis=1)
     z1 = r[0] / rn[0]
     y1 = np.cross(r[0], v[0])
@@ -38,6 +46,20 @@ def along_track_state(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike) -> tuple[Array, 
     arc = rn.mean() * theta
     a = 1.0 / (2.0 / rn - np.einsum("ij,ij->i", v, v) / c.MU_EARTH_M3_S2)
     return arc - arc.mean(), 0.5 * (a - a.mean())
+
+
+def _mean_along_track_state(r: Array, v: Array) -> tuple[Array, Array]:
+    from sim import drift  # noqa: PLC0415  (drift imports nothing of this module; kept lazy for import time)
+    m = drift.mean_elements(r, v)
+    rates = drift.secular_rates(m)
+    ci = np.cos(m.inc[0])
+    dlam = np.mod(m.lam - m.lam[0] + np.pi, 2.0 * np.pi) - np.pi
+    draan = np.mod(m.raan - m.raan[0] + np.pi, 2.0 * np.pi) - np.pi
+    a_bar = float(np.mean(m.a))
+    arc = a_bar * (dlam + ci * draan)
+    rate = a_bar * (rates.lam_rate + ci * rates.raan_rate)
+    n_bar = float(np.mean(rates.mean_motion))
+    return arc - arc.mean(), -(rate - rate.mean()) / (3.0 * n_bar)
 
 
 def bang_bang_time(e_m: ArrayLike, v_m_s: ArrayLike, a_max_m_s2: float) -> Array:

@@ -61,6 +61,32 @@ def test_along_track_state_relative_to_the_mean():
     assert abs(dx.sum()) < 1e-6 and w > 0
 
 
+def test_under_j2_the_mean_along_track_state_is_steady_and_predicts_the_drift():
+    """Four satellites 5 km apart (two 20 m and 15 m off in altitude), two orbits under J2: the
+    osculating C1 swings by metres with twice the argument of latitude (13.5 m for the 10 km
+    neighbour), the mean-element C1 by centimetres, and -3 n C1 t predicts the along-track change."""
+    from sim import orbit
+    rs, vs = [], []
+    for dh, du in ((0.0, 0.0), (20.0, 7.5e-4), (-15.0, -7.5e-4), (0.0, 1.5e-3)):
+        r, v = orbit.circular_state(340e3 + dh, 0.9, 0.0, du)
+        rs.append(r), vs.append(v)
+    r, v = np.array(rs), np.array(vs)
+    T = 2 * math.pi * math.sqrt(np.dot(r[0], r[0]) ** 1.5 / 3.986004418e14)
+    steps = int(2 * T / 20)
+    dxm, c1m, c1o = [], [], []
+    for _ in range(steps + 1):
+        dx, c1 = S.along_track_state(r, v, j2=True)
+        dxm.append(dx), c1m.append(c1), c1o.append(S.along_track_state(r, v)[1])
+        r, v = orbit.propagate(r, v, 1.0, 20, j2=True)
+    dxm, c1m, c1o = np.array(dxm), np.array(c1m), np.array(c1o)
+    assert np.all(np.ptp(c1o, axis=0)[1:] > 4.0)            # the osculating one: metres
+    assert np.all(np.ptp(c1m, axis=0) < 0.05)               # the mean one: centimetres
+    n = 2 * math.pi / T
+    predicted = -3.0 * n * c1m.mean(axis=0) * steps * 20.0
+    assert np.allclose(dxm[-1] - dxm[0], predicted, rtol=0.01, atol=1.0)
+    assert abs(predicted[1]) > 300.0                        # a drift worth predicting
+
+
 # ------------------------------------------------------------------ assignment
 def _brute(T):
     n = T.shape[0]
@@ -209,3 +235,21 @@ def test_orbit_mean_removes_the_swing():
     assert np.all(np.isnan(m[:540])) and np.all(np.isfinite(m[540:]))
     want = 1000.0 + 0.01 * (t - T / 2 + 5.0)
     assert np.max(np.abs(m[540:] - want[540:])) < 0.5
+
+
+def test_closest_approach_is_the_smallest_true_distance_over_rows_and_pairs():
+    """Three satellites on straight lines: 1 and 3 pass 7 m apart at t = 30 s, 2 stays 1 km away;
+    a missing satellite's columns give None; NaN rows (not yet recorded) are skipped."""
+    t = np.arange(0.0, 61.0, 10.0)
+    z = np.zeros_like(t)
+    ts = {"t_s": t,
+          "r1_eci_x_m": t - 30.0, "r1_eci_y_m": z, "r1_eci_z_m": z,
+          "r2_eci_x_m": z, "r2_eci_y_m": z + 1000.0, "r2_eci_z_m": z,
+          "r3_eci_x_m": 30.0 - t, "r3_eci_y_m": z, "r3_eci_z_m": z + 7.0}
+    ts["r3_eci_x_m"] = ts["r3_eci_x_m"].copy()
+    ts["r3_eci_x_m"][0] = np.nan
+    ca = SW.closest_approach(ts, 3)
+    assert ca["distance_m"] == pytest.approx(7.0) and ca["pair"] == [1, 3] and ca["t_h"] == pytest.approx(30.0 / 3600)
+    assert ca["sample_interval_s"] == pytest.approx(10.0)
+    del ts["r2_eci_z_m"]
+    assert SW.closest_approach(ts, 3) is None
