@@ -12,6 +12,9 @@
 #   make sil-swarm  sil/scenarios/swarm12.toml (12 satellites into 5 km slots, docs/swarm.md) for
 #                   SIL_SWARM_HOURS simulated hours (default 6: a short look; 72 for the whole phasing)
 #                   in-process -> out/swarm12/
+#   make sil-swarm-real  sil/scenarios/swarm12_real.toml: the same swarm for 30 days in the real
+#                   environment (NRLMSIS with June 2025's observed space weather, J2, IGRF, facet box)
+#                   in-process -> out/swarm12-real/ (about 20 min here, docs/swarm.md)
 #   make test-sil   pytest tests/py/test_sil_*.py (includes short closed-loop runs on both transports)
 SIL_SCENARIO   ?= sil/scenarios/paper.toml
 SIL_OUT        ?= out/paper
@@ -29,6 +32,8 @@ SIL_MC_ARGS    ?=
 SIL_SWARM_SCENARIO ?= sil/scenarios/swarm12.toml
 SIL_SWARM_OUT  ?= out/swarm12
 SIL_SWARM_HOURS ?= 6
+SIL_SWARM_REAL_SCENARIO ?= sil/scenarios/swarm12_real.toml
+SIL_SWARM_REAL_OUT ?= out/swarm12-real
 
 # vcan runs need a kernel with vcan0: scripts/vm/with-vcan.sh runs it here if this kernel
 # has one, else inside the qemu VM (the repo is read-only there; the numba cache of the
@@ -41,7 +46,7 @@ SIL_VM_TIMEOUT ?= 1800
 # program (vcan); their rules and names live in mk/can.mk.
 SIL_DEPS := $(CAN_INPROC) $(CAN_NODE)
 
-.PHONY: sil sil-truth sil-real sil-vcan sil-mc sil-swarm test-sil
+.PHONY: sil sil-truth sil-real sil-vcan sil-mc sil-swarm sil-swarm-real test-sil
 sil: setup $(SIL_DEPS)
 	$(PY) -m sil run $(SIL_SCENARIO) --out $(SIL_OUT) --force --transport inproc $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_OUT))/fig*.png   summary: $(abspath $(SIL_OUT))/summary.json"
@@ -57,6 +62,10 @@ sil-real: setup $(SIL_DEPS)
 sil-swarm: setup $(SIL_DEPS)
 	$(PY) -m sil run $(SIL_SWARM_SCENARIO) --out $(SIL_SWARM_OUT) --force --transport inproc --hours $(SIL_SWARM_HOURS) $(SIL_ARGS)
 	@echo "figures: $(abspath $(SIL_SWARM_OUT))/fig_swarm*.png   summary: $(abspath $(SIL_SWARM_OUT))/summary.json"
+
+sil-swarm-real: setup $(SIL_DEPS)
+	$(PY) -m sil run $(SIL_SWARM_REAL_SCENARIO) --out $(SIL_SWARM_REAL_OUT) --force --transport inproc $(SIL_ARGS)
+	@echo "figures: $(abspath $(SIL_SWARM_REAL_OUT))/fig_swarm*.png   summary: $(abspath $(SIL_SWARM_REAL_OUT))/summary.json"
 
 sil-vcan: setup $(SIL_DEPS)
 	@mkdir -p $(SIL_VM_SHARE)

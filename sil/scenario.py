@@ -165,6 +165,7 @@ class Scenario:
             changes["duration_s"] = float(hours) * 3600.0
             _check_duration(changes["duration_s"], self.record_interval_s, f"{where} --hours")
             _check_multiple(changes["duration_s"], self.control_period_s, f"{where} --hours")
+            _check_space_weather(self.plant, changes["duration_s"], f"{where} --hours")
         if seed is not None:
             if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
                 raise ScenarioError(f"{where} --seed: must be an integer in [0, 2^63), got {seed!r}")
@@ -318,6 +319,22 @@ def _check_like(value: Any, default: Any, where: str) -> None:
                 _check_like(v, proto, f"{where}[{j}]")
 
 
+def _check_space_weather(plant: Mapping[str, Any], duration_s: float, where: str) -> None:
+    """A daily NRLMSIS index history ([plant] msis_daily) must cover every UTC day of the run."""
+    rows = plant.get("msis_daily")
+    if not rows or plant.get("atmosphere") != "nrlmsis":
+        return
+    try:
+        from sim.atmosphere import days_spanned  # noqa: PLC0415
+        from sim.plant import PlantConfig  # noqa: PLC0415
+    except ImportError:
+        return
+    need = days_spanned(PlantConfig.from_dict(plant).epoch_utc, duration_s)
+    if need > len(rows):
+        raise ScenarioError(f"{where}: the run spans {need} UTC days from [plant] epoch_utc, but [plant] "
+                            f"msis_daily has {len(rows)} rows (one per day)")
+
+
 def _check_with_plant_config(plant: Mapping[str, Any], path: Path) -> None:
     """Let sim.plant.PlantConfig check ranges and shapes now, so a bad [plant] fails at load time."""
     try:
@@ -422,6 +439,7 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
     plant = _plant_table(doc.get("plant"), path, plant_fields)
     if check_plant:
         _check_with_plant_config(plant, path)
+        _check_space_weather(plant, duration_s, f"{path}: [run] duration_h")
     try:
         model_error = parse_model_error(doc.get("model_error"), f"{path}: [model_error]")
     except ModelErrorError as e:

@@ -190,8 +190,10 @@ def environment_record(cfg: Any) -> dict[str, Any] | None:
     else:
         field = f"direct dipole (14), mu_e = {cfg.direct_dipole_mu_e_T_m3:g} T m^3"
     if cfg.atmosphere == "nrlmsis":
-        density = (f"NRLMSIS {cfg.msis_version:g} (F10.7 {cfg.msis_f107_sfu:g}, F10.7a {cfg.msis_f107a_sfu:g}, "
-                   f"Ap {cfg.msis_ap:g} sfu/nT at {cfg.epoch_utc}), interpolated over {cfg.msis_update_s:g} s")
+        indices = (f"F10.7 {cfg.msis_f107_sfu:g}, F10.7a {cfg.msis_f107a_sfu:g}, Ap {cfg.msis_ap:g}"
+                   if not cfg.msis_daily else f"daily F10.7, F10.7a, Ap: {len(cfg.msis_daily)} days")
+        density = (f"NRLMSIS {cfg.msis_version:g} ({indices} from {cfg.epoch_utc}), interpolated over "
+                   f"{cfg.msis_update_s:g} s")
     elif cfg.atmosphere == "exponential":
         density = (f"exponential, {cfg.density_kg_m3:g} kg/m^3 at {cfg.density_ref_alt_m / 1e3:g} km, "
                    f"H = {cfg.scale_height_m / 1e3:g} km")

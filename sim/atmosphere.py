@@ -16,6 +16,8 @@
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -49,20 +51,46 @@ def ecef_to_geodetic(r_ecef_m: ArrayLike) -> tuple[Array, Array, Array]:
     return lat, lon, h
 
 
+def days_spanned(epoch_utc: str, duration_s: float) -> int:
+    """UTC days (rows of a daily index history) that [epoch, epoch + duration] touches."""
+    ep = np.datetime64(field.parse_epoch(epoch_utc).replace(tzinfo=None), "us")
+    sod = float((ep - ep.astype("datetime64[D]")) / np.timedelta64(1, "s"))
+    return int(math.floor((sod + float(duration_s)) / 86400.0)) + 1
+
+
 class Msis:
-    """NRLMSIS 2.1 density at ECI positions; space-weather indices fixed for the run."""
+    """NRLMSIS 2.1 density at ECI positions.
+
+    Space-weather indices: fixed for the run (f107_sfu, f107a_sfu, ap), or daily rows
+    (f107 of the previous day, 81-day centred mean, daily Ap) for the UTC days from the epoch's
+    day on (daily); a time beyond the last row is an error naming the key."""
 
     def __init__(self, epoch_utc: str, theta0_rad: float, f107_sfu: float, f107a_sfu: float, ap: float,
-                 version: float = 2.1) -> None:
+                 version: float = 2.1, daily: ArrayLike | None = None) -> None:
         import pymsis  # local import: only this option needs it
 
         self._pymsis = pymsis
         self.version = float(version)
         self.epoch = np.datetime64(field.parse_epoch(epoch_utc).replace(tzinfo=None), "us")
+        self._sod_s = float((self.epoch - self.epoch.astype("datetime64[D]")) / np.timedelta64(1, "s"))
         self.theta0_rad = theta0_rad
         self.f107 = float(f107_sfu)
         self.f107a = float(f107a_sfu)
         self.ap = float(ap)
+        d = np.zeros((0, 3)) if daily is None else np.asarray(daily, dtype=float).reshape(-1, 3)
+        self.daily: Array | None = d if d.shape[0] else None
+
+    def indices(self, t_s: Array) -> tuple[Array, Array, Array]:
+        """(f107, f107a, ap) per time (s after the epoch)."""
+        t = np.asarray(t_s, dtype=float)
+        if self.daily is None:
+            return np.full(t.shape, self.f107), np.full(t.shape, self.f107a), np.full(t.shape, self.ap)
+        day = np.floor((self._sod_s + t) / 86400.0).astype(np.int64)
+        if day.size and (int(day.max()) >= self.daily.shape[0] or int(day.min()) < 0):
+            raise ValueError(f"msis_daily: {self.daily.shape[0]} daily rows from the epoch's day, but the run "
+                             f"reached UTC day {int(day.max())} after it (t = {float(t.max()):.0f} s)")
+        row = self.daily[day]
+        return row[..., 0], row[..., 1], row[..., 2]
 
     def density(self, r_eci_m: ArrayLike, t_s: ArrayLike) -> Array:
         """Mass density (kg/m^3) at ECI positions (n, 3) and times t_s (scalar or (n,), s after the epoch)."""
@@ -72,9 +100,10 @@ class Msis:
         lat, lon, h = ecef_to_geodetic(field.eci_to_ecef(r, t, self.theta0_rad))
         dates = self.epoch + np.round(t * 1e6).astype(np.int64).astype("timedelta64[us]")
         kw = {} if self.version == 2.1 else {"version": self.version}
+        f107, f107a, ap = self.indices(t)
         out = self._pymsis.calculate(dates, np.degrees(lon), np.degrees(lat), h / 1e3,
-                                     f107s=np.full(n, self.f107), f107as=np.full(n, self.f107a),
-                                     aps=np.full((n, 7), self.ap), **kw)
+                                     f107s=f107, f107as=f107a,
+                                     aps=np.repeat(ap[:, None], 7, axis=1), **kw)
         return np.asarray(out[..., self._pymsis.Variable.MASS_DENSITY], dtype=float).reshape(n)
 
 

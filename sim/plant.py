@@ -81,6 +81,7 @@ class PlantConfig:
     msis_f107_sfu: float = 150.0
     msis_f107a_sfu: float = 150.0
     msis_ap: float = 15.0
+    msis_daily: tuple[Any, ...] = ()       # rows [f107_sfu, f107a_sfu, ap] per UTC day from the epoch's; () = the three above
     msis_update_s: float = 10.0            # NRLMSIS evaluated every this, linearly interpolated in between
     msis_version: float = 2.1
     # geomagnetic field and time
@@ -155,6 +156,23 @@ def _is_real(v: Any) -> bool:
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
 
 
+def _validate_msis_daily(rows: Any) -> None:
+    if len(rows) == 0:
+        return
+    try:
+        a = np.asarray(rows, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"msis_daily: expected rows of three numbers [f107_sfu, f107a_sfu, ap], got {rows!r}") from None
+    if a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)):
+        raise ValueError(f"msis_daily: expected rows of three finite numbers [f107_sfu, f107a_sfu, ap], "
+                         f"got shape {a.shape}")
+    lo, hi = MSIS_F107_RANGE_SFU
+    for j, (f, fa, ap) in enumerate(a):
+        if not (lo <= f <= hi and lo <= fa <= hi and 0.0 <= ap <= 400.0):
+            raise ValueError(f"msis_daily[{j}]: F10.7 and F10.7a in [{lo:g}, {hi:g}] sfu, Ap in [0, 400], "
+                             f"got {list(map(float, (f, fa, ap)))}")
+
+
 def _validate(cfg: PlantConfig) -> None:
     def real(name: str, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
              hi_open: bool = False) -> None:
@@ -207,6 +225,7 @@ def _validate(cfg: PlantConfig) -> None:
     real("msis_f107a_sfu", *MSIS_F107_RANGE_SFU)
     real("msis_ap", 0.0, 400.0)
     real("msis_update_s", 0.0, lo_open=True)
+    _validate_msis_daily(cfg.msis_daily)
     real("direct_dipole_mu_e_T_m3", 0.0, lo_open=True)
     if isinstance(cfg.earth_rot_angle0_rad, str) and cfg.earth_rot_angle0_rad != "gmst":
         raise ValueError(f'earth_rot_angle0_rad: expected a number (rad) or "gmst" (the epoch\'s GMST), '
@@ -452,7 +471,8 @@ class FormationPlant:
         self._msis: MsisTrack | None = None
         if cfg.atmosphere == "nrlmsis":
             self._msis = MsisTrack(Msis(cfg.epoch_utc, cfg.theta0_rad, cfg.msis_f107_sfu, cfg.msis_f107a_sfu,
-                                        cfg.msis_ap, cfg.msis_version), cfg.msis_update_s)
+                                        cfg.msis_ap, cfg.msis_version, cfg.msis_daily or None),
+                                   cfg.msis_update_s)
         self.set_state(r_eci_m=r, v_eci_m_s=v, q_body_orb=q_bo)
         self._X[:, 10:13] = np.asarray(cfg.initial_rate_rad_s, dtype=float)
         if self._msis is not None:

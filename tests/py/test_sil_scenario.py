@@ -169,3 +169,16 @@ def test_set_overrides_are_validated_like_the_file(tmp_path):
                         ("run.attitude_source=ekf", "not a TOML value"), ("fsw.dt_s=2.0", "set by the harness")):
         with pytest.raises(S.ScenarioError, match=re.escape(needle)):
             S.load(p, plant_fields=FIELDS, sets=[bad])
+
+
+def test_a_daily_space_weather_history_must_cover_the_run():
+    """real.toml (24 h from 2027-06-01 00:00, one UTC day and its last instant: 2 rows) with a
+    2-row history loads; 1 row is refused at load and a longer --hours at override, naming the key."""
+    real = Path(__file__).resolve().parents[2] / "sil" / "scenarios" / "real.toml"
+    two = "plant.msis_daily=[[120.0, 120.0, 15.0], [130.0, 121.0, 30.0]]"
+    scn = S.load(real, sets=[two])
+    assert len(scn.plant["msis_daily"]) == 2
+    with pytest.raises(S.ScenarioError, match=r"spans 2 UTC days .* msis_daily has 1 rows"):
+        S.load(real, sets=["plant.msis_daily=[[120.0, 120.0, 15.0]]"])
+    with pytest.raises(S.ScenarioError, match=r"--hours: the run spans 3 UTC days"):
+        scn.with_overrides(hours=50.0)

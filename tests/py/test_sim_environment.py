@@ -260,6 +260,35 @@ def test_nrlmsis_in_the_plant_equals_pymsis_at_the_satellite() -> None:
     assert cfg.theta0_rad == pytest.approx(field.gmst_rad(cfg.epoch_utc))
 
 
+def test_nrlmsis_daily_history_takes_each_utc_day_its_row_and_refuses_a_day_past_it() -> None:
+    """msis_daily: the epoch at 18:00, so t = 7 h is the next UTC day (row 1) and t = 31 h the day
+    after (row 2, the last); the density equals pymsis with that row's indices, and differs from the
+    row before (a storm day); a time past the last row is an error naming the key."""
+    import pymsis
+
+    rows = ((120.0, 130.0, 10.0), (150.0, 131.0, 80.0), (140.0, 132.0, 20.0))
+    m = atmosphere.Msis("2025-06-01T18:00:00", 0.3, 100.0, 100.0, 4.0, daily=rows)
+    r = np.array([[6.711e6, 0.0, 0.0], [0.0, 6.711e6, 1e5]])
+    for t, row in ((3600.0, 0), (7.0 * 3600.0, 1), (31.0 * 3600.0, 2)):
+        lat, lon, h = atmosphere.ecef_to_geodetic(field.eci_to_ecef(r, t, 0.3))
+        date = np.datetime64("2025-06-01T18:00:00") + np.timedelta64(int(t), "s")
+        f, fa, ap = rows[row]
+        ref = pymsis.calculate(np.full(2, date), np.degrees(lon), np.degrees(lat), h / 1e3,
+                               f107s=[f] * 2, f107as=[fa] * 2, aps=[[ap] * 7] * 2)[:, pymsis.Variable.MASS_DENSITY]
+        np.testing.assert_allclose(m.density(r, t), ref, rtol=1e-9)
+    assert not np.allclose(m.density(r, 7.0 * 3600.0),
+                           atmosphere.Msis("2025-06-01T18:00:00", 0.3, *rows[0], daily=None).density(r, 7.0 * 3600.0),
+                           rtol=1e-3, atol=0.0)
+    with pytest.raises(ValueError, match="msis_daily: 3 daily rows"):
+        m.density(r, 54.0 * 3600.0)
+    assert atmosphere.days_spanned("2025-06-01T18:00:00", 54.0 * 3600.0) == 4
+    assert atmosphere.days_spanned("2025-06-01T00:00:00", 720.0 * 3600.0) == 31
+    with pytest.raises(ValueError, match=r"msis_daily\[1\]: F10.7"):
+        PlantConfig(atmosphere="nrlmsis", msis_daily=((120.0, 120.0, 4.0), (20.0, 120.0, 4.0)))
+    with pytest.raises(ValueError, match="msis_daily: expected rows of three"):
+        PlantConfig(atmosphere="nrlmsis", msis_daily=((120.0, 120.0),))
+
+
 def test_sun_direction_at_equinox_and_solstice() -> None:
     """March equinox 2027-03-20 20:25 UTC: the Sun on the vernal equinox (+x); June solstice
     2027-06-21 14:11 UTC: declination +23.44 deg."""
