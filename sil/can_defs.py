@@ -18,7 +18,7 @@ the clamped value, where cantools itself would raise).
     mag = defs.messages["MAG"]
     data, clamped = mag.encode((bx, by, bz, 0, counter & 0xFF))
     values, bad = mag.decode(data)
-    mag.frame_id(node=1)            # 0x001AD201
+    mag.frame_id(node=1)            # 0x01AD2001
 """
 from __future__ import annotations
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from sil import _fsw_abi as abi
 from sil.tables import checked_table
 
 FAULT_STREAM = 0xFA017        # second word of the injector's seed: independent of the plant's streams
@@ -175,7 +176,7 @@ class FaultInjector:
         return self.dead(node_index, t_s) or node_index in self.babbling(t_s) or self._touched[node_index]
 
     def _touch(self, aid: int) -> None:
-        node = aid & 0x0F
+        node = aid & abi.FSW_CAN_ID_NODE_MASK
         if node == 0:
             self._touched = [True] * self.n
         elif node <= self.n:

@@ -350,7 +350,7 @@ def plant_field_defaults() -> dict[str, Any] | None:
 def apply_sets(doc: dict[str, Any], sets: list[str] | tuple[str, ...], where: str) -> dict[str, Any]:
     """Apply `TABLE.KEY=VALUE` overrides (VALUE in TOML syntax: 1e-11, true, "ekf", [1, 2, 3]).
 
-    TABLE is run, metrics, sensors, plant, swarm, fsw or fsw.satN (N = 1..15); the result is validated
+    TABLE is run, metrics, sensors, plant, swarm, fsw or fsw.satN (N = 1..n_sats); the result is validated
     like the file itself, so a bad key or value is reported with the same messages."""
     import copy  # noqa: PLC0415
     doc = copy.deepcopy(doc)
@@ -440,8 +440,8 @@ def from_dict(doc: Mapping[str, Any], path: str | Path = "<scenario>",
     subs = {k: v for k, v in fsw_raw.items() if isinstance(v, dict)}
     n_sats = plant.get("n_sats", 2)
     if isinstance(n_sats, bool) or not isinstance(n_sats, int) or not 2 <= n_sats <= MAX_SATS:
-        raise ScenarioError(f"{path}: [plant] n_sats: an integer 2..{MAX_SATS} (CAN node ids 1..{MAX_SATS}: the "
-                            f"identifiers' 4-bit node field, 0 = broadcast), got {n_sats!r}")
+        raise ScenarioError(f"{path}: [plant] n_sats: an integer 2..{MAX_SATS} (node ids 1..{MAX_SATS}: the harness's "
+                            f"in-library bus; the CAN identifiers' node field allows 254), got {n_sats!r}")
     if n_sats > 2 and doc.get("swarm") is None:
         raise ScenarioError(f"{path}: [plant] n_sats = {n_sats}: more than a pair needs a [swarm] table "
                             "(slot guidance; the C1 guidance is the pair's)")

@@ -18,11 +18,12 @@ from typing import Any
 
 import numpy as np
 
+from sil import _fsw_abi as abi
 from sim import swarm as S
 
 ORDERS = ("min_time", "deploy")
 ISL_STREAM = 0x15              # the link noise's stream: Generator((seed, ISL_STREAM))
-MAX_SATS = 15                  # CAN node ids 1..15: the 4-bit node field of the identifiers (0 = broadcast)
+MAX_SATS = abi.FSW_INPROC_BUS_NODES_MAX   # the in-library bus's static per-node arrays (the CAN node field allows 254)
 
 
 class SwarmError(ValueError):

@@ -276,8 +276,8 @@ class Transport:
                  log_frames: bool = True) -> None:
         if not node_configs:
             raise TransportError("node_configs is empty: one config dict per node (node i+1)")
-        if len(node_configs) > 15:
-            raise TransportError(f"{len(node_configs)} nodes: CAN node ids stop at 15")
+        if len(node_configs) > abi.FSW_CAN_NODE_MAX:
+            raise TransportError(f"{len(node_configs)} nodes: CAN node ids stop at {abi.FSW_CAN_NODE_MAX}")
         self.n_nodes = len(node_configs)
         self.node_configs = [dict(c) for c in node_configs]
         self.log_path = Path(log_path)

@@ -39,7 +39,7 @@ MSIS_VERSIONS = (2.0, 2.1)
 # F10.7 spans ~65 (deep minimum) to ~300 sfu, with rare daily peaks near 400; beyond that it extrapolates.
 MSIS_F107_RANGE_SFU = (60.0, 400.0)
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
-MAX_SATS = 15          # satellites of one plant: the CAN node ids 1..15 of the flight interface
+MAX_SATS = 64          # satellites of one plant: the harness's limit (sil.swarm.MAX_SATS, its in-library bus)
 
 
 @dataclass(frozen=True)
@@ -187,7 +187,7 @@ def _validate(cfg: PlantConfig) -> None:
         return a
 
     if not isinstance(cfg.n_sats, (int, np.integer)) or isinstance(cfg.n_sats, bool) or not 2 <= cfg.n_sats <= MAX_SATS:
-        raise ValueError(f"n_sats: an integer 2..{MAX_SATS} (the harness's CAN node ids 1..15), got {cfg.n_sats!r}")
+        raise ValueError(f"n_sats: an integer 2..{MAX_SATS} (the harness's in-library bus holds 64 nodes), got {cfg.n_sats!r}")
     real("altitude_m", 100e3, 2000e3)
     real("inclination_rad", 0.0, math.pi)
     real("raan_rad")

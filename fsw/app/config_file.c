@@ -55,7 +55,7 @@ static int defaults(unsigned node_id, fsw_cycle_config_t *cfg, char *err, size_t
 {
     if (node_id > 0xFFu || fsw_cycle_config_default(cfg, (uint8_t)node_id) != FSW_OK) {
         (void)fsw_cycle_config_default(cfg, 1u);
-        snprintf(err, errlen, "node id %u: the flight cycle supports node ids 1..15", node_id);
+        snprintf(err, errlen, "node id %u: the flight cycle supports node ids 1..%u", node_id, (unsigned)FSW_CYCLE_NODE_MAX);
         return -1;
     }
     return 0;

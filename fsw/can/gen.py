@@ -31,11 +31,12 @@ OUT_H = ROOT / "fsw" / "include" / "fsw_codec.h"
 OUT_C = ROOT / "fsw" / "src" / "fsw_codec.c"
 OUT_ICD = ROOT / "docs" / "icd.md"
 
-ID_BLOCK = 0x001AD000
-ID_BLOCK_MASK = 0x1FFFF000
-TYPE_SHIFT = 4
+ID_BLOCK = 0x01AD0000
+ID_BLOCK_MASK = 0x1FFF0000
+TYPE_SHIFT = 8
 TYPE_MASK = 0xFF
-NODE_MASK = 0x0F
+NODE_MASK = 0xFF
+NODE_MAX = 254          # 0 is the broadcast, 255 is kept free
 
 
 def _constant(name: str) -> float:
@@ -119,7 +120,7 @@ def load(path: Path = DBC_PATH) -> tuple[list[Msg], str]:
         if m.is_multiplexed() or m.is_fd or m.is_container:
             raise DbcError(f"{where}: multiplexed/FD/container frames are not supported")
         if (m.frame_id & ID_BLOCK_MASK) != ID_BLOCK or (m.frame_id & NODE_MASK) != 0:
-            raise DbcError(f"{where}: id 0x{m.frame_id:08X} must be 0x{ID_BLOCK:08X} | type << 4 with node bits 0")
+            raise DbcError(f"{where}: id 0x{m.frame_id:08X} must be 0x{ID_BLOCK:08X} | type << {TYPE_SHIFT} with node bits 0")
         senders = set(m.senders)
         if senders not in ({"HARNESS"}, {"FSW"}):
             raise DbcError(f"{where}: sender must be HARNESS or FSW, not {sorted(senders)}")
@@ -210,14 +211,14 @@ def gen_header(msgs: list[Msg]) -> str:
     w("")
     w('#include "fsw_types.h"')
     w("")
-    w("/* 29-bit identifier: bits 28..12 block, 11..4 message type, 3..0 node id. */")
+    w("/* 29-bit identifier: bits 28..16 block, 15..8 message type, 7..0 node id. */")
     w(f"#define FSW_CAN_ID_BLOCK       0x{ID_BLOCK:08X}u")
     w(f"#define FSW_CAN_ID_BLOCK_MASK  0x{ID_BLOCK_MASK:08X}u")
     w(f"#define FSW_CAN_ID_TYPE_SHIFT  {TYPE_SHIFT}u")
     w(f"#define FSW_CAN_ID_TYPE_MASK   0x{TYPE_MASK:02X}u")
     w(f"#define FSW_CAN_ID_NODE_MASK   0x{NODE_MASK:02X}u")
     w("#define FSW_CAN_NODE_BROADCAST 0u   /* harness frames to every node */")
-    w("#define FSW_CAN_NODE_MAX       15u")
+    w(f"#define FSW_CAN_NODE_MAX       {NODE_MAX}u  /* 0 = broadcast; 255 unused */")
     w("#define FSW_CAN_DLC            8u   /* every frame of the interface */")
     w("#define FSW_CAN_NODE_OF(id)    ((uint8_t)((id) & FSW_CAN_ID_NODE_MASK))")
     w("#define FSW_CAN_TYPE_OF(id)    ((uint8_t)(((id) >> FSW_CAN_ID_TYPE_SHIFT) & FSW_CAN_ID_TYPE_MASK))")
@@ -645,9 +646,9 @@ def gen_icd(msgs: list[Msg], db_comment: str) -> str:
     w("")
     w("| bits | field | values |")
     w("| --- | --- | --- |")
-    w(f"| 28..12 | block | 0x{ID_BLOCK >> 12:X} (all magdrag frames; a deployment may move the block, one line of the DBC) |")
-    w("| 11..4 | message type | see the frame list; lower = higher arbitration priority |")
-    w("| 3..0 | node id | 0 = broadcast/harness, 1..15 = satellite (1 and 2 are the pair) |")
+    w(f"| 28..16 | block | 0x{ID_BLOCK >> 16:X} (all magdrag frames; a deployment may move the block, one line of the DBC) |")
+    w("| 15..8 | message type | see the frame list; lower = higher arbitration priority |")
+    w(f"| 7..0 | node id | 0 = broadcast/harness, 1..{NODE_MAX} = satellite (1 and 2 are the pair), 255 unused |")
     w("")
     w("A node accepts harness frames whose node id is its own or 0 (the Linux port installs this as a")
     w("kernel CAN filter; a bare-metal driver as acceptance filters). Node frames carry the sender's id.")

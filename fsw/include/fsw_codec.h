@@ -12,14 +12,14 @@
 
 #include "fsw_types.h"
 
-/* 29-bit identifier: bits 28..12 block, 11..4 message type, 3..0 node id. */
-#define FSW_CAN_ID_BLOCK       0x001AD000u
-#define FSW_CAN_ID_BLOCK_MASK  0x1FFFF000u
-#define FSW_CAN_ID_TYPE_SHIFT  4u
+/* 29-bit identifier: bits 28..16 block, 15..8 message type, 7..0 node id. */
+#define FSW_CAN_ID_BLOCK       0x01AD0000u
+#define FSW_CAN_ID_BLOCK_MASK  0x1FFF0000u
+#define FSW_CAN_ID_TYPE_SHIFT  8u
 #define FSW_CAN_ID_TYPE_MASK   0xFFu
-#define FSW_CAN_ID_NODE_MASK   0x0Fu
+#define FSW_CAN_ID_NODE_MASK   0xFFu
 #define FSW_CAN_NODE_BROADCAST 0u   /* harness frames to every node */
-#define FSW_CAN_NODE_MAX       15u
+#define FSW_CAN_NODE_MAX       254u  /* 0 = broadcast; 255 unused */
 #define FSW_CAN_DLC            8u   /* every frame of the interface */
 #define FSW_CAN_NODE_OF(id)    ((uint8_t)((id) & FSW_CAN_ID_NODE_MASK))
 #define FSW_CAN_TYPE_OF(id)    ((uint8_t)(((id) >> FSW_CAN_ID_TYPE_SHIFT) & FSW_CAN_ID_TYPE_MASK))
@@ -74,22 +74,22 @@ typedef enum {
 #define FSW_CAN_TYPE_TLM_GUID2     0x45u
 
 /* Identifier of node 0; OR the node id in (fsw_codec_id). */
-#define FSW_CAN_ID_TICK            0x001AD010u
-#define FSW_CAN_ID_DIPOLE          0x001AD100u
-#define FSW_CAN_ID_MAG             0x001AD200u
-#define FSW_CAN_ID_GNSS_POS        0x001AD210u
-#define FSW_CAN_ID_GNSS_VEL        0x001AD220u
-#define FSW_CAN_ID_REL_POS         0x001AD230u
-#define FSW_CAN_ID_REL_VEL         0x001AD240u
-#define FSW_CAN_ID_ATT_Q           0x001AD250u
-#define FSW_CAN_ID_ATT_RATE        0x001AD260u
-#define FSW_CAN_ID_ISL_SLOT        0x001AD270u
-#define FSW_CAN_ID_TLM_STATUS      0x001AD400u
-#define FSW_CAN_ID_TLM_GUID        0x001AD410u
-#define FSW_CAN_ID_TLM_Q_TARGET    0x001AD420u
-#define FSW_CAN_ID_TLM_Q_EST       0x001AD430u
-#define FSW_CAN_ID_TLM_RATE        0x001AD440u
-#define FSW_CAN_ID_TLM_GUID2       0x001AD450u
+#define FSW_CAN_ID_TICK            0x01AD0100u
+#define FSW_CAN_ID_DIPOLE          0x01AD1000u
+#define FSW_CAN_ID_MAG             0x01AD2000u
+#define FSW_CAN_ID_GNSS_POS        0x01AD2100u
+#define FSW_CAN_ID_GNSS_VEL        0x01AD2200u
+#define FSW_CAN_ID_REL_POS         0x01AD2300u
+#define FSW_CAN_ID_REL_VEL         0x01AD2400u
+#define FSW_CAN_ID_ATT_Q           0x01AD2500u
+#define FSW_CAN_ID_ATT_RATE        0x01AD2600u
+#define FSW_CAN_ID_ISL_SLOT        0x01AD2700u
+#define FSW_CAN_ID_TLM_STATUS      0x01AD4000u
+#define FSW_CAN_ID_TLM_GUID        0x01AD4100u
+#define FSW_CAN_ID_TLM_Q_TARGET    0x01AD4200u
+#define FSW_CAN_ID_TLM_Q_EST       0x01AD4300u
+#define FSW_CAN_ID_TLM_RATE        0x01AD4400u
+#define FSW_CAN_ID_TLM_GUID2       0x01AD4500u
 
 /* Largest value of each unscaled integer signal (counters wrap modulo MAX + 1). */
 #define FSW_CAN_TICK_COUNTER_MAX 16777215u

@@ -24,9 +24,10 @@
 #include "fsw_target.h"
 #include "fsw_slots.h"
 
-/* Node ids 1..15: the 4-bit node field of the CAN identifiers (0 = broadcast). Ids 1 and 2 are
- * the pair of the C1 guidance; ids above 2 need slot_mode = 1 (fsw_slots.h). */
-#define FSW_CYCLE_NODE_MAX 15u
+/* Node ids 1..254: the 8-bit node field of the CAN identifiers (0 = broadcast, 255 unused;
+ * FSW_CAN_NODE_MAX). Ids 1 and 2 are the pair of the C1 guidance; ids above 2 need
+ * slot_mode = 1 (fsw_slots.h). */
+#define FSW_CYCLE_NODE_MAX 254u
 
 typedef enum {
     FSW_ATT_SOURCE_TRUTH = 0, /* attitude + rate frames (as from a star tracker) */

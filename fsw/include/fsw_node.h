@@ -47,7 +47,7 @@ typedef struct {
 #define FSW_NODE_N_COUNTERS 19u
 
 typedef struct {
-    uint8_t node_id;                 /* 1..15: our id on the bus */
+    uint8_t node_id;                 /* 1..FSW_CAN_NODE_MAX (254): our id on the bus */
     uint8_t pacing;                  /* fsw_node_pacing_t */
     fsw_can_port_t port;
     fsw_cycle_state_t cycle;
@@ -64,7 +64,7 @@ typedef struct {
     fsw_cycle_out_t last_out;        /* outputs of the last cycle run */
 } fsw_node_t;
 
-/* node_id must be 1..15 and equal cfg->node_id; the cycle is initialised
+/* node_id must be 1..FSW_CAN_NODE_MAX and equal cfg->node_id; the cycle is initialised
  * from cfg (its FSW_ERR_CONFIG is returned). port's send and recv must be set.
  * On error n is left unusable: fsw_node_handle then only counts frames. */
 fsw_status_t fsw_node_init(fsw_node_t *n, uint8_t node_id, fsw_node_pacing_t pacing,

@@ -35,11 +35,11 @@ const char *fsw_inproc_counter_name(uint32_t i);
 uint32_t fsw_inproc_counters(void *h, uint32_t *out, uint32_t n);
 
 /* ---------------------------------------------------------------- the harness's bus */
-#define FSW_INPROC_BUS_NODES_MAX 15u      /* node ids 1..15 */
+#define FSW_INPROC_BUS_NODES_MAX 64u      /* node ids 1..64: a harness's swarm (the CAN field allows 254) */
 #define FSW_INPROC_BUS_NODE_RX_MAX 32u    /* frames one node receives per cycle (its receive FIFO) */
 #define FSW_INPROC_BUS_NODE_TX_MAX 64u    /* reply frames taken from one node per cycle */
-#define FSW_INPROC_BUS_TX_MAX 128u        /* harness frames per cycle */
-#define FSW_INPROC_BUS_VALUES_MAX 1024u   /* their signal values */
+#define FSW_INPROC_BUS_TX_MAX 512u        /* harness frames per cycle (64 nodes x their sensor and link frames) */
+#define FSW_INPROC_BUS_VALUES_MAX 4096u   /* their signal values */
 #define FSW_INPROC_BUS_SIGNALS_MAX 128u   /* signals of the interface */
 #define FSW_INPROC_BUS_MESSAGES_MAX 32u   /* messages of the interface */
 #define FSW_INPROC_BUS_REPLIES_MAX 8u     /* messages of one node's reply set */

@@ -87,8 +87,8 @@ void *fsw_inproc_create(uint8_t node_id, uint32_t pacing, uint32_t n_keys, const
         return NULL;
     }
     if (fsw_cycle_config_default(&cfg, node_id) != FSW_OK) {
-        (void)snprintf(msg, sizeof(msg), "node id %u: fsw_cycle_config_default accepts only 1 .. 15",
-                       (unsigned)node_id);
+        (void)snprintf(msg, sizeof(msg), "node id %u: fsw_cycle_config_default accepts only 1 .. %u",
+                       (unsigned)node_id, (unsigned)FSW_CYCLE_NODE_MAX);
         set_err(err, errlen, msg);
         return NULL;
     }
@@ -403,7 +403,7 @@ static int decode_signal(const fsw_inproc_signal_t *s, uint64_t word, double *va
 
 static const char HEX[] = "0123456789ABCDEF";
 
-/* python-can CanutilsLogWriter's line of an extended data frame: "(T) CHAN 1AD0000F#0011..EEFF T\n". */
+/* python-can CanutilsLogWriter's line of an extended data frame: "(T) CHAN 01AD000F#0011..EEFF T\n". */
 static uint32_t log_line(char *out, const char *prefix, uint32_t prefix_len, const fsw_can_frame_t *f, int rx)
 {
     uint32_t n = prefix_len, k;

@@ -2,6 +2,7 @@
  * every module's parameter table, the defaults, the derived members and the
  * whole-config check that fsw_cycle_init runs. */
 #include <stddef.h>
+#include "fsw_codec.h"
 #include "fsw_cycle.h"
 #include "fsw_libm.h"
 #include "fsw_math.h"
@@ -14,10 +15,10 @@
  * the box faces the guidance's areas are derived from, the field selector). */
 /* The node_id row's range is FSW_CYCLE_NODE_MAX (FSW_C pastes a suffix, so
  * the literal is written out): this fails to compile if they part. */
-typedef char node_range_matches[(FSW_CYCLE_NODE_MAX == 15u) ? 1 : -1];
+typedef char node_range_matches[(FSW_CYCLE_NODE_MAX == 254u && FSW_CYCLE_NODE_MAX == FSW_CAN_NODE_MAX) ? 1 : -1];
 
 static const fsw_param_t CYCLE_PARAMS[] = {
-    FSW_PARAM_U8("node_id", fsw_cycle_config_t, node_id, 1.0, 15.0),
+    FSW_PARAM_U8("node_id", fsw_cycle_config_t, node_id, 1.0, 254.0),
     FSW_PARAM_P("dt_s", fsw_cycle_config_t, dt_s, 0.01, 60.0),
     FSW_PARAM_U8("att_source", fsw_cycle_config_t, att_source, 0.0, 1.0),
     /* The limit of the coils themselves (fsw_hw.h) is the top of the range. */

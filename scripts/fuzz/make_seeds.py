@@ -73,7 +73,7 @@ def node() -> None:
     ticks = b"".join(bytes([2, dc & 0xFF, dt & 0xFF]) for dc, dt in [(1, 1), (0, 0), (1, 0), (5, 5), (-3, -2), (1, 1)])
     write("node", "tick_faults", head(0, 0xFFFFFE, 1000) + nominal_cycle_op() + ticks + nominal_cycle_op())
     # raw junk frames between cycles
-    junk = bytes([0]) + struct.pack("<I", 0x1AD201) + bytes([5, 1]) + bytes(range(8))
+    junk = bytes([0]) + struct.pack("<I", 0x01AD2001) + bytes([5, 1]) + bytes(range(8))
     write("node", "junk_between", head(0, 1, 1000) + (junk + nominal_cycle_op()) * 9)
 
 

@@ -176,10 +176,10 @@ static void test_shape_checks(void **st)
     assert_int_equal(fsw_codec_unpack_mag(&f, NULL), FSW_ERR_NULL);
     assert_int_equal(fsw_codec_pack_mag(NULL, 1u, &f), FSW_ERR_NULL);
     memset(v, 0, sizeof(v));
-    assert_int_equal(fsw_codec_pack(FSW_CAN_MSG_MAG, v, 16u, &f), FSW_ERR_INPUT);
+    assert_int_equal(fsw_codec_pack(FSW_CAN_MSG_MAG, v, 255u, &f), FSW_ERR_INPUT);
     assert_int_equal(fsw_codec_pack(FSW_CAN_MSG_COUNT, v, 1u, &f), FSW_ERR_INPUT);
     assert_int_equal(fsw_codec_id(FSW_CAN_MSG_TICK, 0u), FSW_CAN_ID_TICK);
-    assert_int_equal(fsw_codec_id(FSW_CAN_MSG_TICK, 16u), 0u);
+    assert_int_equal(fsw_codec_id(FSW_CAN_MSG_TICK, 255u), 0u);
     f.id = FSW_CAN_ID_TLM_RATE | 7u;   /* the failed pack above zeroed f */
     f.flags = FSW_CAN_FRAME_EXT;
     f.dlc = 8u;

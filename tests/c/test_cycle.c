@@ -77,8 +77,8 @@ static void test_defaults_init(void **st)
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_ERR_CONFIG);
     assert_int_equal(fsw_cycle_config_set(&cfg, "slot_mode", FSW_C(1.0)), FSW_OK);
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
-    assert_int_equal(fsw_cycle_config_default(&cfg, 15u), FSW_OK);
-    assert_int_equal(fsw_cycle_config_default(&cfg, 16u), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_default(&cfg, 254u), FSW_OK);
+    assert_int_equal(fsw_cycle_config_default(&cfg, 255u), FSW_ERR_CONFIG);
     assert_int_equal(cfg.node_id, 1);
     assert_int_equal(fsw_cycle_config_default(&cfg, 0u), FSW_ERR_CONFIG);
     assert_int_equal(fsw_cycle_config_default(NULL, 1u), FSW_ERR_NULL);
@@ -200,7 +200,8 @@ static void test_config_keys(void **st)
     assert_int_equal(fsw_cycle_config_get(&cfg, "dt_s", NULL), FSW_ERR_NULL);
     /* integer keys refuse fractions and out-of-range values */
     assert_int_equal(fsw_cycle_config_set(&cfg, "node_id", FSW_C(1.5)), FSW_ERR_CONFIG);
-    assert_int_equal(fsw_cycle_config_set(&cfg, "node_id", FSW_C(16.0)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "node_id", FSW_C(255.0)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "node_id", FSW_C(254.0)), FSW_OK);
     assert_int_equal(fsw_cycle_config_set(&cfg, "slot_mode", FSW_C(2.0)), FSW_ERR_CONFIG);
     assert_int_equal(fsw_cycle_config_set(&cfg, "slot_auth_frac", FSW_C(0.0)), FSW_ERR_CONFIG);
     assert_int_equal(fsw_cycle_config_set(&cfg, "guid_alloc", FSW_C(3.0)), FSW_ERR_CONFIG);

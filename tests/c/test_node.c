@@ -393,7 +393,7 @@ static void test_baremetal_port(void **st)
     fsw_can_frame_t f;
     unsigned i;
     (void)st;
-    assert_int_equal(fsw_bm_can_init(&can, 16u), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_bm_can_init(&can, 255u), FSW_ERR_CONFIG);
     assert_int_equal(fsw_bm_can_init(&can, 1u), FSW_OK);
     assert_int_equal(g_hw_bitrate, 1000000u);
     assert_int_equal(g_hw_n_filters, 2u);

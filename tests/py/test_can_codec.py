@@ -127,14 +127,14 @@ def test_every_frame_is_classic_8_byte_29_bit(lib: FswLib) -> None:
     for m in MSGS:
         assert m.cantools_message.is_extended_frame and m.cantools_message.length == 8
         assert lib.lib.fsw_codec_signal_count(msg_index(m)) == len(m.signals)
-        for node in (0, 1, 2, 15):
+        for node in (0, 1, 2, 15, 16, 64, 254):
             assert lib.lib.fsw_codec_id(msg_index(m), node) == m.base_id | node
-        assert lib.lib.fsw_codec_id(msg_index(m), 16) == 0
+        assert lib.lib.fsw_codec_id(msg_index(m), 255) == 0
 
 
 def test_cantools_finds_every_node_with_the_frame_id_mask() -> None:
     for m in MSGS:
-        for node in (1, 2, 15):
+        for node in (1, 2, 15, 254):
             assert DEFS.db.get_message_by_frame_id(m.frame_id(node)).name == m.name
 
 
@@ -287,7 +287,7 @@ def test_unpack_rejects_frames_of_another_shape(lib: FswLib) -> None:
     assert c_unpack(lib, m, data, ident=DEFS.messages["GNSS_POS"].frame_id(1))[0] == FSW_ERR_INPUT
     assert lib.lib.fsw_codec_unpack(msg_index(m), None, (lib.Value * 8)()) == FSW_ERR_NULL
     assert lib.lib.fsw_codec_pack(99, (lib.Value * 8)(), 1, CanFrame()) == FSW_ERR_INPUT
-    assert lib.lib.fsw_codec_pack(0, (lib.Value * 8)(), 16, CanFrame()) == FSW_ERR_INPUT
+    assert lib.lib.fsw_codec_pack(0, (lib.Value * 8)(), 255, CanFrame()) == FSW_ERR_INPUT
 
 
 def test_classify(lib: FswLib) -> None:
@@ -295,13 +295,13 @@ def test_classify(lib: FswLib) -> None:
     for m in MSGS:
         f = CanFrame(m.frame_id(3), 8, FRAME_EXT)
         assert lib.lib.fsw_codec_classify(f, out) == 0 and out.value == msg_index(m)
-    assert lib.lib.fsw_codec_classify(CanFrame(can_defs.ID_BLOCK | 0x7F0 | 1, 8, FRAME_EXT), out) == 1
+    assert lib.lib.fsw_codec_classify(CanFrame(can_defs.ID_BLOCK | 0x7F00 | 1, 8, FRAME_EXT), out) == 1
     assert lib.lib.fsw_codec_classify(CanFrame(0x123, 8, 0), out) == 2
     assert lib.lib.fsw_codec_classify(CanFrame(DEFS.messages["MAG"].frame_id(1), 8, 0), out) == 2  # 11-bit flag
     assert lib.lib.fsw_codec_classify(CanFrame(0x18FEF100, 8, FRAME_EXT), out) == 2
     for m in MSGS:
         assert DEFS.lookup(m.frame_id(3)) == (m, 3)
-    assert DEFS.lookup(can_defs.ID_BLOCK | 0x7F1) == (None, 1)
+    assert DEFS.lookup(can_defs.ID_BLOCK | 0x7F01) == (None, 1)
     assert DEFS.lookup(0x123, is_extended=False)[0] is None
 
 

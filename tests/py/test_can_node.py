@@ -160,8 +160,8 @@ def test_remote_frame_and_empty_frame_are_wrong_length(lib: FswLib) -> None:
 def test_unknown_and_unexpected_ids(lib: FswLib) -> None:
     n = new_node(lib)
     before = n.counters()
-    odd = [(ID_BLOCK | 0x7F0 | 1, 8, FRAME_EXT, bytes(8)),           # undefined type, for us
-           (ID_BLOCK | 0x7F0 | 0, 8, FRAME_EXT, bytes(8)),           # undefined type, broadcast
+    odd = [(ID_BLOCK | 0x7F00 | 1, 8, FRAME_EXT, bytes(8)),           # undefined type, for us
+           (ID_BLOCK | 0x7F00 | 0, 8, FRAME_EXT, bytes(8)),           # undefined type, broadcast
            frame("DIPOLE", [0.0, 0.0, 0.0, 5], node=1),              # a node frame with our id: duplicate node id
            frame("MAG", [1e-6, 0.0, 0.0, 0, 1], node=0)]             # a sensor frame broadcast
     rep = decode_reply(cycle(n, odd + sensors(1) + [tick(1)]))
@@ -409,8 +409,8 @@ def test_config_errors_name_the_key(lib: FswLib) -> None:
         new_node(lib, dt_s=-1.0)
     with pytest.raises(TransportError, match="contradicts node id 1"):
         InprocNode(lib, 1, {"node_id": 2.0})
-    with pytest.raises(TransportError, match="only 1 .. 15"):
-        new_node(lib, 16)
+    with pytest.raises(TransportError, match="only 1 .. 254"):
+        new_node(lib, 255)
     with pytest.raises(TransportError, match="needs slot_mode = 1"):
         new_node(lib, 3)
     InprocNode(lib, 3, {"node_id": 3.0, "slot_mode": 1.0}).close()      # a swarm node

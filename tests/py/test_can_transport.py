@@ -89,7 +89,7 @@ def test_log_is_candump_format_with_every_frame(tmp_path: Path) -> None:
     assert len(msgs) == len(lines)
     assert sum(not m.is_rx for m in msgs) == st["tx"]
     # cantools' own candump decoder reads it with the node-bit mask
-    r = subprocess.run([sys.executable, "-m", "cantools", "decode", "-s", "-m", "0x1FFFFFF0",
+    r = subprocess.run([sys.executable, "-m", "cantools", "decode", "-s", "-m", "0x1FFFFF00",
                         str(ROOT / "fsw/can/magdrag.dbc")], input=log.read_text(), capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "TICK(" in r.stdout and "DIPOLE(" in r.stdout and "TLM_Q_EST(" in r.stdout

@@ -17,7 +17,7 @@ import can
 import numpy as np
 import pytest
 
-from sil.can_defs import ID_BLOCK, load_defs
+from sil.can_defs import ID_BLOCK, ID_BLOCK_MASK, NODE_MASK, load_defs
 from sil._fsw_abi import FSW_CAN_FRAME_EXT as FRAME_EXT
 from sil._fsw_abi import FSW_CAN_FRAME_RTR as FRAME_RTR
 from sil._fsw_abi import FSW_NODE_REPLY_FRAMES as REPLY
@@ -48,7 +48,7 @@ def sent_and_received(log: Path) -> tuple[list, dict[int, list]]:
     for m in can.LogReader(str(log)):
         key = (m.arbitration_id, bytes(m.data))
         if m.is_rx:
-            recv.setdefault(m.arbitration_id & 0xF, []).append(key)
+            recv.setdefault(m.arbitration_id & NODE_MASK, []).append(key)
         else:
             sent.append(key)
     return sent, recv
@@ -137,7 +137,7 @@ def test_process_fault_handling_matches_the_library(tmp_path: Path) -> None:
     proc = Proc(tmp_path, 1)
     replies: list[list[tuple[int, bytes]]] = []
     with can.Bus(interface="socketcan", channel=IFACE, receive_own_messages=False,
-                 can_filters=[{"can_id": ID_BLOCK, "can_mask": 0x1FFFF000, "extended": True}]) as bus:
+                 can_filters=[{"can_id": ID_BLOCK, "can_mask": ID_BLOCK_MASK, "extended": True}]) as bus:
         for frames in script:
             for aid, dlc, fl, data in frames:
                 bus.send(can.Message(arbitration_id=aid, is_extended_id=bool(fl & FRAME_EXT),

@@ -87,7 +87,7 @@ def test_odd_replies_are_sorted_out_as_on_the_bus(tmp_path: Path) -> None:
     """A stale TICK pushed into node 1 makes it answer twice in one cycle: late frames the harness must
     skip, as python-can's path does (the in-library bus hands such a cycle to _Collector)."""
     seq = synthetic_inputs(30, np.random.default_rng(5))
-    tick_id = 0x001AD010
+    tick_id = 0x01AD0100
 
     def poke(tr, k: int) -> None:
         if k in (4, 11, 12):

@@ -16,7 +16,7 @@ def _inj(seed: int = 1, **kw: object) -> F.FaultInjector:
 
 
 def _frames(n: int) -> list[F.Frame]:
-    return [(0x001AD201 + (i % 2), bytes([i % 256] * 8)) for i in range(n)]
+    return [(0x01AD2001 + (i % 2), bytes([i % 256] * 8)) for i in range(n)]
 
 
 @pytest.mark.parametrize("p, burst", [(0.1, 1.0), (0.1, 8.0), (0.3, 4.0)])
@@ -61,8 +61,8 @@ def test_late_reply_arrives_during_the_next_cycle_and_duplicates_repeat() -> Non
 def test_babble_starves_lower_priority_identifiers() -> None:
     inj = _inj(babble=[[2, 10.0, 20.0]])
     assert inj.babbling(5.0) == [] and inj.babbling(10.0) == [1] and inj.babbling(20.0) == []
-    frames = [(0x001AD010, b"\0" * 8), (0x001AD101, b"\1" * 8), (0x001AD201, b"\2" * 8)]
-    got = inj.bus_tx(10.0, frames, starve_above=0x001AD102)
+    frames = [(0x01AD0100, b"\0" * 8), (0x01AD1001, b"\1" * 8), (0x01AD2001, b"\2" * 8)]
+    got = inj.bus_tx(10.0, frames, starve_above=0x01AD1002)
     assert got == frames[:2] and inj.stats()["frames_starved"] == 1
 
 
@@ -202,10 +202,10 @@ def test_fault_campaign_command_writes_its_table(tmp_path) -> None:
 
 def test_silence_caused_by_the_bus_is_expected_only_for_the_node_it_touched() -> None:
     inj = _inj(frame_loss_prob=0.999999)
-    inj.bus_tx(0.0, [(0x001AD202, b"\0" * 8)], None)           # node 2's MAG frame lost
+    inj.bus_tx(0.0, [(0x01AD2002, b"\0" * 8)], None)           # node 2's MAG frame lost
     assert inj.expected_silent(1, 0.0) and not inj.expected_silent(0, 0.0)
-    inj.bus_tx(1.0, [(0x001AD010, b"\0" * 8)], None)           # the broadcast TICK lost: both
+    inj.bus_tx(1.0, [(0x01AD0100, b"\0" * 8)], None)           # the broadcast TICK lost: both
     assert inj.expected_silent(0, 1.0) and inj.expected_silent(1, 1.0)
     clean = _inj()
-    clean.bus_tx(2.0, [(0x001AD010, b"\0" * 8)], None)
+    clean.bus_tx(2.0, [(0x01AD0100, b"\0" * 8)], None)
     assert not clean.expected_silent(0, 2.0) and not clean.expected_silent(1, 2.0)

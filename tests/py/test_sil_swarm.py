@@ -134,7 +134,7 @@ def test_pair_columns_unchanged_and_n_columns():
 
 
 @pytest.mark.parametrize("sets, needle", [
-    (["plant.n_sats=16"], "n_sats: an integer 2..15"),
+    (["plant.n_sats=65"], "n_sats: an integer 2..64"),
     (["swarm.slots_m=[1.0, -1.0]"], "slots_m: a list of 12 numbers"),
     (["swarm.spacing_m=30000.0"], "beyond the ISL_SLOT range"),
     (["swarm.order=\"fastest\""], "order: one of min_time, deploy"),
@@ -180,10 +180,10 @@ def test_n_node_inproc_run(tmp_path, n):
         assert np.all((ts[f"faults{i}"][ok].astype(int) & 0x30) == 0)       # no REL_STALE / REL_INVALID
     assert abs(np.nansum([ts[f"dx{i}_m"][-1] for i in range(1, n + 1)])) < 1e-3   # relative to the mean
     assert (out / "fig_swarm_slots.png").exists() and (out / "fig_swarm_pearls.png").exists()
-    # the CAN log has one ISL_SLOT per node per link period (id 0x1AD27N)
+    # the CAN log has one ISL_SLOT per node per link period (id 0x01AD27NN)
     import gzip
     lines = gzip.open(out / "can.log.gz", "rt").read().splitlines()
-    isl = [ln for ln in lines if ln.split()[2].upper().startswith("001AD27")]
+    isl = [ln for ln in lines if ln.split()[2].upper().startswith("01AD27")]
     assert len(isl) == n * 179
 
 

@@ -1,7 +1,7 @@
 /* libFuzzer target: the node program's config file parser
  * (fsw/app/config_file.c) and fsw_cycle_config_set / fsw_cycle_init behind it.
  *
- * Input: byte 0 the node id given on the command line (0..16: 1..15 are
+ * Input: byte 0 the node id given on the command line (0..255: 1..254 are
  * valid, FSW_CYCLE_NODE_MAX), the rest the file's text, read through fmemopen.
  * Invariants: the parser returns 0 or -1; on -1 the message is a non-empty,
  * terminated string naming the file; on 0 every key is within its range
