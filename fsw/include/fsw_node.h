@@ -47,7 +47,7 @@ typedef struct {
 #define FSW_NODE_N_COUNTERS 19u
 
 typedef struct {
-    uint8_t node_id;                 /* 1..15: our id on the bus */
+    uint8_t node_id;                 /* 1..FSW_CAN_NODE_MAX (254): our id on the bus */
     uint8_t pacing;                  /* fsw_node_pacing_t */
     fsw_can_port_t port;
     fsw_cycle_state_t cycle;
@@ -64,13 +64,13 @@ typedef struct {
     fsw_cycle_out_t last_out;        /* outputs of the last cycle run */
 } fsw_node_t;
 
-/** @brief Initialises a node: node_id must be 1..15 and equal cfg->node_id; the
+/** @brief Initialises a node: node_id must be 1..FSW_CAN_NODE_MAX (254) and equal cfg->node_id; the
  * cycle is initialised from cfg (its FSW_ERR_CONFIG is returned). port's send
  * and recv must be set. On error n is left unusable: fsw_node_handle then only
  * counts frames.
  * @param[out] n        the node, caller-owned storage (zeroed first once n, cfg and
  *                      port are non-NULL).
- * @param[in]  node_id  our id on the bus, 1..15, equal to cfg->node_id.
+ * @param[in]  node_id  our id on the bus, 1..FSW_CAN_NODE_MAX, equal to cfg->node_id.
  * @param[in]  pacing   FSW_NODE_LOCKSTEP or FSW_NODE_FREE_RUN.
  * @param[in]  cfg      the flight cycle's configuration, copied (fsw_cycle_init).
  * @param[in]  port     the CAN port, copied; its send and recv must be set, its
