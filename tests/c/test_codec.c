@@ -185,7 +185,7 @@ static void test_shape_checks(void **st)
     f.dlc = 8u;
     assert_int_equal(fsw_codec_classify(&f, &msg), FSW_CODEC_ID_KNOWN);
     assert_int_equal(msg, FSW_CAN_MSG_TLM_RATE);
-    f.id = FSW_CAN_ID_BLOCK | 0x7F1u;
+    f.id = FSW_CAN_ID_BLOCK | (0x7Fu << FSW_CAN_ID_TYPE_SHIFT) | 1u;   /* no message has type 0x7F */
     assert_int_equal(fsw_codec_classify(&f, &msg), FSW_CODEC_ID_UNKNOWN_TYPE);
     f.flags = 0u;
     assert_int_equal(fsw_codec_classify(&f, &msg), FSW_CODEC_ID_FOREIGN);

@@ -165,9 +165,10 @@ static void test_random_frames_between_cycles(void **st)
             fsw_can_frame_t f;
             uint64_t w = test_rng_u64(&r), w2 = test_rng_u64(&r);
             unsigned b;
-            f.id = (w2 & 1u) ? (FSW_CAN_ID_BLOCK | (uint32_t)((w2 >> 8) & 0xFFFu)) : (uint32_t)(w2 >> 35);
-            if (((f.id >> 4) & 0xFFu) == 0x01u) {
-                f.id ^= 0x10u;          /* no random ticks: they would be counter jumps by design */
+            f.id = (w2 & 1u) ? (FSW_CAN_ID_BLOCK | (uint32_t)((w2 >> 8) & ~FSW_CAN_ID_BLOCK_MASK & 0x1FFFFFFFu))
+                             : (uint32_t)(w2 >> 35);
+            if ((f.id & FSW_CAN_ID_BLOCK_MASK) == FSW_CAN_ID_BLOCK && FSW_CAN_TYPE_OF(f.id) == FSW_CAN_TYPE_TICK) {
+                f.id ^= 1u << FSW_CAN_ID_TYPE_SHIFT;   /* no random ticks: they would be counter jumps by design */
             }
             f.dlc = (uint8_t)((w2 >> 20) % 10u);
             f.flags = (uint8_t)((w2 >> 24) & 0x7u);

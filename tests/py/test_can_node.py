@@ -281,7 +281,7 @@ def test_invalid_magnetometer_sample_is_not_used(lib: FswLib) -> None:
 def test_node_keeps_answering_after_garbage(lib: FswLib) -> None:
     rng = np.random.default_rng(11)
     n = new_node(lib)
-    ids = [m.frame_id(1) for m in M.values()] + [ID_BLOCK | 0x7F1, 0x7FF, 0x1FFFFFFF]
+    ids = [m.frame_id(1) for m in M.values()] + [ID_BLOCK | 0x7F01, 0x7FF, 0x1FFFFFFF]
     for k in range(1, 60):
         junk = [(int(rng.choice(ids)), int(rng.integers(0, 9)), int(rng.choice([0, FRAME_EXT, FRAME_EXT | FRAME_RTR])),
                  rng.integers(0, 256, 8, dtype=np.uint8).tobytes()) for _ in range(5)]

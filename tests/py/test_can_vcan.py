@@ -117,7 +117,7 @@ def fault_script() -> list[list[tuple]]:
     out = [sensors(1) + [tick(1)]]
     out.append([(mag[0], 7, FRAME_EXT, mag[3])] + sensors(2)[1:] + [tick(2)])           # wrong length
     out.append([(mag[0], 0, FRAME_EXT | FRAME_RTR, bytes(8))] + sensors(3) + [tick(3)])  # remote frame
-    out.append([(ID_BLOCK | 0x7F1, 8, FRAME_EXT, bytes(8)), frame("DIPOLE", [0.0, 0.0, 0.0, 1])]
+    out.append([(ID_BLOCK | 0x7F01, 8, FRAME_EXT, bytes(8)), frame("DIPOLE", [0.0, 0.0, 0.0, 1])]
                + sensors(4) + [tick(4)])                                              # unknown / unexpected
     out.append([(0x123, 8, 0, bytes(8)), (0x18FEF100, 8, FRAME_EXT, bytes(8))] + sensors(5)[:1]
                + [tick(5)])                                                           # foreign frames; MAG only
