@@ -15,6 +15,7 @@
 
 #include "fsw_types.h"
 #include "fsw_param.h"
+#include "fsw_fixmath.h"
 
 typedef struct {
     fsw_real_t k_w;            /* rate gain  [A m^2 / (T rad/s)] */
@@ -72,8 +73,22 @@ typedef struct {
     uint32_t faults;           /* FSW_FAULT_MAG_INVALID, FSW_FAULT_ATT_INVALID, FSW_FAULT_CTRL_SAT */
 } fsw_pd_out_t;
 
+/* Law 1's constants for its fixed-point step (docs/fixed-point.md), set by
+ * init in every build. */
+typedef struct {
+    uint8_t ok;                /* 1: law 1 without integrator, within the fixed-point ranges */
+    fsw_q_t jn[3];             /* J_min / J_i, Q30 */
+    fsw_qk_t c[3];             /* (J_k - J_j) / J_i, the Euler ratios */
+    fsw_qk_t j[3], jmin;       /* J_i, J_min [kg m^2] */
+    fsw_qk_t kw[3];            /* -(alpha_k_w [+ alpha_k_roll]) b_ref^2 [N m s/rad] */
+    fsw_qk_t wn2, z2wn;        /* alpha_wn^2, 2 alpha_zeta alpha_wn */
+    fsw_qk_t eps1, iq;         /* 1 + alpha_eps, 1 / alpha_q_roll */
+    fsw_qk_t m_max;            /* m_max_Am2 */
+} fsw_pd_q_t;
+
 typedef struct {
     fsw_pd_config_t cfg;
+    fsw_pd_q_t q;
     fsw_vec3_t s_int_s;        /* integral of S [s], clamped (anti-windup) */
     fsw_real_t e_int_rad_s;    /* law 1: integral of the alpha error, clamped */
     uint32_t magic;
@@ -97,6 +112,11 @@ fsw_mat3_t fsw_pd_body_target_dcm(const fsw_quat_t *q_body_orb, const fsw_quat_t
  * initialised; FSW_ERR_NULL (nothing written). Quaternions are normalised
  * here, so a slightly non-unit input is harmless. */
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out);
+/* Law 1 in fixed point (docs/fixed-point.md): the same statuses and faults
+ * as fsw_pd_step; what fsw_pd_step runs in the -DFSW_FIXED build for law 1
+ * without integrator (the -DFSW_FIXED init refuses such a config beyond the
+ * formats with FSW_ERR_CONFIG). FSW_ERR_CONFIG for any other state. */
+fsw_status_t fsw_pd_step_fix(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out);
 /* Control torque (body axes of the attitude q_att_orb) that keeps a body with
  * principal inertia J fixed in the orbital frame against gravity gradient (13)
  * and the gyroscopic torque of the frame's rotation:

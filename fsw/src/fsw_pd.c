@@ -9,6 +9,8 @@
  * that divide by |B|^2 are skipped (zero dipole, as (12) gives for B = 0). */
 #define PD_BB_MIN_T2 FSW_C(1e-20)
 
+static void pd_q_init(fsw_pd_q_t *q, const fsw_pd_config_t *c);
+
 fsw_status_t fsw_pd_config_default(fsw_pd_config_t *cfg)
 {
     if (cfg == 0) {
@@ -92,6 +94,14 @@ fsw_status_t fsw_pd_init(fsw_pd_state_t *s, const fsw_pd_config_t *cfg)
         s->magic = 0u;
         return st;
     }
+    pd_q_init(&s->q, cfg);
+#ifdef FSW_FIXED
+    if (cfg->law == 1u && cfg->alpha_ti_s == FSW_C(0.0) && s->q.ok == 0u) {
+        /* law 1 beyond the fixed-point formats (docs/fixed-point.md) */
+        s->magic = 0u;
+        return FSW_ERR_CONFIG;
+    }
+#endif
     s->cfg = *cfg;
     s->s_int_s = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
     s->e_int_rad_s = FSW_C(0.0);
@@ -353,6 +363,11 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     fsw_status_t st = FSW_OK;
     bool integrate;
 
+#ifdef FSW_FIXED
+    if (s != 0 && s->magic == PD_MAGIC && s->q.ok != 0u) {
+        return fsw_pd_step_fix(s, in, out);
+    }
+#endif
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
     }
@@ -460,3 +475,487 @@ static const fsw_param_t PARAMS[] = {
 };
 
 const fsw_param_table_t fsw_pd_params = FSW_PARAM_TABLE(PARAMS);
+
+/* ---- Fixed point (fsw_fixmath.h, docs/fixed-point.md) -------------------- */
+
+/* Formats of law 1's fixed-point step. 64-bit intermediates (accelerations,
+ * torques) are narrowed to 30 significant bits before they multiply. */
+#define QU FSW_QM_UNIT  /* quaternions, DCM, unit vectors, angles: Q30 */
+/* Rates [rad/s] in Q(fw), fw per step from the largest of Omega, its
+ * reference and w0 (that one in [2^27, 2^28)): 28 bits at any rate, and the
+ * sums (|w| <= (sqrt 3 + 1) max) and nd sx (2 |w|, in Q(fw - 1)) fit; fw <= 25
+ * (4 rad/s), where larger rates are held to +-4 rad/s per axis. */
+#define QW_MAX 25
+#define QAC 44          /* angular accelerations [rad/s^2], 64-bit: LSB 5.7e-14, up to 1.3e5 */
+#define QT 52           /* torques [N m], 64-bit: LSB 2.2e-16 N m, up to 512 N m */
+#define QFF 44          /* the fed-forward torque (telemetry) [N m], 64-bit */
+#define QS 29           /* S and the attitude error (up to 2 and pi) */
+#define QM 29           /* the 2x2 system's entries (up to 2) */
+#define PDQ_W_MAX ((fsw_q_t)1 << 30) /* 4 rad/s in Q28 */
+/* FSW_NORM_EPS^2 = 1e-24, PD_BB_MIN_T2 = 1e-20 and 2^128 (2^1024) as m 2^e, m in [2^31, 2^32) */
+#define PDQ_EPS2_M 2596148429u
+#define PDQ_EPS2_E (-111)
+#define PDQ_BB_MIN_M 3169126501u
+#define PDQ_BB_MIN_E (-98)
+#ifdef FSW_REAL_DOUBLE
+#define PDQ_OVF_E (1024 - 31)
+#else
+#define PDQ_OVF_E (128 - 31)
+#endif
+/* |ref|^2 <= the float law's FSW_PD_RATE_REF_MAX^2 (rounded as it rounds
+ * it) as n < (m + 1) 2^e on 32 bits, and sx > 1e-3 as sx^2 > 1e-6 in Q60 */
+#ifdef FSW_REAL_DOUBLE
+#define PDQ_REF_MAX2_M 2748779070u
+#else
+#define PDQ_REF_MAX2_M 2748779265u
+#endif
+#define PDQ_REF_MAX2_E (-38)
+#define PDQ_SS_MIN INT64_C(1152921504607)
+
+static fsw_q_t sat(int64_t x) { return fsw_q_sat64(x); }
+static fsw_q_t mulq(fsw_q_t a, fsw_q_t b, int n) { return sat(fsw_q_mul(a, b, n)); }
+
+/* Law 1's constants, in every build; ok only where the formats hold them:
+ * J_max/J_min <= 1024 (Euler ratios, J_min/J_i), q_roll >= 1 and eps <= 1
+ * (the 2x2 system's entries below 2), the rate damping below 1 N m s/rad
+ * (torques of 4 rad/s stay far inside Q52). */
+static void pd_q_init(fsw_pd_q_t *q, const fsw_pd_config_t *c)
+{
+    const fsw_real_t *j = c->inertia_kg_m2.v;
+    const fsw_real_t b2 = c->b_ref_T * c->b_ref_T;
+    const fsw_real_t kw = -c->alpha_k_w * c->b_ref_T * c->b_ref_T;
+    fsw_real_t jmin = j[0], jmax = j[0];
+    int i;
+    bool ok = c->law == 1u && c->alpha_ti_s == FSW_C(0.0);
+    for (i = 1; i < 3; ++i) {
+        jmin = (j[i] < jmin) ? j[i] : jmin;
+        jmax = (j[i] > jmax) ? j[i] : jmax;
+    }
+    ok = ok && jmax <= FSW_C(1024.0) * jmin && c->alpha_q_roll >= FSW_C(1.0) && c->alpha_eps <= FSW_C(1.0)
+      && (c->alpha_k_w + c->alpha_k_roll) * b2 < FSW_C(1.0);
+    (void)memset(q, 0, sizeof *q);
+    if (!ok) {
+        return;
+    }
+    for (i = 0; i < 3; ++i) {
+        const int jj = (i + 1) % 3, kk = (i + 2) % 3;
+        (void)fsw_q_from_real(jmin / j[i], QU, &q->jn[i]);
+        (void)fsw_qm_k((j[kk] - j[jj]) / j[i], &q->c[i]);
+        (void)fsw_qm_k(j[i], &q->j[i]);
+        (void)fsw_qm_k(kw, &q->kw[i]);
+    }
+    (void)fsw_qm_k(kw - c->alpha_k_roll * c->b_ref_T * c->b_ref_T, &q->kw[2]);
+    (void)fsw_qm_k(jmin, &q->jmin);
+    (void)fsw_qm_k(c->alpha_wn_rad_s * c->alpha_wn_rad_s, &q->wn2);
+    (void)fsw_qm_k(FSW_C(2.0) * c->alpha_zeta * c->alpha_wn_rad_s, &q->z2wn);
+    (void)fsw_qm_k(FSW_C(1.0) + c->alpha_eps, &q->eps1);
+    (void)fsw_qm_k(FSW_C(1.0) / c->alpha_q_roll, &q->iq);
+    (void)fsw_qm_k(c->m_max_Am2, &q->m_max);
+    q->ok = 1u;
+}
+
+/* The unit quaternion (w >= 0) in Q30; false where the float's
+ * fsw_quat_normalize fails (NaN/inf, |q| < FSW_NORM_EPS, |q| overflowing). */
+static bool quat_fix(const fsw_quat_t *q, fsw_q_t u[4])
+{
+    const fsw_real_t x[4] = {q->x, q->y, q->z, q->w};
+    uint64_t n2 = 0u;
+    uint32_t r;
+    int f, e, i;
+    if (fsw_qm_from_real_block(x, 4, u, &f) != FSW_OK) {
+        return false;
+    }
+    for (i = 0; i < 4; ++i) {
+        n2 += (uint64_t)fsw_q_smull(u[i], u[i]); /* each <= 2^60 */
+    }
+    if (fsw_qm_below(n2, -2 * f, PDQ_EPS2_M, PDQ_EPS2_E) || !fsw_qm_below(n2, -2 * f, 0x80000000u, PDQ_OVF_E)) {
+        return false;
+    }
+    r = fsw_qm_rsqrt(n2, &e);
+    for (i = 0; i < 4; ++i) {
+        const int64_t p = fsw_q_smull(u[i], (int32_t)r);
+        u[i] = sat(fsw_qm_shift((x[3] < FSW_C(0.0)) ? -p : p, e - QU));
+    }
+    return true;
+}
+
+/* A(q) in Q30 (each product <= 2^60, sums of four <= 2^62). */
+static void dcm_fix(const fsw_q_t u[4], fsw_q_t a[3][3])
+{
+    const fsw_q_t x = u[0], y = u[1], z = u[2], w = u[3];
+    const int64_t xx = fsw_q_smull(x, x), yy = fsw_q_smull(y, y), zz = fsw_q_smull(z, z), ww = fsw_q_smull(w, w);
+    const int64_t xy = fsw_q_smull(x, y), xz = fsw_q_smull(x, z), yz = fsw_q_smull(y, z);
+    const int64_t wx = fsw_q_smull(w, x), wy = fsw_q_smull(w, y), wz = fsw_q_smull(w, z);
+    a[0][0] = sat(fsw_q_rshift(ww + xx - yy - zz, QU));
+    a[0][1] = sat(fsw_q_rshift(xy + wz, QU - 1));
+    a[0][2] = sat(fsw_q_rshift(xz - wy, QU - 1));
+    a[1][0] = sat(fsw_q_rshift(xy - wz, QU - 1));
+    a[1][1] = sat(fsw_q_rshift(ww - xx + yy - zz, QU));
+    a[1][2] = sat(fsw_q_rshift(yz + wx, QU - 1));
+    a[2][0] = sat(fsw_q_rshift(xz + wy, QU - 1));
+    a[2][1] = sat(fsw_q_rshift(yz - wx, QU - 1));
+    a[2][2] = sat(fsw_q_rshift(ww - xx - yy + zz, QU));
+}
+
+/* sqrt of a Q60 sum of squares, in Q30 (with its reciprocal's r 2^-e). */
+static fsw_q_t sqrt_fix(uint64_t ss, uint32_t *r, int *e)
+{
+    *r = fsw_qm_rsqrt(ss, e);
+    return sat(fsw_qm_mul64((int64_t)ss, 0, (int32_t)*r, *e, 0));
+}
+
+/* S = 4 w_r v_r and the angle 2 atan2(|v_r|, |w_r|) of q_r = qb (x) qt^-1,
+ * A(q_r) = A_body_target: the float's 2 acos(|qb.qt|) without its loss of
+ * half the digits near 0. */
+static void s_err_fix(const fsw_q_t p[4], const fsw_q_t t[4], fsw_pd_out_t *out)
+{
+    const fsw_q_t qx = -t[0], qy = -t[1], qz = -t[2], qw = t[3];
+    fsw_q_t v[3], w;
+    uint64_t n2 = 0u;
+    uint32_t r;
+    int e, i;
+    v[0] = sat(fsw_q_rshift(fsw_q_smull(p[3], qx) + fsw_q_smull(qw, p[0]) - fsw_q_smull(p[1], qz) + fsw_q_smull(p[2], qy), QU));
+    v[1] = sat(fsw_q_rshift(fsw_q_smull(p[3], qy) + fsw_q_smull(qw, p[1]) - fsw_q_smull(p[2], qx) + fsw_q_smull(p[0], qz), QU));
+    v[2] = sat(fsw_q_rshift(fsw_q_smull(p[3], qz) + fsw_q_smull(qw, p[2]) - fsw_q_smull(p[0], qy) + fsw_q_smull(p[1], qx), QU));
+    w = sat(fsw_q_rshift(fsw_q_smull(p[3], qw) - fsw_q_smull(p[0], qx) - fsw_q_smull(p[1], qy) - fsw_q_smull(p[2], qz), QU));
+    for (i = 0; i < 3; ++i) {
+        n2 += (uint64_t)fsw_q_smull(v[i], v[i]);
+        out->s_vec.v[i] = fsw_q_to_real(sat(fsw_q_mul(w, v[i], 2 * QU - 2 - QS)), QS);
+    }
+    /* 2 theta/2 in Q29 is theta/2 in Q30 */
+    out->att_err_rad = fsw_q_to_real(fsw_qm_atan2((uint64_t)sqrt_fix(n2, &r, &e), (uint64_t)((w < 0) ? -w : w)), QS);
+}
+
+/* alpha_geometry in fixed point: the alpha error e (Q30), n_b (Q30) and the
+ * centripetal term kin (Q40). alpha_t is the target's alpha (Q30). */
+static void geometry_fix(fsw_q_t a[3][3], fsw_q_t alpha_t, const fsw_q_t om[3], int fw, fsw_q_t *e,
+                         fsw_q_t n_b[3], int64_t *kin)
+{
+    const fsw_q_t cx = a[2][0], sgn = (cx < 0) ? -1 : 1;
+    const int64_t ss = fsw_q_smull(a[2][1], a[2][1]) + fsw_q_smull(a[2][2], a[2][2]);
+    fsw_q_t n1, n2, sx;
+    uint32_t r;
+    int er, i;
+    sx = sqrt_fix((uint64_t)ss, &r, &er);
+    *e = fsw_qm_atan2((uint64_t)sx, (uint64_t)((cx < 0) ? -cx : cx)) - alpha_t;
+    *kin = 0;
+    if (ss <= PDQ_SS_MIN) {
+        n1 = -sgn * ((fsw_q_t)1 << QU);
+        n2 = 0;
+    } else {
+        /* (zb_y, zb_z) / sx, a unit vector */
+        const fsw_q_t u1 = sat(fsw_qm_shift(fsw_q_smull(a[2][1], (int32_t)r), er - QU));
+        const fsw_q_t u2 = sat(fsw_qm_shift(fsw_q_smull(a[2][2], (int32_t)r), er - QU));
+        fsw_q_t w[3], zd1, zd2, sd, p1, p2;
+        n1 = -sgn * u2;
+        n2 = sgn * u1;
+        for (i = 0; i < 3; ++i) {
+            w[i] = sat(fsw_q_rshift(fsw_q_smull(a[0][i], om[0]) + fsw_q_smull(a[1][i], om[1])
+                                    + fsw_q_smull(a[2][i], om[2]), QU));
+        }
+        /* zd = w_orb x zb (y, z), sd = d sx / dt: |.| <= |w| < 2^29.5 */
+        zd1 = sat(fsw_q_rshift(fsw_q_smull(w[2], a[2][0]) - fsw_q_smull(w[0], a[2][2]), QU));
+        zd2 = sat(fsw_q_rshift(fsw_q_smull(w[0], a[2][1]) - fsw_q_smull(w[1], a[2][0]), QU));
+        sd = sat(fsw_q_rshift(fsw_q_smull(u1, zd1) + fsw_q_smull(u2, zd2), QU));
+        /* nd sx, up to 2 |w|: Q(fw - 1) */
+        p1 = sat(fsw_q_rshift(-(int64_t)sgn * zd2 * ((int64_t)1 << QU) - fsw_q_smull(n1, sd), QU + 1));
+        p2 = sat(fsw_q_rshift((int64_t)sgn * zd1 * ((int64_t)1 << QU) - fsw_q_smull(n2, sd), QU + 1));
+        /* (nd sx).w_orb / sx; |.| < 2^61 */
+        *kin = fsw_qm_mul64(fsw_q_smull(p1, w[1]) + fsw_q_smull(p2, w[2]), 2 * fw - 1, (int32_t)r, er - QU, QAC);
+    }
+    for (i = 0; i < 3; ++i) {
+        n_b[i] = sat(fsw_q_rshift(fsw_q_smull(a[i][1], n1) + fsw_q_smull(a[i][2], n2), QU));
+    }
+}
+
+/* 0 < w0 < 0.1 (and finite), the float law's test: on a positive float's
+ * bits, which order as integers (no soft-float compare). */
+static bool w0_plausible(fsw_real_t w0)
+{
+#ifdef FSW_REAL_DOUBLE
+    return fsw_isfinite(w0) && w0 > 0.0 && w0 < 0.1;
+#else
+    const fsw_real_t lim = FSW_C(0.1);
+    uint32_t b, l;
+    memcpy(&b, &w0, sizeof b);
+    memcpy(&l, &lim, sizeof l);
+    return b > 0u && b < l;
+#endif
+}
+
+/* alpha_known_accel in fixed point: f and ff = -J f (Q40, Q44), with
+ *   f_i = c_i (3 w0^2 e3_j e3_k - w_j w_k) - w0 (e2 x Omega)_i,
+ * c_i = (J_k - J_j) / J_i, the Euler equation's form of
+ * (3 w0^2 e3 x J e3 - w x J w) / J_i. */
+static void known_fix(const fsw_pd_q_t *q, fsw_q_t a[3][3], const fsw_q_t om[3], int fw, fsw_real_t w0_rad_s,
+                      int64_t f[3], int64_t ff[3])
+{
+    fsw_qk_t k0, k3;
+    fsw_q_t w[3], x2[3];
+    int i;
+    for (i = 0; i < 3; ++i) {
+        f[i] = 0;
+        ff[i] = 0;
+    }
+    if (!w0_plausible(w0_rad_s)) {
+        return;
+    }
+    (void)fsw_qm_k(w0_rad_s, &k0);
+    /* 3 w0^2 to 30 bits: 3 m^2 < 2^50 */
+    k3.m = (fsw_q_t)(((uint64_t)3u * (uint64_t)((int64_t)k0.m * k0.m) + (UINT64_C(1) << 19)) >> 20);
+    k3.e = 2 * k0.e + 20;
+    for (i = 0; i < 3; ++i) {
+        w[i] = sat((int64_t)om[i] + fsw_qm_kmul(&k0, a[i][1], QU, fw));
+    }
+    for (i = 0; i < 3; ++i) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        x2[i] = sat(fsw_q_rshift(fsw_q_smull(a[j][1], om[k]) - fsw_q_smull(a[k][1], om[j]), QU));
+    }
+    for (i = 0; i < 3; ++i) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        const int64_t t = fsw_qm_kmul64(&k3, fsw_q_smull(a[j][2], a[k][2]), 2 * QU, QAC)
+                        - fsw_qm_shift(fsw_q_smull(w[j], w[k]), 2 * fw - QAC);
+        f[i] = fsw_qm_kmul64(&q->c[i], t, QAC, QAC) - fsw_qm_kmul(&k0, x2[i], fw, QAC);
+        ff[i] = -fsw_qm_kmul64(&q->j[i], f[i], QAC, QFF);
+    }
+}
+
+/* alpha_torque in fixed point, with g = n_b / J written as s g_hat: the
+ * system in (mu, s nu) has entries below 2 and right-hand sides that are
+ * torques (r2 = a_n / s - g_hat.td), whatever the inertia's scale. */
+static void torque_fix(const fsw_pd_q_t *q, const fsw_q_t bh[3], const fsw_q_t werr[3], int fw, const fsw_q_t n_b[3],
+                       int64_t a_n, int64_t tau[3])
+{
+    fsw_q_t g[3], qb_[3], qg[3], tdn[3], m11, m12, m22;
+    int64_t r[2], bd = 0, gd = 0, gg = 0, det;
+    uint64_t ng2 = 0u;
+    uint32_t rg;
+    int eg, tds, i;
+    for (i = 0; i < 3; ++i) {
+        g[i] = mulq(n_b[i], q->jn[i], QU);
+        ng2 += (uint64_t)fsw_q_smull(g[i], g[i]); /* >= 2^40: |n_b| = 1, J_min/J_i >= 2^-10 */
+    }
+    rg = fsw_qm_rsqrt(ng2, &eg);
+    for (i = 0; i < 3; ++i) {
+        g[i] = sat(fsw_qm_shift(fsw_q_smull(g[i], (int32_t)rg), eg - QU));
+        tau[i] = fsw_qm_kmul(&q->kw[i], werr[i], fw, QT); /* td, |.| < 7 N m */
+    }
+    tds = fsw_qm_fit30(tau, 3);
+    for (i = 0; i < 3; ++i) {
+        tdn[i] = sat(fsw_qm_shift(tau[i], tds));
+        bd += fsw_q_smull(bh[i], tdn[i]);
+        gd += fsw_q_smull(g[i], tdn[i]);
+        qb_[i] = bh[i];
+        qg[i] = g[i];
+    }
+    qb_[2] = sat(fsw_qm_kmul(&q->iq, bh[2], QU, QU));
+    qg[2] = sat(fsw_qm_kmul(&q->iq, g[2], QU, QU));
+    /* a_n J_min / |g'|: J_min's 24 bits times 1/|g'| (<= 2^30), kept to 30 */
+    {
+        const fsw_q_t jg = (fsw_q_t)(((uint64_t)q->jmin.m * rg) >> 24);
+        r[1] = fsw_qm_mul64(a_n, QAC, jg, eg - 54 - q->jmin.e, QT) - fsw_qm_shift(gd, QU - tds);
+    }
+    r[0] = -fsw_qm_shift(bd, QU - tds);
+    bd = 0;
+    gd = 0;
+    for (i = 0; i < 3; ++i) {
+        bd += fsw_q_smull(bh[i], qb_[i]);
+        gd += fsw_q_smull(bh[i], qg[i]);
+        gg += fsw_q_smull(g[i], qg[i]);
+    }
+    m11 = sat(fsw_q_rshift(bd, 2 * QU - QM));
+    m12 = sat(fsw_q_rshift(gd, 2 * QU - QM));
+    m22 = sat(fsw_qm_kmul(&q->eps1, sat(fsw_q_rshift(gg, QU)), QU, QM));
+    det = fsw_q_smull(m11, m22) - fsw_q_smull(m12, m12);
+    if (det > 0) {
+        const int rs = fsw_qm_fit30(r, 2);
+        const fsw_q_t r1 = sat(fsw_qm_shift(r[0], rs)), r2 = sat(fsw_qm_shift(r[1], rs));
+        int ed, ms;
+        const uint32_t rd = fsw_qm_recip((uint64_t)det, &ed);
+        fsw_q_t mu, nu;
+        r[0] = fsw_qm_mul64(fsw_q_smull(r1, m22) - fsw_q_smull(m12, r2), QT - rs + QM, (int32_t)rd, ed - 2 * QM, QT);
+        r[1] = fsw_qm_mul64(fsw_q_smull(m11, r2) - fsw_q_smull(m12, r1), QT - rs + QM, (int32_t)rd, ed - 2 * QM, QT);
+        ms = fsw_qm_fit30(r, 2);
+        mu = sat(fsw_qm_shift(r[0], ms));
+        nu = sat(fsw_qm_shift(r[1], ms));
+        for (i = 0; i < 3; ++i) {
+            tau[i] += fsw_qm_shift(fsw_q_smull(mu, qb_[i]) + fsw_q_smull(nu, qg[i]), QU - ms);
+        }
+    }
+}
+
+/* m = b_hat x tau / |B| (1/|B| = 2^fb rb 2^-eb) in its own format Q(fm)
+ * (|m_i| <= 2^60 at any size), then fsw_vec3_saturate_dir: the largest axis
+ * carries exactly +-m_max_Am2. */
+static void dipole_fix(const fsw_pd_state_t *s, const fsw_q_t bh[3], const int64_t tau[3], uint32_t rb, int eb,
+                       int fb, fsw_pd_out_t *out)
+{
+    fsw_q_t tn[3];
+    int64_t c[3], m[3], peak = 0, lim;
+    int ts, cs, fm, i;
+    ts = fsw_qm_fit30(tau, 3);
+    for (i = 0; i < 3; ++i) {
+        tn[i] = sat(fsw_qm_shift(tau[i], ts));
+    }
+    for (i = 0; i < 3; ++i) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        c[i] = fsw_q_smull(bh[j], tn[k]) - fsw_q_smull(bh[k], tn[j]);
+    }
+    cs = fsw_qm_fit30(c, 3);
+    fm = (QU + QT - ts - cs) - fb + eb;
+    for (i = 0; i < 3; ++i) {
+        m[i] = fsw_q_smull(sat(fsw_qm_shift(c[i], cs)), (int32_t)rb);
+        peak = (m[i] > peak) ? m[i] : (-m[i] > peak) ? -m[i] : peak;
+    }
+    /* m_max in Q(fm); beyond 2^61 it is above every |m_i| */
+    lim = fsw_qm_shift(s->q.m_max.m, -(s->q.m_max.e + fm));
+    if (peak <= lim) {
+        for (i = 0; i < 3; ++i) {
+            out->dipole_Am2.v[i] = fsw_qm_to_real64(m[i], fm);
+        }
+        return;
+    }
+    {
+        /* lim < peak <= 2^60: m_i lim / peak in Q(fm) */
+        int ep;
+        const uint32_t rp = fsw_qm_recip((uint64_t)peak, &ep);
+        for (i = 0; i < 3; ++i) {
+            const fsw_q_t ratio = sat(fsw_qm_mul64(m[i], 0, (int32_t)rp, ep, QU));
+            const int64_t v = fsw_qm_mul64(lim, fm, ratio, QU, fm);
+            if (v >= lim || v <= -lim) {
+                out->dipole_Am2.v[i] = (v > 0) ? s->cfg.m_max_Am2 : -s->cfg.m_max_Am2;
+            } else {
+                out->dipole_Am2.v[i] = fsw_qm_to_real64(v, fm);
+            }
+        }
+    }
+    out->saturated = true;
+    out->faults |= FSW_FAULT_CTRL_SAT;
+}
+
+/* The inputs' faults as fsw_pd_step finds them; B with its own exponent,
+ * the rates (Omega, the reference, w0 e2's w0) with theirs (fw). */
+static fsw_status_t inputs_fix(const fsw_pd_in_t *in, fsw_q_t qb[4], fsw_q_t qt[4], fsw_q_t om[6], int *fw,
+                               fsw_q_t bs[3], int *fb, fsw_status_t *bst, fsw_pd_out_t *out)
+{
+    fsw_real_t x[7];
+    fsw_q_t q7[7];
+    int fr, i;
+    bool ref_ok;
+    fsw_status_t sr;
+    *bst = fsw_qm_from_real_block(in->b_body_T.v, 3, bs, fb);
+    /* the reference first: refused, it counts as 0 in the rates' exponent */
+    sr = fsw_qm_from_real_block(in->rate_ref_rad_s.v, 3, q7, &fr);
+    ref_ok = sr == FSW_ERR_RANGE
+          || (sr == FSW_OK && fsw_qm_below(fsw_q_norm2((const fsw_qvec3_t *)q7), -2 * fr, PDQ_REF_MAX2_M, PDQ_REF_MAX2_E));
+    for (i = 0; i < 3; ++i) {
+        x[i] = in->rate_body_orb_rad_s.v[i];
+        x[3 + i] = ref_ok ? in->rate_ref_rad_s.v[i] : FSW_C(0.0);
+    }
+    x[6] = w0_plausible(in->omega0_rad_s) ? in->omega0_rad_s : FSW_C(0.0);
+    sr = fsw_qm_from_real_block(x, 7, q7, fw);
+    if (!in->b_valid || *bst == FSW_ERR_INPUT) {
+        out->faults |= FSW_FAULT_MAG_INVALID;
+    }
+    if (!in->att_valid || sr == FSW_ERR_INPUT || !quat_fix(&in->q_body_orb, qb) || !quat_fix(&in->q_target_orb, qt)) {
+        out->faults |= FSW_FAULT_ATT_INVALID;
+    }
+    if (out->faults != 0u) {
+        return FSW_ERR_INPUT;
+    }
+    fr = *fw;
+    *fw -= 2; /* the largest in [2^27, 2^28) */
+    if (sr == FSW_ERR_RANGE || *fw > 60) {
+        *fw = 60; /* all zero, or below 2^-34 rad/s: any format holds them */
+    }
+    if (*fw <= QW_MAX) {
+        /* beyond 4 rad/s: held there per axis (docs/fixed-point.md) */
+        *fw = QW_MAX;
+        for (i = 0; i < 7; ++i) {
+            (void)fsw_q_from_real(x[i], QW_MAX, &q7[i]);
+        }
+        for (i = 0; i < 3; ++i) {
+            q7[i] = (q7[i] > (1 << 27)) ? (1 << 27) : (q7[i] < -(1 << 27)) ? -(1 << 27) : q7[i];
+        }
+    } else if (sr == FSW_OK) {
+        for (i = 0; i < 7; ++i) {
+            q7[i] = sat(fsw_qm_shift(q7[i], fr - *fw));
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        om[i] = q7[i];
+    }
+    if (!ref_ok) {
+        out->faults |= FSW_FAULT_CONFIG;
+        return FSW_ERR_INPUT;
+    }
+    return FSW_OK;
+}
+
+fsw_status_t fsw_pd_step_fix(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out)
+{
+    fsw_q_t qb[4], qt[4], a[3][3], om[6], bs[3], bh[3], n_b[3], e, alpha_t, nom, fn[3];
+    int64_t kin, f[3], ff[3], tau[3], a_n, nf = 0;
+    uint64_t n2 = 0u;
+    uint32_t rb;
+    int fb, eb, fw, fs, i;
+    fsw_status_t st, bst;
+    if (s == 0 || in == 0 || out == 0) {
+        return FSW_ERR_NULL;
+    }
+    out->dipole_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    out->s_vec = out->dipole_Am2;
+    out->ff_torque_Nm = out->dipole_Am2;
+    out->i_torque_Nm = out->dipole_Am2;
+    out->att_err_rad = FSW_C(0.0);
+    out->saturated = false;
+    out->faults = 0u;
+    if (s->magic != PD_MAGIC || s->q.ok == 0u) {
+        out->faults = FSW_FAULT_CONFIG;
+        return FSW_ERR_CONFIG;
+    }
+    st = inputs_fix(in, qb, qt, om, &fw, bs, &fb, &bst, out);
+    if (st == FSW_ERR_INPUT && (out->faults & FSW_FAULT_CONFIG) == 0u) {
+        return st;
+    }
+    s_err_fix(qb, qt, out);
+    for (i = 0; i < 3; ++i) {
+        n2 += (uint64_t)fsw_q_smull(bs[i], bs[i]);
+    }
+    /* |B|^2 = n2 2^-2fb: below 1e-20 T^2 nothing to push against; beyond
+     * the float's range no direction to trust (the float law's tests) */
+    if (bst != FSW_OK || fsw_qm_below(n2, -2 * fb, PDQ_BB_MIN_M, PDQ_BB_MIN_E)) {
+        return st;
+    }
+    if (!fsw_qm_below(n2, -2 * fb, 0x80000000u, PDQ_OVF_E)) {
+        out->faults = FSW_FAULT_ATT_INVALID;
+        return FSW_ERR_INPUT;
+    }
+    rb = fsw_qm_rsqrt(n2, &eb);
+    for (i = 0; i < 3; ++i) {
+        bh[i] = sat(fsw_qm_shift(fsw_q_smull(bs[i], (int32_t)rb), eb - QU));
+    }
+    dcm_fix(qt, a);
+    {
+        /* the target's alpha, as fsw_target_alpha_of_attitude */
+        uint32_t r;
+        int et;
+        const fsw_q_t sxt = sqrt_fix((uint64_t)(fsw_q_smull(a[2][1], a[2][1]) + fsw_q_smull(a[2][2], a[2][2])), &r, &et);
+        alpha_t = fsw_qm_atan2((uint64_t)sxt, (uint64_t)((a[2][0] < 0) ? -a[2][0] : a[2][0]));
+    }
+    dcm_fix(qb, a);
+    geometry_fix(a, alpha_t, om, fw, &e, n_b, &kin);
+    known_fix(&s->q, a, om, fw, in->omega0_rad_s, f, ff);
+    nom = sat(fsw_q_rshift(fsw_q_smull(n_b[0], om[0]) + fsw_q_smull(n_b[1], om[1]) + fsw_q_smull(n_b[2], om[2]), QU));
+    fs = fsw_qm_fit30(f, 3);
+    for (i = 0; i < 3; ++i) {
+        fn[i] = sat(fsw_qm_shift(f[i], fs));
+        nf += fsw_q_smull(n_b[i], fn[i]);
+        om[i] = sat((int64_t)om[i] - om[3 + i]);
+        out->ff_torque_Nm.v[i] = fsw_qm_to_real64(ff[i], QFF);
+    }
+    a_n = -fsw_qm_kmul(&s->q.wn2, e, QU, QAC) - fsw_qm_kmul(&s->q.z2wn, nom, fw, QAC) - fsw_qm_shift(nf, QU - fs) - kin;
+    torque_fix(&s->q, bh, om, fw, n_b, a_n, tau);
+    dipole_fix(s, bh, tau, rb, eb, fb, out);
+    return st;
+}

@@ -1,0 +1,63 @@
+/* Fixed-point kernels of the attitude law's -DFSW_FIXED step (fsw_pd.c,
+ * docs/fixed-point.md): reciprocal square root and reciprocal by Newton's
+ * iteration from a table seed (no divide: the M0+ has none), a first-quadrant
+ * CORDIC atan2, float vectors converted with a common exponent (a unit vector
+ * keeps 30 bits whatever its magnitude), and products with 64-bit
+ * intermediates narrowed by a shift that keeps 30 significant bits.
+ * Every operation is defined for every input; results that do not fit
+ * saturate at +-FSW_QM_SAT. */
+#ifndef FSW_FIXMATH_H
+#define FSW_FIXMATH_H
+
+#include "fsw_fix.h"
+
+/* Bound of the 64-bit intermediates: sums of four stay below 2^64. */
+#define FSW_QM_SAT (INT64_C(1) << 61)
+/* Unit quantities (quaternions, DCM, unit vectors) and angles [rad] up to 2. */
+#define FSW_QM_UNIT 30
+
+/* A constant k = m 2^e (the float's own significand, fsw_q_decode). */
+typedef struct {
+    fsw_q_t m;
+    int e;
+} fsw_qk_t;
+
+/* 1/sqrt(x) = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
+ * 1.5 2^-29: the rounding to Q30 (2^-30) and the truncations of x to 32 bits
+ * and of the last Newton step's three products in Q31 (each 2^-31 or less);
+ * the table seed's 1.6 % is 7e-14 after three steps. x = 0 gives 0. */
+uint32_t fsw_qm_rsqrt(uint64_t x, int *e);
+/* 1/x = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
+ * 1.5 2^-29 (as fsw_qm_rsqrt; seed 3.1 %, 8e-13 after three steps); x = 0
+ * gives 0. */
+uint32_t fsw_qm_recip(uint64_t x, int *e);
+/* atan2(y, x) [rad] in Q30 for x, y >= 0 in any common format (0 for
+ * 0, 0): 28 CORDIC steps on the pair scaled to [2^28, 2^29), within 1e-7 rad
+ * (the last step's 7.5e-9, 28 truncations of 2^-28 through the gain 1.65,
+ * the table's roundings). */
+fsw_q_t fsw_qm_atan2(uint64_t y, uint64_t x);
+/* x 2^-n rounded (n > 0), or x 2^-n saturated at +-FSW_QM_SAT (n <= 0). */
+int64_t fsw_qm_shift(int64_t x, int n);
+/* The right shift (>= 0) that brings every |v[i]| below 2^30. */
+int fsw_qm_fit30(const int64_t *v, int n);
+/* k x in Qfout for x in Qfx, saturated. */
+int64_t fsw_qm_kmul(const fsw_qk_t *k, int32_t x, int fx, int fout);
+/* k x for a 64-bit x, narrowed to 30 significant bits first. */
+int64_t fsw_qm_kmul64(const fsw_qk_t *k, int64_t x, int fx, int fout);
+/* a b in Qfout for a 64-bit a in Qfa and b in Qfb (|b| < 2^31). */
+int64_t fsw_qm_mul64(int64_t a, int fa, int32_t b, int fb, int fout);
+/* A 64-bit Qf value to fsw_real_t, any f (30 significant bits kept; below
+ * 2^-126 it is 0). */
+fsw_real_t fsw_qm_to_real64(int64_t x, int f);
+/* x[0..n-1] in a common format Q*f whose largest |q[i]| is in [2^29, 2^30]:
+ * FSW_OK; FSW_ERR_RANGE when every x[i] is 0 or subnormal (q all 0);
+ * FSW_ERR_INPUT for a NaN or inf (q all 0). */
+fsw_status_t fsw_qm_from_real_block(const fsw_real_t *x, int n, fsw_q_t *q, int *f);
+/* n 2^e < m 2^te, for n > 0 and m in [2^31, 2^32) (exact but for the
+ * bits of n below its 32 leading ones). */
+bool fsw_qm_below(uint64_t n, int e, uint32_t m, int te);
+/* Constants of the fixed step from floats (init only): FSW_ERR_INPUT for
+ * NaN/inf. */
+fsw_status_t fsw_qm_k(fsw_real_t x, fsw_qk_t *k);
+
+#endif /* FSW_FIXMATH_H */
