@@ -23,19 +23,20 @@ typedef struct {
 } fsw_qk_t;
 
 /* 1/sqrt(x) = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
- * 1.5 2^-29: the rounding to Q30 (2^-30) and the truncations of x to 32 bits
- * and of the last Newton step's three products in Q31 (each 2^-31 or less);
- * the table seed's 1.6 % is 7e-14 after three steps. x = 0 gives 0. */
+ * 2^-28: the table seed's 3.9e-3 is 7.9e-10 after two Newton steps (from
+ * below), the truncations of x to 32 bits and of the last step's three
+ * products in Q31 are 2^-31 each, the rounding to Q30 2^-30. x = 0 gives 0. */
 uint32_t fsw_qm_rsqrt(uint64_t x, int *e);
 /* 1/x = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
  * 1.5 2^-29 (as fsw_qm_rsqrt; seed 3.1 %, 8e-13 after three steps); x = 0
  * gives 0. */
 uint32_t fsw_qm_recip(uint64_t x, int *e);
-/* atan2(y, x) [rad] in Q30 for x, y >= 0 in any common format (0 for
- * 0, 0): 28 CORDIC steps on the pair scaled to [2^28, 2^29), within 1e-7 rad
- * (the last step's 7.5e-9, 28 truncations of 2^-28 through the gain 1.65,
- * the table's roundings). */
-fsw_q_t fsw_qm_atan2(uint64_t y, uint64_t x);
+/* atan2(y, x) [rad] in Q30 for x, y >= 0 in Q30 on the unit circle
+ * (x^2 + y^2 = 1 within 2^-26): 16 CORDIC steps, then the remaining angle
+ * (below 2^-15) as y / x with x known from the gain. Within 1e-7 rad: 16
+ * truncations of 2^-29 through the gain, the table's roundings, the rest's
+ * 2^-26 relative from the norm. */
+fsw_q_t fsw_qm_atan2_unit(fsw_q_t y, fsw_q_t x);
 /* x 2^-n rounded (n > 0), or x 2^-n saturated at +-FSW_QM_SAT (n <= 0). */
 int64_t fsw_qm_shift(int64_t x, int n);
 /* The right shift (>= 0) that brings every |v[i]| below 2^30. */

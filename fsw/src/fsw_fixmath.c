@@ -1,15 +1,34 @@
 /* Fixed-point kernels of the attitude law (fsw_fixmath.h). */
 #include "fsw_fixmath.h"
 
-/* 1/sqrt(1 + (i + 1/2)/16) in Q31, i = 0..47 (y in [1, 4)): the seed is
- * within 1.6 % of the truth, which three Newton steps take below 2^-31. */
-static const uint32_t RSQRT_SEED[48] = {
-    2114695713u, 2053387115u, 1997119227u, 1945237133u, 1897199172u, 1852552937u, 1810917218u, 1771968208u,
-    1735428857u, 1701060526u, 1668656406u, 1638036256u, 1609042172u, 1581535151u, 1555392273u, 1530504391u,
-    1506774204u, 1484114654u, 1462447584u, 1441702596u, 1421816090u, 1402730445u, 1384393311u, 1366757007u,
-    1349778000u, 1333416450u, 1317635818u, 1302402522u, 1287685637u, 1273456629u, 1259689126u, 1246358707u,
-    1233442724u, 1220920139u, 1208771378u, 1196978204u, 1185523604u, 1174391680u, 1163567563u, 1153037323u,
-    1142787899u, 1132807028u, 1123083182u, 1113605518u, 1104363818u, 1095348453u, 1086550331u, 1077960865u};
+/* 1/sqrt(1 + (i + 1/2)/64) in Q31, i = 0..191 (y in [1, 4)): the seed is
+ * within 3.9e-3 of the truth, 7.9e-10 after two Newton steps. */
+static const uint32_t RSQRT_SEED[192] = {
+    2139143874u, 2122751726u, 2106730729u, 2091067086u, 2075747707u, 2060760163u, 2046092644u, 2031733922u,
+    2017673311u, 2003900636u, 1990406202u, 1977180765u, 1964215505u, 1951502003u, 1939032214u, 1926798450u,
+    1914793358u, 1903009903u, 1891441346u, 1880081235u, 1868923385u, 1857961863u, 1847190978u, 1836605270u,
+    1826199490u, 1815968600u, 1805907755u, 1796012296u, 1786277740u, 1776699774u, 1767274245u, 1757997150u,
+    1748864636u, 1739872984u, 1731018611u, 1722298059u, 1713707990u, 1705245183u, 1696906526u, 1688689013u,
+    1680589738u, 1672605894u, 1664734763u, 1656973720u, 1649320221u, 1641771805u, 1634326089u, 1626980766u,
+    1619733600u, 1612582423u, 1605525136u, 1598559701u, 1591684144u, 1584896547u, 1578195052u, 1571577853u,
+    1565043197u, 1558589383u, 1552214758u, 1545917715u, 1539696693u, 1533550174u, 1527476684u, 1521474788u,
+    1515543090u, 1509680232u, 1503884893u, 1498155787u, 1492491662u, 1486891298u, 1481353508u, 1475877137u,
+    1470461055u, 1465104167u, 1459805400u, 1454563712u, 1449378085u, 1444247527u, 1439171070u, 1434147770u,
+    1429176706u, 1424256978u, 1419387709u, 1414568043u, 1409797142u, 1405074190u, 1400398389u, 1395768961u,
+    1391185142u, 1386646190u, 1382151377u, 1377699992u, 1373291341u, 1368924744u, 1364599536u, 1360315069u,
+    1356070705u, 1351865825u, 1347699819u, 1343572091u, 1339482060u, 1335429155u, 1331412818u, 1327432501u,
+    1323487671u, 1319577802u, 1315702382u, 1311860907u, 1308052885u, 1304277832u, 1300535277u, 1296824755u,
+    1293145812u, 1289498003u, 1285880891u, 1282294047u, 1278737053u, 1275209495u, 1271710972u, 1268241085u,
+    1264799448u, 1261385678u, 1257999402u, 1254640252u, 1251307868u, 1248001897u, 1244721991u, 1241467811u,
+    1238239020u, 1235035292u, 1231856302u, 1228701736u, 1225571280u, 1222464631u, 1219381487u, 1216321553u,
+    1213284541u, 1210270165u, 1207278145u, 1204308207u, 1201360079u, 1198433497u, 1195528200u, 1192643930u,
+    1189780435u, 1186937467u, 1184114781u, 1181312139u, 1178529303u, 1175766042u, 1173022127u, 1170297333u,
+    1167591440u, 1164904229u, 1162235487u, 1159585004u, 1156952571u, 1154337986u, 1151741047u, 1149161556u,
+    1146599320u, 1144054146u, 1141525847u, 1139014236u, 1136519130u, 1134040351u, 1131577719u, 1129131062u,
+    1126700207u, 1124284984u, 1121885226u, 1119500771u, 1117131454u, 1114777118u, 1112437604u, 1110112758u,
+    1107802427u, 1105506461u, 1103224711u, 1100957032u, 1098703280u, 1096463311u, 1094236988u, 1092024170u,
+    1089824724u, 1087638513u, 1085465407u, 1083305275u, 1081157988u, 1079023419u, 1076901444u, 1074791939u
+};
 
 /* 1/(1 + (i + 1/2)/16) in Q31, i = 0..15 (y in [1, 2)): within 3.1 %. */
 static const uint32_t RECIP_SEED[16] = {
@@ -53,8 +72,8 @@ uint32_t fsw_qm_rsqrt(uint64_t x, int *e)
     t = (k <= 62) ? (62 - k) / 2 : -1;
     x = (t >= 0) ? x << (2 * t) : x >> 2;
     y = (uint32_t)(x >> 30);
-    r = RSQRT_SEED[(y >> 26) - 16u];
-    for (i = 0; i < 3; ++i) {
+    r = RSQRT_SEED[(y >> 24) - 64u];
+    for (i = 0; i < 2; ++i) {
         /* r (3 - y r^2) / 2 in Q31; y r^2 stays near 1, so each term fits */
         const uint32_t r2 = (uint32_t)(umul(r, r) >> 31);
         const uint64_t yr2 = umul(y, r2) >> 30;
@@ -96,39 +115,28 @@ static int32_t shr_mag(int32_t v, int i)
     return (v >= 0) ? (int32_t)((uint32_t)v >> i) : -(int32_t)((0u - (uint32_t)v) >> i);
 }
 
-fsw_q_t fsw_qm_atan2(uint64_t y, uint64_t x)
+fsw_q_t fsw_qm_atan2_unit(fsw_q_t y, fsw_q_t x)
 {
-    const uint64_t m = (y > x) ? y : x;
-    int32_t cx, cy, z = 0;
-    int k, i;
-    if (m == 0u) {
-        return 0;
-    }
-    /* the larger in [2^28, 2^29): the CORDIC gain 1.65 and the sqrt(2) of
-     * the rotation keep x below 2^31 */
-    k = bitlen64(m);
-    if (k > 29) {
-        cx = (int32_t)(x >> (k - 29));
-        cy = (int32_t)(y >> (k - 29));
-    } else {
-        cx = (int32_t)(x << (29 - k));
-        cy = (int32_t)(y << (29 - k));
-    }
-    for (i = 0; i < 28; ++i) {
+    int32_t cx = x >> 1, cy = y >> 1, z = 0, t;
+    int i;
+    /* (x, y) / 2: the CORDIC gain 1.65 and the sqrt(2) of the first turn
+     * stay below 2^31 */
+    for (i = 0; i < 16; ++i) {
         const int32_t dx = shr_mag(cy, i), dy = shr_mag(cx, i);
-        if (cy > 0) {
+        if (cy >= 0) {
             cx += dx;
             cy -= dy;
             z += ATAN_Q30[i];
-        } else if (cy < 0) {
+        } else {
             cx -= dx;
             cy += dy;
             z -= ATAN_Q30[i];
-        } else {
-            break;
         }
     }
-    return z;
+    /* the rest, |.| < atan(2^-15): y / x with x = K16 |(x, y)| / 2 = K16 2^29,
+     * so y / x in Q30 is y 2 / K16 (Q30 of 1/K16 = 652032874), to 3e-14 rad */
+    t = (int32_t)fsw_q_rshift(fsw_q_smull(cy, 652032874), 29);
+    return z + t;
 }
 
 int64_t fsw_qm_shift(int64_t x, int n)
@@ -210,18 +218,26 @@ fsw_real_t fsw_qm_to_real64(int64_t x, int f)
 #endif
 }
 
-fsw_status_t fsw_qm_from_real_block(const fsw_real_t *x, int n, fsw_q_t *q, int *f)
+/* A non-finite component: all zero. */
+static fsw_status_t refuse(fsw_q_t *q, int n)
 {
-    int i, emax = 0;
+    int i;
     for (i = 0; i < n; ++i) {
         q[i] = 0;
     }
+    return FSW_ERR_INPUT;
+}
+
+fsw_status_t fsw_qm_from_real_block(const fsw_real_t *x, int n, fsw_q_t *q, int *f)
+{
+    int i, emax = 0;
     *f = 0;
     for (i = 0; i < n; ++i) {
         int e;
+        q[i] = 0;
 #ifdef FSW_REAL_DOUBLE
         if (!fsw_isfinite(x[i])) {
-            return FSW_ERR_INPUT;
+            return refuse(q, n);
         }
         if (x[i] == 0.0) {
             continue;
@@ -230,10 +246,11 @@ fsw_status_t fsw_qm_from_real_block(const fsw_real_t *x, int n, fsw_q_t *q, int 
         e += 2000; /* above every exponent of a zero: "none yet" stays 0 */
 #else
         uint32_t bits;
-        memcpy(&bits, &x[i], sizeof bits);
+        const fsw_real_t xi = x[i]; /* a local: the 4-byte copy stays inline */
+        memcpy(&bits, &xi, sizeof bits);
         e = (int)((bits >> 23) & 0xFFu);
         if (e == 0xFF) {
-            return FSW_ERR_INPUT;
+            return refuse(q, n);
         }
 #endif
         emax = (e > emax) ? e : emax;

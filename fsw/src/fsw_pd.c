@@ -512,6 +512,10 @@ const fsw_param_table_t fsw_pd_params = FSW_PARAM_TABLE(PARAMS);
 #define PDQ_REF_MAX2_E (-38)
 #define PDQ_SS_MIN INT64_C(1152921504607)
 
+/* The cyclic successors of an axis (no division on the M0+). */
+static const int PDQ_J[3] = {1, 2, 0};
+static const int PDQ_K[3] = {2, 0, 1};
+
 static fsw_q_t sat(int64_t x) { return fsw_q_sat64(x); }
 static fsw_q_t mulq(fsw_q_t a, fsw_q_t b, int n) { return sat(fsw_q_mul(a, b, n)); }
 
@@ -538,7 +542,7 @@ static void pd_q_init(fsw_pd_q_t *q, const fsw_pd_config_t *c)
         return;
     }
     for (i = 0; i < 3; ++i) {
-        const int jj = (i + 1) % 3, kk = (i + 2) % 3;
+        const int jj = PDQ_J[i], kk = PDQ_K[i];
         (void)fsw_q_from_real(jmin / j[i], QU, &q->jn[i]);
         (void)fsw_qm_k((j[kk] - j[jj]) / j[i], &q->c[i]);
         (void)fsw_qm_k(j[i], &q->j[i]);
@@ -558,10 +562,16 @@ static void pd_q_init(fsw_pd_q_t *q, const fsw_pd_config_t *c)
  * fsw_quat_normalize fails (NaN/inf, |q| < FSW_NORM_EPS, |q| overflowing). */
 static bool quat_fix(const fsw_quat_t *q, fsw_q_t u[4])
 {
-    const fsw_real_t x[4] = {q->x, q->y, q->z, q->w};
+    fsw_real_t x[4];
     uint64_t n2 = 0u;
     uint32_t r;
     int f, e, i;
+    bool neg;
+    /* element by element (an initialiser is a byte-wise memcpy on the M0+) */
+    x[0] = q->x;
+    x[1] = q->y;
+    x[2] = q->z;
+    x[3] = q->w;
     if (fsw_qm_from_real_block(x, 4, u, &f) != FSW_OK) {
         return false;
     }
@@ -572,9 +582,11 @@ static bool quat_fix(const fsw_quat_t *q, fsw_q_t u[4])
         return false;
     }
     r = fsw_qm_rsqrt(n2, &e);
+    /* w >= 0 (q and -q are one rotation; a w that rounds to 0 keeps its q) */
+    neg = u[3] < 0;
     for (i = 0; i < 4; ++i) {
         const int64_t p = fsw_q_smull(u[i], (int32_t)r);
-        u[i] = sat(fsw_qm_shift((x[3] < FSW_C(0.0)) ? -p : p, e - QU));
+        u[i] = sat(fsw_qm_shift(neg ? -p : p, e - QU));
     }
     return true;
 }
@@ -623,7 +635,7 @@ static void s_err_fix(const fsw_q_t p[4], const fsw_q_t t[4], fsw_pd_out_t *out)
         out->s_vec.v[i] = fsw_q_to_real(sat(fsw_q_mul(w, v[i], 2 * QU - 2 - QS)), QS);
     }
     /* 2 theta/2 in Q29 is theta/2 in Q30 */
-    out->att_err_rad = fsw_q_to_real(fsw_qm_atan2((uint64_t)sqrt_fix(n2, &r, &e), (uint64_t)((w < 0) ? -w : w)), QS);
+    out->att_err_rad = fsw_q_to_real(fsw_qm_atan2_unit(sqrt_fix(n2, &r, &e), (w < 0) ? -w : w), QS);
 }
 
 /* alpha_geometry in fixed point: the alpha error e (Q30), n_b (Q30) and the
@@ -637,7 +649,7 @@ static void geometry_fix(fsw_q_t a[3][3], fsw_q_t alpha_t, const fsw_q_t om[3], 
     uint32_t r;
     int er, i;
     sx = sqrt_fix((uint64_t)ss, &r, &er);
-    *e = fsw_qm_atan2((uint64_t)sx, (uint64_t)((cx < 0) ? -cx : cx)) - alpha_t;
+    *e = fsw_qm_atan2_unit(sx, (cx < 0) ? -cx : cx) - alpha_t;
     *kin = 0;
     if (ss <= PDQ_SS_MIN) {
         n1 = -sgn * ((fsw_q_t)1 << QU);
@@ -658,8 +670,8 @@ static void geometry_fix(fsw_q_t a[3][3], fsw_q_t alpha_t, const fsw_q_t om[3], 
         zd2 = sat(fsw_q_rshift(fsw_q_smull(w[0], a[2][1]) - fsw_q_smull(w[1], a[2][0]), QU));
         sd = sat(fsw_q_rshift(fsw_q_smull(u1, zd1) + fsw_q_smull(u2, zd2), QU));
         /* nd sx, up to 2 |w|: Q(fw - 1) */
-        p1 = sat(fsw_q_rshift(-(int64_t)sgn * zd2 * ((int64_t)1 << QU) - fsw_q_smull(n1, sd), QU + 1));
-        p2 = sat(fsw_q_rshift((int64_t)sgn * zd1 * ((int64_t)1 << QU) - fsw_q_smull(n2, sd), QU + 1));
+        p1 = sat(fsw_q_rshift(fsw_q_smull(-sgn * zd2, (int32_t)1 << QU) - fsw_q_smull(n1, sd), QU + 1));
+        p2 = sat(fsw_q_rshift(fsw_q_smull(sgn * zd1, (int32_t)1 << QU) - fsw_q_smull(n2, sd), QU + 1));
         /* (nd sx).w_orb / sx; |.| < 2^61 */
         *kin = fsw_qm_mul64(fsw_q_smull(p1, w[1]) + fsw_q_smull(p2, w[2]), 2 * fw - 1, (int32_t)r, er - QU, QAC);
     }
@@ -693,26 +705,24 @@ static void known_fix(const fsw_pd_q_t *q, fsw_q_t a[3][3], const fsw_q_t om[3],
     fsw_qk_t k0, k3;
     fsw_q_t w[3], x2[3];
     int i;
-    for (i = 0; i < 3; ++i) {
-        f[i] = 0;
-        ff[i] = 0;
-    }
+    f[0] = f[1] = f[2] = 0;
+    ff[0] = ff[1] = ff[2] = 0;
     if (!w0_plausible(w0_rad_s)) {
         return;
     }
     (void)fsw_qm_k(w0_rad_s, &k0);
     /* 3 w0^2 to 30 bits: 3 m^2 < 2^50 */
-    k3.m = (fsw_q_t)(((uint64_t)3u * (uint64_t)((int64_t)k0.m * k0.m) + (UINT64_C(1) << 19)) >> 20);
+    k3.m = (fsw_q_t)(((uint64_t)fsw_q_smull(k0.m, 3 * k0.m) + (UINT64_C(1) << 19)) >> 20);
     k3.e = 2 * k0.e + 20;
     for (i = 0; i < 3; ++i) {
         w[i] = sat((int64_t)om[i] + fsw_qm_kmul(&k0, a[i][1], QU, fw));
     }
     for (i = 0; i < 3; ++i) {
-        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        const int j = PDQ_J[i], k = PDQ_K[i];
         x2[i] = sat(fsw_q_rshift(fsw_q_smull(a[j][1], om[k]) - fsw_q_smull(a[k][1], om[j]), QU));
     }
     for (i = 0; i < 3; ++i) {
-        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        const int j = PDQ_J[i], k = PDQ_K[i];
         const int64_t t = fsw_qm_kmul64(&k3, fsw_q_smull(a[j][2], a[k][2]), 2 * QU, QAC)
                         - fsw_qm_shift(fsw_q_smull(w[j], w[k]), 2 * fw - QAC);
         f[i] = fsw_qm_kmul64(&q->c[i], t, QAC, QAC) - fsw_qm_kmul(&k0, x2[i], fw, QAC);
@@ -798,7 +808,7 @@ static void dipole_fix(const fsw_pd_state_t *s, const fsw_q_t bh[3], const int64
         tn[i] = sat(fsw_qm_shift(tau[i], ts));
     }
     for (i = 0; i < 3; ++i) {
-        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        const int j = PDQ_J[i], k = PDQ_K[i];
         c[i] = fsw_q_smull(bh[j], tn[k]) - fsw_q_smull(bh[k], tn[j]);
     }
     cs = fsw_qm_fit30(c, 3);
@@ -848,10 +858,13 @@ static fsw_status_t inputs_fix(const fsw_pd_in_t *in, fsw_q_t qb[4], fsw_q_t qt[
     sr = fsw_qm_from_real_block(in->rate_ref_rad_s.v, 3, q7, &fr);
     ref_ok = sr == FSW_ERR_RANGE
           || (sr == FSW_OK && fsw_qm_below(fsw_q_norm2((const fsw_qvec3_t *)q7), -2 * fr, PDQ_REF_MAX2_M, PDQ_REF_MAX2_E));
-    for (i = 0; i < 3; ++i) {
-        x[i] = in->rate_body_orb_rad_s.v[i];
-        x[3 + i] = ref_ok ? in->rate_ref_rad_s.v[i] : FSW_C(0.0);
-    }
+    /* element by element: a loop becomes a byte-wise memcpy call on the M0+ */
+    x[0] = in->rate_body_orb_rad_s.v[0];
+    x[1] = in->rate_body_orb_rad_s.v[1];
+    x[2] = in->rate_body_orb_rad_s.v[2];
+    x[3] = ref_ok ? in->rate_ref_rad_s.v[0] : FSW_C(0.0);
+    x[4] = ref_ok ? in->rate_ref_rad_s.v[1] : FSW_C(0.0);
+    x[5] = ref_ok ? in->rate_ref_rad_s.v[2] : FSW_C(0.0);
     x[6] = w0_plausible(in->omega0_rad_s) ? in->omega0_rad_s : FSW_C(0.0);
     sr = fsw_qm_from_real_block(x, 7, q7, fw);
     if (!in->b_valid || *bst == FSW_ERR_INPUT) {
@@ -941,7 +954,7 @@ fsw_status_t fsw_pd_step_fix(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_ou
         uint32_t r;
         int et;
         const fsw_q_t sxt = sqrt_fix((uint64_t)(fsw_q_smull(a[2][1], a[2][1]) + fsw_q_smull(a[2][2], a[2][2])), &r, &et);
-        alpha_t = fsw_qm_atan2((uint64_t)sxt, (uint64_t)((a[2][0] < 0) ? -a[2][0] : a[2][0]));
+        alpha_t = fsw_qm_atan2_unit(sxt, (a[2][0] < 0) ? -a[2][0] : a[2][0]);
     }
     dcm_fix(qb, a);
     geometry_fix(a, alpha_t, om, fw, &e, n_b, &kin);
