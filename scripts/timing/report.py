@@ -337,7 +337,7 @@ def compare_table(ts: list[dict], b: dict) -> tuple[str, list[str]]:
     errs: list[str] = []
     L.append("Worst-case instructions per function and target (`make timing`; each target's own table below "
              "has the input sets, stack and budgets). `m0plus-fixed` is the M0+ build with `-DFSW_FIXED`: "
-             "its `magfilter`, `bdot`, `modes` rows run the fixed-point steps.")
+             "its `magfilter`, `bdot`, `modes` and `pd` (law 1) rows run the fixed-point steps.")
     L.append("")
     L.append("| function | " + " | ".join(names) + " |")
     L.append("| --- | " + " | ".join("---:" for _ in names) + " |")
@@ -350,6 +350,7 @@ def compare_table(ts: list[dict], b: dict) -> tuple[str, list[str]]:
         L.append(f"| {what} | " + " | ".join(str(t["image"][key]) for t in ts) + " |")
     L.append("")
     lim = b.get("fixed_ratio_max", {})
+    by_target = {t.get("target", "m4f"): t for t in ts}
     for t in ts:
         if t.get("target") != "m0plus":
             continue
@@ -364,16 +365,29 @@ def compare_table(ts: list[dict], b: dict) -> tuple[str, list[str]]:
                 parts.append(f"`{a_}` {fs[a_]['instructions']} -> {fs[q_]['instructions']} ({r:.2f})")
                 if a_ in lim and r > float(lim[a_]):
                     errs.append(f"m0plus {q_}: {r:.3f} of the soft-float step, above fixed_ratio_max {lim[a_]}")
-        if soft:
-            L.append("Soft-float vs fixed point on the Cortex-M0+ (worst case over the same input sets, same image): "
-                     + ", ".join(parts) + f"; together {soft} -> {fix} ({fix / soft:.2f}).")
-            pd = fs.get("pd")
-            if pd:
-                L.append("")
-                L.append(f"The attitude law stays soft-float ({pd['instructions']} instructions worst case on the M0+): "
-                         f"with it the high-rate path is {soft + pd['instructions']} soft-float vs "
-                         f"{fix + pd['instructions']} with the fixed-point steps "
-                         f"({(fix + pd['instructions']) / (soft + pd['instructions']):.2f}).")
+        if not soft:
+            continue
+        L.append("Soft-float vs fixed point on the Cortex-M0+ (worst case over the same input sets, same image): "
+                 + ", ".join(parts) + f"; together {soft} -> {fix} ({fix / soft:.2f}).")
+        pd = fs.get("pd")
+        # The attitude law's fixed-point step is what the m0plus-fixed image's `pd` row runs
+        # (-DFSW_FIXED); same input sets, same compiler.
+        pdq = by_target.get("m0plus-fixed", {}).get("functions", {}).get("pd")
+        if pd and pdq:
+            r_pd = pdq["instructions"] / pd["instructions"]
+            path_s, path_q = soft + pd["instructions"], fix + pdq["instructions"]
+            L.append("")
+            L.append(f"The attitude law (`pd`, law 1) is {pd['instructions']} soft-float and {pdq['instructions']} "
+                     f"in fixed point (`m0plus-fixed`, {r_pd:.2f}); the high-rate path (the three steps and the "
+                     f"law) is {path_s} soft-float vs {path_q} in fixed point ({path_q / path_s:.2f}).")
+            for key, r in (("pd", r_pd), ("path", path_q / path_s)):
+                if key in lim and r > float(lim[key]):
+                    errs.append(f"m0plus-fixed {key}: {r:.3f} of soft-float, above fixed_ratio_max {lim[key]}")
+        elif pd:
+            L.append("")
+            L.append(f"The attitude law ({pd['instructions']} instructions worst case soft-float on the M0+): "
+                     f"without the m0plus-fixed measurement the high-rate path is {soft + pd['instructions']} "
+                     f"soft-float vs {fix + pd['instructions']} with the three fixed-point steps.")
     return "\n".join(L), errs
 
 
