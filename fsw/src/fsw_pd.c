@@ -857,7 +857,10 @@ static fsw_status_t inputs_fix(const fsw_pd_in_t *in, fsw_q_t qb[4], fsw_q_t qt[
     /* the reference first: refused, it counts as 0 in the rates' exponent */
     sr = fsw_qm_from_real_block(in->rate_ref_rad_s.v, 3, q7, &fr);
     ref_ok = sr == FSW_ERR_RANGE
-          || (sr == FSW_OK && fsw_qm_below(fsw_q_norm2((const fsw_qvec3_t *)q7), -2 * fr, PDQ_REF_MAX2_M, PDQ_REF_MAX2_E));
+          || (sr == FSW_OK
+              && fsw_qm_below((uint64_t)fsw_q_smull(q7[0], q7[0]) + (uint64_t)fsw_q_smull(q7[1], q7[1])
+                                  + (uint64_t)fsw_q_smull(q7[2], q7[2]),
+                              -2 * fr, PDQ_REF_MAX2_M, PDQ_REF_MAX2_E));
     /* element by element: a loop becomes a byte-wise memcpy call on the M0+ */
     x[0] = in->rate_body_orb_rad_s.v[0];
     x[1] = in->rate_body_orb_rad_s.v[1];
