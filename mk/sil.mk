@@ -14,7 +14,7 @@
 #                   in-process -> out/swarm12/
 #   make sil-swarm-real  sil/scenarios/swarm12_real.toml: the same swarm for 30 days in the real
 #                   environment (NRLMSIS with June 2025's observed space weather, J2, IGRF, facet box)
-#                   in-process -> out/swarm12-real/ (about 20 min here, docs/swarm.md)
+#                   in-process -> out/swarm12-real/ (about 25 min here, docs/swarm.md)
 #   make test-sil   pytest tests/py/test_sil_*.py (includes short closed-loop runs on both transports)
 SIL_SCENARIO   ?= sil/scenarios/paper.toml
 SIL_OUT        ?= out/paper

@@ -253,3 +253,11 @@ def test_closest_approach_is_the_smallest_true_distance_over_rows_and_pairs():
     assert ca["sample_interval_s"] == pytest.approx(10.0)
     del ts["r2_eci_z_m"]
     assert SW.closest_approach(ts, 3) is None
+
+
+def test_the_plant_and_the_harness_take_as_many_satellites_as_the_in_library_bus():
+    """One limit: sim.plant.MAX_SATS (sim does not import the harness) equals the bus's node count."""
+    from sil import _fsw_abi as abi
+    from sim import plant
+    assert plant.MAX_SATS == SW.MAX_SATS == abi.FSW_INPROC_BUS_NODES_MAX
+    assert abi.FSW_INPROC_BUS_NODES_MAX <= abi.FSW_CAN_NODE_MAX

@@ -81,7 +81,7 @@ def test_step_rejects_bad_commands_without_touching_the_state() -> None:
     ("inertia_kg_m2", (1.0, 2.0)), ("inertia_kg_m2", (1.0, 1.0, 5.0)), ("inertia_kg_m2", (1.0, -1.0, 1.0)),
     ("atmosphere", "jacchia"), ("field_model", "wmm"), ("disturbance", "wind"), ("j2", 1),
     ("igrf_degree", 14), ("epoch_utc", "yesterday"), ("actuation_fraction", 0.0), ("actuation_fraction", 1.5),
-    ("max_step_s", 0.0), ("mag_sigma_T", -1e-9), ("mag_dropout_prob", 2.0), ("n_sats", 1), ("n_sats", 16),
+    ("max_step_s", 0.0), ("mag_sigma_T", -1e-9), ("mag_dropout_prob", 2.0), ("n_sats", 1), ("n_sats", 65),
     ("initial_q_body_orb", (1.0, 1.0, 0.0, 0.0)), ("initial_rate_rad_s", (0.0, 0.0)), ("dist_sigma_Nm", -1.0),
     ("eject_sigma_m_s", -0.1), ("msis_ap", 1000.0), ("scale_height_m", 0.0),
 ])
