@@ -902,26 +902,42 @@ static void setup_cy_nothing_new(void)
 /* The EKF cycle with field model fm after CY_EKF_WARM tumbling cycles (the
  * warm state kept per model, computed once), stepped on to cycle k_end and
  * given that cycle's input. */
-static fsw_cycle_state_t cy_ekf_warm_st[2];
-static bool cy_ekf_warm[2];
-static void cy_ekf_to(fsw_field_model_t fm, uint32_t k_end)
+static fsw_cycle_state_t cy_ekf_warm_st[3];
+static bool cy_ekf_warm[3];
+/* real: sil/scenarios/real.toml's filter (15 states: a residual-dipole and an
+ * aerodynamic disturbance state) with the onboard IGRF; its warm state is the
+ * third slot. */
+static void cy_ekf_real_cfg(void)
+{
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_dist_model", (fsw_real_t)FSW_EKF_DIST_DIPOLE);
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_sigma0_tau_Nm", FSW_C(1e-2));
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_q_tau_Nm2_s", FSW_C(0.0));
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_dist2_model", (fsw_real_t)FSW_EKF_DIST_AERO);
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_sigma0_dist2", FSW_C(1e-6));
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_q_dist2", FSW_C(1e-18));
+}
+static void cy_ekf_to_cfg(fsw_field_model_t fm, bool real, uint32_t k_end)
 {
     uint32_t k;
-    if (!cy_ekf_warm[fm]) {
+    const uint32_t slot = real ? 2u : (uint32_t)fm;
+    if (!cy_ekf_warm[slot]) {
         (void)fsw_cycle_config_default(&cy_cfg, 1u);
         (void)fsw_cycle_config_set(&cy_cfg, "att_source", (fsw_real_t)FSW_ATT_SOURCE_EKF);
         (void)fsw_cycle_config_set(&cy_cfg, "guid_dT_s", CY_DT_GUID_S);
         (void)fsw_cycle_config_set(&cy_cfg, "field_model", (fsw_real_t)fm);
+        if (real) {
+            cy_ekf_real_cfg();
+        }
         (void)fsw_cycle_init(&cy_st, &cy_cfg);
         for (k = 0u; k < CY_EKF_WARM; ++k) {
             canned_cycle_in(k, &cy_in);
             cy_in.att_new = false;
             (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
         }
-        cy_ekf_warm_st[fm] = cy_st;
-        cy_ekf_warm[fm] = true;
+        cy_ekf_warm_st[slot] = cy_st;
+        cy_ekf_warm[slot] = true;
     }
-    cy_st = cy_ekf_warm_st[fm];
+    cy_st = cy_ekf_warm_st[slot];
     for (k = CY_EKF_WARM; k < k_end; ++k) {
         canned_cycle_in(k, &cy_in);
         cy_in.att_new = false;
@@ -930,6 +946,7 @@ static void cy_ekf_to(fsw_field_model_t fm, uint32_t k_end)
     canned_cycle_in(k_end, &cy_in);
     cy_in.att_new = false;
 }
+static void cy_ekf_to(fsw_field_model_t fm, uint32_t k_end) { cy_ekf_to_cfg(fm, false, k_end); }
 static void setup_cy_ekf_first(void)
 {
     cy_init((uint8_t)FSW_ATT_SOURCE_EKF);
@@ -948,6 +965,9 @@ static void setup_cy_ekf_nan(void)
  * cycles of ten). */
 static void setup_cy_igrf_synth(void) { cy_ekf_to(FSW_FIELD_MODEL_IGRF, CY_EKF_WARM); }
 static void setup_cy_igrf_interp(void) { cy_ekf_to(FSW_FIELD_MODEL_IGRF, CY_EKF_WARM + 1u); }
+/* The same two cycles with real.toml's 15-state filter. */
+static void setup_cy_real_synth(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM); }
+static void setup_cy_real_interp(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM + 1u); }
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
 {
@@ -971,7 +991,9 @@ static void note_cy(void)
     ROWN("cycle.ekf", "fsw_cycle_step", "nominal", setup_cy_ekf, run_cy, note_cy), \
     ROWN("cycle.ekf", "fsw_cycle_step", "nan", setup_cy_ekf_nan, run_cy, note_cy), \
     ROWN("cycle.ekf.igrf", "fsw_cycle_step", "synthesis", setup_cy_igrf_synth, run_cy, note_cy), \
-    ROWN("cycle.ekf.igrf", "fsw_cycle_step", "interp", setup_cy_igrf_interp, run_cy, note_cy),
+    ROWN("cycle.ekf.igrf", "fsw_cycle_step", "interp", setup_cy_igrf_interp, run_cy, note_cy), \
+    ROWN("cycle.ekf.real", "fsw_cycle_step", "synthesis", setup_cy_real_synth, run_cy, note_cy), \
+    ROWN("cycle.ekf.real", "fsw_cycle_step", "interp", setup_cy_real_interp, run_cy, note_cy),
 #else
 #define CYCLE_ROWS
 #endif
