@@ -60,6 +60,22 @@ static void print_counters(const fsw_node_t *n, const fsw_socketcan_t *s, unsign
     fflush(stdout);
 }
 
+/* Waits up to ms for frames and handles what came. False on a poll error
+ * (reported, the counters printed, the socket closed): the caller exits 1. */
+static bool wait_and_poll(fsw_node_t *n, fsw_socketcan_t *s, int ms, const char *iface, unsigned long overruns)
+{
+    const int r = fsw_socketcan_wait(s, ms);
+    if (r > 0) {
+        (void)fsw_node_poll(n, FRAMES_PER_POLL);
+    } else if (r < 0 && errno != EINTR) {
+        fprintf(stderr, "fsw_node: error: poll on %s: %s\n", iface, strerror(errno));
+        print_counters(n, s, overruns);
+        fsw_socketcan_close(s);
+        return false;
+    }
+    return true;
+}
+
 static int parse_node(const char *s, unsigned *out)
 {
     char *end;
@@ -147,13 +163,7 @@ int main(int argc, char **argv)
 
     if (!free_run) {
         while (!g_stop) {
-            int r = fsw_socketcan_wait(&sock, POLL_MS_LOCKSTEP);
-            if (r > 0) {
-                (void)fsw_node_poll(&node, FRAMES_PER_POLL);
-            } else if (r < 0 && errno != EINTR) {
-                fprintf(stderr, "fsw_node: error: poll on %s: %s\n", iface, strerror(errno));
-                print_counters(&node, &sock, overruns);
-                fsw_socketcan_close(&sock);
+            if (!wait_and_poll(&node, &sock, POLL_MS_LOCKSTEP, iface, overruns)) {
                 return 1;
             }
         }
@@ -179,17 +189,8 @@ int main(int argc, char **argv)
                 }
                 continue;
             }
-            {
-                int ms = (int)((next - now) * 1000.0) + 1;
-                int r = fsw_socketcan_wait(&sock, ms);
-                if (r > 0) {
-                    (void)fsw_node_poll(&node, FRAMES_PER_POLL);
-                } else if (r < 0 && errno != EINTR) {
-                    fprintf(stderr, "fsw_node: error: poll on %s: %s\n", iface, strerror(errno));
-                    print_counters(&node, &sock, overruns);
-                    fsw_socketcan_close(&sock);
-                    return 1;
-                }
+            if (!wait_and_poll(&node, &sock, (int)((next - now) * 1000.0) + 1, iface, overruns)) {
+                return 1;
             }
         }
     }
