@@ -43,6 +43,20 @@ def main(argv: list[str]) -> int:
         since = t[bad[-1] + 1] / 3600.0 if bad.size and bad[-1] + 1 < t.size else (None if bad.size else 0.0)
         print(f"{i:3d}  {'never' if since is None else f'{since:.1f}':>30}  {np.nanmax(np.abs(err[late])):>30.1f}  "
               f"{100.0 * np.mean(np.abs(drift[late]) < dtol):>40.1f}  {np.nanmax(np.abs(drift[late])):>20.1f}")
+    big_out = big_all = out_all = late_all = 0
+    for i in range(1, n + 1):
+        mode = f"mode{i}"
+        if mode not in ts:
+            break
+        big = late & (np.abs(-6.0 * math.pi * ts[f"c1s{i}_m"]) > dtol)
+        out_f = ts[mode] < 3                                   # DETUMBLE, ACQUIRE (or SAFE): not FORMATION
+        big_out += int(np.sum(big & out_f))
+        big_all += int(big.sum())
+        out_all += int(np.sum(late & out_f))
+        late_all += int(late.sum())
+    if big_all and late_all:
+        print(f"after {t0_h:g} h: out of FORMATION in {100.0 * out_all / late_all:.1f} % of the rows, in "
+              f"{100.0 * big_out / big_all:.1f} % of the rows with |drift| > {dtol:g} m/orbit")
     return 0
 
 
