@@ -353,6 +353,20 @@ static bool s_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_quat
     return integrate;
 }
 
+
+/* The output of a step that commands nothing: zero dipole, torques and error,
+ * no faults yet (both the float and the fixed-point steps start from it). */
+static void pd_out_clear(fsw_pd_out_t *out)
+{
+    out->dipole_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    out->s_vec = out->dipole_Am2;
+    out->ff_torque_Nm = out->dipole_Am2;
+    out->i_torque_Nm = out->dipole_Am2;
+    out->att_err_rad = FSW_C(0.0);
+    out->saturated = false;
+    out->faults = 0u;
+}
+
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out)
 {
     fsw_quat_t qb, qt;
@@ -371,13 +385,7 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
     }
-    out->dipole_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
-    out->s_vec = out->dipole_Am2;
-    out->ff_torque_Nm = out->dipole_Am2;
-    out->i_torque_Nm = out->dipole_Am2;
-    out->att_err_rad = FSW_C(0.0);
-    out->saturated = false;
-    out->faults = 0u;
+    pd_out_clear(out);
     if (s->magic != PD_MAGIC) {
         out->faults = FSW_FAULT_CONFIG;
         return FSW_ERR_CONFIG;
@@ -919,13 +927,7 @@ fsw_status_t fsw_pd_step_fix(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_ou
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
     }
-    out->dipole_Am2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
-    out->s_vec = out->dipole_Am2;
-    out->ff_torque_Nm = out->dipole_Am2;
-    out->i_torque_Nm = out->dipole_Am2;
-    out->att_err_rad = FSW_C(0.0);
-    out->saturated = false;
-    out->faults = 0u;
+    pd_out_clear(out);
     if (s->magic != PD_MAGIC || s->q.ok == 0u) {
         out->faults = FSW_FAULT_CONFIG;
         return FSW_ERR_CONFIG;

@@ -55,6 +55,23 @@ static inline fsw_time_ms_t test_ms(double t_s)
 /* splitmix64: tiny, full-period, good enough for test vectors. */
 typedef struct { uint64_t s; } test_rng_t;
 
+/* The DCM of a quaternion (x, y, z, w) in double, A(q) mapping the reference
+ * frame to the body (Shuster's convention, as fsw_quat_to_dcm): the tests'
+ * double-precision references use it. */
+static inline void test_dcm_d(const double q[4], double a[3][3])
+{
+    const double x = q[0], y = q[1], z = q[2], w = q[3];
+    a[0][0] = w * w + x * x - y * y - z * z;
+    a[0][1] = 2.0 * (x * y + w * z);
+    a[0][2] = 2.0 * (x * z - w * y);
+    a[1][0] = 2.0 * (x * y - w * z);
+    a[1][1] = w * w - x * x + y * y - z * z;
+    a[1][2] = 2.0 * (y * z + w * x);
+    a[2][0] = 2.0 * (x * z + w * y);
+    a[2][1] = 2.0 * (y * z - w * x);
+    a[2][2] = w * w - x * x - y * y + z * z;
+}
+
 static inline test_rng_t test_rng(uint64_t seed)
 {
     test_rng_t r;

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 #include "fsw_ekf.h"
 #include "fsw_field.h"
+#include "fsw_test.h"
 #include "fsw_orbit.h"
 #include "fsw_math.h"
 
@@ -50,21 +51,7 @@ static double nrand(uint64_t *s)
     return sqrt(-2.0 * log(u1)) * cos(2.0 * PI * u2);
 }
 
-/* quaternion (x, y, z, w), Shuster product, A(q) maps reference to body */
-static void dq_dcm(const double q[4], double A[3][3])
-{
-    const double x = q[0], y = q[1], z = q[2], w = q[3];
-    A[0][0] = w * w + x * x - y * y - z * z;
-    A[0][1] = 2.0 * (x * y + w * z);
-    A[0][2] = 2.0 * (x * z - w * y);
-    A[1][0] = 2.0 * (x * y - w * z);
-    A[1][1] = w * w - x * x + y * y - z * z;
-    A[1][2] = 2.0 * (y * z + w * x);
-    A[2][0] = 2.0 * (x * z + w * y);
-    A[2][1] = 2.0 * (y * z - w * x);
-    A[2][2] = w * w - x * x - y * y + z * z;
-}
-
+/* quaternion (x, y, z, w), Shuster product (the DCM: test_dcm_d of fsw_test.h) */
 static void dq_mul(const double p[4], const double q[4], double r[4])
 {
     r[0] = p[3] * q[0] + q[3] * p[0] - (p[1] * q[2] - p[2] * q[1]);
@@ -238,7 +225,7 @@ static void truth_deriv(const truth_t *tr, const double q[4], const double w[3],
 {
     double A[3][3], c[3], jc[3], jw[3], om[3], b[3], t1[3], t2[3], t3[3], mt[3], xf[3], ta[3];
     int i;
-    dq_dcm(q, A);
+    test_dcm_d(q, A);
     for (i = 0; i < 3; ++i) {
         c[i] = A[i][2];
         om[i] = w[i] - tr->n * A[i][1];
@@ -305,7 +292,7 @@ static void truth_mag(truth_t *tr, double b_meas[3], double b_true_body[3])
     double A[3][3], bo[3];
     int i;
     truth_field_orb(tr, tr->t, bo);
-    dq_dcm(tr->q, A);
+    test_dcm_d(tr->q, A);
     mv(A, bo, b_true_body);
     for (i = 0; i < 3; ++i) {
         b_meas[i] = b_true_body[i] + tr->bias[i] + tr->mag_sigma * nrand(&tr->rng);
@@ -428,7 +415,7 @@ static void ctrl_dipole(ctrl_t *c, truth_t *tr, const double b_meas[3], double m
         static const double At[3][3] = {{0, 1, 0}, {-1, 0, 0}, {0, 0, 1}};
         double A[3][3], Abt[3][3], om[3], S[3], t1[3], t2[3];
         int j, k;
-        dq_dcm(tr->q, A);
+        test_dcm_d(tr->q, A);
         for (i = 0; i < 3; ++i) {
             om[i] = tr->w[i] - tr->n * A[i][1];
             for (j = 0; j < 3; ++j) {
@@ -524,7 +511,7 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
             int i;
             att_error(tr->q, &out.q_body_orb, e);
             errs[ne] = att_error_angle(tr->q, &out.q_body_orb) / DEG;
-            dq_dcm(tr->q, A);
+            test_dcm_d(tr->q, A);
             for (i = 0; i < 3; ++i) {
                 om_true[i] = tr->w[i] - tr->n * A[i][1] - (double)out.rate_body_orb_rad_s.v[i];
                 n_ax++;
@@ -761,7 +748,7 @@ static void test_predict_axisymmetric_nutation_closed_form(void **st)
     c.q_att_rad2_s = c.q_torque_Nm2_s = c.q_bias_T2_s = c.q_tau_Nm2_s = FSW_C(0.0);
     dq_normalize(q0);
     seeded_filter(&s, &c, q0, w, 0.0, 0.0);
-    dq_dcm(q0, A);
+    test_dcm_d(q0, A);
     for (i = 0; i < 3; ++i) {
         Jw[i] = (i == 2 ? J3 : J1) * w[i];
     }
@@ -788,7 +775,7 @@ static void test_predict_axisymmetric_nutation_closed_form(void **st)
     qn[1] = (double)out.q_body_orb.y;
     qn[2] = (double)out.q_body_orb.z;
     qn[3] = (double)out.q_body_orb.w;
-    dq_dcm(qn, A);
+    test_dcm_d(qn, A);
     for (i = 0; i < 3; ++i) {
         H1[i] = A[0][i] * Jw[0] + A[1][i] * Jw[1] + A[2][i] * Jw[2];
     }
@@ -821,7 +808,7 @@ static void test_predict_rest_in_orbital_frame(void **st)
     (void)st;
     cfg_default(&c);
     c.q_att_rad2_s = c.q_torque_Nm2_s = c.q_bias_T2_s = c.q_tau_Nm2_s = FSW_C(0.0);
-    dq_dcm(qL, A);
+    test_dcm_d(qL, A);
     assert_true(fabs(A[0][1] - 1.0) < 1e-12 && fabs(A[1][0] + 1.0) < 1e-12);
     for (i = 0; i < 3; ++i) {
         w[i] = A[i][1] * w0;
@@ -856,7 +843,7 @@ static void test_predict_gravity_gradient_pitch_libration(void **st)
     cfg_default(&c);
     c.q_att_rad2_s = c.q_torque_Nm2_s = c.q_bias_T2_s = c.q_tau_Nm2_s = FSW_C(0.0);
     dq_mul(qp, qL, q0);
-    dq_dcm(q0, A);
+    test_dcm_d(q0, A);
     for (i = 0; i < 3; ++i) {
         w[i] = A[i][1] * w0; /* Omega = 0: released at rest at the pitch offset */
     }
@@ -982,8 +969,8 @@ static double fd_jacobian_worst_at(uint8_t dist1, uint8_t dist2, const fsw_vec3_
                 qb[2] = (double)base.q_body_orb.z;
                 qb[3] = (double)base.q_body_orb.w;
                 dq_mul(dq, qb, qp);
-                dq_dcm(qb, Ab);
-                dq_dcm(qp, Ap);
+                test_dcm_d(qb, Ab);
+                test_dcm_d(qp, Ap);
                 bo[0] = (double)base.b_ctrl_orb_uT.v[0];
                 bo[1] = (double)base.b_ctrl_orb_uT.v[1];
                 bo[2] = (double)base.b_ctrl_orb_uT.v[2];
@@ -1002,7 +989,7 @@ static double fd_jacobian_worst_at(uint8_t dist1, uint8_t dist2, const fsw_vec3_
                 qb[1] = (double)base.q_body_orb.y;
                 qb[2] = (double)base.q_body_orb.z;
                 qb[3] = (double)base.q_body_orb.w;
-                dq_dcm(qb, Ab);
+                test_dcm_d(qb, Ab);
                 db[k - 6] = d;
                 sp.bias_uT.v[k - 6] += (fsw_real_t)d;
                 for (i = 0; i < 3; ++i) {
@@ -1127,7 +1114,7 @@ static void scenario_truth(const scenario_t *sc, uint64_t seed, truth_t *tr)
     double A[3][3];
     int i;
     truth_default(tr, seed);
-    dq_dcm(tr->q, A);
+    test_dcm_d(tr->q, A);
     for (i = 0; i < 3; ++i) {
         tr->w[i] = sc->rate0_deg_s * DEG * nrand(&tr->rng) + tr->n * A[i][1];
     }

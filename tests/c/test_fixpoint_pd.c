@@ -127,20 +127,6 @@ typedef struct {
 
 static double kval(const fsw_qk_t *k) { return ldexp((double)k->m, k->e); }
 
-static void dcm_d(const double q[4], double a[3][3])
-{
-    const double x = q[0], y = q[1], z = q[2], w = q[3];
-    a[0][0] = w * w + x * x - y * y - z * z;
-    a[0][1] = 2.0 * (x * y + w * z);
-    a[0][2] = 2.0 * (x * z - w * y);
-    a[1][0] = 2.0 * (x * y - w * z);
-    a[1][1] = w * w - x * x + y * y - z * z;
-    a[1][2] = 2.0 * (y * z + w * x);
-    a[2][0] = 2.0 * (x * z + w * y);
-    a[2][1] = 2.0 * (y * z - w * x);
-    a[2][2] = w * w - x * x - y * y + z * z;
-}
-
 static void unit_d(const fsw_quat_t *q, double u[4])
 {
     const double n = sqrt((double)q->x * q->x + (double)q->y * q->y + (double)q->z * q->z + (double)q->w * q->w);
@@ -232,8 +218,8 @@ static void ref_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, ref_t *o)
     unit_d(&in->q_body_orb, qb);
     unit_d(&in->q_target_orb, qt);
     ref_s_att(qb, qt, o);
-    dcm_d(qb, a);
-    dcm_d(qt, at);
+    test_dcm_d(qb, a);
+    test_dcm_d(qt, at);
     for (i = 0; i < 3; ++i) {
         om[i] = fmax(-4.0, fmin(4.0, (double)in->rate_body_orb_rad_s.v[i]));
         ref[i] = in->rate_ref_rad_s.v[i];
