@@ -217,7 +217,7 @@ def _run_in(work: Path, scn: Scenario, out_dir: Path, kind: str, progress: bool,
                         inp.q_body_orb = s.q_body_orb[i]
                         inp.rate_body_orb_rad_s = s.rate_body_orb_rad_s[i]
                 if link is not None:
-                    _swarm_link(link, plant, k, t, inputs)
+                    _swarm_link(link, plant, k, t, inputs, j2)
                 if inj is not None:
                     inj.sensors(t, inputs)
                 outs = exchange(k, t, inputs)
@@ -452,11 +452,11 @@ def _swarm_setup(scn: Scenario, plant_cfg: Any, plant: Any, node_cfgs: list[dict
     return p, SW.IslLink(scn.swarm, len(node_cfgs), scn.control_period_s, scn.seed)
 
 
-def _swarm_link(link: Any, plant: Any, k: int, t: float, inputs: list[Any]) -> None:
+def _swarm_link(link: Any, plant: Any, k: int, t: float, inputs: list[Any], j2: bool) -> None:
     """Measure the truth when the link will need it; hand each node its ISL_SLOT of this cycle."""
     if link.due_measure(k):
         from sim.swarm import along_track_state  # noqa: PLC0415
-        link.measure(k, *along_track_state(plant.r_eci_m, plant.v_eci_m_s, bool(plant.cfg.j2)))
+        link.measure(k, *along_track_state(plant.r_eci_m, plant.v_eci_m_s, j2))
     fr = link.frames(k, t)
     for i, inp in enumerate(inputs):
         inp.isl = None if fr is None else fr[i]

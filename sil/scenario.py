@@ -329,7 +329,7 @@ def _check_space_weather(plant: Mapping[str, Any], duration_s: float, where: str
         from sim.plant import PlantConfig  # noqa: PLC0415
     except ImportError:
         return
-    need = days_spanned(PlantConfig.from_dict(plant).epoch_utc, duration_s)
+    need = days_spanned(plant.get("epoch_utc", PlantConfig.epoch_utc), duration_s)
     if need > len(rows):
         raise ScenarioError(f"{where}: the run spans {need} UTC days from [plant] epoch_utc, but [plant] "
                             f"msis_daily has {len(rows)} rows (one per day)")

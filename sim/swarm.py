@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sim import constants as c
+from sim import drift
 
 Array = NDArray[np.float64]
 
@@ -49,7 +50,6 @@ def along_track_state(r_eci_m: ArrayLike, v_eci_m_s: ArrayLike, j2: bool = False
 
 
 def _mean_along_track_state(r: Array, v: Array) -> tuple[Array, Array]:
-    from sim import drift  # noqa: PLC0415  (drift imports nothing of this module; kept lazy for import time)
     m = drift.mean_elements(r, v)
     rates = drift.secular_rates(m)
     ci = np.cos(m.inc[0])
