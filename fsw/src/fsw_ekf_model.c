@@ -97,85 +97,96 @@ void fsw_ekf_state_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h)
 /* (a negative array size stops the build if the second disturbance state is not states 12..14) */
 typedef char ekf_dist2_is_last[(FSW_EKF_IX_DIST2 == 12) ? 1 : -1];
 
+/* T = D P (6 x n) over the first n = 12 or 15 states, all six rows and three columns per pass: each
+ * element of P is loaded once and each of D once per pass, and the 18 accumulators stay in FPU
+ * registers (n is a multiple of 3). Each T_ij sums over k = 0..n-1 in order. The attitude and rate
+ * columns go to X; the others are the new P_xy and go straight into P, with their mirror P_yx: a pass
+ * reads only its own three columns of P, and the columns < 6 that the mirror writes are read by the
+ * first two passes, before it. */
+static void rows_times_p(fsw_real_t P[N][N], fsw_real_t D[6][N], int n, fsw_real_t X[6][N])
+{
+    int j, k, i;
+    for (j = 0; j < n; j += 3) {
+        const fsw_real_t *pk = &P[0][j];
+        fsw_real_t *o = (j < 6) ? &X[0][j] : &P[0][j];
+        fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0), b0 = FSW_C(0.0), b1 = FSW_C(0.0);
+        fsw_real_t b2 = FSW_C(0.0), c0 = FSW_C(0.0), c1 = FSW_C(0.0), c2 = FSW_C(0.0), d0 = FSW_C(0.0);
+        fsw_real_t d1 = FSW_C(0.0), d2 = FSW_C(0.0), e0 = FSW_C(0.0), e1 = FSW_C(0.0), e2 = FSW_C(0.0);
+        fsw_real_t f0 = FSW_C(0.0), f1 = FSW_C(0.0), f2 = FSW_C(0.0);
+        for (k = 0; k < n; ++k, pk += N) {
+            const fsw_real_t p0 = pk[0], p1 = pk[1], p2 = pk[2];
+            const fsw_real_t da = D[0][k], db = D[1][k], dc = D[2][k], dd = D[3][k], de = D[4][k], df = D[5][k];
+            a0 += da * p0;
+            a1 += da * p1;
+            a2 += da * p2;
+            b0 += db * p0;
+            b1 += db * p1;
+            b2 += db * p2;
+            c0 += dc * p0;
+            c1 += dc * p1;
+            c2 += dc * p2;
+            d0 += dd * p0;
+            d1 += dd * p1;
+            d2 += dd * p2;
+            e0 += de * p0;
+            e1 += de * p1;
+            e2 += de * p2;
+            f0 += df * p0;
+            f1 += df * p1;
+            f2 += df * p2;
+        }
+        o[0] = a0;
+        o[1] = a1;
+        o[2] = a2;
+        o[N] = b0;
+        o[N + 1] = b1;
+        o[N + 2] = b2;
+        o[2 * N] = c0;
+        o[2 * N + 1] = c1;
+        o[2 * N + 2] = c2;
+        o[3 * N] = d0;
+        o[3 * N + 1] = d1;
+        o[3 * N + 2] = d2;
+        o[4 * N] = e0;
+        o[4 * N + 1] = e1;
+        o[4 * N + 2] = e2;
+        o[5 * N] = f0;
+        o[5 * N + 1] = f1;
+        o[5 * N + 2] = f2;
+        for (i = 0; i < 6 && j >= 6; ++i) {
+            P[j][i] = o[i * N];
+            P[j + 1][i] = o[i * N + 1];
+            P[j + 2][i] = o[i * N + 2];
+        }
+    }
+}
+
 /* P_xx <- D P D^T, P_xy <- (D P)_y, P_yy unchanged (x = att, rate; y = bias,
  * disturbances), over the first n = 12 or 15 states (fsw_ekf_active_states: an
  * inactive second disturbance state has zero columns in D and zero cross
- * covariances, so leaving it out changes no bit). T = D P (6 x n): rows i and
- * i + 3 and four columns per pass, so each P element loaded serves two
- * multiply-adds and the eight accumulators stay in FPU registers (about 3
- * instructions per multiply-add on the M4F at -O2); the last n mod 4 = 3
- * columns of 15 in a second pass. The few structural zeros of D are
- * multiplied anyway: cheaper than a second loop shape. */
+ * covariances, so leaving it out changes no bit). P_xx is the upper triangle
+ * of T D^T, mirrored; row i of T is X_i (columns < 6) and P_i (the others). */
 static void propagate_cov(fsw_real_t P[N][N], fsw_real_t D[6][N], int n)
 {
-    fsw_real_t T[6][N];
-    int i, j, k, j0;
-    for (i = 0; i < 3; ++i) {
-        for (j0 = 0; j0 + 4 <= n; j0 += 4) {
-            fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0), a3 = FSW_C(0.0);
-            fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0), b3 = FSW_C(0.0);
-            for (k = 0; k < n; ++k) {
-                const fsw_real_t da = D[i][k], db = D[i + 3][k];
-                const fsw_real_t *p = &P[k][j0];
-                const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2], p3 = p[3];
-                a0 += da * p0;
-                a1 += da * p1;
-                a2 += da * p2;
-                a3 += da * p3;
-                b0 += db * p0;
-                b1 += db * p1;
-                b2 += db * p2;
-                b3 += db * p3;
-            }
-            T[i][j0] = a0;
-            T[i][j0 + 1] = a1;
-            T[i][j0 + 2] = a2;
-            T[i][j0 + 3] = a3;
-            T[i + 3][j0] = b0;
-            T[i + 3][j0 + 1] = b1;
-            T[i + 3][j0 + 2] = b2;
-            T[i + 3][j0 + 3] = b3;
-        }
-        if (j0 < n) { /* the last 3 columns of 15 in one pass */
-            fsw_real_t a0 = FSW_C(0.0), a1 = FSW_C(0.0), a2 = FSW_C(0.0);
-            fsw_real_t b0 = FSW_C(0.0), b1 = FSW_C(0.0), b2 = FSW_C(0.0);
-            for (k = 0; k < n; ++k) {
-                const fsw_real_t da = D[i][k], db = D[i + 3][k];
-                const fsw_real_t *p = &P[k][j0];
-                const fsw_real_t p0 = p[0], p1 = p[1], p2 = p[2];
-                a0 += da * p0;
-                a1 += da * p1;
-                a2 += da * p2;
-                b0 += db * p0;
-                b1 += db * p1;
-                b2 += db * p2;
-            }
-            T[i][j0] = a0;
-            T[i][j0 + 1] = a1;
-            T[i][j0 + 2] = a2;
-            T[i + 3][j0] = b0;
-            T[i + 3][j0 + 1] = b1;
-            T[i + 3][j0 + 2] = b2;
-        }
-    }
+    fsw_real_t X[6][N];
+    int i, j;
+    rows_times_p(P, D, n, X);
     for (i = 0; i < 6; ++i) {
-        const fsw_real_t *t = T[i];
+        const fsw_real_t *x = X[i], *y = P[i];
+        const fsw_real_t t0 = x[0], t1 = x[1], t2 = x[2], t3 = x[3], t4 = x[4], t5 = x[5];
+        const fsw_real_t t6 = y[6], t7 = y[7], t8 = y[8], t9 = y[9], t10 = y[10], t11 = y[11];
+        const fsw_real_t t12 = y[12], t13 = y[13], t14 = y[14];
         for (j = i; j < 6; ++j) {
             const fsw_real_t *d = D[j];
-            /* written out: a fixed-length dot product the compiler keeps in registers; the
-             * last three terms are a separate group, so n = 12 sums exactly as n = 15 with zeros */
-            fsw_real_t v = ((t[0] * d[0] + t[1] * d[1]) + (t[2] * d[2] + t[3] * d[3])) +
-                           ((t[4] * d[4] + t[5] * d[5]) + (t[6] * d[6] + t[7] * d[7])) +
-                           ((t[8] * d[8] + t[9] * d[9]) + (t[10] * d[10] + t[11] * d[11]));
+            /* the last three terms are a separate group, so n = 12 sums exactly as n = 15 with zeros */
+            fsw_real_t v = ((t0 * d[0] + t1 * d[1]) + (t2 * d[2] + t3 * d[3])) +
+                           ((t4 * d[4] + t5 * d[5]) + (t6 * d[6] + t7 * d[7])) +
+                           ((t8 * d[8] + t9 * d[9]) + (t10 * d[10] + t11 * d[11]));
             if (n > IX2) {
-                v = v + ((t[12] * d[12] + t[13] * d[13]) + t[14] * d[14]);
+                v = v + ((t12 * d[12] + t13 * d[13]) + t14 * d[14]);
             }
             P[i][j] = v;
             P[j][i] = v;
-        }
-        for (j = 6; j < n; ++j) {
-            P[i][j] = t[j];
-            P[j][i] = t[j];
         }
     }
 }
