@@ -273,6 +273,16 @@ static bool update_gain(const fsw_ekf_state_t *s, const fsw_mat3_t *S, fsw_real_
     return true;
 }
 
+/* (K_r, U_r) . (W_c, K_c), summed as two dot products of three */
+static inline fsw_real_t joseph_term(fsw_real_t k0, fsw_real_t k1, fsw_real_t k2, fsw_real_t u0, fsw_real_t u1,
+                                     fsw_real_t u2, const fsw_real_t z[6])
+{
+    return ((k0 * z[0] + k1 * z[1]) + k2 * z[2]) + ((u0 * z[3] + u1 * z[4]) + u2 * z[5]);
+}
+
+/* (a negative array size stops the build if the active state counts, 12 and 15, are not multiples of 3) */
+typedef char ekf_joseph_rows_of_three[(IX2 % 3 == 0 && N % 3 == 0) ? 1 : -1];
+
 /* Joseph form, valid for any gain (the underweighted one is not optimal):
  *   P+ = (I - K H) P (I - K H)^T + K R K^T = P - K U^T - U K^T + K S K^T
  *      = P - K W^T - U K^T,   W = U - K S   (so P+_ij = P_ij - (K_i, U_i) . (W_j, K_j)),
@@ -282,41 +292,51 @@ static bool update_gain(const fsw_ekf_state_t *s, const fsw_mat3_t *S, fsw_real_
 static void joseph_update(fsw_real_t P[N][N], fsw_real_t U[N][3], fsw_real_t K[N][3], const fsw_mat3_t *S, int n)
 {
     fsw_real_t Z[N][6];
-    int i, j, a;
-    /* Z_j = (W_j, K_j) packed so the inner loop reads one contiguous row */
+    const fsw_real_t s00 = S->m[0][0], s01 = S->m[0][1], s02 = S->m[0][2], s10 = S->m[1][0], s11 = S->m[1][1];
+    const fsw_real_t s12 = S->m[1][2], s20 = S->m[2][0], s21 = S->m[2][1], s22 = S->m[2][2];
+    int i, j;
+    /* Z_j = (W_j, K_j) packed so the inner loop reads one contiguous row; S in registers */
     for (i = 0; i < n; ++i) {
-        for (a = 0; a < 3; ++a) {
-            Z[i][a] = U[i][a] - (K[i][0] * S->m[0][a] + K[i][1] * S->m[1][a] + K[i][2] * S->m[2][a]);
-            Z[i][3 + a] = K[i][a];
-        }
+        const fsw_real_t k0 = K[i][0], k1 = K[i][1], k2 = K[i][2];
+        Z[i][0] = U[i][0] - (k0 * s00 + k1 * s10 + k2 * s20);
+        Z[i][1] = U[i][1] - (k0 * s01 + k1 * s11 + k2 * s21);
+        Z[i][2] = U[i][2] - (k0 * s02 + k1 * s12 + k2 * s22);
+        Z[i][3] = k0;
+        Z[i][4] = k1;
+        Z[i][5] = k2;
     }
-    /* Two rows per pass share each Z_j load. */
-    for (i = 0; i + 1 < n; i += 2) {
-        fsw_real_t *ra = P[i], *rb = P[i + 1];
-        const fsw_real_t *za = Z[i], *zb = Z[i + 1];
+    /* Three rows per pass share each Z_j load (n = 12 or 15). An entry (r, c), r <= c, takes row r's
+     * (K_r, U_r) and Z_c; the diagonal block first, then the columns right of it. */
+    for (i = 0; i + 2 < n; i += 3) {
+        fsw_real_t *ra = P[i], *rb = P[i + 1], *rc = P[i + 2];
+        const fsw_real_t *za = Z[i], *zb = Z[i + 1], *zc = Z[i + 2];
         const fsw_real_t ka0 = K[i][0], ka1 = K[i][1], ka2 = K[i][2];
         const fsw_real_t ua0 = U[i][0], ua1 = U[i][1], ua2 = U[i][2];
         const fsw_real_t kb0 = K[i + 1][0], kb1 = K[i + 1][1], kb2 = K[i + 1][2];
         const fsw_real_t ub0 = U[i + 1][0], ub1 = U[i + 1][1], ub2 = U[i + 1][2];
-        ra[i] -= ((ka0 * za[0] + ka1 * za[1]) + ka2 * za[2]) + ((ua0 * za[3] + ua1 * za[4]) + ua2 * za[5]);
-        ra[i + 1] -= ((ka0 * zb[0] + ka1 * zb[1]) + ka2 * zb[2]) + ((ua0 * zb[3] + ua1 * zb[4]) + ua2 * zb[5]);
+        const fsw_real_t kc0 = K[i + 2][0], kc1 = K[i + 2][1], kc2 = K[i + 2][2];
+        const fsw_real_t uc0 = U[i + 2][0], uc1 = U[i + 2][1], uc2 = U[i + 2][2];
+        ra[i] -= joseph_term(ka0, ka1, ka2, ua0, ua1, ua2, za);
+        ra[i + 1] -= joseph_term(ka0, ka1, ka2, ua0, ua1, ua2, zb);
+        ra[i + 2] -= joseph_term(ka0, ka1, ka2, ua0, ua1, ua2, zc);
+        rb[i + 1] -= joseph_term(kb0, kb1, kb2, ub0, ub1, ub2, zb);
+        rb[i + 2] -= joseph_term(kb0, kb1, kb2, ub0, ub1, ub2, zc);
+        rc[i + 2] -= joseph_term(kc0, kc1, kc2, uc0, uc1, uc2, zc);
         rb[i] = ra[i + 1];
-        rb[i + 1] -= ((kb0 * zb[0] + kb1 * zb[1]) + kb2 * zb[2]) + ((ub0 * zb[3] + ub1 * zb[4]) + ub2 * zb[5]);
-        for (j = i + 2; j < n; ++j) {
+        rc[i] = ra[i + 2];
+        rc[i + 1] = rb[i + 2];
+        for (j = i + 3; j < n; ++j) {
             const fsw_real_t *zj = Z[j];
-            const fsw_real_t z0 = zj[0], z1 = zj[1], z2 = zj[2], z3 = zj[3], z4 = zj[4], z5 = zj[5];
-            const fsw_real_t va = ra[j] - (((ka0 * z0 + ka1 * z1) + ka2 * z2) + ((ua0 * z3 + ua1 * z4) + ua2 * z5));
-            const fsw_real_t vb = rb[j] - (((kb0 * z0 + kb1 * z1) + kb2 * z2) + ((ub0 * z3 + ub1 * z4) + ub2 * z5));
+            const fsw_real_t va = ra[j] - joseph_term(ka0, ka1, ka2, ua0, ua1, ua2, zj);
+            const fsw_real_t vb = rb[j] - joseph_term(kb0, kb1, kb2, ub0, ub1, ub2, zj);
+            const fsw_real_t vc = rc[j] - joseph_term(kc0, kc1, kc2, uc0, uc1, uc2, zj);
             ra[j] = va;
             rb[j] = vb;
+            rc[j] = vc;
             P[j][i] = va;
             P[j][i + 1] = vb;
+            P[j][i + 2] = vc;
         }
-    }
-    if ((n % 2) != 0) { /* the last row's diagonal: its off-diagonal entries were written above */
-        const fsw_real_t *za = Z[n - 1];
-        P[n - 1][n - 1] -= ((K[n - 1][0] * za[0] + K[n - 1][1] * za[1]) + K[n - 1][2] * za[2]) +
-                           ((U[n - 1][0] * za[3] + U[n - 1][1] * za[4]) + U[n - 1][2] * za[5]);
     }
     floor_diag(P);
 }

@@ -227,14 +227,22 @@ static void process_noise(fsw_ekf_state_t *s, const ekf_model_t *md, const fsw_m
             !(q > FSW_C(0.0))) {
             continue;
         }
+        /* each entry takes its terms in the order j = 0, 1, 2, summed in a register */
         for (i = 0; i < 3; ++i) {
+            const fsw_real_t *f = Fwp[n].m[i];
+            const fsw_real_t fq0 = f[0] * q, fq1 = f[1] * q, fq2 = f[2] * q;
             for (j = 0; j < 3; ++j) {
-                const fsw_real_t fq = Fwp[n].m[i][j] * q;
+                const fsw_real_t fq = f[j] * q;
                 s->P[IW + i][ix + j] += fq * hh;
                 s->P[ix + j][IW + i] += fq * hh;
-                for (k = 0; k < 3; ++k) {
-                    s->P[IW + i][IW + k] += fq * Fwp[n].m[k][j] * h3;
-                }
+            }
+            for (k = 0; k < 3; ++k) {
+                const fsw_real_t *g = Fwp[n].m[k];
+                fsw_real_t v = s->P[IW + i][IW + k];
+                v += fq0 * g[0] * h3;
+                v += fq1 * g[1] * h3;
+                v += fq2 * g[2] * h3;
+                s->P[IW + i][IW + k] = v;
             }
         }
     }
