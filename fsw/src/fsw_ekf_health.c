@@ -70,8 +70,11 @@ static bool state_finite(const fsw_ekf_state_t *s)
         acc += s->omega_rad_s.v[i] + s->bias_uT.v[i] + s->tau_uNm.v[i] + s->dist2.v[i];
     }
     for (i = 0; i < N; ++i) {
-        acc += s->P[i][i];
-        diag_ok = diag_ok && s->P[i][i] > FSW_C(0.0);
+        const fsw_real_t d = s->P[i][i];
+        acc += d;
+        if (!(d > FSW_C(0.0))) {
+            diag_ok = false;
+        }
     }
     return fsw_isfinite(acc) && diag_ok;
 }

@@ -2,6 +2,7 @@
  * Jacobian blocks, the transition matrix and the covariance propagation with
  * its process noise (docs/fsw-ekf.md, "Dynamics"). */
 #include "fsw_ekf_internal.h"
+#include "fsw_math_inline.h"
 
 /* A control field older than this (no update for that long) is not used for
  * m x B: the field turns ~0.13 deg/s in the orbital frame. */
@@ -18,29 +19,29 @@ static fsw_vec3_t hadamard(const fsw_vec3_t *a, const fsw_vec3_t *b)
 static void ekf_deriv(const ekf_model_t *md, const fsw_quat_t *q, const fsw_vec3_t *w, fsw_quat_t *dq,
                       fsw_vec3_t *dw)
 {
-    const fsw_mat3_t A = fsw_quat_to_dcm(q);
+    const fsw_mat3_t A = fsw_quat_to_dcm_inl(q);
     fsw_vec3_t om, c, jc, jw, b, m, t;
     int i;
     for (i = 0; i < 3; ++i) {
         c.v[i] = A.m[i][2];
         om.v[i] = w->v[i] - md->omega0 * A.m[i][1];
     }
-    *dq = fsw_quat_derivative(q, &om);
-    b = fsw_mat3_mul_vec(&A, &md->b_orb_uT);
-    m = fsw_vec3_cross(&md->m_Am2, &b);
+    *dq = fsw_quat_derivative_inl(q, &om);
+    b = fsw_mat3_mul_vec_inl(&A, &md->b_orb_uT);
+    m = fsw_vec3_cross_inl(&md->m_Am2, &b);
     if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO || md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
         /* x_flow x p with x_flow = A e1 (first column) */
         fsw_vec3_t xf;
         for (i = 0; i < 3; ++i) {
             xf.v[i] = A.m[i][0];
         }
-        t = fsw_vec3_cross(&xf, &md->aero_uNm);
-        m = fsw_vec3_add(&m, &t);
+        t = fsw_vec3_cross_inl(&xf, &md->aero_uNm);
+        m = fsw_vec3_add_inl(&m, &t);
     }
     jc = hadamard(&md->J, &c);
     jw = hadamard(&md->J, w);
-    t = fsw_vec3_cross(&c, &jc);
-    jc = fsw_vec3_cross(w, &jw);
+    t = fsw_vec3_cross_inl(&c, &jc);
+    jc = fsw_vec3_cross_inl(w, &jw);
     for (i = 0; i < 3; ++i) {
         dw->v[i] = (m.v[i] + md->tau_uNm.v[i]) * md->Jinv_u.v[i] +
                    (FSW_C(3.0) * md->n2 * t.v[i] - jc.v[i]) * md->Jinv.v[i];

@@ -1,6 +1,7 @@
 /* Conventions are documented in fsw_math.h (Shuster/Markley quaternion
  * product, scalar last, A(q) maps reference coordinates to body). */
 #include "fsw_math.h"
+#include "fsw_math_inline.h"
 #include "fsw_libm.h"
 
 bool fsw_vec3_isfinite(const fsw_vec3_t *a)
@@ -19,7 +20,7 @@ fsw_vec3_t fsw_vec3(fsw_real_t x, fsw_real_t y, fsw_real_t z)
 
 fsw_vec3_t fsw_vec3_add(const fsw_vec3_t *a, const fsw_vec3_t *b)
 {
-    return fsw_vec3(a->v[0] + b->v[0], a->v[1] + b->v[1], a->v[2] + b->v[2]);
+    return fsw_vec3_add_inl(a, b);
 }
 
 fsw_vec3_t fsw_vec3_sub(const fsw_vec3_t *a, const fsw_vec3_t *b)
@@ -39,9 +40,7 @@ fsw_real_t fsw_vec3_dot(const fsw_vec3_t *a, const fsw_vec3_t *b)
 
 fsw_vec3_t fsw_vec3_cross(const fsw_vec3_t *a, const fsw_vec3_t *b)
 {
-    return fsw_vec3(a->v[1] * b->v[2] - a->v[2] * b->v[1],
-                    a->v[2] * b->v[0] - a->v[0] * b->v[2],
-                    a->v[0] * b->v[1] - a->v[1] * b->v[0]);
+    return fsw_vec3_cross_inl(a, b);
 }
 
 fsw_real_t fsw_vec3_norm(const fsw_vec3_t *a)
@@ -98,9 +97,7 @@ fsw_mat3_t fsw_mat3_transpose(const fsw_mat3_t *a)
 
 fsw_vec3_t fsw_mat3_mul_vec(const fsw_mat3_t *a, const fsw_vec3_t *v)
 {
-    return fsw_vec3(a->m[0][0] * v->v[0] + a->m[0][1] * v->v[1] + a->m[0][2] * v->v[2],
-                    a->m[1][0] * v->v[0] + a->m[1][1] * v->v[1] + a->m[1][2] * v->v[2],
-                    a->m[2][0] * v->v[0] + a->m[2][1] * v->v[1] + a->m[2][2] * v->v[2]);
+    return fsw_mat3_mul_vec_inl(a, v);
 }
 
 fsw_vec3_t fsw_mat3_tmul_vec(const fsw_mat3_t *a, const fsw_vec3_t *v)
@@ -181,19 +178,7 @@ fsw_quat_t fsw_quat_mul(const fsw_quat_t *p, const fsw_quat_t *q)
 
 fsw_mat3_t fsw_quat_to_dcm(const fsw_quat_t *q)
 {
-    /* A = (w^2 - |q|^2) I + 2 q q^T - 2 w [q x] */
-    const fsw_real_t x = q->x, y = q->y, z = q->z, w = q->w;
-    fsw_mat3_t a;
-    a.m[0][0] = w * w + x * x - y * y - z * z;
-    a.m[0][1] = FSW_C(2.0) * (x * y + w * z);
-    a.m[0][2] = FSW_C(2.0) * (x * z - w * y);
-    a.m[1][0] = FSW_C(2.0) * (x * y - w * z);
-    a.m[1][1] = w * w - x * x + y * y - z * z;
-    a.m[1][2] = FSW_C(2.0) * (y * z + w * x);
-    a.m[2][0] = FSW_C(2.0) * (x * z + w * y);
-    a.m[2][1] = FSW_C(2.0) * (y * z - w * x);
-    a.m[2][2] = w * w - x * x - y * y + z * z;
-    return a;
+    return fsw_quat_to_dcm_inl(q);
 }
 
 fsw_quat_t fsw_dcm_to_quat(const fsw_mat3_t *a)
@@ -259,14 +244,7 @@ fsw_real_t fsw_quat_angle_between(const fsw_quat_t *p, const fsw_quat_t *q)
 
 fsw_quat_t fsw_quat_derivative(const fsw_quat_t *q, const fsw_vec3_t *omega_rad_s)
 {
-    /* (10): qdot = 1/2 (q0 W + W_W q) with W_W q = q x W; q0dot = -1/2 q.W */
-    const fsw_real_t wx = omega_rad_s->v[0], wy = omega_rad_s->v[1], wz = omega_rad_s->v[2];
-    fsw_quat_t d;
-    d.x = FSW_C(0.5) * (q->w * wx + (q->y * wz - q->z * wy));
-    d.y = FSW_C(0.5) * (q->w * wy + (q->z * wx - q->x * wz));
-    d.z = FSW_C(0.5) * (q->w * wz + (q->x * wy - q->y * wx));
-    d.w = -FSW_C(0.5) * (q->x * wx + q->y * wy + q->z * wz);
-    return d;
+    return fsw_quat_derivative_inl(q, omega_rad_s);
 }
 
 fsw_real_t fsw_clamp(fsw_real_t x, fsw_real_t lo, fsw_real_t hi)
