@@ -10,7 +10,11 @@
 
 static fsw_vec3_t hadamard(const fsw_vec3_t *a, const fsw_vec3_t *b)
 {
-    return fsw_vec3(a->v[0] * b->v[0], a->v[1] * b->v[1], a->v[2] * b->v[2]);
+    fsw_vec3_t r;
+    r.v[0] = a->v[0] * b->v[0];
+    r.v[1] = a->v[1] * b->v[1];
+    r.v[2] = a->v[2] * b->v[2];
+    return r;
 }
 
 /* Right-hand side of (10) and (7): Omega = omega - A (0, w0, 0) (6);
@@ -22,19 +26,22 @@ static void ekf_deriv(const ekf_model_t *md, const fsw_quat_t *q, const fsw_vec3
     const fsw_mat3_t A = fsw_quat_to_dcm_inl(q);
     fsw_vec3_t om, c, jc, jw, b, m, t;
     int i;
-    for (i = 0; i < 3; ++i) {
-        c.v[i] = A.m[i][2];
-        om.v[i] = w->v[i] - md->omega0 * A.m[i][1];
-    }
+    /* written out: the compiler keeps a loop of three here, through the stack */
+    c.v[0] = A.m[0][2];
+    c.v[1] = A.m[1][2];
+    c.v[2] = A.m[2][2];
+    om.v[0] = w->v[0] - md->omega0 * A.m[0][1];
+    om.v[1] = w->v[1] - md->omega0 * A.m[1][1];
+    om.v[2] = w->v[2] - md->omega0 * A.m[2][1];
     *dq = fsw_quat_derivative_inl(q, &om);
     b = fsw_mat3_mul_vec_inl(&A, &md->b_orb_uT);
     m = fsw_vec3_cross_inl(&md->m_Am2, &b);
     if (md->dist[0] == (uint8_t)FSW_EKF_DIST_AERO || md->dist[1] == (uint8_t)FSW_EKF_DIST_AERO) {
         /* x_flow x p with x_flow = A e1 (first column) */
         fsw_vec3_t xf;
-        for (i = 0; i < 3; ++i) {
-            xf.v[i] = A.m[i][0];
-        }
+        xf.v[0] = A.m[0][0];
+        xf.v[1] = A.m[1][0];
+        xf.v[2] = A.m[2][0];
         t = fsw_vec3_cross_inl(&xf, &md->aero_uNm);
         m = fsw_vec3_add_inl(&m, &t);
     }
