@@ -110,7 +110,7 @@ typedef char ekf_dist2_is_last[(FSW_EKF_IX_DIST2 == 12) ? 1 : -1];
  * registers (n is a multiple of 3). Each T_ij sums over k = 0..n-1 in order. The attitude and rate
  * columns go to X; the others are the new P_xy and go straight into P, with their mirror P_yx: a pass
  * reads only its own three columns of P, and the columns < 6 that the mirror writes are read by the
- * first two passes, before it. */
+ * first two passes, before it. X has P's row stride, so both take the same stores. */
 static void rows_times_p(fsw_real_t P[N][N], fsw_real_t D[6][N], int n, fsw_real_t X[6][N])
 {
     int j, k, i;
