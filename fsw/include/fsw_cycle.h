@@ -15,6 +15,7 @@
 #include "fsw_bdot.h"
 #include "fsw_pd.h"
 #include "fsw_guidance.h"
+#include "fsw_dragest.h"
 #include "fsw_modes.h"
 #include "fsw_orbit.h"
 #include "fsw_field.h"
@@ -162,6 +163,7 @@ typedef struct {
     fsw_vec3_t r_prop_m, v_prop_m_s;
     fsw_ekf_out_t ekf_out;        /* estimate of this cycle (telemetry) */
     fsw_slots_state_t slots;
+    fsw_dragest_state_t dragest;  /* guid.gain_learn = 2: the authority from the orbit's energy decay */
     uint32_t magic;
 } fsw_cycle_state_t;
 

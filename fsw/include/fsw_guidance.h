@@ -54,7 +54,10 @@
  * window means obey mean(C1) = a + k mean(I); a recursive least-squares fit
  * of (a, k) with forgetting (memory gain_memory_orbits periods), k bounded to
  * [gain_min, gain_max], gives k; the allocation then divides by k (u_max
- * believed = k u_max) and C1_mean = mean(C1) + k (I - mean(I)). */
+ * believed = k u_max) and C1_mean = mean(C1) + k (I - mean(I)).
+ * gain_learn = 2 takes k from the caller instead (input gain_ext: the
+ * satellite's own orbital-energy decay against the assumed drag,
+ * fsw_dragest.h), used in the same two places; 1 until gain_ext_valid. */
 #ifndef FSW_GUIDANCE_H
 #define FSW_GUIDANCE_H
 
@@ -79,7 +82,7 @@ typedef struct {
     fsw_real_t mass_kg;        /* (3) */
     fsw_real_t r_nominal_m;    /* |r| used until the first valid GNSS fix */
     uint8_t mean_drift;        /* 1: steer the orbit-averaged C1 (above); 0: the instantaneous one (paper) */
-    uint8_t gain_learn;        /* 1: learn the authority k on board (needs mean_drift) */
+    uint8_t gain_learn;        /* authority k: 0 none (k = 1), 1 fitted here (RLS), 2 input gain_ext (fsw_dragest.h); 1, 2 need mean_drift */
     fsw_real_t gain_min, gain_max;      /* bounds of k (0.2, 5) */
     fsw_real_t gain_memory_orbits;      /* RLS memory in orbital periods (3) */
     fsw_real_t area_cos_m2;    /* box law A_c (0: the paper's law with dS_m2) */
@@ -98,6 +101,8 @@ typedef struct {
     bool executing;            /* this satellite is flying the allocated alpha (FORMATION) */
     bool r_valid;
     fsw_real_t r_norm_m;       /* own |r| from GNSS */
+    bool gain_ext_valid;       /* gain_learn = 2: gain_ext is an estimate */
+    fsw_real_t gain_ext;       /* gain_learn = 2: true / assumed authority (clamped to [gain_min, gain_max]) */
 } fsw_guid_in_t;
 
 typedef struct {
@@ -110,7 +115,7 @@ typedef struct {
     fsw_real_t c1_m;           /* the C1 the law steers: the mean one when mean_valid, else c1_raw_m */
     fsw_real_t c1_raw_m;       /* instantaneous C1 of the latest valid relative state */
     bool mean_valid;           /* c1_m is the orbit average (mean_drift on and a full period of buckets) */
-    fsw_real_t gain;           /* learned authority k (1 without gain_learn) */
+    fsw_real_t gain;           /* authority k in use (1 without gain_learn) */
     uint32_t gain_updates;     /* RLS updates so far */
     fsw_real_t omega_rad_s;
     bool saturated;            /* |u_req| > u_max at the last update */

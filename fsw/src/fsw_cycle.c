@@ -29,6 +29,27 @@ static uint32_t fault_of_controller(fsw_status_t st, uint32_t module_faults)
     return (st == FSW_OK || st == FSW_ERR_INPUT) ? module_faults : (module_faults | (uint32_t)FSW_FAULT_CONFIG);
 }
 
+/* The energy-decay estimator believes what the guidance believes: its
+ * density, drag coefficient, mass and box areas. Initialised with its
+ * defaults for every other configuration so that the state is always
+ * defined; stepped only with gain_learn = 2, which needs the box law. */
+static fsw_status_t dragest_init(fsw_dragest_state_t *d, const fsw_guid_config_t *g)
+{
+    fsw_dragest_config_t dc;
+    (void)fsw_dragest_config_default(&dc);
+    if (g->gain_learn != 2u) {
+        return fsw_dragest_init(d, &dc);
+    }
+    dc.rho_kg_m3 = g->rho_kg_m3;
+    dc.Ca = g->Ca;
+    dc.mass_kg = g->mass_kg;
+    dc.area_cos_m2 = g->area_cos_m2;
+    dc.area_sin_m2 = g->area_sin_m2;
+    dc.k_min = g->gain_min;
+    dc.k_max = g->gain_max;
+    return fsw_dragest_init(d, &dc);
+}
+
 fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
 {
     fsw_cycle_config_t c;
@@ -46,6 +67,7 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
         || fsw_igrf_init(&s->igrf, &c.igrf) != FSW_OK
         || fsw_ekf_init(&s->ekf, &c.ekf) != FSW_OK
         || fsw_slots_init(&s->slots, &c.slots) != FSW_OK
+        || dragest_init(&s->dragest, &c.guid) != FSW_OK
         || fsw_time_ms_of_s_exact(c.dt_s, &s->period_ms) != FSW_OK
         || fsw_time_ms_of_s(c.ekf.dt_max_s, &s->ekf_step_max_ms) != FSW_OK || s->ekf_step_max_ms == 0u) {
         return FSW_ERR_CONFIG;
@@ -124,8 +146,27 @@ static void step_slots(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, bool exec
 
 /* Guidance runs in every mode so that C1 is always in telemetry and the
  * interval boundaries stay aligned. */
+static void step_dragest(fsw_cycle_state_t *s, const fsw_inputs_valid_t *v, bool att_valid,
+                         fsw_guid_in_t *gi, uint32_t *faults)
+{
+    fsw_dragest_in_t di;
+    fsw_dragest_out_t dout;
+    fsw_real_t omega, vc, a;
+    (void)fsw_guid_orbit_rates(fsw_vec3_norm(&s->r_eci_m), &omega, &vc);
+    di.t_ms = s->t_ms;
+    di.fix_new = v->gnss_new;
+    di.r_eci_m = s->r_eci_m;
+    di.v_eci_m_s = s->v_eci_m_s;
+    di.att_valid = att_valid && fsw_target_alpha_of_attitude(&s->q_body_orb, &a);
+    di.alpha_rad = di.att_valid ? a : FSW_C(0.0);
+    di.period_s = FSW_C(2.0) * FSW_PI / omega;
+    *faults |= fsw_cycle_fault_of(fsw_dragest_step(&s->dragest, &di, &dout), FSW_FAULT_CONFIG) | dout.faults;
+    gi->gain_ext_valid = dout.valid;
+    gi->gain_ext = dout.k;
+}
+
 static void step_guidance(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, const fsw_inputs_valid_t *v,
-                          fsw_guid_out_t *go, uint32_t *faults)
+                          bool att_valid, fsw_guid_out_t *go, uint32_t *faults)
 {
     fsw_guid_in_t gi;
     gi.t_ms = s->t_ms;
@@ -135,7 +176,15 @@ static void step_guidance(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, const 
     gi.executing = s->modes.nominal == (uint8_t)FSW_MODE_FORMATION;   /* as of the last cycle */
     gi.r_valid = v->gnss;
     gi.r_norm_m = fsw_vec3_norm(&s->r_eci_m);
+    gi.gain_ext_valid = false;
+    gi.gain_ext = FSW_C(1.0);
+    if (s->cfg.guid.gain_learn == 2u) {
+        step_dragest(s, v, att_valid, &gi, faults);
+    }
     *faults |= fsw_cycle_fault_of(fsw_guid_step(&s->guid, &gi, go), FSW_FAULT_CONFIG);
+    if (s->cfg.guid.gain_learn == 2u) {
+        go->gain_updates = s->dragest.updates;
+    }
     if (s->cfg.slots.enabled != 0u) {
         step_slots(s, in, gi.executing, go, faults);
     }
@@ -296,7 +345,7 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
      * it as a spin reference, law 1 as its roll reference), else rest. */
     rate_ref = fsw_cycle_motion_ref(&s->cfg);
 
-    step_guidance(s, in, &v, &go, &faults);
+    step_guidance(s, in, &v, att_valid, &go, &faults);
     step_modes(s, &v, att_valid, &rate_ref, &go, &mo, &q_target, &alpha_t, &faults);
     out->dipole_Am2 = step_control(s, mo.mode, &v, att_valid, &rate_ref, &q_target, go.omega_rad_s, &faults);
     faults |= go.faults;

@@ -47,8 +47,9 @@ fsw_status_t fsw_guid_config_check(const fsw_guid_config_t *cfg)
     if (cfg->sat_index != 1u && cfg->sat_index != 2u) {
         return FSW_ERR_CONFIG;
     }
-    if (cfg->alloc > (uint8_t)FSW_GUID_ALLOC_SYMMETRIC || cfg->mean_drift > 1u || cfg->gain_learn > 1u ||
-        (cfg->gain_learn != 0u && cfg->mean_drift == 0u)) {
+    if (cfg->alloc > (uint8_t)FSW_GUID_ALLOC_SYMMETRIC || cfg->mean_drift > 1u || cfg->gain_learn > 2u ||
+        (cfg->gain_learn != 0u && cfg->mean_drift == 0u) ||
+        (cfg->gain_learn == 2u && !(cfg->area_cos_m2 > FSW_C(0.0)))) {
         return FSW_ERR_CONFIG;
     }
     if (!in_range(cfg->gain_min, FSW_C(0.01), FSW_C(1.0)) || !in_range(cfg->gain_max, FSW_C(1.0), FSW_C(100.0)) ||
@@ -298,7 +299,7 @@ static void mean_push(fsw_guid_state_t *s, fsw_time_ms_t k_new, fsw_real_t omega
     if (s->mean_valid) {
         s->win_i_m = isum / (fsw_real_t)n;
         s->win_c1_m = s->c1t_mean_m + s->win_i_m;
-        if (s->cfg.gain_learn != 0u) {
+        if (s->cfg.gain_learn == 1u) {
             gain_update(s, FSW_C(1.0) - FSW_C(1.0) / (s->cfg.gain_memory_orbits * (fsw_real_t)nw));
         }
     }
@@ -430,6 +431,10 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     }
     if (s->cfg.mean_drift != 0u) {
         mean_step(s, in, rel_ok, omega, u_max);
+        if (s->cfg.gain_learn == 2u) {
+            s->rls_k = (in->gain_ext_valid && fsw_isfinite(in->gain_ext))
+                           ? fsw_clamp(in->gain_ext, s->cfg.gain_min, s->cfg.gain_max) : FSW_C(1.0);
+        }
         if (s->cfg.gain_learn != 0u) {
             u_max_eff = s->rls_k * u_max;
         }
@@ -484,7 +489,7 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("guid_mass_kg", fsw_guid_config_t, mass_kg, 0.1, 1e4),
     FSW_PARAM_U8("guid_alloc", fsw_guid_config_t, alloc, 0.0, 2.0),
     FSW_PARAM_U8("guid_mean_drift", fsw_guid_config_t, mean_drift, 0.0, 1.0),
-    FSW_PARAM_U8("guid_gain_learn", fsw_guid_config_t, gain_learn, 0.0, 1.0),
+    FSW_PARAM_U8("guid_gain_learn", fsw_guid_config_t, gain_learn, 0.0, 2.0),
     FSW_PARAM_R("guid_gain_min", fsw_guid_config_t, gain_min, 0.01, 1.0),
     FSW_PARAM_R("guid_gain_max", fsw_guid_config_t, gain_max, 1.0, 100.0),
     FSW_PARAM_R("guid_gain_memory_orbits", fsw_guid_config_t, gain_memory_orbits, 0.5, 1000.0),
