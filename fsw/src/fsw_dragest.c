@@ -131,14 +131,18 @@ static void push_and_estimate(fsw_dragest_state_t *s, fsw_real_t period_s)
     bool found = false;
     fsw_real_t span_s = FSW_C(0.0);
     const uint16_t newest = s->head;
-    if (s->cur_n > 0u) {
-        s->ring_e[s->head] = s->cur_e / (fsw_real_t)s->cur_n;
-        s->ring_w[s->head] = s->cur_w / (fsw_real_t)s->cur_n;
-        s->ring_k[s->head] = s->bucket_k;
-        s->head = (uint16_t)((s->head + 1u) % FSW_DRAGEST_BUCKETS);
-        if (s->filled < FSW_DRAGEST_BUCKETS) {
-            s->filled++;
-        }
+    /* An empty bucket (no fix since the last close) adds nothing: no new estimate. Estimating
+     * anyway would take slot `head` as the newest, a slot outside the window (stale from an
+     * earlier window, or never written). */
+    if (s->cur_n == 0u) {
+        return;
+    }
+    s->ring_e[s->head] = s->cur_e / (fsw_real_t)s->cur_n;
+    s->ring_w[s->head] = s->cur_w / (fsw_real_t)s->cur_n;
+    s->ring_k[s->head] = s->bucket_k;
+    s->head = (uint16_t)((s->head + 1u) % FSW_DRAGEST_BUCKETS);
+    if (s->filled < FSW_DRAGEST_BUCKETS) {
+        s->filled++;
     }
     s->cur_e = FSW_C(0.0);
     s->cur_w = FSW_C(0.0);
@@ -150,7 +154,9 @@ static void push_and_estimate(fsw_dragest_state_t *s, fsw_real_t period_s)
         const uint16_t j = (uint16_t)((newest + FSW_DRAGEST_BUCKETS - i) % FSW_DRAGEST_BUCKETS);
         const fsw_time_ms_t dk = s->ring_k[newest] - s->ring_k[j];
         const uint32_t dk32 = (dk > (fsw_time_ms_t)FSW_DRAGEST_BUCKETS) ? FSW_DRAGEST_BUCKETS : (uint32_t)dk;
-        const fsw_real_t span = (fsw_real_t)dk32 * (FSW_C(0.001) * (fsw_real_t)FSW_DRAGEST_BUCKET_MS);
+        /* whole seconds per bucket: 0.001 x 60000 is 60.000004 in float, and 90 buckets would
+         * then not fit a 5400 s period */
+        const fsw_real_t span = (fsw_real_t)dk32 * (fsw_real_t)(FSW_DRAGEST_BUCKET_MS / 1000u);
         if (span > period_s) {
             break;
         }
