@@ -899,11 +899,12 @@ static void setup_cy_nothing_new(void)
 /* Attitude source EKF (config att_source = 1): the first cycle (the EKF seeds
  * on it), a steady cycle after CY_EKF_WARM tumbling cycles, and a NaN field. */
 #define CY_EKF_WARM 30u
-/* The EKF cycle with field model fm after CY_EKF_WARM tumbling cycles (the
- * warm state kept per model, computed once), stepped on to cycle k_end and
- * given that cycle's input. */
-static fsw_cycle_state_t cy_ekf_warm_st[3];
-static bool cy_ekf_warm[3];
+/* The EKF cycle with field model fm after CY_EKF_WARM tumbling cycles, stepped
+ * on to cycle k_end and given that cycle's input. One warm state is kept (for
+ * the last slot asked, recomputed when the slot changes: the rows of a slot are
+ * adjacent): a cycle state is 7.4 kB and the image has 64 kB of RAM. */
+static fsw_cycle_state_t cy_ekf_warm_st;
+static uint32_t cy_ekf_warm_slot = 0xFFFFFFFFu;
 /* real: sil/scenarios/real.toml's filter (15 states: a residual-dipole and an
  * aerodynamic disturbance state) with the onboard IGRF; its warm state is the
  * third slot. */
@@ -920,7 +921,7 @@ static void cy_ekf_to_cfg(fsw_field_model_t fm, bool real, uint32_t k_end)
 {
     uint32_t k;
     const uint32_t slot = real ? 2u : (uint32_t)fm;
-    if (!cy_ekf_warm[slot]) {
+    if (cy_ekf_warm_slot != slot) {
         (void)fsw_cycle_config_default(&cy_cfg, 1u);
         (void)fsw_cycle_config_set(&cy_cfg, "att_source", (fsw_real_t)FSW_ATT_SOURCE_EKF);
         (void)fsw_cycle_config_set(&cy_cfg, "guid_dT_s", CY_DT_GUID_S);
@@ -934,10 +935,10 @@ static void cy_ekf_to_cfg(fsw_field_model_t fm, bool real, uint32_t k_end)
             cy_in.att_new = false;
             (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
         }
-        cy_ekf_warm_st[slot] = cy_st;
-        cy_ekf_warm[slot] = true;
+        cy_ekf_warm_st = cy_st;
+        cy_ekf_warm_slot = slot;
     }
-    cy_st = cy_ekf_warm_st[slot];
+    cy_st = cy_ekf_warm_st;
     for (k = CY_EKF_WARM; k < k_end; ++k) {
         canned_cycle_in(k, &cy_in);
         cy_in.att_new = false;
@@ -996,6 +997,61 @@ static void note_cy(void)
     ROWN("cycle.ekf.real", "fsw_cycle_step", "interp", setup_cy_real_interp, run_cy, note_cy),
 #else
 #define CYCLE_ROWS
+#endif
+
+/* ---- drag authority from the orbital energy (guidance gain_learn = 2) ---- */
+#if FSW_HAVE_DRAGEST
+#include "fsw_dragest.h"
+static fsw_dragest_config_t de_cfg;
+static fsw_dragest_state_t de_st;
+static fsw_dragest_in_t de_in;
+static fsw_dragest_out_t de_out;
+/* A 340 km circular orbit at 51.6 deg, a GNSS fix at t_ms (no dynamics needed: only the step's path
+ * is counted, and a constant energy gives k at k_min, a clamp like any other). */
+static void de_input(uint32_t t_ms)
+{
+    const fsw_real_t r_m = FSW_C(6.711e6), v_m_s = FSW_C(7706.6), w_rad_s = FSW_C(1.1484e-3);
+    const fsw_real_t ci = FSW_C(0.6217), si = FSW_C(0.7833);
+    const fsw_real_t u = w_rad_s * (FSW_C(0.001) * (fsw_real_t)t_ms);
+    const fsw_real_t cu = fsw_cos(u), su = fsw_sin(u);
+    de_in.t_ms = t_ms;
+    de_in.fix_new = true;
+    de_in.r_eci_m = fsw_vec3(r_m * cu, r_m * su * ci, r_m * su * si);
+    de_in.v_eci_m_s = fsw_vec3(-v_m_s * su, v_m_s * cu * ci, v_m_s * cu * si);
+    de_in.att_valid = true;
+    de_in.alpha_rad = FSW_C(0.6);
+    /* the longest period the step accepts: 127 buckets of the 128-bucket ring in the window */
+    de_in.period_s = FSW_C(7680.0);
+}
+/* 1 s fixes up to t_end_ms (excluded), the counted step's fix at t_end_ms. */
+static void de_run_up_to(uint32_t t_end_ms)
+{
+    uint32_t t;
+    (void)fsw_dragest_config_default(&de_cfg);
+    (void)fsw_dragest_init(&de_st, &de_cfg);
+    for (t = 0u; t < t_end_ms; t += 1000u) {
+        de_input(t);
+        (void)fsw_dragest_step(&de_st, &de_in, &de_out);
+    }
+    de_input(t_end_ms);
+}
+/* A fix inside a bucket: its energy and power join the bucket's sums (59 of every 60 cycles). */
+static void setup_de_fix(void) { de_run_up_to(129u * FSW_DRAGEST_BUCKET_MS + 30000u); }
+/* The fix that closes a bucket with the ring full: push, the window search over 127 buckets, k. */
+static void setup_de_bucket(void) { de_run_up_to(130u * FSW_DRAGEST_BUCKET_MS); }
+/* A refused (non-finite) fix: the window restarts. */
+static void setup_de_nan(void)
+{
+    setup_de_fix();
+    de_in.v_eci_m_s.v[1] = (fsw_real_t)NAN;
+}
+static void run_de(void) { (void)fsw_dragest_step(&de_st, &de_in, &de_out); }
+#define DRAGEST_ROWS \
+    ROW("dragest", "fsw_dragest_step", "fix", setup_de_fix, run_de), \
+    ROW("dragest", "fsw_dragest_step", "bucket", setup_de_bucket, run_de), \
+    ROW("dragest", "fsw_dragest_step", "nan", setup_de_nan, run_de),
+#else
+#define DRAGEST_ROWS
 #endif
 
 /* ---- the node: CAN frames in, one cycle per tick, reply frames out ---- */
@@ -1132,6 +1188,7 @@ const bench_case_t bench_cases[] = {
     FIELD_ROWS
     IGRF_ROWS
     GUIDANCE_ROWS
+    DRAGEST_ROWS
     MODES_ROWS
     EKF_ROWS
     CODEC_ROWS
