@@ -258,7 +258,7 @@ static void check_ratio(double c)
     /* this orbit's dissipation over the window (at least a period's share of the run's) */
     w_window = (e_start - orb_energy(o.r, o.v)) / c * ((double)out.window_s / o.t);
     tol = 5.0 * sqrt(2.0 / 60.0) * FSW_TEST_EPS * 2.0 * MU / (RE + 340e3) / (c * w_window) + 1e-5;
-    print_message("c = %.2f: k = %.5f, window %.0f s, dissipation %.1f J/kg, tol %.4f (%s)\n", c, (double)out.k,
+    print_message("c = %.2f: k = %.5f, window %.0f s, dissipation %.1f J/kg, tol %.3g (%s)\n", c, (double)out.k,
                   (double)out.window_s, c * w_window, tol, FSW_TEST_VARIANT);
     assert_close(out.k / c, 1.0, tol);
 }
@@ -504,6 +504,105 @@ static void test_no_new_data_no_new_estimate(void **st)
     assert_close(out.k, k0, 0.05);
 }
 
+/* ---- what the energy does not model ---- */
+
+/* EGM96 (un-normalised): J3, C22, S22. */
+#define TEST_J3 (-2.5327e-6)
+#define TEST_C22 1.5745e-6
+#define TEST_S22 (-0.9039e-6)
+
+/* Potential energy beyond two-body + J2 [J/kg]: the zonal J3 (static) or the sectorial C22/S22
+ * (turning with the Earth, Greenwich on x at t = 0). */
+static double u_extra(int tess, const double r[3], double t)
+{
+    const double rn = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    if (tess) {
+        const double th = WE * t;
+        const double xe = cos(th) * r[0] + sin(th) * r[1], ye = -sin(th) * r[0] + cos(th) * r[1];
+        return -MU * RE * RE / pow(rn, 5.0) * 3.0 * (TEST_C22 * (xe * xe - ye * ye) + 2.0 * TEST_S22 * xe * ye);
+    } else {
+        const double sz = r[2] / rn;
+        return MU * TEST_J3 * pow(RE / rn, 3.0) / rn * 0.5 * (5.0 * sz * sz * sz - 3.0 * sz);
+    }
+}
+
+/* One orbit-length window's change of the two-body + J2 energy without drag, with J3 or C22/S22
+ * in the field (central-difference gradient, 1 m: its error is far below 1e-6 m/s^2 x 1 s). */
+static void extra_windows(int tess, double *swing, double *win_max, double *win_rms)
+{
+    enum { N = 6 * 5460 };
+    static double e[N];
+    const double a = RE + 340e3, inc = 51.6 * TEST_DEG, h = 1.0;
+    double r[3] = {a, 0.0, 0.0}, v[3], t = 0.0, lo = 1e30, hi = -1e30, sq = 0.0;
+    int k, i, st, n = 0;
+    v[0] = 0.0;
+    v[1] = sqrt(MU / a) * cos(inc);
+    v[2] = sqrt(MU / a) * sin(inc);
+    *win_max = 0.0;
+    for (k = 0; k < N; ++k) {
+        double kr[4][3], kv[4][3];
+        e[k] = orb_energy(r, v);
+        lo = e[k] < lo ? e[k] : lo;
+        hi = e[k] > hi ? e[k] : hi;
+        for (st = 0; st < 4; ++st) {
+            const double c = (st == 0) ? 0.0 : (st == 3 ? 1.0 : 0.5);
+            double rt[3], vt[3], g[3];
+            orb_t o;
+            for (i = 0; i < 3; ++i) {
+                rt[i] = r[i] + (st ? c * h * kr[st - 1][i] : 0.0);
+                vt[i] = v[i] + (st ? c * h * kv[st - 1][i] : 0.0);
+            }
+            o.c = 0.0;
+            o.rho = 0.0;
+            o.Ca = 0.0;
+            o.m = 1.0;
+            o.a_cos = 0.0;
+            o.a_sin = 0.0;
+            orb_acc(&o, t + c * h, rt, vt, g);
+            for (i = 0; i < 3; ++i) {
+                double rp[3] = {rt[0], rt[1], rt[2]}, rm[3] = {rt[0], rt[1], rt[2]};
+                rp[i] += 1.0;
+                rm[i] -= 1.0;
+                kv[st][i] = g[i] - (u_extra(tess, rp, t + c * h) - u_extra(tess, rm, t + c * h)) / 2.0;
+                kr[st][i] = vt[i];
+            }
+        }
+        for (i = 0; i < 3; ++i) {
+            r[i] += h / 6.0 * (kr[0][i] + 2.0 * kr[1][i] + 2.0 * kr[2][i] + kr[3][i]);
+            v[i] += h / 6.0 * (kv[0][i] + 2.0 * kv[1][i] + 2.0 * kv[2][i] + kv[3][i]);
+        }
+        t += h;
+    }
+    for (k = 5460; k < N; ++k) {
+        const double d = e[k] - e[k - 5460];
+        *win_max = fabs(d) > *win_max ? fabs(d) : *win_max;
+        sq += d * d;
+        ++n;
+    }
+    *swing = hi - lo;
+    *win_rms = sqrt(sq / n);
+}
+
+static void test_unmodelled_harmonics(void **st)
+{
+    /* The claims of docs/fsw-guidance.md "What it assumes": a zonal term swings E along the orbit
+     * but cancels over a whole-orbit window (5460 s of the 5480 s period T: the 20 s between them
+     * move it by at most 2 pi x 20 / T x 3 (P3's harmonics) of the half swing, 3.4 %); a sectorial one
+     * does not cancel (the Earth turns 23 deg under the orbit): one window's change of E is a
+     * sizeable part of its swing (more than 10 %), of the order of the dissipation at c = 1. */
+    const double a = RE + 340e3, T = 2.0 * TEST_PI * sqrt(a * a * a / MU);
+    double sw, wmax, wrms;
+    (void)st;
+    extra_windows(0, &sw, &wmax, &wrms);
+    print_message("J3: E swing %.1f J/kg peak to peak; one window: max %.2f, rms %.2f J/kg\n", sw, wmax, wrms);
+    assert_true(sw > 50.0);
+    assert_true(wmax <= 2.0 * TEST_PI * (T - 5460.0) / T * 3.0 * 0.5 * sw);
+    extra_windows(1, &sw, &wmax, &wrms);
+    print_message("C22/S22: E swing %.1f J/kg peak to peak; one window: max %.1f, rms %.1f J/kg\n", sw, wmax,
+                  wrms);
+    assert_true(wrms > 0.1 * sw);
+}
+
 /* ---- faults and config ---- */
 
 static void test_null_and_uninitialised(void **st)
@@ -624,6 +723,7 @@ int main(void)
         cmocka_unit_test(test_attitude_gap_time_restart_without_fault),
         cmocka_unit_test(test_gap_at_limit_keeps_window),
         cmocka_unit_test(test_no_new_data_no_new_estimate),
+        cmocka_unit_test(test_unmodelled_harmonics),
         cmocka_unit_test(test_null_and_uninitialised),
         cmocka_unit_test(test_config_ranges),
         cmocka_unit_test(test_period_fallback),
