@@ -19,9 +19,9 @@ CAN_DIR      := $(BUILD)/can
 CAN_HDR       = $(FSW_HDR)
 CAN_PORT_WARN = -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Wconversion -Wshadow -Werror
 CAN_OPT      := -O2 -g -fPIC
-$(eval $(call fsw_objects,can,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -MMD,$(CAN_DIR)/obj,$(FSW_SRC)))
-$(eval $(call fsw_objects,can-double,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD,$(CAN_DIR)/obj-double,$(FSW_SRC)))
-$(eval $(call fsw_objects,can-fixed,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_FIXED -MMD,$(CAN_DIR)/obj-fixed,$(FSW_SRC)))
+$(eval $(call fsw_objects,can,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -MMD -MP,$(CAN_DIR)/obj,$(FSW_SRC)))
+$(eval $(call fsw_objects,can-double,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -MP,$(CAN_DIR)/obj-double,$(FSW_SRC)))
+$(eval $(call fsw_objects,can-fixed,$$(CC),$(FSW_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_FIXED -MMD -MP,$(CAN_DIR)/obj-fixed,$(FSW_SRC)))
 CAN_OBJ      := $(can_OBJ)
 CAN_OBJ_D    := $(can-double_OBJ)
 CAN_OBJ_Q    := $(can-fixed_OBJ)
@@ -48,11 +48,11 @@ abi-gen: $(VENV_STAMP)
 	$(PY) $(ABI_GEN) --write
 
 $(CAN_DIR)/port/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port
-	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -MMD -c $< -o $@
+	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -MMD -MP -c $< -o $@
 $(CAN_DIR)/port-double/%.o: fsw/port/%.c $(CAN_HDR) | $(CAN_DIR)/port-double
-	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -c $< -o $@
+	$(CC) $(CAN_PORT_WARN) $(FSW_INC) $(CAN_OPT) -DFSW_REAL_DOUBLE -MMD -MP -c $< -o $@
 $(CAN_DIR)/app/%.o: fsw/app/%.c $(CAN_HDR) $(wildcard fsw/app/*.h) | $(CAN_DIR)/app
-	$(CC) $(CAN_PORT_WARN) $(FSW_INC) -Ifsw/app -Ifsw/port $(CAN_OPT) -MMD -c $< -o $@
+	$(CC) $(CAN_PORT_WARN) $(FSW_INC) -Ifsw/app -Ifsw/port $(CAN_OPT) -MMD -MP -c $< -o $@
 
 $(CAN_CODEC): $(CAN_DIR)/obj/fsw_codec.o
 	$(CC) -shared $^ -o $@

@@ -104,12 +104,12 @@ cross-toolchain:
 
 # The library's objects: the object rule of mk/objects.mk. Compiler and flags stay variables
 # until the rule runs (a command line may set CROSS_COMPILE, CPU_FLAGS, ...).
-$(eval $(call fsw_objects,cross,$$(CROSS_CC),$$(CROSS_CFLAGS) -MMD,$(CROSS_DIR)/obj,$(CROSS_SRC),cross-toolchain,CC))
+$(eval $(call fsw_objects,cross,$$(CROSS_CC),$$(CROSS_CFLAGS) -MMD -MP,$(CROSS_DIR)/obj,$(CROSS_SRC),cross-toolchain,CC))
 CROSS_OBJ    := $(cross_OBJ)
 $(CROSS_DIR)/port/%.o: $(CROSS_PORT)/%.c $(wildcard fsw/include/*.h $(CROSS_PORT)/*.h) mk/cross.mk | cross-toolchain $(CROSS_DIR)/port
-	$(call fsw_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -c $< -o $@
+	$(call fsw_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -MMD -MP -c $< -o $@
 $(CROSS_DIR)/port/can_baremetal.o: fsw/port/can_baremetal.c $(wildcard fsw/port/*.h fsw/include/*.h) | cross-toolchain $(CROSS_DIR)/port
-	$(call fsw_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DFSW_BM_CAN_HAVE_DRIVER -MMD -c $< -o $@
+	$(call fsw_say,CC)$(CROSS_CC) $(CROSS_PORT_CFLAGS) -DFSW_BM_CAN_HAVE_DRIVER -MMD -MP -c $< -o $@
 $(CROSS_LIB): $(CROSS_OBJ)
 	$(call fsw_say,AR)rm -f $@ && $(CROSS_AR) rcs $@ $^
 $(CROSS_ELF): $(CROSS_IMAGE_OBJ) $(CROSS_LIB) $(CROSS_LDS)

@@ -10,7 +10,7 @@ FSW_TEST_CFLAGS := -std=c99 -Wall -Wextra -Werror -Wno-unused-parameter -Itests/
 define fsw_variant
 # $(1) = variant name, $(2) = extra CFLAGS
 $(1)_DIR := $(BUILD)/$(1)
-$(call fsw_objects,$(1),$$(CC),$(FSW_WARN) $(FSW_INC) $(2) -MMD,$(BUILD)/$(1)/obj,$(FSW_SRC))
+$(call fsw_objects,$(1),$$(CC),$(FSW_WARN) $(FSW_INC) $(2) -MMD -MP,$(BUILD)/$(1)/obj,$(FSW_SRC))
 $(1)_LIB := $$($(1)_DIR)/libfsw.a
 $(1)_TESTS := $$(patsubst tests/c/%.c,$$($(1)_DIR)/tests/%,$(FSW_TEST_SRC))
 

@@ -69,7 +69,7 @@ typedef struct {
     uint16_t head, filled;
     fsw_real_t ring_e[FSW_DRAGEST_BUCKETS];   /* bucket means of E - e0 and of W */
     fsw_real_t ring_w[FSW_DRAGEST_BUCKETS];
-    fsw_time_ms_t ring_k[FSW_DRAGEST_BUCKETS];
+    uint32_t ring_k[FSW_DRAGEST_BUCKETS];   /* bucket index, low 32 bits (differences wrap correctly) */
     fsw_real_t k;
     bool valid;
     fsw_real_t window_s;

@@ -139,7 +139,7 @@ static void push_and_estimate(fsw_dragest_state_t *s, fsw_real_t period_s)
     }
     s->ring_e[s->head] = s->cur_e / (fsw_real_t)s->cur_n;
     s->ring_w[s->head] = s->cur_w / (fsw_real_t)s->cur_n;
-    s->ring_k[s->head] = s->bucket_k;
+    s->ring_k[s->head] = (uint32_t)(s->bucket_k & 0xFFFFFFFFu);
     s->head = (uint16_t)((s->head + 1u) % FSW_DRAGEST_BUCKETS);
     if (s->filled < FSW_DRAGEST_BUCKETS) {
         s->filled++;
@@ -152,8 +152,8 @@ static void push_and_estimate(fsw_dragest_state_t *s, fsw_real_t period_s)
     }
     for (i = 1u; i < s->filled; ++i) {
         const uint16_t j = (uint16_t)((newest + FSW_DRAGEST_BUCKETS - i) % FSW_DRAGEST_BUCKETS);
-        const fsw_time_ms_t dk = s->ring_k[newest] - s->ring_k[j];
-        const uint32_t dk32 = (dk > (fsw_time_ms_t)FSW_DRAGEST_BUCKETS) ? FSW_DRAGEST_BUCKETS : (uint32_t)dk;
+        const uint32_t dk = s->ring_k[newest] - s->ring_k[j];
+        const uint32_t dk32 = (dk > (uint32_t)FSW_DRAGEST_BUCKETS) ? (uint32_t)FSW_DRAGEST_BUCKETS : dk;
         /* whole seconds per bucket: 0.001 x 60000 is 60.000004 in float, and 90 buckets would
          * then not fit a 5400 s period */
         const fsw_real_t span = (fsw_real_t)dk32 * (fsw_real_t)(FSW_DRAGEST_BUCKET_MS / 1000u);
