@@ -53,7 +53,7 @@ typedef struct {
     bool valid;                /* k is from a window of at least min_window_s */
     fsw_real_t window_s;       /* length of the window k is from */
     uint32_t updates;          /* estimates so far */
-    uint32_t faults;           /* FSW_FAULT_GNSS_INVALID for a fix that was refused here */
+    uint32_t faults;           /* FSW_FAULT_GNSS_INVALID for a fix refused here, FSW_FAULT_ATT_INVALID for an alpha outside [0, pi/2] */
 } fsw_dragest_out_t;
 
 typedef struct {
@@ -96,7 +96,8 @@ fsw_status_t fsw_dragest_init(fsw_dragest_state_t *s, const fsw_dragest_config_t
 
 /** @brief One cycle: on a new fix, its energy and the modelled power enter the window; on a bucket
  * boundary, k is re-estimated from the oldest bucket of the window (at most one period back).
- * A fix with a non-finite or implausible state (|r| outside 6e6..5e7 m, |v| outside 1e3..2e4 m/s),
+ * A fix with a non-finite or implausible state (|r| outside 6e6..5e7 m, |v| outside 1e3..2e4 m/s:
+ * FSW_FAULT_GNSS_INVALID), an alpha outside [0, pi/2] or NaN with att_valid (FSW_FAULT_ATT_INVALID),
  * an invalid attitude or a gap beyond fix_gap_max_s restarts the window; k keeps its last value.
  * @param[in,out] s    the state (initialised).
  * @param[in]     in   this cycle's inputs.

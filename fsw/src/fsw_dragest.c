@@ -119,8 +119,7 @@ static bool fix_plausible(const fsw_dragest_in_t *in)
 {
     return fsw_vec3_isfinite(&in->r_eci_m) && fsw_vec3_isfinite(&in->v_eci_m_s)
            && in_range(fsw_vec3_norm(&in->r_eci_m), FSW_C(6.0e6), FSW_C(5.0e7))
-           && in_range(fsw_vec3_norm(&in->v_eci_m_s), FSW_C(1.0e3), FSW_C(2.0e4))
-           && in_range(in->alpha_rad, FSW_C(0.0), FSW_C(0.5) * FSW_PI);
+           && in_range(fsw_vec3_norm(&in->v_eci_m_s), FSW_C(1.0e3), FSW_C(2.0e4));
 }
 
 /* Bucket close: push the bucket's means, then estimate from the oldest bucket
@@ -239,6 +238,9 @@ fsw_status_t fsw_dragest_step(fsw_dragest_state_t *s, const fsw_dragest_in_t *in
     if (in->fix_new) {
         if (!in->att_valid) {
             restart(s);
+        } else if (!in_range(in->alpha_rad, FSW_C(0.0), FSW_C(0.5) * FSW_PI)) {
+            restart(s);   /* an attitude said usable but with an impossible alpha: its fault, not the fix's */
+            faults |= FSW_FAULT_ATT_INVALID;
         } else if (!fix_plausible(in)) {
             restart(s);
             faults |= FSW_FAULT_GNSS_INVALID;

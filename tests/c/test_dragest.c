@@ -404,6 +404,7 @@ static void dist_r_high(fsw_dragest_in_t *in, orb_t *o)
 static void dist_v_low(fsw_dragest_in_t *in, orb_t *o) { (void)o; in->v_eci_m_s = test_vec(900.0, 0.0, 0.0); }
 static void dist_v_high(fsw_dragest_in_t *in, orb_t *o) { (void)o; in->v_eci_m_s = test_vec(0.0, 2.1e4, 0.0); }
 static void dist_alpha(fsw_dragest_in_t *in, orb_t *o) { (void)o; in->alpha_rad = FSW_C(1.6); }
+static void dist_alpha_nan(fsw_dragest_in_t *in, orb_t *o) { (void)o; in->alpha_rad = (fsw_real_t)test_nan(); }
 static void dist_att(fsw_dragest_in_t *in, orb_t *o) { (void)o; in->att_valid = false; }
 /* 11 s without a fix (fix_gap_max_s 10): the orbit flies on, the next fix is late. */
 static void dist_gap(fsw_dragest_in_t *in, orb_t *o)
@@ -427,7 +428,9 @@ static void test_bad_fix_restarts_with_fault(void **st)
     assert_int_equal(check_restart(dist_r_high), FSW_FAULT_GNSS_INVALID);
     assert_int_equal(check_restart(dist_v_low), FSW_FAULT_GNSS_INVALID);
     assert_int_equal(check_restart(dist_v_high), FSW_FAULT_GNSS_INVALID);
-    assert_int_equal(check_restart(dist_alpha), FSW_FAULT_GNSS_INVALID);
+    /* an alpha beyond [0, pi/2] from an attitude called usable is the attitude's fault, not the fix's */
+    assert_int_equal(check_restart(dist_alpha), FSW_FAULT_ATT_INVALID);
+    assert_int_equal(check_restart(dist_alpha_nan), FSW_FAULT_ATT_INVALID);
 }
 
 static void test_attitude_gap_time_restart_without_fault(void **st)
