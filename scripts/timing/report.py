@@ -209,7 +209,13 @@ def table(t: dict, b: dict) -> str:
                  f"{cpi:g}, {load_pct:.3f} % of the {period:g} s control period. Where its instructions go "
                  f"(worst input set): " + ", ".join(f"{n} {k}" for n, k in cyc.get("top_functions", [])) + ".")
         parts = [p for p in ("ekf.update", "ekf.predict", "field", "orbit.frame") if p in funcs]
-        if len(parts) == 4:
+        cyc_ekf = funcs.get("cycle.ekf")
+        if cyc_ekf:
+            L.append("")
+            L.append(f"Full cycle with the EKF as attitude source (measured, `cycle.ekf`): {cyc_ekf['instructions']} "
+                     f"instructions worst case ({cyc_ekf['worst_variant']}) -> {us(cyc_ekf['instructions'], cpi, hz)} us, "
+                     f"{cyc_ekf['instructions'] * cpi / hz / period * 100:.3f} % of the control period.")
+        elif len(parts) == 4:
             tot = cyc["instructions"] + sum(funcs[p]["instructions"] for p in parts)
             L.append("")
             L.append(f"Not measured, arithmetic: the cycle with the EKF as attitude source would add one update, one "
