@@ -77,13 +77,13 @@ typedef struct {
  * init in every build. */
 typedef struct {
     uint8_t ok;                /* 1: law 1 without integrator, within the fixed-point ranges */
-    fsw_q_t jn[3];             /* J_min / J_i, Q30 */
+    fsw_qk_t jn[3];            /* J_min / J_i; all but m_max with 15-bit significands (fsw_qm_k15) */
     fsw_qk_t c[3];             /* (J_k - J_j) / J_i, the Euler ratios */
     fsw_qk_t j[3], jmin;       /* J_i, J_min [kg m^2] */
     fsw_qk_t kw[3];            /* -(alpha_k_w [+ alpha_k_roll]) b_ref^2 [N m s/rad] */
     fsw_qk_t wn2, z2wn;        /* alpha_wn^2, 2 alpha_zeta alpha_wn */
     fsw_qk_t eps1, iq;         /* 1 + alpha_eps, 1 / alpha_q_roll */
-    fsw_qk_t m_max;            /* m_max_Am2 */
+    fsw_qk_t m_max;            /* m_max_Am2, its float's 24-bit significand (fsw_qm_k) */
 } fsw_pd_q_t;
 
 typedef struct {

@@ -486,20 +486,22 @@ const fsw_param_table_t fsw_pd_params = FSW_PARAM_TABLE(PARAMS);
 
 /* ---- Fixed point (fsw_fixmath.h, docs/fixed-point.md) -------------------- */
 
-/* Formats of law 1's fixed-point step. 64-bit intermediates (accelerations,
- * torques) are narrowed to 30 significant bits before they multiply. */
-#define QU FSW_QM_UNIT  /* quaternions, DCM, unit vectors, angles: Q30 */
-/* Rates [rad/s] in Q(fw), fw per step from the largest of Omega, its
- * reference and w0 (that one in [2^27, 2^28)): 28 bits at any rate, and the
- * sums (|w| <= (sqrt 3 + 1) max) and nd sx (2 |w|, in Q(fw - 1)) fit; fw <= 25
- * (4 rad/s), where larger rates are held to +-4 rad/s per axis. */
-#define QW_MAX 25
-#define QAC 44          /* angular accelerations [rad/s^2], 64-bit: LSB 5.7e-14, up to 1.3e5 */
-#define QT 52           /* torques [N m], 64-bit: LSB 2.2e-16 N m, up to 512 N m */
-#define QFF 44          /* the fed-forward torque (telemetry) [N m], 64-bit */
-#define QS 29           /* S and the attitude error (up to 2 and pi) */
-#define QM 29           /* the 2x2 system's entries (up to 2) */
-#define PDQ_W_MAX ((fsw_q_t)1 << 30) /* 4 rad/s in Q28 */
+/* Law 1's fixed-point step. Every product is of two operands below 2^16 in
+ * magnitude, so it is one 32-bit multiply (MULS on the M0+) and every sum
+ * stays below 2^31 (the bound is stated at each):
+ *   quaternions, DCM, unit vectors (b, n_b, g, (zb_y, zb_z)/sx)  Q15
+ *   angles (alpha, alpha_t, their difference)                    Q30 (CORDIC)
+ *   rates Omega, the reference, w0   Q(fw): the largest in [2^13, 2^14]
+ *                                    (up to 4 rad/s, where they are held)
+ *   the field                        15 bits with a common exponent (only
+ *                                    b = B/|B| and 1/|B| are used)
+ *   everything else (accelerations, torques, the 2x2 system's right-hand
+ *   sides and solution, the dipole)  m 2^e, |m| <= 2^30, narrowed to 15
+ *                                    bits where it multiplies (pdx_t)
+ *   the law's constants              15-bit significand and exponent
+ *                                    (fsw_qm_k15), m_max 24 bits. */
+#define QU 15          /* unit quantities */
+#define PDQ_FW_MIN 12  /* rates: 4 rad/s = 2^14 in Q12 */
 /* FSW_NORM_EPS^2 = 1e-24, PD_BB_MIN_T2 = 1e-20 and 2^128 (2^1024) as m 2^e, m in [2^31, 2^32) */
 #define PDQ_EPS2_M 2596148429u
 #define PDQ_EPS2_E (-111)
@@ -511,26 +513,111 @@ const fsw_param_table_t fsw_pd_params = FSW_PARAM_TABLE(PARAMS);
 #define PDQ_OVF_E (128 - 31)
 #endif
 /* |ref|^2 <= the float law's FSW_PD_RATE_REF_MAX^2 (rounded as it rounds
- * it) as n < (m + 1) 2^e on 32 bits, and sx > 1e-3 as sx^2 > 1e-6 in Q60 */
+ * it) as n < (m + 1) 2^e on 32 bits */
 #ifdef FSW_REAL_DOUBLE
 #define PDQ_REF_MAX2_M 2748779070u
 #else
 #define PDQ_REF_MAX2_M 2748779265u
 #endif
 #define PDQ_REF_MAX2_E (-38)
-#define PDQ_SS_MIN INT64_C(1152921504607)
+/* sx > 1e-3 as sx^2 > 1e-6 in Q30 (1073.7) */
+#define PDQ_SS_MIN 1073u
 
 /* The cyclic successors of an axis (no division on the M0+). */
 static const int PDQ_J[3] = {1, 2, 0};
 static const int PDQ_K[3] = {2, 0, 1};
 
-static fsw_q_t sat(int64_t x) { return fsw_q_sat64(x); }
-static fsw_q_t mulq(fsw_q_t a, fsw_q_t b, int n) { return sat(fsw_q_mul(a, b, n)); }
+/* A value m 2^e, |m| <= 2^30. */
+typedef struct {
+    int32_t m;
+    int e;
+} pdx_t;
+
+static pdx_t px(int32_t m, int e)
+{
+    pdx_t r;
+    r.m = m;
+    r.e = e;
+    return r;
+}
+
+static int nbits(int32_t m) { return fsw_q_bitlen32((m < 0) ? 0u - (uint32_t)m : (uint32_t)m); }
+
+/* A value from its parts, as an operand of xmul and xadd (which take
+ * pointers: a struct split between registers and the stack would give the
+ * M0+ an epilogue through a register, which the stack analysis cannot follow). */
+#define PX(m_, e_) (&(const pdx_t){(m_), (e_)})
+
+/* a b: both narrowed to |m| <= 2^15 (rounded), the product <= 2^30. */
+static pdx_t xmul(const pdx_t *a, const pdx_t *b)
+{
+    int32_t am = a->m, bm = b->m;
+    int e = a->e + b->e;
+    const int ka = nbits(am) - 15, kb = nbits(bm) - 15;
+    if (ka > 0) {
+        am = fsw_q_rs32(am, ka);
+        e += ka;
+    }
+    if (kb > 0) {
+        bm = fsw_q_rs32(bm, kb);
+        e += kb;
+    }
+    return px(am * bm, e);
+}
+
+/* a + b on the larger exponent plus one: each part <= 2^29, the sum <= 2^30. */
+static pdx_t xadd(const pdx_t *a, const pdx_t *b)
+{
+    int e;
+    if (a->m == 0) {
+        return *b;
+    }
+    if (b->m == 0) {
+        return *a;
+    }
+    e = ((a->e > b->e) ? a->e : b->e) + 1;
+    return px(fsw_q_rs32(a->m, e - a->e) + fsw_q_rs32(b->m, e - b->e), e);
+}
+
+/* n values on one exponent with the largest magnitude in [2^(bits-1), 2^bits]
+ * (rounded; all zero: exponent 0). */
+static int xblock(const pdx_t *v, int n, int bits, int32_t *m)
+{
+    int top = -30000, i, e;
+    for (i = 0; i < n; ++i) {
+        if (v[i].m != 0) {
+            const int t = v[i].e + nbits(v[i].m);
+            top = (t > top) ? t : top;
+        }
+    }
+    if (top == -30000) {
+        for (i = 0; i < n; ++i) {
+            m[i] = 0;
+        }
+        return 0;
+    }
+    e = top - bits;
+    for (i = 0; i < n; ++i) {
+        /* |v| < 2^top: a left shift stays below 2^bits */
+        m[i] = fsw_q_sh32(v[i].m, e - v[i].e);
+    }
+    return e;
+}
+
+/* round(m r 2^-n) on magnitudes, |m| r < 2^32, n >= 2. */
+static int32_t mulr(int32_t m, uint32_t r, int n)
+{
+    const uint32_t u = ((m < 0) ? 0u - (uint32_t)m : (uint32_t)m) * r;
+    const uint32_t v = (n >= 33) ? 0u : ((u >> (n - 1)) + 1u) >> 1;
+    return (m < 0) ? -(int32_t)v : (int32_t)v;
+}
+
+#define KX(k_) PX((k_).m, (k_).e)
 
 /* Law 1's constants, in every build; ok only where the formats hold them:
- * J_max/J_min <= 1024 (Euler ratios, J_min/J_i), q_roll >= 1 and eps <= 1
- * (the 2x2 system's entries below 2), the rate damping below 1 N m s/rad
- * (torques of 4 rad/s stay far inside Q52). */
+ * J_max/J_min <= 1024, q_roll >= 1 and eps <= 1 (the 2x2 system's entries
+ * below 2), the rate damping below 1 N m s/rad. The constants are rounded to
+ * 15 bits (the double-precision reference of the tests uses the same). */
 static void pd_q_init(fsw_pd_q_t *q, const fsw_pd_config_t *c)
 {
     const fsw_real_t *j = c->inertia_kg_m2.v;
@@ -551,28 +638,27 @@ static void pd_q_init(fsw_pd_q_t *q, const fsw_pd_config_t *c)
     }
     for (i = 0; i < 3; ++i) {
         const int jj = PDQ_J[i], kk = PDQ_K[i];
-        (void)fsw_q_from_real(jmin / j[i], QU, &q->jn[i]);
-        (void)fsw_qm_k((j[kk] - j[jj]) / j[i], &q->c[i]);
-        (void)fsw_qm_k(j[i], &q->j[i]);
-        (void)fsw_qm_k(kw, &q->kw[i]);
+        (void)fsw_qm_k15(jmin / j[i], &q->jn[i]);
+        (void)fsw_qm_k15((j[kk] - j[jj]) / j[i], &q->c[i]);
+        (void)fsw_qm_k15(j[i], &q->j[i]);
+        (void)fsw_qm_k15(kw, &q->kw[i]);
     }
-    (void)fsw_qm_k(kw - c->alpha_k_roll * c->b_ref_T * c->b_ref_T, &q->kw[2]);
-    (void)fsw_qm_k(jmin, &q->jmin);
-    (void)fsw_qm_k(c->alpha_wn_rad_s * c->alpha_wn_rad_s, &q->wn2);
-    (void)fsw_qm_k(FSW_C(2.0) * c->alpha_zeta * c->alpha_wn_rad_s, &q->z2wn);
-    (void)fsw_qm_k(FSW_C(1.0) + c->alpha_eps, &q->eps1);
-    (void)fsw_qm_k(FSW_C(1.0) / c->alpha_q_roll, &q->iq);
+    (void)fsw_qm_k15(kw - c->alpha_k_roll * c->b_ref_T * c->b_ref_T, &q->kw[2]);
+    (void)fsw_qm_k15(jmin, &q->jmin);
+    (void)fsw_qm_k15(c->alpha_wn_rad_s * c->alpha_wn_rad_s, &q->wn2);
+    (void)fsw_qm_k15(FSW_C(2.0) * c->alpha_zeta * c->alpha_wn_rad_s, &q->z2wn);
+    (void)fsw_qm_k15(FSW_C(1.0) + c->alpha_eps, &q->eps1);
+    (void)fsw_qm_k15(FSW_C(1.0) / c->alpha_q_roll, &q->iq);
     (void)fsw_qm_k(c->m_max_Am2, &q->m_max);
     q->ok = 1u;
 }
 
-/* The unit quaternion (w >= 0) in Q30; false where the float's
+/* The unit quaternion (w >= 0) in Q15; false where the float's
  * fsw_quat_normalize fails (NaN/inf, |q| < FSW_NORM_EPS, |q| overflowing). */
-static bool quat_fix(const fsw_quat_t *q, fsw_q_t u[4])
+static bool quat_fix(const fsw_quat_t *q, int32_t u[4])
 {
     fsw_real_t x[4];
-    uint64_t n2 = 0u;
-    uint32_t r;
+    uint32_t n2 = 0u, r;
     int f, e, i;
     bool neg;
     /* element by element (an initialiser is a byte-wise memcpy on the M0+) */
@@ -580,112 +666,113 @@ static bool quat_fix(const fsw_quat_t *q, fsw_q_t u[4])
     x[1] = q->y;
     x[2] = q->z;
     x[3] = q->w;
-    if (fsw_qm_from_real_block(x, 4, u, &f) != FSW_OK) {
+    if (fsw_qm_from_real_block_bits(x, 4, QU, u, &f) != FSW_OK) {
         return false;
     }
     for (i = 0; i < 4; ++i) {
-        n2 += (uint64_t)fsw_q_smull(u[i], u[i]); /* each <= 2^60 */
+        /* below 2^15 each: the sum of the four squares fits 32 bits */
+        u[i] = (u[i] > 32767) ? 32767 : (u[i] < -32767) ? -32767 : u[i];
+        n2 += (uint32_t)(u[i] * u[i]);
     }
     if (fsw_qm_below(n2, -2 * f, PDQ_EPS2_M, PDQ_EPS2_E) || !fsw_qm_below(n2, -2 * f, 0x80000000u, PDQ_OVF_E)) {
         return false;
     }
-    r = fsw_qm_rsqrt(n2, &e);
-    /* w >= 0 (q and -q are one rotation; a w that rounds to 0 keeps its q) */
-    neg = u[3] < 0;
+    /* n2 in [2^28, 2^32): e in {30, 31}, |u| rho < 2^31 */
+    r = fsw_qm_rsqrt16(n2, &e);
+    neg = u[3] < 0; /* q and -q are one rotation; a w that rounds to 0 keeps its q */
     for (i = 0; i < 4; ++i) {
-        const int64_t p = fsw_q_smull(u[i], (int32_t)r);
-        u[i] = sat(fsw_qm_shift(neg ? -p : p, e - QU));
+        u[i] = mulr(neg ? -u[i] : u[i], r, e - QU);
     }
     return true;
 }
 
-/* A(q) in Q30 (each product <= 2^60, sums of four <= 2^62). */
-static void dcm_fix(const fsw_q_t u[4], fsw_q_t a[3][3])
+/* A(q) in Q15: each product <= 2^30 (|u| <= 2^15 + 2), a sum of four is
+ * bounded by |u|^2 (the diagonal) or |u|^2 / 2 (the doubled terms). */
+static void dcm_fix(const int32_t u[4], int32_t a[3][3], bool row2_only)
 {
-    const fsw_q_t x = u[0], y = u[1], z = u[2], w = u[3];
-    const int64_t xx = fsw_q_smull(x, x), yy = fsw_q_smull(y, y), zz = fsw_q_smull(z, z), ww = fsw_q_smull(w, w);
-    const int64_t xy = fsw_q_smull(x, y), xz = fsw_q_smull(x, z), yz = fsw_q_smull(y, z);
-    const int64_t wx = fsw_q_smull(w, x), wy = fsw_q_smull(w, y), wz = fsw_q_smull(w, z);
-    a[0][0] = sat(fsw_q_rshift(ww + xx - yy - zz, QU));
-    a[0][1] = sat(fsw_q_rshift(xy + wz, QU - 1));
-    a[0][2] = sat(fsw_q_rshift(xz - wy, QU - 1));
-    a[1][0] = sat(fsw_q_rshift(xy - wz, QU - 1));
-    a[1][1] = sat(fsw_q_rshift(ww - xx + yy - zz, QU));
-    a[1][2] = sat(fsw_q_rshift(yz + wx, QU - 1));
-    a[2][0] = sat(fsw_q_rshift(xz + wy, QU - 1));
-    a[2][1] = sat(fsw_q_rshift(yz - wx, QU - 1));
-    a[2][2] = sat(fsw_q_rshift(ww - xx - yy + zz, QU));
+    const int32_t x = u[0], y = u[1], z = u[2], w = u[3];
+    a[2][0] = fsw_q_rs32(x * z + w * y, QU - 1);
+    a[2][1] = fsw_q_rs32(y * z - w * x, QU - 1);
+    a[2][2] = fsw_q_rs32(w * w - x * x - y * y + z * z, QU);
+    if (row2_only) {
+        return;
+    }
+    a[0][0] = fsw_q_rs32(w * w + x * x - y * y - z * z, QU);
+    a[0][1] = fsw_q_rs32(x * y + w * z, QU - 1);
+    a[0][2] = fsw_q_rs32(x * z - w * y, QU - 1);
+    a[1][0] = fsw_q_rs32(x * y - w * z, QU - 1);
+    a[1][1] = fsw_q_rs32(w * w - x * x + y * y - z * z, QU);
+    a[1][2] = fsw_q_rs32(y * z + w * x, QU - 1);
 }
 
-/* sqrt of a Q60 sum of squares, in Q30 (with its reciprocal's r 2^-e). */
-static fsw_q_t sqrt_fix(uint64_t ss, uint32_t *r, int *e)
+/* alpha = atan2(sx, |cx|) of a DCM's third row, Q30; *ss = sx^2 in Q30. */
+static int32_t alpha_fix(int32_t a[3][3], uint32_t *ss)
 {
-    *r = fsw_qm_rsqrt(ss, e);
-    return sat(fsw_qm_mul64((int64_t)ss, 0, (int32_t)*r, *e, 0));
+    const int32_t cx = a[2][0];
+    *ss = (uint32_t)(a[2][1] * a[2][1]) + (uint32_t)(a[2][2] * a[2][2]);
+    return fsw_qm_atan2_q15((int32_t)fsw_qm_sqrt16(*ss), (cx < 0) ? -cx : cx);
 }
 
 /* S = 4 w_r v_r and the angle 2 atan2(|v_r|, |w_r|) of q_r = qb (x) qt^-1,
  * A(q_r) = A_body_target: the float's 2 acos(|qb.qt|) without its loss of
- * half the digits near 0. */
-static void s_err_fix(const fsw_q_t p[4], const fsw_q_t t[4], fsw_pd_out_t *out)
+ * half the digits near 0. Each sum of four products is bounded by
+ * |qb| |qt| <= 2^30 + 2^17. */
+static void s_err_fix(const int32_t p[4], const int32_t t[4], fsw_pd_out_t *out)
 {
-    const fsw_q_t qx = -t[0], qy = -t[1], qz = -t[2], qw = t[3];
-    fsw_q_t v[3], w;
-    uint64_t n2 = 0u;
-    uint32_t r;
-    int e, i;
-    v[0] = sat(fsw_q_rshift(fsw_q_smull(p[3], qx) + fsw_q_smull(qw, p[0]) - fsw_q_smull(p[1], qz) + fsw_q_smull(p[2], qy), QU));
-    v[1] = sat(fsw_q_rshift(fsw_q_smull(p[3], qy) + fsw_q_smull(qw, p[1]) - fsw_q_smull(p[2], qx) + fsw_q_smull(p[0], qz), QU));
-    v[2] = sat(fsw_q_rshift(fsw_q_smull(p[3], qz) + fsw_q_smull(qw, p[2]) - fsw_q_smull(p[0], qy) + fsw_q_smull(p[1], qx), QU));
-    w = sat(fsw_q_rshift(fsw_q_smull(p[3], qw) - fsw_q_smull(p[0], qx) - fsw_q_smull(p[1], qy) - fsw_q_smull(p[2], qz), QU));
+    const int32_t qx = -t[0], qy = -t[1], qz = -t[2], qw = t[3];
+    int32_t v[3], w;
+    uint32_t n2 = 0u;
+    int i;
+    v[0] = fsw_q_rs32(p[3] * qx + qw * p[0] - p[1] * qz + p[2] * qy, QU);
+    v[1] = fsw_q_rs32(p[3] * qy + qw * p[1] - p[2] * qx + p[0] * qz, QU);
+    v[2] = fsw_q_rs32(p[3] * qz + qw * p[2] - p[0] * qy + p[1] * qx, QU);
+    w = fsw_q_rs32(p[3] * qw - p[0] * qx - p[1] * qy - p[2] * qz, QU);
     for (i = 0; i < 3; ++i) {
-        n2 += (uint64_t)fsw_q_smull(v[i], v[i]);
-        out->s_vec.v[i] = fsw_q_to_real(sat(fsw_q_mul(w, v[i], 2 * QU - 2 - QS)), QS);
+        n2 += (uint32_t)(v[i] * v[i]);
+        /* 4 w v in Q28 is w v in Q30 */
+        out->s_vec.v[i] = fsw_q_to_real(w * v[i], 2 * QU - 2);
     }
-    /* 2 theta/2 in Q29 is theta/2 in Q30 */
-    out->att_err_rad = fsw_q_to_real(fsw_qm_atan2_unit(sqrt_fix(n2, &r, &e), (w < 0) ? -w : w), QS);
+    /* theta/2 in Q30 is theta in Q29 */
+    out->att_err_rad = fsw_q_to_real(fsw_qm_atan2_q15((int32_t)fsw_qm_sqrt16(n2), (w < 0) ? -w : w), 29);
 }
 
-/* alpha_geometry in fixed point: the alpha error e (Q30), n_b (Q30) and the
- * centripetal term kin (Q40). alpha_t is the target's alpha (Q30). */
-static void geometry_fix(fsw_q_t a[3][3], fsw_q_t alpha_t, const fsw_q_t om[3], int fw, fsw_q_t *e,
-                         fsw_q_t n_b[3], int64_t *kin)
+/* alpha_geometry in fixed point: n_b (Q15) and the centripetal term kin.
+ * om: Omega in Q(fw), |om_i| <= 2^14. */
+static pdx_t geometry_fix(int32_t a[3][3], uint32_t ss, const int32_t om[3], int fw, int32_t n_b[3])
 {
-    const fsw_q_t cx = a[2][0], sgn = (cx < 0) ? -1 : 1;
-    const int64_t ss = fsw_q_smull(a[2][1], a[2][1]) + fsw_q_smull(a[2][2], a[2][2]);
-    fsw_q_t n1, n2, sx;
-    uint32_t r;
-    int er, i;
-    sx = sqrt_fix((uint64_t)ss, &r, &er);
-    *e = fsw_qm_atan2_unit(sx, (cx < 0) ? -cx : cx) - alpha_t;
-    *kin = 0;
+    const int32_t sgn = (a[2][0] < 0) ? -1 : 1;
+    int32_t n1, n2;
+    pdx_t kin = px(0, 0);
+    int i;
     if (ss <= PDQ_SS_MIN) {
-        n1 = -sgn * ((fsw_q_t)1 << QU);
+        n1 = -sgn * (1 << QU);
         n2 = 0;
     } else {
-        /* (zb_y, zb_z) / sx, a unit vector */
-        const fsw_q_t u1 = sat(fsw_qm_shift(fsw_q_smull(a[2][1], (int32_t)r), er - QU));
-        const fsw_q_t u2 = sat(fsw_qm_shift(fsw_q_smull(a[2][2], (int32_t)r), er - QU));
-        fsw_q_t w[3], zd1, zd2, sd, p1, p2;
+        /* (zb_y, zb_z) / sx, a unit vector: 1/sx = rho 2^(15 - er), ss >= 2^10 so er - 15 >= 6 */
+        int er;
+        const uint32_t r = fsw_qm_rsqrt16(ss, &er);
+        const int32_t u1 = mulr(a[2][1], r, er - QU), u2 = mulr(a[2][2], r, er - QU);
+        int32_t w[3], zd1, zd2, sd, p1, p2;
         n1 = -sgn * u2;
         n2 = sgn * u1;
         for (i = 0; i < 3; ++i) {
-            w[i] = sat(fsw_q_rshift(fsw_q_smull(a[0][i], om[0]) + fsw_q_smull(a[1][i], om[1])
-                                    + fsw_q_smull(a[2][i], om[2]), QU));
+            /* w_orb = A^T Omega: |.| <= |a col| |om| <= 2^29.8 before the shift */
+            w[i] = fsw_q_rs32(a[0][i] * om[0] + a[1][i] * om[1] + a[2][i] * om[2], QU);
         }
-        /* zd = w_orb x zb (y, z), sd = d sx / dt: |.| <= |w| < 2^29.5 */
-        zd1 = sat(fsw_q_rshift(fsw_q_smull(w[2], a[2][0]) - fsw_q_smull(w[0], a[2][2]), QU));
-        zd2 = sat(fsw_q_rshift(fsw_q_smull(w[0], a[2][1]) - fsw_q_smull(w[1], a[2][0]), QU));
-        sd = sat(fsw_q_rshift(fsw_q_smull(u1, zd1) + fsw_q_smull(u2, zd2), QU));
-        /* nd sx, up to 2 |w|: Q(fw - 1) */
-        p1 = sat(fsw_q_rshift(fsw_q_smull(-sgn * zd2, (int32_t)1 << QU) - fsw_q_smull(n1, sd), QU + 1));
-        p2 = sat(fsw_q_rshift(fsw_q_smull(sgn * zd1, (int32_t)1 << QU) - fsw_q_smull(n2, sd), QU + 1));
-        /* (nd sx).w_orb / sx; |.| < 2^61 */
-        *kin = fsw_qm_mul64(fsw_q_smull(p1, w[1]) + fsw_q_smull(p2, w[2]), 2 * fw - 1, (int32_t)r, er - QU, QAC);
+        /* zd = w_orb x zb (y, z), sd = d sx / dt: |.| <= |w| <= 2^14.8 */
+        zd1 = fsw_q_rs32(w[2] * a[2][0] - w[0] * a[2][2], QU);
+        zd2 = fsw_q_rs32(w[0] * a[2][1] - w[1] * a[2][0], QU);
+        sd = fsw_q_rs32(u1 * zd1 + u2 * zd2, QU);
+        /* nd sx, up to 2 |w| <= 2^15.8 */
+        p1 = -sgn * zd2 - fsw_q_rs32(n1 * sd, QU);
+        p2 = sgn * zd1 - fsw_q_rs32(n2 * sd, QU);
+        /* (nd sx).w_orb / sx: |p.w| <= 2 |w|^2 <= 1.5 2^30 */
+        kin = xmul(PX(p1 * w[1] + p2 * w[2], -2 * fw), PX((int32_t)r, QU - er));
     }
     for (i = 0; i < 3; ++i) {
-        n_b[i] = sat(fsw_q_rshift(fsw_q_smull(a[i][1], n1) + fsw_q_smull(a[i][2], n2), QU));
+        n_b[i] = fsw_q_rs32(a[i][1] * n1 + a[i][2] * n2, QU);
     }
+    return kin;
 }
 
 /* 0 < w0 < 0.1 (and finite), the float law's test: on a positive float's
@@ -703,172 +790,196 @@ static bool w0_plausible(fsw_real_t w0)
 #endif
 }
 
-/* alpha_known_accel in fixed point: f and ff = -J f (Q40, Q44), with
+/* alpha_known_accel in fixed point: f and ff = -J f, with
  *   f_i = c_i (3 w0^2 e3_j e3_k - w_j w_k) - w0 (e2 x Omega)_i,
- * c_i = (J_k - J_j) / J_i, the Euler equation's form of
- * (3 w0^2 e3 x J e3 - w x J w) / J_i. */
-static void known_fix(const fsw_pd_q_t *q, fsw_q_t a[3][3], const fsw_q_t om[3], int fw, fsw_real_t w0_rad_s,
-                      int64_t f[3], int64_t ff[3])
+ * c_i = (J_k - J_j) / J_i. om: Omega in Q(fw), w0 = om[6] (0 when not plausible). */
+static void known_fix(const fsw_pd_q_t *q, int32_t a[3][3], const int32_t om[7], int fw, bool w0_ok,
+                      pdx_t f[3], fsw_pd_out_t *out)
 {
-    fsw_qk_t k0, k3;
-    fsw_q_t w[3], x2[3];
+    const int32_t w0 = om[6];
+    int32_t w[3];
     int i;
-    f[0] = f[1] = f[2] = 0;
-    ff[0] = ff[1] = ff[2] = 0;
-    if (!w0_plausible(w0_rad_s)) {
+    for (i = 0; i < 3; ++i) {
+        f[i] = px(0, 0);
+    }
+    if (!w0_ok) {
         return;
     }
-    (void)fsw_qm_k(w0_rad_s, &k0);
-    /* 3 w0^2 to 30 bits: 3 m^2 < 2^50 */
-    k3.m = (fsw_q_t)(((uint64_t)fsw_q_smull(k0.m, 3 * k0.m) + (UINT64_C(1) << 19)) >> 20);
-    k3.e = 2 * k0.e + 20;
     for (i = 0; i < 3; ++i) {
-        w[i] = sat((int64_t)om[i] + fsw_qm_kmul(&k0, a[i][1], QU, fw));
+        w[i] = om[i] + fsw_q_rs32(w0 * a[i][1], QU); /* <= 2^15 */
     }
     for (i = 0; i < 3; ++i) {
         const int j = PDQ_J[i], k = PDQ_K[i];
-        x2[i] = sat(fsw_q_rshift(fsw_q_smull(a[j][1], om[k]) - fsw_q_smull(a[k][1], om[j]), QU));
-    }
-    for (i = 0; i < 3; ++i) {
-        const int j = PDQ_J[i], k = PDQ_K[i];
-        const int64_t t = fsw_qm_kmul64(&k3, fsw_q_smull(a[j][2], a[k][2]), 2 * QU, QAC)
-                        - fsw_qm_shift(fsw_q_smull(w[j], w[k]), 2 * fw - QAC);
-        f[i] = fsw_qm_kmul64(&q->c[i], t, QAC, QAC) - fsw_qm_kmul(&k0, x2[i], fw, QAC);
-        ff[i] = -fsw_qm_kmul64(&q->j[i], f[i], QAC, QFF);
+        /* e3_j e3_k <= 1/2, 3 w0^2 of it <= 1.5 2^27; w_j w_k <= 2^30 */
+        const int32_t ee = fsw_q_rs32(a[j][2] * a[k][2], QU);
+        const int32_t t = 3 * (fsw_q_rs32(w0 * ee, QU) * w0) - w[j] * w[k];
+        /* (e2 x Omega)_i <= |om| <= 2^14.8 */
+        const int32_t x2 = fsw_q_rs32(a[j][1] * om[k] - a[k][1] * om[j], QU);
+        const pdx_t ct = xmul(KX(q->c[i]), PX(t, -2 * fw));
+        pdx_t ff;
+        f[i] = xadd(&ct, PX(-(w0 * x2), -2 * fw));
+        ff = xmul(KX(q->j[i]), &f[i]);
+        out->ff_torque_Nm.v[i] = fsw_qm_to_real32(-ff.m, ff.e);
     }
 }
 
 /* alpha_torque in fixed point, with g = n_b / J written as s g_hat: the
  * system in (mu, s nu) has entries below 2 and right-hand sides that are
- * torques (r2 = a_n / s - g_hat.td), whatever the inertia's scale. */
-static void torque_fix(const fsw_pd_q_t *q, const fsw_q_t bh[3], const fsw_q_t werr[3], int fw, const fsw_q_t n_b[3],
-                       int64_t a_n, int64_t tau[3])
+ * torques (r2 = a_n / s - g_hat.td), whatever the inertia's scale. tau on
+ * return: the torque, one exponent, |tau_i| <= 2^14. */
+static int torque_fix(const fsw_pd_q_t *q, const int32_t bh[3], const int32_t om[7], int fw, const int32_t n_b[3],
+                      const pdx_t *a_n, int32_t tau[3])
 {
-    fsw_q_t g[3], qb_[3], qg[3], tdn[3], m11, m12, m22;
-    int64_t r[2], bd = 0, gd = 0, gg = 0, det;
-    uint64_t ng2 = 0u;
-    uint32_t rg;
-    int eg, tds, i;
+    pdx_t v[3], r1, r2, gd, t1, t2;
+    int32_t g[3], td[3], qb_[3], qg[3], m11, m12, m22, det;
+    uint32_t ng2 = 0u, rg;
+    int eg, ge, te, i;
     for (i = 0; i < 3; ++i) {
-        g[i] = mulq(n_b[i], q->jn[i], QU);
-        ng2 += (uint64_t)fsw_q_smull(g[i], g[i]); /* >= 2^40: |n_b| = 1, J_min/J_i >= 2^-10 */
+        v[i] = px(n_b[i] * q->jn[i].m, q->jn[i].e - QU);
     }
-    rg = fsw_qm_rsqrt(ng2, &eg);
+    ge = xblock(v, 3, 14, g); /* |g'| >= J_min/J_max |n_b|: never all zero */
     for (i = 0; i < 3; ++i) {
-        g[i] = sat(fsw_qm_shift(fsw_q_smull(g[i], (int32_t)rg), eg - QU));
-        tau[i] = fsw_qm_kmul(&q->kw[i], werr[i], fw, QT); /* td, |.| < 7 N m */
+        ng2 += (uint32_t)(g[i] * g[i]); /* <= 3 2^28 */
+        /* werr = Omega - ref <= 2^15, k_w's 15 bits: <= 2^30 */
+        v[i] = px(q->kw[i].m * (om[i] - om[3 + i]), q->kw[i].e - fw);
     }
-    tds = fsw_qm_fit30(tau, 3);
+    te = xblock(v, 3, 14, td);
+    /* ng2 >= 2^26: eg >= 29 */
+    rg = fsw_qm_rsqrt16(ng2, &eg);
+    r1 = px(0, 0);
+    gd = px(0, 0);
     for (i = 0; i < 3; ++i) {
-        tdn[i] = sat(fsw_qm_shift(tau[i], tds));
-        bd += fsw_q_smull(bh[i], tdn[i]);
-        gd += fsw_q_smull(g[i], tdn[i]);
+        g[i] = mulr(g[i], rg, eg - QU);
+        /* dot products of a unit vector with |td| <= sqrt 3 2^14: < 2^30 */
+        r1.m -= bh[i] * td[i];
+        gd.m += g[i] * td[i];
         qb_[i] = bh[i];
         qg[i] = g[i];
     }
-    qb_[2] = sat(fsw_qm_kmul(&q->iq, bh[2], QU, QU));
-    qg[2] = sat(fsw_qm_kmul(&q->iq, g[2], QU, QU));
-    /* a_n J_min / |g'|: J_min's 24 bits times 1/|g'| (<= 2^30), kept to 30 */
-    {
-        const fsw_q_t jg = (fsw_q_t)(((uint64_t)q->jmin.m * rg) >> 24);
-        r[1] = fsw_qm_mul64(a_n, QAC, jg, eg - 54 - q->jmin.e, QT) - fsw_qm_shift(gd, QU - tds);
-    }
-    r[0] = -fsw_qm_shift(bd, QU - tds);
-    bd = 0;
-    gd = 0;
+    r1.e = te - QU;
+    gd.e = te - QU;
+    /* 1/q_roll <= 1: its 15 bits times a unit component, then back to Q15 */
+    qb_[2] = fsw_q_rs32(q->iq.m * bh[2], -q->iq.e);
+    qg[2] = fsw_q_rs32(q->iq.m * g[2], -q->iq.e);
+    /* a_n J_min / |g'|, 1/|g'| = rho 2^-(eg + ge) */
+    t1 = xmul(a_n, KX(q->jmin));
+    t2 = xmul(&t1, PX((int32_t)rg, -eg - ge));
+    gd.m = -gd.m;
+    r2 = xadd(&t2, &gd);
+    /* m11, m12 <= 1 in Q15, m22 = (1 + eps) g.Q^-1 g <= 2 in Q14 */
+    m11 = fsw_q_rs32(bh[0] * qb_[0] + bh[1] * qb_[1] + bh[2] * qb_[2], QU);
+    m12 = fsw_q_rs32(bh[0] * qg[0] + bh[1] * qg[1] + bh[2] * qg[2], QU);
+    m22 = fsw_q_rs32(fsw_q_rs32(g[0] * qg[0] + g[1] * qg[1] + g[2] * qg[2], QU) * q->eps1.m, 1 - q->eps1.e);
+    /* det in Q29: m11 m22 <= 2^30, m12^2 / 2 <= 2^29 */
+    det = m11 * m22 - fsw_q_rs32(m12 * m12, 1);
     for (i = 0; i < 3; ++i) {
-        bd += fsw_q_smull(bh[i], qb_[i]);
-        gd += fsw_q_smull(bh[i], qg[i]);
-        gg += fsw_q_smull(g[i], qg[i]);
+        v[i] = px(td[i], te);
     }
-    m11 = sat(fsw_q_rshift(bd, 2 * QU - QM));
-    m12 = sat(fsw_q_rshift(gd, 2 * QU - QM));
-    m22 = sat(fsw_qm_kmul(&q->eps1, sat(fsw_q_rshift(gg, QU)), QU, QM));
-    det = fsw_q_smull(m11, m22) - fsw_q_smull(m12, m12);
     if (det > 0) {
-        const int rs = fsw_qm_fit30(r, 2);
-        const fsw_q_t r1 = sat(fsw_qm_shift(r[0], rs)), r2 = sat(fsw_qm_shift(r[1], rs));
-        int ed, ms;
-        const uint32_t rd = fsw_qm_recip((uint64_t)det, &ed);
-        fsw_q_t mu, nu;
-        r[0] = fsw_qm_mul64(fsw_q_smull(r1, m22) - fsw_q_smull(m12, r2), QT - rs + QM, (int32_t)rd, ed - 2 * QM, QT);
-        r[1] = fsw_qm_mul64(fsw_q_smull(m11, r2) - fsw_q_smull(m12, r1), QT - rs + QM, (int32_t)rd, ed - 2 * QM, QT);
-        ms = fsw_qm_fit30(r, 2);
-        mu = sat(fsw_qm_shift(r[0], ms));
-        nu = sat(fsw_qm_shift(r[1], ms));
+        int32_t rm[2];
+        pdx_t rr[2], mu, nu, idet;
+        int re, ed;
+        const uint32_t rd = fsw_qm_recip16((uint32_t)det, &ed);
+        const int32_t a11 = fsw_q_rs32(m11, 1), a12 = fsw_q_rs32(m12, 1);
+        rr[0] = r1;
+        rr[1] = r2;
+        re = xblock(rr, 2, 14, rm);
+        /* numerators in Q14 2^re: each product <= 2^29 */
+        idet = px((int32_t)rd, 29 - ed);
+        mu = xmul(PX(rm[0] * m22 - a12 * rm[1], re - 14), &idet);
+        nu = xmul(PX(a11 * rm[1] - a12 * rm[0], re - 14), &idet);
         for (i = 0; i < 3; ++i) {
-            tau[i] += fsw_qm_shift(fsw_q_smull(mu, qb_[i]) + fsw_q_smull(nu, qg[i]), QU - ms);
+            t1 = xmul(&mu, PX(qb_[i], -QU));
+            t2 = xmul(&nu, PX(qg[i], -QU));
+            t1 = xadd(&t1, &t2);
+            v[i] = xadd(&v[i], &t1);
         }
     }
+    return xblock(v, 3, 14, tau);
 }
 
-/* m = b_hat x tau / |B| (1/|B| = 2^fb rb 2^-eb) in its own format Q(fm)
- * (|m_i| <= 2^60 at any size), then fsw_vec3_saturate_dir: the largest axis
- * carries exactly +-m_max_Am2. */
-static void dipole_fix(const fsw_pd_state_t *s, const fsw_q_t bh[3], const int64_t tau[3], uint32_t rb, int eb,
-                       int fb, fsw_pd_out_t *out)
+/* m = b_hat x tau / |B| (1/|B| = rb 2^(fb - eb)), then fsw_vec3_saturate_dir:
+ * the largest axis carries exactly +-m_max_Am2 and none exceeds it. */
+static void dipole_fix(const fsw_pd_state_t *s, const int32_t bh[3], const int32_t tau[3], int te, uint32_t rb,
+                       int eb, int fb, fsw_pd_out_t *out)
 {
-    fsw_q_t tn[3];
-    int64_t c[3], m[3], peak = 0, lim;
-    int ts, cs, fm, i;
-    ts = fsw_qm_fit30(tau, 3);
-    for (i = 0; i < 3; ++i) {
-        tn[i] = sat(fsw_qm_shift(tau[i], ts));
-    }
+    pdx_t c[3];
+    int32_t cm[3], m[3], peak = 0, lim;
+    int ce, em, n, i;
+    fsw_real_t mmax = s->cfg.m_max_Am2;
+    uint32_t mb;
     for (i = 0; i < 3; ++i) {
         const int j = PDQ_J[i], k = PDQ_K[i];
-        c[i] = fsw_q_smull(bh[j], tn[k]) - fsw_q_smull(bh[k], tn[j]);
+        /* |b| |tau| <= 2^15 sqrt 3 2^14 < 2^30 */
+        c[i] = px(bh[j] * tau[k] - bh[k] * tau[j], te - QU);
     }
-    cs = fsw_qm_fit30(c, 3);
-    fm = (QU + QT - ts - cs) - fb + eb;
+    ce = xblock(c, 3, 15, cm);
+    em = ce + fb - eb + 1;
     for (i = 0; i < 3; ++i) {
-        m[i] = fsw_q_smull(sat(fsw_qm_shift(c[i], cs)), (int32_t)rb);
+        m[i] = mulr(cm[i], rb, 1); /* |cm| rb <= 2^31 */
         peak = (m[i] > peak) ? m[i] : (-m[i] > peak) ? -m[i] : peak;
     }
-    /* m_max in Q(fm); beyond 2^61 it is above every |m_i| */
-    lim = fsw_qm_shift(s->q.m_max.m, -(s->q.m_max.e + fm));
+    memcpy(&mb, &mmax, sizeof mb);
+    /* m_max in units of 2^em (its 24 bits): beyond 2^30 it is above every |m_i| */
+    n = s->q.m_max.e - em;
+    lim = (n >= 7) ? INT32_MAX : (n >= 0) ? s->q.m_max.m * (1 << n) : fsw_q_rs32(s->q.m_max.m, -n);
     if (peak <= lim) {
         for (i = 0; i < 3; ++i) {
-            out->dipole_Am2.v[i] = fsw_qm_to_real64(m[i], fm);
+            out->dipole_Am2.v[i] = fsw_qm_to_real32(m[i], em);
         }
-        return;
-    }
-    {
-        /* lim < peak <= 2^60: m_i lim / peak in Q(fm) */
+    } else {
+        /* m_i m_max / peak; the peak's axis exactly +-m_max */
         int ep;
-        const uint32_t rp = fsw_qm_recip((uint64_t)peak, &ep);
+        const pdx_t ip = px((int32_t)fsw_qm_recip16((uint32_t)peak, &ep), 0);
         for (i = 0; i < 3; ++i) {
-            const fsw_q_t ratio = sat(fsw_qm_mul64(m[i], 0, (int32_t)rp, ep, QU));
-            const int64_t v = fsw_qm_mul64(lim, fm, ratio, QU, fm);
-            if (v >= lim || v <= -lim) {
-                out->dipole_Am2.v[i] = (v > 0) ? s->cfg.m_max_Am2 : -s->cfg.m_max_Am2;
+            if (m[i] == peak || m[i] == -peak) {
+                out->dipole_Am2.v[i] = (m[i] > 0) ? mmax : -mmax;
             } else {
-                out->dipole_Am2.v[i] = fsw_qm_to_real64(v, fm);
+                const pdx_t t = xmul(PX(m[i], -ep), &ip);
+                const pdx_t v = xmul(&t, KX(s->q.m_max));
+                out->dipole_Am2.v[i] = fsw_qm_to_real32(v.m, v.e);
             }
         }
+        out->saturated = true;
+        out->faults |= FSW_FAULT_CTRL_SAT;
     }
-    out->saturated = true;
-    out->faults |= FSW_FAULT_CTRL_SAT;
+    for (i = 0; i < 3; ++i) {
+        /* none above m_max (the roundings): positive floats order as their bits */
+        fsw_real_t x = out->dipole_Am2.v[i];
+        uint32_t xb;
+#ifdef FSW_REAL_DOUBLE
+        if (fsw_fabs(x) > mmax) {
+            out->dipole_Am2.v[i] = (x > 0.0) ? mmax : -mmax;
+        }
+        (void)xb;
+        (void)mb;
+#else
+        memcpy(&xb, &x, sizeof xb);
+        if ((xb & 0x7FFFFFFFu) > mb) {
+            out->dipole_Am2.v[i] = (xb >> 31) ? -mmax : mmax;
+        }
+#endif
+    }
 }
 
 /* The inputs' faults as fsw_pd_step finds them; B with its own exponent,
- * the rates (Omega, the reference, w0 e2's w0) with theirs (fw). */
-static fsw_status_t inputs_fix(const fsw_pd_in_t *in, fsw_q_t qb[4], fsw_q_t qt[4], fsw_q_t om[6], int *fw,
-                               fsw_q_t bs[3], int *fb, fsw_status_t *bst, fsw_pd_out_t *out)
+ * the rates (Omega, the reference, w0) with theirs (fw). */
+static fsw_status_t inputs_fix(const fsw_pd_in_t *in, int32_t qb[4], int32_t qt[4], int32_t om[7], int *fw,
+                               bool *w0_ok, int32_t bs[3], int *fb, fsw_status_t *bst, fsw_pd_out_t *out)
 {
     fsw_real_t x[7];
-    fsw_q_t q7[7];
+    int32_t q7[7];
     int fr, i;
     bool ref_ok;
     fsw_status_t sr;
-    *bst = fsw_qm_from_real_block(in->b_body_T.v, 3, bs, fb);
+    *bst = fsw_qm_from_real_block_bits(in->b_body_T.v, 3, QU, bs, fb);
     /* the reference first: refused, it counts as 0 in the rates' exponent */
-    sr = fsw_qm_from_real_block(in->rate_ref_rad_s.v, 3, q7, &fr);
+    sr = fsw_qm_from_real_block_bits(in->rate_ref_rad_s.v, 3, QU, q7, &fr);
     ref_ok = sr == FSW_ERR_RANGE
           || (sr == FSW_OK
-              && fsw_qm_below((uint64_t)fsw_q_smull(q7[0], q7[0]) + (uint64_t)fsw_q_smull(q7[1], q7[1])
-                                  + (uint64_t)fsw_q_smull(q7[2], q7[2]),
+              && fsw_qm_below((uint32_t)(q7[0] * q7[0]) + (uint32_t)(q7[1] * q7[1]) + (uint32_t)(q7[2] * q7[2]),
                               -2 * fr, PDQ_REF_MAX2_M, PDQ_REF_MAX2_E));
+    *w0_ok = w0_plausible(in->omega0_rad_s);
     /* element by element: a loop becomes a byte-wise memcpy call on the M0+ */
     x[0] = in->rate_body_orb_rad_s.v[0];
     x[1] = in->rate_body_orb_rad_s.v[1];
@@ -876,8 +987,8 @@ static fsw_status_t inputs_fix(const fsw_pd_in_t *in, fsw_q_t qb[4], fsw_q_t qt[
     x[3] = ref_ok ? in->rate_ref_rad_s.v[0] : FSW_C(0.0);
     x[4] = ref_ok ? in->rate_ref_rad_s.v[1] : FSW_C(0.0);
     x[5] = ref_ok ? in->rate_ref_rad_s.v[2] : FSW_C(0.0);
-    x[6] = w0_plausible(in->omega0_rad_s) ? in->omega0_rad_s : FSW_C(0.0);
-    sr = fsw_qm_from_real_block(x, 7, q7, fw);
+    x[6] = *w0_ok ? in->omega0_rad_s : FSW_C(0.0);
+    sr = fsw_qm_from_real_block_bits(x, 7, 14, om, fw);
     if (!in->b_valid || *bst == FSW_ERR_INPUT) {
         out->faults |= FSW_FAULT_MAG_INVALID;
     }
@@ -887,27 +998,15 @@ static fsw_status_t inputs_fix(const fsw_pd_in_t *in, fsw_q_t qb[4], fsw_q_t qt[
     if (out->faults != 0u) {
         return FSW_ERR_INPUT;
     }
-    fr = *fw;
-    *fw -= 2; /* the largest in [2^27, 2^28) */
-    if (sr == FSW_ERR_RANGE || *fw > 60) {
-        *fw = 60; /* all zero, or below 2^-34 rad/s: any format holds them */
-    }
-    if (*fw <= QW_MAX) {
+    if (sr == FSW_ERR_RANGE) {
+        *fw = 30; /* all zero (or subnormal): any format holds them */
+    } else if (*fw < PDQ_FW_MIN) {
         /* beyond 4 rad/s: held there per axis (docs/fixed-point.md) */
-        *fw = QW_MAX;
+        *fw = PDQ_FW_MIN;
         for (i = 0; i < 7; ++i) {
-            (void)fsw_q_from_real(x[i], QW_MAX, &q7[i]);
+            (void)fsw_q_from_real(x[i], PDQ_FW_MIN, &om[i]);
+            om[i] = (om[i] > (1 << 14)) ? (1 << 14) : (om[i] < -(1 << 14)) ? -(1 << 14) : om[i];
         }
-        for (i = 0; i < 3; ++i) {
-            q7[i] = (q7[i] > (1 << 27)) ? (1 << 27) : (q7[i] < -(1 << 27)) ? -(1 << 27) : q7[i];
-        }
-    } else if (sr == FSW_OK) {
-        for (i = 0; i < 7; ++i) {
-            q7[i] = sat(fsw_qm_shift(q7[i], fr - *fw));
-        }
-    }
-    for (i = 0; i < 6; ++i) {
-        om[i] = q7[i];
     }
     if (!ref_ok) {
         out->faults |= FSW_FAULT_CONFIG;
@@ -918,11 +1017,11 @@ static fsw_status_t inputs_fix(const fsw_pd_in_t *in, fsw_q_t qb[4], fsw_q_t qt[
 
 fsw_status_t fsw_pd_step_fix(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out)
 {
-    fsw_q_t qb[4], qt[4], a[3][3], om[6], bs[3], bh[3], n_b[3], e, alpha_t, nom, fn[3];
-    int64_t kin, f[3], ff[3], tau[3], a_n, nf = 0;
-    uint64_t n2 = 0u;
-    uint32_t rb;
-    int fb, eb, fw, fs, i;
+    int32_t qb[4], qt[4], a[3][3], om[7], bs[3], bh[3], n_b[3], tau[3], e, nf = 0, nom = 0, fm[3];
+    pdx_t kin, f[3], a_n;
+    uint32_t n2 = 0u, rb, ss;
+    int fb, eb, fw, fe, te, i;
+    bool w0_ok;
     fsw_status_t st, bst;
     if (s == 0 || in == 0 || out == 0) {
         return FSW_ERR_NULL;
@@ -932,13 +1031,13 @@ fsw_status_t fsw_pd_step_fix(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_ou
         out->faults = FSW_FAULT_CONFIG;
         return FSW_ERR_CONFIG;
     }
-    st = inputs_fix(in, qb, qt, om, &fw, bs, &fb, &bst, out);
+    st = inputs_fix(in, qb, qt, om, &fw, &w0_ok, bs, &fb, &bst, out);
     if (st == FSW_ERR_INPUT && (out->faults & FSW_FAULT_CONFIG) == 0u) {
         return st;
     }
     s_err_fix(qb, qt, out);
     for (i = 0; i < 3; ++i) {
-        n2 += (uint64_t)fsw_q_smull(bs[i], bs[i]);
+        n2 += (uint32_t)(bs[i] * bs[i]); /* <= 3 2^30 */
     }
     /* |B|^2 = n2 2^-2fb: below 1e-20 T^2 nothing to push against; beyond
      * the float's range no direction to trust (the float law's tests) */
@@ -949,31 +1048,32 @@ fsw_status_t fsw_pd_step_fix(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_ou
         out->faults = FSW_FAULT_ATT_INVALID;
         return FSW_ERR_INPUT;
     }
-    rb = fsw_qm_rsqrt(n2, &eb);
+    /* n2 >= 2^28: eb in {30, 31} */
+    rb = fsw_qm_rsqrt16(n2, &eb);
     for (i = 0; i < 3; ++i) {
-        bh[i] = sat(fsw_qm_shift(fsw_q_smull(bs[i], (int32_t)rb), eb - QU));
+        bh[i] = mulr(bs[i], rb, eb - QU);
     }
-    dcm_fix(qt, a);
+    /* the target's alpha, as fsw_target_alpha_of_attitude, then the body's */
+    dcm_fix(qt, a, true);
+    e = -alpha_fix(a, &ss);
+    dcm_fix(qb, a, false);
+    e += alpha_fix(a, &ss);
+    kin = geometry_fix(a, ss, om, fw, n_b);
+    known_fix(&s->q, a, om, fw, w0_ok, f, out);
+    fe = xblock(f, 3, 14, fm);
+    for (i = 0; i < 3; ++i) {
+        /* a unit vector with |om| <= sqrt 3 2^14 and with |fm| <= sqrt 3 2^14 */
+        nom += n_b[i] * om[i];
+        nf += n_b[i] * fm[i];
+    }
     {
-        /* the target's alpha, as fsw_target_alpha_of_attitude */
-        uint32_t r;
-        int et;
-        const fsw_q_t sxt = sqrt_fix((uint64_t)(fsw_q_smull(a[2][1], a[2][1]) + fsw_q_smull(a[2][2], a[2][2])), &r, &et);
-        alpha_t = fsw_qm_atan2_unit(sxt, (a[2][0] < 0) ? -a[2][0] : a[2][0]);
+        /* a_n = -(wn^2 e + 2 zeta wn n_b.Omega + n_b.f + kin) */
+        const pdx_t t1 = xmul(KX(s->q.wn2), PX(e, -30)), t2 = xmul(KX(s->q.z2wn), PX(nom, -QU - fw));
+        const pdx_t s12 = xadd(&t1, &t2), s34 = xadd(PX(nf, fe - QU), &kin);
+        a_n = xadd(&s12, &s34);
+        a_n.m = -a_n.m;
     }
-    dcm_fix(qb, a);
-    geometry_fix(a, alpha_t, om, fw, &e, n_b, &kin);
-    known_fix(&s->q, a, om, fw, in->omega0_rad_s, f, ff);
-    nom = sat(fsw_q_rshift(fsw_q_smull(n_b[0], om[0]) + fsw_q_smull(n_b[1], om[1]) + fsw_q_smull(n_b[2], om[2]), QU));
-    fs = fsw_qm_fit30(f, 3);
-    for (i = 0; i < 3; ++i) {
-        fn[i] = sat(fsw_qm_shift(f[i], fs));
-        nf += fsw_q_smull(n_b[i], fn[i]);
-        om[i] = sat((int64_t)om[i] - om[3 + i]);
-        out->ff_torque_Nm.v[i] = fsw_qm_to_real64(ff[i], QFF);
-    }
-    a_n = -fsw_qm_kmul(&s->q.wn2, e, QU, QAC) - fsw_qm_kmul(&s->q.z2wn, nom, fw, QAC) - fsw_qm_shift(nf, QU - fs) - kin;
-    torque_fix(&s->q, bh, om, fw, n_b, a_n, tau);
-    dipole_fix(s, bh, tau, rb, eb, fb, out);
+    te = torque_fix(&s->q, bh, om, fw, n_b, &a_n, tau);
+    dipole_fix(s, bh, tau, te, rb, eb, fb, out);
     return st;
 }

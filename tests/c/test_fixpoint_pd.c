@@ -75,6 +75,72 @@ static void test_kernels(void **st)
     assert_true(fsw_qm_below(UINT64_C(0x7FFFFFFFFFFFFFFF), 0, 0x80000000u, 32));
 }
 
+/* The 32-bit kernels of the law: 1/sqrt, sqrt and 1/x at every bit length
+ * (and the ends of each), atan2 of Q15 points near the unit circle, the
+ * 32-bit shifts, the 15-bit constants and the conversion back to float. */
+static void test_kernels16(void **st)
+{
+    test_rng_t r = test_rng(2105);
+    int k, e;
+    (void)st;
+    assert_true(fsw_qm_rsqrt16(0u, &e) == 0u && fsw_qm_recip16(0u, &e) == 0u && fsw_qm_sqrt16(0u) == 0u);
+    for (k = 0; k < 200000; ++k) {
+        const int sh = (int)(test_rng_u64(&r) % 32u);
+        uint32_t x = (uint32_t)(test_rng_u64(&r) >> 32) >> sh, q;
+        if (k < 64) {
+            x = (k < 32) ? (1u << (k % 32)) : ~0u >> (k % 32);
+        }
+        if (x == 0u) {
+            continue;
+        }
+        q = fsw_qm_rsqrt16(x, &e);
+        assert_true(q >= (1u << 15) && q <= (1u << 16));
+        assert_close(ldexp((double)q, -e) * sqrt((double)x), 1.0, 1.5 * ldexp(1.0, -15));
+        q = fsw_qm_recip16(x, &e);
+        assert_true(q >= (1u << 14) && q <= (1u << 16));
+        assert_close(ldexp((double)q, -e) * (double)x, 1.0, 3.5 * ldexp(1.0, -15));
+        assert_close((double)fsw_qm_sqrt16(x), sqrt((double)x), 1.5 * ldexp(1.0, -15) * sqrt((double)x) + 0.5);
+    }
+    /* atan2 of Q15 points with a norm up to 2^-12 off: within 2e-7 rad of the
+     * points' own angle */
+    assert_close((double)fsw_qm_atan2_q15(0, 1 << 15) * LSB(30), 0.0, 1e-7);
+    assert_close((double)fsw_qm_atan2_q15(1 << 15, 0) * LSB(30), TEST_PI / 2.0, 1e-7);
+    for (k = 0; k < 200000; ++k) {
+        const double th = (k < 1000) ? (TEST_PI / 2.0) * k / 999.0 : test_rng_range(&r, 0.0, TEST_PI / 2.0);
+        const double rr = 1.0 + test_rng_range(&r, -1.0, 1.0) * ldexp(1.0, -12);
+        const fsw_q_t y = (fsw_q_t)lround(ldexp(rr * sin(th), 15)), x = (fsw_q_t)lround(ldexp(rr * cos(th), 15));
+        assert_close((double)fsw_qm_atan2_q15(y, x) * LSB(30), atan2((double)y, (double)x), 2e-7);
+    }
+    /* 32-bit shifts: rounding on the magnitude, saturating left, nothing beyond 31 */
+    assert_true(fsw_q_rs32(5, 1) == 3 && fsw_q_rs32(-5, 1) == -3 && fsw_q_rs32(-4, 1) == -2 && fsw_q_rs32(INT32_MAX, 40) == 0);
+    assert_true(fsw_q_rs32(INT32_MAX, 1) == 1073741824 && fsw_q_rs32(-INT32_MAX, 31) == -1);
+    assert_true(fsw_q_sh32(3, -2) == 12 && fsw_q_sh32(-3, -2) == -12 && fsw_q_sh32(7, 0) == 7);
+    assert_true(fsw_q_sh32(1 << 29, -2) == INT32_MAX && fsw_q_sh32(-(1 << 29), -2) == -INT32_MAX);
+    assert_true(fsw_q_sh32(1, -31) == INT32_MAX && fsw_q_sh32((1 << 29) - 1, -1) == (1 << 30) - 2);
+    {
+        fsw_qk_t kq;
+        assert_int_equal(fsw_qm_k15(FSW_C(0.3), &kq), FSW_OK);
+        assert_true(kq.m >= (1 << 14) && kq.m <= (1 << 15));
+        assert_close(ldexp((double)kq.m, kq.e), 0.3, ldexp(0.3, -15));
+        assert_int_equal(fsw_qm_k15(FSW_C(-1.0), &kq), FSW_OK);
+        assert_true(kq.m == -(1 << 14) && kq.e == -14);
+        assert_int_equal(fsw_qm_k15((fsw_real_t)test_nan(), &kq), FSW_ERR_INPUT);
+    }
+    for (k = 0; k < 20000; ++k) {
+        const int32_t m = (int32_t)(test_rng_u64(&r) >> 33) - (1 << 30);
+        const int ex = (int)(test_rng_u64(&r) % 200u) - 140;
+        const double want = ldexp((double)m, ex);
+        const double got = (double)fsw_qm_to_real32(m, ex);
+        if (sizeof(fsw_real_t) == 4 && fabs(want) < (double)FLT_MIN) {
+            assert_true(got == 0.0 || fabs(got - want) <= FSW_TEST_EPS * fabs(want));
+        } else if (sizeof(fsw_real_t) == 4 && fabs(want) > (double)FLT_MAX) {
+            assert_true(fsw_isfinite((fsw_real_t)got));
+        } else {
+            assert_close(got, want, FSW_TEST_EPS * fabs(want));
+        }
+    }
+}
+
 static void test_block(void **st)
 {
     fsw_q_t q[4];
@@ -117,12 +183,17 @@ static void test_block(void **st)
 typedef struct {
     double m[3], s[3], att, ff[3];
     double ff_scale[3]; /* J_i times the sum of |terms| of f_i [N m] */
+    double ff_rate[3];  /* the absolute errors of f's terms times J_i [N m] */
     double t_scale;  /* |td| + |mu Q^-1 b| + |nu Q^-1 g| [N m]: the torque terms */
     double peak;     /* max |m_i| before saturation */
     double bnorm;
     double det_amp;  /* (|m11| + |m12| + |m22|)^2 / det of the 2x2 system */
     double wmax;     /* largest |Omega_i|, |ref_i|, w0: the rates' format has 2^-27 of it */
     double sx;       /* |zb across the flow| */
+    double a_scale;  /* wn^2 |e| + 2 zeta wn |n_b.Omega| + |n_b.f| + |kin| [rad/s^2]: a_n's terms */
+    double fmag;     /* |f| [rad/s^2] */
+    double w0;       /* the orbit rate the law uses (0: none) */
+    double onorm;    /* |Omega| (held to 4 rad/s per axis) [rad/s] */
 } ref_t;
 
 static double kval(const fsw_qk_t *k) { return ldexp((double)k->m, k->e); }
@@ -190,6 +261,7 @@ static double ref_accel(const fsw_pd_state_t *s, const double a[3][3], const dou
         n_b[i] = a[i][1] * n_orb[1] + a[i][2] * n_orb[2];
         o->ff[i] = 0.0;
         o->ff_scale[i] = 0.0;
+        o->ff_rate[i] = 0.0;
     }
     if (w0 > 0.0 && w0 < 0.1) {
         for (i = 0; i < 3; ++i) {
@@ -198,14 +270,30 @@ static double ref_accel(const fsw_pd_state_t *s, const double a[3][3], const dou
             f[i] = kval(&q->c[i]) * (3.0 * w0 * w0 * a[jj][2] * a[kk][2] - wj * wk)
                  - w0 * (a[jj][1] * om[kk] - a[kk][1] * om[jj]);
             o->ff[i] = -kval(&q->j[i]) * f[i];
-            /* the terms' sizes (times 4 2^-29 below) and the rates' error
-             * (each 2^-27 wmax: conversion and w = Omega + w0 e2) through them */
+            /* the terms' sizes (times the relative error below) and the rates'
+             * error (each 2^-14 wmax: conversion and w = Omega + w0 e2) through them */
             o->ff_scale[i] = kval(&q->j[i]) * (fabs(kval(&q->c[i])) * (3.0 * w0 * w0 * fabs(a[jj][2] * a[kk][2]) + fabs(wj * wk))
-                                               + w0 * (fabs(a[jj][1] * om[kk]) + fabs(a[kk][1] * om[jj])))
-                           + 0.5 * ldexp(1.0, 29 - 27) * kval(&q->j[i]) * o->wmax
-                                 * (fabs(kval(&q->c[i])) * (fabs(wj) + fabs(wk)) + 2.0 * w0);
+                                               + w0 * (fabs(a[jj][1] * om[kk]) + fabs(a[kk][1] * om[jj])));
+            /* absolute errors: the DCM entries (EPS_A 9.5 2^-15 each) in
+             * e3_j e3_k, w0 e2 and e2 x Omega; the rates' half LSB hw (2^-14
+             * of wmax): three in w (Omega's and w0's conversions, the sum's
+             * rounding), six times w0 in 3 w0^2 e3_j e3_k (w0 twice, the
+             * rounding of w0 e3_j e3_k), three in e2 x Omega and w0's own
+             * times |e2 x Omega| <= |Omega| */
+            {
+                const double ea = 9.5 * ldexp(1.0, -15), hw = ldexp(o->wmax, -14);
+                const double onorm = sqrt(dot_d(om, om));
+                o->ff_rate[i] = kval(&q->j[i])
+                              * (fabs(kval(&q->c[i])) * (6.0 * w0 * w0 * ea + (fabs(wj) + fabs(wk)) * (w0 * ea + 3.0 * hw)
+                                                         + 6.0 * w0 * hw)
+                                 + w0 * (2.0 * ea * onorm + 3.0 * hw) + hw * onorm);
+            }
         }
     }
+    o->a_scale = fabs(kval(&q->wn2) * e) + fabs(kval(&q->z2wn) * dot_d(n_b, om)) + fabs(dot_d(n_b, f)) + fabs(kin);
+    o->fmag = sqrt(dot_d(f, f));
+    o->onorm = sqrt(dot_d(om, om));
+    o->w0 = (w0 > 0.0 && w0 < 0.1) ? w0 : 0.0;
     return -kval(&q->wn2) * e - kval(&q->z2wn) * dot_d(n_b, om) - dot_d(n_b, f) - kin;
 }
 
@@ -242,7 +330,7 @@ static void ref_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, ref_t *o)
     }
     for (i = 0; i < 3; ++i) {
         bh[i] = b[i] / o->bnorm;
-        g[i] = n_b[i] * ldexp((double)q->jn[i], -30);
+        g[i] = n_b[i] * kval(&q->jn[i]);
         td[i] = kval(&q->kw[i]) * (om[i] - ref[i]);
     }
     gn = sqrt(dot_d(g, g));
@@ -283,28 +371,67 @@ static void ref_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, ref_t *o)
     }
 }
 
-/* The fixed step's dipole error bound: each of its stages (normalisations,
- * the rates' and the torques' 30-bit narrowings, the solve, the cross
- * product) rounds at 2^-29 of the torque terms' scale, the solve's
- * reciprocal of det amplifying the right-hand sides' error by
- * (|m11| + |m12| + |m22|)^2 / det, plus the absolute LSBs of the torques (Q52)
- * and of the acceleration (Q44, four terms, times J), all through the solve,
- * and the output conversion;
- * saturated, the same relative to the unsaturated peak. */
-static double bound_m(const fsw_pd_state_t *s, const ref_t *o, double j_max)
+/* The fixed step's formats (fsw_pd.c): unit quantities in Q15, rates with
+ * 14 bits of the largest, everything else 15-bit significands, so D = 2^-15
+ * is the unit of every error below.
+ * Unit quaternion: the input's rounding (half an LSB of 2^-14 of the largest
+ * component, <= D |q| per component, 2 D as a 4-vector), 1/sqrt's 1.5 D and
+ * the Q15 rounding (D as a 4-vector): |du| <= 4.5 D. A DCM entry is a
+ * quadratic form of norm 1 in u: 2 |du| + the rounding, EPS_A = 9.5 D. */
+#define D15 ldexp(1.0, -15)
+#define EPS_A (9.5 * D15)
+
+/* The direction error of n_b: (zb_y, zb_z) / sx turns by sqrt 2 EPS_A / sx
+ * (above sx = 1e-3; below, n_b is a column of A), 1/sqrt and the roundings 3 D,
+ * and the rotation by A another EPS_A. */
+static double err_n(const ref_t *o)
+{
+    return EPS_A * (1.0 + 1.5 / fmax(o->sx, 1e-3)) + 3.0 * D15;
+}
+
+/* The dipole error bound before saturation (times the solve's amplification
+ * and 1/|B|):
+ *  - the torque terms T through every relative error of the solve: b's
+ *    direction (2 D) and magnitude (2 D), g's direction (err_n plus its
+ *    14-bit block and 1/sqrt: 4 D), the entries of the 2x2 system (3 D), the
+ *    right-hand sides' 14-bit block (2 D), 1/det (3.5 D), mu and nu's
+ *    15-bit narrowing (2 D), the sums of tau and its 14-bit block (3 D),
+ *    the cross product and its block (2 D) and 1/|B| (2 D): 26 D + 2 err_n;
+ *  - the rates' half LSB (2^-14 of the largest) through td (kw), and, as
+ *    accelerations times J <= J_max, the damping (2 zeta wn), f's products
+ *    (4 c_max w_max plus w0) and kin's 2 |w| / sx, each term twice;
+ *  - n_b's direction through a_n (2 zeta wn |Omega| and |f|), the alpha
+ *    angles (2 EPS_A through wn^2), kin's own error (its 2 |w|^2 / sx scale
+ *    times err_n / sx, the 1/sx of the unit vector and of the quotient),
+ *    and a_n's four terms' 15-bit narrowings and sums (6 D of a_scale), all
+ *    times J_max;
+ * the solve amplifies each by (|m11| + |m12| + |m22|)^2 / det. */
+static double bound_unsat(const fsw_pd_state_t *s, const ref_t *o, double j_max)
 {
     const fsw_pd_q_t *q = &s->q;
-    const double m_max = (double)s->cfg.m_max_Am2, kw = fabs(kval(&q->kw[2])) + fabs(kval(&q->kw[0]));
+    const double kw = fabs(kval(&q->kw[2])) + fabs(kval(&q->kw[0]));
     const double c_max = fmax(fmax(fabs(kval(&q->c[0])), fabs(kval(&q->c[1]))), fabs(kval(&q->c[2])));
-    /* the rates' LSB (2^-27 wmax) through td and, as accelerations times
-     * J <= J_max, the damping, f's products and kin's 2 |w| / sx */
-    const double t_rate = ldexp(o->wmax, -27)
-                        * (kw + j_max * (kval(&q->z2wn) + 4.0 * c_max * o->wmax + 8.0 * o->wmax / fmax(o->sx, 1e-3)));
-    /* alpha and the target's: two CORDIC angles of 1e-7 rad, through wn^2 */
-    const double t_ang = j_max * kval(&q->wn2) * 2e-7;
-    const double rel = (48.0 * ldexp(1.0, -29) * o->t_scale + 4.0 * t_rate + t_ang + 4.0 * LSB(52) + 4.0 * j_max * LSB(44))
-                     * (1.0 + o->det_amp) / o->bnorm;
-    return ((o->peak > m_max) ? rel * m_max / o->peak : rel) + ldexp(1.0, -29) * m_max;
+    const double sxm = fmax(o->sx, 1e-3), en = err_n(o), w2 = o->onorm * o->onorm;
+    const double t_rate = ldexp(o->wmax, -14)
+                        * (kw + j_max * (kval(&q->z2wn) + (4.0 * c_max + 2.0) * o->wmax + o->w0 + 8.0 * o->wmax / sxm));
+    const double t_acc = j_max * (en * (kval(&q->z2wn) * o->onorm + o->fmag) + 2.0 * EPS_A * kval(&q->wn2)
+                                  + w2 / sxm * (2.0 * en + 4.0 * EPS_A) + 6.0 * D15 * o->a_scale);
+    return ((26.0 * D15 + 2.0 * en) * o->t_scale + 2.0 * t_rate + t_acc) * (1.0 + o->det_amp) / o->bnorm;
+}
+
+/* Saturated, the same relative to the unsaturated peak, plus the ratio
+ * m_i / peak (1/peak 3.5 D, two 15-bit narrowings 2 D). */
+static double bound_m(const fsw_pd_state_t *s, const ref_t *o, double j_max)
+{
+    const double m_max = (double)s->cfg.m_max_Am2, rel = bound_unsat(s, o, j_max);
+    return ((o->peak > m_max) ? rel * m_max / o->peak + 6.0 * D15 * m_max : rel);
+}
+
+/* Whether the saturation decision may differ from the float law's: the
+ * reference's peak within the fixed step's error of m_max. */
+static bool near_sat(const fsw_pd_state_t *s, const ref_t *o, double j_max)
+{
+    return fabs(o->peak - (double)s->cfg.m_max_Am2) <= bound_unsat(s, o, j_max);
 }
 
 /* ---- equivalence over the input ranges --------------------------------- */
@@ -373,7 +500,7 @@ static void test_law_equivalence(void **st)
 {
     test_rng_t r = test_rng(2103);
     double worst_fix = 0.0, worst_flt = 0.0, worst_s = 0.0, worst_att = 0.0;
-    int k, v, i, n_sat = 0, n_clip = 0;
+    int k, v, i, n_sat = 0, n_clip = 0, n_near = 0;
     (void)st;
     for (v = 0; v < 4; ++v) {
         fsw_pd_config_t c;
@@ -387,8 +514,8 @@ static void test_law_equivalence(void **st)
             fsw_pd_out_t of, oq;
             ref_t o;
             fsw_status_t a, b;
-            double eb, tol;
-            bool clipped;
+            double eb, tol, jm;
+            bool clipped, near;
             random_input(&r, k, &in);
             a = fsw_pd_step(&sf, &in, &of);
             b = fsw_pd_step_fix(&sq, &in, &oq);
@@ -397,20 +524,31 @@ static void test_law_equivalence(void **st)
             clipped = fabs((double)in.rate_body_orb_rad_s.v[0]) > 4.0 || fabs((double)in.rate_body_orb_rad_s.v[1]) > 4.0
                    || fabs((double)in.rate_body_orb_rad_s.v[2]) > 4.0;
             assert_int_equal(a, b);
-            if (!clipped) {
-                assert_int_equal(of.faults, oq.faults);
-                assert_int_equal(of.saturated, oq.saturated);
-            }
             if (a != FSW_OK || test_vnorm(&in.b_body_T) < 1e-10) {
+                if (!clipped) {
+                    assert_int_equal(of.faults, oq.faults);
+                    assert_int_equal(of.saturated, oq.saturated);
+                }
                 continue;
             }
             ref_law(&sq, &in, &o);
-            if (clipped && fabs(o.peak / (double)c.m_max_Am2 - 1.0) > 1e-6) {
+            jm = fmax(fmax((double)c.inertia_kg_m2.v[0], (double)c.inertia_kg_m2.v[1]), (double)c.inertia_kg_m2.v[2]);
+            near = near_sat(&sq, &o, jm);
+            n_near += near;
+            if (!clipped && !near) {
+                assert_int_equal(of.faults, oq.faults);
+                assert_int_equal(of.saturated, oq.saturated);
+            } else if (!clipped) {
+                /* within the fixed step's error of m_max: only the saturation may differ */
+                assert_int_equal(of.faults & ~FSW_FAULT_CTRL_SAT, oq.faults & ~FSW_FAULT_CTRL_SAT);
+                assert_int_equal(oq.saturated, (oq.faults & FSW_FAULT_CTRL_SAT) != 0u);
+            }
+            if (clipped && !near) {
                 n_clip++;
                 assert_int_equal(oq.saturated, o.peak > (double)c.m_max_Am2);
                 assert_int_equal(oq.faults, oq.saturated ? FSW_FAULT_CTRL_SAT : 0u);
             }
-            eb = bound_m(&sq, &o, fmax(fmax((double)c.inertia_kg_m2.v[0], (double)c.inertia_kg_m2.v[1]), (double)c.inertia_kg_m2.v[2]));
+            eb = bound_m(&sq, &o, jm);
             for (i = 0; i < 3; ++i) {
                 const double dq = fabs((double)oq.dipole_Am2.v[i] - o.m[i]) - FSW_TEST_EPS * fabs(o.m[i]);
                 const double df = fabs((double)of.dipole_Am2.v[i] - o.m[i]);
@@ -418,55 +556,65 @@ static void test_law_equivalence(void **st)
                 worst_flt = clipped ? worst_flt : fmax(worst_flt, df / eb);
                 assert_true(dq <= eb);
                 assert_true(fabs((double)oq.dipole_Am2.v[i]) <= (double)c.m_max_Am2);
-                /* S = 4 w v: each unit quaternion within 2^-28 (normalisation
-                 * and rounding), q_r within twice that plus its rounding, times
-                 * the 4 of S and its two components; plus the float output */
-                tol = 32.0 * ldexp(1.0, -29) + 2.0 * FSW_TEST_EPS * fabs(o.s[i]);
+                /* S = 4 w v: each unit quaternion within 4.5 D, q_r within
+                 * their sum plus its Q15 rounding (10 D as a 4-vector), so
+                 * 4 (|w| + |v_i|) 10 D <= 4 sqrt 2 10 D; plus the float output */
+                tol = 57.0 * D15 + 2.0 * FSW_TEST_EPS * fabs(o.s[i]);
                 worst_s = fmax(worst_s, fabs((double)oq.s_vec.v[i] - o.s[i]) / tol);
                 assert_close(oq.s_vec.v[i], o.s[i], tol);
-                /* ff = -J f in Q44 (half an LSB), f's terms rounded in Q44 (half an LSB each, three)
-                 * after 30-bit rates and narrowings (2^-29 of each term, four
-                 * roundings), and the float's of the output */
-                assert_close(oq.ff_torque_Nm.v[i], o.ff[i],
-                             4.0 * ldexp(1.0, -29) * o.ff_scale[i] + (0.5 + 1.5 * 0.03) * LSB(44) + FSW_TEST_EPS * fabs(o.ff[i]));
+                /* ff = -J f: f's terms narrowed to 15 bits, rounded and summed
+                 * (8 D of each), their inputs' absolute errors (ff_rate), and
+                 * the float output */
+                assert_close(oq.ff_torque_Nm.v[i], o.ff[i], 8.0 * D15 * o.ff_scale[i] + o.ff_rate[i] + FSW_TEST_EPS * fabs(o.ff[i]));
                 assert_true(oq.i_torque_Nm.v[i] == FSW_C(0.0));
             }
-            /* the angle: CORDIC 1e-7 rad, doubled, plus the Q30 inputs */
-            worst_att = fmax(worst_att, fabs((double)oq.att_err_rad - o.att) / 3e-7);
-            assert_close(oq.att_err_rad, o.att, 3e-7);
+            /* the angle 2 atan2(|v|, |w|): q_r within 10 D, |v|'s square root
+             * 2 D, the CORDIC 2e-7 rad, doubled */
+            tol = 2.0 * (12.0 * D15 + 2e-7);
+            worst_att = fmax(worst_att, fabs((double)oq.att_err_rad - o.att) / tol);
+            assert_close(oq.att_err_rad, o.att, tol);
             n_sat += oq.saturated;
         }
     }
     print_message("pd fixed: worst dipole error %.3g of its bound (float law: %.3g of it), S %.3g, angle %.3g; "
-                  "%d saturated, %d beyond 4 rad/s\n", worst_fix, worst_flt, worst_s, worst_att, n_sat, n_clip);
+                  "%d saturated, %d beyond 4 rad/s, %d within the bound of m_max\n", worst_fix, worst_flt, worst_s, worst_att,
+                  n_sat, n_clip, n_near);
 }
 
 /* One input against the float law: identical status, faults and saturated
- * flag; dipole within the bound of the double-precision reference. */
+ * flag (but for the saturation within the fixed step's error of m_max);
+ * dipole within the bound of the double-precision reference. */
 static void check_one(fsw_pd_state_t *sf, fsw_pd_state_t *sq, const fsw_pd_in_t *in, fsw_status_t want)
 {
     fsw_pd_out_t of, oq;
     const fsw_status_t a = fsw_pd_step(sf, in, &of), b = fsw_pd_step_fix(sq, in, &oq);
+    const fsw_real_t *j = sq->cfg.inertia_kg_m2.v;
+    const double jm = (double)fmax(fmax(j[0], j[1]), j[2]);
+    bool near = false, have = false;
+    ref_t o;
     int i;
     assert_int_equal(a, want);
     assert_int_equal(b, want);
-    assert_int_equal(of.faults, oq.faults);
-    assert_int_equal(of.saturated, oq.saturated);
+    if ((a == FSW_OK || (a == FSW_ERR_INPUT && of.faults == FSW_FAULT_CONFIG)) && test_vnorm(&in->b_body_T) > 1e-10
+        && of.dipole_Am2.v[0] != FSW_C(0.0)) {
+        ref_law(sq, in, &o);
+        have = true;
+        near = near_sat(sq, &o, jm);
+    }
+    if (near) {
+        assert_int_equal(of.faults & ~FSW_FAULT_CTRL_SAT, oq.faults & ~FSW_FAULT_CTRL_SAT);
+        assert_int_equal(oq.saturated, (oq.faults & FSW_FAULT_CTRL_SAT) != 0u);
+    } else {
+        assert_int_equal(of.faults, oq.faults);
+        assert_int_equal(of.saturated, oq.saturated);
+    }
     for (i = 0; i < 3; ++i) {
         assert_true(fsw_isfinite(oq.dipole_Am2.v[i]) && fsw_isfinite(oq.s_vec.v[i]) && fsw_isfinite(oq.ff_torque_Nm.v[i]));
         if (of.dipole_Am2.v[i] == FSW_C(0.0)) {
             assert_true(oq.dipole_Am2.v[i] == FSW_C(0.0));
         }
-    }
-    if (a == FSW_OK || (a == FSW_ERR_INPUT && of.faults == FSW_FAULT_CONFIG)) {
-        ref_t o;
-        const fsw_real_t *j = sq->cfg.inertia_kg_m2.v;
-        if (test_vnorm(&in->b_body_T) > 1e-10 && of.dipole_Am2.v[0] != FSW_C(0.0)) {
-            ref_law(sq, in, &o);
-            for (i = 0; i < 3; ++i) {
-                assert_close(oq.dipole_Am2.v[i], o.m[i],
-                             bound_m(sq, &o, (double)fmax(fmax(j[0], j[1]), j[2])) + FSW_TEST_EPS * fabs(o.m[i]));
-            }
+        if (have) {
+            assert_close(oq.dipole_Am2.v[i], o.m[i], bound_m(sq, &o, jm) + FSW_TEST_EPS * fabs(o.m[i]));
         }
     }
 }
@@ -620,8 +768,10 @@ static void test_law_edges(void **st)
     assert_int_equal(fsw_pd_step_fix(&sq, &in, &out), FSW_OK);
     assert_true(out.saturated && out.faults == FSW_FAULT_CTRL_SAT);
     {
+        /* across B to the direction error of b (2 2^-15, in the cross product and
+         * in this test's b) times |m| <= sqrt 3 m_max */
         const double mb = test_vdot(&out.dipole_Am2, &in.b_body_T) / test_vnorm(&in.b_body_T);
-        assert_close(mb, 0.0, 1e-6);
+        assert_close(mb, 0.0, 4.0 * ldexp(1.0, -15) * sqrt(3.0) * (double)c.m_max_Am2);
         assert_close(fmax(fmax(fabs((double)out.dipole_Am2.v[0]), fabs((double)out.dipole_Am2.v[1])),
                           fabs((double)out.dipole_Am2.v[2])), (double)c.m_max_Am2, 0.0);
     }
@@ -632,6 +782,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_kernels),
+        cmocka_unit_test(test_kernels16),
         cmocka_unit_test(test_block),
         cmocka_unit_test(test_law_equivalence),
         cmocka_unit_test(test_law_edges),
