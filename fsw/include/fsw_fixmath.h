@@ -1,86 +1,23 @@
 /* Fixed-point kernels of the attitude law's -DFSW_FIXED step (fsw_pd.c,
- * docs/fixed-point.md): reciprocal square root and reciprocal by Newton's
- * iteration from a table seed (no divide: the M0+ has none), a first-quadrant
- * CORDIC atan2, float vectors converted with a common exponent (a unit vector
- * keeps 30 bits whatever its magnitude), and products with 64-bit
- * intermediates narrowed by a shift that keeps 30 significant bits.
- * Every operation is defined for every input; results that do not fit
- * saturate at +-FSW_QM_SAT. */
+ * docs/fixed-point.md). Every product in them is of two operands below 2^16
+ * in magnitude, one 32-bit multiply (MULS on the M0+, which has no 32 x 32
+ * -> 64 multiply and no divide): a reciprocal square root by interpolation
+ * in a table, the square root and the reciprocal from it, a first-quadrant
+ * CORDIC atan2 of Q15 points, float vectors converted with a common exponent
+ * (a unit vector keeps its bits whatever its magnitude), 15-bit constants,
+ * rounding 32-bit shifts on magnitudes, and the conversion back to float.
+ * Every operation is defined for every input. */
 #ifndef FSW_FIXMATH_H
 #define FSW_FIXMATH_H
 
 #include "fsw_fix.h"
 
-/* Bound of the 64-bit intermediates: sums of four stay below 2^64. */
-#define FSW_QM_SAT (INT64_C(1) << 61)
-/* Unit quantities (quaternions, DCM, unit vectors) and angles [rad] up to 2. */
-#define FSW_QM_UNIT 30
-
-/* A constant k = m 2^e (the float's own significand, fsw_q_decode). */
+/* A constant k = m 2^e (fsw_qm_k: the float's own significand; fsw_qm_k15: 15 bits of it). */
 typedef struct {
     fsw_q_t m;
     int e;
 } fsw_qk_t;
 
-/** @brief 1/sqrt(x) = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
- * 2^-28: the table seed's 3.9e-3 is 7.9e-10 after two Newton steps (from
- * below), the truncations of x to 32 bits and of the last step's three
- * products in Q31 are 2^-31 each, the rounding to Q30 2^-30.
- * @param[in]  x  the argument, an unsigned integer (any scale the caller tracks).
- * @param[out] e  the result's exponent, not NULL (not checked).
- * @return r (0 for x = 0). */
-uint32_t fsw_qm_rsqrt(uint64_t x, int *e);
-/** @brief 1/x = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
- * 1.5 2^-29 (as fsw_qm_rsqrt; seed 3.1 %, 8e-13 after three steps).
- * @param[in]  x  the argument, an unsigned integer.
- * @param[out] e  the result's exponent, not NULL (not checked).
- * @return r (0 for x = 0). */
-uint32_t fsw_qm_recip(uint64_t x, int *e);
-/** @brief atan2(y, x) on the unit circle: 16 CORDIC steps, then the remaining
- * angle (below 2^-15) as y / x with x known from the gain. Within 1e-7 rad: 16
- * truncations of 2^-29 through the gain, the table's roundings, the rest's
- * 2^-26 relative from the norm.
- * @param[in] y  sine, Q30, >= 0, with x^2 + y^2 = 1 within 2^-26.
- * @param[in] x  cosine, Q30, >= 0.
- * @return the angle [rad] in Q30, 0 .. pi/2. */
-fsw_q_t fsw_qm_atan2_unit(fsw_q_t y, fsw_q_t x);
-/** @brief x 2^-n: rounded for n > 0, saturated at +-FSW_QM_SAT for n <= 0.
- * @param[in] x  the value.
- * @param[in] n  the right shift (negative: a left shift).
- * @return x 2^-n. */
-int64_t fsw_qm_shift(int64_t x, int n);
-/** @brief The right shift that brings every |v[i]| below 2^30.
- * @param[in] v  the values, n of them, not NULL (not checked).
- * @param[in] n  how many, >= 0.
- * @return the shift, >= 0. */
-int fsw_qm_fit30(const int64_t *v, int n);
-/** @brief k x in Qfout for x in Qfx, saturated at +-FSW_QM_SAT.
- * @param[in] k     the constant (fsw_qm_k), not NULL (not checked).
- * @param[in] x     the value, Qfx.
- * @param[in] fx    its fraction bits.
- * @param[in] fout  the result's fraction bits.
- * @return k x in Qfout. */
-int64_t fsw_qm_kmul(const fsw_qk_t *k, int32_t x, int fx, int fout);
-/** @brief k x for a 64-bit x, narrowed to 30 significant bits first.
- * @param[in] k     the constant (fsw_qm_k), not NULL (not checked).
- * @param[in] x     the value, Qfx.
- * @param[in] fx    its fraction bits.
- * @param[in] fout  the result's fraction bits.
- * @return k x in Qfout, saturated at +-FSW_QM_SAT. */
-int64_t fsw_qm_kmul64(const fsw_qk_t *k, int64_t x, int fx, int fout);
-/** @brief a b in Qfout for a 64-bit a (narrowed to 30 significant bits first).
- * @param[in] a     the 64-bit factor, Qfa.
- * @param[in] fa    its fraction bits.
- * @param[in] b     the 32-bit factor, Qfb, |b| < 2^31.
- * @param[in] fb    its fraction bits.
- * @param[in] fout  the result's fraction bits.
- * @return a b in Qfout, saturated at +-FSW_QM_SAT. */
-int64_t fsw_qm_mul64(int64_t a, int fa, int32_t b, int fb, int fout);
-/** @brief A 64-bit Qf value to fsw_real_t (30 significant bits kept; below 2^-126 it is 0).
- * @param[in] x  the value, Qf.
- * @param[in] f  its fraction bits, any.
- * @return x 2^-f. */
-fsw_real_t fsw_qm_to_real64(int64_t x, int f);
 /** @brief x[0..n-1] in a common format Q*f whose largest |q[i]| is in [2^29, 2^30].
  * @param[in]  x  the values, n of them, not NULL (not checked).
  * @param[in]  n  how many, >= 1.

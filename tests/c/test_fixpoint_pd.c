@@ -5,10 +5,11 @@
  * 1e-3 T and the exponent's extremes, non-unit quaternions from 1e-10 to
  * 1e10, rates up to 10 rad/s (held to 4 rad/s per axis), every reference,
  * orbit rates valid and not, and several configurations. Decisions (status,
- * faults, saturated) must be identical to the float law's; values agree
- * within bounds derived from the formats (each stage keeps 30 significant
- * bits; see bound_m). Then the kernels at their edges, and NaN/inf and
- * out-of-range inputs one by one. Under -fsanitize=undefined (make
+ * faults) must be identical to the float law's, and the saturation too where
+ * the reference's peak is farther from m_max than the dipole bound; values
+ * agree within bounds derived from the formats (unit quantities in Q15, 15-bit
+ * significands elsewhere; see bound_unsat). Then the kernels at their edges,
+ * and NaN/inf and out-of-range inputs one by one. Under -fsanitize=undefined (make
  * test-c-asan) every shift and product of the fixed step is checked. */
 #include "fsw_test.h"
 #include "fsw_pd.h"
@@ -17,56 +18,21 @@
 
 #define LSB(f) ldexp(1.0, -(f))
 
+/* The fixed step's formats (fsw_pd.c): unit quantities in Q15, rates with
+ * 14 bits of the largest, everything else 15-bit significands, so D = 2^-15
+ * is the unit of every error below.
+ * Unit quaternion: the input's rounding (half an LSB of 2^-14 of the largest
+ * component, <= D |q| per component, 2 D as a 4-vector), 1/sqrt's 1.5 D and
+ * the Q15 rounding (D as a 4-vector): |du| <= 4.5 D. A DCM entry is a
+ * quadratic form of norm 1 in u: 2 |du| + the rounding, EPS_A = 9.5 D. */
+#define D15 ldexp(1.0, -15)
+#define EPS_A (9.5 * D15)
+
 /* ---- kernels ------------------------------------------------------------- */
 
 static void test_kernels(void **st)
 {
-    test_rng_t r = test_rng(2101);
-    int k, e;
     (void)st;
-    assert_true(fsw_qm_rsqrt(0u, &e) == 0u && fsw_qm_recip(0u, &e) == 0u);
-    for (k = 0; k < 200000; ++k) {
-        /* every bit length, both ends of each */
-        const int sh = (int)(test_rng_u64(&r) % 64u);
-        uint64_t x = test_rng_u64(&r) >> sh;
-        double t;
-        uint32_t q;
-        if (k < 128) {
-            x = (k < 64) ? (UINT64_C(1) << (k % 64)) : ~UINT64_C(0) >> (k % 64);
-        }
-        if (x == 0u) {
-            continue;
-        }
-        q = fsw_qm_rsqrt(x, &e);
-        t = 1.0 / sqrt((double)x);
-        assert_true(q >= (1u << 29) && q <= (1u << 30));
-        assert_close(ldexp((double)q, -e) / t, 1.0, ldexp(1.0, -28));
-        q = fsw_qm_recip(x, &e);
-        t = 1.0 / (double)x;
-        assert_true(q >= (1u << 29) && q <= (1u << 30));
-        assert_close(ldexp((double)q, -e) / t, 1.0, 1.5 * ldexp(1.0, -29));
-    }
-    /* atan2 on the unit circle (Q30), first quadrant: within 1e-7 rad, also
-     * for a norm 2^-26 off */
-    assert_close((double)fsw_qm_atan2_unit(0, 1 << 30) * LSB(30), 0.0, 1e-7);
-    assert_close((double)fsw_qm_atan2_unit(1 << 30, 0) * LSB(30), TEST_PI / 2.0, 1e-7);
-    for (k = 0; k < 200000; ++k) {
-        const double th = (k < 1000) ? (TEST_PI / 2.0) * k / 999.0 : test_rng_range(&r, 0.0, TEST_PI / 2.0);
-        const double rr = 1.0 + test_rng_range(&r, -1.0, 1.0) * ldexp(1.0, -26);
-        const fsw_q_t y = (fsw_q_t)lround(ldexp(rr * sin(th), 30)), x = (fsw_q_t)lround(ldexp(rr * cos(th), 30));
-        assert_close((double)fsw_qm_atan2_unit(y, x) * LSB(30), atan2((double)y, (double)x), 1e-7);
-    }
-    /* shifts: rounding right, saturating left, beyond 62 nothing */
-    assert_true(fsw_qm_shift(5, 1) == 3 && fsw_qm_shift(-5, 1) == -3 && fsw_qm_shift(1, 63) == 0);
-    assert_true(fsw_qm_shift(3, -2) == 12 && fsw_qm_shift(-3, -2) == -12);
-    assert_true(fsw_qm_shift(1, -61) == FSW_QM_SAT && fsw_qm_shift(-1, -70) == -FSW_QM_SAT);
-    assert_true(fsw_qm_shift(FSW_QM_SAT / 2 + 1, -1) == FSW_QM_SAT);
-    {
-        const int64_t v[3] = {-(INT64_C(1) << 40), 5, 0};
-        const int64_t w[2] = {(INT64_C(1) << 30) - 1, -3};
-        assert_int_equal(fsw_qm_fit30(v, 3), 11);
-        assert_int_equal(fsw_qm_fit30(w, 2), 0);
-    }
     /* n 2^e < m 2^te, at the edges of the comparison */
     assert_true(fsw_qm_below(1u, -1, 0x80000000u, -31));   /* 0.5 < 1 */
     assert_false(fsw_qm_below(1u, 0, 0x80000000u, -31));   /* 1 < 1 */
@@ -187,13 +153,14 @@ typedef struct {
     double t_scale;  /* |td| + |mu Q^-1 b| + |nu Q^-1 g| [N m]: the torque terms */
     double peak;     /* max |m_i| before saturation */
     double bnorm;
-    double det_amp;  /* (|m11| + |m12| + |m22|)^2 / det of the 2x2 system */
     double wmax;     /* largest |Omega_i|, |ref_i|, w0: the rates' format has 2^-27 of it */
     double sx;       /* |zb across the flow| */
     double a_scale;  /* wn^2 |e| + 2 zeta wn |n_b.Omega| + |n_b.f| + |kin| [rad/s^2]: a_n's terms */
     double fmag;     /* |f| [rad/s^2] */
     double w0;       /* the orbit rate the law uses (0: none) */
     double onorm;    /* |Omega| (held to 4 rad/s per axis) [rad/s] */
+    double td[3], tau[3], an, jeff, mu, nu, r1, r2, m11, m12, m22, qbn, qgn;
+    double ferr;     /* |error of f| the fixed step may make [rad/s^2] (as ff's bound / J) */
 } ref_t;
 
 static double kval(const fsw_qk_t *k) { return ldexp((double)k->m, k->e); }
@@ -290,6 +257,13 @@ static double ref_accel(const fsw_pd_state_t *s, const double a[3][3], const dou
             }
         }
     }
+    o->ferr = 0.0;
+    for (i = 0; i < 3; ++i) {
+        /* the fixed step's f_i within ff's bound / J_i (test_law_equivalence) */
+        const double fe = (8.0 * D15 * o->ff_scale[i] + o->ff_rate[i]) / kval(&q->j[i]);
+        o->ferr += fe * fe;
+    }
+    o->ferr = sqrt(o->ferr);
     o->a_scale = fabs(kval(&q->wn2) * e) + fabs(kval(&q->z2wn) * dot_d(n_b, om)) + fabs(dot_d(n_b, f)) + fabs(kin);
     o->fmag = sqrt(dot_d(f, f));
     o->onorm = sqrt(dot_d(om, om));
@@ -348,7 +322,6 @@ static void ref_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, ref_t *o)
     r1 = -dot_d(bh, td);
     r2 = an * kval(&q->jmin) / gn - dot_d(gh, td);
     det = m11 * m22 - m12 * m12;
-    o->det_amp = (det > 0.0) ? (fabs(m11) + fabs(m12) + fabs(m22)) * (fabs(m11) + fabs(m12) + fabs(m22)) / det : 0.0;
     if (det > 0.0) {
         mu = (r1 * m22 - m12 * r2) / det;
         nu = (m11 * r2 - m12 * r1) / det;
@@ -358,6 +331,21 @@ static void ref_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, ref_t *o)
         tau[i] = td[i] + mu * qb_[i] + nu * qg[i];
     }
     o->t_scale = sqrt(dot_d(td, td)) + fabs(mu) * sqrt(dot_d(qb_, qb_)) + fabs(nu) * sqrt(dot_d(qg, qg));
+    for (i = 0; i < 3; ++i) {
+        o->td[i] = td[i];
+        o->tau[i] = tau[i];
+    }
+    o->an = an;
+    o->jeff = kval(&q->jmin) / gn;
+    o->mu = mu;
+    o->nu = nu;
+    o->r1 = r1;
+    o->r2 = r2;
+    o->m11 = m11;
+    o->m12 = m12;
+    o->m22 = m22;
+    o->qbn = sqrt(dot_d(qb_, qb_));
+    o->qgn = sqrt(dot_d(qg, qg));
     cross_d(bh, tau, o->m);
     for (i = 0; i < 3; ++i) {
         o->m[i] /= o->bnorm;
@@ -371,15 +359,6 @@ static void ref_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, ref_t *o)
     }
 }
 
-/* The fixed step's formats (fsw_pd.c): unit quantities in Q15, rates with
- * 14 bits of the largest, everything else 15-bit significands, so D = 2^-15
- * is the unit of every error below.
- * Unit quaternion: the input's rounding (half an LSB of 2^-14 of the largest
- * component, <= D |q| per component, 2 D as a 4-vector), 1/sqrt's 1.5 D and
- * the Q15 rounding (D as a 4-vector): |du| <= 4.5 D. A DCM entry is a
- * quadratic form of norm 1 in u: 2 |du| + the rounding, EPS_A = 9.5 D. */
-#define D15 ldexp(1.0, -15)
-#define EPS_A (9.5 * D15)
 
 /* The direction error of n_b: (zb_y, zb_z) / sx turns by sqrt 2 EPS_A / sx
  * (above sx = 1e-3; below, n_b is a column of A), 1/sqrt and the roundings 3 D,
@@ -389,49 +368,79 @@ static double err_n(const ref_t *o)
     return EPS_A * (1.0 + 1.5 / fmax(o->sx, 1e-3)) + 3.0 * D15;
 }
 
-/* The dipole error bound before saturation (times the solve's amplification
- * and 1/|B|):
- *  - the torque terms T through every relative error of the solve: b's
- *    direction (2 D) and magnitude (2 D), g's direction (err_n plus its
- *    14-bit block and 1/sqrt: 4 D), the entries of the 2x2 system (3 D), the
- *    right-hand sides' 14-bit block (2 D), 1/det (3.5 D), mu and nu's
- *    15-bit narrowing (2 D), the sums of tau and its 14-bit block (3 D),
- *    the cross product and its block (2 D) and 1/|B| (2 D): 26 D + 2 err_n;
- *  - the rates' half LSB (2^-14 of the largest) through td (kw), and, as
- *    accelerations times J <= J_max, the damping (2 zeta wn), f's products
- *    (4 c_max w_max plus w0) and kin's 2 |w| / sx, each term twice;
- *  - n_b's direction through a_n (2 zeta wn |Omega| and |f|), the alpha
- *    angles (2 EPS_A through wn^2), kin's own error (its 2 |w|^2 / sx scale
- *    times err_n / sx, the 1/sx of the unit vector and of the quotient),
- *    and a_n's four terms' 15-bit narrowings and sums (6 D of a_scale), all
- *    times J_max;
- * the solve amplifies each by (|m11| + |m12| + |m22|)^2 / det. */
-static double bound_unsat(const fsw_pd_state_t *s, const ref_t *o, double j_max)
+/* The dipole error bound before saturation, stage by stage (D = 2^-15;
+ * fsw_pd.c's formats), first order in each error, with the 2x2 solve's
+ * perturbation bound taken exactly:
+ *  b_hat (vector): the field's 15-bit block (sqrt 3 halves of 2^-14), 1/sqrt
+ *    1.5 D, its Q15 rounding (sqrt 3 halves of 2^-15): ERR_B = 4.1 D;
+ *  n_b: err_n; g_hat = J^-1 n_b / |.| turns by up to J_max/J_min err_n, plus
+ *    its 14-bit block (sqrt 3 halves of 2^-13), 1/sqrt and Q15: + 5.8 D;
+ *  td = k_w (Omega - ref): its 14-bit block 3.5 D |td| and the rates' half
+ *    LSBs (hw = 2^-14 of the largest rate, two per axis) through |k_w|;
+ *  a_n: the two alpha angles (zb within sqrt 3 EPS_A each, the square root
+ *    and CORDIC 2 D) through wn^2, n_b's direction through 2 zeta wn Omega
+ *    and f, f's own error (ff's bound / J), kin's (its |Omega|^2 / sx scale
+ *    times 2 err_n + 4 EPS_A, the rates' 8 hw |Omega| / sx), the four terms'
+ *    15-bit narrowings and sums 3 D;
+ *  r1 = -b.td, r2 = a_n J_min / |g'| - g.td (J_min / |g'| 4.5 D);
+ *  M: m11 = b.Pb (2 ERR_B), m12 (ERR_B + err_g), m22 (2 (1 + eps) err_g),
+ *    each rounded (D, m22 2 D);
+ *  the solve: |dx| <= |M^-1| (|dr| + 3.5 D |r| + |dM| |x|) / (1 - |M^-1| |dM|)
+ *    (the right-hand sides' 14-bit block) plus 1/det's 3.5 D and the 15-bit
+ *    mu, nu (2 D) of |x|; tau's part |S| |dx| + |mu| |dPb| + |nu| |dPg|,
+ *    |S| <= |Pb| + |Pg|;
+ *  tau: td's error, the solve's, its sums and 14-bit block (3.5 D of the
+ *    terms' sum T);
+ *  m = b x tau / |B|: b's direction (ERR_B), the cross product's 15-bit
+ *    block (1.8 D) and 1/|B| (2 D), times |tau|. */
+#define ERR_B (4.1 * D15)
+static double bound_unsat(const fsw_pd_state_t *s, const ref_t *o, double j_max, double j_min)
 {
     const fsw_pd_q_t *q = &s->q;
-    const double kw = fabs(kval(&q->kw[2])) + fabs(kval(&q->kw[0]));
-    const double c_max = fmax(fmax(fabs(kval(&q->c[0])), fabs(kval(&q->c[1]))), fabs(kval(&q->c[2])));
-    const double sxm = fmax(o->sx, 1e-3), en = err_n(o), w2 = o->onorm * o->onorm;
-    const double t_rate = ldexp(o->wmax, -14)
-                        * (kw + j_max * (kval(&q->z2wn) + (4.0 * c_max + 2.0) * o->wmax + o->w0 + 8.0 * o->wmax / sxm));
-    const double t_acc = j_max * (en * (kval(&q->z2wn) * o->onorm + o->fmag) + 2.0 * EPS_A * kval(&q->wn2)
-                                  + w2 / sxm * (2.0 * en + 4.0 * EPS_A) + 6.0 * D15 * o->a_scale);
-    return ((26.0 * D15 + 2.0 * en) * o->t_scale + 2.0 * t_rate + t_acc) * (1.0 + o->det_amp) / o->bnorm;
+    const double kw = fmax(fmax(fabs(kval(&q->kw[0])), fabs(kval(&q->kw[1]))), fabs(kval(&q->kw[2])));
+    const double sxm = fmax(o->sx, 1e-3), en = err_n(o), hw = ldexp(o->wmax, -14);
+    const double eg = j_max / j_min * en + 5.8 * D15, eps1 = kval(&q->eps1);
+    const double tdn = sqrt(o->td[0] * o->td[0] + o->td[1] * o->td[1] + o->td[2] * o->td[2]);
+    const double taun = sqrt(o->tau[0] * o->tau[0] + o->tau[1] * o->tau[1] + o->tau[2] * o->tau[2]);
+    const double dtd = 3.5 * D15 * tdn + 2.0 * hw * sqrt(3.0) * kw;
+    const double dkin = (o->sx > 1e-3) ? o->onorm * o->onorm / sxm * (2.0 * en + 4.0 * EPS_A) + 8.0 * hw * o->onorm / sxm : 0.0;
+    const double dan = kval(&q->wn2) * 2.0 * (sqrt(3.0) * EPS_A + 2.0 * D15)
+                     + kval(&q->z2wn) * (en * o->onorm + sqrt(3.0) * hw) + en * o->fmag + o->ferr + dkin
+                     + 3.0 * D15 * o->a_scale;
+    const double dr1 = ERR_B * tdn + dtd, dr2 = o->jeff * (dan + 4.5 * D15 * fabs(o->an)) + eg * tdn + dtd;
+    const double dm11 = 2.0 * ERR_B + D15, dm12 = ERR_B + eg + D15, dm22 = 2.0 * eps1 * eg + 2.0 * D15;
+    const double dmn = sqrt(dm11 * dm11 + 2.0 * dm12 * dm12 + dm22 * dm22);
+    const double tr = o->m11 + o->m22, det = o->m11 * o->m22 - o->m12 * o->m12;
+    const double rn = sqrt(o->r1 * o->r1 + o->r2 * o->r2), xn = sqrt(o->mu * o->mu + o->nu * o->nu);
+    double dtau;
+    if (det > 0.0) {
+        const double minv = 2.0 / (tr - sqrt(fmax(tr * tr - 4.0 * det, 0.0))); /* 1 / lambda_min */
+        double dx;
+        if (minv * dmn >= 1.0) {
+            return HUGE_VAL; /* the perturbation may make the system singular */
+        }
+        dx = minv * (sqrt(dr1 * dr1 + dr2 * dr2) + 3.5 * D15 * rn + dmn * xn) / (1.0 - minv * dmn) + 5.5 * D15 * xn;
+        dtau = dtd + (o->qbn + o->qgn) * dx + fabs(o->mu) * (ERR_B + 0.5 * D15) + fabs(o->nu) * (eg + 0.5 * D15);
+    } else {
+        dtau = dtd;
+    }
+    dtau += 3.5 * D15 * o->t_scale;
+    return (dtau + taun * (ERR_B + 1.8 * D15 + 2.0 * D15)) / o->bnorm;
 }
 
 /* Saturated, the same relative to the unsaturated peak, plus the ratio
  * m_i / peak (1/peak 3.5 D, two 15-bit narrowings 2 D). */
-static double bound_m(const fsw_pd_state_t *s, const ref_t *o, double j_max)
+static double bound_m(const fsw_pd_state_t *s, const ref_t *o, double j_max, double j_min)
 {
-    const double m_max = (double)s->cfg.m_max_Am2, rel = bound_unsat(s, o, j_max);
+    const double m_max = (double)s->cfg.m_max_Am2, rel = bound_unsat(s, o, j_max, j_min);
     return ((o->peak > m_max) ? rel * m_max / o->peak + 6.0 * D15 * m_max : rel);
 }
 
 /* Whether the saturation decision may differ from the float law's: the
  * reference's peak within the fixed step's error of m_max. */
-static bool near_sat(const fsw_pd_state_t *s, const ref_t *o, double j_max)
+static bool near_sat(const fsw_pd_state_t *s, const ref_t *o, double j_max, double j_min)
 {
-    return fabs(o->peak - (double)s->cfg.m_max_Am2) <= bound_unsat(s, o, j_max);
+    return fabs(o->peak - (double)s->cfg.m_max_Am2) <= bound_unsat(s, o, j_max, j_min);
 }
 
 /* ---- equivalence over the input ranges --------------------------------- */
@@ -499,7 +508,9 @@ static void random_input(test_rng_t *r, int k, fsw_pd_in_t *in)
 static void test_law_equivalence(void **st)
 {
     test_rng_t r = test_rng(2103);
-    double worst_fix = 0.0, worst_flt = 0.0, worst_s = 0.0, worst_att = 0.0;
+    double worst_fix = 0.0, worst_flt = 0.0, worst_s = 0.0, worst_att = 0.0, flight_abs = 0.0;
+    double flight[3] = {0.0, 0.0, 0.0}; /* flight configuration, 5..63 uT, rates <= 0.1 rad/s: |dm| over m_max */
+    int n_flight = 0, n_flight_near = 0;
     int k, v, i, n_sat = 0, n_clip = 0, n_near = 0;
     (void)st;
     for (v = 0; v < 4; ++v) {
@@ -514,7 +525,7 @@ static void test_law_equivalence(void **st)
             fsw_pd_out_t of, oq;
             ref_t o;
             fsw_status_t a, b;
-            double eb, tol, jm;
+            double eb, tol, jm, jn;
             bool clipped, near;
             random_input(&r, k, &in);
             a = fsw_pd_step(&sf, &in, &of);
@@ -533,7 +544,8 @@ static void test_law_equivalence(void **st)
             }
             ref_law(&sq, &in, &o);
             jm = fmax(fmax((double)c.inertia_kg_m2.v[0], (double)c.inertia_kg_m2.v[1]), (double)c.inertia_kg_m2.v[2]);
-            near = near_sat(&sq, &o, jm);
+            jn = fmin(fmin((double)c.inertia_kg_m2.v[0], (double)c.inertia_kg_m2.v[1]), (double)c.inertia_kg_m2.v[2]);
+            near = near_sat(&sq, &o, jm, jn);
             n_near += near;
             if (!clipped && !near) {
                 assert_int_equal(of.faults, oq.faults);
@@ -548,7 +560,20 @@ static void test_law_equivalence(void **st)
                 assert_int_equal(oq.saturated, o.peak > (double)c.m_max_Am2);
                 assert_int_equal(oq.faults, oq.saturated ? FSW_FAULT_CTRL_SAT : 0u);
             }
-            eb = bound_m(&sq, &o, jm);
+            eb = bound_m(&sq, &o, jm, jn);
+            if (v == 0 && k % 10 < 7) {
+                double dm = 0.0;
+                for (i = 0; i < 3; ++i) {
+                    dm = fmax(dm, fabs((double)oq.dipole_Am2.v[i] - o.m[i]));
+                }
+                dm /= (double)c.m_max_Am2;
+                flight_abs = fmax(flight_abs, dm);
+                n_flight++;
+                n_flight_near += near;
+                flight[0] += dm > 1e-4;
+                flight[1] += dm > 1e-3;
+                flight[2] += dm > 1e-2;
+            }
             for (i = 0; i < 3; ++i) {
                 const double dq = fabs((double)oq.dipole_Am2.v[i] - o.m[i]) - FSW_TEST_EPS * fabs(o.m[i]);
                 const double df = fabs((double)of.dipole_Am2.v[i] - o.m[i]);
@@ -579,6 +604,9 @@ static void test_law_equivalence(void **st)
     print_message("pd fixed: worst dipole error %.3g of its bound (float law: %.3g of it), S %.3g, angle %.3g; "
                   "%d saturated, %d beyond 4 rad/s, %d within the bound of m_max\n", worst_fix, worst_flt, worst_s, worst_att,
                   n_sat, n_clip, n_near);
+    print_message("pd fixed, flight configuration, %d inputs of 5..63 uT and <= 0.1 rad/s: dipole error above 1e-4, 1e-3, "
+                  "1e-2 of m_max in %.0f, %.0f, %.0f of them, worst %.3g of m_max; %d within the bound of m_max\n",
+                  n_flight, flight[0], flight[1], flight[2], flight_abs, n_flight_near);
 }
 
 /* One input against the float law: identical status, faults and saturated
@@ -589,7 +617,7 @@ static void check_one(fsw_pd_state_t *sf, fsw_pd_state_t *sq, const fsw_pd_in_t 
     fsw_pd_out_t of, oq;
     const fsw_status_t a = fsw_pd_step(sf, in, &of), b = fsw_pd_step_fix(sq, in, &oq);
     const fsw_real_t *j = sq->cfg.inertia_kg_m2.v;
-    const double jm = (double)fmax(fmax(j[0], j[1]), j[2]);
+    const double jm = (double)fmax(fmax(j[0], j[1]), j[2]), jn = (double)fmin(fmin(j[0], j[1]), j[2]);
     bool near = false, have = false;
     ref_t o;
     int i;
@@ -599,7 +627,7 @@ static void check_one(fsw_pd_state_t *sf, fsw_pd_state_t *sq, const fsw_pd_in_t 
         && of.dipole_Am2.v[0] != FSW_C(0.0)) {
         ref_law(sq, in, &o);
         have = true;
-        near = near_sat(sq, &o, jm);
+        near = near_sat(sq, &o, jm, jn);
     }
     if (near) {
         assert_int_equal(of.faults & ~FSW_FAULT_CTRL_SAT, oq.faults & ~FSW_FAULT_CTRL_SAT);
@@ -614,7 +642,7 @@ static void check_one(fsw_pd_state_t *sf, fsw_pd_state_t *sq, const fsw_pd_in_t 
             assert_true(oq.dipole_Am2.v[i] == FSW_C(0.0));
         }
         if (have) {
-            assert_close(oq.dipole_Am2.v[i], o.m[i], bound_m(sq, &o, jm) + FSW_TEST_EPS * fabs(o.m[i]));
+            assert_close(oq.dipole_Am2.v[i], o.m[i], bound_m(sq, &o, jm, jn) + FSW_TEST_EPS * fabs(o.m[i]));
         }
     }
 }

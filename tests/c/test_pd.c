@@ -991,6 +991,7 @@ static void test_alpha_law_torque(void **st)
     fsw_pd_state_t s;
     test_rng_t r = test_rng(65);
     const double J[3] = {1.2e-2, 1.1e-2, 0.5e-2};
+    const double qd = FSW_TEST_FIXED ? ldexp(1.0, -15) : 0.0;
     int k, n_checked = 0;
     (void)fsw_pd_config_default(&c);
     c.alpha_eps = FSW_C(1e-4);
@@ -1014,7 +1015,9 @@ static void test_alpha_law_torque(void **st)
         in.rate_ref_rad_s = test_vec(0, 0, 0);
         assert_int_equal(fsw_pd_step(&s, &in, &o), FSW_OK);
         bn = test_vnorm(&in.b_body_T);
-        assert_close(test_vdot(&o.dipole_Am2, &in.b_body_T), 0.0, 64 * FSW_TEST_EPS * test_vnorm(&o.dipole_Am2) * bn + 1e-300);
+        /* the fixed-point law (-DFSW_FIXED) has b to 7 2^-15 (docs/fixed-point.md) */
+        assert_close(test_vdot(&o.dipole_Am2, &in.b_body_T), 0.0,
+                     (64 * FSW_TEST_EPS + 7.0 * qd) * test_vnorm(&o.dipole_Am2) * bn + 1e-300);
         a = fsw_quat_to_dcm(&in.q_body_orb);
         for (i = 0; i < 3; ++i) {
             zb[i] = a.m[2][i];
@@ -1045,7 +1048,9 @@ static void test_alpha_law_torque(void **st)
         acc = g[0] * torque.v[0] + g[1] * torque.v[1] + g[2] * torque.v[2];
         {
             const double want = -(double)c.alpha_wn_rad_s * c.alpha_wn_rad_s * (alpha - alpha_t);
-            assert_close(acc, want, 2e-3 * fabs(want) + 1e3 * FSW_TEST_EPS * (double)c.alpha_wn_rad_s * c.alpha_wn_rad_s);
+            /* the fixed-point law's alpha and the target's from Q15 DCMs, each
+             * within 9.5 2^-15 rad (docs/fixed-point.md), through wn^2 */
+            assert_close(acc, want, 2e-3 * fabs(want) + (1e3 * FSW_TEST_EPS + 19.0 * qd) * (double)c.alpha_wn_rad_s * c.alpha_wn_rad_s);
         }
         ++n_checked;
     }
