@@ -1,86 +1,23 @@
 /* Fixed-point kernels of the attitude law's -DFSW_FIXED step (fsw_pd.c,
- * docs/fixed-point.md): reciprocal square root and reciprocal by Newton's
- * iteration from a table seed (no divide: the M0+ has none), a first-quadrant
- * CORDIC atan2, float vectors converted with a common exponent (a unit vector
- * keeps 30 bits whatever its magnitude), and products with 64-bit
- * intermediates narrowed by a shift that keeps 30 significant bits.
- * Every operation is defined for every input; results that do not fit
- * saturate at +-FSW_QM_SAT. */
+ * docs/fixed-point.md). Every product in them is of two operands below 2^16
+ * in magnitude, one 32-bit multiply (MULS on the M0+, which has no 32 x 32
+ * -> 64 multiply and no divide): a reciprocal square root by interpolation
+ * in a table, the square root and the reciprocal from it, a first-quadrant
+ * CORDIC atan2 of Q15 points, float vectors converted with a common exponent
+ * (a unit vector keeps its bits whatever its magnitude), 15-bit constants,
+ * rounding 32-bit shifts on magnitudes, and the conversion back to float.
+ * Every operation is defined for every input. */
 #ifndef FSW_FIXMATH_H
 #define FSW_FIXMATH_H
 
 #include "fsw_fix.h"
 
-/* Bound of the 64-bit intermediates: sums of four stay below 2^64. */
-#define FSW_QM_SAT (INT64_C(1) << 61)
-/* Unit quantities (quaternions, DCM, unit vectors) and angles [rad] up to 2. */
-#define FSW_QM_UNIT 30
-
-/* A constant k = m 2^e (the float's own significand, fsw_q_decode). */
+/* A constant k = m 2^e (fsw_qm_k: the float's own significand; fsw_qm_k15: 15 bits of it). */
 typedef struct {
     fsw_q_t m;
     int e;
 } fsw_qk_t;
 
-/** @brief 1/sqrt(x) = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
- * 2^-28: the table seed's 3.9e-3 is 7.9e-10 after two Newton steps (from
- * below), the truncations of x to 32 bits and of the last step's three
- * products in Q31 are 2^-31 each, the rounding to Q30 2^-30.
- * @param[in]  x  the argument, an unsigned integer (any scale the caller tracks).
- * @param[out] e  the result's exponent, not NULL (not checked).
- * @return r (0 for x = 0). */
-uint32_t fsw_qm_rsqrt(uint64_t x, int *e);
-/** @brief 1/x = r 2^-*e for x > 0, r in [2^29, 2^30], relative error below
- * 1.5 2^-29 (as fsw_qm_rsqrt; seed 3.1 %, 8e-13 after three steps).
- * @param[in]  x  the argument, an unsigned integer.
- * @param[out] e  the result's exponent, not NULL (not checked).
- * @return r (0 for x = 0). */
-uint32_t fsw_qm_recip(uint64_t x, int *e);
-/** @brief atan2(y, x) on the unit circle: 16 CORDIC steps, then the remaining
- * angle (below 2^-15) as y / x with x known from the gain. Within 1e-7 rad: 16
- * truncations of 2^-29 through the gain, the table's roundings, the rest's
- * 2^-26 relative from the norm.
- * @param[in] y  sine, Q30, >= 0, with x^2 + y^2 = 1 within 2^-26.
- * @param[in] x  cosine, Q30, >= 0.
- * @return the angle [rad] in Q30, 0 .. pi/2. */
-fsw_q_t fsw_qm_atan2_unit(fsw_q_t y, fsw_q_t x);
-/** @brief x 2^-n: rounded for n > 0, saturated at +-FSW_QM_SAT for n <= 0.
- * @param[in] x  the value.
- * @param[in] n  the right shift (negative: a left shift).
- * @return x 2^-n. */
-int64_t fsw_qm_shift(int64_t x, int n);
-/** @brief The right shift that brings every |v[i]| below 2^30.
- * @param[in] v  the values, n of them, not NULL (not checked).
- * @param[in] n  how many, >= 0.
- * @return the shift, >= 0. */
-int fsw_qm_fit30(const int64_t *v, int n);
-/** @brief k x in Qfout for x in Qfx, saturated at +-FSW_QM_SAT.
- * @param[in] k     the constant (fsw_qm_k), not NULL (not checked).
- * @param[in] x     the value, Qfx.
- * @param[in] fx    its fraction bits.
- * @param[in] fout  the result's fraction bits.
- * @return k x in Qfout. */
-int64_t fsw_qm_kmul(const fsw_qk_t *k, int32_t x, int fx, int fout);
-/** @brief k x for a 64-bit x, narrowed to 30 significant bits first.
- * @param[in] k     the constant (fsw_qm_k), not NULL (not checked).
- * @param[in] x     the value, Qfx.
- * @param[in] fx    its fraction bits.
- * @param[in] fout  the result's fraction bits.
- * @return k x in Qfout, saturated at +-FSW_QM_SAT. */
-int64_t fsw_qm_kmul64(const fsw_qk_t *k, int64_t x, int fx, int fout);
-/** @brief a b in Qfout for a 64-bit a (narrowed to 30 significant bits first).
- * @param[in] a     the 64-bit factor, Qfa.
- * @param[in] fa    its fraction bits.
- * @param[in] b     the 32-bit factor, Qfb, |b| < 2^31.
- * @param[in] fb    its fraction bits.
- * @param[in] fout  the result's fraction bits.
- * @return a b in Qfout, saturated at +-FSW_QM_SAT. */
-int64_t fsw_qm_mul64(int64_t a, int fa, int32_t b, int fb, int fout);
-/** @brief A 64-bit Qf value to fsw_real_t (30 significant bits kept; below 2^-126 it is 0).
- * @param[in] x  the value, Qf.
- * @param[in] f  its fraction bits, any.
- * @return x 2^-f. */
-fsw_real_t fsw_qm_to_real64(int64_t x, int f);
 /** @brief x[0..n-1] in a common format Q*f whose largest |q[i]| is in [2^29, 2^30].
  * @param[in]  x  the values, n of them, not NULL (not checked).
  * @param[in]  n  how many, >= 1.
@@ -101,5 +38,88 @@ bool fsw_qm_below(uint64_t n, int e, uint32_t m, int te);
  * @param[out] k  its significand and exponent, not NULL (not checked).
  * @return FSW_OK; FSW_ERR_INPUT for NaN/inf. */
 fsw_status_t fsw_qm_k(fsw_real_t x, fsw_qk_t *k);
+
+/* ---- 32-bit kernels: products of operands below 2^16 (MULS on the M0+) ---- */
+
+/** @brief round(x 2^-n) on the magnitude (no negative number is shifted); 0 for n >= 32.
+ * @param[in] x  any value but INT32_MIN.
+ * @param[in] n  the right shift, >= 1.
+ * @return round(x 2^-n), ties away from zero. */
+static inline int32_t fsw_q_rs32(int32_t x, int n)
+{
+    uint32_t u;
+    if (n >= 32) {
+        return 0;
+    }
+    u = (x < 0) ? 0u - (uint32_t)x : (uint32_t)x;
+    u = ((u >> (n - 1)) + 1u) >> 1;
+    return (x < 0) ? -(int32_t)u : (int32_t)u;
+}
+
+/** @brief x 2^-n: rounded for n > 0, for n < 0 saturated at +-(2^31 - 1).
+ * @param[in] x  any value but INT32_MIN.
+ * @param[in] n  the right shift (negative: a left shift).
+ * @return x 2^-n. */
+static inline int32_t fsw_q_sh32(int32_t x, int n)
+{
+    if (n > 0) {
+        return fsw_q_rs32(x, n);
+    }
+    if (n == 0 || x == 0) {
+        return x;
+    }
+    if (n < -30 || x > (INT32_MAX >> -n) || x < -(INT32_MAX >> -n)) {
+        return (x > 0) ? INT32_MAX : -INT32_MAX;
+    }
+    return x * ((int32_t)1 << -n);
+}
+
+/** @brief 1/sqrt(x) = rho 2^-*e for x > 0, rho in [2^15, 2^16], relative error
+ * below 1.5 2^-15: linear interpolation in a 193-node table (2.3e-5) and the
+ * roundings of the nodes and of the interpolation (2^-17 each). No product
+ * above 32 bits.
+ * @param[in]  x  the argument (any scale the caller tracks).
+ * @param[out] e  the result's exponent, not NULL (not checked).
+ * @return rho (0 for x = 0). */
+uint32_t fsw_qm_rsqrt16(uint32_t x, int *e);
+/** @brief sqrt(x) for a 32-bit x (a Q2f value gives Qf), within 1.5 2^-15 relative
+ * plus half an LSB (fsw_qm_rsqrt16's rho times x, in two 16 x 16 halves).
+ * @param[in] x  any value.
+ * @return sqrt(x), rounded (0 for 0). */
+uint32_t fsw_qm_sqrt16(uint32_t x);
+/** @brief 1/x = r 2^-*e for x > 0, r in [2^14, 2^16], relative error below 3.5 2^-15
+ * (fsw_qm_rsqrt16 squared, then rounded to 2^-16).
+ * @param[in]  x  the argument.
+ * @param[out] e  the result's exponent, not NULL (not checked).
+ * @return r (0 for x = 0). */
+uint32_t fsw_qm_recip16(uint32_t x, int *e);
+/** @brief atan2(y, x) of a point near the unit circle in Q15: 12 CORDIC steps in Q29,
+ * then the remaining angle (below atan 2^-11) as y / x with x known from the gain.
+ * Within 2e-7 rad of atan2(y, x) for x^2 + y^2 within 2^-12 of 1: the rest's
+ * relative error is the norm's (2^-12 of up to 2^-11 rad, 1.2e-7), the
+ * steps' truncations and the gain's 12 bits below 5e-8.
+ * @param[in] y  sine, Q15, 0 .. 2^15 + 8.
+ * @param[in] x  cosine, Q15, 0 .. 2^15 + 8.
+ * @return the angle [rad] in Q30, 0 .. pi/2. */
+fsw_q_t fsw_qm_atan2_q15(fsw_q_t y, fsw_q_t x);
+/** @brief x[0..n-1] in a common format Q*f whose largest |q[i]| is in [2^(bits-1), 2^bits].
+ * @param[in]  x     the values, n of them, not NULL (not checked).
+ * @param[in]  n     how many, >= 1.
+ * @param[in]  bits  the largest one's bits, 8..30.
+ * @param[out] q     the fixed-point values, n of them.
+ * @param[out] f     their common fraction bits.
+ * @return as fsw_qm_from_real_block. */
+fsw_status_t fsw_qm_from_real_block_bits(const fsw_real_t *x, int n, int bits, fsw_q_t *q, int *f);
+/** @brief m 2^e to fsw_real_t (below 2^-126 it is 0, beyond the float's range its largest binade).
+ * @param[in] m  the significand, any but INT32_MIN.
+ * @param[in] e  the exponent, any.
+ * @return m 2^e. */
+fsw_real_t fsw_qm_to_real32(int32_t m, int e);
+/** @brief A constant of the fixed step from a float, its significand rounded to 15 bits
+ * (|m| in [2^14, 2^15], so that its product with a 16-bit operand fits 31 bits; init only).
+ * @param[in]  x  the value.
+ * @param[out] k  its significand and exponent, not NULL (not checked).
+ * @return FSW_OK; FSW_ERR_INPUT for NaN/inf. */
+fsw_status_t fsw_qm_k15(fsw_real_t x, fsw_qk_t *k);
 
 #endif /* FSW_FIXMATH_H */
