@@ -82,6 +82,10 @@ typedef struct {
     fsw_real_t div_nis;             /* average NIS that declares divergence (after the trial) */
     fsw_real_t div_sigma_rad;       /* 1-sigma attitude that declares divergence (after the trial) */
     uint16_t max_rejects;           /* consecutive gated samples that declare divergence */
+    fsw_vec3_t aero_cp_m;           /* centre of pressure minus centre of mass, body axes (m), as measured
+                                       on the ground; zero: unknown, the drag-sign test is off */
+    uint16_t aero_sign_updates;     /* consecutive updates whose aerodynamic state points against aero_cp_m
+                                       by more than 3 sigma that declare divergence; 0: the test is off */
     fsw_real_t underweight;         /* Lear underweighting factor while sigma_att > underweight_sigma_rad */
     fsw_real_t underweight_sigma_rad;
     fsw_real_t use_sigma_rad;       /* usable only while sigma_att_max is below this (weak observability) */
@@ -121,6 +125,7 @@ typedef struct {
     uint16_t phase_updates;         /* updates since the last seed */
     uint16_t good_updates;          /* consecutive updates meeting the CONVERGED test */
     uint16_t consecutive_rejects;
+    uint16_t aero_wrong_updates;    /* consecutive updates failing the drag-sign test */
     bool converged_once;            /* CONVERGED reached since the last seed */
     /* Counters (wrap at 2^32) */
     uint32_t n_updates;             /* accepted measurements */
@@ -128,6 +133,7 @@ typedef struct {
     uint32_t n_input_rejects;       /* NaN / inf / out of range inputs */
     uint32_t n_resets;              /* divergence resets */
     uint32_t n_hyp_switches;        /* failed hypothesis trials */
+    uint32_t n_sign_resets;         /* of n_resets: by the drag-sign test */
 } fsw_ekf_state_t;
 
 typedef struct {

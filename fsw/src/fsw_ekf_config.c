@@ -38,6 +38,8 @@ fsw_status_t fsw_ekf_config_default(fsw_ekf_config_t *c)
     c->div_nis = FSW_C(30.0);
     c->div_sigma_rad = FSW_C(0.7);
     c->max_rejects = 60;
+    c->aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    c->aero_sign_updates = 120;
     c->underweight = FSW_C(1.0);
     c->underweight_sigma_rad = FSW_C(0.02);
     c->use_sigma_rad = FSW_C(4.0);
@@ -88,6 +90,9 @@ fsw_status_t fsw_ekf_config_check(const fsw_ekf_config_t *c)
     ok = ok && in_range(c->div_nis, c->conv_nis_max, FSW_C(1e5));
     ok = ok && in_range(c->div_sigma_rad, c->conv_sigma_rad, FSW_C(4.0));
     ok = ok && c->max_rejects >= 1;
+    for (i = 0; i < 3; ++i) {
+        ok = ok && in_range(c->aero_cp_m.v[i], FSW_C(-1.0), FSW_C(1.0));
+    }
     ok = ok && in_range(c->underweight, FSW_C(0.0), FSW_C(10.0));
     ok = ok && in_range(c->underweight_sigma_rad, FSW_C(0.0), FSW_C(4.0));
     ok = ok && in_range(c->use_sigma_rad, FSW_C(1e-4), FSW_C(4.0));
@@ -121,7 +126,11 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_U8("ekf_dist2_model", fsw_ekf_config_t, dist2_model, 0.0, 3.0),
     FSW_PARAM_R("ekf_sigma0_dist2", fsw_ekf_config_t, sigma0_dist2, 1e-11, 1.0),
     FSW_PARAM_R("ekf_q_dist2", fsw_ekf_config_t, q_dist2, 0.0, 1e-10),
-    FSW_PARAM_R("ekf_use_sigma_rad", fsw_ekf_config_t, use_sigma_rad, 1e-4, 4.0)
+    FSW_PARAM_R("ekf_use_sigma_rad", fsw_ekf_config_t, use_sigma_rad, 1e-4, 4.0),
+    FSW_PARAM_R("ekf_aero_cp_x_m", fsw_ekf_config_t, aero_cp_m.v[0], -1.0, 1.0),
+    FSW_PARAM_R("ekf_aero_cp_y_m", fsw_ekf_config_t, aero_cp_m.v[1], -1.0, 1.0),
+    FSW_PARAM_R("ekf_aero_cp_z_m", fsw_ekf_config_t, aero_cp_m.v[2], -1.0, 1.0),
+    FSW_PARAM_U16("ekf_aero_sign_updates", fsw_ekf_config_t, aero_sign_updates, 0.0, 60000.0)
 };
 
 const fsw_param_table_t fsw_ekf_params = FSW_PARAM_TABLE(PARAMS);

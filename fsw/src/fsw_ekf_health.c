@@ -122,6 +122,7 @@ void fsw_ekf_unseed(fsw_ekf_state_t *s, uint8_t status)
     s->phase_updates = 0;
     s->good_updates = 0;
     s->consecutive_rejects = 0;
+    s->aero_wrong_updates = 0;
     s->converged_once = false;
 }
 
@@ -159,6 +160,7 @@ void fsw_ekf_seed_finish(fsw_ekf_state_t *s)
     s->phase_updates = 0;
     s->good_updates = 0;
     s->consecutive_rejects = 0;
+    s->aero_wrong_updates = 0;
     s->converged_once = false;
     s->sigma_att_max_rad = fsw_ekf_att_sigma_max(s);
 }
@@ -233,6 +235,48 @@ void fsw_ekf_seed_field(fsw_ekf_state_t *s, const fsw_vec3_t *b_body, const fsw_
 
 /* ---------------------------------------------------------------- health */
 
+/* The drag-sign test. The aerodynamic state is p = F_drag r_cp: the drag
+ * force F_drag is positive whatever the attitude and r_cp (centre of
+ * pressure minus centre of mass) is fixed in the body, so p can only point
+ * along r_cp. A filter that has slipped about the field (the rotation about
+ * B is seen only through the dynamics; docs/fsw-ekf.md, "Health") explains
+ * the samples with a wrong attitude whose flow axis turns the torque around,
+ * and its aerodynamic state then points against r_cp. True when the state's
+ * component along r_cp has been below -3 sigma for more than
+ * aero_sign_updates consecutive updates. */
+#define AERO_SIGN_SIGMA FSW_C(3.0)
+static bool aero_sign_failed(fsw_ekf_state_t *s)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    const bool a1 = c->dist_model == (uint8_t)FSW_EKF_DIST_AERO;
+    const bool a2 = c->dist2_model == (uint8_t)FSW_EKF_DIST_AERO;
+    fsw_vec3_t u;
+    fsw_real_t along = FSW_C(0.0), var = FSW_C(0.0);
+    int i, j;
+    if ((!a1 && !a2) || c->aero_sign_updates == 0u || fsw_vec3_normalize(&c->aero_cp_m, &u) != FSW_OK) {
+        return false;
+    }
+    for (i = 0; i < 3; ++i) {
+        along += u.v[i] * ((a1 ? s->tau_uNm.v[i] : FSW_C(0.0)) + (a2 ? s->dist2.v[i] : FSW_C(0.0)));
+        for (j = 0; j < 3; ++j) {
+            /* u^T P u over the aerodynamic slots (both, with their cross terms, when both are) */
+            const fsw_real_t p = (a1 ? s->P[IT + i][IT + j] : FSW_C(0.0)) +
+                                 (a2 ? s->P[IX2 + i][IX2 + j] : FSW_C(0.0)) +
+                                 ((a1 && a2) ? s->P[IT + i][IX2 + j] + s->P[IX2 + i][IT + j] : FSW_C(0.0));
+            var += u.v[i] * p * u.v[j];
+        }
+    }
+    /* var >= 0 for a PSD P; a negative rounding is taken as 0 (the test then needs along < 0) */
+    if (along < -AERO_SIGN_SIGMA * fsw_sqrt((var > FSW_C(0.0)) ? var : FSW_C(0.0))) {
+        if (s->aero_wrong_updates < 0xFFFFu) {
+            s->aero_wrong_updates++;
+        }
+    } else {
+        s->aero_wrong_updates = 0;
+    }
+    return s->aero_wrong_updates > c->aero_sign_updates;
+}
+
 /* Health bookkeeping after a processed (accepted or gated) sample.
  * Returns true when the filter was reset for divergence.
  * CONVERGED needs conv_updates consecutive samples with sigma_att below
@@ -272,6 +316,11 @@ bool fsw_ekf_health(fsw_ekf_state_t *s, fsw_real_t nis, uint32_t *faults)
         s->status = (uint8_t)FSW_EKF_CONVERGING;
     }
     if (s->nis_avg > c->div_nis || s->consecutive_rejects > c->max_rejects || sig > c->div_sigma_rad) {
+        fsw_ekf_divergence(s, faults);
+        return true;
+    }
+    if (aero_sign_failed(s)) {
+        s->n_sign_resets++;
         fsw_ekf_divergence(s, faults);
         return true;
     }

@@ -368,6 +368,7 @@ typedef struct {
     double tau_err_rel;       /* |tau_est - tau| / |tau| at the end (0 if tau = 0) */
     double dist_err_rel[2];   /* the same for each disturbance state against the truth of its model */
     uint32_t resets, switches, outliers;
+    uint32_t sign_resets;     /* of resets: by the drag-sign test */
     int final_status;
 } run_stats_t;
 
@@ -579,6 +580,7 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
     free(lerr);
     free(lsig);
     rs->resets = s->n_resets;
+    rs->sign_resets = s->n_sign_resets;
     rs->switches = s->n_hyp_switches;
     rs->outliers = s->n_outliers;
     free(errs);
@@ -670,6 +672,13 @@ static void test_config_default_and_check(void **st)
     assert_int_equal(fsw_ekf_config_check(&bad), FSW_ERR_CONFIG);
     bad = c;
     bad.use_sigma_rad = FSW_C(0.0);
+    assert_int_equal(fsw_ekf_config_check(&bad), FSW_ERR_CONFIG);
+    assert_true(c.aero_cp_m.v[0] == FSW_C(0.0) && c.aero_cp_m.v[2] == FSW_C(0.0) && c.aero_sign_updates == 120u);
+    bad = c;
+    bad.aero_cp_m.v[1] = (fsw_real_t)NAN;
+    assert_int_equal(fsw_ekf_config_check(&bad), FSW_ERR_CONFIG);
+    bad = c;
+    bad.aero_cp_m.v[2] = FSW_C(-1.5); /* a centre of pressure 1.5 m away: a unit slip */
     assert_int_equal(fsw_ekf_config_check(&bad), FSW_ERR_CONFIG);
     /* a bad config leaves the filter OFF and every call refuses to run */
     assert_int_equal(fsw_ekf_init(&s, &bad), FSW_ERR_CONFIG);
@@ -1290,6 +1299,59 @@ static void test_structured_disturbance_states(void **st)
     assert_true(rc.conv_cycle < 0 || rc.err_p95_deg > 2.0 * rs.err_p95_deg);
 }
 
+/* The drag-sign test (fsw-ekf.md, "Health"): the aerodynamic state p = F_drag
+ * r_cp can only point along the centre-of-pressure offset. The same truth as
+ * above (p along (1, 4, 0) 1e-7 N m) is estimated with the offset unknown
+ * (test off), with the true direction, with it reversed, and reversed with
+ * the test disabled: with the true direction the test never fires and the
+ * run is the one without it, sample for sample; with the reversed one the
+ * converged filter's state contradicts it and the test resets the filter. */
+static void test_drag_sign_test(void **st)
+{
+    static const scenario_t sc = {"", CTRL_OFF, 0.1, 0.0, 9000, 0.0, 0.0, 0.0, 0.0};
+    const double u[3] = {1.0 / sqrt(17.0), 4.0 / sqrt(17.0), 0.0};
+    run_stats_t rs[4];
+    fsw_ekf_config_t c;
+    truth_t tr;
+    ctrl_t ctrl;
+    int k, i;
+    (void)st;
+    for (k = 0; k < 4; ++k) {
+        cfg_default(&c);
+        c.dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
+        c.sigma0_tau_Nm = FSW_C(1e-2);
+        c.q_tau_Nm2_s = FSW_C(0.0);
+        c.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
+        c.sigma0_dist2 = FSW_C(1e-6);
+        for (i = 0; i < 3; ++i) {
+            /* 1 cm: k = 0 off (zero), 1 the truth's direction, 2 and 3 reversed */
+            c.aero_cp_m.v[i] = (fsw_real_t)((k == 0) ? 0.0 : (k == 1) ? 0.01 * u[i] : -0.01 * u[i]);
+        }
+        if (k == 3) {
+            c.aero_sign_updates = 0;
+        }
+        assert_int_equal(fsw_ekf_config_check(&c), FSW_OK);
+        scenario_truth(&sc, 5u, &tr);
+        tr.m_res[2] = 5e-3;
+        tr.aero_c[0] = 1e-7;
+        tr.aero_c[1] = 4e-7;
+        ctrl_init(&ctrl, sc.ctrl);
+        run_ekf(&tr, &c, sc.cycles, 600, &ctrl, &rs[k]);
+    }
+    print_message("drag-sign test: off: CONVERGED at %d s, p95 %.2f deg, %u resets; true direction: %u resets "
+                  "(%u by the test); reversed: %u by the test, CONVERGED at %d s; reversed, disabled: %u by it\n",
+                  rs[0].conv_cycle, rs[0].err_p95_deg, rs[0].resets, rs[1].resets, rs[1].sign_resets,
+                  rs[2].sign_resets, rs[2].conv_cycle, rs[3].sign_resets);
+    assert_true(rs[0].conv_cycle >= 0 && rs[0].err_p95_deg < 2.5);
+    assert_int_equal(rs[1].sign_resets, 0u);
+    assert_int_equal(rs[1].conv_cycle, rs[0].conv_cycle);
+    assert_int_equal(rs[1].resets, rs[0].resets);
+    assert_true(rs[1].err_p95_deg == rs[0].err_p95_deg && rs[1].err_max_deg == rs[0].err_max_deg);
+    assert_true(rs[2].sign_resets >= 1u);
+    assert_int_equal(rs[3].sign_resets, 0u);
+    assert_int_equal(rs[3].conv_cycle, rs[0].conv_cycle);
+}
+
 static void test_white_disturbance_levels(void **st)
 {
     static const double psd[] = {2.5e-15, 2.5e-14, 2.5e-13};
@@ -1794,6 +1856,7 @@ int main(void)
         cmocka_unit_test(test_disturbance_models_match_fd_jacobian),
         cmocka_unit_test(test_gravity_gradient_matches_fd_jacobian),
         cmocka_unit_test(test_structured_disturbance_states),
+        cmocka_unit_test(test_drag_sign_test),
         cmocka_unit_test(test_predict_bad_inputs),
         cmocka_unit_test(test_bad_measurements_rejected_state_untouched),
         cmocka_unit_test(test_outlier_gated_and_counted),

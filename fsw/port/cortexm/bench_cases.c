@@ -600,6 +600,7 @@ static void ek_seed_cfg(bool full)
         ek_cfg.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
         ek_cfg.sigma0_dist2 = FSW_C(1e-6);
         ek_cfg.q_dist2 = FSW_C(1e-18);
+        ek_cfg.aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(-0.01)); /* the drag-sign test runs */
     }
     (void)fsw_field_config_default(&ek_fcfg);
     (void)fsw_ekf_init(&ek_st, &ek_cfg);
@@ -916,6 +917,7 @@ static void cy_ekf_real_cfg(void)
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_dist2_model", (fsw_real_t)FSW_EKF_DIST_AERO);
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_sigma0_dist2", FSW_C(1e-6));
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_q_dist2", FSW_C(1e-18));
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_aero_cp_z_m", FSW_C(-0.01));
 }
 static void cy_ekf_to_cfg(fsw_field_model_t fm, bool real, uint32_t k_end)
 {
