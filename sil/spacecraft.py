@@ -28,6 +28,7 @@ MODEL_KEYS = (
     "earth_rot_angle0_rad", "inertia_x_kg_m2", "inertia_y_kg_m2", "inertia_z_kg_m2",
     "ekf_mag_sigma_T", "mag_noise_T", "ekf_ctrl_duty", "mag_bias_x_T", "mag_bias_y_T", "mag_bias_z_T",
     "igrf_epoch_day", "guid_area_end_m2", "guid_area_side_m2", "guid_area_side2_m2",
+    "ekf_aero_cp_x_m", "ekf_aero_cp_y_m", "ekf_aero_cp_z_m",
 )
 
 # The flight library's field models, chosen by the node key field_model (a flight choice, set in [fsw]):
@@ -74,6 +75,8 @@ MODEL_ERROR_SPECS: dict[str, tuple[str, Any, str]] = {
                                      "(the declared nominal; equal to the truth only for a constant atmosphere)"),
     "mag_sigma_frac": ("float", 0.0, "fractional error of the magnetometer noise the onboard filters assume"),
     "mag_bias_T": ("vec3", (0.0, 0.0, 0.0), "magnetometer bias the onboard calibration removes (sensor axes)"),
+    "com_offset_m": ("vec3", None, "centre-of-mass offset from the box centre the flight code believes (body "
+                                   "axes, m: the ground measurement); default [plant] com_offset_m"),
 }
 
 
@@ -107,6 +110,8 @@ def parse_model_error(raw: Any, where: str) -> dict[str, Any]:
             raise ModelErrorError(f"{where} {key}: must be in (-0.9, 10), got {out[key]!r}")
     if out["density_kg_m3"] is not None and not 1e-16 <= out["density_kg_m3"] <= 1e-6:
         raise ModelErrorError(f"{where} density_kg_m3: must be in [1e-16, 1e-6] kg/m^3, got {out['density_kg_m3']!r}")
+    if out["com_offset_m"] is not None and any(abs(x) > 0.1 for x in out["com_offset_m"]):
+        raise ModelErrorError(f"{where} com_offset_m: |each axis| <= 0.1 m, got {out['com_offset_m']!r}")
     if any(abs(x) > 1e-3 for x in out["mag_bias_T"]):
         raise ModelErrorError(f"{where} mag_bias_T: |each axis| <= 1e-3 T, got {out['mag_bias_T']!r}")
     return out
@@ -157,6 +162,7 @@ def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> di
     J = np.diag(inertia_tensor(cfg)) * (1.0 + np.asarray(me["inertia_frac"]))
     rho = cfg.density_kg_m3 if me["density_kg_m3"] is None else me["density_kg_m3"]
     sigma = cfg.mag_sigma_T * (1.0 + me["mag_sigma_frac"])
+    com = cfg.com_offset_m if me["com_offset_m"] is None else me["com_offset_m"]
     out = {
         "m_max_Am2": float(cfg.m_max_Am2),
         "guid_rho_kg_m3": float(rho),
@@ -173,6 +179,12 @@ def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> di
         # the date the node's clock gives it (used by the onboard IGRF only; clipped into the key's range,
         # check_onboard_field refuses an IGRF node outside it)
         "igrf_epoch_day": float(min(max(onboard_igrf_epoch_day(cfg.epoch_utc), 0), ONBOARD_IGRF_DAY_MAX)),
+        # the drag acts at the box centre (the paper law by definition; the facet box with one drag
+        # coefficient on all faces because each face's area times its distance from the centre is the
+        # same): the centre of pressure relative to the centre of mass is minus the offset the flight
+        # code believes (its EKF's drag-sign test, fsw-ekf.md "Health")
+        "ekf_aero_cp_x_m": -float(com[0]) + 0.0, "ekf_aero_cp_y_m": -float(com[1]) + 0.0,
+        "ekf_aero_cp_z_m": -float(com[2]) + 0.0,
     }
     assert set(out) == set(MODEL_KEYS)
     return out
@@ -245,6 +257,9 @@ def model_error_record(cfg: Any, model_error: Mapping[str, Any] | None,
         "mag_sigma_T": {"truth": cfg.mag_sigma_T, "onboard": ob["ekf_mag_sigma_T"]},
         "mag_bias_T": {"truth_fixed": list(cfg.mag_bias_T), "truth_random_sigma": cfg.mag_bias0_sigma_T,
                        "onboard_calibration": list(me["mag_bias_T"])},
+        "com_offset_m": {"truth": list(cfg.com_offset_m),
+                         "onboard": [-ob["ekf_aero_cp_x_m"] + 0.0, -ob["ekf_aero_cp_y_m"] + 0.0,
+                                     -ob["ekf_aero_cp_z_m"] + 0.0]},
         "not_modelled_on_board": _unmodelled(cfg),
     }
     return rec
@@ -255,7 +270,8 @@ def _unmodelled(cfg: Any) -> list[str]:
     if any(x != 0.0 for x in cfg.residual_dipole_Am2):
         out.append(f"residual dipole {list(cfg.residual_dipole_Am2)} A m^2")
     if any(x != 0.0 for x in cfg.com_offset_m):
-        out.append(f"centre-of-mass offset {list(cfg.com_offset_m)} m (aerodynamic torque)")
+        out.append(f"the aerodynamic torque of the centre-of-mass offset {list(cfg.com_offset_m)} m (known on "
+                   "board as [model_error] com_offset_m; its size varies with the density and the attitude)")
     if any(x != 0.0 for x in cfg.mag_scale_error) or any(x != 0.0 for x in cfg.mag_misalignment_rad):
         out.append("magnetometer scale-factor / misalignment errors")
     if cfg.gnss_sigma_m > 0 or cfg.gnss_sigma_m_s > 0 or cfg.gnss_outages_s:

@@ -33,12 +33,17 @@ def test_onboard_values_are_the_truth_without_model_error() -> None:
     assert SC.onboard_config(cfg2)["earth_rot_angle0_rad"] == pytest.approx(cfg2.theta0_rad)
     # a box: the guidance's dS is its face-on broadside minus end-on area
     assert SC.onboard_config(PlantConfig(drag_model="facet"))["guid_dS_m2"] == pytest.approx(0.034 - 0.01)
+    # the centre of pressure (the box centre) relative to the centre of mass: none without an offset
+    assert (ob["ekf_aero_cp_x_m"], ob["ekf_aero_cp_y_m"], ob["ekf_aero_cp_z_m"]) == (0.0, 0.0, 0.0)
+    ob3 = SC.onboard_config(PlantConfig(drag_model="facet", com_offset_m=(0.002, 0.0, 0.01)))
+    assert (ob3["ekf_aero_cp_x_m"], ob3["ekf_aero_cp_y_m"], ob3["ekf_aero_cp_z_m"]) == (-0.002, 0.0, -0.01)
 
 
 def test_model_error_changes_only_what_it_names() -> None:
     cfg = PlantConfig(atmosphere="nrlmsis")
     me = SC.parse_model_error({"inertia_frac": [0.1, -0.1, 0.0], "density_kg_m3": 3e-12, "mass_frac": 0.05,
-                               "drag_coeff_frac": -0.1, "mag_sigma_frac": 1.0, "mag_bias_T": [1e-6, 0, -2e-6]},
+                               "drag_coeff_frac": -0.1, "mag_sigma_frac": 1.0, "mag_bias_T": [1e-6, 0, -2e-6],
+                               "com_offset_m": [0.0, 0.0, 0.008]},
                               "[model_error]")
     base, ob = SC.onboard_config(cfg), SC.onboard_config(cfg, me)
     assert ob["inertia_x_kg_m2"] == pytest.approx(1.1 * base["inertia_x_kg_m2"])
@@ -48,13 +53,15 @@ def test_model_error_changes_only_what_it_names() -> None:
     assert ob["guid_mass_kg"] == pytest.approx(3.15) and ob["guid_Ca"] == pytest.approx(1.8)
     assert ob["ekf_mag_sigma_T"] == pytest.approx(600e-9)
     assert (ob["mag_bias_x_T"], ob["mag_bias_z_T"]) == (1e-6, -2e-6)
+    assert ob["ekf_aero_cp_z_m"] == -0.008
     changed = {k for k in SC.MODEL_KEYS if ob[k] != base[k]}
     assert changed == {"inertia_x_kg_m2", "inertia_y_kg_m2", "guid_rho_kg_m3", "guid_mass_kg", "guid_Ca",
-                       "ekf_mag_sigma_T", "mag_noise_T", "mag_bias_x_T", "mag_bias_z_T"}
+                       "ekf_mag_sigma_T", "mag_noise_T", "mag_bias_x_T", "mag_bias_z_T", "ekf_aero_cp_z_m"}
     rec = SC.model_error_record(cfg, me, (4e-12, 9e-12))
     assert rec["density_kg_m3"] == {"truth": {"model": "nrlmsis", "min_kg_m3": 4e-12, "max_kg_m3": 9e-12},
                                     "onboard": 3e-12}
     assert rec["field_model"] == {"truth": "inclined_dipole", "onboard": "inclined_dipole"}
+    assert rec["com_offset_m"] == {"truth": [0.0, 0.0, 0.0], "onboard": [0.0, 0.0, 0.008]}
 
 
 @pytest.mark.parametrize("raw, needle", [
@@ -64,6 +71,8 @@ def test_model_error_changes_only_what_it_names() -> None:
     ({"density_kg_m3": "low"}, "density_kg_m3"),
     ({"mass_frac": float("nan")}, "mass_frac"),
     ({"mag_bias_T": [1.0, 0.0, 0.0]}, "mag_bias_T"),
+    ({"com_offset_m": [0.0, 0.0, 0.5]}, "com_offset_m"),
+    ({"com_offset_m": [0.0, float("inf"), 0.0]}, "com_offset_m"),
     ({"inertia_error": 0.1}, "unknown key"),
 ])
 def test_bad_model_error_names_the_key(raw: dict[str, object], needle: str) -> None:
@@ -104,6 +113,9 @@ def test_real_scenario_declares_the_real_environment() -> None:
     rec = SC.model_error_record(cfg, scn.model_error, None, nodes[0])
     assert rec is not None and rec["field_model"] == {"truth": "igrf degree 13", "onboard": "igrf degree 13"}
     assert any("residual dipole" in x for x in rec["not_modelled_on_board"])
+    # the centre of mass is believed 1 mm off laterally and 2 mm short of the truth's 1 cm
+    assert rec["com_offset_m"] == {"truth": [0.0, 0.0, 0.01], "onboard": [0.001, -0.001, 0.008]}
+    assert (nodes[0]["ekf_aero_cp_x_m"], nodes[0]["ekf_aero_cp_z_m"]) == (-0.001, -0.008)
 
 
 def test_onboard_field_model_is_a_flight_choice_dated_by_the_epoch(tmp_path) -> None:
