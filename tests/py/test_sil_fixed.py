@@ -1,8 +1,9 @@
 """The fixed-point build of the flight code (-DFSW_FIXED, build/can/libfsw_inproc_fixed.so;
 docs/fixed-point.md) in the closed loop: paper.toml from the (1, 1, 1) deg/s tumble with the true
 attitude and the flight defaults' mode rates, both satellites detumbled by B-dot (first ACQUIRE)
-within 10 % of the float build's time. The
-12 h EKF comparison over seeds 1-5 is in docs/fixed-point.md (too long for every run)."""
+within 10 % of the float build's time; and paper.toml as `make sil` flies it (EKF, 12 h) on seeds
+1-5: the formation built with converged_h within 10 % of the float build's (about 20 runs' worth of
+closed loop: the two builds, five seeds)."""
 from __future__ import annotations
 
 import functools
@@ -58,3 +59,29 @@ def test_detumble_time_within_10_percent(runs):
     t_float, t_fixed = _first_acquire_s(runs["float"]), _first_acquire_s(runs["fixed"])
     for sat in ("1", "2"):
         assert abs(t_fixed[sat] - t_float[sat]) <= 0.1 * t_float[sat], (sat, t_float, t_fixed)
+
+
+@pytest.fixture(scope="module")
+def formation_runs(tmp_path_factory):
+    """paper.toml as `make sil` flies it (EKF, 12 h) on seeds 1-5, float and fixed builds on both nodes."""
+    base = tmp_path_factory.mktemp("fixed-formation")
+    out: dict[tuple[str, int], dict] = {}
+    for seed in range(1, 6):
+        scn = S.load(PAPER, sets=[f"run.seed={seed}"])
+        for build in ("float", "fixed"):
+            factory = functools.partial(runner.default_transport_factory, precision=build)
+            d = runner.run(scn, base / f"{build}-{seed}", "inproc", progress=False, figures=False,
+                           transport_factory=factory).out_dir
+            out[(build, seed)] = json.loads((d / "summary.json").read_text())
+    return out
+
+
+def test_formation_built_within_10_percent_of_the_float_build(formation_runs):
+    """Issue 17's proof: with the fixed-point high-rate path the formation is built on seeds 1-5 and
+    converged_h is within 10 % of the float build's (docs/fixed-point.md, "SIL")."""
+    for seed in range(1, 6):
+        f, x = formation_runs[("float", seed)], formation_runs[("fixed", seed)]
+        assert x["transport"] == "inproc (fixed)" and f["transport"] == "inproc"
+        assert f["converged_h"] is not None and x["converged_h"] is not None, seed
+        assert abs(x["converged_h"] - f["converged_h"]) <= 0.1 * f["converged_h"], (seed, f["converged_h"],
+                                                                                   x["converged_h"])
