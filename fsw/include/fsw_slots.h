@@ -21,9 +21,28 @@
  * damped instead of chattering on the switching curve. u = -e''/3 and the
  * drag level is neutral - u / u_max (clamped to [level_min, level_max]); alpha
  * follows from the guidance's drag law (fsw_guid_alpha_of_level).
- * Maintenance (dead band, hysteresis): inside |e| < db_enter_m and
- * |c1| < db_c1_m the satellite holds the neutral level (one constant attitude, no
- * attitude activity) until |e| > db_exit_m or |c1| > 2 db_c1_m.
+ * Maintenance: the hold is entered inside |e| < db_enter_m and |c1| < db_c1_m.
+ * hold_law 0 (dead band, hysteresis): the neutral level (one constant attitude,
+ *   no attitude activity) until |e| > db_exit_m or |c1| > 2 db_c1_m; the
+ *   reference's motion then makes a limit cycle whose drift reaches the switching
+ *   law's linear band (tens of metres per orbit at 70 m).
+ * hold_law 1 (regulator, the default): a continuous cascade that keeps the drift
+ *   small instead of re-engaging the phasing law: the wanted drift constant
+ *   c1_ref = clamp(e_mean / (3 omega tau_e), +-c1_lim), c1_lim = hold_drift_max_m
+ *   / (6 pi) (the largest drift per orbit the hold asks for), and the wanted
+ *   rate c1' = (c1_ref - c1) / tau_c - d, with d the estimated rate of c1 that is
+ *   not the own command (the reference's motion: the others' commands and
+ *   attitude drops; an error of k). Linear closed loop e'' + e'/tau_c +
+ *   e / (tau_e tau_c) = 0: critically damped at tau_e = 4 tau_c. Without an
+ *   orbit mean (a full period of buckets) c1_ref = 0 (damping only). d: a
+ *   disturbance observer at every accepted frame while executing, d += r / tau_d,
+ *   r = the measured c1 minus the propagated one (the propagation includes k u
+ *   and d); |d| <= u_max / omega; reset to 0 at each hold entry. The command is
+ *   the wanted rate over the k learned while phasing (k is not learned in the
+ *   hold: d carries what is left of the mismatch), clamped to the level range
+ *   like the phasing law's; the hold is left only beyond db_exit_m (the phasing
+ *   law again). A step d0 of the disturbance leaves a c1 error
+ *   that peaks below d0 tau_d and decays (test_hold_regulator).
  * Learned authority (slot_k_window_s > 0): what the commands realise
  * relative to the reference is less than planned (the attitude law leaves
  * FORMATION at times and then flies alpha = 90 deg; the reference's own drag
@@ -73,6 +92,11 @@ typedef struct {
     fsw_real_t level_max;       /* slot_level_max: highest (1); neutral = the middle */
     fsw_real_t k_window_s;      /* slot_k_window_s: window of the learned authority (5400 s; 0 = off) */
     fsw_real_t k_min;           /* slot_k_min: lowest learned authority (0.2) */
+    uint8_t hold_law;           /* slot_hold_law: 0 dead band, 1 regulator (1) */
+    fsw_real_t hold_tau_c_s;    /* slot_hold_tau_c_s: c1 loop time constant (1800 s) */
+    fsw_real_t hold_tau_e_s;    /* slot_hold_tau_e_s: position loop (7200 s = 4 tau_c: critically damped) */
+    fsw_real_t hold_drift_max_m;/* slot_hold_drift_max_m: largest drift per orbit the hold asks for (4 m) */
+    fsw_real_t hold_tau_d_s;    /* slot_hold_tau_d_s: disturbance observer time constant (3600 s; 0 = off) */
 } fsw_slots_config_t;
 
 typedef struct {
@@ -94,6 +118,7 @@ typedef struct {
     bool valid;                 /* a usable measurement (not stale) */
     bool hold;                  /* in the dead band */
     fsw_real_t k;               /* learned authority (1 until learned or when off) */
+    fsw_real_t dist_m_s;        /* the hold regulator's estimated disturbance rate of c1 (0 outside it) */
     uint32_t faults;            /* FSW_FAULT_REL_INVALID / FSW_FAULT_REL_STALE */
 } fsw_slots_out_t;
 
@@ -106,6 +131,8 @@ typedef struct {
     fsw_real_t u_last_m_s2;     /* command of the last cycle */
     bool hold;
     fsw_real_t k;               /* learned authority */
+    fsw_real_t d_m_s;           /* hold regulator: estimated rate of c1 not from the own command */
+    bool d_have;                /* a frame accepted in the hold since its entry (the observer's base) */
     bool win_have;              /* a window is open */
     fsw_time_ms_t win_t0_ms;    /* its first measurement's time */
     fsw_real_t win_c1_0_m;      /* and c1 */
@@ -127,7 +154,8 @@ typedef struct {
  * @return FSW_OK; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_slots_config_default(fsw_slots_config_t *cfg);
 /** @brief Every key within its range of fsw_slots_params, db_exit_m >= db_enter_m,
- * |target_m| <= dx_max_m and level_max - level_min >= 0.05.
+ * |target_m| <= dx_max_m, level_max - level_min >= 0.05, and for hold_law 1
+ * hold_tau_e_s >= hold_tau_c_s (slower outer loop).
  * @param[in] cfg  the config to check.
  * @return FSW_OK; FSW_ERR_CONFIG for a rule above; FSW_ERR_NULL when cfg is NULL. */
 fsw_status_t fsw_slots_config_check(const fsw_slots_config_t *cfg);

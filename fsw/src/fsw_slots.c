@@ -24,7 +24,12 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("slot_level_min", fsw_slots_config_t, level_min, 0.0, 1.0),
     FSW_PARAM_R("slot_level_max", fsw_slots_config_t, level_max, 0.0, 1.0),
     FSW_PARAM_R("slot_k_window_s", fsw_slots_config_t, k_window_s, 0.0, 1e6),
-    FSW_PARAM_R("slot_k_min", fsw_slots_config_t, k_min, 0.05, 1.0)
+    FSW_PARAM_R("slot_k_min", fsw_slots_config_t, k_min, 0.05, 1.0),
+    FSW_PARAM_U8("slot_hold_law", fsw_slots_config_t, hold_law, 0.0, 1.0),
+    FSW_PARAM_R("slot_hold_tau_c_s", fsw_slots_config_t, hold_tau_c_s, 10.0, 1e6),
+    FSW_PARAM_R("slot_hold_tau_e_s", fsw_slots_config_t, hold_tau_e_s, 10.0, 1e7),
+    FSW_PARAM_R("slot_hold_drift_max_m", fsw_slots_config_t, hold_drift_max_m, 0.01, 1e4),
+    FSW_PARAM_R("slot_hold_tau_d_s", fsw_slots_config_t, hold_tau_d_s, 0.0, 1e6)
 };
 
 const fsw_param_table_t fsw_slots_params = FSW_PARAM_TABLE(PARAMS);
@@ -53,6 +58,11 @@ fsw_status_t fsw_slots_config_default(fsw_slots_config_t *cfg)
     cfg->level_max = FSW_C(1.0);
     cfg->k_window_s = FSW_C(5400.0);
     cfg->k_min = FSW_C(0.2);
+    cfg->hold_law = 1u;
+    cfg->hold_tau_c_s = FSW_C(1800.0);
+    cfg->hold_tau_e_s = FSW_C(7200.0);
+    cfg->hold_drift_max_m = FSW_C(4.0);
+    cfg->hold_tau_d_s = FSW_C(3600.0);
     return FSW_OK;
 }
 
@@ -70,7 +80,8 @@ fsw_status_t fsw_slots_config_check(const fsw_slots_config_t *cfg)
         }
     }
     if (cfg->db_exit_m < cfg->db_enter_m || fsw_fabs(cfg->target_m) > cfg->dx_max_m
-        || !(cfg->level_max - cfg->level_min >= FSW_C(0.05))) {
+        || !(cfg->level_max - cfg->level_min >= FSW_C(0.05))
+        || (cfg->hold_law == 1u && cfg->hold_tau_e_s < cfg->hold_tau_c_s)) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;
@@ -95,6 +106,8 @@ fsw_status_t fsw_slots_init(fsw_slots_state_t *s, const fsw_slots_config_t *cfg)
     s->u_last_m_s2 = FSW_C(0.0);
     s->hold = false;
     s->k = FSW_C(1.0);
+    s->d_m_s = FSW_C(0.0);
+    s->d_have = false;
     s->win_have = false;
     s->win_t0_ms = 0u;
     s->win_c1_0_m = FSW_C(0.0);
@@ -131,6 +144,10 @@ static void learn(fsw_slots_state_t *s, fsw_time_ms_t t_meas_ms, fsw_real_t c1_m
 {
     const fsw_slots_config_t *c = &s->cfg;
     if (!(c->k_window_s > FSW_C(0.0))) {
+        return;
+    }
+    if (s->hold && c->hold_law == 1u) {
+        s->win_have = false;                /* the regulator's d carries the mismatch; learn again outside */
         return;
     }
     if (s->win_have && t_meas_ms > s->win_t0_ms && fsw_time_span_s(t_meas_ms - s->win_t0_ms) < c->k_window_s) {
@@ -197,6 +214,30 @@ static bool mean_error(const fsw_slots_state_t *s, fsw_real_t omega_rad_s, fsw_r
     return true;
 }
 
+static bool regulating(const fsw_slots_state_t *s)
+{
+    return s->hold && s->cfg.hold_law == 1u;
+}
+
+/* The hold regulator's disturbance observer at an accepted frame: the propagated c1 taken back
+ * over the frame's age, against the measured one. Only from a base frame in this hold with every
+ * cycle since executing (out of FORMATION the own drag is not the command). */
+static void observe(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_real_t age_s)
+{
+    const fsw_slots_config_t *c = &s->cfg;
+    fsw_real_t rate, pred, bound;
+    if (!regulating(s) || !(c->hold_tau_d_s > FSW_C(0.0))) {
+        return;
+    }
+    if (s->d_have && in->executing && in->omega_rad_s > FSW_C(0.0) && in->u_max_m_s2 > FSW_C(0.0)) {
+        rate = s->k * s->u_last_m_s2 / in->omega_rad_s + s->d_m_s;
+        pred = s->c1_m - rate * age_s;
+        bound = in->u_max_m_s2 / in->omega_rad_s;
+        s->d_m_s = fsw_clamp(s->d_m_s + (in->c1_m - pred) / c->hold_tau_d_s, -bound, bound);
+    }
+    s->d_have = true;
+}
+
 /* A fresh frame: accepted (state reset to it, propagated over its age) or refused. */
 static void take_frame(fsw_slots_state_t *s, const fsw_slots_in_t *in, uint32_t *faults)
 {
@@ -207,6 +248,11 @@ static void take_frame(fsw_slots_state_t *s, const fsw_slots_in_t *in, uint32_t 
         || fsw_time_ms_of_s(in->age_s, &age_ms) != FSW_OK || (fsw_time_ms_t)age_ms > in->t_ms) {
         *faults |= FSW_FAULT_REL_INVALID;
         return;
+    }
+    if (s->have && fsw_time_span_s(in->t_ms - s->t_meas_ms) <= c->isl_age_max_s) {
+        observe(s, in, in->age_s);
+    } else {
+        s->d_have = false;                  /* no recent base: the next frame is one */
     }
     s->have = true;
     s->t_meas_ms = in->t_ms - (fsw_time_ms_t)age_ms;
@@ -235,6 +281,7 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
     out->valid = false;
     out->hold = false;
     out->k = (s->magic == SLOTS_MAGIC) ? s->k : FSW_C(1.0);
+    out->dist_m_s = FSW_C(0.0);
     out->faults = 0u;
     if (s->magic != SLOTS_MAGIC) {
         return FSW_ERR_CONFIG;
@@ -247,6 +294,11 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
         s->drift_int_m += -FSW_C(3.0) * in->omega_rad_s * s->c1_m * dt;
         if (in->executing) {
             s->c1_m += s->k * s->u_last_m_s2 * dt / in->omega_rad_s;
+        } else {
+            s->d_have = false;             /* the own drag was not the command: no base for the observer */
+        }
+        if (regulating(s)) {
+            s->c1_m += s->d_m_s * dt;      /* the estimated reference motion */
         }
         s->win_i_m += s->u_last_m_s2 * dt / in->omega_rad_s;      /* commanded, executing or not */
         s->t_last_ms = in->t_ms;
@@ -265,11 +317,23 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
     e = s->e_m;
     mean_ok = mean_error(s, in->omega_rad_s, &e);
     if (s->hold) {
-        s->hold = !(fsw_fabs(e) > c->db_exit_m || fsw_fabs(s->c1_m) > FSW_C(2.0) * c->db_c1_m);
+        s->hold = !(fsw_fabs(e) > c->db_exit_m
+                    || (c->hold_law == 0u && fsw_fabs(s->c1_m) > FSW_C(2.0) * c->db_c1_m));
     } else {
         s->hold = fsw_fabs(e) < c->db_enter_m && fsw_fabs(s->c1_m) < c->db_c1_m;
+        s->d_m_s = FSW_C(0.0);             /* a new hold: the observer starts again */
+        s->d_have = false;
     }
-    if (!s->hold) {
+    if (regulating(s)) {
+        /* cascade (fsw_slots.h): wanted c1, then the wanted rate of c1, less the observed disturbance */
+        const fsw_real_t c1_lim = c->hold_drift_max_m / (FSW_C(6.0) * FSW_PI);
+        const fsw_real_t c1_ref = mean_ok
+            ? fsw_clamp(e / (FSW_C(3.0) * in->omega_rad_s * c->hold_tau_e_s), -c1_lim, c1_lim) : FSW_C(0.0);
+        const fsw_real_t rate = (c1_ref - s->c1_m) / c->hold_tau_c_s - s->d_m_s;
+        u = in->omega_rad_s * rate / s->k;  /* commanded: the realised is k times it */
+        out->level = fsw_clamp(neutral - u / in->u_max_m_s2, c->level_min, c->level_max);
+        s->u_last_m_s2 = (neutral - out->level) * in->u_max_m_s2;
+    } else if (!s->hold) {
         a_max = FSW_C(3.0) * s->k * c->auth_frac * FSW_C(0.5) * (c->level_max - c->level_min) * in->u_max_m_s2;
         v = -FSW_C(3.0) * in->omega_rad_s * s->c1_m;
         acc = fsw_slots_accel(e, v, a_max, c->lin_m);
@@ -285,6 +349,7 @@ fsw_status_t fsw_slots_step(fsw_slots_state_t *s, const fsw_slots_in_t *in, fsw_
     out->valid = true;
     out->hold = s->hold;
     out->k = s->k;
+    out->dist_m_s = regulating(s) ? s->d_m_s : FSW_C(0.0);
     out->faults = faults;
     return FSW_OK;
 }
