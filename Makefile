@@ -26,7 +26,7 @@ help:
 	@echo "make sil      run the paper scenario (12 h, magnetometer-only EKF) in-process, results in out/paper/"
 	@echo "make sil-truth the same with the true attitude, results in out/paper-truth/"
 	@echo "make sil-real the same pair in the real environment (real.toml, 24 h), results in out/real/"
-	@echo "make sil-swarm 12 satellites phased into 5 km along-track slots (swarm12.toml, 6 h; SIL_SWARM_HOURS=72 for all), out/swarm12/"
+	@echo "make sil-swarm 12 satellites phased into 5 km along-track slots (swarm12.toml, 6 h; SIL_SWARM_HOURS=120 for all), out/swarm12/"
 	@echo "make test     install what is missing, build, run every C and Python test"
 	@echo "make cross    cross-compile the flight library and image for Cortex-M4F"
 	@echo "make timing   instruction counts, stack and memory on the target -> build/timing.json"

@@ -402,8 +402,9 @@ static void test_hold_drift_limit(void **st)
 
 /* A step of the reference's motion d0 (one neighbour of twelve at alpha = 90 deg instead of its
  * neutral: 1/12 of 0.25 u_max, over w) while holding the slot. With the observer the c1 loop sees
- * d0 exp(-t/tau_d), so c1 peaks below d0 tau_c tau_d / (tau_d - tau_c) (tau_c 1800, tau_d 3600:
- * 900 d0 at t = tau_d ln 2) and the outer loop only lowers that; d converges to d0, e and c1 to 0,
+ * d0 exp(-t/tau_d), so c1 peaks at d0 tau_c tau_d / (tau_d - tau_c) in continuous time (tau_c 1800,
+ * tau_d 3600: 900 d0 at t = tau_d ln 2); the outer loop lowers that, the observer's update once per
+ * 10 s frame raises it a little (1 % allowed); d converges to d0, e and c1 to 0,
  * and the level to a constant (no limit cycle). The dead band under the same step cycles:
  * it enters and leaves the hold again and again and its drift reaches 2 db_c1 and beyond. */
 static void test_hold_regulator_rejects_the_reference_motion(void **st)
