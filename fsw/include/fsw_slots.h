@@ -50,9 +50,10 @@
  * change of c1 is compared with the commanded one (integral of u / omega):
  * k = dc1_measured / dc1_commanded, bounded to [k_min, 1.5], low-passed
  * (gain 0.5), when the commanded change is at least 1 m (no update in the
- * dead band); the switching rule then plans with k A (a smaller k brakes
- * earlier) and the command is the wanted acceleration over k (so a bang is
- * still the extreme level).
+ * hold); the switching rule then plans with k A (a smaller k brakes
+ * earlier) and the command is the wanted acceleration over k (so a bang
+ * flies auth_frac of the way from the neutral to the extreme level, whatever
+ * k: 0.95 for levels 0.5 .. 1 and auth_frac 0.8).
  * Mean along-track error: the instantaneous dx swings once per orbit with
  * the relative eccentricity (hundreds of metres once the commands have
  * pumped it), which is no slot error; chasing it makes the bangs follow the
@@ -116,7 +117,7 @@ typedef struct {
     bool mean_valid;            /* err_m is the orbit mean */
     fsw_real_t c1_m;            /* c1 now (predicted) */
     bool valid;                 /* a usable measurement (not stale) */
-    bool hold;                  /* in the dead band */
+    bool hold;                  /* in the hold (dead band or regulator) */
     fsw_real_t k;               /* learned authority (1 until learned or when off) */
     fsw_real_t dist_m_s;        /* the hold regulator's estimated disturbance rate of c1 (0 outside it) */
     uint32_t faults;            /* FSW_FAULT_REL_INVALID / FSW_FAULT_REL_STALE */
