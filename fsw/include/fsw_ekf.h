@@ -126,6 +126,8 @@ typedef struct {
     uint16_t good_updates;          /* consecutive updates meeting the CONVERGED test */
     uint16_t consecutive_rejects;
     uint16_t aero_wrong_updates;    /* consecutive updates failing the drag-sign test */
+    fsw_vec3_t prior_p1;            /* the next seed's disturbance states (internal units): what a */
+    fsw_vec3_t prior_p2;            /* divergence reset kept of the structured ones, else 0 */
     bool converged_once;            /* CONVERGED reached since the last seed */
     /* Counters (wrap at 2^32) */
     uint32_t n_updates;             /* accepted measurements */

@@ -126,8 +126,42 @@ void fsw_ekf_unseed(fsw_ekf_state_t *s, uint8_t status)
     s->converged_once = false;
 }
 
+/* What a reset keeps of a disturbance state for the next seed. A residual
+ * dipole is a property of the satellite and the aerodynamic state's size
+ * (F_drag |r_cp|) one of the air, not of the attitude that failed: kept as
+ * the next seed's mean (its covariance restarts at sigma0), so the new
+ * hypothesis does not have to learn them again from zero while the body is
+ * detumbled. The aerodynamic state is kept as its size along aero_cp_m with
+ * the sign drag gives it (after a slip it pointed the other way), or not at
+ * all when the offset is unknown. A constant torque is not kept (the
+ * paper's model: it restarts at zero as it always did). */
+static fsw_vec3_t kept_prior(const fsw_ekf_state_t *s, uint8_t model, const fsw_vec3_t *p)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    const fsw_real_t pmax = model_max(c, model);
+    fsw_vec3_t out = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0)), u;
+    fsw_real_t along;
+    int i;
+    if (!fsw_vec3_isfinite(p) || !(norm2(p) <= pmax * pmax)) {
+        return out;
+    }
+    if (model == (uint8_t)FSW_EKF_DIST_DIPOLE) {
+        return *p;
+    }
+    if (model != (uint8_t)FSW_EKF_DIST_AERO || fsw_vec3_normalize(&c->aero_cp_m, &u) != FSW_OK) {
+        return out;
+    }
+    along = fsw_fabs(p->v[0] * u.v[0] + p->v[1] * u.v[1] + p->v[2] * u.v[2]);
+    for (i = 0; i < 3; ++i) {
+        out.v[i] = along * u.v[i];
+    }
+    return out;
+}
+
 void fsw_ekf_divergence(fsw_ekf_state_t *s, uint32_t *faults)
 {
+    s->prior_p1 = kept_prior(s, s->cfg.dist_model, &s->tau_uNm);
+    s->prior_p2 = kept_prior(s, s->cfg.dist2_model, &s->dist2);
     s->n_resets++;
     s->hyp = (uint8_t)((s->hyp + 1u) % s->cfg.n_hyp);
     fsw_ekf_unseed(s, (uint8_t)FSW_EKF_DIVERGED);
@@ -209,8 +243,8 @@ void fsw_ekf_seed_field(fsw_ekf_state_t *s, const fsw_vec3_t *b_body, const fsw_
     o_orb = fsw_vec3(FSW_C(0.0), s->omega0_rad_s, FSW_C(0.0));
     s->omega_rad_s = fsw_mat3_mul_vec(&A, &o_orb);
     s->bias_uT = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
-    s->tau_uNm = s->bias_uT;
-    s->dist2 = s->bias_uT;
+    s->tau_uNm = s->prior_p1;
+    s->dist2 = s->prior_p2;
     for (i = 0; i < N; ++i) {
         for (j = 0; j < N; ++j) {
             s->P[i][j] = FSW_C(0.0);

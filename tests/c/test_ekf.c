@@ -1301,11 +1301,11 @@ static void test_structured_disturbance_states(void **st)
 
 /* The drag-sign test (fsw-ekf.md, "Health"): the aerodynamic state p = F_drag
  * r_cp can only point along the centre-of-pressure offset. The same truth as
- * above (p along (1, 4, 0) 1e-7 N m) is estimated with the offset unknown
- * (test off), with the true direction, with it reversed, and reversed with
- * the test disabled: with the true direction the test never fires and the
- * run is the one without it, sample for sample; with the reversed one the
- * converged filter's state contradicts it and the test resets the filter. */
+ * above (p along (1, 4, 0) 1e-7 N m) is estimated with the true direction and
+ * the test off, with the true direction, with it reversed, and reversed with
+ * the test off: with the true direction the test never fires and the run is
+ * the one without it, sample for sample; with the reversed one the converged
+ * filter's state contradicts it and the test resets the filter. */
 static void test_drag_sign_test(void **st)
 {
     static const scenario_t sc = {"", CTRL_OFF, 0.1, 0.0, 9000, 0.0, 0.0, 0.0, 0.0};
@@ -1324,11 +1324,11 @@ static void test_drag_sign_test(void **st)
         c.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
         c.sigma0_dist2 = FSW_C(1e-6);
         for (i = 0; i < 3; ++i) {
-            /* 1 cm: k = 0 off (zero), 1 the truth's direction, 2 and 3 reversed */
-            c.aero_cp_m.v[i] = (fsw_real_t)((k == 0) ? 0.0 : (k == 1) ? 0.01 * u[i] : -0.01 * u[i]);
+            /* 1 cm: k = 0 and 1 the truth's direction, 2 and 3 reversed */
+            c.aero_cp_m.v[i] = (fsw_real_t)((k < 2) ? 0.01 * u[i] : -0.01 * u[i]);
         }
-        if (k == 3) {
-            c.aero_sign_updates = 0;
+        if (k == 0 || k == 3) {
+            c.aero_sign_updates = 0; /* the test off */
         }
         assert_int_equal(fsw_ekf_config_check(&c), FSW_OK);
         scenario_truth(&sc, 5u, &tr);
@@ -1338,8 +1338,8 @@ static void test_drag_sign_test(void **st)
         ctrl_init(&ctrl, sc.ctrl);
         run_ekf(&tr, &c, sc.cycles, 600, &ctrl, &rs[k]);
     }
-    print_message("drag-sign test: off: CONVERGED at %d s, p95 %.2f deg, %u resets; true direction: %u resets "
-                  "(%u by the test); reversed: %u by the test, CONVERGED at %d s; reversed, disabled: %u by it\n",
+    print_message("drag-sign test: true direction, off: CONVERGED at %d s, p95 %.2f deg, %u resets; true direction: %u resets "
+                  "(%u by the test); reversed: %u by the test, CONVERGED at %d s; reversed, off: %u by it\n",
                   rs[0].conv_cycle, rs[0].err_p95_deg, rs[0].resets, rs[1].resets, rs[1].sign_resets,
                   rs[2].sign_resets, rs[2].conv_cycle, rs[3].sign_resets);
     assert_true(rs[0].conv_cycle >= 0 && rs[0].err_p95_deg < 2.5);
@@ -1349,7 +1349,66 @@ static void test_drag_sign_test(void **st)
     assert_true(rs[1].err_p95_deg == rs[0].err_p95_deg && rs[1].err_max_deg == rs[0].err_max_deg);
     assert_true(rs[2].sign_resets >= 1u);
     assert_int_equal(rs[3].sign_resets, 0u);
-    assert_int_equal(rs[3].conv_cycle, rs[0].conv_cycle);
+}
+
+/* A divergence reset keeps the structured disturbance states as the next
+ * seed's means: the residual dipole as it was, the aerodynamic state as its
+ * size along aero_cp_m with drag's sign; a constant torque, a state outside
+ * its envelope or an aerodynamic state without a known offset restart at 0. */
+static void diverge_and_reseed(fsw_ekf_state_t *s, const fsw_vec3_t *p1, const fsw_vec3_t *p2)
+{
+    const fsw_vec3_t b = fsw_vec3(FSW_C(2e-5), FSW_C(1e-5), FSW_C(3e-5));
+    const fsw_vec3_t zero = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    uint32_t faults = 0;
+    assert_int_equal(fsw_ekf_update(s, &b, &b, &faults), FSW_OK); /* seeds */
+    assert_true(s->seeded);
+    s->tau_uNm = *p1;
+    s->dist2 = *p2;
+    s->omega_rad_s = fsw_vec3(FSW_C(1.0), FSW_C(0.0), FSW_C(0.0)); /* beyond rate_max: divergence */
+    (void)fsw_ekf_predict(s, &zero, NULL, FSW_C(1.0), &faults);
+    assert_true((faults & FSW_FAULT_EKF_DIVERGED) != 0u);
+    assert_false(s->seeded);
+    assert_int_equal(fsw_ekf_update(s, &b, &b, &faults), FSW_OK); /* the next seed */
+    assert_true(s->seeded);
+}
+
+static void test_reset_keeps_structured_disturbances(void **st)
+{
+    const fsw_vec3_t dip = fsw_vec3(FSW_C(1.0), FSW_C(-2.0), FSW_C(4.0));    /* mA m^2 */
+    const fsw_vec3_t aero = fsw_vec3(FSW_C(0.1), FSW_C(0.2), FSW_C(0.3));    /* uN m: against -z */
+    fsw_ekf_config_t c;
+    fsw_ekf_state_t *s = malloc(sizeof *s);
+    (void)st;
+    assert_non_null(s);
+    cfg_default(&c);
+    c.dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
+    c.sigma0_tau_Nm = FSW_C(1e-2);
+    c.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
+    c.sigma0_dist2 = FSW_C(1e-6);
+    c.aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(-0.01));
+    assert_int_equal(fsw_ekf_init(s, &c), FSW_OK);
+    diverge_and_reseed(s, &dip, &aero);
+    assert_true(s->tau_uNm.v[0] == dip.v[0] && s->tau_uNm.v[1] == dip.v[1] && s->tau_uNm.v[2] == dip.v[2]);
+    assert_true(s->dist2.v[0] == FSW_C(0.0) && s->dist2.v[1] == FSW_C(0.0));
+    assert_true(fabs((double)s->dist2.v[2] + 0.3) < 1e-6);  /* |p . c| along c = -z */
+    /* the covariance restarts at sigma0: the kept values are means, not knowledge */
+    assert_true(fabs(sqrt((double)s->P[9][9]) - 10.0) < 1e-3 && fabs(sqrt((double)s->P[12][12]) - 1.0) < 1e-4);
+    /* outside its envelope (|dipole| > dipole_max 1 A m^2): not kept; offset unknown: aero not kept */
+    s->cfg.aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    {
+        const fsw_vec3_t big = fsw_vec3(FSW_C(2000.0), FSW_C(0.0), FSW_C(0.0));
+        diverge_and_reseed(s, &big, &aero);
+    }
+    assert_true(s->tau_uNm.v[0] == FSW_C(0.0) && s->dist2.v[2] == FSW_C(0.0));
+    /* a constant-torque state restarts at zero (the paper's filter, as before) */
+    cfg_default(&c);
+    assert_int_equal(fsw_ekf_init(s, &c), FSW_OK);
+    {
+        const fsw_vec3_t tau = fsw_vec3(FSW_C(0.3), FSW_C(0.1), FSW_C(-0.2));
+        diverge_and_reseed(s, &tau, &tau);
+    }
+    assert_true(s->tau_uNm.v[0] == FSW_C(0.0) && s->tau_uNm.v[2] == FSW_C(0.0));
+    free(s);
 }
 
 static void test_white_disturbance_levels(void **st)
@@ -1857,6 +1916,7 @@ int main(void)
         cmocka_unit_test(test_gravity_gradient_matches_fd_jacobian),
         cmocka_unit_test(test_structured_disturbance_states),
         cmocka_unit_test(test_drag_sign_test),
+        cmocka_unit_test(test_reset_keeps_structured_disturbances),
         cmocka_unit_test(test_predict_bad_inputs),
         cmocka_unit_test(test_bad_measurements_rejected_state_untouched),
         cmocka_unit_test(test_outlier_gated_and_counted),
