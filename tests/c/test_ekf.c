@@ -1247,6 +1247,18 @@ static void test_convergence_from_unknown_attitude(void **st)
  * must stay honest: never CONVERGED with an error beyond the 9 deg the status
  * promises. The printed figures are the ones quoted in docs/fsw-ekf.md. */
 
+/* real.toml's structured disturbance states: a residual dipole (constant) and
+ * the aerodynamic torque */
+static void cfg_structured(fsw_ekf_config_t *c)
+{
+    cfg_default(c);
+    c->dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
+    c->sigma0_tau_Nm = FSW_C(1e-2);
+    c->q_tau_Nm2_s = FSW_C(0.0);
+    c->dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
+    c->sigma0_dist2 = FSW_C(1e-6);
+}
+
 /* A residual dipole (5e-3 A m^2, ~1.5e-7 N m) and the aerodynamic torque of a
  * centre-of-pressure offset (F r = 4e-7 N m across the long axis) turn in body
  * axes with the field and with the flow direction. With the residual-dipole
@@ -1263,12 +1275,7 @@ static void test_structured_disturbance_states(void **st)
     truth_t tr;
     ctrl_t ctrl;
     (void)st;
-    cfg_default(&cs);
-    cs.dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
-    cs.sigma0_tau_Nm = FSW_C(1e-2);
-    cs.q_tau_Nm2_s = FSW_C(0.0);
-    cs.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
-    cs.sigma0_dist2 = FSW_C(1e-6);
+    cfg_structured(&cs);
     assert_int_equal(fsw_ekf_config_check(&cs), FSW_OK);
     cfg_default(&cc);
     {
@@ -1317,12 +1324,7 @@ static void test_drag_sign_test(void **st)
     int k, i;
     (void)st;
     for (k = 0; k < 4; ++k) {
-        cfg_default(&c);
-        c.dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
-        c.sigma0_tau_Nm = FSW_C(1e-2);
-        c.q_tau_Nm2_s = FSW_C(0.0);
-        c.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
-        c.sigma0_dist2 = FSW_C(1e-6);
+        cfg_structured(&c);
         for (i = 0; i < 3; ++i) {
             /* 1 cm: k = 0 and 1 the truth's direction, 2 and 3 reversed */
             c.aero_cp_m.v[i] = (fsw_real_t)((k < 2) ? 0.01 * u[i] : -0.01 * u[i]);
@@ -1380,11 +1382,7 @@ static void test_reset_keeps_structured_disturbances(void **st)
     fsw_ekf_state_t *s = malloc(sizeof *s);
     (void)st;
     assert_non_null(s);
-    cfg_default(&c);
-    c.dist_model = (uint8_t)FSW_EKF_DIST_DIPOLE;
-    c.sigma0_tau_Nm = FSW_C(1e-2);
-    c.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
-    c.sigma0_dist2 = FSW_C(1e-6);
+    cfg_structured(&c);
     c.aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(-0.01));
     assert_int_equal(fsw_ekf_init(s, &c), FSW_OK);
     diverge_and_reseed(s, &dip, &aero);
