@@ -114,6 +114,22 @@ static void test_deadband_stale_and_bad_frames(void **st)
     assert_true(o.level == FSW_C(0.75) && !o.valid);
 }
 
+/* The slot law's input at 1 s steps of the tests' double integrator: a link frame every 10 s
+ * without age, at 340 km's mean motion w and the tests' authority. */
+static fsw_slots_in_t hold_in(double t, double dx_m, double c1_m, double w, bool executing)
+{
+    fsw_slots_in_t in;
+    in.t_ms = test_ms(t);
+    in.isl_new = fmod(t, 10.0) == 0.0;
+    in.dx_m = (fsw_real_t)dx_m;
+    in.c1_m = (fsw_real_t)c1_m;
+    in.age_s = FSW_C(0.0);
+    in.omega_rad_s = (fsw_real_t)w;
+    in.u_max_m_s2 = FSW_C(3.9e-6);
+    in.executing = executing;
+    return in;
+}
+
 /* A world where the commands realise only half of what they ask (relative to the reference):
  * the learned authority finds k ~ 0.5 and the satellite then reaches its slot without the
  * overshoot the unlearned law makes. Frames every 10 s carry the true (e, c1). */
@@ -131,14 +147,7 @@ static double fly(double realised, bool learn_on, double *k_out, double *oversho
     o.u_cmd_m_s2 = FSW_C(0.0);
     while (t < 72.0 * 3600.0) {
         fsw_slots_in_t in;
-        in.t_ms = test_ms(t);
-        in.isl_new = fmod(t, 10.0) == 0.0;
-        in.dx_m = (fsw_real_t)e;
-        in.c1_m = (fsw_real_t)c1;
-        in.age_s = FSW_C(0.0);
-        in.omega_rad_s = (fsw_real_t)w;
-        in.u_max_m_s2 = FSW_C(3.9e-6);
-        in.executing = true;
+        in = hold_in(t, e, c1, w, true);
         assert_int_equal(fsw_slots_step(&s, &in, &o), FSW_OK);
         c1 += realised * (double)o.u_cmd_m_s2 / w;
         e += -3.0 * w * c1;
@@ -184,14 +193,7 @@ static void test_orbit_mean_error(void **st)
     for (t = 1.0; t < 4.0 * 5473.0; t += 1.0) {
         fsw_slots_in_t in;
         const double e_sec = 2000.0 - 3.0 * w * c1 * t;
-        in.t_ms = test_ms(t);
-        in.isl_new = fmod(t, 10.0) == 0.0;
-        in.dx_m = (fsw_real_t)(e_sec + 300.0 * sin(w * t));
-        in.c1_m = (fsw_real_t)c1;
-        in.age_s = FSW_C(0.0);
-        in.omega_rad_s = (fsw_real_t)w;
-        in.u_max_m_s2 = FSW_C(3.9e-6);
-        in.executing = false;               /* no commanded change: c1 stays */
+        in = hold_in(t, e_sec + 300.0 * sin(w * t), c1, w, false);               /* no commanded change: c1 stays */
         assert_int_equal(fsw_slots_step(&s, &in, &o), FSW_OK);
         if (t > 1.2 * 5473.0) {
             assert_true(o.mean_valid);
@@ -294,14 +296,7 @@ static hold_result_t fly_hold(const hold_case_t *hc, double *e_track, double tra
     while (t < t_end) {
         fsw_slots_in_t in;
         const bool exec = !(t >= hc->t_exec_off0_s && t < hc->t_exec_off1_s);
-        in.t_ms = test_ms(t);
-        in.isl_new = fmod(t, 10.0) == 0.0;
-        in.dx_m = (fsw_real_t)(e + hc->sigma_dx_m * test_rng_normal(&rng));
-        in.c1_m = (fsw_real_t)(c1 + hc->sigma_c1_m * test_rng_normal(&rng));
-        in.age_s = FSW_C(0.0);
-        in.omega_rad_s = (fsw_real_t)w;
-        in.u_max_m_s2 = FSW_C(3.9e-6);
-        in.executing = exec;
+        in = hold_in(t, e + hc->sigma_dx_m * test_rng_normal(&rng), c1 + hc->sigma_c1_m * test_rng_normal(&rng), w, exec);
         assert_int_equal(fsw_slots_step(&s, &in, &o), FSW_OK);
         assert_true(o.level >= FSW_C(0.0) && o.level <= FSW_C(1.0) && o.faults == 0u);
         if (o.hold && !was_hold) {
@@ -477,14 +472,7 @@ static void test_hold_fault_paths(void **st)
     for (t = 0.0; t < 20000.0; t += 1.0) {
         fsw_slots_in_t in;
         const bool exec = t < 12000.0 || t >= 12600.0;
-        in.t_ms = test_ms(t);
-        in.isl_new = fmod(t, 10.0) == 0.0;
-        in.dx_m = (fsw_real_t)e;
-        in.c1_m = (fsw_real_t)c1;
-        in.age_s = FSW_C(0.0);
-        in.omega_rad_s = (fsw_real_t)w;
-        in.u_max_m_s2 = FSW_C(3.9e-6);
-        in.executing = exec;
+        in = hold_in(t, e, c1, w, exec);
         assert_int_equal(fsw_slots_step(&s, &in, &o), FSW_OK);
         if (t == 11999.0) {
             d_before = (double)o.dist_m_s;
