@@ -150,6 +150,12 @@ def onboard_box_faces(cfg: Any) -> dict[str, float]:
     return {"guid_area_end_m2": float(a[4]), "guid_area_side_m2": float(a[2]), "guid_area_side2_m2": float(a[0])}
 
 
+def believed_com_offset_m(cfg: Any, me: Mapping[str, Any]) -> tuple[float, float, float]:
+    """The centre-of-mass offset the flight code believes: [model_error] com_offset_m, else the plant's."""
+    com = cfg.com_offset_m if me["com_offset_m"] is None else me["com_offset_m"]
+    return (float(com[0]), float(com[1]), float(com[2]))
+
+
 def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> dict[str, float]:
     """Node config values of the spacecraft model (MODEL_KEYS) for a sim.plant.PlantConfig.
 
@@ -162,7 +168,7 @@ def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> di
     J = np.diag(inertia_tensor(cfg)) * (1.0 + np.asarray(me["inertia_frac"]))
     rho = cfg.density_kg_m3 if me["density_kg_m3"] is None else me["density_kg_m3"]
     sigma = cfg.mag_sigma_T * (1.0 + me["mag_sigma_frac"])
-    com = cfg.com_offset_m if me["com_offset_m"] is None else me["com_offset_m"]
+    com = believed_com_offset_m(cfg, me)
     out = {
         "m_max_Am2": float(cfg.m_max_Am2),
         "guid_rho_kg_m3": float(rho),
@@ -183,8 +189,7 @@ def onboard_config(cfg: Any, model_error: Mapping[str, Any] | None = None) -> di
         # coefficient on all faces because each face's area times its distance from the centre is the
         # same): the centre of pressure relative to the centre of mass is minus the offset the flight
         # code believes (its EKF's drag-sign test, fsw-ekf.md "Health")
-        "ekf_aero_cp_x_m": -float(com[0]) + 0.0, "ekf_aero_cp_y_m": -float(com[1]) + 0.0,
-        "ekf_aero_cp_z_m": -float(com[2]) + 0.0,
+        "ekf_aero_cp_x_m": 0.0 - com[0], "ekf_aero_cp_y_m": 0.0 - com[1], "ekf_aero_cp_z_m": 0.0 - com[2],
     }
     assert set(out) == set(MODEL_KEYS)
     return out
@@ -257,9 +262,7 @@ def model_error_record(cfg: Any, model_error: Mapping[str, Any] | None,
         "mag_sigma_T": {"truth": cfg.mag_sigma_T, "onboard": ob["ekf_mag_sigma_T"]},
         "mag_bias_T": {"truth_fixed": list(cfg.mag_bias_T), "truth_random_sigma": cfg.mag_bias0_sigma_T,
                        "onboard_calibration": list(me["mag_bias_T"])},
-        "com_offset_m": {"truth": list(cfg.com_offset_m),
-                         "onboard": [-ob["ekf_aero_cp_x_m"] + 0.0, -ob["ekf_aero_cp_y_m"] + 0.0,
-                                     -ob["ekf_aero_cp_z_m"] + 0.0]},
+        "com_offset_m": {"truth": list(cfg.com_offset_m), "onboard": list(believed_com_offset_m(cfg, me))},
         "not_modelled_on_board": _unmodelled(cfg),
     }
     return rec

@@ -1311,7 +1311,8 @@ static void test_structured_disturbance_states(void **st)
  * above (p along (1, 4, 0) 1e-7 N m) is estimated with the true direction and
  * the test off, with the true direction, with it reversed, and reversed with
  * the test off: with the true direction the test never fires and the run is
- * the one without it, sample for sample; with the reversed one the converged
+ * the one without it (the same CONVERGED second, resets, p95 and worst
+ * error); with the reversed one the converged
  * filter's state contradicts it and the test resets the filter. */
 static void test_drag_sign_test(void **st)
 {

@@ -2,8 +2,8 @@
 docs/fixed-point.md) in the closed loop: paper.toml from the (1, 1, 1) deg/s tumble with the true
 attitude and the flight defaults' mode rates, both satellites detumbled by B-dot (first ACQUIRE)
 within 10 % of the float build's time; and paper.toml as `make sil` flies it (EKF, 12 h) on seeds
-1-5: the formation built with converged_h within 10 % of the float build's (about 20 runs' worth of
-closed loop: the two builds, five seeds)."""
+1-5: the formation built with converged_h within 10 % of the float build's (ten 12 h runs: the two
+builds, five seeds)."""
 from __future__ import annotations
 
 import functools

@@ -600,7 +600,9 @@ static void ek_seed_cfg(bool full)
         ek_cfg.dist2_model = (uint8_t)FSW_EKF_DIST_AERO;
         ek_cfg.sigma0_dist2 = FSW_C(1e-6);
         ek_cfg.q_dist2 = FSW_C(1e-18);
-        ek_cfg.aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(-0.01)); /* the drag-sign test runs */
+        /* real.toml's offset; the drag-sign test itself runs only after a trial, which these
+         * filters (EK_WARM updates after their seed) have not passed (fsw-ekf.md, "Cost") */
+        ek_cfg.aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(-0.01));
     }
     (void)fsw_field_config_default(&ek_fcfg);
     (void)fsw_ekf_init(&ek_st, &ek_cfg);
