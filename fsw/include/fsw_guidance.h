@@ -48,6 +48,19 @@
  * allocation (input executing: FORMATION mode). Until a full period of
  * buckets is in (after boot or a long gap), the instantaneous C1 is used.
  *
+ * Drift observer (config mean_drift = 2): the window mean lags the present
+ * by half a period, and mean(C1~) + I is right only while the realised
+ * authority equals the model's. Where it is not (a density x0.3..x3 off the
+ * assumed one, an attitude that does not reach the commanded area) the
+ * estimate lags the truth by the difference over half a period and the law
+ * eases off hours early. A Kalman filter over the 60 s buckets instead
+ * estimates the secular C1, the realised authority k (c moves by k dI) and
+ * the once- and twice-per-orbit swing (amplitudes as states, so no window
+ * is needed to cancel it): C1_mean = c + k (I - I_ref). The allocation then
+ * believes u_max = k times the model's (unless gain_learn sets k), and the
+ * gain reported is the observer's k. It steers once a full period of buckets
+ * is in, as the window mean does; a gap longer than the ring restarts it.
+ *
  * Learned authority (config gain_learn = 1, with mean_drift): the density and
  * the drag law on board are assumptions (x0.3..x3 off over the solar cycle),
  * so the realised C1 change is k times the model's I. At each bucket the
@@ -81,7 +94,7 @@ typedef struct {
     fsw_real_t dS_m2;          /* max - min cross-section (0.02) */
     fsw_real_t mass_kg;        /* (3) */
     fsw_real_t r_nominal_m;    /* |r| used until the first valid GNSS fix */
-    uint8_t mean_drift;        /* 1: steer the orbit-averaged C1 (above); 0: the instantaneous one (paper) */
+    uint8_t mean_drift;        /* 1: steer the orbit-averaged C1, 2: the drift observer's (above); 0: the instantaneous one (paper) */
     uint8_t gain_learn;        /* authority k: 0 none (k = 1), 1 fitted here (RLS), 2 input gain_ext (fsw_dragest.h); 1, 2 need mean_drift */
     fsw_real_t gain_min, gain_max;      /* bounds of k (0.2, 5) */
     fsw_real_t gain_memory_orbits;      /* RLS memory in orbital periods (3) */
@@ -92,6 +105,8 @@ typedef struct {
 /* Mean-drift buckets: 60 s each, up to 128 (an orbital period up to 2 h 8 min, a LEO to ~2000 km). */
 #define FSW_GUID_BUCKET_MS 60000u
 #define FSW_GUID_BUCKETS 128
+/* Drift observer (mean_drift 2) states: secular C1, authority k, once- and twice-per-orbit swing. */
+#define FSW_GUID_KF_N 6
 
 typedef struct {
     fsw_time_ms_t t_ms;        /* mission time */
@@ -152,6 +167,14 @@ typedef struct {
     bool mean_valid;
     fsw_real_t c1t_mean_m;     /* window mean of C1 - I at the last bucket push */
     fsw_real_t win_c1_m, win_i_m;       /* window means of C1 and of I at the last push */
+    /* mean_drift 2: the drift observer (fsw_guidance.c, drift_kf_*) */
+    bool kf_init;
+    uint16_t kf_buckets;       /* buckets since the observer started (saturates) */
+    fsw_real_t kf_x[FSW_GUID_KF_N];     /* secular C1 at I = kf_i_ref (m), k, a1, b1, a2, b2 (m) */
+    fsw_real_t kf_P[FSW_GUID_KF_N][FSW_GUID_KF_N];
+    fsw_real_t kf_i_ref;       /* the I the secular C1 state refers to (m) */
+    fsw_real_t kf_cth, kf_sth;          /* cos and sin of the orbit phase of the last bucket */
+    fsw_real_t cur_ref, cur_sq;         /* first C1 of the bucket, sum of squares about it */
     fsw_real_t ring_isum[FSW_GUID_BUCKETS];   /* sum of I per bucket */
     fsw_real_t cur_isum;
     fsw_real_t rls_a, rls_k;   /* fit of mean(C1) = a + k mean(I) */

@@ -47,7 +47,7 @@ fsw_status_t fsw_guid_config_check(const fsw_guid_config_t *cfg)
     if (cfg->sat_index != 1u && cfg->sat_index != 2u) {
         return FSW_ERR_CONFIG;
     }
-    if (cfg->alloc > (uint8_t)FSW_GUID_ALLOC_SYMMETRIC || cfg->mean_drift > 1u || cfg->gain_learn > 2u ||
+    if (cfg->alloc > (uint8_t)FSW_GUID_ALLOC_SYMMETRIC || cfg->mean_drift > 2u || cfg->gain_learn > 2u ||
         (cfg->gain_learn != 0u && cfg->mean_drift == 0u) ||
         (cfg->gain_learn == 2u && !(cfg->area_cos_m2 > FSW_C(0.0)))) {
         return FSW_ERR_CONFIG;
@@ -162,6 +162,18 @@ bool fsw_guid_allocate(fsw_real_t u_m_s2, fsw_real_t u_max_m_s2, uint8_t alloc,
     return sat;
 }
 
+/* The drift observer's state and covariance at zero (mean_drift 2). */
+static void drift_kf_zero(fsw_guid_state_t *s)
+{
+    int i, j;
+    for (i = 0; i < FSW_GUID_KF_N; ++i) {
+        s->kf_x[i] = FSW_C(0.0);
+        for (j = 0; j < FSW_GUID_KF_N; ++j) {
+            s->kf_P[i][j] = FSW_C(0.0);
+        }
+    }
+}
+
 fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
 {
     fsw_status_t st;
@@ -206,6 +218,14 @@ fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
     s->c1t_mean_m = FSW_C(0.0);
     s->win_c1_m = FSW_C(0.0);
     s->win_i_m = FSW_C(0.0);
+    s->kf_init = false;
+    s->kf_buckets = 0u;
+    s->kf_i_ref = FSW_C(0.0);
+    s->kf_cth = FSW_C(1.0);
+    s->kf_sth = FSW_C(0.0);
+    s->cur_ref = FSW_C(0.0);
+    s->cur_sq = FSW_C(0.0);
+    drift_kf_zero(s);
     {
         int i;
         for (i = 0; i < FSW_GUID_BUCKETS; ++i) {
@@ -255,6 +275,149 @@ static void gain_update(fsw_guid_state_t *s, fsw_real_t lambda)
     }
 }
 
+/* mean_drift 2: a Kalman filter over the 60 s buckets. The bucket mean of
+ * C1 is the secular C1 plus the swing at once and twice the orbital rate,
+ * and the secular C1 moves by k times what the commands' model says (dI):
+ *   y = c + a1 cos th + b1 sin th + a2 cos 2th + b2 sin 2th + noise,
+ *   c <- c + k dI (+ white drift), k, a, b random walks.
+ * The swing is estimated instead of averaged out, so the secular C1 needs no
+ * window (no half-period lag), and k is learned from every command,
+ * weighted by its information, instead of only from long held ones. The
+ * state c refers to I = kf_i_ref, re-referenced to each bucket's mean I, so
+ * the measurement is linear in the state. Noise: the drift covers the
+ * differential drag the model does not know (a peer off its allocation,
+ * density day/night), k the density and pointing changing along the orbit. */
+#define KF_Q_C1_M2_S FSW_C(5e-5)    /* secular C1: 0.5 m per orbit, 1 sigma */
+#define KF_Q_K_PER_S FSW_C(2e-6)    /* k: 0.1 per orbit */
+#define KF_Q_SWING_M2_S FSW_C(2e-6) /* swing amplitudes: 0.1 m per orbit */
+#define KF_R_MIN_M2 FSW_C(2.5e-3)   /* bucket mean: at least 5 cm */
+#define KF_SIGMA0_C1_M FSW_C(3.0)
+#define KF_SIGMA0_K FSW_C(0.5)
+#define KF_SIGMA0_SWING_M FSW_C(3.0)
+
+static void drift_kf_start(fsw_guid_state_t *s, fsw_real_t y, fsw_real_t i_mean)
+{
+    int i;
+    drift_kf_zero(s);
+    s->kf_x[0] = y;
+    s->kf_x[1] = FSW_C(1.0);
+    s->kf_P[0][0] = KF_SIGMA0_C1_M * KF_SIGMA0_C1_M;
+    s->kf_P[1][1] = KF_SIGMA0_K * KF_SIGMA0_K;
+    for (i = 2; i < FSW_GUID_KF_N; ++i) {
+        s->kf_P[i][i] = KF_SIGMA0_SWING_M * KF_SIGMA0_SWING_M;
+    }
+    s->kf_i_ref = i_mean;
+    s->kf_buckets = 0u;
+    s->kf_init = true;
+}
+
+/* c += k dI (F = I + dI e0 e1^T, exact), then the random walks over dt.
+ * With a learned authority (gain_learn) k is that input, not a state. */
+static void drift_kf_propagate(fsw_guid_state_t *s, fsw_real_t d_i, fsw_real_t dt_s)
+{
+    int i;
+    if (s->cfg.gain_learn != 0u) {
+        s->kf_x[1] = s->rls_k;
+        for (i = 0; i < FSW_GUID_KF_N; ++i) {
+            s->kf_P[1][i] = FSW_C(0.0);
+            s->kf_P[i][1] = FSW_C(0.0);
+        }
+    }
+    s->kf_x[0] += s->kf_x[1] * d_i;
+    for (i = 0; i < FSW_GUID_KF_N; ++i) {
+        s->kf_P[0][i] += d_i * s->kf_P[1][i];
+    }
+    for (i = 0; i < FSW_GUID_KF_N; ++i) {
+        s->kf_P[i][0] += d_i * s->kf_P[i][1];
+    }
+    s->kf_P[0][0] += KF_Q_C1_M2_S * dt_s;
+    if (s->cfg.gain_learn == 0u) {
+        s->kf_P[1][1] += KF_Q_K_PER_S * dt_s;
+    }
+    for (i = 2; i < FSW_GUID_KF_N; ++i) {
+        s->kf_P[i][i] += KF_Q_SWING_M2_S * dt_s;
+    }
+}
+
+static void drift_kf_update(fsw_guid_state_t *s, fsw_real_t y, fsw_real_t r_m2)
+{
+    const fsw_real_t c1 = s->kf_cth, s1 = s->kf_sth;
+    const fsw_real_t h[FSW_GUID_KF_N] = {FSW_C(1.0), FSW_C(0.0), c1, s1, c1 * c1 - s1 * s1, FSW_C(2.0) * s1 * c1};
+    fsw_real_t ph[FSW_GUID_KF_N], sden = r_m2, e = y;
+    int i, j;
+    for (i = 0; i < FSW_GUID_KF_N; ++i) {
+        ph[i] = FSW_C(0.0);
+        for (j = 0; j < FSW_GUID_KF_N; ++j) {
+            ph[i] += s->kf_P[i][j] * h[j];
+        }
+        sden += h[i] * ph[i];
+        e -= h[i] * s->kf_x[i];
+    }
+    if (!(sden > FSW_C(0.0)) || !fsw_isfinite(sden) || !fsw_isfinite(e)) {
+        return;
+    }
+    for (i = 0; i < FSW_GUID_KF_N; ++i) {
+        s->kf_x[i] += ph[i] / sden * e;
+    }
+    /* P - P h h^T P / S, kept symmetric */
+    for (i = 0; i < FSW_GUID_KF_N; ++i) {
+        for (j = i; j < FSW_GUID_KF_N; ++j) {
+            s->kf_P[i][j] -= ph[i] * ph[j] / sden;
+            s->kf_P[j][i] = s->kf_P[i][j];
+        }
+    }
+    s->kf_x[1] = fsw_clamp(s->kf_x[1], s->cfg.gain_min, s->cfg.gain_max);
+}
+
+/* One closed bucket (n samples, sum of C1, sum of I, sum of squares of C1
+ * about its first sample) and the empty ones after it; a gap longer than the
+ * ring restarts the observer. */
+static void drift_kf_bucket(fsw_guid_state_t *s, uint16_t npush, fsw_real_t omega_rad_s)
+{
+    const fsw_real_t bucket_s = FSW_C(0.001) * (fsw_real_t)FSW_GUID_BUCKET_MS;
+    const fsw_real_t dth = omega_rad_s * bucket_s;
+    uint16_t i;
+    if (npush >= (uint16_t)FSW_GUID_BUCKETS) {
+        s->kf_init = false;
+    }
+    if (s->cur_n > 0u) {
+        const fsw_real_t n = (fsw_real_t)s->cur_n;
+        const fsw_real_t y = (s->cur_sum + s->cur_isum) / n, i_mean = s->cur_isum / n;
+        const fsw_real_t dev = y - s->cur_ref;
+        const fsw_real_t var = s->cur_sq / n - dev * dev;
+        if (!s->kf_init) {
+            drift_kf_start(s, y, i_mean);
+        }
+        drift_kf_propagate(s, i_mean - s->kf_i_ref, bucket_s);
+        s->kf_i_ref = i_mean;
+        drift_kf_update(s, y, (var / n > KF_R_MIN_M2) ? var / n : KF_R_MIN_M2);
+    } else if (s->kf_init) {
+        drift_kf_propagate(s, FSW_C(0.0), bucket_s);
+    }
+    for (i = 1u; i < npush && s->kf_init; ++i) {
+        drift_kf_propagate(s, FSW_C(0.0), bucket_s);
+    }
+    {
+        /* the phase turns by omega per bucket: a rotation of (cos, sin) from the series of the small
+         * angle (|dth| <= 0.63 rad for periods >= 600 s: below 1e-5), renormalised; no libm call */
+        const fsw_real_t d2 = dth * dth;
+        const fsw_real_t cd = FSW_C(1.0) - d2 / FSW_C(2.0) * (FSW_C(1.0) - d2 / FSW_C(12.0) * (FSW_C(1.0) - d2 / FSW_C(30.0)));
+        const fsw_real_t sd = dth * (FSW_C(1.0) - d2 / FSW_C(6.0) * (FSW_C(1.0) - d2 / FSW_C(20.0) * (FSW_C(1.0) - d2 / FSW_C(42.0))));
+        fsw_real_t c = s->kf_cth, sn = s->kf_sth, nrm;
+        for (i = 0u; i < npush; ++i) {
+            const fsw_real_t c_new = c * cd - sn * sd;
+            sn = sn * cd + c * sd;
+            c = c_new;
+        }
+        nrm = fsw_sqrt(c * c + sn * sn);
+        s->kf_cth = (nrm > FSW_C(0.5)) ? c / nrm : FSW_C(1.0);
+        s->kf_sth = (nrm > FSW_C(0.5)) ? sn / nrm : FSW_C(0.0);
+    }
+    if (s->kf_init && s->kf_buckets < 0xFFFFu) {
+        s->kf_buckets = (uint16_t)(s->kf_buckets + npush);
+    }
+}
+
 /* Closes the bucket being filled into the ring (and empty ones for any
  * buckets skipped by a gap), then the window mean over the last orbital
  * period: valid when the ring holds a period and at least 80 % of its
@@ -267,6 +430,9 @@ static void mean_push(fsw_guid_state_t *s, fsw_time_ms_t k_new, fsw_real_t omega
     uint32_t n = 0u;
     uint16_t i, nw, nonempty = 0u;
     fsw_real_t isum = FSW_C(0.0);
+    if (s->cfg.mean_drift == 2u) {
+        drift_kf_bucket(s, npush, omega_rad_s);
+    }
     for (i = 0u; i < npush; ++i) {
         s->ring_sum[s->head] = (i == 0u) ? s->cur_sum : FSW_C(0.0);
         s->ring_isum[s->head] = (i == 0u) ? s->cur_isum : FSW_C(0.0);
@@ -330,6 +496,13 @@ static void mean_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, bool rel_ok,
         mean_push(s, kb, omega_rad_s);
     }
     if (rel_ok && s->cur_n < 0xFFFFu) {
+        if (s->cfg.mean_drift == 2u) {
+            if (s->cur_n == 0u) {
+                s->cur_ref = s->c1_raw_m;
+                s->cur_sq = FSW_C(0.0);
+            }
+            s->cur_sq += (s->c1_raw_m - s->cur_ref) * (s->c1_raw_m - s->cur_ref);
+        }
         s->cur_sum += s->c1_raw_m - s->i_m;
         s->cur_isum += s->i_m;
         s->cur_n++;
@@ -387,7 +560,8 @@ static void guid_out_fill(const fsw_guid_state_t *s, fsw_real_t omega, fsw_real_
     out->u_req_m_s2 = s->u_req_m_s2;
     out->u_cmd_m_s2 = -u_max_eff * (s->sin2 - s->sin1);
     out->u_max_m_s2 = u_max_eff;
-    out->gain = s->rls_k;
+    /* the authority in use: the allocation's (learned), or without learning the prediction's */
+    out->gain = (s->cfg.gain_learn == 0u && s->cfg.mean_drift == 2u && s->kf_init) ? s->kf_x[1] : s->rls_k;
     out->gain_updates = s->gain_updates;
     out->c1_m = s->c1_m;
     out->c1_raw_m = s->c1_raw_m;
@@ -437,10 +611,19 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
         }
         if (s->cfg.gain_learn != 0u) {
             u_max_eff = s->rls_k * u_max;
+        } else if (s->cfg.mean_drift == 2u && s->kf_init && s->mean_valid) {
+            /* the observer's authority: a deadbeat law that believes 1 where it is 2 only flips C1's sign */
+            u_max_eff = s->kf_x[1] * u_max;
         }
         if (s->mean_valid) {
             /* mean(C1) + k (I - mean(I)); k = 1 without learning */
             s->c1_m = s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
+        }
+        if (s->cfg.mean_drift == 2u) {
+            /* the observer once it has seen a period (its swing resolved), else as above */
+            if (s->kf_init && s->mean_valid) {
+                s->c1_m = s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref);
+            }
         }
     }
 
@@ -488,7 +671,7 @@ static const fsw_param_t PARAMS[] = {
     FSW_PARAM_R("guid_dS_m2", fsw_guid_config_t, dS_m2, 1e-4, 100.0),
     FSW_PARAM_R("guid_mass_kg", fsw_guid_config_t, mass_kg, 0.1, 1e4),
     FSW_PARAM_U8("guid_alloc", fsw_guid_config_t, alloc, 0.0, 2.0),
-    FSW_PARAM_U8("guid_mean_drift", fsw_guid_config_t, mean_drift, 0.0, 1.0),
+    FSW_PARAM_U8("guid_mean_drift", fsw_guid_config_t, mean_drift, 0.0, 2.0),
     FSW_PARAM_U8("guid_gain_learn", fsw_guid_config_t, gain_learn, 0.0, 2.0),
     FSW_PARAM_R("guid_gain_min", fsw_guid_config_t, gain_min, 0.01, 1.0),
     FSW_PARAM_R("guid_gain_max", fsw_guid_config_t, gain_max, 1.0, 100.0),

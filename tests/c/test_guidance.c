@@ -416,6 +416,133 @@ static void test_learned_authority(void **st)
     }
 }
 
+/* The realised authority is k_true times the model's (a density off the assumed one, or an attitude
+ * that does not reach the commanded area), in the toy world of mean_drift_run_k, with the swing. With
+ * mean_drift 1 the window mean of C1 - I lags the truth by (k_true - 1) times what the commands did over
+ * the last half period: at x0.5 the law believes it is nearly there and eases off hours early. The
+ * drift observer (mean_drift 2) estimates k with the secular C1 and the swing, and the allocation
+ * believes its k. Optional: white noise of noise_m on every C1 sample (a relative navigation's) and an
+ * outage of the relative state from 3 h for outage_s. Returns the last time |secular C1| was >= 1 m;
+ * gain is the authority the guidance used at arrival (the first step with the mean valid within 2 m). */
+static double authority_run(int mean_drift, double k_true, double noise_m, double outage_s, double ext_k,
+                            double *approach_err_rms, double *gain, double *final_sec)
+{
+    fsw_guid_config_t c;
+    fsw_guid_state_t s;
+    fsw_guid_out_t o;
+    const double r = 6.711e6, w = sqrt(MU / (r * r * r));
+    double sec = 30.0, err2 = 0.0, last_above = 0.0, u_model;
+    int t, n = 0;
+    uint32_t lcg = 12345u;
+    bool arrived = false;
+    fsw_real_t wf, vf;
+    assert_int_equal(fsw_guid_config_default(&c, 1u), FSW_OK);
+    c.dT_s = FSW_C(600.0);
+    c.mean_drift = (uint8_t)mean_drift;
+    if (ext_k > 0.0) {
+        /* the authority from outside (the orbit's energy, fsw_dragest.h), which needs the box law */
+        c.gain_learn = 2u;
+        c.area_cos_m2 = FSW_C(0.01);
+        c.area_sin_m2 = FSW_C(0.034);
+    }
+    (void)fsw_guid_orbit_rates((fsw_real_t)r, &wf, &vf);
+    u_model = (double)fsw_guid_u_max(&c, vf);
+    s = make(&c);
+    *gain = 0.0;
+    for (t = 0; t < 16 * 5500; ++t) {
+        const double per = 1.0 * sin(w * t) + 0.6 * sin(2.0 * w * t + 0.3);
+        double nz = 0.0, pos[3], vel[3] = {0.0, 0.0, 0.0};
+        fsw_guid_in_t in;
+        int k;
+        for (k = 0; k < 12; ++k) { /* Irwin-Hall: unit variance */
+            lcg = lcg * 1664525u + 1013904223u;
+            nz += (double)(lcg >> 8) / 16777216.0;
+        }
+        pos[0] = 0.0;
+        pos[1] = 0.0;
+        pos[2] = 0.5 * (sec + per + noise_m * (nz - 6.0));
+        in = rel_in((double)t, pos, vel, r);
+        in.rel_valid = !(t >= 3 * 3600 && t < 3 * 3600 + outage_s);
+        in.gain_ext_valid = ext_k > 0.0;
+        in.gain_ext = (fsw_real_t)ext_k;
+        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+        assert_true(isfinite((double)o.c1_m) && isfinite((double)o.u_cmd_m_s2));
+        /* the world: k_true times the model's acceleration for the levels flown */
+        sec += -k_true * u_model * ((double)o.sin2 - (double)o.sin1) / w;
+        if (fabs(sec) >= 1.0) {
+            last_above = t;
+        }
+        /* the approach once the first window is in */
+        if (t > 5600 && fabs(sec) > 2.0 && o.mean_valid) {
+            err2 += ((double)o.c1_m - sec) * ((double)o.c1_m - sec);
+            ++n;
+        }
+        if (!arrived && o.mean_valid && fabs(sec) <= 2.0) {
+            arrived = true;
+            *gain = (double)o.gain;
+        }
+    }
+    *approach_err_rms = (n > 0) ? sqrt(err2 / n) : 0.0;
+    *final_sec = sec;
+    return last_above / 3600.0;
+}
+
+static void test_drift_observer_learns_the_realised_authority(void **st)
+{
+    const double ks[3] = {0.5, 1.0, 2.0};
+    double h_obs[3], e1, g1, f1, h1;
+    int i;
+    (void)st;
+    h1 = authority_run(1, 0.5, 0.0, 0.0, 0.0, &e1, &g1, &f1);
+    for (i = 0; i < 3; ++i) {
+        double e, g, f;
+        h_obs[i] = authority_run(2, ks[i], 0.0, 0.0, 0.0, &e, &g, &f);
+        print_message("drift observer, realised authority x%.1f: below 1 m for good at %.2f h, C1 estimate rms error "
+                      "%.3f m on the approach, authority at arrival %.3f, final secular C1 %.3f m\n", ks[i], h_obs[i], e, g, f);
+        assert_true(fabs(g - ks[i]) < 0.05 * ks[i]);
+        assert_true(e < 0.05);
+        assert_true(fabs(f) < 0.05);
+    }
+    print_message("window mean (mean_drift 1) at x0.5: below 1 m for good at %.2f h, C1 estimate rms error %.2f m\n",
+                  h1, e1);
+    assert_true(e1 > 1.0);
+    assert_true(h_obs[0] < 0.8 * h1);
+    /* the time to go scales as 1 / authority: the law uses what it learned */
+    assert_true(h_obs[2] < h_obs[1] && h_obs[1] < h_obs[0]);
+}
+
+/* A relative navigation with 1 m of white noise per sample (x10 the bucket mean's floor) and a 40 min
+ * outage of the relative state during the approach: the observer coasts through the outage (c moves
+ * by k dI, the swing keeps its phase) and the estimate stays within a few tenths of a metre. */
+static void test_drift_observer_noise_and_outage(void **st)
+{
+    double e, g, f, h;
+    (void)st;
+    h = authority_run(2, 0.5, 1.0, 2400.0, 0.0, &e, &g, &f);
+    print_message("drift observer with 1 m noise and a 40 min outage: below 1 m for good at %.2f h, C1 estimate rms "
+                  "error %.3f m, authority at arrival %.3f, final secular C1 %.3f m\n", h, e, g, f);
+    assert_true(fabs(g - 0.5) < 0.1);
+    assert_true(e < 0.3);
+    assert_true(fabs(f) < 0.2);
+}
+
+/* With the authority measured elsewhere (gain_learn 2, the orbit's energy) the observer takes k as
+ * given: with the right one (x2) it steers as with its own; with one 40 % short of the truth (1.2
+ * where it is 2) the secular C1 still goes to zero, the observer's C1 absorbing the error as drift. */
+static void test_drift_observer_with_external_authority(void **st)
+{
+    double e, g, f, h, e_bad, g_bad, f_bad, h_bad;
+    (void)st;
+    h = authority_run(2, 2.0, 0.0, 0.0, 2.0, &e, &g, &f);
+    h_bad = authority_run(2, 2.0, 0.0, 0.0, 1.2, &e_bad, &g_bad, &f_bad);
+    print_message("drift observer with k from outside, truth x2: k 2.0 -> below 1 m for good at %.2f h (C1 rms error "
+                  "%.3f m), k 1.2 -> %.2f h (%.3f m); final secular C1 %.3f / %.3f m\n", h, e, h_bad, e_bad, f, f_bad);
+    assert_true(fabs(g - 2.0) < 1e-6 && fabs(g_bad - 1.2) < 1e-6);
+    assert_true(fabs(f) < 0.05 && fabs(f_bad) < 0.05);
+    assert_true(h < 2.5);
+    assert_true(h_bad < 12.0);
+}
+
 static void test_mean_drift_ignores_the_periodic_swing(void **st)
 {
     double u_inst, e_inst, u_mean, e_mean, s_inst, s_mean;
@@ -732,6 +859,9 @@ int main(void)
         cmocka_unit_test(test_box_allocation_sign_and_monotonic),
         cmocka_unit_test(test_mean_drift_ignores_the_periodic_swing),
         cmocka_unit_test(test_learned_authority),
+        cmocka_unit_test(test_drift_observer_learns_the_realised_authority),
+        cmocka_unit_test(test_drift_observer_noise_and_outage),
+        cmocka_unit_test(test_drift_observer_with_external_authority),
         cmocka_unit_test(test_target_quaternion),
         cmocka_unit_test(test_alpha_of_any_attitude),
         cmocka_unit_test(test_holds_for_dT_and_updates_on_boundaries),
