@@ -471,12 +471,12 @@ static void setup_gd_nan(void)
 /* Mean drift with the learned authority and a box: a full window of buckets (one orbit of 1 s
  * steps), the counted step closes a bucket: ring push, window sums over the period, RLS update
  * (the worst step; the other 59 of each minute only add to the bucket). */
-static void setup_gd_mean_common(uint32_t t_end_ms)
+static void setup_gd_mean_common(uint32_t t_end_ms, uint8_t mean_drift, uint8_t gain_learn)
 {
     uint32_t t;
     (void)fsw_guid_config_default(&gd_cfg, 1u);
-    gd_cfg.mean_drift = 1u;
-    gd_cfg.gain_learn = 1u;
+    gd_cfg.mean_drift = mean_drift;
+    gd_cfg.gain_learn = gain_learn;
     gd_cfg.area_cos_m2 = FSW_C(0.01);
     gd_cfg.area_sin_m2 = FSW_C(0.0433);
     (void)fsw_guid_init(&gd_st, &gd_cfg);
@@ -487,8 +487,12 @@ static void setup_gd_mean_common(uint32_t t_end_ms)
     }
     gd_in.t_ms = t_end_ms;
 }
-static void setup_gd_mean_push(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS - 5000u); }
-static void setup_gd_mean_fill(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS + 30000u); }
+static void setup_gd_mean_push(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS - 5000u, 1u, 1u); }
+static void setup_gd_mean_fill(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS + 30000u, 1u, 1u); }
+/* The drift observer (mean_drift 2, its own authority): the bucket step adds the Kalman filter's
+ * propagation and update to the window's sums. */
+static void setup_gd_obs_push(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS - 5000u, 2u, 0u); }
+static void setup_gd_obs_fill(void) { setup_gd_mean_common(100u * FSW_GUID_BUCKET_MS + 30000u, 2u, 0u); }
 static void run_gd(void) { (void)fsw_guid_step(&gd_st, &gd_in, &gd_out); }
 #define GUIDANCE_ROWS \
     ROW("guidance", "fsw_guid_step", "first", setup_gd_first, run_gd), \
@@ -498,7 +502,9 @@ static void run_gd(void) { (void)fsw_guid_step(&gd_st, &gd_in, &gd_out); }
     ROW("guidance", "fsw_guid_step", "unsaturated", setup_gd_unsaturated, run_gd), \
     ROW("guidance", "fsw_guid_step", "nan", setup_gd_nan, run_gd), \
     ROW("guidance.mean", "fsw_guid_step", "bucket", setup_gd_mean_push, run_gd), \
-    ROW("guidance.mean", "fsw_guid_step", "fill", setup_gd_mean_fill, run_gd),
+    ROW("guidance.mean", "fsw_guid_step", "fill", setup_gd_mean_fill, run_gd), \
+    ROW("guidance.observer", "fsw_guid_step", "bucket", setup_gd_obs_push, run_gd), \
+    ROW("guidance.observer", "fsw_guid_step", "fill", setup_gd_obs_fill, run_gd),
 #else
 #define GUIDANCE_ROWS
 #endif
@@ -909,10 +915,16 @@ static void setup_cy_nothing_new(void)
 static fsw_cycle_state_t cy_ekf_warm_st;
 static uint32_t cy_ekf_warm_slot = 0xFFFFFFFFu;
 /* real: sil/scenarios/real.toml's filter (15 states: a residual-dipole and an
- * aerodynamic disturbance state) with the onboard IGRF; its warm state is the
- * third slot. */
+ * aerodynamic disturbance state) with the onboard IGRF, and its guidance (the
+ * drift observer with the authority from the orbit's energy, the box's
+ * faces); its warm state is the third slot. */
 static void cy_ekf_real_cfg(void)
 {
+    (void)fsw_cycle_config_set(&cy_cfg, "guid_mean_drift", FSW_C(2.0));
+    (void)fsw_cycle_config_set(&cy_cfg, "guid_gain_learn", FSW_C(2.0));
+    (void)fsw_cycle_config_set(&cy_cfg, "guid_area_end_m2", FSW_C(0.01));
+    (void)fsw_cycle_config_set(&cy_cfg, "guid_area_side_m2", FSW_C(0.034));
+    (void)fsw_cycle_config_set(&cy_cfg, "guid_area_side2_m2", FSW_C(0.034));
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_dist_model", (fsw_real_t)FSW_EKF_DIST_DIPOLE);
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_sigma0_tau_Nm", FSW_C(1e-2));
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_q_tau_Nm2_s", FSW_C(0.0));
@@ -970,9 +982,13 @@ static void setup_cy_ekf_nan(void)
  * cycles of ten). */
 static void setup_cy_igrf_synth(void) { cy_ekf_to(FSW_FIELD_MODEL_IGRF, CY_EKF_WARM); }
 static void setup_cy_igrf_interp(void) { cy_ekf_to(FSW_FIELD_MODEL_IGRF, CY_EKF_WARM + 1u); }
-/* The same two cycles with real.toml's 15-state filter. */
+/* The same two cycles with real.toml's configuration, and the two once-a-minute
+ * cycles: at 55 s the guidance closes its bucket (the drift observer's update),
+ * at 60 s the energy estimator closes its own in the cycle of a synthesis. */
 static void setup_cy_real_synth(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM); }
 static void setup_cy_real_interp(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM + 1u); }
+static void setup_cy_real_gbucket(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, 55u); }
+static void setup_cy_real_ebucket(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, 60u); }
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
 {
@@ -998,7 +1014,9 @@ static void note_cy(void)
     ROWN("cycle.ekf.igrf", "fsw_cycle_step", "synthesis", setup_cy_igrf_synth, run_cy, note_cy), \
     ROWN("cycle.ekf.igrf", "fsw_cycle_step", "interp", setup_cy_igrf_interp, run_cy, note_cy), \
     ROWN("cycle.ekf.real", "fsw_cycle_step", "synthesis", setup_cy_real_synth, run_cy, note_cy), \
-    ROWN("cycle.ekf.real", "fsw_cycle_step", "interp", setup_cy_real_interp, run_cy, note_cy),
+    ROWN("cycle.ekf.real", "fsw_cycle_step", "interp", setup_cy_real_interp, run_cy, note_cy), \
+    ROWN("cycle.ekf.real", "fsw_cycle_step", "guidance-bucket", setup_cy_real_gbucket, run_cy, note_cy), \
+    ROWN("cycle.ekf.real", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_ebucket, run_cy, note_cy),
 #else
 #define CYCLE_ROWS
 #endif
