@@ -169,7 +169,6 @@ typedef struct {
     fsw_real_t win_c1_m, win_i_m;       /* window means of C1 and of I at the last push */
     /* mean_drift 2: the drift observer (fsw_guidance.c, drift_kf_*) */
     bool kf_init;
-    uint16_t kf_buckets;       /* buckets since the observer started (saturates) */
     fsw_real_t kf_x[FSW_GUID_KF_N];     /* secular C1 at I = kf_i_ref (m), k, a1, b1, a2, b2 (m) */
     fsw_real_t kf_P[FSW_GUID_KF_N][FSW_GUID_KF_N];
     fsw_real_t kf_i_ref;       /* the I the secular C1 state refers to (m) */

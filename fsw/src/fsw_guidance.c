@@ -219,7 +219,6 @@ fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
     s->win_c1_m = FSW_C(0.0);
     s->win_i_m = FSW_C(0.0);
     s->kf_init = false;
-    s->kf_buckets = 0u;
     s->kf_i_ref = FSW_C(0.0);
     s->kf_cth = FSW_C(1.0);
     s->kf_sth = FSW_C(0.0);
@@ -307,7 +306,6 @@ static void drift_kf_start(fsw_guid_state_t *s, fsw_real_t y, fsw_real_t i_mean)
         s->kf_P[i][i] = KF_SIGMA0_SWING_M * KF_SIGMA0_SWING_M;
     }
     s->kf_i_ref = i_mean;
-    s->kf_buckets = 0u;
     s->kf_init = true;
 }
 
@@ -399,7 +397,8 @@ static void drift_kf_bucket(fsw_guid_state_t *s, uint16_t npush, fsw_real_t omeg
     }
     {
         /* the phase turns by omega per bucket: a rotation of (cos, sin) from the series of the small
-         * angle (|dth| <= 0.63 rad for periods >= 600 s: below 1e-5), renormalised; no libm call */
+         * angle (|r| >= 6e6 m gives periods >= 4,600 s, |dth| <= 0.082 rad: the series' error below
+         * 1e-13), renormalised; no libm call */
         const fsw_real_t d2 = dth * dth;
         const fsw_real_t cd = FSW_C(1.0) - d2 / FSW_C(2.0) * (FSW_C(1.0) - d2 / FSW_C(12.0) * (FSW_C(1.0) - d2 / FSW_C(30.0)));
         const fsw_real_t sd = dth * (FSW_C(1.0) - d2 / FSW_C(6.0) * (FSW_C(1.0) - d2 / FSW_C(20.0) * (FSW_C(1.0) - d2 / FSW_C(42.0))));
@@ -413,8 +412,10 @@ static void drift_kf_bucket(fsw_guid_state_t *s, uint16_t npush, fsw_real_t omeg
         s->kf_cth = (nrm > FSW_C(0.5)) ? c / nrm : FSW_C(1.0);
         s->kf_sth = (nrm > FSW_C(0.5)) ? sn / nrm : FSW_C(0.0);
     }
-    if (s->kf_init && s->kf_buckets < 0xFFFFu) {
-        s->kf_buckets = (uint16_t)(s->kf_buckets + npush);
+    /* a state float arithmetic has broken restarts from the next bucket (the window mean meanwhile) */
+    if (s->kf_init && !(fsw_isfinite(s->kf_x[0]) && fsw_isfinite(s->kf_x[1]) && fsw_isfinite(s->kf_P[0][0])
+                        && s->kf_P[0][0] >= FSW_C(0.0))) {
+        s->kf_init = false;
     }
 }
 
@@ -560,7 +561,8 @@ static void guid_out_fill(const fsw_guid_state_t *s, fsw_real_t omega, fsw_real_
     out->u_req_m_s2 = s->u_req_m_s2;
     out->u_cmd_m_s2 = -u_max_eff * (s->sin2 - s->sin1);
     out->u_max_m_s2 = u_max_eff;
-    /* the authority in use: the allocation's (learned), or without learning the prediction's */
+    /* the authority in use: the learned one, or without learning the drift observer's (the allocation
+     * and the prediction both use it) */
     out->gain = (s->cfg.gain_learn == 0u && s->cfg.mean_drift == 2u && s->kf_init) ? s->kf_x[1] : s->rls_k;
     out->gain_updates = s->gain_updates;
     out->c1_m = s->c1_m;
