@@ -561,8 +561,8 @@ static void guid_out_fill(const fsw_guid_state_t *s, fsw_real_t omega, fsw_real_
     out->u_req_m_s2 = s->u_req_m_s2;
     out->u_cmd_m_s2 = -u_max_eff * (s->sin2 - s->sin1);
     out->u_max_m_s2 = u_max_eff;
-    /* the authority in use: the learned one, or without learning the drift observer's (the allocation
-     * and the prediction both use it) */
+    /* the learned authority, or without learning the drift observer's estimate from its first bucket
+     * (the allocation and the prediction use it once the observer steers) */
     out->gain = (s->cfg.gain_learn == 0u && s->cfg.mean_drift == 2u && s->kf_init) ? s->kf_x[1] : s->rls_k;
     out->gain_updates = s->gain_updates;
     out->c1_m = s->c1_m;
@@ -618,14 +618,11 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
             u_max_eff = s->kf_x[1] * u_max;
         }
         if (s->mean_valid) {
-            /* mean(C1) + k (I - mean(I)); k = 1 without learning */
-            s->c1_m = s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
-        }
-        if (s->cfg.mean_drift == 2u) {
-            /* the observer once it has seen a period (its swing resolved), else as above */
-            if (s->kf_init && s->mean_valid) {
-                s->c1_m = s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref);
-            }
+            /* the observer once it has seen a period (its swing resolved); else the window's
+             * mean(C1) + k (I - mean(I)), k = 1 without learning */
+            s->c1_m = (s->cfg.mean_drift == 2u && s->kf_init)
+                          ? s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref)
+                          : s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
         }
     }
 

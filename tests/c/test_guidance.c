@@ -528,7 +528,7 @@ static void test_drift_observer_noise_and_outage(void **st)
 
 /* With the authority measured elsewhere (gain_learn 2, the orbit's energy) the observer takes k as
  * given: with the right one (x2) it steers as with its own; with one 40 % short of the truth (1.2
- * where it is 2) the secular C1 still goes to zero, the observer's C1 absorbing the error as drift. */
+ * where it is 2) the secular C1 still goes to zero, later but within twice the time. */
 static void test_drift_observer_with_external_authority(void **st)
 {
     double e, g, f, h, e_bad, g_bad, f_bad, h_bad;
@@ -540,7 +540,8 @@ static void test_drift_observer_with_external_authority(void **st)
     assert_true(fabs(g - 2.0) < 1e-6 && fabs(g_bad - 1.2) < 1e-6);
     assert_true(fabs(f) < 0.05 && fabs(f_bad) < 0.05);
     assert_true(h < 2.5);
-    assert_true(h_bad < 12.0);
+    /* the wrong k costs time, not the formation */
+    assert_true(h < h_bad && h_bad < 2.0 * h);
 }
 
 static void test_mean_drift_ignores_the_periodic_swing(void **st)
