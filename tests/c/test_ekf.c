@@ -595,6 +595,7 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
 #define TOL_SPIN_RAD 1e-6
 #define TOL_REL_RATE 1e-7
 #define TOL_FD 2.5e-4
+#define TOL_JOSEPH 1e-9
 #else
 /* float: 600 steps, each rounding the unit quaternion at 6e-8 and
  * renormalising: a random walk of ~1.5e-6 rad plus the float rate's
@@ -602,6 +603,8 @@ static void run_ekf(truth_t *tr, const fsw_ekf_config_t *cfg, int cycles, int se
 #define TOL_SPIN_RAD 3e-5
 #define TOL_REL_RATE 2e-5
 #define TOL_FD 2.5e-4
+/* float: the update's ~10 roundings of 6e-8 on each entry, relative to the prior's scale */
+#define TOL_JOSEPH 2e-5
 #endif
 
 static int seeds_from_env(int dflt)
@@ -1232,6 +1235,140 @@ static void test_convergence_from_unknown_attitude(void **st)
         free(p95);
     }
     assert_int_equal(failures, 0);
+}
+
+static void cfg_structured(fsw_ekf_config_t *c);
+
+/* The covariance update is the Joseph form: P+ = (I - K H) P (I - K H)^T + K R K^T with the gain the
+ * filter uses (K = P H^T Sg^-1, Sg = (1 + beta) H P H^T + R: underweighted while sigma_att_max is above
+ * underweight_sigma_rad, beta = 0 below), evaluated here in double from the filter's own prior, for
+ * both gains and with both disturbance states carried. */
+static void test_update_is_the_joseph_form(void **st)
+{
+    fsw_ekf_state_t *s = malloc(sizeof *s);
+    fsw_ekf_config_t c;
+    const double q[4] = {0.1, -0.2, 0.3, 0.927}, w[3] = {0.01, -0.02, 0.015};
+    const double w0 = 1.1e-3, n2 = 1.2e-6;
+    const fsw_vec3_t m = fsw_vec3(FSW_C(0.05), FSW_C(-0.02), FSW_C(0.03));
+    const double sig0[2] = {0.005, 0.2};
+    int pass;
+    (void)st;
+    assert_non_null(s);
+    cfg_structured(&c);
+    for (pass = 0; pass < 2; ++pass) {
+        static double P[FSW_EKF_N][FSW_EKF_N], H[3][FSW_EKF_N], PHt[FSW_EKF_N][3], K[FSW_EKF_N][3];
+        static double IKH[FSW_EKF_N][FSW_EKF_N], T[FSW_EKF_N][FSW_EKF_N], Pn[FSW_EKF_N][FSW_EKF_N];
+        double Sg[3][3], Si[3][3], bp[3], bo_d[3] = {12.0, -25.0, 31.0}, A[3][3], det, beta, r, worst = 0.0;
+        double scale = 0.0, qd[4];
+        fsw_vec3_t bm, bo;
+        int i, j, k, a;
+        seeded_filter(s, &c, q, w, w0, n2);
+        {
+            fsw_quat_t fq4 = fq(q);
+            fsw_vec3_t fw = fv(w);
+            assert_int_equal(fsw_ekf_seed(s, &fq4, &fw, (fsw_real_t)sig0[pass], FSW_C(1e-3)), FSW_OK);
+        }
+        predict_n(s, 5, w0, n2, &m);
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            for (j = 0; j < FSW_EKF_N; ++j) {
+                P[i][j] = (double)s->P[i][j];
+            }
+        }
+        beta = ((double)s->sigma_att_max_rad > (double)c.underweight_sigma_rad) ? (double)c.underweight : 0.0;
+        assert_true(pass == 0 ? beta == 0.0 : beta > 0.0);
+        qd[0] = (double)s->q_body_orb.x;
+        qd[1] = (double)s->q_body_orb.y;
+        qd[2] = (double)s->q_body_orb.z;
+        qd[3] = (double)s->q_body_orb.w;
+        test_dcm_d(qd, A);
+        mv(A, bo_d, bp);
+        memset(H, 0, sizeof H);
+        /* dz = [bp x] dtheta + db (uT) */
+        H[0][1] = -bp[2];
+        H[0][2] = bp[1];
+        H[1][0] = bp[2];
+        H[1][2] = -bp[0];
+        H[2][0] = -bp[1];
+        H[2][1] = bp[0];
+        for (a = 0; a < 3; ++a) {
+            H[a][FSW_EKF_IX_BIAS + a] = 1.0;
+        }
+        r = (double)c.mag_sigma_T * 1e6 * (double)c.mag_sigma_T * 1e6;
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            for (a = 0; a < 3; ++a) {
+                PHt[i][a] = 0.0;
+                for (k = 0; k < FSW_EKF_N; ++k) {
+                    PHt[i][a] += P[i][k] * H[a][k];
+                }
+            }
+        }
+        for (a = 0; a < 3; ++a) {
+            for (j = 0; j < 3; ++j) {
+                double v = 0.0;
+                for (k = 0; k < FSW_EKF_N; ++k) {
+                    v += H[a][k] * PHt[k][j];
+                }
+                Sg[a][j] = (1.0 + beta) * v + (a == j ? r : 0.0);
+            }
+        }
+        det = Sg[0][0] * (Sg[1][1] * Sg[2][2] - Sg[1][2] * Sg[2][1]) -
+              Sg[0][1] * (Sg[1][0] * Sg[2][2] - Sg[1][2] * Sg[2][0]) +
+              Sg[0][2] * (Sg[1][0] * Sg[2][1] - Sg[1][1] * Sg[2][0]);
+        for (a = 0; a < 3; ++a) {
+            for (j = 0; j < 3; ++j) {
+                const int a1 = (j + 1) % 3, a2 = (j + 2) % 3, b1 = (a + 1) % 3, b2 = (a + 2) % 3;
+                Si[a][j] = (Sg[a1][b1] * Sg[a2][b2] - Sg[a1][b2] * Sg[a2][b1]) / det;
+            }
+        }
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            for (a = 0; a < 3; ++a) {
+                K[i][a] = PHt[i][0] * Si[0][a] + PHt[i][1] * Si[1][a] + PHt[i][2] * Si[2][a];
+            }
+        }
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            for (j = 0; j < FSW_EKF_N; ++j) {
+                IKH[i][j] = (i == j ? 1.0 : 0.0) - (K[i][0] * H[0][j] + K[i][1] * H[1][j] + K[i][2] * H[2][j]);
+            }
+        }
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            for (j = 0; j < FSW_EKF_N; ++j) {
+                T[i][j] = 0.0;
+                for (k = 0; k < FSW_EKF_N; ++k) {
+                    T[i][j] += IKH[i][k] * P[k][j];
+                }
+            }
+        }
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            for (j = 0; j < FSW_EKF_N; ++j) {
+                Pn[i][j] = r * (K[i][0] * K[j][0] + K[i][1] * K[j][1] + K[i][2] * K[j][2]);
+                for (k = 0; k < FSW_EKF_N; ++k) {
+                    Pn[i][j] += T[i][k] * IKH[j][k];
+                }
+            }
+        }
+        /* a sample on the prediction (zero innovation): the update moves P, not the state */
+        bo = fsw_vec3(FSW_C(12e-6), FSW_C(-25e-6), FSW_C(31e-6));
+        {
+            fsw_vec3_t bpf = fsw_quat_rotate(&s->q_body_orb, &bo);
+            for (a = 0; a < 3; ++a) {
+                bm.v[a] = bpf.v[a] + s->bias_uT.v[a] * FSW_C(1e-6);
+            }
+        }
+        assert_int_equal(fsw_ekf_update(s, &bm, &bo, NULL), FSW_OK);
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            scale = fmax(scale, fabs(P[i][i]));
+        }
+        for (i = 0; i < FSW_EKF_N; ++i) {
+            for (j = 0; j < FSW_EKF_N; ++j) {
+                const double d = fabs((double)s->P[i][j] - Pn[i][j]) / sqrt(fmax(P[i][i] * P[j][j], 1e-300));
+                worst = fmax(worst, d);
+            }
+        }
+        print_message("  %s gain (beta %.1f): worst |P+ - Joseph| %.2e of sqrt(P_ii P_jj)\n",
+                      pass == 0 ? "optimal" : "underweighted", beta, worst);
+        assert_true(worst < TOL_JOSEPH);
+    }
+    free(s);
 }
 
 /* White disturbance torque on top of the constant 1e-7 N m: the paper's
@@ -1923,6 +2060,7 @@ int main(void)
         cmocka_unit_test(test_covariance_blowup_resets),
         cmocka_unit_test(test_covariance_spd_over_long_random_runs),
         cmocka_unit_test(test_convergence_from_unknown_attitude),
+        cmocka_unit_test(test_update_is_the_joseph_form),
         cmocka_unit_test(test_white_disturbance_levels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
