@@ -31,6 +31,11 @@ cross_cpu_m3           := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
 cross_cpu_m0plus       := -mcpu=cortex-m0plus -mthumb -mfloat-abi=soft
 cross_cpu_m0plus-fixed := $(cross_cpu_m0plus)
 cross_defs_m0plus-fixed := -DFSW_FIXED
+# The M4F's FPU has VFMA.F32: -std=c99 alone keeps GCC from fusing a * b + c (ISO mode implies
+# -ffp-contract=off), which costs the filter's products a second instruction and a rounding each.
+# The flight code holds its tests fused (test-c-fma, mk/fsw.mk); the host and SIL builds stay unfused.
+cross_fp_m4f           := -ffp-contract=fast
+CROSS_FP      ?= $(cross_fp_$(TARGET))
 CPU_FLAGS     ?= $(cross_cpu_$(TARGET))
 CROSS_DIR     ?= $(if $(filter m4f,$(TARGET)),$(BUILD)/cross,$(BUILD)/cross/$(TARGET))
 CROSS_OPT     ?= -O2
@@ -58,7 +63,7 @@ CROSS_OBJDUMP = $(CROSS_COMPILE)objdump
 # libm call that may set errno (checked below). -ffunction-sections +
 # --gc-sections keep unused library functions out of the image.
 # FSW_WARN (mk/objects.mk) is the flight warning set.
-CROSS_CFLAGS = $(FSW_WARN) $(CPU_FLAGS) $(CROSS_OPT) -g $(CROSS_DEFS) \
+CROSS_CFLAGS = $(FSW_WARN) $(CPU_FLAGS) $(CROSS_FP) $(CROSS_OPT) -g $(CROSS_DEFS) \
     -ffunction-sections -fdata-sections -fno-common -fno-math-errno \
     -fstack-usage -Wstack-usage=$(CROSS_FRAME_MAX) $(FSW_INC)
 CROSS_PORT   := fsw/port/cortexm

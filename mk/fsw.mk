@@ -1,6 +1,7 @@
 # Flight library (fsw/src) for the host, and its cmocka unit tests (tests/c).
-# Four host variants: float (default scalar), double, float with
-# AddressSanitizer + UBSan, and the fixed-point control path (-DFSW_FIXED). Every test_*.c in tests/c is one test program.
+# Five host variants: float (default scalar), double, float with
+# AddressSanitizer + UBSan, the fixed-point control path (-DFSW_FIXED) and float with fused
+# multiply-adds (as the M4F build). Every test_*.c in tests/c is one test program.
 # FSW_WARN, FSW_SRC and the object rule (fsw_objects) are in mk/objects.mk; FSW_INC and FSW_HDR
 # (the flight headers and this satellite's fsw_hw.h) in the Makefile.
 FSW_TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
@@ -27,11 +28,15 @@ $(eval $(call fsw_variant,host,-O2 -g))
 $(eval $(call fsw_variant,host-double,-O2 -g -DFSW_REAL_DOUBLE))
 # The fixed-point build of the high-rate path (docs/fixed-point.md): the same tests hold for it.
 $(eval $(call fsw_variant,host-fixed,-O2 -g -DFSW_FIXED))
+# Fused multiply-adds, as the M4F build compiles them (-ffp-contract=fast, mk/cross.mk): the flight
+# code must not depend on the unfused rounding (a difference of products that is exactly zero unfused
+# may come out a few ulp negative fused). The host's FMA unit runs the same tests.
+$(eval $(call fsw_variant,host-fma,-O2 -g -mfma -ffp-contract=fast))
 # The sanitizer list goes through a variable: a comma inside $(call ...) would split the argument.
 FSW_ASAN_FLAGS := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 $(eval $(call fsw_variant,asan,$(FSW_ASAN_FLAGS)))
 
-.PHONY: fsw test-c test-c-asan test-c-double test-c-fixed
+.PHONY: fsw test-c test-c-asan test-c-double test-c-fixed test-c-fma
 fsw: $(host_LIB) $(host-double_LIB)
 
 # cmocka prints its summary on stderr; 2>&1 keeps it in logs.
@@ -47,5 +52,7 @@ test-c-asan: $(asan_TESTS)
 	$(call run_c_tests,$(asan_TESTS))
 test-c-fixed: $(host-fixed_TESTS)
 	$(call run_c_tests,$(host-fixed_TESTS))
+test-c-fma: $(host-fma_TESTS)
+	$(call run_c_tests,$(host-fma_TESTS))
 
-TEST_TARGETS += test-c test-c-double test-c-asan test-c-fixed
+TEST_TARGETS += test-c test-c-double test-c-asan test-c-fixed test-c-fma

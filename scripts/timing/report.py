@@ -68,6 +68,19 @@ def load(path: Path, what: str) -> dict:
         sys.exit(f"report: {what} {path} is not valid JSON: {e}")
 
 
+def cycle_average(f: dict, bud: dict) -> float | None:
+    """The average per cycle of a row whose budget gives "average_of": how many cycles of each of its
+    variants make up one period of the schedule (e.g. a minute: one synthesis in ten cycles, one
+    bucket a minute). None without it."""
+    mix = bud.get("average_of")
+    if not mix:
+        return None
+    missing = [v for v in mix if v not in f["variants"]]
+    if missing:
+        raise KeyError(", ".join(missing))
+    return sum(n * f["variants"][v] for v, n in mix.items()) / sum(mix.values())
+
+
 def check(t: dict, b: dict) -> list[str]:
     errs: list[str] = []
     cpi = float(b["cpi_margin"])
@@ -84,6 +97,14 @@ def check(t: dict, b: dict) -> list[str]:
             continue
         if f["instructions"] > bud["instructions"]:
             errs.append(f"{name}: {f['instructions']} instructions ({f['worst_variant']}) > budget {bud['instructions']}")
+        try:
+            avg = cycle_average(f, bud)
+        except KeyError as e:
+            errs.append(f"{name}: its average_of names variants it has not measured: {e}")
+            avg = None
+        if avg is not None and avg > bud["average_instructions"]:
+            errs.append(f"{name}: {avg:.0f} instructions on average over {sum(bud['average_of'].values())} cycles "
+                        f"> budget {bud['average_instructions']}")
         if f["stack_static_B"] > bud["stack_B"]:
             errs.append(f"{name}: static stack {f['stack_static_B']} B > budget {bud['stack_B']} B "
                         f"(path {' -> '.join(f['stack_path'])})")
@@ -192,7 +213,15 @@ def table(t: dict, b: dict) -> str:
                  f"{f['stack_static_B']} ({bstack}) | {f['stack_measured_B']} | {variants} |")
     L.append("")
     for name in names:
-        why = b["functions"].get(name, {}).get("_why")
+        bud = b["functions"].get(name, {})
+        if bud.get("average_of") and name in funcs:
+            mix = bud["average_of"]
+            avg = cycle_average(funcs[name], bud)
+            L.append(f"Average of `{name}` per cycle over {sum(mix.values())} cycles ("
+                     + " + ".join(f"{n} x {v} {funcs[name]['variants'][v]}" for v, n in mix.items())
+                     + f"): {avg:.0f} instructions (budget {bud['average_instructions']}).")
+            L.append("")
+        why = bud.get("_why")
         if why:
             L.append(f"Note on `{name}`: {why}.")
             L.append("")

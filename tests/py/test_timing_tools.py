@@ -102,6 +102,20 @@ def test_budget_gate_fails_on_unbudgeted_missing_or_disagreeing_rows() -> None:
     assert any("cross-check" in e for e in report.check(t, BUDGET))
 
 
+def test_budget_gate_holds_the_average_of_a_schedule() -> None:
+    # one synthesis in ten cycles: (9 x 100 + 1 x 1100) / 10 = 200
+    t = _timing(variants={"interp": 100, "synthesis": 1100}, instructions=1100, worst_variant="synthesis",
+                cycles_model=1500)
+    row = {"instructions": 1200, "stack_B": 80, "average_of": {"interp": 9, "synthesis": 1}}
+    assert report.cycle_average(t["functions"]["x"], row) == pytest.approx(200.0)
+    assert report.check(t, {**BUDGET, "functions": {"x": {**row, "average_instructions": 200}}}) == []
+    errs = report.check(t, {**BUDGET, "functions": {"x": {**row, "average_instructions": 199}}})
+    assert len(errs) == 1 and "200 instructions on average over 10 cycles > budget 199" in errs[0]
+    bad = {**row, "average_of": {"interp": 9, "bucket": 1}, "average_instructions": 1000}
+    errs = report.check(t, {**BUDGET, "functions": {"x": bad}})
+    assert len(errs) == 1 and "'bucket'" in errs[0]
+
+
 def test_budget_proposal_rounds_up_with_headroom() -> None:
     assert report.round_up_2sig(2749 * 1.25) == 3500
     assert report.round_up_2sig(84.0) == 84

@@ -989,6 +989,136 @@ static void setup_cy_real_synth(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true
 static void setup_cy_real_interp(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM + 1u); }
 static void setup_cy_real_gbucket(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, 55u); }
 static void setup_cy_real_ebucket(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, 60u); }
+/* real.toml's cycle in FORMATION: the EKF converged, law 1 and the guidance's allocation flying. The
+ * bench closes the loop with a rigid body of the filter's own inertia (Euler's equations, gravity
+ * gradient, the commanded dipole against the model field, 10 sub-steps a cycle), so the filter sees a
+ * motion its model explains; the counts do not depend on how well (the branches are the converged
+ * filter's: update accepted, no underweighting). The filter is seeded at the truth, its trial and
+ * convergence counts and the mode manager's dwells shortened: counters only, the cost of a cycle does
+ * not depend on them. */
+#define CY_FORM_MAX 900u
+static fsw_cycle_state_t cy_form_real_st;
+static uint32_t cy_form_real_k = 0u;
+static fsw_quat_t cy_pl_q, cy_form_pl_q;
+static fsw_vec3_t cy_pl_w, cy_form_pl_w;
+/* The field the plant flies in is the onboard model's, tracked as the flight tracks it (one synthesis
+ * per interval, interpolated: a synthesis every cycle would dominate the soft-float targets' setup):
+ * the canned axial dipole is ~11 deg off it and would keep the filter on its trial. */
+static fsw_igrf_state_t cy_pl_igrf;
+static void cy_plant_field(uint32_t k)
+{
+    fsw_vec3_t b_eci;
+    canned_sample(k, &smp);
+    if (fsw_igrf_track(&cy_pl_igrf, &smp.r_eci_m, &smp.v_eci_m_s, smp.t_ms, &b_eci) == FSW_OK) {
+        smp.b_orb_T = fsw_quat_rotate(&smp.q_orb_eci, &b_eci);
+    }
+}
+/* One cycle of the rigid body: explicit Euler over 10 sub-steps (the filter's process noise covers
+ * the difference from its RK4), the dipole held over the period as the torquers hold it. */
+static void cy_plant_step(uint32_t k, const fsw_vec3_t *m_Am2)
+{
+    const fsw_vec3_t J = cy_cfg.ekf.inertia_kg_m2;
+    const fsw_real_t w0 = FSW_C(1.1484e-3), h = FSW_C(0.1);
+    uint32_t i;
+    int a;
+    cy_plant_field(k);
+    for (i = 0u; i < 10u; ++i) {
+        const fsw_mat3_t A = fsw_quat_to_dcm(&cy_pl_q);
+        const fsw_vec3_t c = fsw_vec3(A.m[0][2], A.m[1][2], A.m[2][2]);
+        const fsw_vec3_t y = fsw_vec3(A.m[0][1], A.m[1][1], A.m[2][1]);
+        const fsw_vec3_t b = fsw_mat3_mul_vec(&A, &smp.b_orb_T);
+        const fsw_vec3_t jw = fsw_vec3(J.v[0] * cy_pl_w.v[0], J.v[1] * cy_pl_w.v[1], J.v[2] * cy_pl_w.v[2]);
+        const fsw_vec3_t jc = fsw_vec3(J.v[0] * c.v[0], J.v[1] * c.v[1], J.v[2] * c.v[2]);
+        const fsw_vec3_t gyro = fsw_vec3_cross(&cy_pl_w, &jw), gg = fsw_vec3_cross(&c, &jc);
+        const fsw_vec3_t mb = fsw_vec3_cross(m_Am2, &b);
+        fsw_vec3_t om;
+        fsw_quat_t dq, qn;
+        for (a = 0; a < 3; ++a) {
+            om.v[a] = cy_pl_w.v[a] - w0 * y.v[a];
+        }
+        dq = fsw_quat_derivative(&cy_pl_q, &om);
+        qn.x = cy_pl_q.x + h * dq.x;
+        qn.y = cy_pl_q.y + h * dq.y;
+        qn.z = cy_pl_q.z + h * dq.z;
+        qn.w = cy_pl_q.w + h * dq.w;
+        (void)fsw_quat_normalize(&qn, &cy_pl_q);
+        for (a = 0; a < 3; ++a) {
+            cy_pl_w.v[a] += h * (mb.v[a] - gyro.v[a] + FSW_C(3.0) * w0 * w0 * gg.v[a]) / J.v[a];
+        }
+    }
+}
+static void cy_plant_in(uint32_t k)
+{
+    canned_cycle_in(k, &cy_in);
+    cy_plant_field(k);
+    cy_in.att_new = false;
+    cy_in.mag_body_T = fsw_quat_rotate(&cy_pl_q, &smp.b_orb_T);
+}
+static void cy_form_real_warm(void)
+{
+    uint32_t k;
+    fsw_vec3_t w;
+    if (cy_form_real_k != 0u) {
+        return;
+    }
+    cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM); /* configures cy_cfg (the warm state is not used) */
+    cy_cfg.ekf.trial_updates = 5u;
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_conv_updates", FSW_C(5.0));
+    (void)fsw_cycle_config_set(&cy_cfg, "mode_rate_acq_enter_rad_s", FSW_C(0.05236));
+    (void)fsw_cycle_config_set(&cy_cfg, "mode_rate_detumble_enter_rad_s", FSW_C(0.0785));
+    (void)fsw_cycle_config_set(&cy_cfg, "mode_acq_dwell_s", FSW_C(5.0));
+    (void)fsw_cycle_config_set(&cy_cfg, "mode_form_dwell_s", FSW_C(5.0));
+    (void)fsw_cycle_init(&cy_st, &cy_cfg);
+    (void)fsw_igrf_init(&cy_pl_igrf, &cy_cfg.igrf);
+    cy_ekf_warm_slot = 0xFFFFFFFFu; /* cy_cfg was changed under the warm slot */
+    canned_sample(0u, &smp);
+    cy_pl_q = smp.q_body_orb;
+    { /* at rest in the orbital frame: the absolute rate is the orbit's, w0 along its normal */
+        const fsw_mat3_t A = fsw_quat_to_dcm(&cy_pl_q);
+        cy_pl_w = fsw_vec3(FSW_C(1.1484e-3) * A.m[0][1], FSW_C(1.1484e-3) * A.m[1][1], FSW_C(1.1484e-3) * A.m[2][1]);
+    }
+    for (k = 0u; k < CY_FORM_MAX; ++k) {
+        cy_plant_in(k);
+        (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+        if (k == 0u) {
+            w = cy_pl_w;
+            (void)fsw_ekf_seed(&cy_st.ekf, &cy_pl_q, &w, FSW_C(0.01), FSW_C(1e-3));
+        }
+        if (cy_out.mode == (uint8_t)FSW_MODE_FORMATION && cy_out.ekf_status == (uint8_t)FSW_EKF_CONVERGED &&
+            (k + 1u) % 60u == 31u) {
+            cy_plant_step(k, &cy_out.dipole_Am2);
+            cy_form_real_st = cy_st;
+            cy_form_pl_q = cy_pl_q;
+            cy_form_pl_w = cy_pl_w;
+            cy_form_real_k = k + 1u;
+            break;
+        }
+        cy_plant_step(k, &cy_out.dipole_Am2);
+    }
+    if (cy_form_real_k == 0u) { /* the rows would count some other cycle: fail the run instead */
+        port_puts("bench: cycle.ekf.real.formation never reached FORMATION with the filter CONVERGED\n");
+        port_exit(3);
+    }
+}
+/* k_off cycles after the warm cycle (31 s into a minute: an interpolation cycle). */
+static void cy_form_real_to(uint32_t k_off)
+{
+    uint32_t k;
+    cy_form_real_warm();
+    cy_st = cy_form_real_st;
+    cy_pl_q = cy_form_pl_q;
+    cy_pl_w = cy_form_pl_w;
+    for (k = cy_form_real_k; k < cy_form_real_k + k_off; ++k) {
+        cy_plant_in(k);
+        (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
+        cy_plant_step(k, &cy_out.dipole_Am2);
+    }
+    cy_plant_in(k);
+}
+static void setup_cy_real_form_interp(void) { cy_form_real_to(0u); }
+static void setup_cy_real_form_synth(void) { cy_form_real_to(9u); }
+static void setup_cy_real_form_gbucket(void) { cy_form_real_to(24u); }
+static void setup_cy_real_form_ebucket(void) { cy_form_real_to(29u); }
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
 {
@@ -1016,7 +1146,11 @@ static void note_cy(void)
     ROWN("cycle.ekf.real", "fsw_cycle_step", "synthesis", setup_cy_real_synth, run_cy, note_cy), \
     ROWN("cycle.ekf.real", "fsw_cycle_step", "interp", setup_cy_real_interp, run_cy, note_cy), \
     ROWN("cycle.ekf.real", "fsw_cycle_step", "guidance-bucket", setup_cy_real_gbucket, run_cy, note_cy), \
-    ROWN("cycle.ekf.real", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_ebucket, run_cy, note_cy),
+    ROWN("cycle.ekf.real", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_ebucket, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "interp", setup_cy_real_form_interp, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "synthesis", setup_cy_real_form_synth, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "guidance-bucket", setup_cy_real_form_gbucket, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_form_ebucket, run_cy, note_cy),
 #else
 #define CYCLE_ROWS
 #endif
