@@ -52,7 +52,10 @@ test-c-asan: $(asan_TESTS)
 	$(call run_c_tests,$(asan_TESTS))
 test-c-fixed: $(host-fixed_TESTS)
 	$(call run_c_tests,$(host-fixed_TESTS))
+# A CPU without FMA would stop at the first fused instruction (SIGILL): say so instead of failing.
 test-c-fma: $(host-fma_TESTS)
-	$(call run_c_tests,$(host-fma_TESTS))
+	@if grep -qw fma /proc/cpuinfo 2>/dev/null; then :; else \
+	    echo "test-c-fma: skipped, this CPU has no FMA unit (/proc/cpuinfo)"; exit 0; fi; \
+	set -e; for t in $(host-fma_TESTS); do echo "--- $$t"; CMOCKA_MESSAGE_OUTPUT=stdout $$t 2>&1; done
 
 TEST_TARGETS += test-c test-c-double test-c-asan test-c-fixed test-c-fma
