@@ -102,9 +102,13 @@ def check(t: dict, b: dict) -> list[str]:
         except KeyError as e:
             errs.append(f"{name}: its average_of names variants it has not measured: {e}")
             avg = None
-        if avg is not None and avg > bud["average_instructions"]:
-            errs.append(f"{name}: {avg:.0f} instructions on average over {sum(bud['average_of'].values())} cycles "
-                        f"> budget {bud['average_instructions']}")
+        if avg is not None:
+            lim = bud.get("average_instructions")
+            if lim is None:
+                errs.append(f"{name}: its budget gives average_of but no average_instructions")
+            elif avg > lim:
+                errs.append(f"{name}: {avg:.0f} instructions on average over {sum(bud['average_of'].values())} "
+                            f"cycles > budget {lim}")
         if f["stack_static_B"] > bud["stack_B"]:
             errs.append(f"{name}: static stack {f['stack_static_B']} B > budget {bud['stack_B']} B "
                         f"(path {' -> '.join(f['stack_path'])})")
@@ -214,12 +218,12 @@ def table(t: dict, b: dict) -> str:
     L.append("")
     for name in names:
         bud = b["functions"].get(name, {})
-        if bud.get("average_of") and name in funcs:
+        if bud.get("average_of") and name in funcs and all(v in funcs[name]["variants"] for v in bud["average_of"]):
             mix = bud["average_of"]
             avg = cycle_average(funcs[name], bud)
             L.append(f"Average of `{name}` per cycle over {sum(mix.values())} cycles ("
                      + " + ".join(f"{n} x {v} {funcs[name]['variants'][v]}" for v, n in mix.items())
-                     + f"): {avg:.0f} instructions (budget {bud['average_instructions']}).")
+                     + f"): {avg:.0f} instructions (budget {bud.get('average_instructions', '-')}).")
             L.append("")
         why = bud.get("_why")
         if why:

@@ -114,6 +114,8 @@ def test_budget_gate_holds_the_average_of_a_schedule() -> None:
     bad = {**row, "average_of": {"interp": 9, "bucket": 1}, "average_instructions": 1000}
     errs = report.check(t, {**BUDGET, "functions": {"x": bad}})
     assert len(errs) == 1 and "'bucket'" in errs[0]
+    errs = report.check(t, {**BUDGET, "functions": {"x": row}})
+    assert len(errs) == 1 and "no average_instructions" in errs[0]
 
 
 def test_budget_proposal_rounds_up_with_headroom() -> None:
