@@ -53,9 +53,12 @@ test-c-asan: $(asan_TESTS)
 test-c-fixed: $(host-fixed_TESTS)
 	$(call run_c_tests,$(host-fixed_TESTS))
 # A CPU without FMA would stop at the first fused instruction (SIGILL): say so instead of failing.
+HOST_HAS_FMA := $(shell grep -qw fma /proc/cpuinfo 2>/dev/null && echo 1)
 test-c-fma: $(host-fma_TESTS)
-	@if grep -qw fma /proc/cpuinfo 2>/dev/null; then :; else \
-	    echo "test-c-fma: skipped, this CPU has no FMA unit (/proc/cpuinfo)"; exit 0; fi; \
-	set -e; for t in $(host-fma_TESTS); do echo "--- $$t"; CMOCKA_MESSAGE_OUTPUT=stdout $$t 2>&1; done
+ifeq ($(HOST_HAS_FMA),1)
+	$(call run_c_tests,$(host-fma_TESTS))
+else
+	@echo "test-c-fma: skipped, this CPU has no FMA unit (/proc/cpuinfo)"
+endif
 
 TEST_TARGETS += test-c test-c-double test-c-asan test-c-fixed test-c-fma

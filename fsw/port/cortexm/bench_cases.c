@@ -14,6 +14,8 @@
 #include "port.h"
 
 static canned_sample_t smp;
+/* The orbital rate of the canned 6711 km orbit (canned.c), for the rows that model motion on it. */
+#define BENCH_W0_RAD_S FSW_C(1.1484e-3)
 static fsw_real_t nan_r;
 
 #define ROW(name, func, variant, setup, run) {name, func, variant, setup, run, 0}
@@ -1018,7 +1020,7 @@ static void cy_plant_field(uint32_t k)
 static void cy_plant_step(uint32_t k, const fsw_vec3_t *m_Am2)
 {
     const fsw_vec3_t J = cy_cfg.ekf.inertia_kg_m2;
-    const fsw_real_t w0 = FSW_C(1.1484e-3), h = FSW_C(0.1);
+    const fsw_real_t w0 = BENCH_W0_RAD_S, h = FSW_C(0.1);
     uint32_t i;
     int a;
     cy_plant_field(k);
@@ -1075,7 +1077,7 @@ static void cy_form_real_warm(void)
     cy_pl_q = smp.q_body_orb;
     { /* at rest in the orbital frame: the absolute rate is the orbit's, w0 along its normal */
         const fsw_mat3_t A = fsw_quat_to_dcm(&cy_pl_q);
-        cy_pl_w = fsw_vec3(FSW_C(1.1484e-3) * A.m[0][1], FSW_C(1.1484e-3) * A.m[1][1], FSW_C(1.1484e-3) * A.m[2][1]);
+        cy_pl_w = fsw_vec3(BENCH_W0_RAD_S * A.m[0][1], BENCH_W0_RAD_S * A.m[1][1], BENCH_W0_RAD_S * A.m[2][1]);
     }
     for (k = 0u; k < CY_FORM_MAX; ++k) {
         cy_plant_in(k);
@@ -1166,7 +1168,7 @@ static fsw_dragest_out_t de_out;
  * is counted, and a constant energy gives k at k_min, a clamp like any other). */
 static void de_input(uint32_t t_ms)
 {
-    const fsw_real_t r_m = FSW_C(6.711e6), v_m_s = FSW_C(7706.6), w_rad_s = FSW_C(1.1484e-3);
+    const fsw_real_t r_m = FSW_C(6.711e6), v_m_s = FSW_C(7706.6), w_rad_s = BENCH_W0_RAD_S;
     const fsw_real_t ci = FSW_C(0.6217), si = FSW_C(0.7833);
     const fsw_real_t u = w_rad_s * (FSW_C(0.001) * (fsw_real_t)t_ms);
     const fsw_real_t cu = fsw_cos(u), su = fsw_sin(u);
