@@ -75,7 +75,7 @@ def main(argv: list[str]) -> int:
         if mode not in ts:
             break
         big = late & (np.abs(-6.0 * math.pi * ts[f"c1s{i}_m"]) > dtol)
-        out_f = ts[mode] < 3                                   # DETUMBLE, ACQUIRE (or SAFE): not FORMATION
+        out_f = ts[mode] < ABI.FSW_MODE_FORMATION             # DETUMBLE, ACQUIRE (or SAFE)
         big_out += int(np.sum(big & out_f))
         big_all += int(big.sum())
         out_all += int(np.sum(late & out_f))

@@ -10,7 +10,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 import swarm_hold as SH  # noqa: E402
 from sil import _fsw_abi as ABI  # noqa: E402
 
-F, D, A = ABI.FSW_MODE_FORMATION, 1, 2      # FORMATION, DETUMBLE, ACQUIRE
+F, D, A = ABI.FSW_MODE_FORMATION, ABI.FSW_MODE_DETUMBLE, ABI.FSW_MODE_ACQUIRE
 
 
 def test_exits_are_counted_in_the_bin_of_the_last_formation_row():
