@@ -273,15 +273,10 @@ def alpha_error(ts: Mapping[str, np.ndarray], sat: int, settle_s: float,
     return s, t_form
 
 
-def att_est_error(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
-                  converged_status: int | None) -> dict[str, Any]:
-    """Attitude-estimation error statistics of one satellite after EKF convergence.
-
-    Two convergence times: the filter's own (first time ekf_status reports `converged_status`:
-    from then on the estimate is `usable` and flies the controller, even when the status later
-    drops back to CONVERGING), which starts the statistics so that truth does not choose the
-    window and every estimate the controller used is counted; and the truth-based one (error
-    below tol_deg for the rest of the run), for reference."""
+def _att_est_window(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float, converged_status: int | None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float | None, float | None, float | None]:
+    """(ok, t, err, start, t_flag, t_truth) of one satellite's estimation error: the rows with an
+    estimate (mask, times, errors), and the start of the statistics (att_est_error)."""
     # Rows without a node answer (missed tick, the final state) carry no estimate: skip them.
     ok = np.isfinite(ts[f"att_err{sat}_deg"]) & np.isfinite(ts[f"ekf_status{sat}"])
     t = ts["t_s"][ok]
@@ -292,6 +287,28 @@ def att_est_error(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
         hit = np.flatnonzero(ts[f"ekf_status{sat}"][ok] == converged_status)
         t_flag = float(t[hit[0]]) if hit.size else None
     start = t_flag if t_flag is not None else t_truth
+    return ok, t, err, start, t_flag, t_truth
+
+
+def att_est_samples(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
+                    converged_status: int | None) -> np.ndarray:
+    """The estimation errors att_est_error's statistics are taken over (deg): from the filter's first
+    CONVERGED on (else from the truth-based convergence); empty when neither happened. Pooling these
+    over runs gives a campaign's pooled statistic (scripts/mc_pooled.py)."""
+    _, t, err, start, _, _ = _att_est_window(ts, sat, tol_deg, converged_status)
+    return err[t >= start] if start is not None else err[:0]
+
+
+def att_est_error(ts: Mapping[str, np.ndarray], sat: int, tol_deg: float,
+                  converged_status: int | None) -> dict[str, Any]:
+    """Attitude-estimation error statistics of one satellite after EKF convergence.
+
+    Two convergence times: the filter's own (first time ekf_status reports `converged_status`:
+    from then on the estimate is `usable` and flies the controller, even when the status later
+    drops back to CONVERGING), which starts the statistics so that truth does not choose the
+    window and every estimate the controller used is counted; and the truth-based one (error
+    below tol_deg for the rest of the run), for reference."""
+    ok, t, err, start, t_flag, t_truth = _att_est_window(ts, sat, tol_deg, converged_status)
     s = pstats(err[t >= start]) if start is not None else {"p50": None, "p95": None, "n": 0}
     out: dict[str, Any] = dict(s)
     out["from_h"] = None if start is None else start / 3600.0
