@@ -109,6 +109,10 @@ typedef struct {
      * roll average 2/pi (side + side2) when the body rolls (the EKF source); all
      * three 0: both areas 0 (fsw_cycle_derive). */
     fsw_real_t guid_area_end_m2, guid_area_side_m2, guid_area_side2_m2;
+    /* 1: the EKF's aerodynamic state scales with the area these faces show the flow
+     * (fsw_cycle_derive sets ekf.aero_face_m2: side2 across x, side across y, end
+     * across z); 0, or no faces: it is the torque itself (docs/fsw-ekf.md). */
+    uint8_t ekf_aero_by_area;
     /* Modules, each with its own parameter table (fsw_param.h). Members that
      * follow from the cycle's keys are written by fsw_cycle_derive. */
     fsw_magfilter_config_t mag;

@@ -14,7 +14,7 @@
  *
  * Each cycle: fsw_ekf_update (torquers off) -> controller -> fsw_ekf_predict
  * over the period with the dipole just commanded. No heap, no recursion, no
- * global state; the state struct is caller-owned (836 bytes in float, 1648 in double). */
+ * global state; the state struct is caller-owned (1252 bytes in float, 2472 in double). */
 #ifndef FSW_EKF_H
 #define FSW_EKF_H
 
@@ -84,6 +84,9 @@ typedef struct {
     uint16_t max_rejects;           /* consecutive gated samples that declare divergence */
     fsw_vec3_t aero_cp_m;           /* centre of pressure minus centre of mass, body axes (m), as measured
                                        on the ground; zero: unknown, the drag-sign test is off */
+    fsw_vec3_t aero_face_m2;        /* a box's face area across each body axis (m^2): an AERO state's torque
+                                       then scales with the area the flow sees, A_x |f_x| + A_y |f_y| + A_z |f_z|
+                                       (f = x_flow); zeros: the state is the torque itself (a random walk) */
     uint16_t aero_sign_updates;     /* consecutive updates whose aerodynamic state points against aero_cp_m
                                        by more than 3 sigma that declare divergence; 0: the test is off */
     fsw_real_t underweight;         /* Lear underweighting factor while sigma_att > underweight_sigma_rad */
@@ -126,6 +129,7 @@ typedef struct {
     uint16_t good_updates;          /* consecutive updates meeting the CONVERGED test */
     uint16_t consecutive_rejects;
     uint16_t aero_wrong_updates;    /* consecutive updates failing the drag-sign test */
+    fsw_real_t aero_area_m2;        /* the projected area an AERO state's value refers to (0: not yet set) */
     fsw_vec3_t prior_p1;            /* the next seed's disturbance states (internal units): what a */
     fsw_vec3_t prior_p2;            /* divergence reset kept of the structured ones, else 0 */
     bool converged_once;            /* CONVERGED reached since the last seed */

@@ -41,6 +41,7 @@ static const fsw_param_t CYCLE_PARAMS[] = {
     FSW_PARAM_R("guid_area_end_m2", fsw_cycle_config_t, guid_area_end_m2, 0.0, 100.0),
     FSW_PARAM_R("guid_area_side_m2", fsw_cycle_config_t, guid_area_side_m2, 0.0, 100.0),
     FSW_PARAM_R("guid_area_side2_m2", fsw_cycle_config_t, guid_area_side2_m2, 0.0, 100.0),
+    FSW_PARAM_U8("ekf_aero_by_area", fsw_cycle_config_t, ekf_aero_by_area, 0.0, 1.0),
     FSW_PARAM_U8("field_model", fsw_cycle_config_t, field_model, 0.0, 1.0)
 };
 
@@ -210,6 +211,11 @@ fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *c)
         c->guid.area_cos_m2 = FSW_C(0.0);
         c->guid.area_sin_m2 = FSW_C(0.0);
     }
+    if (c->ekf_aero_by_area != 0u && c->guid_area_end_m2 > FSW_C(0.0)) {
+        c->ekf.aero_face_m2 = fsw_vec3(c->guid_area_side2_m2, c->guid_area_side_m2, c->guid_area_end_m2);
+    } else {
+        c->ekf.aero_face_m2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    }
     c->field.earth_rot_angle0_rad = c->earth_rot_angle0_rad;
     c->igrf.earth_rot_angle0_rad = c->earth_rot_angle0_rad;
     return FSW_OK;
@@ -257,6 +263,7 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     cfg->guid_area_end_m2 = FSW_C(0.0);
     cfg->guid_area_side_m2 = FSW_C(0.0);
     cfg->guid_area_side2_m2 = FSW_C(0.0);
+    cfg->ekf_aero_by_area = 0u;
     cfg->field_model = (uint8_t)FSW_FIELD_MODEL_DIPOLE;
     st = first_error(st, fsw_magfilter_config_default(&cfg->mag));
     st = first_error(st, fsw_bdot_config_default(&cfg->bdot));

@@ -457,6 +457,7 @@ fsw_status_t fsw_ekf_predict(fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, c
         return (st == FSW_OK) ? FSW_ERR_NOT_READY : st;
     }
 
+    fsw_ekf_aero_rescale(s);
     if (!fsw_ekf_model_build(s, dipole_Am2, dt_s, &md)) {
         st = FSW_ERR_INPUT;
     }

@@ -39,6 +39,7 @@ fsw_status_t fsw_ekf_config_default(fsw_ekf_config_t *c)
     c->div_sigma_rad = FSW_C(0.7);
     c->max_rejects = 60;
     c->aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    c->aero_face_m2 = c->aero_cp_m;
     c->aero_sign_updates = 120;
     c->underweight = FSW_C(1.0);
     c->underweight_sigma_rad = FSW_C(0.02);
@@ -92,6 +93,7 @@ fsw_status_t fsw_ekf_config_check(const fsw_ekf_config_t *c)
     ok = ok && c->max_rejects >= 1;
     for (i = 0; i < 3; ++i) {
         ok = ok && in_range(c->aero_cp_m.v[i], FSW_C(-1.0), FSW_C(1.0));
+        ok = ok && in_range(c->aero_face_m2.v[i], FSW_C(0.0), FSW_C(100.0));
     }
     ok = ok && in_range(c->underweight, FSW_C(0.0), FSW_C(10.0));
     ok = ok && in_range(c->underweight_sigma_rad, FSW_C(0.0), FSW_C(4.0));

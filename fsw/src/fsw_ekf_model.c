@@ -335,3 +335,77 @@ bool fsw_ekf_model_build(const fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2,
     md->n2 = s->n2_rad2_s2;
     return ok;
 }
+
+/* Rows and columns ix..ix+2 of the symmetric P times r: each cross term is
+ * scaled once and mirrored, the block's own terms by r^2. Inline with a
+ * constant ix, so the loops index P directly. */
+static inline void scale_block(fsw_real_t P[N][N], int ix, fsw_real_t r)
+{
+    const fsw_real_t r2 = r * r;
+    int i, j;
+    for (i = 0; i < N; ++i) {
+        if (i == ix) {
+            i += 2;
+            continue;
+        }
+        {
+            const fsw_real_t a = P[i][ix] * r, b = P[i][ix + 1] * r, c = P[i][ix + 2] * r;
+            P[i][ix] = a;
+            P[i][ix + 1] = b;
+            P[i][ix + 2] = c;
+            P[ix][i] = a;
+            P[ix + 1][i] = b;
+            P[ix + 2][i] = c;
+        }
+    }
+    for (i = ix; i < ix + 3; ++i) {
+        for (j = ix; j < ix + 3; ++j) {
+            P[i][j] *= r2;
+        }
+    }
+}
+
+/* An aerodynamic state's value is the torque at the area the flow saw in the
+ * last step. That area changes with alpha and, for a box, with the roll (x1.41
+ * between a side face-on and edge-on, four times a roll turn), faster than a
+ * random walk follows. With the box's faces known the state is carried over to
+ * the area of the current estimate: the change of variables p' = r p, r =
+ * A_now / A_last, with P's rows and columns of the block times r, so what the
+ * filter learns is the torque per unit area and the model of a step is
+ * unchanged. */
+void fsw_ekf_aero_rescale(fsw_ekf_state_t *s)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    const fsw_real_t *fa = c->aero_face_m2.v;
+    const fsw_quat_t *q = &s->q_body_orb;
+    const bool first = c->dist_model == (uint8_t)FSW_EKF_DIST_AERO;
+    fsw_vec3_t *p;
+    fsw_real_t area, amax, r;
+    if (!first && c->dist2_model != (uint8_t)FSW_EKF_DIST_AERO) {
+        return;
+    }
+    /* the flow axis x_flow = A e1, the first column of fsw_quat_to_dcm */
+    area = fa[0] * fsw_fabs(q->w * q->w + q->x * q->x - q->y * q->y - q->z * q->z) +
+           fa[1] * fsw_fabs(FSW_C(2.0) * (q->x * q->y - q->w * q->z)) +
+           fa[2] * fsw_fabs(FSW_C(2.0) * (q->x * q->z + q->w * q->y));
+    /* No faces, or nearly edge-on to a plate (below 5 % of its largest face, where the ratio
+     * would amplify the state's noise): keep the last area and scale nothing. NaN: the same. */
+    amax = (fa[0] > fa[1]) ? fa[0] : fa[1];
+    amax = (fa[2] > amax) ? fa[2] : amax;
+    if (!(area > FSW_C(0.05) * amax)) {
+        return;
+    }
+    if (s->aero_area_m2 > FSW_C(0.0)) {
+        r = area / s->aero_area_m2;
+        p = first ? &s->tau_uNm : &s->dist2;
+        p->v[0] *= r;
+        p->v[1] *= r;
+        p->v[2] *= r;
+        if (first) {
+            scale_block(s->P, IT, r);
+        } else {
+            scale_block(s->P, IX2, r);
+        }
+    }
+    s->aero_area_m2 = area;
+}

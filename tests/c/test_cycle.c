@@ -130,7 +130,7 @@ static void test_module_tables_compose(void **st)
     }
     /* the rest are the cycle's own keys (node_id .. field_model) */
     assert_true(n_keys > n_rows);
-    assert_int_equal(n_keys - n_rows, 23);
+    assert_int_equal(n_keys - n_rows, 24);
     (void)fsw_cycle_config_default(&cfg, 2u);
     d = cfg;
     assert_int_equal(fsw_cycle_derive(&d), FSW_OK);
@@ -290,6 +290,29 @@ static void test_roll_only_with_the_ekf_source(void **st)
     /* beyond the key's range (0.05 rad/s): refused, config unchanged */
     assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(0.06)), FSW_ERR_CONFIG);
     assert_true(cfg.ekf_roll_rate_rad_s == FSW_C(-0.02));
+}
+
+/* ekf_aero_by_area hands the guidance's box faces to the EKF's aerodynamic
+ * state (x: side2, y: side, z: end); off, or without faces, the EKF has none. */
+static void test_ekf_aero_faces_from_the_box(void **st)
+{
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t s;
+    (void)st;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "guid_area_end_m2", FSW_C(0.01)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "guid_area_side_m2", FSW_C(0.034)), FSW_OK);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "guid_area_side2_m2", FSW_C(0.02)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_vec_close(s.cfg.ekf.aero_face_m2, test_vec(0, 0, 0), 0.0);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_aero_by_area", FSW_C(1.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_true(s.cfg.ekf.aero_face_m2.v[0] == FSW_C(0.02) && s.cfg.ekf.aero_face_m2.v[1] == FSW_C(0.034) &&
+                s.cfg.ekf.aero_face_m2.v[2] == FSW_C(0.01));
+    assert_int_equal(fsw_cycle_config_set(&cfg, "guid_area_end_m2", FSW_C(0.0)), FSW_OK);
+    assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
+    assert_vec_close(s.cfg.ekf.aero_face_m2, test_vec(0, 0, 0), 0.0);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_aero_by_area", FSW_C(2.0)), FSW_ERR_CONFIG);
 }
 
 static void test_detumble_opposes_dbdt(void **st)
@@ -1179,6 +1202,7 @@ int main(void)
         cmocka_unit_test(test_module_tables_compose),
         cmocka_unit_test(test_init_checks_cross_rules),
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
+        cmocka_unit_test(test_ekf_aero_faces_from_the_box),
         cmocka_unit_test(test_detumble_opposes_dbdt),
         cmocka_unit_test(test_module_status_is_a_fault),
         cmocka_unit_test(test_staleness_and_ages),

@@ -611,6 +611,8 @@ static void ek_seed_cfg(bool full)
         /* real.toml's offset; the drag-sign test itself runs only after a trial, which these
          * filters (EK_WARM updates after their seed) have not passed (fsw-ekf.md, "Cost") */
         ek_cfg.aero_cp_m = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(-0.01));
+        /* real.toml's box: the aerodynamic state scaled by the area the flow sees */
+        ek_cfg.aero_face_m2 = fsw_vec3(FSW_C(0.034), FSW_C(0.034), FSW_C(0.01));
     }
     (void)fsw_field_config_default(&ek_fcfg);
     (void)fsw_ekf_init(&ek_st, &ek_cfg);
@@ -913,7 +915,7 @@ static void setup_cy_nothing_new(void)
 /* The EKF cycle with field model fm after CY_EKF_WARM tumbling cycles, stepped
  * on to cycle k_end and given that cycle's input. One warm state is kept (for
  * the last slot asked, recomputed when the slot changes: the rows of a slot are
- * adjacent): a cycle state is 7.4 kB and the image has 64 kB of RAM. */
+ * adjacent): a cycle state is 7.3 kB and the image has 64 kB of RAM. */
 static fsw_cycle_state_t cy_ekf_warm_st;
 static uint32_t cy_ekf_warm_slot = 0xFFFFFFFFu;
 /* real: sil/scenarios/real.toml's filter (15 states: a residual-dipole and an
@@ -934,6 +936,7 @@ static void cy_ekf_real_cfg(void)
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_sigma0_dist2", FSW_C(1e-6));
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_q_dist2", FSW_C(1e-18));
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_aero_cp_z_m", FSW_C(-0.01));
+    (void)fsw_cycle_config_set(&cy_cfg, "ekf_aero_by_area", FSW_C(1.0));
 }
 static void cy_ekf_to_cfg(fsw_field_model_t fm, bool real, uint32_t k_end)
 {
