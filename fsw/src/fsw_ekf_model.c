@@ -344,7 +344,7 @@ static inline void scale_block(fsw_real_t P[N][N], int ix, fsw_real_t r)
     const fsw_real_t r2 = r * r;
     int i, j;
     for (i = 0; i < N; ++i) {
-        if (i == ix) {
+        if (i == ix) {   /* the block's own rows: below, by r^2 */
             i += 2;
             continue;
         }
