@@ -8,8 +8,6 @@ per-run p50 / p95 the campaign report takes the median of). Keep every run's tim
 """
 from __future__ import annotations
 
-import gzip
-import io
 import json
 import sys
 import tomllib
@@ -20,18 +18,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sil import _fsw_abi as ABI  # noqa: E402
 from sil import results as R  # noqa: E402
-
-
-def read_timeseries(path: Path) -> dict[str, np.ndarray]:
-    """A kept timeseries (.csv.gz or .csv) as columns."""
-    path = Path(path)
-    if path.suffix != ".gz":
-        return R.read_csv(path)
-    with gzip.open(path, "rt", encoding="ascii") as f:
-        text = f.read()
-    header = text.split("\n", 1)[0].split(",")
-    data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2)
-    return {k: data[:, i] for i, k in enumerate(header)}
 
 
 def pooled_errors(ts_list: list[dict[str, np.ndarray]], tol_deg: float) -> dict[int, np.ndarray]:
@@ -65,7 +51,7 @@ def main(argv: list[str]) -> int:
     except (OSError, ValueError, KeyError, TypeError):
         tol = 10.0
     try:
-        per_sat = pooled_errors([read_timeseries(f) for f in files], tol)
+        per_sat = pooled_errors([R.read_csv(f) for f in files], tol)
     except (ValueError, KeyError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1

@@ -8,6 +8,7 @@ A(p (x) q) = A(p) A(q), A(q) = A_body_orb.
 """
 from __future__ import annotations
 
+import gzip
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -129,16 +130,20 @@ def write_csv(path: Path, data: np.ndarray, columns: Sequence[str]) -> None:
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
-    """Column name -> values. Raises ValueError naming the file on a malformed table."""
+    """Column name -> values, from a .csv or a gzipped .csv.gz (a campaign's kept timeseries).
+    Raises ValueError naming the file on a malformed table."""
     path = Path(path)
+    opener = gzip.open if path.suffix == ".gz" else open
     try:
-        with open(path, encoding="ascii") as f:
+        with opener(path, "rt", encoding="ascii") as f:
             header = f.readline().strip().split(",")
             if not header or header == [""]:
                 raise ValueError(f"{path}: empty file (no header line)")
             data = np.loadtxt(f, delimiter=",", ndmin=2)
     except OSError as e:
         raise ValueError(f"{path}: cannot read: {e.strerror or e}") from None
+    except EOFError:
+        raise ValueError(f"{path}: truncated gzip stream") from None
     except ValueError as e:
         raise ValueError(f"{path}: malformed CSV: {e}") from None
     if data.size == 0:

@@ -1503,9 +1503,10 @@ static void test_aero_state_scaled_by_box_area(void **st)
     assert_true(rn.conv_cycle < 0 || rf.err_p95_deg < 0.5 * rn.err_p95_deg);
 }
 
-/* Without faces, or without an aerodynamic state, the rescaling is off: the
- * filter is bit for bit the one before it (a state and covariance compared
- * after a predict from the same seed); with them, a predict carries the
+/* Without faces, or without an aerodynamic state, the rescaling is off: it
+ * records no area, so it never scales (that the filter's results then keep
+ * their bits is held by the SIL runs' timeseries, docs/fsw-ekf.md); with
+ * faces, a predict carries the
  * aerodynamic block over to the new area, r = A_now / A_last, the state times r
  * and the block's covariance rows and columns times r. */
 static void test_aero_rescale_change_of_variables(void **st)

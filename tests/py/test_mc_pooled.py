@@ -65,3 +65,13 @@ def test_a_folder_without_timeseries_is_an_error(tmp_path, capsys):
     assert MP.main(["mc_pooled.py", str(tmp_path)]) == 1
     assert "holds no run_" in capsys.readouterr().err
     assert MP.main(["mc_pooled.py"]) == 2
+
+
+def test_a_truncated_timeseries_is_an_error_naming_it(tmp_path, capsys):
+    d = tmp_path / "camp"
+    (d / "timeseries").mkdir(parents=True)
+    blob = gzip.compress(b"t_s,att_err1_deg,ekf_status1\n" + b"0,1,3\n" * 1000)
+    (d / "timeseries" / "run_000000.csv.gz").write_bytes(blob[: len(blob) // 2])
+    assert MP.main(["mc_pooled.py", str(d)]) == 1
+    err = capsys.readouterr().err
+    assert "run_000000.csv.gz" in err and "truncated" in err
