@@ -115,12 +115,18 @@ fsw_vec3_t fsw_pd_s_vector(const fsw_mat3_t *a)
     return fsw_vec3(a->m[1][2] - a->m[2][1], a->m[2][0] - a->m[0][2], a->m[0][1] - a->m[1][0]);
 }
 
+/* A_body_target from A_body_orb, which the step also hands to law 1. */
+static fsw_mat3_t body_target_of(const fsw_mat3_t *a_bo, const fsw_quat_t *q_target_orb)
+{
+    const fsw_mat3_t a_to = fsw_quat_to_dcm(q_target_orb);
+    const fsw_mat3_t a_ot = fsw_mat3_transpose(&a_to);
+    return fsw_mat3_mul(a_bo, &a_ot);
+}
+
 fsw_mat3_t fsw_pd_body_target_dcm(const fsw_quat_t *q_body_orb, const fsw_quat_t *q_target_orb)
 {
     const fsw_mat3_t a_bo = fsw_quat_to_dcm(q_body_orb);
-    const fsw_mat3_t a_to = fsw_quat_to_dcm(q_target_orb);
-    const fsw_mat3_t a_ot = fsw_mat3_transpose(&a_to);
-    return fsw_mat3_mul(&a_bo, &a_ot);
+    return body_target_of(&a_bo, q_target_orb);
 }
 
 fsw_vec3_t fsw_pd_hold_torque(const fsw_quat_t *q_att_orb, fsw_real_t omega0_rad_s,
@@ -288,18 +294,17 @@ static void alpha_torque(const fsw_pd_config_t *c, const fsw_vec3_t *b_body_T, f
  * of only on average over the field's sweep as for (12). The other direction
  * across B, h = b x g, does not touch alpha and damps the free rates. */
 static void alpha_law(const fsw_pd_state_t *s, const fsw_pd_in_t *in, const fsw_vec3_t *om_ref,
-                      const fsw_quat_t *qb, const fsw_quat_t *qt, fsw_real_t bb, fsw_real_t *e_int_new,
+                      const fsw_mat3_t *a, const fsw_quat_t *qt, fsw_real_t bb, fsw_real_t *e_int_new,
                       fsw_vec3_t *tau_Nm, fsw_vec3_t *ff_Nm, fsw_vec3_t *i_Nm)
 {
     const fsw_pd_config_t *c = &s->cfg;
-    const fsw_mat3_t a = fsw_quat_to_dcm(qb);
     const fsw_vec3_t *om = &in->rate_body_orb_rad_s;
     fsw_vec3_t n_b, g, f;
     fsw_real_t e, a_n, wn2, a_i, kin;
     int i;
 
-    alpha_geometry(&a, qt, om, &e, &n_b, &kin);
-    alpha_known_accel(c, &a, om, in->omega0_rad_s, &f, ff_Nm);
+    alpha_geometry(a, qt, om, &e, &n_b, &kin);
+    alpha_known_accel(c, a, om, in->omega0_rad_s, &f, ff_Nm);
     wn2 = c->alpha_wn_rad_s * c->alpha_wn_rad_s;
     a_i = alpha_integral(s, e, wn2, e_int_new);
     a_n = -wn2 * e - FSW_C(2.0) * c->alpha_zeta * c->alpha_wn_rad_s * fsw_vec3_dot(&n_b, om)
@@ -370,7 +375,7 @@ static void pd_out_clear(fsw_pd_out_t *out)
 fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t *out)
 {
     fsw_quat_t qb, qt;
-    fsw_mat3_t a;
+    fsw_mat3_t a, a_bo;
     fsw_vec3_t z_new, m;
     fsw_vec3_t om_ref;
     fsw_real_t bb, e_new;
@@ -410,7 +415,8 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
         st = FSW_ERR_INPUT;
     }
 
-    a = fsw_pd_body_target_dcm(&qb, &qt);
+    a_bo = fsw_quat_to_dcm(&qb);
+    a = body_target_of(&a_bo, &qt);
     out->s_vec = fsw_pd_s_vector(&a);
     out->att_err_rad = fsw_quat_angle_between(&qb, &qt);
     bb = fsw_vec3_dot(&in->b_body_T, &in->b_body_T);
@@ -426,7 +432,7 @@ fsw_status_t fsw_pd_step(fsw_pd_state_t *s, const fsw_pd_in_t *in, fsw_pd_out_t 
     e_new = s->e_int_rad_s;
     if (s->cfg.law == 1u) {
         fsw_vec3_t tau;
-        alpha_law(s, in, &om_ref, &qb, &qt, bb, &e_new, &tau, &out->ff_torque_Nm, &out->i_torque_Nm);
+        alpha_law(s, in, &om_ref, &a_bo, &qt, bb, &e_new, &tau, &out->ff_torque_Nm, &out->i_torque_Nm);
         m = fsw_vec3_cross(&in->b_body_T, &tau);
         m = fsw_vec3_scale(&m, FSW_C(1.0) / bb);
         integrate = s->cfg.alpha_ti_s > FSW_C(0.0);
