@@ -1,10 +1,10 @@
 """Physical constants and the paper's Table 1 values (SI units throughout).
 
 The constants the flight code also uses have their one definition in C (fsw/include/fsw_constants.h:
-mu, R_E, the paper's altitude; fsw_field.h: the Earth rotation rate and the onboard dipole;
-fsw_igrf_table.h: the IGRF reference radius and day 0 of the onboard table); the values here are
-held equal to them by tests/py/test_sim_constants.py. J2, the flattening and the paper's
-direct-dipole constant are the plant's only (no flight model uses them)."""
+mu, R_E, the flattening, the paper's altitude; fsw_field.h: the Earth rotation rate and the onboard
+dipole; fsw_igrf_table.h: the IGRF reference radius and day 0 of the onboard table); the values here
+are held equal to them by tests/py/test_sim_constants.py. J2 and the paper's direct-dipole constant
+are the plant's only (no flight model uses them)."""
 from __future__ import annotations
 
 import math
@@ -13,7 +13,7 @@ import math
 MU_EARTH_M3_S2: float = 3.986004418e14
 R_EARTH_M: float = 6378137.0            # equatorial radius: orbit altitude, J2, exponential atmosphere
 J2_EARTH: float = 1.08262668e-3
-WGS84_F: float = 1.0 / 298.257223563    # flattening (geodetic altitude for NRLMSIS only)
+WGS84_F: float = 1.0 / 298.257223563    # flattening (NRLMSIS's geodetic altitude; the onboard density proxy)
 OMEGA_EARTH_RAD_S: float = 7.2921150e-5  # Earth rotation rate (interfaces.md; C: fsw_field.h)
 
 # Geomagnetic reference (interfaces.md): IGRF-14, epoch 2025, degree 1.

@@ -18,6 +18,10 @@
  * as in the plant (orbit altitude, J2, exponential atmosphere). */
 #define FSW_R_EARTH_M_VALUE 6378137.0
 
+/* Earth's flattening (WGS-84): the onboard density proxy's altitude over the
+ * oblate Earth (fsw_density.h), as the plant's NRLMSIS altitude. */
+#define FSW_EARTH_FLATTENING_VALUE 0.0033528106647474805
+
 /* The paper's orbit altitude [m] (Table 1): the guidance's nominal radius is
  * FSW_R_EARTH_M_VALUE + this until the first GNSS fix. */
 #define FSW_PAPER_ALTITUDE_M_VALUE 340.0e3

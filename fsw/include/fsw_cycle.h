@@ -21,6 +21,7 @@
 #include "fsw_field.h"
 #include "fsw_igrf.h"
 #include "fsw_ekf.h"
+#include "fsw_density.h"
 #include "fsw_param.h"
 #include "fsw_target.h"
 #include "fsw_slots.h"
@@ -131,6 +132,10 @@ typedef struct {
     fsw_igrf_config_t igrf;
     fsw_ekf_config_t ekf;
     fsw_slots_config_t slots;     /* swarm slot guidance: its own slot_* keys (fsw_slots.h) */
+    /* The density proxy the EKF's aerodynamic state follows (att_source = EKF,
+     * rho_* keys, fsw_density.h): evaluated on the carried orbit every 10 s,
+     * dated by igrf.epoch_day and the mission time. */
+    fsw_density_config_t rho;
 } fsw_cycle_config_t;
 
 typedef struct {
@@ -168,6 +173,9 @@ typedef struct {
     fsw_ekf_out_t ekf_out;        /* estimate of this cycle (telemetry) */
     fsw_slots_state_t slots;
     fsw_dragest_state_t dragest;  /* guid.gain_learn = 2: the authority from the orbit's energy decay */
+    fsw_vec3_t rho_axis;          /* cfg.rho: the bulge's axis, and when it and the factor were last made */
+    fsw_time_ms_t rho_axis_t_ms, rho_t_ms;
+    bool rho_axis_ok, rho_done;
     uint32_t magic;
 } fsw_cycle_state_t;
 

@@ -129,7 +129,9 @@ typedef struct {
     uint16_t good_updates;          /* consecutive updates meeting the CONVERGED test */
     uint16_t consecutive_rejects;
     uint16_t aero_wrong_updates;    /* consecutive updates failing the drag-sign test */
-    fsw_real_t aero_area_m2;        /* the projected area an AERO state's value refers to (0: not yet set) */
+    fsw_real_t aero_ref_m2;         /* the projected area, times the density factor, an AERO state's value
+                                       refers to (0: not yet set) */
+    fsw_real_t aero_rho_rel;        /* the density factor (fsw_ekf_set_density), 1 until one is given */
     fsw_vec3_t prior_p1;            /* the next seed's disturbance states (internal units): what a */
     fsw_vec3_t prior_p2;            /* divergence reset kept of the structured ones, else 0 */
     bool converged_once;            /* CONVERGED reached since the last seed */
@@ -175,6 +177,16 @@ fsw_status_t fsw_ekf_config_check(const fsw_ekf_config_t *cfg);
  * @return FSW_OK; FSW_ERR_CONFIG (status OFF: every later call returns
  *         FSW_ERR_NOT_READY); FSW_ERR_NULL when s or cfg is NULL (nothing written). */
 fsw_status_t fsw_ekf_init(fsw_ekf_state_t *s, const fsw_ekf_config_t *cfg);
+
+/** @brief The air density along the orbit relative to a reference of the caller's
+ * (fsw_density_factor): with the box's faces the aerodynamic state is carried
+ * over to area x factor each predict, as to the area alone without it
+ * (docs/fsw-ekf.md, "The density along the orbit"). Kept across reseeds.
+ * @param[in,out] s      the filter state, initialised.
+ * @param[in]     rho_rel  the factor, finite, in [1e-4, 1e4].
+ * @return FSW_OK; FSW_ERR_INPUT (factor kept) out of range; FSW_ERR_NOT_READY when
+ *         the status is OFF; FSW_ERR_NULL. */
+fsw_status_t fsw_ekf_set_density(fsw_ekf_state_t *s, fsw_real_t rho_rel);
 
 /** @brief Warm start from a known estimate (e.g. a stored estimate after a reboot,
  * or a star-tracker attitude): q_body_orb, absolute body rate omega_rad_s,

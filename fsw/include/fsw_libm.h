@@ -46,6 +46,10 @@ static inline fsw_real_t fsw_ldexp(fsw_real_t x, int e) { return ldexp(x, e); }
  * @param[out] e  the exponent with x = result 2^e, not NULL (not checked).
  * @return the significand, with |result| in [0.5, 1), or 0 for x = 0. */
 static inline fsw_real_t fsw_frexp(fsw_real_t x, int *e) { return frexp(x, e); }
+/** @brief Exponential.
+ * @param[in] x  argument; the callers hold it to a range where e^x is finite.
+ * @return e^x. */
+static inline fsw_real_t fsw_exp(fsw_real_t x) { return exp(x); }
 #else
 /* The float build: the same wrappers, documented in the branch above. */
 static inline fsw_real_t fsw_sqrt(fsw_real_t x) { return sqrtf(x); }
@@ -57,6 +61,7 @@ static inline fsw_real_t fsw_acos(fsw_real_t x) { return acosf(x); }
 static inline fsw_real_t fsw_fabs(fsw_real_t x) { return fabsf(x); }
 static inline fsw_real_t fsw_ldexp(fsw_real_t x, int e) { return ldexpf(x, e); }
 static inline fsw_real_t fsw_frexp(fsw_real_t x, int *e) { return frexpf(x, e); }
+static inline fsw_real_t fsw_exp(fsw_real_t x) { return expf(x); }
 #endif
 
 /** @brief Whether x is neither NaN nor infinite.

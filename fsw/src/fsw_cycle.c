@@ -78,6 +78,11 @@ fsw_status_t fsw_cycle_init(fsw_cycle_state_t *s, const fsw_cycle_config_t *cfg)
     s->orb_ok = false;
     s->r_prop_m = zero3();
     s->v_prop_m_s = zero3();
+    s->rho_axis = zero3();
+    s->rho_axis_t_ms = 0u;
+    s->rho_t_ms = 0u;
+    s->rho_axis_ok = false;
+    s->rho_done = false;
     if (fsw_nav_get(s) != FSW_OK) {
         return FSW_ERR_CONFIG;
     }

@@ -63,7 +63,8 @@ static const param_group_t GROUPS[] = {
     { &fsw_modes_params, offsetof(fsw_cycle_config_t, modes) },
     { &fsw_ekf_params, offsetof(fsw_cycle_config_t, ekf) },
     { &fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf) },
-    { &fsw_slots_params, offsetof(fsw_cycle_config_t, slots) }
+    { &fsw_slots_params, offsetof(fsw_cycle_config_t, slots) },
+    { &fsw_density_params, offsetof(fsw_cycle_config_t, rho) }
 };
 
 #define N_GROUPS (sizeof(GROUPS) / sizeof(GROUPS[0]))
@@ -270,6 +271,7 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     st = first_error(st, fsw_pd_config_default(&cfg->pd));
     st = first_error(st, fsw_guid_config_default(&cfg->guid, guid_sat_index(node_id)));
     st = first_error(st, fsw_slots_config_default(&cfg->slots));
+    st = first_error(st, fsw_density_config_default(&cfg->rho));
     st = first_error(st, fsw_modes_config_default(&cfg->modes));
     st = first_error(st, fsw_field_config_default(&cfg->field));
     st = first_error(st, fsw_igrf_config_default(&cfg->igrf));
@@ -314,7 +316,7 @@ fsw_status_t fsw_cycle_config_check(const fsw_cycle_config_t *c)
         || fsw_pd_config_check(&c->pd) != FSW_OK || fsw_guid_config_check(&c->guid) != FSW_OK
         || fsw_modes_config_check(&c->modes) != FSW_OK || fsw_field_config_check(&c->field) != FSW_OK
         || fsw_igrf_config_check(&c->igrf) != FSW_OK || fsw_ekf_config_check(&c->ekf) != FSW_OK
-        || fsw_slots_config_check(&c->slots) != FSW_OK) {
+        || fsw_slots_config_check(&c->slots) != FSW_OK || fsw_density_config_check(&c->rho) != FSW_OK) {
         return FSW_ERR_CONFIG;
     }
     return FSW_OK;

@@ -37,6 +37,7 @@ fsw_status_t fsw_ekf_init(fsw_ekf_state_t *s, const fsw_ekf_config_t *cfg)
     s->orbit_valid = false;
     s->b_ctrl_age_s = FSW_C(0.0);
     s->b_ctrl_orb_uT = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    s->aero_rho_rel = FSW_C(1.0);
     if (fsw_ekf_config_check(cfg) != FSW_OK) {
         (void)fsw_ekf_config_default(&s->cfg);
         fsw_ekf_unseed(s, (uint8_t)FSW_EKF_OFF);
@@ -44,6 +45,21 @@ fsw_status_t fsw_ekf_init(fsw_ekf_state_t *s, const fsw_ekf_config_t *cfg)
     }
     s->cfg = *cfg;
     fsw_ekf_unseed(s, (uint8_t)FSW_EKF_INITIALISING);
+    return FSW_OK;
+}
+
+fsw_status_t fsw_ekf_set_density(fsw_ekf_state_t *s, fsw_real_t rho_rel)
+{
+    if (s == 0) {
+        return FSW_ERR_NULL;
+    }
+    if (s->status == (uint8_t)FSW_EKF_OFF) {
+        return FSW_ERR_NOT_READY;
+    }
+    if (!(rho_rel >= FSW_C(1e-4) && rho_rel <= FSW_C(1e4))) {
+        return FSW_ERR_INPUT;
+    }
+    s->aero_rho_rel = rho_rel;
     return FSW_OK;
 }
 

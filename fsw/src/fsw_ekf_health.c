@@ -123,7 +123,7 @@ void fsw_ekf_unseed(fsw_ekf_state_t *s, uint8_t status)
     s->good_updates = 0;
     s->consecutive_rejects = 0;
     s->aero_wrong_updates = 0;
-    s->aero_area_m2 = FSW_C(0.0);
+    s->aero_ref_m2 = FSW_C(0.0);
     s->converged_once = false;
 }
 
@@ -196,7 +196,7 @@ void fsw_ekf_seed_finish(fsw_ekf_state_t *s)
     s->good_updates = 0;
     s->consecutive_rejects = 0;
     s->aero_wrong_updates = 0;
-    s->aero_area_m2 = FSW_C(0.0);
+    s->aero_ref_m2 = FSW_C(0.0);
     s->converged_once = false;
     s->sigma_att_max_rad = fsw_ekf_att_sigma_max(s);
 }

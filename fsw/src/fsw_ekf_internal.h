@@ -111,9 +111,10 @@ typedef struct {
 
 /* Builds the period's model; false when the commanded dipole was not finite (still used, clamped). */
 bool fsw_ekf_model_build(const fsw_ekf_state_t *s, const fsw_vec3_t *dipole_Am2, fsw_real_t dt_s, ekf_model_t *md);
-/* Carries an aerodynamic state over to the box's projected area at the current estimate (its
- * faces in cfg.aero_face_m2; nothing without them): the state and P's rows and columns of its block
- * times A_now / A_last. Called at the start of each predict. */
+/* Carries an aerodynamic state over to the box's projected area at the current estimate times the
+ * density factor (its faces in cfg.aero_face_m2, the factor from fsw_ekf_set_density; nothing
+ * without faces): the state and P's rows and columns of its block times (A f)_now / (A f)_last.
+ * Called at the start of each predict. */
 void fsw_ekf_aero_rescale(fsw_ekf_state_t *s);
 /* P <- Phi P Phi^T + Q over one sub-step h. */
 void fsw_ekf_cov_step(fsw_ekf_state_t *s, const ekf_model_t *md, fsw_real_t h);

@@ -372,7 +372,8 @@ static inline void scale_block(fsw_real_t P[N][N], int ix, fsw_real_t r)
  * the area of the current estimate: the change of variables p' = r p, r =
  * A_now / A_last, with P's rows and columns of the block times r, so what the
  * filter learns is the torque per unit area and the model of a step is
- * unchanged. */
+ * unchanged. A density factor (fsw_ekf_set_density, 1 by default) multiplies
+ * the area: the torque per unit area and unit density. */
 void fsw_ekf_aero_rescale(fsw_ekf_state_t *s)
 {
     const fsw_ekf_config_t *c = &s->cfg;
@@ -395,8 +396,9 @@ void fsw_ekf_aero_rescale(fsw_ekf_state_t *s)
     if (!(area > FSW_C(0.05) * amax)) {
         return;
     }
-    if (s->aero_area_m2 > FSW_C(0.0)) {
-        r = area / s->aero_area_m2;
+    area *= s->aero_rho_rel;
+    if (s->aero_ref_m2 > FSW_C(0.0)) {
+        r = area / s->aero_ref_m2;
         p = first ? &s->tau_uNm : &s->dist2;
         p->v[0] *= r;
         p->v[1] *= r;
@@ -407,5 +409,5 @@ void fsw_ekf_aero_rescale(fsw_ekf_state_t *s)
             scale_block(s->P, IX2, r);
         }
     }
-    s->aero_area_m2 = area;
+    s->aero_ref_m2 = area;
 }

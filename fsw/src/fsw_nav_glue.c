@@ -66,6 +66,48 @@ static void nav_carry_orbit(fsw_cycle_state_t *s, const fsw_inputs_valid_t *v, u
     s->orb_ok = v->gnss && fsw_orbit_frame(&s->r_prop_m, &s->v_prop_m_s, &s->orb) == FSW_OK;
 }
 
+/* The density proxy (cfg.rho) is handed to the filter every RHO_INTERVAL_MS
+ * of mission time: the density changes by about 1 % in 10 s along the orbit.
+ * The bulge's axis follows the Sun, 0.4 deg in RHO_AXIS_INTERVAL_MS. */
+#define RHO_INTERVAL_MS 10000u
+#define RHO_AXIS_INTERVAL_MS 600000u
+#define S_PER_DAY FSW_C(86400.0)
+
+/* Whether interval has passed since t0 (a time that went back counts as due). */
+static bool due(fsw_time_ms_t t, fsw_time_ms_t t0, uint32_t interval_ms)
+{
+    return t < t0 || t - t0 >= interval_ms;
+}
+
+/* A date or position the proxy refuses hands nothing: the filter keeps its
+ * last factor (the orbit's own faults say why); a refused config cannot pass
+ * fsw_cycle_init. */
+static void nav_density(fsw_cycle_state_t *s, uint32_t *faults)
+{
+    fsw_real_t f;
+    fsw_status_t st;
+    if (s->cfg.rho.enabled == 0u || !s->orb_ok || (s->rho_done && !due(s->t_ms, s->rho_t_ms, RHO_INTERVAL_MS))) {
+        return;
+    }
+    if (!s->rho_axis_ok || due(s->t_ms, s->rho_axis_t_ms, RHO_AXIS_INTERVAL_MS)) {
+        const fsw_real_t days = FSW_DENSITY_J2000_DAY0 + (fsw_real_t)s->cfg.igrf.epoch_day
+                                + fsw_time_span_s(s->t_ms) / S_PER_DAY;
+        st = fsw_density_bulge_axis(&s->cfg.rho, days, &s->rho_axis);
+        s->rho_axis_ok = st == FSW_OK;
+        s->rho_axis_t_ms = s->t_ms;
+        *faults |= fsw_cycle_fault_of(st == FSW_ERR_INPUT ? FSW_OK : st, FSW_FAULT_CONFIG);
+    }
+    s->rho_done = true;
+    s->rho_t_ms = s->t_ms;
+    if (s->rho_axis_ok) {
+        st = fsw_density_factor(&s->cfg.rho, &s->r_prop_m, &s->rho_axis, &f);
+        if (st == FSW_OK) {
+            st = fsw_ekf_set_density(&s->ekf, f);
+        }
+        *faults |= fsw_cycle_fault_of(st == FSW_ERR_INPUT ? FSW_OK : st, FSW_FAULT_CONFIG);
+    }
+}
+
 /* Measurement update. The filter raises FSW_FAULT_MAG_INVALID for a refused
  * sample and FSW_FAULT_EKF_DIVERGED for a reset; a refused model field (the
  * sample fine) or a filter that is off is the config's: FSW_FAULT_CONFIG. */
@@ -97,6 +139,7 @@ bool fsw_nav_attitude(fsw_cycle_state_t *s, const fsw_inputs_valid_t *v, uint32_
     bool model_ok = false;
     nav_catch_up(s, faults);
     nav_carry_orbit(s, v, faults);
+    nav_density(s, faults);
     if (s->orb_ok) {
         model_ok = ((s->cfg.field_model == (uint8_t)FSW_FIELD_MODEL_IGRF)
                         ? fsw_igrf_track_orb(&s->igrf, &s->orb, &s->v_prop_m_s, s->t_ms, &b_orb_T)

@@ -100,7 +100,8 @@ static void test_module_tables_compose(void **st)
         {fsw_modes_params, offsetof(fsw_cycle_config_t, modes), sizeof(fsw_modes_config_t)},
         {fsw_ekf_params, offsetof(fsw_cycle_config_t, ekf), sizeof(fsw_ekf_config_t)},
         {fsw_igrf_params, offsetof(fsw_cycle_config_t, igrf), sizeof(fsw_igrf_config_t)},
-        {fsw_slots_params, offsetof(fsw_cycle_config_t, slots), sizeof(fsw_slots_config_t)}};
+        {fsw_slots_params, offsetof(fsw_cycle_config_t, slots), sizeof(fsw_slots_config_t)},
+        {fsw_density_params, offsetof(fsw_cycle_config_t, rho), sizeof(fsw_density_config_t)}};
     uint32_t i, n_keys = 0u, n_rows = 0u;
     size_t k;
     (void)st;
@@ -313,6 +314,60 @@ static void test_ekf_aero_faces_from_the_box(void **st)
     assert_int_equal(fsw_cycle_init(&s, &cfg), FSW_OK);
     assert_vec_close(s.cfg.ekf.aero_face_m2, test_vec(0, 0, 0), 0.0);
     assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_aero_by_area", FSW_C(2.0)), FSW_ERR_CONFIG);
+}
+
+static void test_density_proxy_to_the_ekf(void **st)
+{
+    /* rho_proxy = 1 with the EKF source: from the first cycle with an orbit the filter holds the
+     * proxy at the carried orbit (one GNSS fix, then propagated), refreshed every 10 s of mission
+     * time and kept in between; dated by igrf_epoch_day and the mission time. Off (the default),
+     * or with the truth source, the factor stays 1. The proxy's values are test_density's. */
+    fsw_cycle_config_t cfg;
+    fsw_cycle_state_t *s = malloc(sizeof *s);
+    const fsw_vec3_t b = test_vec(10e-6, 20e-6, -30e-6), rate = test_vec(0, 0, 0);
+    const fsw_quat_t q = fsw_quat_identity();
+    int k, pass;
+    (void)st;
+    assert_non_null(s);
+    for (pass = 0; pass < 3; ++pass) {
+        fsw_real_t f_last = FSW_C(0.0);
+        (void)fsw_cycle_config_default(&cfg, 1u);
+        assert_int_equal(fsw_cycle_config_set(&cfg, "att_source",
+                                              pass == 2 ? (fsw_real_t)FSW_ATT_SOURCE_TRUTH
+                                                        : (fsw_real_t)FSW_ATT_SOURCE_EKF), FSW_OK);
+        assert_int_equal(fsw_cycle_config_set(&cfg, "igrf_epoch_day", FSW_C(900.0)), FSW_OK);
+        if (pass != 1) {
+            assert_int_equal(fsw_cycle_config_set(&cfg, "rho_proxy", FSW_C(1.0)), FSW_OK);
+        }
+        assert_int_equal(fsw_cycle_init(s, &cfg), FSW_OK);
+        for (k = 0; k < 25; ++k) {
+            fsw_cycle_in_t in = nominal_in(1000.0 + (double)k, &b, &q, &rate);
+            fsw_cycle_out_t o;
+            in.gnss_new = k == 0;
+            in.att_new = false;
+            assert_int_equal(fsw_cycle_step(s, &in, &o), FSW_OK);
+            if (pass != 0) {
+                assert_true(s->ekf.aero_rho_rel == FSW_C(1.0));
+                continue;
+            }
+            if (k % 10 == 0) {
+                fsw_vec3_t ax;
+                fsw_real_t f;
+                const double days = 9131.5 + 900.0 + (1000.0 + (double)k) / 86400.0;
+                assert_int_equal(fsw_density_bulge_axis(&s->cfg.rho, (fsw_real_t)days, &ax), FSW_OK);
+                assert_int_equal(fsw_density_factor(&s->cfg.rho, &s->r_prop_m, &ax, &f), FSW_OK);
+                assert_close(s->ekf.aero_rho_rel / f, 1.0, 1e-5);
+                assert_true(s->ekf.aero_rho_rel != f_last); /* the orbit moved 75 km */
+                f_last = s->ekf.aero_rho_rel;
+            } else {
+                assert_true(s->ekf.aero_rho_rel == f_last);
+            }
+            assert_true((o.faults & (uint32_t)FSW_FAULT_CONFIG) == 0u);
+        }
+    }
+    assert_int_equal(fsw_cycle_config_set(&cfg, "rho_bulge_amp", FSW_C(0.95)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "rho_scale_height_m", FSW_C(1e3)), FSW_ERR_CONFIG);
+    free(s);
 }
 
 static void test_detumble_opposes_dbdt(void **st)
@@ -1203,6 +1258,7 @@ int main(void)
         cmocka_unit_test(test_init_checks_cross_rules),
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
         cmocka_unit_test(test_ekf_aero_faces_from_the_box),
+        cmocka_unit_test(test_density_proxy_to_the_ekf),
         cmocka_unit_test(test_detumble_opposes_dbdt),
         cmocka_unit_test(test_module_status_is_a_fault),
         cmocka_unit_test(test_staleness_and_ages),

@@ -1509,6 +1509,46 @@ static void test_aero_state_scaled_by_box_area(void **st)
  * faces, a predict carries the
  * aerodynamic block over to the new area, r = A_now / A_last, the state times r
  * and the block's covariance rows and columns times r. */
+/* One predict of b against a copy (ref) without faces whose aerodynamic state and
+ * its rows and columns of P were scaled by r by hand: equal, bit for bit. */
+static void predict_against_hand_scaled(fsw_ekf_state_t *b, fsw_ekf_state_t *ref, const fsw_orbit_frame_t *fr,
+                                        fsw_real_t r)
+{
+    int i, j;
+    *ref = *b;
+    ref->cfg.aero_face_m2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    for (i = 0; i < 3; ++i) {
+        ref->dist2.v[i] *= r;
+    }
+    /* P is symmetric (the filter writes each entry with its mirror): rows and columns times r
+     * are the cross terms times r and the block's own times r^2 */
+    for (i = 0; i < FSW_EKF_N; ++i) {
+        for (j = 0; j < FSW_EKF_N; ++j) {
+            assert_true(ref->P[i][j] == ref->P[j][i]);
+        }
+    }
+    for (i = 0; i < FSW_EKF_N; ++i) {
+        for (j = 0; j < 3; ++j) {
+            if (i >= FSW_EKF_IX_DIST2) {
+                ref->P[i][FSW_EKF_IX_DIST2 + j] *= r * r;
+            } else {
+                ref->P[i][FSW_EKF_IX_DIST2 + j] *= r;
+                ref->P[FSW_EKF_IX_DIST2 + j][i] = ref->P[i][FSW_EKF_IX_DIST2 + j];
+            }
+        }
+    }
+    assert_int_equal(fsw_ekf_predict(b, NULL, fr, FSW_C(1.0), NULL), FSW_OK);
+    assert_int_equal(fsw_ekf_predict(ref, NULL, fr, FSW_C(1.0), NULL), FSW_OK);
+    for (i = 0; i < 3; ++i) {
+        assert_true(b->dist2.v[i] == ref->dist2.v[i]);
+    }
+    for (i = 0; i < FSW_EKF_N; ++i) {
+        for (j = 0; j < FSW_EKF_N; ++j) {
+            assert_true(b->P[i][j] == ref->P[i][j]);
+        }
+    }
+}
+
 static void test_aero_rescale_change_of_variables(void **st)
 {
     fsw_ekf_config_t c;
@@ -1517,7 +1557,7 @@ static void test_aero_rescale_change_of_variables(void **st)
     const fsw_quat_t q = fsw_quat_from_axis_angle(&ax, FSW_C(0.7));
     fsw_vec3_t w = fsw_vec3(FSW_C(0.001), FSW_C(-0.002), FSW_C(0.026));
     fsw_orbit_frame_t fr;
-    int i, j;
+    int i;
     (void)st;
     assert_non_null(a);
     assert_non_null(b);
@@ -1542,11 +1582,11 @@ static void test_aero_rescale_change_of_variables(void **st)
         assert_non_null(a2);
         *a2 = *a;
         a2->cfg.dist2_model = (uint8_t)FSW_EKF_DIST_NONE; /* no AERO state: off as well */
-        assert_true(a->aero_area_m2 == FSW_C(0.0));
+        assert_true(a->aero_ref_m2 == FSW_C(0.0));
         assert_int_equal(fsw_ekf_predict(a, NULL, &fr, FSW_C(1.0), NULL), FSW_OK);
-        assert_true(a->aero_area_m2 == FSW_C(0.0));
+        assert_true(a->aero_ref_m2 == FSW_C(0.0));
         assert_int_equal(fsw_ekf_predict(a2, NULL, &fr, FSW_C(1.0), NULL), FSW_OK);
-        assert_true(a2->aero_area_m2 == FSW_C(0.0));
+        assert_true(a2->aero_ref_m2 == FSW_C(0.0));
         free(a2);
     }
     /* the first predict with faces records the area and scales nothing */
@@ -1561,7 +1601,7 @@ static void test_aero_rescale_change_of_variables(void **st)
         ref->cfg.aero_face_m2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
         assert_int_equal(fsw_ekf_predict(b, NULL, &fr, FSW_C(1.0), NULL), FSW_OK);
         assert_int_equal(fsw_ekf_predict(ref, NULL, &fr, FSW_C(1.0), NULL), FSW_OK);
-        assert_true(fabs((double)(b->aero_area_m2 - area0)) < 1e-7);
+        assert_true(fabs((double)(b->aero_ref_m2 - area0)) < 1e-7);
         for (i = 0; i < 3; ++i) {
             assert_true(b->dist2.v[i] == ref->dist2.v[i]);
         }
@@ -1572,51 +1612,40 @@ static void test_aero_rescale_change_of_variables(void **st)
             area1 = FSW_C(0.034) * (fsw_real_t)fabs(A1.m[0][0]) + FSW_C(0.034) * (fsw_real_t)fabs(A1.m[1][0]) +
                     FSW_C(0.01) * (fsw_real_t)fabs(A1.m[2][0]);
         }
-        r = area1 / b->aero_area_m2;
-        *ref = *b;
-        ref->cfg.aero_face_m2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
-        for (i = 0; i < 3; ++i) {
-            ref->dist2.v[i] *= r;
-        }
-        /* P is symmetric (the filter writes each entry with its mirror): rows and columns times r
-         * are the cross terms times r and the block's own times r^2 */
-        for (i = 0; i < FSW_EKF_N; ++i) {
-            for (j = 0; j < FSW_EKF_N; ++j) {
-                assert_true(ref->P[i][j] == ref->P[j][i]);
-            }
-        }
-        for (i = 0; i < FSW_EKF_N; ++i) {
-            for (j = 0; j < 3; ++j) {
-                if (i >= FSW_EKF_IX_DIST2) {
-                    ref->P[i][FSW_EKF_IX_DIST2 + j] *= r * r;
-                } else {
-                    ref->P[i][FSW_EKF_IX_DIST2 + j] *= r;
-                    ref->P[FSW_EKF_IX_DIST2 + j][i] = ref->P[i][FSW_EKF_IX_DIST2 + j];
-                }
-            }
-        }
+        r = area1 / b->aero_ref_m2;
         assert_true(fabs((double)r - 1.0) > 1e-4); /* the roll moved the area */
-        assert_int_equal(fsw_ekf_predict(b, NULL, &fr, FSW_C(1.0), NULL), FSW_OK);
-        assert_int_equal(fsw_ekf_predict(ref, NULL, &fr, FSW_C(1.0), NULL), FSW_OK);
-        for (i = 0; i < 3; ++i) {
-            assert_true(b->dist2.v[i] == ref->dist2.v[i]);
-        }
-        for (i = 0; i < FSW_EKF_N; ++i) {
-            for (j = 0; j < FSW_EKF_N; ++j) {
-                assert_true(b->P[i][j] == ref->P[i][j]);
+        predict_against_hand_scaled(b, ref, &fr, r);
+        /* the density factor multiplies the area: with 1.5 set, the next predict scales by
+         * 1.5 A_now / A_last; a refused factor (NaN, inf, 0, negative, beyond 1e4) is kept */
+        {
+            static const double bad[] = {0.0, -1.0, 2e4, 5e-5};
+            const fsw_mat3_t A2 = fsw_quat_to_dcm(&b->q_body_orb);
+            const fsw_real_t area2 = FSW_C(0.034) * (fsw_real_t)fabs(A2.m[0][0]) +
+                                     FSW_C(0.034) * (fsw_real_t)fabs(A2.m[1][0]) +
+                                     FSW_C(0.01) * (fsw_real_t)fabs(A2.m[2][0]);
+            assert_true(b->aero_rho_rel == FSW_C(1.0));
+            assert_int_equal(fsw_ekf_set_density(b, FSW_C(1.5)), FSW_OK);
+            for (i = 0; i < 6; ++i) {
+                const double v = (i < 4) ? bad[i] : (i == 4) ? test_nan() : test_inf();
+                assert_int_equal(fsw_ekf_set_density(b, (fsw_real_t)v), FSW_ERR_INPUT);
             }
+            assert_int_equal(fsw_ekf_set_density(NULL, FSW_C(1.0)), FSW_ERR_NULL);
+            assert_true(b->aero_rho_rel == FSW_C(1.5));
+            r = area2 * FSW_C(1.5) / b->aero_ref_m2;
+            predict_against_hand_scaled(b, ref, &fr, r);
+            assert_true(b->aero_ref_m2 == area2 * FSW_C(1.5));
         }
         free(ref);
     }
     /* a plate seen edge-on (a face across z only, the flow along x): below 5 % of the face nothing
      * is scaled and the last area is kept (the predict leaves a disturbance mean as it is) */
     {
-        const fsw_real_t keep = b->aero_area_m2;
+        const fsw_real_t keep = b->aero_ref_m2;
         const fsw_vec3_t p0 = b->dist2;
         b->cfg.aero_face_m2 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.01));
         b->q_body_orb = fsw_quat_identity();
         assert_int_equal(fsw_ekf_predict(b, NULL, &fr, FSW_C(1.0), NULL), FSW_OK);
-        assert_true(b->aero_area_m2 == keep);
+        assert_true(b->aero_ref_m2 == keep);
         assert_true(memcmp(&b->dist2, &p0, sizeof p0) == 0);
     }
     free(a);

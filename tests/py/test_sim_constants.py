@@ -28,6 +28,7 @@ def header_value(header: str, name: str) -> float:
     ("fsw_igrf_table.h", "FSW_IGRF_R_REF_M_VALUE", c.IGRF_R_REF_M),
     ("fsw_constants.h", "FSW_R_EARTH_M_VALUE", c.R_EARTH_M),
     ("fsw_constants.h", "FSW_PAPER_ALTITUDE_M_VALUE", c.PAPER_ALTITUDE_M),
+    ("fsw_constants.h", "FSW_EARTH_FLATTENING_VALUE", c.WGS84_F),
 ])
 def test_c_and_python_constants_are_equal(header: str, name: str, py: float) -> None:
     assert header_value(header, name) == py

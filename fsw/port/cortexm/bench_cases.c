@@ -275,6 +275,35 @@ static void run_ob_prop(void) { (void)fsw_orbit_propagate(&ob_r, &ob_v, ob_dt); 
 #define ORBIT_ROWS
 #endif
 
+/* ---- onboard density proxy: the factor every 10 s, the bulge's axis every 600 s ---- */
+#if FSW_HAVE_DENSITY
+#include "fsw_density.h"
+static fsw_density_config_t dn_cfg;
+static fsw_vec3_t dn_r, dn_axis;
+static fsw_real_t dn_f, dn_days;
+static void setup_dn_nominal(void)
+{
+    canned_sample(7u, &smp);
+    (void)fsw_density_config_default(&dn_cfg);
+    dn_r = smp.r_eci_m;
+    dn_days = FSW_C(9131.5) + FSW_C(881.25);    /* 2027-06-01T06:00 */
+    (void)fsw_density_bulge_axis(&dn_cfg, dn_days, &dn_axis);
+}
+static void setup_dn_nan(void)
+{
+    setup_dn_nominal();
+    dn_r.v[2] = (fsw_real_t)NAN;
+}
+static void run_dn_factor(void) { (void)fsw_density_factor(&dn_cfg, &dn_r, &dn_axis, &dn_f); }
+static void run_dn_axis(void) { (void)fsw_density_bulge_axis(&dn_cfg, dn_days, &dn_axis); }
+#define DENSITY_ROWS \
+    ROW("density", "fsw_density_factor", "factor", setup_dn_nominal, run_dn_factor), \
+    ROW("density", "fsw_density_factor", "nan", setup_dn_nan, run_dn_factor), \
+    ROW("density", "fsw_density_bulge_axis", "axis", setup_dn_nominal, run_dn_axis),
+#else
+#define DENSITY_ROWS
+#endif
+
 /* ---- onboard field model (inclined dipole) ---- */
 #if FSW_HAVE_FIELD && FSW_HAVE_ORBIT
 #include "fsw_field.h"
@@ -937,6 +966,7 @@ static void cy_ekf_real_cfg(void)
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_q_dist2", FSW_C(1e-18));
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_aero_cp_z_m", FSW_C(-0.01));
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_aero_by_area", FSW_C(1.0));
+    (void)fsw_cycle_config_set(&cy_cfg, "rho_proxy", FSW_C(1.0));
 }
 static void cy_ekf_to_cfg(fsw_field_model_t fm, bool real, uint32_t k_end)
 {
@@ -1346,6 +1376,7 @@ const bench_case_t bench_cases[] = {
     BDOT_ROWS
     PD_ROWS
     ORBIT_ROWS
+    DENSITY_ROWS
     FIELD_ROWS
     IGRF_ROWS
     GUIDANCE_ROWS
