@@ -28,32 +28,31 @@ class Vec3(ctypes.Structure):
     _fields_ = [("v", ctypes.c_float * 3)]
 
 
-class DensityConfig(ctypes.Structure):
-    """fsw_density_config_t of the float build."""
-    _fields_ = [("enabled", ctypes.c_uint8), ("scale_height_m", ctypes.c_float), ("ref_alt_m", ctypes.c_float),
-                ("bulge_amp", ctypes.c_float), ("bulge_lag_rad", ctypes.c_float)]
+# fsw_density_config_t stays opaque here: fsw_density_config_default writes the flight defaults into it
+# and the proxy reads them, so the test does not restate the struct's layout (a buffer larger than it).
+CONFIG_BYTES = 64
 
 
 def _lib() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(INPROC_LIB))
     lib.fsw_codec_real_bytes.restype = ctypes.c_uint8
     assert lib.fsw_codec_real_bytes() == 4, "the float build's layout is declared here"
-    lib.fsw_density_config_default.argtypes = [ctypes.POINTER(DensityConfig)]
-    lib.fsw_density_bulge_axis.argtypes = [ctypes.POINTER(DensityConfig), ctypes.c_float, ctypes.POINTER(Vec3)]
-    lib.fsw_density_factor.argtypes = [ctypes.POINTER(DensityConfig), ctypes.POINTER(Vec3), ctypes.POINTER(Vec3),
+    lib.fsw_density_config_default.argtypes = [ctypes.c_void_p]
+    lib.fsw_density_bulge_axis.argtypes = [ctypes.c_void_p, ctypes.c_float, ctypes.POINTER(Vec3)]
+    lib.fsw_density_factor.argtypes = [ctypes.c_void_p, ctypes.POINTER(Vec3), ctypes.POINTER(Vec3),
                                        ctypes.POINTER(ctypes.c_float)]
     for f in (lib.fsw_density_config_default, lib.fsw_density_bulge_axis, lib.fsw_density_factor):
         f.restype = ctypes.c_int
     return lib
 
 
-def _proxy(lib: ctypes.CDLL, cfg: DensityConfig, r_eci_m: np.ndarray, days: np.ndarray) -> np.ndarray:
+def _proxy(lib: ctypes.CDLL, cfg: ctypes.Array, r_eci_m: np.ndarray, days: np.ndarray) -> np.ndarray:
     out = np.empty(len(days))
     ax, f = Vec3(), ctypes.c_float()
     for k, (r, d) in enumerate(zip(r_eci_m, days)):
-        assert lib.fsw_density_bulge_axis(ctypes.byref(cfg), float(d), ctypes.byref(ax)) == 0
+        assert lib.fsw_density_bulge_axis(cfg, float(d), ctypes.byref(ax)) == 0
         rv = Vec3((ctypes.c_float * 3)(*r))
-        assert lib.fsw_density_factor(ctypes.byref(cfg), ctypes.byref(rv), ctypes.byref(ax), ctypes.byref(f)) == 0
+        assert lib.fsw_density_factor(cfg, ctypes.byref(rv), ctypes.byref(ax), ctypes.byref(f)) == 0
         out[k] = f.value
     return out
 
@@ -74,8 +73,8 @@ def _orbit_day(step_s: float = 120.0) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("f107", [70.0, 150.0, 250.0])
 def test_proxy_takes_out_most_of_the_density_change_along_the_orbit(f107: float) -> None:
     lib = _lib()
-    cfg = DensityConfig()
-    assert lib.fsw_density_config_default(ctypes.byref(cfg)) == 0
+    cfg = ctypes.create_string_buffer(CONFIG_BYTES)
+    assert lib.fsw_density_config_default(cfg) == 0
     t, r = _orbit_day()
     msis = atmosphere.Msis(EPOCH, field.gmst_rad(EPOCH), f107, f107, 15.0)
     rho = msis.density(r, t)
