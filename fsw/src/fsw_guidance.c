@@ -294,6 +294,23 @@ static void gain_update(fsw_guid_state_t *s, fsw_real_t lambda)
 #define KF_SIGMA0_K FSW_C(0.5)
 #define KF_SIGMA0_SWING_M FSW_C(3.0)
 
+/* Near the slot the observer's secular C1 is not the best estimate there is. The instantaneous C1
+ * differs from the secular one by the swing, about 1 m per km of separation (docs/fsw-guidance.md),
+ * so a pair 100 m apart measures its secular C1 to about 0.1 m at every sample, while the observer
+ * lags the wander of the secular C1 by tenths of a metre and, after its first period, was seen up to
+ * 2 m off (a first orbit's unmodelled change, the drag of a tumbling satellite before FORMATION,
+ * taken for a swing). The law steers the two weighted by those errors: the swing's 1 m per km for
+ * the instantaneous C1, 0.3 m for the observer. */
+#define SWING_PER_M FSW_C(1e-3)
+#define OBSERVER_SIGMA_M FSW_C(0.3)
+
+static fsw_real_t c1_blend(fsw_real_t c_obs, fsw_real_t c_raw, const fsw_vec3_t *rel_pos_m)
+{
+    const fsw_real_t v_sw = SWING_PER_M * SWING_PER_M * fsw_vec3_dot(rel_pos_m, rel_pos_m);
+    const fsw_real_t v_obs = OBSERVER_SIGMA_M * OBSERVER_SIGMA_M;
+    return c_raw + v_sw / (v_sw + v_obs) * (c_obs - c_raw);
+}
+
 static void drift_kf_start(fsw_guid_state_t *s, fsw_real_t y, fsw_real_t i_mean)
 {
     int i;
@@ -618,11 +635,15 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
             u_max_eff = s->kf_x[1] * u_max;
         }
         if (s->mean_valid) {
-            /* the observer once it has seen a period (its swing resolved); else the window's
-             * mean(C1) + k (I - mean(I)), k = 1 without learning */
-            s->c1_m = (s->cfg.mean_drift == 2u && s->kf_init)
-                          ? s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref)
-                          : s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
+            /* the observer once it has seen a period (its swing resolved), weighted with the
+             * instantaneous C1 by the separation; else the window's mean(C1) + k (I - mean(I)),
+             * k = 1 without learning */
+            if (s->cfg.mean_drift == 2u && s->kf_init) {
+                const fsw_real_t c_obs = s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref);
+                s->c1_m = rel_ok ? c1_blend(c_obs, s->c1_raw_m, &in->rel_pos_m) : c_obs;
+            } else {
+                s->c1_m = s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
+            }
         }
     }
 

@@ -458,9 +458,11 @@ static double authority_run(int mean_drift, double k_true, double noise_m, doubl
             lcg = lcg * 1664525u + 1013904223u;
             nz += (double)(lcg >> 8) / 16777216.0;
         }
-        pos[0] = 0.0;
+        /* 3 km apart along the track, where a swing of this size belongs (about 1 m per km): z puts
+         * the curvilinear C1, 2 (|r2| - r), at the world's value */
+        pos[0] = 3000.0;
         pos[1] = 0.0;
-        pos[2] = 0.5 * (sec + per + noise_m * (nz - 6.0));
+        pos[2] = sqrt(pow(r + 0.5 * (sec + per + noise_m * (nz - 6.0)), 2.0) - pos[0] * pos[0]) - r;
         in = rel_in((double)t, pos, vel, r);
         in.rel_valid = !(t >= 3 * 3600 && t < 3 * 3600 + outage_s);
         in.gain_ext_valid = ext_k > 0.0;
@@ -542,6 +544,74 @@ static void test_drift_observer_with_external_authority(void **st)
     assert_true(h < 2.5);
     /* the wrong k costs time, not the formation */
     assert_true(h < h_bad && h_bad < 2.0 * h);
+}
+
+/* The pair within a metre of the slot when the observer takes over (real_solar's low-bound runs): the
+ * first 0.4 h the satellites tumble (not executing) and their drag moves C1 by 0.5 m, then the
+ * attitude realises half the authority the given k says (ext 1.3, truth 0.65), 50 m apart with no
+ * swing. The observer alone is then off by tenths of a metre after its first period; the steered C1
+ * weighs the instantaneous one by the swing a 50 m separation allows (5 cm) and stays on the truth,
+ * and the world's C1 stays within 1 m. The weighting: all instantaneous at 0 m, half at 300 m, the
+ * observer's within 0.01 % at 30 km. */
+static void test_steered_c1_near_the_slot(void **st)
+{
+    fsw_guid_config_t c;
+    fsw_guid_state_t s;
+    fsw_guid_out_t o;
+    const double r = 6.711e6, w = sqrt(MU / (r * r * r)), k_true = 0.65;
+    const double seps[3] = {0.0, 300.0, 30000.0};
+    double sec = -1.8, obs_err_max = 0.0, steer_err_max = 0.0, sec_max = 0.0, u_model;
+    fsw_real_t wf, vf;
+    int t, i;
+    (void)st;
+    assert_int_equal(fsw_guid_config_default(&c, 1u), FSW_OK);
+    c.dT_s = FSW_C(300.0);
+    c.mean_drift = 2u;
+    c.gain_learn = 2u;
+    c.area_cos_m2 = FSW_C(0.01);
+    c.area_sin_m2 = FSW_C(0.034);
+    (void)fsw_guid_orbit_rates((fsw_real_t)r, &wf, &vf);
+    u_model = (double)fsw_guid_u_max(&c, vf);
+    s = make(&c);
+    for (t = 0; t < 4 * 3600; ++t) {
+        const double pos_x = 50.0;
+        const double pos[3] = {pos_x, 0.0, sqrt(pow(r + 0.5 * sec, 2.0) - pos_x * pos_x) - r}, vel[3] = {0.0, 0.0, 0.0};
+        fsw_guid_in_t in = rel_in((double)t, pos, vel, r);
+        in.executing = t >= 1440;
+        in.gain_ext_valid = true;
+        in.gain_ext = FSW_C(1.3);
+        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+        if (in.executing) {
+            sec += -k_true * u_model * ((double)o.sin2 - (double)o.sin1) / w;
+        } else {
+            sec -= 0.5 / 1440.0;
+        }
+        if (o.mean_valid) {
+            const double c_obs = (double)s.kf_x[0] + (double)s.kf_x[1] * ((double)s.i_m - (double)s.kf_i_ref);
+            obs_err_max = fmax(obs_err_max, fabs(c_obs - sec));
+            steer_err_max = fmax(steer_err_max, fabs((double)o.c1_m - sec));
+            sec_max = fmax(sec_max, fabs(sec));
+        }
+    }
+    print_message("near the slot: observer alone off by up to %.3f m, the steered C1 by %.3f m, |C1| up to %.3f m "
+                  "after the handover, %.3f m at 4 h\n", obs_err_max, steer_err_max, sec_max, sec);
+    assert_true(obs_err_max > 0.3);
+    assert_true(steer_err_max < 0.1);
+    assert_true(sec_max < 1.0 && fabs(sec) < 0.1);
+    /* the weights, from the state after one more step at each separation */
+    for (i = 0; i < 3; ++i) {
+        const double pos[3] = {seps[i], 0.0, 0.0}, vel[3] = {0.0, 0.0, 0.0};
+        fsw_guid_in_t in = rel_in((double)t + (double)i, pos, vel, r);
+        double c_obs, wgt, want;
+        in.gain_ext_valid = true;
+        in.gain_ext = FSW_C(1.3);
+        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+        c_obs = (double)s.kf_x[0] + (double)s.kf_x[1] * ((double)s.i_m - (double)s.kf_i_ref);
+        wgt = (1e-3 * seps[i]) * (1e-3 * seps[i]);
+        wgt = wgt / (wgt + 0.09);
+        want = (double)o.c1_raw_m + wgt * (c_obs - (double)o.c1_raw_m);
+        assert_true(fabs((double)o.c1_m - want) < 1e-4 + 1e-4 * fabs(want));
+    }
 }
 
 static void test_mean_drift_ignores_the_periodic_swing(void **st)
@@ -863,6 +933,7 @@ int main(void)
         cmocka_unit_test(test_drift_observer_learns_the_realised_authority),
         cmocka_unit_test(test_drift_observer_noise_and_outage),
         cmocka_unit_test(test_drift_observer_with_external_authority),
+        cmocka_unit_test(test_steered_c1_near_the_slot),
         cmocka_unit_test(test_target_quaternion),
         cmocka_unit_test(test_alpha_of_any_attitude),
         cmocka_unit_test(test_holds_for_dT_and_updates_on_boundaries),
