@@ -104,6 +104,10 @@ typedef struct {
      * reference, mode rates measured from it). Drag depends only on alpha; a
      * magnetometer-only filter needs the motion (docs/fsw-ekf.md, "Closed loop"). */
     fsw_real_t ekf_roll_rate_rad_s;
+    /* ... except in FORMATION with a target alpha below this (0: never): law 1 does not hold
+     * alpha near 0 with the roll (docs/fsw-pd.md, "Known limits of law 1"), and there the end
+     * face is square, so the roll changes no drag (fsw_cycle_roll_ref). */
+    fsw_real_t ekf_roll_alpha_min_rad;
     /* A box's faces for the guidance's drag law (0: the paper's law, guid.dS_m2): the end face
      * (across the long axis), the side the flow meets at roll 0 (the one across body y), the other
      * side. fsw_cycle_derive sets guid.area_cos_m2 = end and guid.area_sin_m2 = side, or the
@@ -214,6 +218,15 @@ fsw_status_t fsw_cycle_derive(fsw_cycle_config_t *cfg);
  * @param[in] cfg  the config; NULL gives zero.
  * @return the reference rate [rad/s], body axes. */
 fsw_vec3_t fsw_cycle_motion_ref(const fsw_cycle_config_t *cfg);
+/** @brief The reference the controller of this cycle flies: the motion reference, or rest in
+ * FORMATION while the target alpha is below ekf_roll_alpha_min_rad (a NaN alpha keeps the roll).
+ * fsw_cycle_step gives it to B-dot and the PD law and reports it in out->rate_ref_rad_s; the
+ * mode manager measures rates from the motion reference.
+ * @param[in] cfg  the config; NULL leaves *rate_ref as it is.
+ * @param[in] mode  the mode of this cycle (fsw_mode_t).
+ * @param[in] alpha_t_rad  the target alpha of this cycle.
+ * @param[in,out] rate_ref  the motion reference (fsw_cycle_motion_ref) in, the flown one out [rad/s]. */
+void fsw_cycle_roll_ref(const fsw_cycle_config_t *cfg, uint8_t mode, fsw_real_t alpha_t_rad, fsw_vec3_t *rate_ref);
 /** @brief What fsw_cycle_init validates: every key within its range, the
  * cross-parameter rules and every module's *_config_check (on a derived
  * config).

@@ -347,11 +347,14 @@ fsw_status_t fsw_cycle_step(fsw_cycle_state_t *s, const fsw_cycle_in_t *in, fsw_
                                                                      : fsw_inputs_att_truth(s, in, &faults);
     fsw_inputs_rel(s, in, &v, &faults);
     /* The motion every controller holds: the EKF source's roll (B-dot follows
-     * it as a spin reference, law 1 as its roll reference), else rest. */
+     * it as a spin reference, law 1 as its roll reference), else rest; the
+     * modes measure rates from it, and FORMATION near alpha 0 may fly rest
+     * instead (fsw_cycle_roll_ref). */
     rate_ref = fsw_cycle_motion_ref(&s->cfg);
 
     step_guidance(s, in, &v, att_valid, &go, &faults);
     step_modes(s, &v, att_valid, &rate_ref, &go, &mo, &q_target, &alpha_t, &faults);
+    fsw_cycle_roll_ref(&s->cfg, mo.mode, alpha_t, &rate_ref);
     out->dipole_Am2 = step_control(s, mo.mode, &v, att_valid, &rate_ref, &q_target, go.omega_rad_s, &faults);
     faults |= go.faults;
 

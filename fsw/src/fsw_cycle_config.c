@@ -38,6 +38,7 @@ static const fsw_param_t CYCLE_PARAMS[] = {
     FSW_PARAM_R("rel_vel_max_m_s", fsw_cycle_config_t, rel_vel_max_m_s, 1e-3, 1e4),
     FSW_PARAM_R("alpha_acq_rad", fsw_cycle_config_t, alpha_acq_rad, 0.0, 1.5707963267948966),
     FSW_PARAM_R("ekf_roll_rate_rad_s", fsw_cycle_config_t, ekf_roll_rate_rad_s, -0.05, 0.05),
+    FSW_PARAM_R("ekf_roll_alpha_min_rad", fsw_cycle_config_t, ekf_roll_alpha_min_rad, 0.0, 1.5708),
     FSW_PARAM_R("guid_area_end_m2", fsw_cycle_config_t, guid_area_end_m2, 0.0, 100.0),
     FSW_PARAM_R("guid_area_side_m2", fsw_cycle_config_t, guid_area_side_m2, 0.0, 100.0),
     FSW_PARAM_R("guid_area_side2_m2", fsw_cycle_config_t, guid_area_side2_m2, 0.0, 100.0),
@@ -182,6 +183,13 @@ fsw_vec3_t fsw_cycle_motion_ref(const fsw_cycle_config_t *c)
     return ref;
 }
 
+void fsw_cycle_roll_ref(const fsw_cycle_config_t *c, uint8_t mode, fsw_real_t alpha_t_rad, fsw_vec3_t *rate_ref)
+{
+    if (c != 0 && rate_ref != 0 && mode == (uint8_t)FSW_MODE_FORMATION && alpha_t_rad < c->ekf_roll_alpha_min_rad) {
+        *rate_ref = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
+    }
+}
+
 /* ---- defaults, derived members, the whole-config check ---------------- */
 
 /* The pair guidance's satellite: the node for 1 and 2; a swarm node above 2
@@ -261,6 +269,7 @@ fsw_status_t fsw_cycle_config_default(fsw_cycle_config_t *cfg, uint8_t node_id)
     cfg->rel_vel_max_m_s = FSW_C(100.0);
     cfg->alpha_acq_rad = FSW_C(0.5) * FSW_PI;
     cfg->ekf_roll_rate_rad_s = FSW_C(1.5) * FSW_PI / FSW_C(180.0);   /* paper scenario, docs/fsw-ekf.md */
+    cfg->ekf_roll_alpha_min_rad = FSW_C(0.0);
     cfg->guid_area_end_m2 = FSW_C(0.0);
     cfg->guid_area_side_m2 = FSW_C(0.0);
     cfg->guid_area_side2_m2 = FSW_C(0.0);

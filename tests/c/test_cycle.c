@@ -131,7 +131,7 @@ static void test_module_tables_compose(void **st)
     }
     /* the rest are the cycle's own keys (node_id .. field_model) */
     assert_true(n_keys > n_rows);
-    assert_int_equal(n_keys - n_rows, 24);
+    assert_int_equal(n_keys - n_rows, 25);
     (void)fsw_cycle_config_default(&cfg, 2u);
     d = cfg;
     assert_int_equal(fsw_cycle_derive(&d), FSW_OK);
@@ -291,6 +291,54 @@ static void test_roll_only_with_the_ekf_source(void **st)
     /* beyond the key's range (0.05 rad/s): refused, config unchanged */
     assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_rate_rad_s", FSW_C(0.06)), FSW_ERR_CONFIG);
     assert_true(cfg.ekf_roll_rate_rad_s == FSW_C(-0.02));
+}
+
+/* ekf_roll_alpha_min_rad: the controller flies rest instead of the roll only in
+ * FORMATION with a target alpha below the key (0, the default: never); the
+ * other modes, the threshold itself, a NaN alpha and the truth source keep the
+ * motion reference. */
+static fsw_vec3_t roll_ref_of(const fsw_cycle_config_t *cfg, uint8_t mode, fsw_real_t alpha)
+{
+    fsw_vec3_t r = fsw_cycle_motion_ref(cfg);
+    fsw_cycle_roll_ref(cfg, mode, alpha, &r);
+    return r;
+}
+
+static void test_roll_off_near_alpha_zero(void **st)
+{
+    fsw_cycle_config_t cfg;
+    const fsw_real_t a0 = FSW_C(0.1745);
+    fsw_vec3_t r;
+    uint8_t m;
+    (void)st;
+    (void)fsw_cycle_config_default(&cfg, 1u);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(1.0)), FSW_OK);
+    assert_true(cfg.ekf_roll_alpha_min_rad == FSW_C(0.0));
+    r = roll_ref_of(&cfg, (uint8_t)FSW_MODE_FORMATION, FSW_C(0.0));
+    assert_true(r.v[2] == cfg.ekf_roll_rate_rad_s);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_alpha_min_rad", a0), FSW_OK);
+    r = roll_ref_of(&cfg, (uint8_t)FSW_MODE_FORMATION, FSW_C(0.17));
+    assert_vec_close(r, test_vec(0, 0, 0), 0.0);
+    r = roll_ref_of(&cfg, (uint8_t)FSW_MODE_FORMATION, a0);
+    assert_true(r.v[2] == cfg.ekf_roll_rate_rad_s);
+    r = roll_ref_of(&cfg, (uint8_t)FSW_MODE_FORMATION, (fsw_real_t)NAN);
+    assert_true(r.v[2] == cfg.ekf_roll_rate_rad_s);
+    for (m = 0u; m < (uint8_t)FSW_MODE_FORMATION; ++m) {
+        r = roll_ref_of(&cfg, m, FSW_C(0.0));
+        assert_true(r.v[0] == FSW_C(0.0) && r.v[1] == FSW_C(0.0) && r.v[2] == cfg.ekf_roll_rate_rad_s);
+    }
+    assert_int_equal(fsw_cycle_config_set(&cfg, "att_source", FSW_C(0.0)), FSW_OK);
+    r = roll_ref_of(&cfg, (uint8_t)FSW_MODE_ACQUIRE, FSW_C(0.0));
+    assert_vec_close(r, test_vec(0, 0, 0), 0.0);
+    /* NULL: nothing written, nothing read */
+    r = test_vec(1, 2, 3);
+    fsw_cycle_roll_ref(NULL, (uint8_t)FSW_MODE_FORMATION, FSW_C(0.0), &r);
+    assert_vec_close(r, test_vec(1, 2, 3), 0.0);
+    fsw_cycle_roll_ref(&cfg, (uint8_t)FSW_MODE_FORMATION, FSW_C(0.0), NULL);
+    /* beyond the key's range (0 .. pi/2): refused, config unchanged */
+    assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_alpha_min_rad", FSW_C(-0.1)), FSW_ERR_CONFIG);
+    assert_int_equal(fsw_cycle_config_set(&cfg, "ekf_roll_alpha_min_rad", FSW_C(1.6)), FSW_ERR_CONFIG);
+    assert_true(cfg.ekf_roll_alpha_min_rad == a0);
 }
 
 /* ekf_aero_by_area hands the guidance's box faces to the EKF's aerodynamic
@@ -1257,6 +1305,7 @@ int main(void)
         cmocka_unit_test(test_module_tables_compose),
         cmocka_unit_test(test_init_checks_cross_rules),
         cmocka_unit_test(test_roll_only_with_the_ekf_source),
+        cmocka_unit_test(test_roll_off_near_alpha_zero),
         cmocka_unit_test(test_ekf_aero_faces_from_the_box),
         cmocka_unit_test(test_density_proxy_to_the_ekf),
         cmocka_unit_test(test_detumble_opposes_dbdt),

@@ -416,6 +416,22 @@ static void test_learned_authority(void **st)
     }
 }
 
+/* The authority from outside (the orbit's energy, fsw_dragest.h), which needs the box law. */
+static void authority_from_outside(fsw_guid_config_t *c)
+{
+    c->gain_learn = 2u;
+    c->area_cos_m2 = FSW_C(0.01);
+    c->area_sin_m2 = FSW_C(0.034);
+}
+
+/* The model's u_max at radius r. */
+static double model_u_max(const fsw_guid_config_t *c, double r)
+{
+    fsw_real_t wf, vf;
+    (void)fsw_guid_orbit_rates((fsw_real_t)r, &wf, &vf);
+    return (double)fsw_guid_u_max(c, vf);
+}
+
 /* The realised authority is k_true times the model's (a density off the assumed one, or an attitude
  * that does not reach the commanded area), in the toy world of mean_drift_run_k, with the swing. With
  * mean_drift 1 the window mean of C1 - I lags the truth by (k_true - 1) times what the commands did over
@@ -435,18 +451,13 @@ static double authority_run(int mean_drift, double k_true, double noise_m, doubl
     int t, n = 0;
     uint32_t lcg = 12345u;
     bool arrived = false;
-    fsw_real_t wf, vf;
     assert_int_equal(fsw_guid_config_default(&c, 1u), FSW_OK);
     c.dT_s = FSW_C(600.0);
     c.mean_drift = (uint8_t)mean_drift;
     if (ext_k > 0.0) {
-        /* the authority from outside (the orbit's energy, fsw_dragest.h), which needs the box law */
-        c.gain_learn = 2u;
-        c.area_cos_m2 = FSW_C(0.01);
-        c.area_sin_m2 = FSW_C(0.034);
+        authority_from_outside(&c);
     }
-    (void)fsw_guid_orbit_rates((fsw_real_t)r, &wf, &vf);
-    u_model = (double)fsw_guid_u_max(&c, vf);
+    u_model = model_u_max(&c, r);
     s = make(&c);
     *gain = 0.0;
     for (t = 0; t < 16 * 5500; ++t) {
@@ -561,17 +572,13 @@ static void test_steered_c1_near_the_slot(void **st)
     const double r = 6.711e6, w = sqrt(MU / (r * r * r)), k_true = 0.65;
     const double seps[3] = {0.0, 300.0, 30000.0};
     double sec = -1.8, obs_err_max = 0.0, steer_err_max = 0.0, sec_max = 0.0, u_model;
-    fsw_real_t wf, vf;
     int t, i;
     (void)st;
     assert_int_equal(fsw_guid_config_default(&c, 1u), FSW_OK);
     c.dT_s = FSW_C(300.0);
     c.mean_drift = 2u;
-    c.gain_learn = 2u;
-    c.area_cos_m2 = FSW_C(0.01);
-    c.area_sin_m2 = FSW_C(0.034);
-    (void)fsw_guid_orbit_rates((fsw_real_t)r, &wf, &vf);
-    u_model = (double)fsw_guid_u_max(&c, vf);
+    authority_from_outside(&c);
+    u_model = model_u_max(&c, r);
     s = make(&c);
     for (t = 0; t < 4 * 3600; ++t) {
         const double pos_x = 50.0;
