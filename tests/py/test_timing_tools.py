@@ -13,6 +13,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "scripts" / "timing"))
 
 import emu  # noqa: E402
+import by_function  # noqa: E402
 import report  # noqa: E402
 import stack  # noqa: E402
 
@@ -167,3 +168,11 @@ def test_it_block_decoding() -> None:
     assert blocks[0x100] == (0x102, 0x106)
     assert blocks[0x108] == (0x10a, 0x10c, 0x10e, 0x110)
     assert 0x106 not in blocks  # movs r0, #0 is not an IT
+
+
+def test_profile_refuses_a_missing_bench_image_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    missing = tmp_path / "bench.elf"
+    with pytest.raises(SystemExit) as e:
+        by_function.main([str(missing), "cycle"])
+    assert e.value.code == 2
+    assert f"{missing}: no such bench image" in capsys.readouterr().err
