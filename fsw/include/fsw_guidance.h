@@ -172,6 +172,7 @@ typedef struct {
     fsw_real_t kf_x[FSW_GUID_KF_N];     /* secular C1 at I = kf_i_ref (m), k, a1, b1, a2, b2 (m) */
     fsw_real_t kf_P[FSW_GUID_KF_N][FSW_GUID_KF_N];
     fsw_real_t kf_i_ref;       /* the I the secular C1 state refers to (m) */
+    fsw_real_t kf_w;           /* the observer's weight in the steered C1, set at each plan (1 before) */
     fsw_real_t kf_cth, kf_sth;          /* cos and sin of the orbit phase of the last bucket */
     fsw_real_t cur_ref, cur_sq;         /* first C1 of the bucket, sum of squares about it */
     fsw_real_t ring_isum[FSW_GUID_BUCKETS];   /* sum of I per bucket */

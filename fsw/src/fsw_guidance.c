@@ -220,6 +220,7 @@ fsw_status_t fsw_guid_init(fsw_guid_state_t *s, const fsw_guid_config_t *cfg)
     s->win_i_m = FSW_C(0.0);
     s->kf_init = false;
     s->kf_i_ref = FSW_C(0.0);
+    s->kf_w = FSW_C(1.0);
     s->kf_cth = FSW_C(1.0);
     s->kf_sth = FSW_C(0.0);
     s->cur_ref = FSW_C(0.0);
@@ -304,11 +305,18 @@ static void gain_update(fsw_guid_state_t *s, fsw_real_t lambda)
 #define SWING_PER_M FSW_C(1e-3)
 #define OBSERVER_SIGMA_M FSW_C(0.3)
 
-static fsw_real_t c1_blend(fsw_real_t c_obs, fsw_real_t c_raw, const fsw_vec3_t *rel_pos_m)
+/* Computed when the law plans (once an interval), not every cycle: between plans it only weights
+ * the telemetered C1, and the cycle budget has no room for a division it does not need. */
+static fsw_real_t c1_obs_weight(const fsw_vec3_t *rel_pos_m)
 {
     const fsw_real_t v_sw = SWING_PER_M * SWING_PER_M * fsw_vec3_dot(rel_pos_m, rel_pos_m);
     const fsw_real_t v_obs = OBSERVER_SIGMA_M * OBSERVER_SIGMA_M;
-    return c_raw + v_sw / (v_sw + v_obs) * (c_obs - c_raw);
+    return v_sw / (v_sw + v_obs);
+}
+
+static fsw_real_t c1_observed(const fsw_guid_state_t *s)
+{
+    return s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref);
 }
 
 static void drift_kf_start(fsw_guid_state_t *s, fsw_real_t y, fsw_real_t i_mean)
@@ -639,8 +647,8 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
              * instantaneous C1 by the separation; else the window's mean(C1) + k (I - mean(I)),
              * k = 1 without learning */
             if (s->cfg.mean_drift == 2u && s->kf_init) {
-                const fsw_real_t c_obs = s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref);
-                s->c1_m = rel_ok ? c1_blend(c_obs, s->c1_raw_m, &in->rel_pos_m) : c_obs;
+                const fsw_real_t c_obs = c1_observed(s);
+                s->c1_m = rel_ok ? s->c1_raw_m + s->kf_w * (c_obs - s->c1_raw_m) : c_obs;
             } else {
                 s->c1_m = s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
             }
@@ -657,6 +665,10 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
 
     out->updated = false;
     if (rel_ok && (!s->active || s->pending || crossing)) {
+        if (s->cfg.mean_drift == 2u && s->kf_init && s->mean_valid) {
+            s->kf_w = c1_obs_weight(&in->rel_pos_m);
+            s->c1_m = s->c1_raw_m + s->kf_w * (c1_observed(s) - s->c1_raw_m);
+        }
         s->u_req_m_s2 = -omega * s->c1_m / s->cfg.dT_s;
         s->saturated = fsw_guid_allocate(s->u_req_m_s2, u_max_eff, s->cfg.alloc, &s->sin1, &s->sin2);
         s->active = true;

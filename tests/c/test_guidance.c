@@ -563,7 +563,7 @@ static void test_drift_observer_with_external_authority(void **st)
  * swing. The observer alone is then off by tenths of a metre after its first period; the steered C1
  * weighs the instantaneous one by the swing a 50 m separation allows (5 cm) and stays on the truth,
  * and the world's C1 stays within 1 m. The weighting: all instantaneous at 0 m, half at 300 m, the
- * observer's within 0.01 % at 30 km. */
+ * observer's within 0.01 % at 30 km, set when the law plans and held until its next plan. */
 static void test_steered_c1_near_the_slot(void **st)
 {
     fsw_guid_config_t c;
@@ -596,7 +596,9 @@ static void test_steered_c1_near_the_slot(void **st)
         if (o.mean_valid) {
             const double c_obs = (double)s.kf_x[0] + (double)s.kf_x[1] * ((double)s.i_m - (double)s.kf_i_ref);
             obs_err_max = fmax(obs_err_max, fabs(c_obs - sec));
-            steer_err_max = fmax(steer_err_max, fabs((double)o.c1_m - sec));
+            if (o.updated) { /* the C1 each plan steers */
+                steer_err_max = fmax(steer_err_max, fabs((double)o.c1_m - sec));
+            }
             sec_max = fmax(sec_max, fabs(sec));
         }
     }
@@ -605,19 +607,26 @@ static void test_steered_c1_near_the_slot(void **st)
     assert_true(obs_err_max > 0.3);
     assert_true(steer_err_max < 0.1);
     assert_true(sec_max < 1.0 && fabs(sec) < 0.1);
-    /* the weights, from the state after one more step at each separation */
+    /* the weights, from the state after a planning step at each separation (t is on an interval's
+     * boundary: 4 h is 48 intervals of 300 s), and held between plans: a cycle 1 s later at another
+     * separation keeps the weight its plan set */
     for (i = 0; i < 3; ++i) {
-        const double pos[3] = {seps[i], 0.0, 0.0}, vel[3] = {0.0, 0.0, 0.0};
-        fsw_guid_in_t in = rel_in((double)t + (double)i, pos, vel, r);
-        double c_obs, wgt, want;
-        in.gain_ext_valid = true;
-        in.gain_ext = FSW_C(1.3);
-        assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
-        c_obs = (double)s.kf_x[0] + (double)s.kf_x[1] * ((double)s.i_m - (double)s.kf_i_ref);
-        wgt = (1e-3 * seps[i]) * (1e-3 * seps[i]);
+        const double t_plan = (double)t + 300.0 * (double)i;
+        double wgt = (1e-3 * seps[i]) * (1e-3 * seps[i]);
+        int j;
         wgt = wgt / (wgt + 0.09);
-        want = (double)o.c1_raw_m + wgt * (c_obs - (double)o.c1_raw_m);
-        assert_true(fabs((double)o.c1_m - want) < 1e-4 + 1e-4 * fabs(want));
+        for (j = 0; j < 2; ++j) {
+            const double pos[3] = {(j == 0) ? seps[i] : seps[i] + 5000.0, 0.0, 0.0}, vel[3] = {0.0, 0.0, 0.0};
+            fsw_guid_in_t in = rel_in(t_plan + (double)j, pos, vel, r);
+            double c_obs, want;
+            in.gain_ext_valid = true;
+            in.gain_ext = FSW_C(1.3);
+            assert_int_equal(fsw_guid_step(&s, &in, &o), FSW_OK);
+            assert_true(o.updated == (j == 0));
+            c_obs = (double)s.kf_x[0] + (double)s.kf_x[1] * ((double)s.i_m - (double)s.kf_i_ref);
+            want = (double)o.c1_raw_m + wgt * (c_obs - (double)o.c1_raw_m);
+            assert_true(fabs((double)o.c1_m - want) < 1e-4 + 1e-4 * fabs(want));
+        }
     }
 }
 
