@@ -48,4 +48,22 @@ fsw_status_t fsw_time_ms_of_s(fsw_real_t s, uint32_t *ms);
  *         0.01 ms from a whole millisecond; FSW_ERR_NULL when ms is NULL. */
 fsw_status_t fsw_time_ms_of_s_exact(fsw_real_t s, uint32_t *ms);
 
+/** @brief The index of the period t_ms falls in, t_ms / period_ms, given k_prev, an index this
+ * returned before (or 0): the 64-bit division only when t_ms has left period k_prev. A cycle
+ * that stays in its period (59 of 60 for the 60 s buckets) pays a multiply and two compares
+ * instead of a library division (about 40 Cortex-M4F instructions a call, more once t_ms has
+ * 33 bits, after 49.7 days). Exact for any t_ms and any order of calls.
+ * @param[in] t_ms       mission time [ms].
+ * @param[in] k_prev     an earlier result (or 0); k_prev * period_ms must not exceed t_ms's type.
+ * @param[in] period_ms  the period [ms], > 0.
+ * @return t_ms / period_ms. */
+static inline fsw_time_ms_t fsw_time_period_index(fsw_time_ms_t t_ms, fsw_time_ms_t k_prev, uint32_t period_ms)
+{
+    const fsw_time_ms_t lo_ms = k_prev * (fsw_time_ms_t)period_ms;
+    if (t_ms >= lo_ms && t_ms - lo_ms < (fsw_time_ms_t)period_ms) {
+        return k_prev;
+    }
+    return t_ms / (fsw_time_ms_t)period_ms;
+}
+
 #endif /* FSW_TIME_H */

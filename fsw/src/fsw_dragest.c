@@ -228,7 +228,7 @@ fsw_status_t fsw_dragest_step(fsw_dragest_state_t *s, const fsw_dragest_in_t *in
         return FSW_ERR_CONFIG;
     }
     if (s->have_fix) {
-        const fsw_time_ms_t kb = in->t_ms / (fsw_time_ms_t)FSW_DRAGEST_BUCKET_MS;
+        const fsw_time_ms_t kb = fsw_time_period_index(in->t_ms, s->bucket_k, FSW_DRAGEST_BUCKET_MS);
         if (kb > s->bucket_k) {
             push_and_estimate(s, in_range(in->period_s, FSW_C(600.0), FSW_C(7680.0)) ? in->period_s
                                                                                        : FSW_C(5400.0));

@@ -505,7 +505,7 @@ static void mean_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, bool rel_ok,
 {
     /* buckets close 5 s before each whole minute: not in the cycle that synthesises the onboard
      * IGRF (whole multiples of 10 s), the other once-a-minute cost of the cycle */
-    const fsw_time_ms_t kb = (in->t_ms + (fsw_time_ms_t)5000u) / (fsw_time_ms_t)FSW_GUID_BUCKET_MS;
+    const fsw_time_ms_t kb = fsw_time_period_index(in->t_ms + (fsw_time_ms_t)5000u, s->bucket_k, FSW_GUID_BUCKET_MS);
     if (s->have_t && in->t_ms > s->t_last_ms && in->executing) {
         /* through 32 bits: a 64-bit integer to float conversion is a soft-float call on the M4F */
         const fsw_time_ms_t d_ms = in->t_ms - s->t_last_ms;
@@ -658,7 +658,7 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     {
         /* Integer division: the boundary index is exact at any mission time
          * (a float t / dT loses the boundary once t has no fraction bits left). */
-        const fsw_time_ms_t kq = in->t_ms / (fsw_time_ms_t)s->dT_ms;
+        const fsw_time_ms_t kq = fsw_time_period_index(in->t_ms, s->k_last, s->dT_ms);
         k = (kq > (fsw_time_ms_t)0xFFFFFFFFu) ? 0xFFFFFFFFu : (uint32_t)kq;
         crossing = !s->have_k || k != s->k_last;
     }

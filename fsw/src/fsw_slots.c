@@ -166,7 +166,7 @@ static void learn(fsw_slots_state_t *s, fsw_time_ms_t t_meas_ms, fsw_real_t c1_m
 /* One sample of q = e - D into the 60 s buckets; a gap of more than one bucket restarts the window. */
 static void mean_push(fsw_slots_state_t *s, fsw_time_ms_t t_ms)
 {
-    const fsw_time_ms_t k = t_ms / FSW_SLOTS_BUCKET_MS;
+    const fsw_time_ms_t k = fsw_time_period_index(t_ms, s->bucket_k, FSW_SLOTS_BUCKET_MS);
     if (s->have_bucket && k != s->bucket_k) {
         if (k == s->bucket_k + 1u && s->cur_n > 0u) {
             s->ring_sum[s->head] = s->cur_sum;

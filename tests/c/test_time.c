@@ -63,12 +63,41 @@ static void test_period_must_be_whole_ms(void **st)
     }
 }
 
+/* The period index equals the division for every prior index a caller can hold: the one before,
+ * the same, one behind, far behind and ahead (a time that jumped), 0, around 2^32 ms (where the
+ * division needs 64 bits) and at the TICK frame's last millisecond. */
+static void test_period_index_is_the_division(void **st)
+{
+    const uint32_t periods[4] = {1u, 1000u, 60000u, 300000u};
+    const fsw_time_ms_t ts[8] = {0u, 1u, 59999u, 60000u, UINT64_C(0xFFFFFFFF), UINT64_C(0x100000000),
+                                 UINT64_C(0x100000000) + 59999u, FSW_TIME_MS_MAX};
+    int i, j, d;
+    (void)st;
+    for (i = 0; i < 4; ++i) {
+        for (j = 0; j < 8; ++j) {
+            const fsw_time_ms_t p = periods[i], k = ts[j] / p;
+            const fsw_time_ms_t priors[7] = {0u, k, (k > 0u) ? k - 1u : 0u, k + 1u, k / 2u, k + 1000u, k * 2u + 7u};
+            for (d = 0; d < 7; ++d) {
+                assert_true(fsw_time_period_index(ts[j], priors[d], periods[i]) == k);
+            }
+        }
+    }
+    { /* a walk in 1 s steps across a bucket boundary past 2^32 ms, each call given the last result */
+        fsw_time_ms_t t = UINT64_C(0x100000000) - 5000u, k = 0u;
+        for (d = 0; d < 120; ++d, t += 1000u) {
+            k = fsw_time_period_index(t, k, 60000u);
+            assert_true(k == t / 60000u);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_span_seconds),
         cmocka_unit_test(test_seconds_to_ms),
         cmocka_unit_test(test_period_must_be_whole_ms),
+        cmocka_unit_test(test_period_index_is_the_division),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

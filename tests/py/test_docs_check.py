@@ -55,7 +55,8 @@ def test_a_wrong_test_count_is_named(tmp_path, monkeypatch) -> None:
     (tmp_path / "x.md").write_text("## Tests (`tests/c/test_time.c`, 99 tests)\n", encoding="utf-8")
     monkeypatch.setattr(check, "DOCS", tmp_path)
     (problem,) = check.check_test_counts()
-    assert "x.md:1: tests/c/test_time.c has 3 tests, the page says 99" in problem
+    n = (ROOT / "tests/c/test_time.c").read_text(encoding="utf-8").count("cmocka_unit_test(")
+    assert f"x.md:1: tests/c/test_time.c has {n} tests, the page says 99" in problem
 
 
 @pytest.mark.parametrize("cell,keys", [("`a_s`", ["a_s"]), ("`m_{x,y}_T`", ["m_x_T", "m_y_T"]),
