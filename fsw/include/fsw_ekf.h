@@ -129,6 +129,8 @@ typedef struct {
     uint16_t good_updates;          /* consecutive updates meeting the CONVERGED test */
     uint16_t consecutive_rejects;
     uint16_t aero_wrong_updates;    /* consecutive updates failing the drag-sign test */
+    bool aero_restarted;            /* the drag-sign test restarted the aerodynamic state since the
+                                       seed: its next failure resets the filter */
     fsw_real_t aero_ref_m2;         /* the projected area, times the density factor, an AERO state's value
                                        refers to (0: not yet set) */
     fsw_real_t aero_rho_rel;        /* the density factor (fsw_ekf_set_density), 1 until one is given */
@@ -142,6 +144,7 @@ typedef struct {
     uint32_t n_resets;              /* divergence resets */
     uint32_t n_hyp_switches;        /* failed hypothesis trials */
     uint32_t n_sign_resets;         /* of n_resets: by the drag-sign test */
+    uint32_t n_aero_restarts;       /* aerodynamic state restarts by the drag-sign test (no reset) */
 } fsw_ekf_state_t;
 
 typedef struct {

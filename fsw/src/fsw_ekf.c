@@ -29,6 +29,7 @@ fsw_status_t fsw_ekf_init(fsw_ekf_state_t *s, const fsw_ekf_config_t *cfg)
     s->n_resets = 0;
     s->n_hyp_switches = 0;
     s->n_sign_resets = 0;
+    s->n_aero_restarts = 0;
     s->prior_p1 = fsw_vec3(FSW_C(0.0), FSW_C(0.0), FSW_C(0.0));
     s->prior_p2 = s->prior_p1;
     s->hyp = 0;

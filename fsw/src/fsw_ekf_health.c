@@ -123,6 +123,7 @@ void fsw_ekf_unseed(fsw_ekf_state_t *s, uint8_t status)
     s->good_updates = 0;
     s->consecutive_rejects = 0;
     s->aero_wrong_updates = 0;
+    s->aero_restarted = false;
     s->aero_ref_m2 = FSW_C(0.0);
     s->converged_once = false;
 }
@@ -196,6 +197,7 @@ void fsw_ekf_seed_finish(fsw_ekf_state_t *s)
     s->good_updates = 0;
     s->consecutive_rejects = 0;
     s->aero_wrong_updates = 0;
+    s->aero_restarted = false;
     s->aero_ref_m2 = FSW_C(0.0);
     s->converged_once = false;
     s->sigma_att_max_rad = fsw_ekf_att_sigma_max(s);
@@ -313,6 +315,41 @@ static bool aero_sign_failed(fsw_ekf_state_t *s)
     return s->aero_wrong_updates > c->aero_sign_updates;
 }
 
+/* Before a hypothesis has been CONVERGED, the first failure of the drag-sign test restarts only the
+ * aerodynamic state, at its size along r_cp with drag's sign and its initial variance, uncorrelated.
+ * A hypothesis seeded tens of degrees off learns that state during its trial, while its attitude is
+ * still wrong, and the state's small covariance keeps it on the wrong side of r_cp after the attitude
+ * is right: some of real.toml's slow first convergences were such hypotheses, reset a few degrees
+ * from the truth (docs/fsw-ekf.md, "Health"). A wrong attitude turns the restarted state around
+ * again, and the second failure resets the filter; once CONVERGED, the first one does, as before
+ * (the confident slip the test is for). */
+static void aero_restart(fsw_ekf_state_t *s)
+{
+    const fsw_ekf_config_t *c = &s->cfg;
+    int k, i, j;
+    for (k = 0; k < 2; ++k) {
+        const uint8_t model = (k == 0) ? c->dist_model : c->dist2_model;
+        const int b = (k == 0) ? IT : IX2;
+        fsw_vec3_t *p = (k == 0) ? &s->tau_uNm : &s->dist2;
+        const fsw_real_t var0 = (k == 0) ? (c->sigma0_tau_Nm * dist_unit(c)) * (c->sigma0_tau_Nm * dist_unit(c))
+                                         : dist2_var0(c);
+        if (model != (uint8_t)FSW_EKF_DIST_AERO) {
+            continue;
+        }
+        *p = kept_prior(s, model, p);
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < N; ++j) {
+                s->P[b + i][j] = FSW_C(0.0);
+                s->P[j][b + i] = FSW_C(0.0);
+            }
+            s->P[b + i][b + i] = var0;
+        }
+    }
+    s->aero_wrong_updates = 0;
+    s->aero_restarted = true;
+    s->n_aero_restarts++;
+}
+
 /* Health bookkeeping after a processed (accepted or gated) sample.
  * Returns true when the filter was reset for divergence.
  * CONVERGED needs conv_updates consecutive samples with sigma_att below
@@ -356,9 +393,13 @@ bool fsw_ekf_health(fsw_ekf_state_t *s, fsw_real_t nis, uint32_t *faults)
         return true;
     }
     if (aero_sign_failed(s)) {
-        s->n_sign_resets++;
-        fsw_ekf_divergence(s, faults);
-        return true;
+        if (!s->aero_restarted && !s->converged_once) {
+            aero_restart(s);
+        } else {
+            s->n_sign_resets++;
+            fsw_ekf_divergence(s, faults);
+            return true;
+        }
     }
     if (s->status == (uint8_t)FSW_EKF_CONVERGED) {
         if (sig > CONV_EXIT_FACTOR * c->conv_sigma_rad || s->nis_avg > CONV_EXIT_FACTOR * c->conv_nis_max) {

@@ -900,7 +900,7 @@ static void test_predict_control_torque_and_duty(void **st)
     fsw_ekf_config_t c;
     int pass;
     (void)st;
-    for (pass = 0; pass < 2; ++pass) {
+    for (pass = 0; pass < 3; ++pass) {
         fsw_ekf_state_t s;
         fsw_ekf_out_t out;
         const double q0[4] = {0.0, 0.0, 0.0, 1.0}, w[3] = {0.0, 0.0, 0.0};
@@ -1700,6 +1700,92 @@ static void test_drag_sign_test(void **st)
     assert_int_equal(rs[3].sign_resets, 0u);
 }
 
+/* The health step of every update (fsw_ekf_internal.h), driven here directly: the rule below is its
+ * subject, and a whole filter run cannot hold an attitude right while its aerodynamic state is wrong. */
+bool fsw_ekf_health(fsw_ekf_state_t *s, fsw_real_t nis, uint32_t *faults);
+
+/* A seeded filter past its trial, its aerodynamic state (dist2) at -0.4 uN m along r_cp = u with a
+ * variance of 1e-4 (uN m)^2 and no correlation: 3 sigma is 0.03, so every update fails the test. */
+static void against_r_cp(fsw_ekf_state_t *s, const double u[3])
+{
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        s->dist2.v[i] = (fsw_real_t)(-0.4 * u[i]);
+        for (j = 0; j < FSW_EKF_N; ++j) {
+            s->P[FSW_EKF_IX_DIST2 + i][j] = FSW_C(0.0);
+            s->P[j][FSW_EKF_IX_DIST2 + i] = FSW_C(0.0);
+        }
+        s->P[FSW_EKF_IX_DIST2 + i][FSW_EKF_IX_DIST2 + i] = FSW_C(1e-4);
+    }
+}
+
+/* Before a hypothesis has been CONVERGED, the drag-sign test's first failure restarts the aerodynamic
+ * state alone (its size along r_cp with drag's sign, its initial variance, uncorrelated; no reset),
+ * and its second failure resets the filter. Once CONVERGED (a confident slip) the first failure
+ * resets, as every failure did before the restart. Each failure is aero_sign_updates + 1 updates. */
+static void test_drag_sign_restarts_the_aero_state(void **st)
+{
+    fsw_ekf_state_t *s = malloc(sizeof *s);
+    fsw_ekf_config_t c;
+    const double u[3] = {1.0 / sqrt(17.0), 4.0 / sqrt(17.0), 0.0};
+    const fsw_quat_t q = fsw_quat_identity();
+    const fsw_vec3_t w = fsw_vec3(FSW_C(0.0), FSW_C(-1.1e-3), FSW_C(0.0));
+    uint32_t faults;
+    int pass, k, i, j;
+    (void)st;
+    assert_non_null(s);
+    cfg_structured(&c);
+    for (i = 0; i < 3; ++i) {
+        c.aero_cp_m.v[i] = (fsw_real_t)(0.01 * u[i]);
+    }
+    for (pass = 0; pass < 2; ++pass) {
+        assert_int_equal(fsw_ekf_init(s, &c), FSW_OK);
+        assert_int_equal(fsw_ekf_seed(s, &q, &w, FSW_C(0.01), FSW_C(1e-4)), FSW_OK);
+        s->status = (uint8_t)((pass == 0) ? FSW_EKF_CONVERGING : FSW_EKF_CONVERGED);
+        s->converged_once = pass == 1;
+        s->phase_updates = (uint16_t)(c.trial_updates + 1u);
+        against_r_cp(s, u);
+        for (k = 0; k <= (int)c.aero_sign_updates; ++k) {
+            faults = 0u;
+            assert_false(s->aero_restarted || s->n_sign_resets > 0u);
+            (void)fsw_ekf_health(s, FSW_C(3.0), &faults);
+        }
+        if (pass == 1) { /* CONVERGED: the first failure resets */
+            assert_int_equal(s->n_aero_restarts, 0u);
+            assert_int_equal(s->n_sign_resets, 1u);
+            assert_false(s->seeded);
+            assert_true((faults & FSW_FAULT_EKF_DIVERGED) != 0u);
+            continue;
+        }
+        /* the first failure: the state restarted, the filter kept */
+        assert_true(s->seeded && s->aero_restarted);
+        assert_int_equal(s->n_aero_restarts, 1u);
+        assert_int_equal(s->n_resets, 0u);
+        assert_int_equal(faults, 0u);
+        for (i = 0; i < 3; ++i) {
+            assert_true(fabs((double)s->dist2.v[i] - 0.4 * u[i]) < 1e-6);
+            for (j = 0; j < FSW_EKF_N; ++j) {
+                const bool in_block = j >= FSW_EKF_IX_DIST2;
+                const double want = (in_block && j - FSW_EKF_IX_DIST2 == i) ? 1.0 : 0.0; /* (1e-6 N m)^2 in uN m */
+                assert_true(fabs((double)s->P[FSW_EKF_IX_DIST2 + i][j] - want) < 1e-6);
+                assert_true(fabs((double)s->P[j][FSW_EKF_IX_DIST2 + i] - want) < 1e-6);
+            }
+        }
+        /* the second: a reset */
+        against_r_cp(s, u);
+        for (k = 0; k <= (int)c.aero_sign_updates && s->seeded; ++k) {
+            faults = 0u;
+            (void)fsw_ekf_health(s, FSW_C(3.0), &faults);
+        }
+        assert_int_equal(k, (int)c.aero_sign_updates + 1);
+        assert_false(s->seeded);
+        assert_int_equal(s->n_sign_resets, 1u);
+        assert_int_equal(s->n_aero_restarts, 1u);
+        assert_true((faults & FSW_FAULT_EKF_DIVERGED) != 0u);
+    }
+    free(s);
+}
+
 /* A divergence reset keeps the structured disturbance states as the next
  * seed's means: the residual dipole as it was, the aerodynamic state as its
  * size along aero_cp_m with drag's sign; a constant torque, a state outside
@@ -2263,6 +2349,7 @@ int main(void)
         cmocka_unit_test(test_aero_state_scaled_by_box_area),
         cmocka_unit_test(test_aero_rescale_change_of_variables),
         cmocka_unit_test(test_drag_sign_test),
+        cmocka_unit_test(test_drag_sign_restarts_the_aero_state),
         cmocka_unit_test(test_reset_keeps_structured_disturbances),
         cmocka_unit_test(test_predict_bad_inputs),
         cmocka_unit_test(test_bad_measurements_rejected_state_untouched),
