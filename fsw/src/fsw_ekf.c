@@ -92,7 +92,7 @@ fsw_status_t fsw_ekf_seed(fsw_ekf_state_t *s, const fsw_quat_t *q_body_orb, cons
         s->P[IA + i][IA + i] = sigma_att_rad * sigma_att_rad;
         s->P[IW + i][IW + i] = sigma_rate_rad_s * sigma_rate_rad_s;
         s->P[IB + i][IB + i] = (c->sigma0_bias_T * UT_PER_T) * (c->sigma0_bias_T * UT_PER_T);
-        s->P[IT + i][IT + i] = (c->sigma0_tau_Nm * dist_unit(c)) * (c->sigma0_tau_Nm * dist_unit(c));
+        s->P[IT + i][IT + i] = dist1_var0(c);
         s->P[IX2 + i][IX2 + i] = dist2_var0(c);
     }
     fsw_ekf_seed_finish(s);

@@ -264,7 +264,7 @@ void fsw_ekf_seed_field(fsw_ekf_state_t *s, const fsw_vec3_t *b_body, const fsw_
             }
             s->P[IW + i][IW + i] = c->sigma0_rate_rad_s * c->sigma0_rate_rad_s;
             s->P[IB + i][IB + i] = (c->sigma0_bias_T * UT_PER_T) * (c->sigma0_bias_T * UT_PER_T);
-            s->P[IT + i][IT + i] = (c->sigma0_tau_Nm * dist_unit(c)) * (c->sigma0_tau_Nm * dist_unit(c));
+            s->P[IT + i][IT + i] = dist1_var0(c);
             s->P[IX2 + i][IX2 + i] = dist2_var0(c);
         }
     }
@@ -331,8 +331,7 @@ static void aero_restart(fsw_ekf_state_t *s)
         const uint8_t model = (k == 0) ? c->dist_model : c->dist2_model;
         const int b = (k == 0) ? IT : IX2;
         fsw_vec3_t *p = (k == 0) ? &s->tau_uNm : &s->dist2;
-        const fsw_real_t var0 = (k == 0) ? (c->sigma0_tau_Nm * dist_unit(c)) * (c->sigma0_tau_Nm * dist_unit(c))
-                                         : dist2_var0(c);
+        const fsw_real_t var0 = (k == 0) ? dist1_var0(c) : dist2_var0(c);
         if (model != (uint8_t)FSW_EKF_DIST_AERO) {
             continue;
         }

@@ -58,6 +58,13 @@ static inline fsw_real_t model_max(const fsw_ekf_config_t *c, uint8_t model)
     return (model == (uint8_t)FSW_EKF_DIST_DIPOLE) ? c->dipole_max_Am2 * MAM2_PER_AM2 : c->tau_max_Nm * UT_PER_T;
 }
 
+/* Initial variance of the first disturbance state, in state units squared. */
+static inline fsw_real_t dist1_var0(const fsw_ekf_config_t *c)
+{
+    const fsw_real_t sg = c->sigma0_tau_Nm * dist_unit(c);
+    return sg * sg;
+}
+
 /* Initial variance of the second disturbance state (a NONE state keeps the floor). */
 static inline fsw_real_t dist2_var0(const fsw_ekf_config_t *c)
 {

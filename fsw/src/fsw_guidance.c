@@ -319,6 +319,13 @@ static fsw_real_t c1_observed(const fsw_guid_state_t *s)
     return s->kf_x[0] + s->kf_x[1] * (s->i_m - s->kf_i_ref);
 }
 
+/* The C1 the law steers once the observer is valid: the instantaneous C1 moved towards the observer's
+ * by the weight of the last plan. */
+static fsw_real_t c1_steered(const fsw_guid_state_t *s)
+{
+    return s->c1_raw_m + s->kf_w * (c1_observed(s) - s->c1_raw_m);
+}
+
 static void drift_kf_start(fsw_guid_state_t *s, fsw_real_t y, fsw_real_t i_mean)
 {
     int i;
@@ -647,8 +654,7 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
              * instantaneous C1 by the separation; else the window's mean(C1) + k (I - mean(I)),
              * k = 1 without learning */
             if (s->cfg.mean_drift == 2u && s->kf_init) {
-                const fsw_real_t c_obs = c1_observed(s);
-                s->c1_m = rel_ok ? s->c1_raw_m + s->kf_w * (c_obs - s->c1_raw_m) : c_obs;
+                s->c1_m = rel_ok ? c1_steered(s) : c1_observed(s);
             } else {
                 s->c1_m = s->win_c1_m + s->rls_k * (s->i_m - s->win_i_m);
             }
@@ -667,7 +673,7 @@ fsw_status_t fsw_guid_step(fsw_guid_state_t *s, const fsw_guid_in_t *in, fsw_gui
     if (rel_ok && (!s->active || s->pending || crossing)) {
         if (s->cfg.mean_drift == 2u && s->kf_init && s->mean_valid) {
             s->kf_w = c1_obs_weight(&in->rel_pos_m);
-            s->c1_m = s->c1_raw_m + s->kf_w * (c1_observed(s) - s->c1_raw_m);
+            s->c1_m = c1_steered(s);
         }
         s->u_req_m_s2 = -omega * s->c1_m / s->cfg.dT_s;
         s->saturated = fsw_guid_allocate(s->u_req_m_s2, u_max_eff, s->cfg.alloc, &s->sin1, &s->sin2);
