@@ -1034,6 +1034,11 @@ static void setup_cy_real_ebucket(void) { cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, tr
 #define CY_FORM_MAX 900u
 static fsw_cycle_state_t cy_form_real_st;
 static uint32_t cy_form_real_k = 0u;
+/* Mission time of the plant's cycle 0. The rows at day 60 fly the same minutes past 2^32 ms, where the
+ * cycles that cross a period divide a 33-bit mission time (fsw_time_period_index): a multiple of the
+ * guidance's 300 s interval, so every row meets the same cycle of its minute. */
+#define CY_DAY60_MS UINT64_C(5184000000)
+static fsw_time_ms_t cy_t0_ms = 0u, cy_form_real_t0_ms = 0u;
 static fsw_quat_t cy_pl_q, cy_form_pl_q;
 static fsw_vec3_t cy_pl_w, cy_form_pl_w;
 /* The field the plant flies in is the onboard model's, tracked as the flight tracks it (one synthesis
@@ -1044,6 +1049,7 @@ static void cy_plant_field(uint32_t k)
 {
     fsw_vec3_t b_eci;
     canned_sample(k, &smp);
+    smp.t_ms += cy_t0_ms;
     if (fsw_igrf_track(&cy_pl_igrf, &smp.r_eci_m, &smp.v_eci_m_s, smp.t_ms, &b_eci) == FSW_OK) {
         smp.b_orb_T = fsw_quat_rotate(&smp.q_orb_eci, &b_eci);
     }
@@ -1085,6 +1091,7 @@ static void cy_plant_step(uint32_t k, const fsw_vec3_t *m_Am2)
 static void cy_plant_in(uint32_t k)
 {
     canned_cycle_in(k, &cy_in);
+    cy_in.t_ms += cy_t0_ms;
     cy_plant_field(k);
     cy_in.att_new = false;
     cy_in.mag_body_T = fsw_quat_rotate(&cy_pl_q, &smp.b_orb_T);
@@ -1093,9 +1100,11 @@ static void cy_form_real_warm(void)
 {
     uint32_t k;
     fsw_vec3_t w;
-    if (cy_form_real_k != 0u) {
+    if (cy_form_real_k != 0u && cy_form_real_t0_ms == cy_t0_ms) {
         return;
     }
+    cy_form_real_k = 0u;
+    cy_form_real_t0_ms = cy_t0_ms;
     cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM); /* configures cy_cfg (the warm state is not used) */
     cy_cfg.ekf.trial_updates = 5u;
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_conv_updates", FSW_C(5.0));
@@ -1150,10 +1159,19 @@ static void cy_form_real_to(uint32_t k_off)
     }
     cy_plant_in(k);
 }
-static void setup_cy_real_form_interp(void) { cy_form_real_to(0u); }
-static void setup_cy_real_form_synth(void) { cy_form_real_to(9u); }
-static void setup_cy_real_form_gbucket(void) { cy_form_real_to(24u); }
-static void setup_cy_real_form_ebucket(void) { cy_form_real_to(29u); }
+static void cy_form_real_at(fsw_time_ms_t t0_ms, uint32_t k_off)
+{
+    cy_t0_ms = t0_ms;
+    cy_form_real_to(k_off);
+}
+static void setup_cy_real_form_interp(void) { cy_form_real_at(0u, 0u); }
+static void setup_cy_real_form_synth(void) { cy_form_real_at(0u, 9u); }
+static void setup_cy_real_form_gbucket(void) { cy_form_real_at(0u, 24u); }
+static void setup_cy_real_form_ebucket(void) { cy_form_real_at(0u, 29u); }
+static void setup_cy_real_late_interp(void) { cy_form_real_at(CY_DAY60_MS, 0u); }
+static void setup_cy_real_late_synth(void) { cy_form_real_at(CY_DAY60_MS, 9u); }
+static void setup_cy_real_late_gbucket(void) { cy_form_real_at(CY_DAY60_MS, 24u); }
+static void setup_cy_real_late_ebucket(void) { cy_form_real_at(CY_DAY60_MS, 29u); }
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
 {
@@ -1185,7 +1203,11 @@ static void note_cy(void)
     ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "interp", setup_cy_real_form_interp, run_cy, note_cy), \
     ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "synthesis", setup_cy_real_form_synth, run_cy, note_cy), \
     ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "guidance-bucket", setup_cy_real_form_gbucket, run_cy, note_cy), \
-    ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_form_ebucket, run_cy, note_cy),
+    ROWN("cycle.ekf.real.formation", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_form_ebucket, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "interp", setup_cy_real_late_interp, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "synthesis", setup_cy_real_late_synth, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "guidance-bucket", setup_cy_real_late_gbucket, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_late_ebucket, run_cy, note_cy),
 #else
 #define CYCLE_ROWS
 #endif
