@@ -30,6 +30,7 @@ help:
 	@echo "make test     install what is missing, build, run every C and Python test"
 	@echo "make cross    cross-compile the flight library and image for Cortex-M4F"
 	@echo "make timing   instruction counts, stack and memory on the target -> build/timing.json"
+	@echo "make timing-orbit real.toml's FORMATION cycles once the drift observer is valid (M4F, ~15 min)"
 	@echo "make sil-vcan the paper scenario over real vcan0 (in a qemu VM when the kernel lacks vcan)"
 
 setup-apt:

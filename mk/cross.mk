@@ -178,6 +178,19 @@ timing:
 test-timing:
 	@set -e; for t in $(CROSS_TARGETS); do $(MAKE) --no-print-directory test-timing-one TARGET=$$t; done
 	$(PY) scripts/timing/report.py --compare $(TIMING_JSONS) --budgets $(TIMING_BUDGET) --check
+# The orbit rows (BENCH_ORBIT_ROWS in bench_cases.c): real.toml's FORMATION minute once the drift
+# observer has seen a period and the energy window is a period long, after ~5,700 closed-loop cycles
+# of warm-up. That warm-up is ~10 min of QEMU's per-instruction trace, so the rows have their own M4F
+# build and measurement here instead of a place in every make timing; --check holds their budget.
+ORBIT_DIR  := $(BUILD)/cross-orbit
+ORBIT_JSON := $(BUILD)/timing-orbit.json
+.PHONY: timing-orbit
+timing-orbit: | cross-toolchain
+	$(MAKE) --no-print-directory cross TARGET=m4f CROSS_DIR=$(ORBIT_DIR) CROSS_DEFS=-DBENCH_ORBIT_ROWS=1
+	$(PY) scripts/timing/measure.py --cross-dir $(ORBIT_DIR) --target m4f --qemu $(QEMU_ARM) \
+	  --cross-compile $(CROSS_COMPILE) --out $(ORBIT_JSON)
+	$(PY) scripts/timing/report.py $(ORBIT_JSON) --target m4f --budgets $(TIMING_BUDGET) --check
+	$(PY) scripts/timing/report.py $(ORBIT_JSON) --target m4f --budgets $(TIMING_BUDGET) --average cycle.ekf.real.formation.orbit
 test-cross: cross-run cross-variants
 
 TEST_TARGETS += test-cross test-timing

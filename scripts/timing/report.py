@@ -93,7 +93,8 @@ def check(t: dict, b: dict) -> list[str]:
                             f"pending: set one (report.py --propose)")
             continue
         if f is None:
-            errs.append(f"{name}: budgeted but not measured (benchmark row removed or module missing)")
+            if not bud.get("optional"):  # rows of their own build ("optional": the command that measures them)
+                errs.append(f"{name}: budgeted but not measured (benchmark row removed or module missing)")
             continue
         if f["instructions"] > bud["instructions"]:
             errs.append(f"{name}: {f['instructions']} instructions ({f['worst_variant']}) > budget {bud['instructions']}")
@@ -146,7 +147,7 @@ def propose(t: dict, b: dict) -> dict:
         out[name] = {"instructions": round_up_2sig(f["instructions"] * (1 + h)),
                      "stack_B": max(32, round_up_2sig(f["stack_static_B"] * (1 + h)))}
     for name, old in b["functions"].items():
-        if name not in out and "pending" in old:
+        if name not in out and ("pending" in old or old.get("optional")):
             out[name] = old
     img = t["image"]
     new = dict(b)
@@ -205,6 +206,10 @@ def table(t: dict, b: dict) -> str:
     for name in names:
         f, bud = funcs.get(name), b["functions"].get(name, {})
         if f is None:
+            if bud.get("optional"):
+                L.append(f"| {name} | measured by its own build, `{bud['optional']}` | {bud.get('instructions', '-')} "
+                         f"| | | | | |")
+                continue
             why = bud.get("pending", "not measured")
             L.append(f"| {name} | not yet built ({why}) | | | | | | |")
             continue
@@ -328,6 +333,8 @@ def main() -> int:
     g.add_argument("--doc", type=Path)
     g.add_argument("--propose", action="store_true")
     g.add_argument("--update-budgets", action="store_true")
+    g.add_argument("--average", metavar="ROW", help="print one row's cycles and its average over its "
+                   "budget's average_of (make timing-orbit)")
     a = ap.parse_args()
     if a.compare:
         return compare_main(a)
@@ -342,6 +349,21 @@ def main() -> int:
             sys.exit(f"report: {a.budgets}: missing key {key!r}")
     if a.propose:
         print(budgets_text(propose(t, b)), end="")
+        return 0
+    if a.average:
+        f, bud = t["functions"].get(a.average), b["functions"].get(a.average, {})
+        if f is None:
+            sys.exit(f"report: {a.timing} has no row {a.average!r}")
+        try:
+            avg = cycle_average(f, bud)
+        except KeyError as e:
+            sys.exit(f"report: {a.average}: its average_of names variants it has not measured: {e}")
+        line = f"{a.average}: " + ", ".join(f"{k} {v}" for k, v in f["variants"].items())
+        line += f"; worst {f['instructions']} (budget {bud.get('instructions', '-')})"
+        if avg is not None:
+            line += (f"; average over {sum(bud['average_of'].values())} cycles {avg:.0f} "
+                     f"(budget {bud.get('average_instructions', '-')})")
+        print(line)
         return 0
     if a.update_budgets:
         new = propose(t, b)
@@ -361,7 +383,8 @@ def main() -> int:
         if errs:
             print("test-timing: FAILED, over budget or inconsistent:\n  " + "\n  ".join(errs), file=sys.stderr)
             return 1
-        n = sum(1 for v in b["functions"].values() if "pending" not in v)
+        n = sum(1 for k, v in b["functions"].items()
+                if "pending" not in v and (not v.get("optional") or k in t["functions"]))
         print(f"test-timing: {n} function budgets and the image budgets hold (CPI margin {b['cpi_margin']}, "
               f"{float(b['clock_hz']) / 1e6:g} MHz)")
     elif errs:

@@ -103,6 +103,16 @@ def test_budget_gate_fails_on_unbudgeted_missing_or_disagreeing_rows() -> None:
     assert any("cross-check" in e for e in report.check(t, BUDGET))
 
 
+def test_an_optional_row_is_held_when_measured_and_skipped_when_not() -> None:
+    # a row of its own build (make timing-orbit): no error where the image lacks it, its budget where it has it
+    opt = {"instructions": 100, "stack_B": 1000, "optional": "make timing-orbit"}
+    b = {**BUDGET, "functions": {**BUDGET["functions"], "z": opt}}
+    assert report.check(_timing(), b) == []
+    t = _timing()
+    t["functions"]["z"] = {**t["functions"]["x"], "variants": {"nominal": 150}, "instructions": 150}
+    assert report.check(t, b) == ["z: 150 instructions (nominal) > budget 100"]
+
+
 def test_budget_gate_holds_the_average_of_a_schedule() -> None:
     # one synthesis in ten cycles: (9 x 100 + 1 x 1100) / 10 = 200
     t = _timing(variants={"interp": 100, "synthesis": 1100}, instructions=1100, worst_variant="synthesis",

@@ -1039,6 +1039,12 @@ static uint32_t cy_form_real_k = 0u;
  * guidance's 300 s interval, so every row meets the same cycle of its minute. */
 #define CY_DAY60_MS UINT64_C(5184000000)
 static fsw_time_ms_t cy_t0_ms = 0u, cy_form_real_t0_ms = 0u;
+/* The FORMATION rows' warm-up ends in the first cycle 31 s into a minute with the filter CONVERGED;
+ * with cy_orbit set, once the guidance's drift observer has seen a period (mean_valid) and the energy
+ * estimator gives the authority from a full window as well (the orbit rows, about 1.7 h of cycles). */
+static bool cy_orbit = false, cy_form_real_orbit = false;
+#define CY_ORBIT_MAX 9000u
+#define CY_ORBIT_WINDOW_S FSW_C(5400.0) /* the energy window at its longest: 90 buckets, a period */
 static fsw_quat_t cy_pl_q, cy_form_pl_q;
 static fsw_vec3_t cy_pl_w, cy_form_pl_w;
 /* The field the plant flies in is the onboard model's, tracked as the flight tracks it (one synthesis
@@ -1100,11 +1106,12 @@ static void cy_form_real_warm(void)
 {
     uint32_t k;
     fsw_vec3_t w;
-    if (cy_form_real_k != 0u && cy_form_real_t0_ms == cy_t0_ms) {
+    if (cy_form_real_k != 0u && cy_form_real_t0_ms == cy_t0_ms && cy_form_real_orbit == cy_orbit) {
         return;
     }
     cy_form_real_k = 0u;
     cy_form_real_t0_ms = cy_t0_ms;
+    cy_form_real_orbit = cy_orbit;
     cy_ekf_to_cfg(FSW_FIELD_MODEL_IGRF, true, CY_EKF_WARM); /* configures cy_cfg (the warm state is not used) */
     cy_cfg.ekf.trial_updates = 5u;
     (void)fsw_cycle_config_set(&cy_cfg, "ekf_conv_updates", FSW_C(5.0));
@@ -1121,7 +1128,7 @@ static void cy_form_real_warm(void)
         const fsw_mat3_t A = fsw_quat_to_dcm(&cy_pl_q);
         cy_pl_w = fsw_vec3(BENCH_W0_RAD_S * A.m[0][1], BENCH_W0_RAD_S * A.m[1][1], BENCH_W0_RAD_S * A.m[2][1]);
     }
-    for (k = 0u; k < CY_FORM_MAX; ++k) {
+    for (k = 0u; k < (cy_orbit ? CY_ORBIT_MAX : CY_FORM_MAX); ++k) {
         cy_plant_in(k);
         (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out);
         if (k == 0u) {
@@ -1129,7 +1136,9 @@ static void cy_form_real_warm(void)
             (void)fsw_ekf_seed(&cy_st.ekf, &cy_pl_q, &w, FSW_C(0.01), FSW_C(1e-3));
         }
         if (cy_out.mode == (uint8_t)FSW_MODE_FORMATION && cy_out.ekf_status == (uint8_t)FSW_EKF_CONVERGED &&
-            (k + 1u) % 60u == 31u) {
+            (k + 1u) % 60u == 31u &&
+            (!cy_orbit || (cy_st.guid.mean_valid && cy_st.guid.kf_init && cy_st.dragest.valid &&
+                           cy_st.dragest.window_s >= CY_ORBIT_WINDOW_S))) {
             cy_plant_step(k, &cy_out.dipole_Am2);
             cy_form_real_st = cy_st;
             cy_form_pl_q = cy_pl_q;
@@ -1140,7 +1149,8 @@ static void cy_form_real_warm(void)
         cy_plant_step(k, &cy_out.dipole_Am2);
     }
     if (cy_form_real_k == 0u) { /* the rows would count some other cycle: fail the run instead */
-        port_puts("bench: cycle.ekf.real.formation never reached FORMATION with the filter CONVERGED\n");
+        port_puts(cy_orbit ? "bench: cycle.ekf.real.formation.orbit never reached the drift observer and the energy window\n"
+                           : "bench: cycle.ekf.real.formation never reached FORMATION with the filter CONVERGED\n");
         port_exit(3);
     }
 }
@@ -1162,8 +1172,17 @@ static void cy_form_real_to(uint32_t k_off)
 static void cy_form_real_at(fsw_time_ms_t t0_ms, uint32_t k_off)
 {
     cy_t0_ms = t0_ms;
+    cy_orbit = false;
     cy_form_real_to(k_off);
 }
+#if defined(BENCH_ORBIT_ROWS)
+static void cy_form_orbit_to(uint32_t k_off)
+{
+    cy_t0_ms = 0u;
+    cy_orbit = true;
+    cy_form_real_to(k_off);
+}
+#endif
 static void setup_cy_real_form_interp(void) { cy_form_real_at(0u, 0u); }
 static void setup_cy_real_form_synth(void) { cy_form_real_at(0u, 9u); }
 static void setup_cy_real_form_gbucket(void) { cy_form_real_at(0u, 24u); }
@@ -1172,6 +1191,12 @@ static void setup_cy_real_late_interp(void) { cy_form_real_at(CY_DAY60_MS, 0u); 
 static void setup_cy_real_late_synth(void) { cy_form_real_at(CY_DAY60_MS, 9u); }
 static void setup_cy_real_late_gbucket(void) { cy_form_real_at(CY_DAY60_MS, 24u); }
 static void setup_cy_real_late_ebucket(void) { cy_form_real_at(CY_DAY60_MS, 29u); }
+#if defined(BENCH_ORBIT_ROWS)
+static void setup_cy_real_orbit_interp(void) { cy_form_orbit_to(0u); }
+static void setup_cy_real_orbit_synth(void) { cy_form_orbit_to(9u); }
+static void setup_cy_real_orbit_gbucket(void) { cy_form_orbit_to(24u); }
+static void setup_cy_real_orbit_ebucket(void) { cy_form_orbit_to(29u); }
+#endif
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
 {
@@ -1183,6 +1208,17 @@ static void note_cy(void)
     port_put_int((int32_t)cy_out.ekf_status);
     port_puts("\n");
 }
+/* The orbit rows warm up over ~5,700 closed-loop cycles, about 10 minutes of QEMU's per-instruction
+ * trace: their own M4F build (make timing-orbit, -DBENCH_ORBIT_ROWS), not every make timing's. */
+#if defined(BENCH_ORBIT_ROWS)
+#define CYCLE_ORBIT_ROWS \
+    ROWN("cycle.ekf.real.formation.orbit", "fsw_cycle_step", "interp", setup_cy_real_orbit_interp, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation.orbit", "fsw_cycle_step", "synthesis", setup_cy_real_orbit_synth, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation.orbit", "fsw_cycle_step", "guidance-bucket", setup_cy_real_orbit_gbucket, run_cy, note_cy), \
+    ROWN("cycle.ekf.real.formation.orbit", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_orbit_ebucket, run_cy, note_cy),
+#else
+#define CYCLE_ORBIT_ROWS
+#endif
 #define CYCLE_ROWS \
     ROWN("cycle", "fsw_cycle_step", "first", setup_cy_first, run_cy, note_cy), \
     ROWN("cycle", "fsw_cycle_step", "detumble", setup_cy_detumble, run_cy, note_cy), \
@@ -1207,7 +1243,8 @@ static void note_cy(void)
     ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "interp", setup_cy_real_late_interp, run_cy, note_cy), \
     ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "synthesis", setup_cy_real_late_synth, run_cy, note_cy), \
     ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "guidance-bucket", setup_cy_real_late_gbucket, run_cy, note_cy), \
-    ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_late_ebucket, run_cy, note_cy),
+    ROWN("cycle.ekf.real.formation.day60", "fsw_cycle_step", "energy-bucket-synthesis", setup_cy_real_late_ebucket, run_cy, note_cy), \
+    CYCLE_ORBIT_ROWS
 #else
 #define CYCLE_ROWS
 #endif
