@@ -179,7 +179,7 @@ test-timing:
 	@set -e; for t in $(CROSS_TARGETS); do $(MAKE) --no-print-directory test-timing-one TARGET=$$t; done
 	$(PY) scripts/timing/report.py --compare $(TIMING_JSONS) --budgets $(TIMING_BUDGET) --check
 # The orbit rows (BENCH_ORBIT_ROWS in bench_cases.c): real.toml's FORMATION minute once the drift
-# observer has seen a period and the energy window is a period long, after ~5,700 closed-loop cycles
+# observer has seen a period and the energy window is a period long, after more than 5,400 closed-loop cycles
 # of warm-up. That warm-up is ~10 min of QEMU's per-instruction trace, so the rows have their own M4F
 # build and measurement here instead of a place in every make timing; --check holds their budget.
 ORBIT_DIR  := $(BUILD)/cross-orbit

@@ -51,7 +51,7 @@ fsw_status_t fsw_time_ms_of_s_exact(fsw_real_t s, uint32_t *ms);
 /** @brief The index of the period t_ms falls in, t_ms / period_ms, given k_prev, an index this
  * returned before (or 0): the 64-bit division only when t_ms has left period k_prev. A cycle
  * that stays in its period (59 of 60 for the 60 s buckets) pays a multiply and two compares
- * instead of a library division (about 45 Cortex-M4F instructions a call, the same at 60 days,
+ * instead of a library division (42 Cortex-M4F instructions in __udivmoddi4, the same at 60 days,
  * past 2^32 ms: docs/timing.md, cycle.ekf.real.formation.day60). Exact for any t_ms and any
  * order of calls.
  * @param[in] t_ms       mission time [ms].

@@ -1041,7 +1041,8 @@ static uint32_t cy_form_real_k = 0u;
 static fsw_time_ms_t cy_t0_ms = 0u, cy_form_real_t0_ms = 0u;
 /* The FORMATION rows' warm-up ends in the first cycle 31 s into a minute with the filter CONVERGED;
  * with cy_orbit set, once the guidance's drift observer has seen a period (mean_valid) and the energy
- * estimator gives the authority from a full window as well (the orbit rows, about 1.7 h of cycles). */
+ * estimator gives the authority from a full window as well (the orbit rows: more than 5,400
+ * cycles, the energy window alone being 5,400 s long). */
 static bool cy_orbit = false, cy_form_real_orbit = false;
 #define CY_ORBIT_MAX 9000u
 #define CY_ORBIT_WINDOW_S FSW_C(5400.0) /* the energy window at its longest: 90 buckets, a period */
@@ -1169,33 +1170,26 @@ static void cy_form_real_to(uint32_t k_off)
     }
     cy_plant_in(k);
 }
-static void cy_form_real_at(fsw_time_ms_t t0_ms, uint32_t k_off)
+/* Which warm-up (its mission-time offset, the orbit condition), then k_off cycles after it. */
+static void cy_form_real_at(fsw_time_ms_t t0_ms, bool orbit, uint32_t k_off)
 {
     cy_t0_ms = t0_ms;
-    cy_orbit = false;
+    cy_orbit = orbit;
     cy_form_real_to(k_off);
 }
+static void setup_cy_real_form_interp(void) { cy_form_real_at(0u, false, 0u); }
+static void setup_cy_real_form_synth(void) { cy_form_real_at(0u, false, 9u); }
+static void setup_cy_real_form_gbucket(void) { cy_form_real_at(0u, false, 24u); }
+static void setup_cy_real_form_ebucket(void) { cy_form_real_at(0u, false, 29u); }
+static void setup_cy_real_late_interp(void) { cy_form_real_at(CY_DAY60_MS, false, 0u); }
+static void setup_cy_real_late_synth(void) { cy_form_real_at(CY_DAY60_MS, false, 9u); }
+static void setup_cy_real_late_gbucket(void) { cy_form_real_at(CY_DAY60_MS, false, 24u); }
+static void setup_cy_real_late_ebucket(void) { cy_form_real_at(CY_DAY60_MS, false, 29u); }
 #if defined(BENCH_ORBIT_ROWS)
-static void cy_form_orbit_to(uint32_t k_off)
-{
-    cy_t0_ms = 0u;
-    cy_orbit = true;
-    cy_form_real_to(k_off);
-}
-#endif
-static void setup_cy_real_form_interp(void) { cy_form_real_at(0u, 0u); }
-static void setup_cy_real_form_synth(void) { cy_form_real_at(0u, 9u); }
-static void setup_cy_real_form_gbucket(void) { cy_form_real_at(0u, 24u); }
-static void setup_cy_real_form_ebucket(void) { cy_form_real_at(0u, 29u); }
-static void setup_cy_real_late_interp(void) { cy_form_real_at(CY_DAY60_MS, 0u); }
-static void setup_cy_real_late_synth(void) { cy_form_real_at(CY_DAY60_MS, 9u); }
-static void setup_cy_real_late_gbucket(void) { cy_form_real_at(CY_DAY60_MS, 24u); }
-static void setup_cy_real_late_ebucket(void) { cy_form_real_at(CY_DAY60_MS, 29u); }
-#if defined(BENCH_ORBIT_ROWS)
-static void setup_cy_real_orbit_interp(void) { cy_form_orbit_to(0u); }
-static void setup_cy_real_orbit_synth(void) { cy_form_orbit_to(9u); }
-static void setup_cy_real_orbit_gbucket(void) { cy_form_orbit_to(24u); }
-static void setup_cy_real_orbit_ebucket(void) { cy_form_orbit_to(29u); }
+static void setup_cy_real_orbit_interp(void) { cy_form_real_at(0u, true, 0u); }
+static void setup_cy_real_orbit_synth(void) { cy_form_real_at(0u, true, 9u); }
+static void setup_cy_real_orbit_gbucket(void) { cy_form_real_at(0u, true, 24u); }
+static void setup_cy_real_orbit_ebucket(void) { cy_form_real_at(0u, true, 29u); }
 #endif
 static void run_cy(void) { (void)fsw_cycle_step(&cy_st, &cy_in, &cy_out); }
 static void note_cy(void)
@@ -1208,7 +1202,7 @@ static void note_cy(void)
     port_put_int((int32_t)cy_out.ekf_status);
     port_puts("\n");
 }
-/* The orbit rows warm up over ~5,700 closed-loop cycles, about 10 minutes of QEMU's per-instruction
+/* The orbit rows warm up over more than 5,400 closed-loop cycles, about 10 minutes of QEMU's per-instruction
  * trace: their own M4F build (make timing-orbit, -DBENCH_ORBIT_ROWS), not every make timing's. */
 #if defined(BENCH_ORBIT_ROWS)
 #define CYCLE_ORBIT_ROWS \
