@@ -4,10 +4,14 @@ Both run the same bench.elf from its reset vector and count, for every case i,
 the instructions executed after the first instruction of ``bench_begin`` and
 before the first instruction of ``bench_end`` (fsw/port/cortexm/bench_main.c).
 Instructions that fail their condition inside an IT block count as executed,
-as on the silicon (they take an issue slot) and as in QEMU's trace. unicorn
-does not call its code hook for them, so the unicorn counter adds them itself:
-when an IT instruction executes it counts the whole block (1 to 4 instructions
-after it) and then skips the hooks of those that do run.
+as on the silicon (they take an issue slot) and as in QEMU's trace.
+
+unicorn runs the setups hook-free up to each ``bench_begin`` (a stop address), then
+the window with a block hook up to ``bench_end``: each executed translation block
+adds the instructions in its bytes (decoded from the image), which is every
+instruction of it, condition-failed ones included; the blocks of a case times their
+executions give its per-address profile. A block cut short inside a window (an
+exception, a semihosting call) would be counted whole, so either fails the run.
 
 unicorn has no semihosting: the counter services ``port_semihost`` itself by
 intercepting the function's entry (SYS_WRITE0, SYS_EXIT, SYS_EXIT_EXTENDED).
@@ -21,7 +25,7 @@ import re
 import subprocess
 import tempfile
 import threading
-from collections import Counter, deque
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -83,33 +87,20 @@ def _thumb_len(hw: int) -> int:
     return 4 if (hw >> 11) in (0b11101, 0b11110, 0b11111) else 2
 
 
-def it_blocks(elf: Elf32) -> dict[int, tuple[int, ...]]:
-    """address of every halfword that would be an IT instruction -> addresses of the
-    instructions of its block. Literal-pool false positives are harmless: the map is
-    consulted only for addresses that actually execute."""
-    blocks: dict[int, tuple[int, ...]] = {}
-    for seg in elf.segments:
-        d = seg.data
-        for off in range(0, len(d) - 1, 2):
-            hw = d[off] | (d[off + 1] << 8)
-            if (hw & 0xFF00) != 0xBF00 or (hw & 0xF) == 0:
-                continue
-            mask = hw & 0xF
-            k = 4 - ((mask & -mask).bit_length() - 1)  # lowest set bit ends the block
-            addrs, o = [], off + 2
-            for _ in range(k):
-                if o + 1 >= len(d):
-                    break
-                addrs.append(seg.paddr + o)
-                o += _thumb_len(d[o] | (d[o + 1] << 8))
-            blocks[seg.paddr + off] = tuple(addrs)
-    return blocks
+def block_insns(code: bytes, addr: int) -> tuple[int, ...]:
+    """Addresses of the Thumb instructions in one translation block's bytes."""
+    out, o = [], 0
+    while o + 1 < len(code):
+        out.append(addr + o)
+        o += _thumb_len(code[o] | (code[o + 1] << 8))
+    return tuple(out)
 
 
-def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = True, cpu: str = "m4f") -> BenchRun:
-    """Runs the image from reset on unicorn's Cortex-M4 model. it_correction=False gives
-    unicorn's raw hook count (condition-failed IT-block instructions missing)."""
-    from unicorn import Uc, UcError, UC_ARCH_ARM, UC_MODE_THUMB, UC_MODE_MCLASS, UC_HOOK_CODE
+def run_unicorn(elf_path: Path, profile: bool = False, cpu: str = "m4f") -> BenchRun:
+    """Runs the image from reset on unicorn's model of the target's CPU and counts each case's window
+    a translation block at a time (see the module's docstring)."""
+    from unicorn import Uc, UcError, UC_ARCH_ARM, UC_MODE_THUMB, UC_MODE_MCLASS, UC_HOOK_BLOCK, UC_HOOK_CODE
+    from unicorn import UC_HOOK_INTR
     from unicorn import arm_const as A
 
     elf = Elf32(elf_path)
@@ -130,9 +121,9 @@ def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = Tru
     out: list[str] = []
     counts: dict[int, int] = {}
     profiles: dict[int, Counter] = {}
-    st = {"case": -1, "n": 0, "exit": None, "pcs": None, "it": 0, "first": False, "h": None}
-    its = it_blocks(elf) if it_correction else {}
-    pend: deque[int] = deque()
+    st = {"case": -1, "n": 0, "exit": None, "blocks": None, "err": None}
+    # (block address, size) -> its instructions' addresses; the code is in flash and never changes.
+    decoded: dict[tuple[int, int], tuple[int, ...]] = {}
 
     def read_cstr(addr: int) -> str:
         buf = bytearray()
@@ -144,6 +135,10 @@ def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = Tru
                 break
             buf += chunk
         return buf.decode(errors="replace")
+
+    def fail(msg: str) -> None:
+        st["err"] = msg
+        uc.emu_stop()
 
     def semihost() -> None:
         op, arg = uc.reg_read(A.UC_ARM_REG_R0), uc.reg_read(A.UC_ARM_REG_R1)
@@ -163,64 +158,72 @@ def run_unicorn(elf_path: Path, profile: bool = False, it_correction: bool = Tru
         uc.reg_write(A.UC_ARM_REG_R0, 0)
         uc.reg_write(A.UC_ARM_REG_PC, uc.reg_read(A.UC_ARM_REG_LR))
 
-    def count(_uc, addr: int, _size: int, _user) -> None:
-        if st["case"] < 0:
-            return
-        if st["first"]:
-            # A hook added inside a hook may or may not see the instruction that added it:
-            # that instruction (bench_begin's first) is outside the window either way.
-            st["first"] = False
-            if addr == a_begin:
-                return
+    def block(_uc, addr: int, size: int, _user) -> None:
         if addr == a_end:
-            counts[st["case"]] = st["n"]
-            if st["pcs"] is not None:
-                profiles[st["case"]] = st["pcs"]
-            st["case"] = -1
-            pend.clear()
-            uc.hook_del(st["h"])
-            return
-        if pend:
-            while pend and pend[0] != addr:
-                pend.popleft()  # failed its condition: counted at the IT
-            if pend:
-                pend.popleft()  # in the block and executed: counted at the IT
-                if st["pcs"] is not None:  # profile: move it to its own address
-                    st["pcs"][addr] += 1
-                    st["pcs"][st["it"]] -= 1
-                return
-        blk = its.get(addr)
-        k = 1 + (len(blk) if blk else 0)
-        if blk:
-            pend.extend(blk)
-            st["it"] = addr
-        st["n"] += k
-        if st["pcs"] is not None:
-            st["pcs"][addr] += k
-
-    def begin(_uc, addr: int, _size: int, _user) -> None:
-        # The per-instruction hook exists only inside a window: the setups (warm-ups of
-        # hundreds of cycles, soft-float on the M0+) run at the emulator's own speed.
-        if addr != a_begin or st["case"] >= 0:
-            return
-        st["case"] = uc.reg_read(A.UC_ARM_REG_R0)
-        st["n"] = 0
-        st["pcs"] = Counter() if profile else None
-        st["first"] = True
-        st["h"] = uc.hook_add(UC_HOOK_CODE, count)
+            return  # the run stops here, before bench_end's first instruction
+        key = (addr, size)
+        ins = decoded.get(key)
+        if ins is None:
+            ins = decoded[key] = block_insns(bytes(uc.mem_read(addr, size)), addr)
+            if not ins or addr < a_end < addr + size:
+                fail(f"unicorn: case {st['case']}: a translation block of {size} B at {addr:#x} "
+                     f"({elf.func_at(addr)}) is not one this counter can take")
+        st["n"] += len(ins)
+        if st["blocks"] is not None:
+            st["blocks"][key] += 1
 
     def semi(_uc, addr: int, _size: int, _user) -> None:
-        if addr == a_semi:
-            semihost()
+        if addr != a_semi:
+            return
+        if st["case"] >= 0:
+            fail(f"unicorn: case {st['case']} calls port_semihost inside its counted window")
+            return
+        semihost()
 
-    if a_begin >= 0:
-        uc.hook_add(UC_HOOK_CODE, begin, begin=a_begin, end=a_begin)
+    def intr(_uc, intno: int, _user) -> None:
+        # A block cut short by an exception would be counted whole: no case may take one.
+        if st["case"] >= 0:
+            fail(f"unicorn: case {st['case']} takes exception {intno} inside its counted window")
+
+    def run(pc: int, until: int) -> int:
+        # The stop address is compiled into the translated code: blocks translated for the previous
+        # stop address would run through this one.
+        uc.ctl_flush_tb()
+        try:
+            uc.emu_start(pc | 1, until, count=MAX_INSNS)
+        except UcError as e:
+            pc = uc.reg_read(A.UC_ARM_REG_PC)
+            raise EmuError(f"unicorn: {elf_path}: {e} at pc={pc:#x} ({elf.func_at(pc)})") from None
+        if st["err"]:
+            raise EmuError(f"{st['err']} ({elf_path})")
+        return uc.reg_read(A.UC_ARM_REG_PC) & ~1
+
     uc.hook_add(UC_HOOK_CODE, semi, begin=a_semi, end=a_semi)
-    try:
-        uc.emu_start(reset | 1, 0xFFFFFFFF, count=MAX_INSNS)
-    except UcError as e:
-        pc = uc.reg_read(A.UC_ARM_REG_PC)
-        raise EmuError(f"unicorn: {elf_path}: {e} at pc={pc:#x} ({elf.func_at(pc)})") from None
+    uc.hook_add(UC_HOOK_INTR, intr)
+    # Outside the windows (the setups: warm-ups of up to ~1e9 instructions on the M0+) there is no
+    # hook but the semihosting one: the image runs at the emulator's speed up to the next bench_begin.
+    pc = run(reset, a_begin if a_begin >= 0 else 0xFFFFFFFF)
+    while st["exit"] is None and pc == a_begin:
+        st["case"] = uc.reg_read(A.UC_ARM_REG_R0)
+        st["n"] = -1  # the window opens after bench_begin's first instruction
+        st["blocks"] = Counter() if profile else None
+        h = uc.hook_add(UC_HOOK_BLOCK, block)
+        pc = run(a_begin, a_end)
+        uc.hook_del(h)
+        if st["exit"] is not None or pc != a_end:
+            raise EmuError(f"unicorn: {elf_path}: case {st['case']} left its window at pc={pc:#x} "
+                           f"({elf.func_at(pc)}) instead of reaching bench_end")
+        counts[st["case"]] = st["n"]
+        if st["blocks"] is not None:
+            pcs: Counter = Counter()
+            for (b, s), k in st["blocks"].items():
+                for a in decoded[(b, s)]:
+                    pcs[a] += k
+            pcs[a_begin] -= 1
+            profiles[st["case"]] = +pcs
+        st["case"] = -1
+        pc = run(a_end, a_begin)
+
     if st["exit"] is None:
         raise EmuError(f"unicorn: {elf_path} did not exit within {MAX_INSNS} instructions; its output so far:\n"
                        + "".join(out)[-2000:])
@@ -334,12 +337,10 @@ def main() -> int:
     import argparse
     ap = argparse.ArgumentParser(description="Instruction counts of every case of a bench image.")
     ap.add_argument("elf", type=Path)
-    ap.add_argument("--no-it-correction", action="store_true",
-                    help="unicorn's raw count (misses condition-failed IT-block instructions)")
     ap.add_argument("--qemu", metavar="QEMU", help="also count on QEMU (e.g. qemu-system-arm) and compare")
     ap.add_argument("--target", choices=sorted(UNICORN_CPU), default="m4f", help="the CPU the image was built for")
     a = ap.parse_args()
-    r = run_unicorn(a.elf, it_correction=not a.no_it_correction, cpu=a.target)
+    r = run_unicorn(a.elf, cpu=a.target)
     q = run_qemu(a.elf, a.qemu, cpu=a.target) if a.qemu else None
     for c in r.cases():
         line = f"{c['index']:3d} {c['name']:<20} {c['variant']:<20} unicorn {c['instructions']}"

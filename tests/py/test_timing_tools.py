@@ -160,24 +160,89 @@ def test_stack_graph_worst_path_and_recursion() -> None:
         stack.StackGraph(f).worst("a")
 
 
-class _Seg:
-    def __init__(self, paddr: int, data: bytes) -> None:
-        self.paddr, self.data, self.memsz = paddr, data, len(data)
-
-
-class _Elf:
-    def __init__(self, data: bytes) -> None:
-        self.segments = [_Seg(0x100, data)]
-
-
-def test_it_block_decoding() -> None:
-    # ite mi (0xbf4c: 2 instructions), a 32-bit vmov, a 16-bit movs, then itttt eq (4).
+def test_block_decoding_mixes_16_and_32_bit_instructions() -> None:
+    # ite mi, a 32-bit vmov, a 16-bit movs, then itttt eq and four movs.
     code = bytes([0x4c, 0xbf, 0xff, 0xee, 0x00, 0x4a, 0x00, 0x20,
                   0x01, 0xbf, 0x00, 0x20, 0x00, 0x20, 0x00, 0x20, 0x00, 0x20])
-    blocks = emu.it_blocks(_Elf(code))
-    assert blocks[0x100] == (0x102, 0x106)
-    assert blocks[0x108] == (0x10a, 0x10c, 0x10e, 0x110)
-    assert 0x106 not in blocks  # movs r0, #0 is not an IT
+    assert emu.block_insns(code, 0x100) == (0x100, 0x102, 0x106, 0x108, 0x10a, 0x10c, 0x10e, 0x110)
+
+
+# A bench image in miniature: bench_begin(0), a window with a condition-failed instruction and a loop,
+# bench_end(0), then exit; WINDOW puts more into the window.
+_IMAGE = """
+    .syntax unified
+    .cpu cortex-m4
+    .thumb
+    .text
+    .word 0x20001000
+    .word reset + 1
+    .global reset
+    .thumb_func
+reset:
+    movs r0, #0
+    bl bench_begin
+    movs r0, #0        @ Z set, N clear
+    ite mi
+    movmi r1, #1       @ fails its condition: counted, as on the silicon
+    movpl r1, #2
+    movs r2, #3
+1:  subs r2, #1
+    bne 1b
+    WINDOW
+    movs r0, #0
+    bl bench_end
+    movs r0, #0x18     @ SYS_EXIT
+    ldr r1, =0x20026   @ ADP_Stopped_ApplicationExit
+    bl port_semihost
+2:  b 2b
+    .thumb_func
+    .type bench_begin, %function
+bench_begin:
+    nop
+    bx lr
+    .thumb_func
+    .type bench_end, %function
+bench_end:
+    bx lr
+    .thumb_func
+    .type port_semihost, %function
+port_semihost:
+    bkpt 0xab
+    bx lr
+    .ltorg
+"""
+
+
+def _image(tmp: Path, window: str) -> Path:
+    src = tmp / "t.s"
+    src.write_text(_IMAGE.replace("WINDOW", window))
+    subprocess.run(["arm-none-eabi-as", "-o", str(tmp / "t.o"), str(src)], check=True)
+    subprocess.run(["arm-none-eabi-ld", "-Ttext=0", "-e", "reset", "-o", str(tmp / "t.elf"), str(tmp / "t.o")],
+                   check=True)
+    return tmp / "t.elf"
+
+
+@needs_arm
+def test_unicorn_counts_a_window_with_its_condition_failed_instructions(tmp_path: Path) -> None:
+    run = emu.run_unicorn(_image(tmp_path, "nop"), profile=True)
+    assert run.exit_code == 0
+    # bench_begin's bx; movs, ite, movmi (failed), movpl, movs; 3 x (subs, bne); nop, movs, bl bench_end
+    assert run.counts == {0: 1 + 5 + 6 + 3}
+    pcs = run.profile[0]
+    assert sum(pcs.values()) == 15
+    assert max(pcs.values()) == 3  # the loop's two instructions
+    assert pcs[emu.Elf32(tmp_path / "t.elf").addr("bench_begin")] == 0  # its first is outside
+
+
+@needs_arm
+@pytest.mark.parametrize("window, error", [
+    ("bl port_semihost", "case 0 calls port_semihost inside its counted window"),
+    ("svc 0", "case 0 takes exception 2 inside its counted window"),
+])
+def test_unicorn_refuses_a_window_it_would_count_wrong(tmp_path: Path, window: str, error: str) -> None:
+    # Either cuts a translation block short, which the counter would count whole.
+    with pytest.raises(emu.EmuError, match=error):
+        emu.run_unicorn(_image(tmp_path, window))
 
 
 def test_profile_refuses_a_missing_bench_image_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
