@@ -167,34 +167,9 @@ def test_block_decoding_mixes_16_and_32_bit_instructions() -> None:
     assert emu.block_insns(code, 0x100) == (0x100, 0x102, 0x106, 0x108, 0x10a, 0x10c, 0x10e, 0x110)
 
 
-# A bench image in miniature: bench_begin(0), a window with a condition-failed instruction and a loop,
-# bench_end(0), then exit; WINDOW puts more into the window.
-_IMAGE = """
-    .syntax unified
-    .cpu cortex-m4
-    .thumb
-    .text
-    .word 0x20001000
-    .word reset + 1
-    .global reset
-    .thumb_func
-reset:
-    movs r0, #0
-    bl bench_begin
-    movs r0, #0        @ Z set, N clear
-    ite mi
-    movmi r1, #1       @ fails its condition: counted, as on the silicon
-    movpl r1, #2
-    movs r2, #3
-1:  subs r2, #1
-    bne 1b
-    WINDOW
-    movs r0, #0
-    bl bench_end
-    movs r0, #0x18     @ SYS_EXIT
-    ldr r1, =0x20026   @ ADP_Stopped_ApplicationExit
-    bl port_semihost
-2:  b 2b
+# Bench images in miniature: a vector table, a program that opens and closes windows with
+# bench_begin(i) / bench_end(i) and exits through port_semihost, and the three marker functions.
+_MARKERS = """
     .thumb_func
     .type bench_begin, %function
 bench_begin:
@@ -213,13 +188,50 @@ port_semihost:
 """
 
 
-def _image(tmp: Path, window: str) -> Path:
+def _assemble(tmp: Path, program: str) -> Path:
     src = tmp / "t.s"
-    src.write_text(_IMAGE.replace("WINDOW", window))
+    src.write_text(f"""
+    .syntax unified
+    .cpu cortex-m4
+    .thumb
+    .text
+    .word 0x20001000
+    .word reset + 1
+    .global reset
+    .thumb_func
+reset:
+{program}
+    movs r0, #0x18     @ SYS_EXIT
+    ldr r1, =0x20026   @ ADP_Stopped_ApplicationExit
+    bl port_semihost
+2:  b 2b
+{_MARKERS}""")
     subprocess.run(["arm-none-eabi-as", "-o", str(tmp / "t.o"), str(src)], check=True)
     subprocess.run(["arm-none-eabi-ld", "-Ttext=0", "-e", "reset", "-o", str(tmp / "t.elf"), str(tmp / "t.o")],
                    check=True)
     return tmp / "t.elf"
+
+
+# bench_begin(0), a window with a condition-failed instruction and a loop, bench_end(0); WINDOW puts
+# more into the window.
+_WINDOW = """
+    movs r0, #0
+    bl bench_begin
+    movs r0, #0        @ Z set, N clear
+    ite mi
+    movmi r1, #1       @ fails its condition: counted, as on the silicon
+    movpl r1, #2
+    movs r2, #3
+1:  subs r2, #1
+    bne 1b
+    WINDOW
+    movs r0, #0
+    bl bench_end
+"""
+
+
+def _image(tmp: Path, window: str) -> Path:
+    return _assemble(tmp, _WINDOW.replace("WINDOW", window))
 
 
 @needs_arm
@@ -232,6 +244,29 @@ def test_unicorn_counts_a_window_with_its_condition_failed_instructions(tmp_path
     assert sum(pcs.values()) == 15
     assert max(pcs.values()) == 3  # the loop's two instructions
     assert pcs[emu.Elf32(tmp_path / "t.elf").addr("bench_begin")] == 0  # its first is outside
+
+
+# Three windows opened and closed by the same code.
+_LOOP = """
+    movs r4, #0
+1:  movs r0, r4
+    bl bench_begin
+    nop
+    nop
+    movs r0, r4
+    bl bench_end
+    adds r4, #1
+    cmp r4, #3
+    bne 1b
+"""
+
+
+@needs_arm
+def test_unicorn_stops_at_every_window_of_a_loop(tmp_path: Path) -> None:
+    # The same code opens and closes each window: the stop address of one run must not be lost in
+    # blocks translated for the other (the counter flushes them).
+    # bench_begin's bx, two nops, movs, bl bench_end
+    assert emu.run_unicorn(_assemble(tmp_path, _LOOP)).counts == {0: 5, 1: 5, 2: 5}
 
 
 @needs_arm
